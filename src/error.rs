@@ -1,0 +1,34 @@
+//! The crate-level error: one enum that wraps the small error enum of each
+//! domain, so that an application can use `?` across modules while each
+//! module keeps errors that name only its own failures.
+
+use thiserror::Error;
+
+/// Any error this crate returns.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The image front end rejected its input.
+    #[error(transparent)]
+    Vision(#[from] crate::vision::VisionError),
+    /// Eigenspace training, projection or orientation coding failed.
+    #[error(transparent)]
+    Eigen(#[from] crate::eigen::EigenError),
+    /// The B-spline fuzzy controller rejected a configuration or sample.
+    #[error(transparent)]
+    Fuzzy(#[from] crate::fuzzy::FuzzyError),
+    /// A Q-learner rejected a configuration, state or saved table.
+    #[error(transparent)]
+    Learn(#[from] crate::learn::LearnError),
+    /// The simulated cell (kinematics, scene, grasp) failed.
+    #[cfg(feature = "sim")]
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    /// The off-screen renderer failed.
+    #[cfg(feature = "sim")]
+    #[error(transparent)]
+    Render(#[from] crate::sim::render::RenderError),
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

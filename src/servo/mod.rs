@@ -1,0 +1,122 @@
+//! Closed loops, hardware-agnostic: the traits an arm and its hand camera
+//! implement, and the tool-frame motion the controllers command.
+//!
+//! Nothing here knows where the camera is: a controller sees images and
+//! commands [`ToolMotion`]s, which is what makes the method calibration-free.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// One degree of freedom of the tool, in the tool frame (paper §3:
+/// t<sub>x</sub>, t<sub>y</sub>, t<sub>z</sub>, r<sub>x</sub>, r<sub>y</sub>, r<sub>z</sub>).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Dof {
+    /// Translation along the tool's x axis.
+    Tx,
+    /// Translation along the tool's y axis.
+    Ty,
+    /// Translation along the tool's z axis (the approach direction).
+    Tz,
+    /// Rotation about the tool's x axis.
+    Rx,
+    /// Rotation about the tool's y axis.
+    Ry,
+    /// Rotation about the tool's z axis.
+    Rz,
+}
+
+impl Dof {
+    /// All six, in the paper's order.
+    pub const ALL: [Dof; 6] = [Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz];
+
+    /// The motion of `amount` (metres or radians) along this degree of freedom.
+    pub fn motion(self, amount: f64) -> ToolMotion {
+        let mut m = ToolMotion::default();
+        match self {
+            Dof::Tx => m.translation.x = amount,
+            Dof::Ty => m.translation.y = amount,
+            Dof::Tz => m.translation.z = amount,
+            Dof::Rx => m.rotation.x = amount,
+            Dof::Ry => m.rotation.y = amount,
+            Dof::Rz => m.rotation.z = amount,
+        }
+        m
+    }
+}
+
+/// A relative motion of the tool, expressed in the current tool frame.
+///
+/// `translation` is in metres; `rotation` is a rotation vector (axis times
+/// angle, radians). The motion is applied as one rigid transform: the new
+/// tool pose is `current * Isometry3(translation, exp(rotation))`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ToolMotion {
+    /// Translation in the tool frame, metres. Default zero.
+    pub translation: Vector3<f64>,
+    /// Rotation vector in the tool frame, radians. Default zero.
+    pub rotation: Vector3<f64>,
+}
+
+impl ToolMotion {
+    /// The motion as a rigid transform in the tool frame.
+    pub fn to_isometry(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.translation),
+            UnitQuaternion::from_scaled_axis(self.rotation),
+        )
+    }
+
+    /// Whether every component is finite (no NaN, no infinity).
+    pub fn is_finite(&self) -> bool {
+        self.translation
+            .iter()
+            .chain(self.rotation.iter())
+            .all(|v| v.is_finite())
+    }
+}
+
+/// A robot arm that can move its tool relative to the current tool frame.
+///
+/// The real PUMA 260 and the simulated testbed both implement it; the
+/// controllers need nothing else of the arm.
+pub trait Arm {
+    /// Why a motion failed (unreachable, joint limit, hardware fault, …).
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Moves the tool by `motion`, in the current tool frame, and waits until
+    /// the arm has settled.
+    fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), Self::Error>;
+
+    /// The current joint positions (radians for revolute joints).
+    fn joint_positions(&self) -> Vec<f64>;
+}
+
+/// The camera in the hand.
+pub trait HandCamera {
+    /// Why a frame could not be grabbed.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Grabs one RGB frame.
+    fn grab(&mut self) -> Result<image::RgbImage, Self::Error>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dof_motion_moves_only_that_dof() {
+        for (i, dof) in Dof::ALL.into_iter().enumerate() {
+            let m = dof.motion(0.25);
+            let all: Vec<f64> = m
+                .translation
+                .iter()
+                .chain(m.rotation.iter())
+                .copied()
+                .collect();
+            for (j, v) in all.into_iter().enumerate() {
+                assert_eq!(v, if i == j { 0.25 } else { 0.0 });
+            }
+        }
+    }
+}

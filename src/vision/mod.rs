@@ -1,0 +1,7 @@
+//! The image front end (paper §4.1, §4.2).
+
+mod error;
+mod mask;
+
+pub use error::VisionError;
+pub use mask::Mask;

@@ -1,7 +1,113 @@
 //! # eyeinhand
 //!
 //! Calibration-free, learned visual fine-positioning of robot arms with an
-//! eye-in-hand camera.
+//! eye-in-hand camera, after Zhang, Schmidt and Knoll, *A General Learning
+//! Approach to Visually Guided 3D-Positioning and Pose Control of Robot
+//! Arms*.
+//!
+//! A robot arm has coarsely reached a part on a table. From the hand
+//! camera's image alone, the controllers of this crate bring the gripper to
+//! the exact grasp pose. They never know where the camera is: no hand-eye
+//! transform, no camera intrinsics, no object model. They learn the mapping
+//! *image → correction motion* from the arm's own perturbation motions
+//! around the goal.
+//!
+//! ## 1. From a camera image to a state: the front end
+//!
+//! Every control cycle starts in [`vision`] (paper §4.1, §4.2, Fig. 4): the
+//! RGB image is smoothed with a mean filter against the table's granular
+//! texture, each pixel's colourfulness is measured by MaxDiff
+//! (`max |x − y|` over its channel pairs, eq. 1), the MaxDiff image is
+//! thresholded (fixed, or Otsu's threshold for varying lighting), pixels
+//! without eight foreground neighbours are dropped, and the largest
+//! 8-connected component is the object in focus. Its moments give the
+//! geometric part of the robot state: the area M₀₀ codes the height, the
+//! centre of gravity (eq. 3) the planar position, and for a long part the
+//! axis angle θ = ½·atan2(b, a − c) (eq. 10) the orientation.
+//!
+//! ```
+//! use eyeinhand::prelude::*;
+//! use eyeinhand::vision::SyntheticScene;
+//!
+//! // A hand-camera-like image (seeded): a coloured slat with a specular
+//! // highlight and a cube, on a grey granular table. A real program would
+//! // take `HandCamera::grab()` here.
+//! let scene = SyntheticScene::hand_camera(640, 480, 11);
+//! let image = scene.render();
+//!
+//! // The paper's chain with its defaults: 3×3 mean filter, MaxDiff, Otsu's
+//! // threshold (never below 30), 8-neighbour cleanup, largest component.
+//! let front_end = Preprocessor::new(PreprocessorConfig::default())?;
+//! let mask: Mask = front_end.silhouette(&image)?;
+//! let features: GeometricFeatures = front_end.features(&mask).expect("a part is in view");
+//!
+//! println!(
+//!     "area {} px, centroid ({:.2}, {:.2}), axis {:?} rad, elongation {:.2}",
+//!     features.area, features.centroid.x, features.centroid.y,
+//!     features.orientation, features.elongation,
+//! );
+//!
+//! // The slat's true pose is known for a synthetic scene: compare.
+//! let slat = &scene.parts[0];
+//! assert!((features.centroid - slat.centre).norm() < 1.0); // pixels
+//! let axis = features.orientation.expect("a slat is long, not round");
+//! assert!((axis - slat.angle).abs() < 1f64.to_radians());
+//!
+//! // The same through the moments, and for a part that is "too round".
+//! let moments = Moments::of(&mask);
+//! assert_eq!(moments.area(), features.area);
+//! let disc = Mask::from_fn(64, 64, |x, y| (x as f64 - 30.0).hypot(y as f64 - 33.0) < 20.0)?;
+//! assert_eq!(Moments::of(&disc).features().unwrap().orientation, None);
+//! # Ok::<(), eyeinhand::Error>(())
+//! ```
+//!
+//! Bad input is a typed error, never a panic and never a NaN: a zero-sized
+//! image or a pixel buffer of the wrong length is a
+//! [`vision::VisionError`], and an image with no part in view gives an
+//! empty mask and `None` features.
+//!
+//! ```
+//! use eyeinhand::prelude::*;
+//! use eyeinhand::vision::VisionError;
+//! use eyeinhand::image::RgbImage;
+//!
+//! let front_end = Preprocessor::default();
+//! assert!(matches!(
+//!     front_end.silhouette(&RgbImage::new(0, 480)),
+//!     Err(VisionError::EmptyImage { .. })
+//! ));
+//! let grey = RgbImage::from_pixel(64, 48, eyeinhand::image::Rgb([128, 128, 128]));
+//! let mask = front_end.silhouette(&grey)?;
+//! assert_eq!(mask.count(), 0);
+//! assert_eq!(front_end.features(&mask), None);
+//! # Ok::<(), eyeinhand::Error>(())
+//! ```
+//!
+//! ## 2. The rest of a control cycle
+//!
+//! ```text
+//! HandCamera::grab()                         -> image::RgbImage
+//!   vision::Preprocessor::silhouette(&img)   -> Mask
+//!   vision::Moments::of(&mask)               -> GeometricFeatures { area, centroid, orientation }
+//!   eigen: project the crop centred on the centroid into the eigenspace (§5)
+//!          and code the orientation from principal-component pairs
+//!   servo: hybrid state = geometric features + orientation code
+//!   controller: fuzzy (B-spline, supervised, §6) or Q-learner cascade (§7)
+//! Arm::move_tool(ToolMotion)
+//! ```
+//!
+//! - [`eigen`]: appearance-based orientation coding for parts without a
+//!   long axis (§5).
+//! - [`fuzzy`]: the B-spline fuzzy controller trained from perturbation
+//!   motions (§6).
+//! - [`learn`]: the Q-learner hierarchy with experience replay (§7).
+//! - [`servo`]: the [`Arm`](servo::Arm) and [`HandCamera`](servo::HandCamera)
+//!   traits and the closed loops.
+//! - `sim` (feature `sim`): a simulated PUMA 260 cell with a rendered hand
+//!   camera, standing in for the real arm.
+//!
+//! Units are metres and radians in every API; image quantities are in
+//! pixels, with the centre of pixel column i at x = i.
 #![deny(missing_docs)]
 
 pub mod eigen;
@@ -22,4 +128,7 @@ pub mod prelude {
     pub use crate::error::{Error, Result};
     pub use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
     pub use crate::vision::Mask;
+    pub use crate::vision::{
+        GeometricFeatures, Moments, Preprocessor, PreprocessorConfig, Threshold,
+    };
 }

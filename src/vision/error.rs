@@ -24,4 +24,14 @@ pub enum VisionError {
         /// Elements given.
         actual: usize,
     },
+    /// A configuration value outside its documented range.
+    #[error("{name} = {value} is out of range (expected {expected})")]
+    InvalidParameter {
+        /// The parameter's name, as in its config field or function argument.
+        name: &'static str,
+        /// The rejected value, as written by `Display`.
+        value: String,
+        /// The accepted range, in words.
+        expected: &'static str,
+    },
 }

@@ -1,6 +1,35 @@
-//! The binary silhouette.
+//! The binary silhouette, and the 8-neighbour cleanup of the paper's §4.1.
+//!
+//! After binarisation "some remaining disturbances can still be found in
+//! the background … Based on the assumption that the objects are solid and
+//! have thus closed segments, a filtering approach is applied again to
+//! eliminate the pixels labeled with 1 which do not have the eight
+//! neighborhoods with value 1" (§4.1). That is a 3×3 binary erosion:
+//! [`Mask::eight_neighbour_cleanup`]. Pixels outside the image count as
+//! background, so the outermost ring of a cleaned mask is always empty; an
+//! object cut by the image border loses one pixel row there, as it would
+//! with any neighbour it cannot see.
+//!
+//! [`Mask::largest_component`] keeps the largest 8-connected component, the
+//! object in focus when other parts are in view.
+//!
+//! ```
+//! use eyeinhand::vision::Mask;
+//!
+//! // A 4×4 block and a speck: the cleanup peels the block to its 2×2 core
+//! // and removes the speck.
+//! let mask = Mask::from_fn(8, 8, |x, y| (1..5).contains(&x) && (1..5).contains(&y) || (x, y) == (6, 6))?;
+//! let clean = mask.eight_neighbour_cleanup();
+//! assert_eq!(clean.count(), 4);
+//! assert!(clean.get(2, 2) && clean.get(3, 3) && !clean.get(6, 6));
+//!
+//! // The largest component drops the speck but keeps the block whole.
+//! assert_eq!(mask.largest_component().count(), 16);
+//! # Ok::<(), eyeinhand::vision::VisionError>(())
+//! ```
 
 use super::VisionError;
+use super::components;
 use serde::{Deserialize, Serialize};
 
 /// A binary image (silhouette): row-major, one byte a pixel, each 0 or 1.
@@ -135,11 +164,72 @@ impl Mask {
         Ok(out)
     }
 
+    /// The mask after the 8-neighbour cleanup of §4.1 (a 3×3 erosion): a
+    /// foreground pixel stays only where all eight of its neighbours are
+    /// foreground; pixels outside the mask count as background.
+    pub fn eight_neighbour_cleanup(&self) -> Mask {
+        let w = self.width as usize;
+        let mut out = vec![0u8; self.data.len()];
+        let mut vertical = vec![0u8; w];
+        let rows: Vec<&[u8]> = self.data.chunks_exact(w).collect();
+        for (y, out_row) in out.chunks_exact_mut(w).enumerate().skip(1) {
+            if y + 1 < rows.len() {
+                erode_row(rows[y - 1], rows[y], rows[y + 1], &mut vertical, out_row);
+            }
+        }
+        Mask::from_binary(self.width, self.height, out)
+    }
+
+    /// The largest 8-connected component of the foreground; where several
+    /// are equally large, the one whose first pixel comes first in row-major
+    /// order. An empty mask stays empty.
+    pub fn largest_component(&self) -> Mask {
+        components::largest(self)
+    }
+
+    /// A mask from bytes that are already 0 or 1, of the right length.
+    pub(super) fn from_binary(width: u32, height: u32, data: Vec<u8>) -> Mask {
+        debug_assert!(width > 0 && height > 0);
+        debug_assert_eq!(data.len(), width as usize * height as usize);
+        debug_assert!(data.iter().all(|&v| v <= 1));
+        Mask {
+            width,
+            height,
+            data,
+        }
+    }
+
     /// The mask as an 8-bit grey image (foreground 255), for saving and viewing.
     pub fn to_luma(&self) -> image::GrayImage {
         image::GrayImage::from_fn(self.width, self.height, |x, y| {
             image::Luma([if self.get(x, y) { 255 } else { 0 }])
         })
+    }
+}
+
+/// One row of the 3×3 erosion: `out[x]` is 1 where the 3×3 block of
+/// `above`, `here` and `below` centred on column x is all 1. The first and
+/// last columns have a neighbour outside the image and are always 0.
+/// `vertical` is scratch space of the row's length.
+#[inline]
+pub(super) fn erode_row(
+    above: &[u8],
+    here: &[u8],
+    below: &[u8],
+    vertical: &mut [u8],
+    out: &mut [u8],
+) {
+    let w = out.len();
+    for (((v, &a), &h), &b) in vertical.iter_mut().zip(above).zip(here).zip(below) {
+        *v = a & h & b;
+    }
+    out[0] = 0;
+    out[w - 1] = 0;
+    if w > 2 {
+        let (left, mid, right) = (&vertical[..w - 2], &vertical[1..w - 1], &vertical[2..w]);
+        for (((o, &l), &m), &r) in out[1..w - 1].iter_mut().zip(left).zip(mid).zip(right) {
+            *o = l & m & r;
+        }
     }
 }
 

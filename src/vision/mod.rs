@@ -1,7 +1,265 @@
-//! The image front end (paper §4.1, §4.2).
+//! The image front end (paper §4.1, §4.2, Fig. 4): hand-camera RGB image →
+//! binary silhouette → geometric features.
+//!
+//! The chain of §4.1, each step a public function:
+//!
+//! 1. [`mean_filter`]: a box filter against the table's granular texture;
+//! 2. [`max_diff_image`]: MaxDiff colourfulness, eq. 1;
+//! 3. [`binarize`] with a [`Threshold`], fixed or Otsu's ([`otsu_threshold`]
+//!    on the [`histogram`] of the MaxDiff image);
+//! 4. [`Mask::eight_neighbour_cleanup`]: drop 1-pixels without eight
+//!    1-neighbours;
+//! 5. optionally [`Mask::largest_component`]: the object in focus;
+//!
+//! and then §4.2: [`Moments`] of the [`Mask`] give [`GeometricFeatures`]
+//! (area, centroid, orientation, elongation).
+//!
+//! A [`Preprocessor`] runs the configured chain as one call. Its
+//! [`silhouette`](Preprocessor::silhouette) fuses steps 1–4 into a single
+//! pass over the image that never builds the intermediate images; its
+//! result is bit-identical to the step-by-step chain, which
+//! [`stages`](Preprocessor::stages) runs and returns stage by stage (the
+//! panels of the paper's Fig. 4).
+//!
+//! ```
+//! use eyeinhand::vision::{Preprocessor, Threshold, SyntheticScene, Moments};
+//!
+//! // A seeded hand-camera-like view: a red slat and a blue cube on a grey,
+//! // granular table, with a specular highlight.
+//! let scene = SyntheticScene::hand_camera(320, 240, 7);
+//! let image = scene.render();
+//!
+//! let pre = Preprocessor::builder()
+//!     .radius(1)
+//!     .threshold(Threshold::Otsu { min: 30 })
+//!     .largest_component(true)
+//!     .build()?;
+//! let mask = pre.silhouette(&image)?;
+//! let f = pre.features(&mask).expect("a part is in view");
+//!
+//! // The slat is the largest part; its centroid and axis come back.
+//! let slat = &scene.parts[0];
+//! assert!((f.centroid - slat.centre).norm() < 1.0);
+//! let axis = f.orientation.expect("the slat is long");
+//! assert!((axis - slat.angle).abs().to_degrees() < 1.0);
+//!
+//! // The fused pass equals the step-by-step chain.
+//! assert_eq!(pre.stages(&image)?.silhouette, mask);
+//! # Ok::<(), eyeinhand::vision::VisionError>(())
+//! ```
 
+mod colorfulness;
+mod components;
 mod error;
+mod filter;
+mod fused;
+mod input;
 mod mask;
+mod moments;
+mod runs;
+mod synthetic;
+mod threshold;
 
+pub use colorfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
+pub use filter::{MAX_MEAN_RADIUS, mean_filter};
 pub use mask::Mask;
+pub use moments::{DEFAULT_ROUND_TOLERANCE, GeometricFeatures, Moments};
+pub use synthetic::{PartShape, SyntheticPart, SyntheticScene};
+pub use threshold::{Threshold, binarize, histogram, otsu_threshold};
+
+use image::{GrayImage, RgbImage};
+use serde::{Deserialize, Serialize};
+
+/// The configuration of a [`Preprocessor`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PreprocessorConfig {
+    /// Mean-filter radius r, window (2r+1)², at most [`MAX_MEAN_RADIUS`].
+    /// Default 1 (3×3).
+    pub radius: u32,
+    /// How the MaxDiff image is binarised. Default
+    /// `Threshold::Otsu { min: 30 }`.
+    pub threshold: Threshold,
+    /// Whether to run the 8-neighbour cleanup of §4.1. Default `true`.
+    pub cleanup: bool,
+    /// Whether to keep only the largest 8-connected component. Default
+    /// `true`: other parts reaching into the view would shift the moments.
+    pub largest_component: bool,
+    /// Anisotropy below which the silhouette is too round for an
+    /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.05).
+    pub round_tolerance: f64,
+}
+
+impl Default for PreprocessorConfig {
+    fn default() -> Self {
+        Self {
+            radius: 1,
+            threshold: Threshold::default(),
+            cleanup: true,
+            largest_component: true,
+            round_tolerance: DEFAULT_ROUND_TOLERANCE,
+        }
+    }
+}
+
+/// Every intermediate image of the step-by-step chain, as in the paper's
+/// Fig. 4.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stages {
+    /// The mean-filtered image.
+    pub filtered: RgbImage,
+    /// MaxDiff (eq. 1) of the filtered image.
+    pub max_diff: GrayImage,
+    /// The threshold applied (fixed, or resolved from the histogram).
+    pub threshold: u8,
+    /// MaxDiff above the threshold.
+    pub binary: Mask,
+    /// After the 8-neighbour cleanup (equal to `binary` when disabled).
+    pub cleaned: Mask,
+    /// The final silhouette (the largest component of `cleaned`, or
+    /// `cleaned` itself when disabled).
+    pub silhouette: Mask,
+}
+
+/// The configured front end: RGB image → [`Mask`] → [`GeometricFeatures`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preprocessor {
+    config: PreprocessorConfig,
+}
+
+impl Default for Preprocessor {
+    fn default() -> Self {
+        Self {
+            config: PreprocessorConfig::default(),
+        }
+    }
+}
+
+impl Preprocessor {
+    /// A front end with this configuration. Errors: a radius above
+    /// [`MAX_MEAN_RADIUS`], or a round tolerance outside [0, 1).
+    pub fn new(config: PreprocessorConfig) -> Result<Self, VisionError> {
+        filter::check_radius(config.radius)?;
+        moments::check_round_tolerance(config.round_tolerance)?;
+        Ok(Self { config })
+    }
+
+    /// A builder starting from the default configuration.
+    pub fn builder() -> PreprocessorBuilder {
+        PreprocessorBuilder::default()
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PreprocessorConfig {
+        &self.config
+    }
+
+    /// The silhouette of `image`, in one fused pass for filter, MaxDiff,
+    /// threshold and cleanup (two passes with Otsu's threshold, which needs
+    /// the whole histogram first).
+    ///
+    /// Errors: a zero-sized image or a buffer of the wrong length.
+    pub fn silhouette(&self, image: &RgbImage) -> Result<Mask, VisionError> {
+        Ok(self.silhouette_and_threshold(image)?.0)
+    }
+
+    /// Like [`silhouette`](Self::silhouette), with the threshold it used.
+    pub fn silhouette_and_threshold(&self, image: &RgbImage) -> Result<(Mask, u8), VisionError> {
+        let c = &self.config;
+        let src = input::rgb_bytes(image)?;
+        let (bytes, t) = fused::silhouette_bytes(
+            src,
+            image.width(),
+            image.height(),
+            c.radius,
+            c.threshold,
+            c.cleanup,
+        )?;
+        let mask = Mask::from_binary(image.width(), image.height(), bytes);
+        Ok((self.select(mask), t))
+    }
+
+    /// The step-by-step chain, keeping every stage. Its `silhouette` equals
+    /// [`silhouette`](Self::silhouette) bit for bit.
+    ///
+    /// Errors: a zero-sized image or a buffer of the wrong length.
+    pub fn stages(&self, image: &RgbImage) -> Result<Stages, VisionError> {
+        let c = &self.config;
+        let filtered = mean_filter(image, c.radius)?;
+        let max_diff = max_diff_image(&filtered)?;
+        let threshold = c.threshold.resolve(&histogram(&max_diff)?);
+        let binary = binarize(&max_diff, threshold)?;
+        let cleaned = if c.cleanup {
+            binary.eight_neighbour_cleanup()
+        } else {
+            binary.clone()
+        };
+        let silhouette = self.select(cleaned.clone());
+        Ok(Stages {
+            filtered,
+            max_diff,
+            threshold,
+            binary,
+            cleaned,
+            silhouette,
+        })
+    }
+
+    /// The geometric features of a silhouette (§4.2) with the configured
+    /// round tolerance; `None` for an empty mask (no part in view).
+    pub fn features(&self, mask: &Mask) -> Option<GeometricFeatures> {
+        Moments::of(mask).features_with(self.config.round_tolerance)
+    }
+
+    fn select(&self, mask: Mask) -> Mask {
+        if self.config.largest_component {
+            mask.largest_component()
+        } else {
+            mask
+        }
+    }
+}
+
+/// Builds a [`Preprocessor`]; every setter defaults as in
+/// [`PreprocessorConfig`].
+#[derive(Debug, Clone, Default)]
+pub struct PreprocessorBuilder {
+    config: PreprocessorConfig,
+}
+
+impl PreprocessorBuilder {
+    /// Mean-filter radius (default 1).
+    pub fn radius(mut self, radius: u32) -> Self {
+        self.config.radius = radius;
+        self
+    }
+
+    /// Binarisation (default `Threshold::Otsu { min: 30 }`).
+    pub fn threshold(mut self, threshold: Threshold) -> Self {
+        self.config.threshold = threshold;
+        self
+    }
+
+    /// 8-neighbour cleanup on or off (default on).
+    pub fn cleanup(mut self, cleanup: bool) -> Self {
+        self.config.cleanup = cleanup;
+        self
+    }
+
+    /// Keep only the largest 8-connected component (default on).
+    pub fn largest_component(mut self, largest_component: bool) -> Self {
+        self.config.largest_component = largest_component;
+        self
+    }
+
+    /// "Too round" anisotropy tolerance (default 0.05).
+    pub fn round_tolerance(mut self, round_tolerance: f64) -> Self {
+        self.config.round_tolerance = round_tolerance;
+        self
+    }
+
+    /// The preprocessor; errors as [`Preprocessor::new`].
+    pub fn build(self) -> Result<Preprocessor, VisionError> {
+        Preprocessor::new(self.config)
+    }
+}

@@ -1,0 +1,120 @@
+//! The fused pass of the front end: mean filter, MaxDiff, threshold and
+//! 8-neighbour cleanup row by row, without the intermediate images.
+//!
+//! Two identities make the fusion exact, not approximate:
+//! - MaxDiff is max − min of the channels (see [`max_diff`](super::max_diff)),
+//!   and rounding a window sum to its mean is monotone, so the MaxDiff of
+//!   the three channel means is `round(max sum / n) − round(min sum / n)`:
+//!   two divisions per pixel instead of three, and no filtered image.
+//! - The cleanup of row y needs only binary rows y − 1, y, y + 1, so a ring
+//!   of three rows replaces the binary image.
+//!
+//! The step-by-step functions are the reference; `tests/vision_fused.rs`
+//! checks that this pass gives bit-identical masks on random images.
+
+use super::filter::{BoxSums, RoundingDivider};
+use super::mask::erode_row;
+use super::threshold::histogram_of;
+use super::{Threshold, VisionError};
+
+/// Streams the MaxDiff rows of the mean-filtered image.
+struct MaxDiffRows<'a> {
+    sums: BoxSums<'a>,
+    divider: RoundingDivider,
+    row_sums: Vec<u32>,
+}
+
+impl<'a> MaxDiffRows<'a> {
+    fn new(src: &'a [u8], width: u32, height: u32, radius: u32) -> Result<Self, VisionError> {
+        let sums = BoxSums::new(src, width, height, radius)?;
+        let divider = RoundingDivider::new(sums.window_len());
+        Ok(Self {
+            sums,
+            divider,
+            row_sums: vec![0; 3 * width as usize],
+        })
+    }
+
+    fn next_row(&mut self, out: &mut [u8]) {
+        self.sums.next_row(&mut self.row_sums);
+        let divider = self.divider;
+        for (o, p) in out.iter_mut().zip(self.row_sums.chunks_exact(3)) {
+            let (hi, lo) = (p[0].max(p[1]).max(p[2]), p[0].min(p[1]).min(p[2]));
+            *o = divider.divide(hi) - divider.divide(lo);
+        }
+    }
+}
+
+/// The binary silhouette bytes (0/1, row-major) of an interleaved RGB image
+/// of exactly 3·width·height bytes, and the threshold used.
+pub(super) fn silhouette_bytes(
+    src: &[u8],
+    width: u32,
+    height: u32,
+    radius: u32,
+    threshold: Threshold,
+    cleanup: bool,
+) -> Result<(Vec<u8>, u8), VisionError> {
+    let (w, h) = (width as usize, height as usize);
+    let mut rows = MaxDiffRows::new(src, width, height, radius)?;
+    if threshold.needs_histogram() {
+        // The threshold depends on the whole image: keep its MaxDiff.
+        let mut max_diff = vec![0u8; w * h];
+        for row in max_diff.chunks_exact_mut(w) {
+            rows.next_row(row);
+        }
+        let t = threshold.resolve(&histogram_of(&max_diff));
+        let mask = binarize_and_clean(w, h, t, cleanup, |y, row| {
+            row.copy_from_slice(&max_diff[y * w..(y + 1) * w]);
+        });
+        Ok((mask, t))
+    } else {
+        let t = threshold.resolve(&[0; 256]);
+        let mask = binarize_and_clean(w, h, t, cleanup, |_, row| rows.next_row(row));
+        Ok((mask, t))
+    }
+}
+
+/// Thresholds the MaxDiff rows that `next` writes (called for y = 0, 1, …
+/// in order) and, with `cleanup`, erodes them through a ring of three rows.
+fn binarize_and_clean(
+    w: usize,
+    h: usize,
+    t: u8,
+    cleanup: bool,
+    mut next: impl FnMut(usize, &mut [u8]),
+) -> Vec<u8> {
+    let mut out = vec![0u8; w * h];
+    let mut max_diff = vec![0u8; w];
+    if !cleanup {
+        for (y, out_row) in out.chunks_exact_mut(w).enumerate() {
+            next(y, &mut max_diff);
+            binarize_row(&max_diff, t, out_row);
+        }
+        return out;
+    }
+    let mut ring = [vec![0u8; w], vec![0u8; w], vec![0u8; w]];
+    let mut vertical = vec![0u8; w];
+    for y in 0..h {
+        next(y, &mut max_diff);
+        binarize_row(&max_diff, t, &mut ring[y % 3]);
+        if y >= 2 {
+            let centre = y - 1;
+            erode_row(
+                &ring[(y - 2) % 3],
+                &ring[centre % 3],
+                &ring[y % 3],
+                &mut vertical,
+                &mut out[centre * w..(centre + 1) * w],
+            );
+        }
+    }
+    out
+}
+
+#[inline]
+fn binarize_row(max_diff: &[u8], t: u8, out: &mut [u8]) {
+    for (o, &v) in out.iter_mut().zip(max_diff) {
+        *o = u8::from(v > t);
+    }
+}

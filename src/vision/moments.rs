@@ -1,0 +1,312 @@
+//! Moments and geometric features of a silhouette (paper §4.2, eq. 2–10).
+//!
+//! The moments of order p + q of a binary image b are (eq. 2)
+//!
+//! ```text
+//! M_pq = ∬ b(x, y) xᵖ yᑫ dx dy
+//! ```
+//!
+//! Here b is taken literally as an area function: each foreground pixel is a
+//! unit square, the centre of pixel column i is x = i and of row j is y = j
+//! (the renderer's convention), and the integral over each square is exact.
+//! So M₀₀ is the pixel count, M₁₀ = Σ x, and a square adds 1/12 to the
+//! second moments along each axis (∫ x² over [i − ½, i + ½] = i² + 1/12).
+//! With that, rasterised rectangles have their analytic moments exactly,
+//! and a one-pixel-wide line still has a finite elongation.
+//!
+//! - **Height** (area): M₀₀, the paper's height cue.
+//! - **Planar position**: the centre of gravity x̄ = M₁₀/M₀₀, ȳ = M₀₁/M₀₀
+//!   (eq. 3), in pixels, sub-pixel accurate.
+//! - **Orientation**: with the central moments a = M'₂₀, b = 2M'₁₁,
+//!   c = M'₀₂ (eq. 4, 6–8), θ = ½·atan2(b, a − c) (eq. 5, 10), computed with
+//!   `atan2` so that it is defined for a = c. θ is the angle of the long
+//!   axis from the +x axis towards +y (clockwise on screen, since image y
+//!   points down), in (−π/2, π/2].
+//! - **"Too round"**: the paper drops θ when b ≃ 0 and a ≃ c. The
+//!   scale-free measure of that is the anisotropy
+//!   `ρ = √((a − c)² + b²) / (a + c)` ∈ [0, 1): it is 0 for a disc or a
+//!   square, does not change when the silhouette is scaled or rotated, and
+//!   equals (λ₁ − λ₂)/(λ₁ + λ₂) for the principal second moments λ₁ ≥ λ₂.
+//!   θ is `None` when ρ is below a tolerance, [`DEFAULT_ROUND_TOLERANCE`]
+//!   = 0.05 unless configured, i.e. for an elongation below about 1.05.
+//! - **Elongation**: √(λ₁/λ₂) = √((1 + ρ)/(1 − ρ)), the ratio of the axes of
+//!   the ellipse with the same second moments; a w × h rectangle has
+//!   elongation w/h.
+//!
+//! Raw sums up to order two are kept as exact integers, and the central
+//! moments are formed from them exactly (M₀₀·M₂₀ − M₁₀² in integer
+//! arithmetic) before the one division, so an object far from the origin
+//! loses no precision. Third-order moments are accumulated in `f64`.
+//!
+//! ```
+//! use eyeinhand::vision::{Mask, Moments};
+//!
+//! // A 20×5 bar whose pixels span columns 10..30 and rows 4..9.
+//! let mask = Mask::from_fn(40, 12, |x, y| (10..30).contains(&x) && (4..9).contains(&y))?;
+//! let moments = Moments::of(&mask);
+//! let f = moments.features().expect("not empty");
+//! assert_eq!(f.area, 100.0);
+//! assert_eq!((f.centroid.x, f.centroid.y), (19.5, 6.0));
+//! assert_eq!(f.orientation, Some(0.0));
+//! assert!((f.elongation - 4.0).abs() < 1e-12);
+//!
+//! // A square is "too round" for an orientation.
+//! let square = Mask::from_fn(9, 9, |x, y| x > 1 && y > 1 && x < 7 && y < 7)?;
+//! assert_eq!(Moments::of(&square).features().unwrap().orientation, None);
+//! # Ok::<(), eyeinhand::vision::VisionError>(())
+//! ```
+
+use super::runs::runs;
+use super::{Mask, VisionError};
+use nalgebra::Point2;
+use serde::{Deserialize, Serialize};
+
+/// The default anisotropy below which a silhouette is "too round" for an
+/// orientation (see the [module docs](self)).
+pub const DEFAULT_ROUND_TOLERANCE: f64 = 0.05;
+
+/// The raw moments of a silhouette up to order three (see the
+/// [module docs](self) for the pixel model).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Moments {
+    /// Exact sums Σ xᵖ yᑫ over pixel centres, order ≤ 2:
+    /// [s00, s10, s01, s20, s11, s02].
+    exact: [u128; 6],
+    /// Sums over pixel centres of order 3: [s30, s21, s12, s03].
+    third: [f64; 4],
+}
+
+/// Area, centre of gravity, orientation and elongation of a silhouette
+/// (paper §4.2).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GeometricFeatures {
+    /// M₀₀: the number of foreground pixels (the height cue).
+    pub area: f64,
+    /// The centre of gravity (eq. 3), in pixels; the centre of pixel column
+    /// i is x = i.
+    pub centroid: Point2<f64>,
+    /// The long axis' angle θ (eq. 10), radians in (−π/2, π/2] from +x
+    /// towards +y; `None` when the silhouette is too round.
+    pub orientation: Option<f64>,
+    /// √(λ₁/λ₂) ≥ 1, the axis ratio of the equivalent ellipse.
+    pub elongation: f64,
+}
+
+impl Moments {
+    /// The moments of the foreground of `mask`.
+    pub fn of(mask: &Mask) -> Moments {
+        let w = mask.width() as usize;
+        let mut m = Moments::default();
+        for (y, row) in mask.as_slice().chunks_exact(w).enumerate() {
+            // Per-row sums Σ1, Σx, Σx², Σx³ from the runs' closed forms.
+            let (mut n, mut sx, mut sxx, mut sxxx) = (0u128, 0u128, 0u128, 0u128);
+            for (start, end) in runs(row) {
+                let (a, b) = (start as u128, end as u128);
+                n += b - a;
+                sx += power_sum_1(b) - power_sum_1(a);
+                sxx += power_sum_2(b) - power_sum_2(a);
+                sxxx += power_sum_3(b) - power_sum_3(a);
+            }
+            if n == 0 {
+                continue;
+            }
+            let yy = y as u128;
+            m.exact[0] += n;
+            m.exact[1] += sx;
+            m.exact[2] += n * yy;
+            m.exact[3] += sxx;
+            m.exact[4] += sx * yy;
+            m.exact[5] += n * yy * yy;
+            let yf = y as f64;
+            m.third[0] += sxxx as f64;
+            m.third[1] += sxx as f64 * yf;
+            m.third[2] += sx as f64 * yf * yf;
+            m.third[3] += n as f64 * yf * yf * yf;
+        }
+        m
+    }
+
+    /// M₀₀, the area in pixels.
+    pub fn area(&self) -> f64 {
+        self.exact[0] as f64
+    }
+
+    /// The raw moment M_pq of eq. 2 for p + q ≤ 3, integrated over the
+    /// pixel squares; `None` for a higher order.
+    pub fn raw(&self, p: u32, q: u32) -> Option<f64> {
+        let [s00, s10, s01, s20, s11, s02] = self.exact.map(|v| v as f64);
+        let [s30, s21, s12, s03] = self.third;
+        let twelfth = 1.0 / 12.0;
+        Some(match (p, q) {
+            (0, 0) => s00,
+            (1, 0) => s10,
+            (0, 1) => s01,
+            (2, 0) => s20 + s00 * twelfth,
+            (1, 1) => s11,
+            (0, 2) => s02 + s00 * twelfth,
+            (3, 0) => s30 + s10 * 0.25,
+            (2, 1) => s21 + s01 * twelfth,
+            (1, 2) => s12 + s10 * twelfth,
+            (0, 3) => s03 + s01 * 0.25,
+            _ => return None,
+        })
+    }
+
+    /// The centre of gravity (eq. 3); `None` for an empty silhouette.
+    pub fn centroid(&self) -> Option<Point2<f64>> {
+        let [s00, s10, s01, ..] = self.exact;
+        (s00 > 0).then(|| Point2::new(s10 as f64 / s00 as f64, s01 as f64 / s00 as f64))
+    }
+
+    /// The central second moments (a, b, c) of eq. 6–8: a = M'₂₀,
+    /// b = 2·M'₁₁, c = M'₀₂; `None` for an empty silhouette.
+    pub fn central_second(&self) -> Option<(f64, f64, f64)> {
+        let [s00, s10, s01, s20, s11, s02] = self.exact;
+        if s00 == 0 {
+            return None;
+        }
+        let n = s00 as f64;
+        // n·M'_pq = n·s_pq − s_p0·s_0q, exact where it fits in an i128.
+        let centred = |s_pq: u128, s_p: u128, s_q: u128| -> f64 {
+            let exact = (|| {
+                let lhs = i128::try_from(s00.checked_mul(s_pq)?).ok()?;
+                let rhs = i128::try_from(s_p.checked_mul(s_q)?).ok()?;
+                Some((lhs - rhs) as f64 / n)
+            })();
+            exact.unwrap_or_else(|| s_pq as f64 - (s_p as f64) * (s_q as f64) / n)
+        };
+        let a = centred(s20, s10, s10) + n / 12.0;
+        let b = 2.0 * centred(s11, s10, s01);
+        let c = centred(s02, s01, s01) + n / 12.0;
+        Some((a, b, c))
+    }
+
+    /// The anisotropy ρ = √((a − c)² + b²)/(a + c) ∈ [0, 1) (see the
+    /// [module docs](self)); `None` for an empty silhouette.
+    pub fn anisotropy(&self) -> Option<f64> {
+        let (a, b, c) = self.central_second()?;
+        Some(((a - c).hypot(b) / (a + c)).clamp(0.0, 1.0))
+    }
+
+    /// The orientation θ = ½·atan2(b, a − c) of eq. 10, radians in
+    /// (−π/2, π/2]; `None` for an empty silhouette or one whose
+    /// [anisotropy](Self::anisotropy) is below `round_tolerance`.
+    pub fn orientation(&self, round_tolerance: f64) -> Option<f64> {
+        let (a, b, c) = self.central_second()?;
+        if self.anisotropy()? < round_tolerance {
+            return None;
+        }
+        let theta = 0.5 * b.atan2(a - c);
+        // atan2 returns −π for (−0, negative); fold it onto +π/2.
+        Some(if theta <= -std::f64::consts::FRAC_PI_2 {
+            -theta
+        } else {
+            theta
+        })
+    }
+
+    /// The elongation √(λ₁/λ₂) ≥ 1; `None` for an empty silhouette.
+    pub fn elongation(&self) -> Option<f64> {
+        let (a, b, c) = self.central_second()?;
+        let root = (a - c).hypot(b);
+        let major = 0.5 * (a + c + root);
+        // λ₂ from the determinant: the difference of two near-equal sums
+        // would lose the digits of a thin silhouette's small axis.
+        let minor = (a * c - 0.25 * b * b) / major;
+        Some((major / minor).sqrt().max(1.0))
+    }
+
+    /// Area, centroid, orientation (with [`DEFAULT_ROUND_TOLERANCE`]) and
+    /// elongation; `None` for an empty silhouette.
+    pub fn features(&self) -> Option<GeometricFeatures> {
+        self.features_with(DEFAULT_ROUND_TOLERANCE)
+    }
+
+    /// Like [`features`](Self::features) with a given "too round"
+    /// tolerance.
+    pub fn features_with(&self, round_tolerance: f64) -> Option<GeometricFeatures> {
+        Some(GeometricFeatures {
+            area: self.area(),
+            centroid: self.centroid()?,
+            orientation: self.orientation(round_tolerance),
+            elongation: self.elongation()?,
+        })
+    }
+}
+
+/// Checks a "too round" tolerance: finite, in [0, 1).
+pub(super) fn check_round_tolerance(tolerance: f64) -> Result<(), VisionError> {
+    if !(0.0..1.0).contains(&tolerance) {
+        return Err(VisionError::InvalidParameter {
+            name: "round_tolerance",
+            value: tolerance.to_string(),
+            expected: "a number in [0, 1)",
+        });
+    }
+    Ok(())
+}
+
+/// Σ_{x < n} x.
+fn power_sum_1(n: u128) -> u128 {
+    n * n.saturating_sub(1) / 2
+}
+
+/// Σ_{x < n} x².
+fn power_sum_2(n: u128) -> u128 {
+    let m = n.saturating_sub(1);
+    m * n * (2 * m + 1) / 6
+}
+
+/// Σ_{x < n} x³ = (Σ_{x < n} x)².
+fn power_sum_3(n: u128) -> u128 {
+    let s = power_sum_1(n);
+    s * s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn power_sums_match_their_loops() {
+        for n in 0..200u128 {
+            assert_eq!(power_sum_1(n), (0..n).sum::<u128>());
+            assert_eq!(power_sum_2(n), (0..n).map(|x| x * x).sum::<u128>());
+            assert_eq!(power_sum_3(n), (0..n).map(|x| x * x * x).sum::<u128>());
+        }
+    }
+
+    #[test]
+    fn empty_mask_has_no_features_and_no_nan() {
+        let m = Moments::of(&Mask::new(7, 3).unwrap());
+        assert_eq!(m.area(), 0.0);
+        assert_eq!(m.features(), None);
+        assert_eq!(m.orientation(0.0), None);
+        assert_eq!(m.raw(1, 1), Some(0.0));
+    }
+
+    #[test]
+    fn single_pixel_is_round_and_finite() {
+        let mask = Mask::from_fn(3, 3, |x, y| x == 1 && y == 2).unwrap();
+        let f = Moments::of(&mask).features().unwrap();
+        assert_eq!((f.area, f.centroid.x, f.centroid.y), (1.0, 1.0, 2.0));
+        assert_eq!(f.orientation, None);
+        assert_eq!(f.elongation, 1.0);
+    }
+
+    #[test]
+    fn vertical_bar_is_at_plus_half_pi() {
+        let mask =
+            Mask::from_fn(10, 30, |x, y| (4..6).contains(&x) && (2..28).contains(&y)).unwrap();
+        let theta = Moments::of(&mask).orientation(0.05).unwrap();
+        assert_eq!(theta, std::f64::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn tolerance_outside_unit_interval_is_rejected() {
+        assert!(check_round_tolerance(0.05).is_ok());
+        for bad in [-0.1, 1.0, f64::NAN, f64::INFINITY] {
+            assert!(check_round_tolerance(bad).is_err());
+        }
+    }
+}

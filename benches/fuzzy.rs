@@ -35,7 +35,9 @@ fn benches(c: &mut Criterion) {
     for dims in [2, 3, 4] {
         let set = samples(dims, 1000);
         let mut trained = controller(dims);
-        trained.fit_least_squares(&set, &LeastSquaresConfig::default()).unwrap();
+        trained
+            .fit_least_squares(&set, &LeastSquaresConfig::default())
+            .unwrap();
         let x = set.input(17).unwrap().to_vec();
         let y = set.target(17).unwrap().to_vec();
 
@@ -46,13 +48,25 @@ fn benches(c: &mut Criterion) {
 
         let mut online = trained.clone();
         c.bench_with_input(BenchmarkId::new("train_step", dims), &x, |b, x| {
-            b.iter(|| online.train_step(black_box(x), black_box(&y), 0.01).unwrap())
+            b.iter(|| {
+                online
+                    .train_step(black_box(x), black_box(&y), 0.01)
+                    .unwrap()
+            })
         });
 
         let mut batch = controller(dims);
-        c.bench_with_input(BenchmarkId::new("fit_least_squares_1000", dims), &set, |b, set| {
-            b.iter(|| batch.fit_least_squares(black_box(set), &LeastSquaresConfig::default()).unwrap())
-        });
+        c.bench_with_input(
+            BenchmarkId::new("fit_least_squares_1000", dims),
+            &set,
+            |b, set| {
+                b.iter(|| {
+                    batch
+                        .fit_least_squares(black_box(set), &LeastSquaresConfig::default())
+                        .unwrap()
+                })
+            },
+        );
     }
 }
 

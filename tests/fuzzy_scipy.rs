@@ -8,7 +8,11 @@ use serde_json::Value;
 const FIXTURE: &str = include_str!("fixtures/bspline_scipy.json");
 
 fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
 }
 
 fn rows(v: &Value) -> Vec<Vec<f64>> {
@@ -29,7 +33,11 @@ fn basis_equals_scipy_bspline() {
         let knots = numbers(&case["knots"]);
         assert_eq!(basis.knots().len(), knots.len());
         for (a, b) in basis.knots().iter().zip(&knots) {
-            assert!((a - b).abs() <= 1e-15, "order {order}, {terms} terms: knots {:?} vs {knots:?}", basis.knots());
+            assert!(
+                (a - b).abs() <= 1e-15,
+                "order {order}, {terms} terms: knots {:?} vs {knots:?}",
+                basis.knots()
+            );
         }
         let values = rows(&case["values"]);
         let derivs = rows(&case["derivatives"]);
@@ -52,7 +60,10 @@ fn basis_equals_scipy_bspline() {
                 );
             }
             let sum: f64 = got_v.iter().sum();
-            assert!((sum - 1.0).abs() <= 1e-14, "partition of unity at x = {x}: {sum}");
+            assert!(
+                (sum - 1.0).abs() <= 1e-14,
+                "partition of unity at x = {x}: {sum}"
+            );
             compared += 1;
         }
     }

@@ -81,7 +81,10 @@ impl ActiveBasis {
 
     /// `(term index, value)` of each active term.
     pub fn iter(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.values().iter().enumerate().map(|(j, &v)| (self.first + j, v))
+        self.values()
+            .iter()
+            .enumerate()
+            .map(|(j, &v)| (self.first + j, v))
     }
 }
 
@@ -231,7 +234,13 @@ impl BSplineBasis {
     /// The de Boor–Cox triangle at clamped `x` in span `first`: fills
     /// `n[..order]` with the order-k values, and `lower[..order - 1]` with
     /// the order-(k−1) values when asked for.
-    fn triangle(&self, x: f64, first: usize, n: &mut [f64; MAX_ORDER], mut lower: Option<&mut [f64; MAX_ORDER]>) {
+    fn triangle(
+        &self,
+        x: f64,
+        first: usize,
+        n: &mut [f64; MAX_ORDER],
+        mut lower: Option<&mut [f64; MAX_ORDER]>,
+    ) {
         let mu = first + self.order - 1;
         let mut left = [0.0; MAX_ORDER];
         let mut right = [0.0; MAX_ORDER];
@@ -276,7 +285,10 @@ impl BSplineBasis {
     ///
     /// # Errors
     /// [`FuzzyError::NotFinite`] if `x` is NaN.
-    pub fn active_with_derivatives(&self, x: f64) -> Result<(ActiveBasis, ActiveBasis), FuzzyError> {
+    pub fn active_with_derivatives(
+        &self,
+        x: f64,
+    ) -> Result<(ActiveBasis, ActiveBasis), FuzzyError> {
         let x = self.clamp(x)?;
         let first = self.span(x);
         let mut values = [0.0; MAX_ORDER];
@@ -354,7 +366,9 @@ pub(crate) mod reference {
         let x = x.clamp(basis.lo, basis.hi);
         let t = basis.knots();
         let last = basis.terms - 1;
-        (0..basis.terms).map(|i| cox_de_boor(&t, i, basis.order, x, last)).collect()
+        (0..basis.terms)
+            .map(|i| cox_de_boor(&t, i, basis.order, x, last))
+            .collect()
     }
 
     /// All first derivatives at `x` by central differences of the
@@ -362,7 +376,10 @@ pub(crate) mod reference {
     pub(crate) fn derivatives(basis: &BSplineBasis, x: f64, h: f64) -> Vec<f64> {
         let up = values(basis, x + h);
         let down = values(basis, x - h);
-        up.iter().zip(&down).map(|(u, d)| (u - d) / (2.0 * h)).collect()
+        up.iter()
+            .zip(&down)
+            .map(|(u, d)| (u - d) / (2.0 * h))
+            .collect()
     }
 }
 
@@ -375,26 +392,56 @@ mod tests {
     fn rejects_bad_configurations() {
         assert_eq!(
             BSplineBasis::with_order(0, 0.0, 1.0, 3),
-            Err(FuzzyError::Order { order: 0, max: MAX_ORDER })
+            Err(FuzzyError::Order {
+                order: 0,
+                max: MAX_ORDER
+            })
         );
         assert_eq!(
             BSplineBasis::with_order(MAX_ORDER + 1, 0.0, 1.0, 20),
-            Err(FuzzyError::Order { order: MAX_ORDER + 1, max: MAX_ORDER })
+            Err(FuzzyError::Order {
+                order: MAX_ORDER + 1,
+                max: MAX_ORDER
+            })
         );
-        assert_eq!(BSplineBasis::new(0.0, 1.0, 2), Err(FuzzyError::TooFewTerms { terms: 2, order: 3 }));
-        assert!(matches!(BSplineBasis::new(1.0, 1.0, 3), Err(FuzzyError::Interval { .. })));
-        assert!(matches!(BSplineBasis::new(2.0, 1.0, 3), Err(FuzzyError::Interval { .. })));
-        assert!(matches!(BSplineBasis::new(f64::NAN, 1.0, 3), Err(FuzzyError::Interval { .. })));
-        assert!(matches!(BSplineBasis::new(0.0, f64::INFINITY, 3), Err(FuzzyError::Interval { .. })));
-        assert!(matches!(BSplineBasis::new(-f64::MAX, f64::MAX, 3), Err(FuzzyError::Interval { .. })));
+        assert_eq!(
+            BSplineBasis::new(0.0, 1.0, 2),
+            Err(FuzzyError::TooFewTerms { terms: 2, order: 3 })
+        );
+        assert!(matches!(
+            BSplineBasis::new(1.0, 1.0, 3),
+            Err(FuzzyError::Interval { .. })
+        ));
+        assert!(matches!(
+            BSplineBasis::new(2.0, 1.0, 3),
+            Err(FuzzyError::Interval { .. })
+        ));
+        assert!(matches!(
+            BSplineBasis::new(f64::NAN, 1.0, 3),
+            Err(FuzzyError::Interval { .. })
+        ));
+        assert!(matches!(
+            BSplineBasis::new(0.0, f64::INFINITY, 3),
+            Err(FuzzyError::Interval { .. })
+        ));
+        assert!(matches!(
+            BSplineBasis::new(-f64::MAX, f64::MAX, 3),
+            Err(FuzzyError::Interval { .. })
+        ));
     }
 
     #[test]
     fn nan_is_an_error_and_infinities_clamp() {
         let b = BSplineBasis::new(-2.0, 3.0, 4).unwrap();
-        assert_eq!(b.active(f64::NAN), Err(FuzzyError::NotFinite { what: "input" }));
+        assert_eq!(
+            b.active(f64::NAN),
+            Err(FuzzyError::NotFinite { what: "input" })
+        );
         assert!(b.active_with_derivatives(f64::NAN).is_err());
-        assert_eq!(b.values(f64::NEG_INFINITY).unwrap(), vec![1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(
+            b.values(f64::NEG_INFINITY).unwrap(),
+            vec![1.0, 0.0, 0.0, 0.0]
+        );
         assert_eq!(b.values(f64::INFINITY).unwrap(), vec![0.0, 0.0, 0.0, 1.0]);
     }
 
@@ -416,9 +463,9 @@ mod tests {
     }
 
     fn basis_strategy() -> impl Strategy<Value = BSplineBasis> {
-        (1..=MAX_ORDER, 0usize..6, -10.0..10.0f64, 0.01..20.0f64).prop_map(|(k, extra, lo, width)| {
-            BSplineBasis::with_order(k, lo, lo + width, k + extra).unwrap()
-        })
+        (1..=MAX_ORDER, 0usize..6, -10.0..10.0f64, 0.01..20.0f64).prop_map(
+            |(k, extra, lo, width)| BSplineBasis::with_order(k, lo, lo + width, k + extra).unwrap(),
+        )
     }
 
     proptest! {

@@ -145,14 +145,6 @@ pub(super) struct Activation {
     bases: [ActiveBasis; MAX_INPUTS],
 }
 
-impl Activation {
-    /// Σ over the active rules of weight², which factorises over the
-    /// inputs: Π<sub>j</sub> Σ<sub>i</sub> B<sub>j,i</sub>(x<sub>j</sub>)².
-    pub(super) fn weight_square_sum(&self) -> f64 {
-        self.bases[..self.len].iter().map(|b| b.values().iter().map(|v| v * v).sum::<f64>()).product()
-    }
-}
-
 impl FuzzyController {
     /// A builder for a controller with `outputs` outputs.
     pub fn builder(outputs: usize) -> FuzzyControllerBuilder {
@@ -190,7 +182,9 @@ impl FuzzyController {
                 max: MAX_INPUTS,
             });
         }
-        let rules = inputs.iter().try_fold(1usize, |acc, b| acc.checked_mul(b.terms()));
+        let rules = inputs
+            .iter()
+            .try_fold(1usize, |acc, b| acc.checked_mul(b.terms()));
         let too_many = |rules: Option<usize>| FuzzyError::TooManyRules {
             rules: rules.unwrap_or(usize::MAX),
             limit: max_rules,
@@ -208,7 +202,11 @@ impl FuzzyController {
             inputs,
             outputs,
             strides,
-            points: if allocate { vec![0.0; params] } else { Vec::new() },
+            points: if allocate {
+                vec![0.0; params]
+            } else {
+                Vec::new()
+            },
         })
     }
 
@@ -261,7 +259,9 @@ impl FuzzyController {
             });
         }
         if !points.iter().all(|p| p.is_finite()) {
-            return Err(FuzzyError::NotFinite { what: "de Boor point" });
+            return Err(FuzzyError::NotFinite {
+                what: "de Boor point",
+            });
         }
         self.points.clear();
         self.points.extend_from_slice(points);
@@ -320,7 +320,10 @@ impl FuzzyController {
         for ((slot, b), &xj) in bases.iter_mut().zip(&self.inputs).zip(x) {
             *slot = b.active(xj)?;
         }
-        Ok(Activation { len: x.len(), bases })
+        Ok(Activation {
+            len: x.len(),
+            bases,
+        })
     }
 
     /// Calls `f(rule, weight)` for each of the Π k<sub>j</sub> active rules,
@@ -445,7 +448,9 @@ impl FuzzyController {
     /// [`FuzzyError::Corrupt`] if serialisation fails (it does not for a
     /// valid controller).
     pub fn to_json(&self) -> Result<String, FuzzyError> {
-        serde_json::to_string(self).map_err(|e| FuzzyError::Corrupt { message: e.to_string() })
+        serde_json::to_string(self).map_err(|e| FuzzyError::Corrupt {
+            message: e.to_string(),
+        })
     }
 
     /// A controller from JSON written by [`FuzzyController::to_json`].
@@ -454,7 +459,9 @@ impl FuzzyController {
     /// [`FuzzyError::Corrupt`] for text that does not parse or describes an
     /// inconsistent controller.
     pub fn from_json(json: &str) -> Result<Self, FuzzyError> {
-        serde_json::from_str(json).map_err(|e| FuzzyError::Corrupt { message: e.to_string() })
+        serde_json::from_str(json).map_err(|e| FuzzyError::Corrupt {
+            message: e.to_string(),
+        })
     }
 
     /// Writes the controller to `path` as JSON.
@@ -494,7 +501,12 @@ mod tests {
 
     /// Sum over *all* rules of the product of full basis vectors.
     fn naive_evaluate(c: &FuzzyController, x: &[f64]) -> Vec<f64> {
-        let full: Vec<Vec<f64>> = c.inputs.iter().zip(x).map(|(b, &xj)| reference::values(b, xj)).collect();
+        let full: Vec<Vec<f64>> = c
+            .inputs
+            .iter()
+            .zip(x)
+            .map(|(b, &xj)| reference::values(b, xj))
+            .collect();
         let mut out = vec![0.0; c.outputs];
         for rule in 0..c.rule_count() {
             let mut w = 1.0;
@@ -517,11 +529,19 @@ mod tests {
             .map(|_| {
                 let k = rng.random_range(1..=4);
                 let lo = rng.random_range(-3.0..3.0);
-                BSplineBasis::with_order(k, lo, lo + rng.random_range(0.1..5.0), k + rng.random_range(0..3)).unwrap()
+                BSplineBasis::with_order(
+                    k,
+                    lo,
+                    lo + rng.random_range(0.1..5.0),
+                    k + rng.random_range(0..3),
+                )
+                .unwrap()
             })
             .collect();
         let mut c = FuzzyController::new(inputs, outputs).unwrap();
-        let pts: Vec<f64> = (0..c.points.len()).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let pts: Vec<f64> = (0..c.points.len())
+            .map(|_| rng.random_range(-2.0..2.0))
+            .collect();
         c.set_de_boor_points(&pts).unwrap();
         c
     }
@@ -551,19 +571,57 @@ mod tests {
     fn rule_limit_is_enforced_before_allocation() {
         let b = BSplineBasis::new(0.0, 1.0, 10).unwrap();
         let err = FuzzyController::new(vec![b.clone(); 7], 6).unwrap_err();
-        assert_eq!(err, FuzzyError::TooManyRules { rules: 10_000_000, limit: DEFAULT_MAX_RULES });
+        assert_eq!(
+            err,
+            FuzzyError::TooManyRules {
+                rules: 10_000_000,
+                limit: DEFAULT_MAX_RULES
+            }
+        );
         let err = FuzzyController::new(vec![b.clone(); 16], 1).unwrap_err();
-        assert_eq!(err, FuzzyError::TooManyRules { rules: 10usize.pow(16), limit: DEFAULT_MAX_RULES });
-        let err = FuzzyController::builder(1).inputs(vec![b.clone(); 3]).max_rules(999).build().unwrap_err();
-        assert_eq!(err, FuzzyError::TooManyRules { rules: 1000, limit: 999 });
+        assert_eq!(
+            err,
+            FuzzyError::TooManyRules {
+                rules: 10usize.pow(16),
+                limit: DEFAULT_MAX_RULES
+            }
+        );
+        let err = FuzzyController::builder(1)
+            .inputs(vec![b.clone(); 3])
+            .max_rules(999)
+            .build()
+            .unwrap_err();
+        assert_eq!(
+            err,
+            FuzzyError::TooManyRules {
+                rules: 1000,
+                limit: 999
+            }
+        );
         let err = FuzzyController::new(vec![b.clone(); 17], 1).unwrap_err();
-        assert_eq!(err, FuzzyError::TooManyInputs { given: 17, max: MAX_INPUTS });
-        let err = FuzzyController::builder(usize::MAX).input(b.clone()).max_rules(usize::MAX).build().unwrap_err();
+        assert_eq!(
+            err,
+            FuzzyError::TooManyInputs {
+                given: 17,
+                max: MAX_INPUTS
+            }
+        );
+        let err = FuzzyController::builder(usize::MAX)
+            .input(b.clone())
+            .max_rules(usize::MAX)
+            .build()
+            .unwrap_err();
         assert!(matches!(err, FuzzyError::TooManyRules { rules: 10, .. }));
         assert_eq!(FuzzyController::new(vec![], 1), Err(FuzzyError::NoInputs));
-        assert_eq!(FuzzyController::new(vec![b.clone()], 0), Err(FuzzyError::NoOutputs));
+        assert_eq!(
+            FuzzyController::new(vec![b.clone()], 0),
+            Err(FuzzyError::NoOutputs)
+        );
         let c = FuzzyController::new(vec![b; 3], 6).unwrap();
-        assert_eq!((c.rule_count(), c.active_rule_count(), c.memory_bytes()), (1000, 27, 48_000));
+        assert_eq!(
+            (c.rule_count(), c.active_rule_count(), c.memory_bytes()),
+            (1000, 27, 48_000)
+        );
     }
 
     #[test]
@@ -573,21 +631,42 @@ mod tests {
         assert_eq!(c.rule_index(&[0, 0, 1]).unwrap(), 1);
         assert_eq!(c.rule_index(&[0, 1, 0]).unwrap(), n[2]);
         assert_eq!(c.rule_index(&[1, 0, 0]).unwrap(), n[1] * n[2]);
-        assert!(matches!(c.rule_index(&[n[0], 0, 0]), Err(FuzzyError::Parameter { .. })));
-        assert!(matches!(c.rule_index(&[0, 0]), Err(FuzzyError::InputSize { .. })));
+        assert!(matches!(
+            c.rule_index(&[n[0], 0, 0]),
+            Err(FuzzyError::Parameter { .. })
+        ));
+        assert!(matches!(
+            c.rule_index(&[0, 0]),
+            Err(FuzzyError::InputSize { .. })
+        ));
     }
 
     #[test]
     fn bad_inputs_and_points_are_typed_errors() {
         let mut c = random_controller(2, 2, 2);
-        assert_eq!(c.evaluate(&[0.0, f64::NAN]), Err(FuzzyError::NotFinite { what: "input" }));
+        assert_eq!(
+            c.evaluate(&[0.0, f64::NAN]),
+            Err(FuzzyError::NotFinite { what: "input" })
+        );
         let mut out = [0.0; 3];
-        assert_eq!(c.evaluate_into(&[0.0, 0.0], &mut out), Err(FuzzyError::OutputSize { expected: 2, given: 3 }));
+        assert_eq!(
+            c.evaluate_into(&[0.0, 0.0], &mut out),
+            Err(FuzzyError::OutputSize {
+                expected: 2,
+                given: 3
+            })
+        );
         let before = c.points.clone();
-        assert!(matches!(c.set_de_boor_points(&[1.0]), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            c.set_de_boor_points(&[1.0]),
+            Err(FuzzyError::Corrupt { .. })
+        ));
         let mut nan = before.clone();
         nan[0] = f64::NAN;
-        assert!(matches!(c.set_de_boor_points(&nan), Err(FuzzyError::NotFinite { .. })));
+        assert!(matches!(
+            c.set_de_boor_points(&nan),
+            Err(FuzzyError::NotFinite { .. })
+        ));
         assert_eq!(c.points, before);
         let huge = c.evaluate(&[1e300, -1e300]).unwrap();
         assert!(huge.iter().all(|v| v.is_finite()));
@@ -604,21 +683,39 @@ mod tests {
         let path = dir.join("c.json");
         c.save(&path).unwrap();
         assert_eq!(FuzzyController::load(&path).unwrap(), c);
-        assert!(matches!(FuzzyController::load(dir.join("missing.json")), Err(FuzzyError::Io { .. })));
+        assert!(matches!(
+            FuzzyController::load(dir.join("missing.json")),
+            Err(FuzzyError::Io { .. })
+        ));
         std::fs::remove_dir_all(&dir).unwrap();
 
-        assert!(matches!(FuzzyController::from_json(&json[..json.len() / 2]), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            FuzzyController::from_json(&json[..json.len() / 2]),
+            Err(FuzzyError::Corrupt { .. })
+        ));
         let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
         v["de_boor_points"].as_array_mut().unwrap().pop();
-        assert!(matches!(FuzzyController::from_json(&v.to_string()), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            FuzzyController::from_json(&v.to_string()),
+            Err(FuzzyError::Corrupt { .. })
+        ));
         let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
         v["outputs"] = serde_json::json!(0);
-        assert!(matches!(FuzzyController::from_json(&v.to_string()), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            FuzzyController::from_json(&v.to_string()),
+            Err(FuzzyError::Corrupt { .. })
+        ));
         let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
         v["inputs"][0]["terms"] = serde_json::json!(0);
-        assert!(matches!(FuzzyController::from_json(&v.to_string()), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            FuzzyController::from_json(&v.to_string()),
+            Err(FuzzyError::Corrupt { .. })
+        ));
         let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
         v["de_boor_points"][0] = serde_json::Value::Null;
-        assert!(matches!(FuzzyController::from_json(&v.to_string()), Err(FuzzyError::Corrupt { .. })));
+        assert!(matches!(
+            FuzzyController::from_json(&v.to_string()),
+            Err(FuzzyError::Corrupt { .. })
+        ));
     }
 }

@@ -4,22 +4,34 @@
 //! For one sample (x, y) with active rule weights w<sub>r</sub> = Π B(x) and
 //! output error e<sub>o</sub> = y<sub>o</sub> − ŷ<sub>o</sub>(x), the squared
 //! error ½ e² has gradient −e<sub>o</sub> w<sub>r</sub> with respect to
-//! c<sub>r,o</sub>. The step is *normalised* by Σ<sub>r</sub> w<sub>r</sub>²:
+//! c<sub>r,o</sub>, and the step is
 //!
-//! c<sub>r,o</sub> ← c<sub>r,o</sub> + η · e<sub>o</sub> · w<sub>r</sub> / Σ<sub>s</sub> w<sub>s</sub>²,
+//! c<sub>r,o</sub> ← c<sub>r,o</sub> + η · e<sub>o</sub> · w<sub>r</sub> / S,   S = 1.
 //!
-//! after which the sample's error is exactly (1 − η) e<sub>o</sub>. That
-//! makes the step independent of the input and output scaling (no learning
-//! rate to tune per application), and for 0 < η < 2 it never increases the
-//! sample's error — the normalised LMS rule, which is what makes B-spline
-//! (CMAC-like) learning "rapid". Since only the active rules change, a step
-//! costs O(Π k<sub>j</sub>).
+//! # The normalisation
 //!
-//! A constant η leaves the de Boor points jittering around the
-//! least-squares optimum when the data are not exactly representable; the
-//! step therefore decays per epoch as η / (1 + decay · epoch), which lets
-//! the online fit settle on the batch fit of
+//! S normalises the step by the largest value Σ<sub>r</sub> w<sub>r</sub>²
+//! can take, which is 1 because the weights are non-negative and sum to 1
+//! (partition of unity). The weights are B-spline values in [0, 1] whatever
+//! the inputs' units and ranges, so the step is independent of the input
+//! scaling, and it is linear in the error, so the relative convergence is
+//! independent of the output scaling: no learning rate to tune per
+//! application. After a step the sample's error is
+//! (1 − η Σ w²) e with Σ w² in [1 / Π k<sub>j</sub>, 1], so for 0 < η < 2
+//! every step shrinks it. Only the Π k<sub>j</sub> active rules change, so a
+//! step costs O(Π k<sub>j</sub>) — the CMAC property that makes B-spline
+//! learning "rapid".
+//!
+//! Normalising by each sample's own Σ w² instead (normalised LMS, which
+//! fits every sample exactly at η = 1) was tried and rejected: its fixed
+//! point is the least-squares fit *weighted* by 1 / Σ w², which on a smooth
+//! 3-D function stayed 1.7 % above the least-squares RMS however long it
+//! ran. With the constant S the fixed point is the least-squares fit of
 //! [`FuzzyController::fit_least_squares`].
+//!
+//! A constant η leaves the de Boor points jittering around that optimum
+//! when the data are not exactly representable; the step therefore decays
+//! per epoch as η / (1 + decay · epoch).
 //!
 //! ```
 //! use eyeinhand::fuzzy::{BSplineBasis, FuzzyController, GradientDescentConfig, TrainingSet};
@@ -49,11 +61,10 @@ use super::{FuzzyController, FuzzyError, TrainingSet};
 pub struct GradientDescentConfig {
     /// Passes over the training set. Default 200; at least 1.
     pub epochs: usize,
-    /// Normalised step η of the first epoch, in (0, 2): 1 fits the current
-    /// sample exactly. Default 0.5.
+    /// Step η of the first epoch, in (0, 2). Default 1.
     pub rate: f64,
     /// Decay of the step: epoch e (from 0) uses η / (1 + decay · e).
-    /// Default 0.1; 0 keeps η constant. Must be finite and ≥ 0.
+    /// Default 0.05; 0 keeps η constant. Must be finite and ≥ 0.
     pub decay: f64,
     /// Training stops after the first epoch whose RMS error is at most
     /// this. Default 0 (always run all epochs).
@@ -66,8 +77,8 @@ impl Default for GradientDescentConfig {
     fn default() -> Self {
         Self {
             epochs: 200,
-            rate: 0.5,
-            decay: 0.1,
+            rate: 1.0,
+            decay: 0.05,
             target_rms: 0.0,
             seed: 0,
         }
@@ -103,8 +114,9 @@ fn check_rate(rate: f64) -> Result<(), FuzzyError> {
 }
 
 impl FuzzyController {
-    /// One normalised gradient step on the sample (x, y) with step `rate`;
-    /// returns the sample's RMS error over the outputs *before* the step.
+    /// One gradient step on the sample (x, y) with step `rate` (see the
+    /// [module docs](self) for its normalisation); returns the sample's RMS
+    /// error over the outputs *before* the step.
     ///
     /// # Errors
     /// [`FuzzyError::InputSize`], [`FuzzyError::OutputSize`],
@@ -119,7 +131,9 @@ impl FuzzyController {
             });
         }
         if !x.iter().chain(y).all(|v| v.is_finite()) {
-            return Err(FuzzyError::NotFinite { what: "training sample" });
+            return Err(FuzzyError::NotFinite {
+                what: "training sample",
+            });
         }
         let act = self.activate(x)?;
         let mut error = vec![0.0; self.output_count()];
@@ -135,9 +149,8 @@ impl FuzzyController {
             *e = t - *e;
             sq += *e * *e;
         }
-        // Never zero: some active term is at least 1/k, so the sum is at
-        // least Π 1/k_j.
-        let gain = rate / act.weight_square_sum();
+        // S = 1: see the module docs.
+        let gain = rate;
         let o = self.output_count();
         let points = &mut self.points;
         FuzzyController::visit_rules(&self.strides, act, |r, w| {
@@ -149,7 +162,7 @@ impl FuzzyController {
     }
 
     /// Online training: `config.epochs` passes over `set` in a freshly
-    /// shuffled order each, one [normalised step](FuzzyController::train_step)
+    /// shuffled order each, one [step](FuzzyController::train_step)
     /// per sample, continuing from the current de Boor points.
     ///
     /// # Errors
@@ -215,21 +228,24 @@ mod tests {
     }
 
     proptest! {
-        /// The normalised step shrinks the sample's error by exactly
-        /// (1 − η), whatever the input and output scales.
+        /// A step shrinks the sample's error by exactly (1 − η Σ w²),
+        /// whatever the input and output scales.
         #[test]
-        fn step_shrinks_the_error_by_one_minus_rate(scale in 1e-6..1e6f64, yscale in 1e-6..1e6f64,
-                                                    u in -1.0..1.0f64, v in -1.0..1.0f64, rate in 0.01..1.99f64) {
+        fn step_shrinks_the_error_by_the_rule_weights(scale in 1e-6..1e6f64, yscale in 1e-6..1e6f64,
+                                                      u in -1.0..1.0f64, v in -1.0..1.0f64, rate in 0.01..1.99f64) {
             let mut c = controller(scale);
             let x = [u * scale, v * scale];
             let y = [yscale, -0.5 * yscale];
             c.train_step(&[0.3 * scale, -0.2 * scale], &[yscale, yscale], 1.0).unwrap();
             let before = c.evaluate(&x).unwrap();
+            let sq: f64 = c.active_rules(&x).unwrap().iter().map(|(_, w)| w * w).sum();
+            prop_assert!((1.0 / 9.0..=1.0).contains(&sq));
             let err0 = c.train_step(&x, &y, rate).unwrap();
             let after = c.evaluate(&x).unwrap();
             for o in 0..2 {
-                let expected = (1.0 - rate) * (y[o] - before[o]);
+                let expected = (1.0 - rate * sq) * (y[o] - before[o]);
                 prop_assert!(((y[o] - after[o]) - expected).abs() <= 1e-12 * yscale);
+                prop_assert!((y[o] - after[o]).abs() < (y[o] - before[o]).abs() || y[o] == before[o]);
             }
             let e2 = ((y[0] - before[0]).powi(2) + (y[1] - before[1]).powi(2)) / 2.0;
             prop_assert!((err0 - e2.sqrt()).abs() <= 1e-12 * yscale);
@@ -240,12 +256,30 @@ mod tests {
     fn bad_steps_change_nothing() {
         let mut c = controller(1.0);
         let before = c.clone();
-        assert!(matches!(c.train_step(&[0.0, 0.0], &[1.0, 1.0], 2.0), Err(FuzzyError::Parameter { .. })));
-        assert!(matches!(c.train_step(&[0.0, 0.0], &[1.0, 1.0], 0.0), Err(FuzzyError::Parameter { .. })));
-        assert!(matches!(c.train_step(&[0.0, 0.0], &[1.0], 1.0), Err(FuzzyError::OutputSize { .. })));
-        assert!(matches!(c.train_step(&[0.0], &[1.0, 1.0], 1.0), Err(FuzzyError::InputSize { .. })));
-        assert!(matches!(c.train_step(&[f64::NAN, 0.0], &[1.0, 1.0], 1.0), Err(FuzzyError::NotFinite { .. })));
-        assert!(matches!(c.train_step(&[0.0, 0.0], &[f64::INFINITY, 1.0], 1.0), Err(FuzzyError::NotFinite { .. })));
+        assert!(matches!(
+            c.train_step(&[0.0, 0.0], &[1.0, 1.0], 2.0),
+            Err(FuzzyError::Parameter { .. })
+        ));
+        assert!(matches!(
+            c.train_step(&[0.0, 0.0], &[1.0, 1.0], 0.0),
+            Err(FuzzyError::Parameter { .. })
+        ));
+        assert!(matches!(
+            c.train_step(&[0.0, 0.0], &[1.0], 1.0),
+            Err(FuzzyError::OutputSize { .. })
+        ));
+        assert!(matches!(
+            c.train_step(&[0.0], &[1.0, 1.0], 1.0),
+            Err(FuzzyError::InputSize { .. })
+        ));
+        assert!(matches!(
+            c.train_step(&[f64::NAN, 0.0], &[1.0, 1.0], 1.0),
+            Err(FuzzyError::NotFinite { .. })
+        ));
+        assert!(matches!(
+            c.train_step(&[0.0, 0.0], &[f64::INFINITY, 1.0], 1.0),
+            Err(FuzzyError::NotFinite { .. })
+        ));
         assert_eq!(c, before);
     }
 
@@ -256,29 +290,69 @@ mod tests {
             let (a, b) = ((i as f64 * 0.37).sin(), (i as f64 * 0.91).cos());
             set.push(&[a, b], &[a * b, a - b * b]).unwrap();
         }
-        let cfg = GradientDescentConfig { epochs: 5, ..Default::default() };
+        let cfg = GradientDescentConfig {
+            epochs: 5,
+            ..Default::default()
+        };
         let (mut c1, mut c2, mut c3) = (controller(1.0), controller(1.0), controller(1.0));
         let r1 = c1.train_gradient_descent(&set, &cfg).unwrap();
         let r2 = c2.train_gradient_descent(&set, &cfg).unwrap();
-        c3.train_gradient_descent(&set, &GradientDescentConfig { seed: 9, ..cfg.clone() }).unwrap();
+        c3.train_gradient_descent(
+            &set,
+            &GradientDescentConfig {
+                seed: 9,
+                ..cfg.clone()
+            },
+        )
+        .unwrap();
         assert_eq!((&r1, &c1), (&r2, &c2));
         assert_ne!(c1, c3);
         assert_eq!(r1.epoch_rms.len(), 5);
 
         let mut c = controller(1.0);
-        let stop = GradientDescentConfig { target_rms: 1e3, ..Default::default() };
-        assert_eq!(c.train_gradient_descent(&set, &stop).unwrap().epoch_rms.len(), 1);
+        let stop = GradientDescentConfig {
+            target_rms: 1e3,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.train_gradient_descent(&set, &stop)
+                .unwrap()
+                .epoch_rms
+                .len(),
+            1
+        );
         for bad in [
-            GradientDescentConfig { epochs: 0, ..Default::default() },
-            GradientDescentConfig { rate: f64::NAN, ..Default::default() },
-            GradientDescentConfig { decay: -1.0, ..Default::default() },
-            GradientDescentConfig { target_rms: f64::NAN, ..Default::default() },
+            GradientDescentConfig {
+                epochs: 0,
+                ..Default::default()
+            },
+            GradientDescentConfig {
+                rate: f64::NAN,
+                ..Default::default()
+            },
+            GradientDescentConfig {
+                decay: -1.0,
+                ..Default::default()
+            },
+            GradientDescentConfig {
+                target_rms: f64::NAN,
+                ..Default::default()
+            },
         ] {
-            assert!(matches!(c.train_gradient_descent(&set, &bad), Err(FuzzyError::Parameter { .. })));
+            assert!(matches!(
+                c.train_gradient_descent(&set, &bad),
+                Err(FuzzyError::Parameter { .. })
+            ));
         }
         let other = TrainingSet::new(2, 1).unwrap();
-        assert!(matches!(c.train_gradient_descent(&other, &cfg), Err(FuzzyError::OutputSize { .. })));
+        assert!(matches!(
+            c.train_gradient_descent(&other, &cfg),
+            Err(FuzzyError::OutputSize { .. })
+        ));
         let empty = TrainingSet::new(2, 2).unwrap();
-        assert_eq!(c.train_gradient_descent(&empty, &cfg), Err(FuzzyError::EmptyTrainingSet));
+        assert_eq!(
+            c.train_gradient_descent(&empty, &cfg),
+            Err(FuzzyError::EmptyTrainingSet)
+        );
     }
 }

@@ -220,10 +220,14 @@ mod tests {
             let x = i as f64 * 0.02;
             set.push(&[x], &[1.0 + x]).unwrap();
         }
-        c.fit_least_squares(&set, &LeastSquaresConfig::default()).unwrap();
+        c.fit_least_squares(&set, &LeastSquaresConfig::default())
+            .unwrap();
         assert!(c.de_boor_points()[3..].iter().all(|&v| v == 0.0));
         let before = c.clone();
-        let zero = LeastSquaresConfig { ridge: 0.0, ..Default::default() };
+        let zero = LeastSquaresConfig {
+            ridge: 0.0,
+            ..Default::default()
+        };
         assert_eq!(c.fit_least_squares(&set, &zero), Err(FuzzyError::Singular));
         assert_eq!(c, before);
     }
@@ -236,12 +240,24 @@ mod tests {
         set.push(&[0.5; 4], &[1.0]).unwrap();
         assert_eq!(
             c.fit_least_squares(&set, &LeastSquaresConfig::default()),
-            Err(FuzzyError::TooManyRules { rules: 10_000, limit: DEFAULT_MAX_BATCH_RULES })
+            Err(FuzzyError::TooManyRules {
+                rules: 10_000,
+                limit: DEFAULT_MAX_BATCH_RULES
+            })
         );
-        let neg = LeastSquaresConfig { ridge: -1.0, ..Default::default() };
-        assert!(matches!(c.fit_least_squares(&set, &neg), Err(FuzzyError::Parameter { .. })));
+        let neg = LeastSquaresConfig {
+            ridge: -1.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            c.fit_least_squares(&set, &neg),
+            Err(FuzzyError::Parameter { .. })
+        ));
         assert_eq!(
-            c.fit_least_squares(&TrainingSet::new(4, 1).unwrap(), &LeastSquaresConfig::default()),
+            c.fit_least_squares(
+                &TrainingSet::new(4, 1).unwrap(),
+                &LeastSquaresConfig::default()
+            ),
             Err(FuzzyError::EmptyTrainingSet)
         );
     }

@@ -43,7 +43,10 @@ impl TrainingSet {
     /// [`FuzzyError::SampleCount`] if the row counts differ,
     /// [`FuzzyError::EmptyTrainingSet`] if there are no rows, and the errors
     /// of [`TrainingSet::new`] and [`TrainingSet::push`].
-    pub fn from_rows<X: AsRef<[f64]>, Y: AsRef<[f64]>>(inputs: &[X], targets: &[Y]) -> Result<Self, FuzzyError> {
+    pub fn from_rows<X: AsRef<[f64]>, Y: AsRef<[f64]>>(
+        inputs: &[X],
+        targets: &[Y],
+    ) -> Result<Self, FuzzyError> {
         if inputs.len() != targets.len() {
             return Err(FuzzyError::SampleCount {
                 inputs: inputs.len(),
@@ -82,10 +85,14 @@ impl TrainingSet {
             });
         }
         if !x.iter().all(|v| v.is_finite()) {
-            return Err(FuzzyError::NotFinite { what: "training input" });
+            return Err(FuzzyError::NotFinite {
+                what: "training input",
+            });
         }
         if !y.iter().all(|v| v.is_finite()) {
-            return Err(FuzzyError::NotFinite { what: "training target" });
+            return Err(FuzzyError::NotFinite {
+                what: "training target",
+            });
         }
         self.x.extend_from_slice(x);
         self.y.extend_from_slice(y);
@@ -124,7 +131,9 @@ impl TrainingSet {
 
     /// `(input, target)` rows in order.
     pub fn iter(&self) -> impl Iterator<Item = (&[f64], &[f64])> + '_ {
-        self.x.chunks_exact(self.inputs).zip(self.y.chunks_exact(self.outputs))
+        self.x
+            .chunks_exact(self.inputs)
+            .zip(self.y.chunks_exact(self.outputs))
     }
 }
 
@@ -138,10 +147,28 @@ mod tests {
         assert!(s.is_empty());
         s.push(&[1.0, 2.0], &[3.0]).unwrap();
         s.push(&[4.0, 5.0], &[6.0]).unwrap();
-        assert_eq!(s.push(&[1.0], &[3.0]), Err(FuzzyError::InputSize { expected: 2, given: 1 }));
-        assert_eq!(s.push(&[1.0, 2.0], &[]), Err(FuzzyError::OutputSize { expected: 1, given: 0 }));
-        assert!(matches!(s.push(&[f64::NAN, 2.0], &[3.0]), Err(FuzzyError::NotFinite { .. })));
-        assert!(matches!(s.push(&[1.0, 2.0], &[f64::INFINITY]), Err(FuzzyError::NotFinite { .. })));
+        assert_eq!(
+            s.push(&[1.0], &[3.0]),
+            Err(FuzzyError::InputSize {
+                expected: 2,
+                given: 1
+            })
+        );
+        assert_eq!(
+            s.push(&[1.0, 2.0], &[]),
+            Err(FuzzyError::OutputSize {
+                expected: 1,
+                given: 0
+            })
+        );
+        assert!(matches!(
+            s.push(&[f64::NAN, 2.0], &[3.0]),
+            Err(FuzzyError::NotFinite { .. })
+        ));
+        assert!(matches!(
+            s.push(&[1.0, 2.0], &[f64::INFINITY]),
+            Err(FuzzyError::NotFinite { .. })
+        ));
         assert_eq!(s.len(), 2);
         assert_eq!(s.input(1), Some(&[4.0, 5.0][..]));
         assert_eq!(s.target(1), Some(&[6.0][..]));
@@ -154,9 +181,18 @@ mod tests {
     fn from_rows_checks_counts() {
         let x = [[0.0], [1.0]];
         let y = [[1.0]];
-        assert_eq!(TrainingSet::from_rows(&x, &y), Err(FuzzyError::SampleCount { inputs: 2, targets: 1 }));
+        assert_eq!(
+            TrainingSet::from_rows(&x, &y),
+            Err(FuzzyError::SampleCount {
+                inputs: 2,
+                targets: 1
+            })
+        );
         let none: [[f64; 1]; 0] = [];
-        assert_eq!(TrainingSet::from_rows(&none, &none), Err(FuzzyError::EmptyTrainingSet));
+        assert_eq!(
+            TrainingSet::from_rows(&none, &none),
+            Err(FuzzyError::EmptyTrainingSet)
+        );
         assert_eq!(TrainingSet::new(0, 1), Err(FuzzyError::NoInputs));
         assert_eq!(TrainingSet::new(1, 0), Err(FuzzyError::NoOutputs));
         let s = TrainingSet::from_rows(&x, &[[1.0, 2.0], [3.0, 4.0]]).unwrap();

@@ -12,4 +12,49 @@ pub enum LearnError {
         /// Dimensions given.
         given: usize,
     },
+    /// An output buffer of the wrong length.
+    #[error("output buffer of {given} elements given, {expected} needed")]
+    OutputSize {
+        /// Elements needed.
+        expected: usize,
+        /// Elements given.
+        given: usize,
+    },
+    /// A number that must be finite was NaN or infinite.
+    #[error("{what} is not finite")]
+    NonFinite {
+        /// Which input held the value.
+        what: &'static str,
+    },
+    /// A configuration value outside its allowed range.
+    #[error("{field}: {reason}")]
+    Config {
+        /// The offending field.
+        field: &'static str,
+        /// The range it must lie in.
+        reason: &'static str,
+    },
+    /// An action index not in the learner's action set.
+    #[error("action {action} given, the learner has {actions} actions")]
+    ActionOutOfRange {
+        /// The action given.
+        action: usize,
+        /// Actions the learner has.
+        actions: usize,
+    },
+    /// A table whose cell count times action count does not fit in memory.
+    #[error("a table of {cells} cells × {actions} actions is too large")]
+    TableTooLarge {
+        /// Cells of the discretiser (saturated at `usize::MAX`).
+        cells: usize,
+        /// Actions per cell.
+        actions: usize,
+    },
+    /// A saved model that cannot be read back: malformed JSON or values that
+    /// break the model's invariants.
+    #[error("corrupt saved model: {0}")]
+    Corrupt(String),
+    /// Reading or writing a saved model failed.
+    #[error("i/o error on a saved model: {0}")]
+    Io(String),
 }

@@ -1,0 +1,321 @@
+//! Several tables over disjoint degrees of freedom, applied alternately
+//! (paper §6.1, §7.4, Fig. 13: `qlearnerERtable2Modes`).
+//!
+//! A monolithic learner for `x`, `y` and `θ` would choose among `3³` actions
+//! over the product of all codings. §6.1 splits it: a translation learner
+//! with four actions (`±x`, `±y`) over the centroid coding and a rotation
+//! learner with two (`±θ`) over the orientation coding. They run in turn,
+//! each with long (variable, §7.3) steps until it reports its own goal; since
+//! the rotation may disturb the translation goal, the turns repeat until all
+//! learners report their goals together.
+//!
+//! "Together" is decided without extra observations: the episode succeeds
+//! once the last `n` activations (for `n` modes) all ended at their goals and
+//! only the first of them moved, so no later one disturbed an earlier goal.
+//!
+//! ```
+//! use eyeinhand::learn::{
+//!     Axis, Discretiser, LearnError, Mode, MultiModeLearner, QTable, QTableConfig, RunOptions,
+//!     Selection, StepSize, Task,
+//! };
+//! use rand::SeedableRng;
+//!
+//! /// Two independent points on lines, one per mode.
+//! struct Two { x: [f64; 2] }
+//! impl Task for Two {
+//!     type Error = LearnError;
+//!     fn observe(&mut self, m: usize) -> Result<Vec<f64>, LearnError> { Ok(vec![self.x[m].tanh()]) }
+//!     fn goal_coding(&mut self, _: usize) -> Result<Vec<f64>, LearnError> { Ok(vec![0.0]) }
+//!     fn execute(&mut self, m: usize, a: usize, step: f64) -> Result<(), LearnError> {
+//!         self.x[m] += if a == 0 { step } else { -step };
+//!         Ok(())
+//!     }
+//!     fn goal_reached(&mut self, m: usize) -> Result<bool, LearnError> { Ok(self.x[m].abs() <= 0.05) }
+//! }
+//!
+//! let table = || -> Result<QTable, LearnError> {
+//!     QTable::new(Discretiser::new(vec![Axis::new(-1.0, 1.0, 21)?])?, 2, QTableConfig::default())
+//! };
+//! let mut learner = MultiModeLearner::new(vec![
+//!     Mode::new(0, table()?).with_step(StepSize::Fixed(0.05))?,
+//!     Mode::new(1, table()?).with_step(StepSize::Fixed(0.05))?,
+//! ])?;
+//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+//! let train = RunOptions { selection: Selection::explore(0.3)?, learn: true, ..RunOptions::default() };
+//! for episode in 0..40 {
+//!     let start = [0.6 - 0.03 * episode as f64, -0.5 + 0.025 * episode as f64];
+//!     learner.run_episode(&mut Two { x: start }, &train, &mut rng)?;
+//! }
+//! let report = learner.run_episode(&mut Two { x: [0.7, -0.4] }, &RunOptions::default(), &mut rng)?;
+//! assert!(report.success);
+//! # Ok::<(), LearnError>(())
+//! ```
+
+use super::step::coding_distance;
+use super::{
+    LearnError, QLearner, QLearnerEr, QTable, Selection, StepSize, Task, Transition,
+    inverse_action, table::load_json,
+};
+use rand::RngCore;
+use serde::{Deserialize, Serialize};
+use std::io::{Read, Write};
+
+/// One learner of a [`MultiModeLearner`]: a table, the task view (mode) it
+/// reads and moves, its step size and its step budget per activation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ModeData")]
+pub struct Mode {
+    task_mode: usize,
+    table: QTable,
+    step: StepSize,
+    max_steps: usize,
+}
+
+#[derive(Deserialize)]
+struct ModeData {
+    task_mode: usize,
+    table: QTable,
+    step: StepSize,
+    max_steps: usize,
+}
+
+impl TryFrom<ModeData> for Mode {
+    type Error = LearnError;
+    fn try_from(d: ModeData) -> Result<Self, LearnError> {
+        Mode::new(d.task_mode, d.table)
+            .with_step(d.step)?
+            .with_max_steps(d.max_steps)
+    }
+}
+
+impl Mode {
+    /// The learner `table` on the task's view `task_mode`, with the default
+    /// step ([`StepSize::default`]) and 200 steps per activation.
+    pub fn new(task_mode: usize, table: QTable) -> Self {
+        Self {
+            task_mode,
+            table,
+            step: StepSize::default(),
+            max_steps: 200,
+        }
+    }
+
+    /// Sets the step size (validated).
+    pub fn with_step(mut self, step: StepSize) -> Result<Self, LearnError> {
+        step.validate()?;
+        self.step = step;
+        Ok(self)
+    }
+
+    /// Sets the steps one activation may take before it gives up (≥ 1).
+    pub fn with_max_steps(mut self, max_steps: usize) -> Result<Self, LearnError> {
+        if max_steps == 0 {
+            return Err(LearnError::Config {
+                field: "max_steps",
+                reason: "must be >= 1",
+            });
+        }
+        self.max_steps = max_steps;
+        Ok(self)
+    }
+
+    /// The task view this learner reads and moves.
+    pub fn task_mode(&self) -> usize {
+        self.task_mode
+    }
+
+    /// The Q table.
+    pub fn table(&self) -> &QTable {
+        &self.table
+    }
+
+    /// The Q table, to change.
+    pub fn table_mut(&mut self) -> &mut QTable {
+        &mut self.table
+    }
+
+    /// The step size.
+    pub fn step(&self) -> StepSize {
+        self.step
+    }
+
+    /// The step budget of one activation.
+    pub fn max_steps(&self) -> usize {
+        self.max_steps
+    }
+
+    /// Runs this mode until its goal or its step budget; returns whether it
+    /// ended at its goal and how many steps it took.
+    pub fn run<T: Task>(
+        &mut self,
+        task: &mut T,
+        selection: Selection,
+        learn: bool,
+        rng: &mut dyn RngCore,
+    ) -> Result<(bool, usize), T::Error> {
+        let m = self.task_mode;
+        if task.goal_reached(m)? {
+            return Ok((true, 0));
+        }
+        let goal = task.goal_coding(m)?;
+        let mut state = task.observe(m)?;
+        let mut distance = coding_distance(&state, &goal)?;
+        let mut previous = None;
+        for steps in 1..=self.max_steps {
+            let action = self.table.choose(&state, selection, rng)?;
+            task.execute(m, action, self.step.size(distance)?)?;
+            let next = task.observe(m)?;
+            let next_distance = coding_distance(&next, &goal)?;
+            let done = task.goal_reached(m)?;
+            if learn {
+                let backstep = previous == Some(inverse_action(action));
+                let reward = self.table.shaping().reward(
+                    distance,
+                    next_distance,
+                    self.table.discount(),
+                    done,
+                    backstep,
+                );
+                self.table
+                    .experience(Transition::new(state, action, reward, next.clone(), done))?;
+                let replays = self.table.replays_per_step();
+                self.table.replay(replays, rng)?;
+            }
+            if done {
+                return Ok((true, steps));
+            }
+            state = next;
+            distance = next_distance;
+            previous = Some(action);
+        }
+        Ok((false, self.max_steps))
+    }
+}
+
+/// How an episode runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// How actions are picked. Default [`Selection::Greedy`].
+    pub selection: Selection,
+    /// Whether the tables learn from the episode. Default `false`.
+    pub learn: bool,
+    /// Rounds (each mode activated once) before the episode gives up, ≥ 1.
+    /// Default 10.
+    pub max_rounds: usize,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            selection: Selection::Greedy,
+            learn: false,
+            max_rounds: 10,
+        }
+    }
+}
+
+/// The outcome of one episode.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EpisodeReport {
+    /// Whether all modes reported their goals together.
+    pub success: bool,
+    /// Actions executed (on the arm: motions made and images grabbed).
+    pub steps: usize,
+    /// Mode activations made.
+    pub activations: usize,
+}
+
+/// A container of tables over disjoint degrees of freedom, applied in turn
+/// (paper: `qlearnerERtable2Modes`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "MultiModeData")]
+pub struct MultiModeLearner {
+    modes: Vec<Mode>,
+}
+
+#[derive(Deserialize)]
+struct MultiModeData {
+    modes: Vec<Mode>,
+}
+
+impl TryFrom<MultiModeData> for MultiModeLearner {
+    type Error = LearnError;
+    fn try_from(d: MultiModeData) -> Result<Self, LearnError> {
+        MultiModeLearner::new(d.modes)
+    }
+}
+
+impl MultiModeLearner {
+    /// The learner of `modes` (at least one), activated in the given order.
+    pub fn new(modes: Vec<Mode>) -> Result<Self, LearnError> {
+        if modes.is_empty() {
+            return Err(LearnError::Config {
+                field: "modes",
+                reason: "at least one mode is needed",
+            });
+        }
+        Ok(Self { modes })
+    }
+
+    /// The modes, in activation order.
+    pub fn modes(&self) -> &[Mode] {
+        &self.modes
+    }
+
+    /// The modes, to change.
+    pub fn modes_mut(&mut self) -> &mut [Mode] {
+        &mut self.modes
+    }
+
+    /// Runs the modes in turn until all report their goals together (see the
+    /// [module docs](self)) or `options.max_rounds` rounds have passed.
+    pub fn run_episode<T: Task>(
+        &mut self,
+        task: &mut T,
+        options: &RunOptions,
+        rng: &mut dyn RngCore,
+    ) -> Result<EpisodeReport, T::Error> {
+        if options.max_rounds == 0 {
+            return Err(LearnError::Config {
+                field: "max_rounds",
+                reason: "must be >= 1",
+            }
+            .into());
+        }
+        let n = self.modes.len();
+        let mut report = EpisodeReport {
+            success: false,
+            steps: 0,
+            activations: 0,
+        };
+        let mut streak = 0;
+        for _ in 0..options.max_rounds {
+            for mode in &mut self.modes {
+                let (reached, steps) = mode.run(task, options.selection, options.learn, rng)?;
+                report.steps += steps;
+                report.activations += 1;
+                streak = match (reached, steps) {
+                    (false, _) => 0,
+                    (true, 0) => streak + 1,
+                    (true, _) => 1,
+                };
+                if streak >= n {
+                    report.success = true;
+                    return Ok(report);
+                }
+            }
+        }
+        Ok(report)
+    }
+
+    /// Writes the learner (every table, step size and budget) as JSON.
+    pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
+        serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))
+    }
+
+    /// Reads a learner written by [`save`](Self::save); malformed or
+    /// inconsistent data give [`LearnError::Corrupt`].
+    pub fn load(reader: impl Read) -> Result<Self, LearnError> {
+        load_json(reader)
+    }
+}

@@ -7,8 +7,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::learn::{
-    Axis, Boltzmann, Discretiser, QLearner, QLearnerEr, QTable, QTableConfig, Selection,
-    Transition,
+    Axis, Boltzmann, Discretiser, QLearner, QLearnerEr, QTable, QTableConfig, Selection, Transition,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,7 +22,8 @@ fn table() -> QTable {
         let s = vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
         let n = vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
         let r = rng.random_range(-0.1..0.1);
-        t.experience(Transition::new(s, rng.random_range(0..4), r, n, false)).unwrap();
+        t.experience(Transition::new(s, rng.random_range(0..4), r, n, false))
+            .unwrap();
     }
     t
 }
@@ -33,10 +33,16 @@ fn selection(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let explore = Selection::explore(0.1).unwrap();
     c.bench_function("choose/boltzmann", |b| {
-        b.iter(|| t.choose(black_box(&[0.31, -0.42]), explore, &mut rng).unwrap())
+        b.iter(|| {
+            t.choose(black_box(&[0.31, -0.42]), explore, &mut rng)
+                .unwrap()
+        })
     });
     c.bench_function("choose/greedy", |b| {
-        b.iter(|| t.choose(black_box(&[0.31, -0.42]), Selection::Greedy, &mut rng).unwrap())
+        b.iter(|| {
+            t.choose(black_box(&[0.31, -0.42]), Selection::Greedy, &mut rng)
+                .unwrap()
+        })
     });
     let q = [0.1, -0.3, 0.25, 0.0, 0.7, -1.0];
     let mut p = [0.0; 6];
@@ -49,7 +55,9 @@ fn selection(c: &mut Criterion) {
 fn update(c: &mut Criterion) {
     let mut t = table();
     let tr = Transition::new(vec![0.31, -0.42], 2, 0.05, vec![0.2, -0.4], false);
-    c.bench_function("learn/backup", |b| b.iter(|| t.learn(black_box(&tr)).unwrap()));
+    c.bench_function("learn/backup", |b| {
+        b.iter(|| t.learn(black_box(&tr)).unwrap())
+    });
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     c.bench_function("learn/step_with_8_replays", |b| {
         b.iter(|| {

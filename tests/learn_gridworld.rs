@@ -34,7 +34,11 @@ fn next(x: usize, y: usize, a: usize) -> (usize, usize) {
         2 => (x, y + 1),
         _ => (x, y.wrapping_sub(1)),
     };
-    if nx < W && ny < H && free(nx, ny) { (nx, ny) } else { (x, y) }
+    if nx < W && ny < H && free(nx, ny) {
+        (nx, ny)
+    } else {
+        (x, y)
+    }
 }
 
 struct Grid {
@@ -143,7 +147,9 @@ fn greedy_policy_equals_value_iteration_in_every_state() {
             learn: true,
             max_rounds: 1,
         };
-        learner.run_episode(&mut Grid { at }, &options, &mut rng).unwrap();
+        learner
+            .run_episode(&mut Grid { at }, &options, &mut rng)
+            .unwrap();
     }
 
     let q_star = value_iteration();

@@ -86,33 +86,40 @@ impl Task for Pose {
 #[derive(Clone, Copy)]
 struct Setup {
     replay: bool,
-    variable: bool,
 }
 
 fn config(replay: bool) -> QTableConfig {
+    let defaults = QTableConfig::default();
     QTableConfig {
-        replays_per_step: if replay { 8 } else { 0 },
-        replay_capacity: if replay { 10_000 } else { 0 },
-        ..QTableConfig::default()
+        replays_per_step: if replay { defaults.replays_per_step } else { 0 },
+        replay_capacity: if replay { defaults.replay_capacity } else { 0 },
+        ..defaults
     }
 }
+
+const VARIABLE: [StepSize; 2] = [
+    StepSize::Variable(VariableStep {
+        min: 0.002,
+        max: 0.02,
+        gain: 0.025,
+    }),
+    StepSize::Variable(VariableStep {
+        min: 0.005,
+        max: 0.2,
+        gain: 0.5,
+    }),
+];
+// The minimal steps of VARIABLE.
+const FIXED_MIN: [StepSize; 2] = [StepSize::Fixed(0.002), StepSize::Fixed(0.005)];
 
 fn two_modes(setup: Setup) -> MultiModeLearner {
     let t_disc = Discretiser::new(vec![Axis::new(-1.0, 1.0, 21).unwrap(); 2]).unwrap();
     let r_disc = Discretiser::new(vec![Axis::new(-1.5, 1.5, 61).unwrap()]).unwrap();
-    let (t_step, r_step) = if setup.variable {
-        (
-            StepSize::Variable(VariableStep { min: 0.002, max: 0.02, gain: 0.025 }),
-            StepSize::Variable(VariableStep { min: 0.005, max: 0.2, gain: 0.5 }),
-        )
-    } else {
-        (StepSize::Fixed(0.002), StepSize::Fixed(0.005))
-    };
     let translation = QTable::new(t_disc, 4, config(setup.replay)).unwrap();
     let rotation = QTable::new(r_disc, 2, config(setup.replay)).unwrap();
     MultiModeLearner::new(vec![
-        Mode::new(0, translation).with_step(t_step).unwrap().with_max_steps(400).unwrap(),
-        Mode::new(1, rotation).with_step(r_step).unwrap().with_max_steps(400).unwrap(),
+        Mode::new(0, translation).with_step(VARIABLE[0]).unwrap(),
+        Mode::new(1, rotation).with_step(VARIABLE[1]).unwrap(),
     ])
     .unwrap()
 }
@@ -130,8 +137,20 @@ fn train(learner: &mut MultiModeLearner, episodes: std::ops::Range<usize>, rng: 
             learn: true,
             ..RunOptions::default()
         };
-        learner.run_episode(&mut Pose::random(rng), &options, rng).unwrap();
+        learner
+            .run_episode(&mut Pose::random(rng), &options, rng)
+            .unwrap();
     }
+}
+
+fn trained(setup: Setup, episodes: usize) -> MultiModeLearner {
+    let mut learner = two_modes(setup);
+    train(
+        &mut learner,
+        0..episodes,
+        &mut ChaCha8Rng::seed_from_u64(42),
+    );
+    learner
 }
 
 /// (successes, mean steps of the successful episodes) over `n` greedy runs
@@ -142,7 +161,11 @@ fn evaluate(learner: &mut MultiModeLearner, n: usize, seed: u64) -> (usize, f64)
     let (mut ok, mut steps) = (0, 0);
     for _ in 0..n {
         let r = learner
-            .run_episode(&mut Pose::random(&mut starts), &RunOptions::default(), &mut rng)
+            .run_episode(
+                &mut Pose::random(&mut starts),
+                &RunOptions::default(),
+                &mut rng,
+            )
             .unwrap();
         if r.success {
             ok += 1;
@@ -152,72 +175,91 @@ fn evaluate(learner: &mut MultiModeLearner, n: usize, seed: u64) -> (usize, f64)
     (ok, steps as f64 / ok.max(1) as f64)
 }
 
-/// Trains in blocks until 99 % of 200 validation starts succeed; returns the
-/// training episodes it took (or `None` past `cap`).
-fn episodes_to_99(setup: Setup, cap: usize) -> (Option<usize>, MultiModeLearner) {
+/// Trains in blocks of 100 episodes until 99 % of 200 validation starts
+/// succeed; the training episodes that took, or `None` within `cap`.
+fn episodes_to_99(setup: Setup, cap: usize) -> Option<usize> {
     let mut learner = two_modes(setup);
     let mut rng = ChaCha8Rng::seed_from_u64(42);
-    let block = 20;
-    let mut done = 0;
-    while done < cap {
-        train(&mut learner, done..done + block, &mut rng);
-        done += block;
-        if evaluate(&mut learner, 200, 7).0 >= 198 {
-            return (Some(done), learner);
-        }
-    }
-    (None, learner)
+    (100..=cap).step_by(100).find(|&done| {
+        train(&mut learner, done - 100..done, &mut rng);
+        evaluate(&mut learner, 200, 7).0 >= 198
+    })
 }
+
+const TRAINING: usize = 1_500;
 
 #[test]
 fn two_mode_learner_reaches_99_percent_over_1000_starts() {
-    let (episodes, mut learner) = episodes_to_99(Setup { replay: true, variable: true }, 2_000);
-    let episodes = episodes.expect("no 99 % on the validation starts");
+    let mut learner = trained(Setup { replay: true }, TRAINING);
     let (ok, steps) = evaluate(&mut learner, 1_000, 1_000);
-    eprintln!("two modes: {ok}/1000 after {episodes} training episodes, {steps:.1} steps each");
+    eprintln!("two modes: {ok}/1000 after {TRAINING} training episodes, {steps:.1} steps each");
     assert!(ok >= 990, "{ok}/1000");
 }
 
 #[test]
 fn experience_replay_needs_fewer_training_episodes() {
-    let (with, _) = episodes_to_99(Setup { replay: true, variable: true }, 3_000);
-    let (without, _) = episodes_to_99(Setup { replay: false, variable: true }, 3_000);
-    eprintln!("episodes to 99 %: replay {with:?}, none {without:?}");
+    let cap = 3_000;
+    let with = episodes_to_99(Setup { replay: true }, cap);
+    let without = episodes_to_99(Setup { replay: false }, cap);
+    eprintln!("training episodes to 99 % (cap {cap}): replay {with:?}, none {without:?}");
     let with = with.expect("replay never reached 99 %");
-    assert!(without.is_none_or(|w| with < w), "replay {with}, none {without:?}");
+    assert!(
+        without.is_none_or(|w| with < w),
+        "replay {with}, none {without:?}"
+    );
 }
 
 #[test]
 fn variable_steps_need_fewer_steps_than_the_fixed_minimum() {
-    let (_, mut variable) = episodes_to_99(Setup { replay: true, variable: true }, 2_000);
-    let (_, mut fixed) = episodes_to_99(Setup { replay: true, variable: false }, 2_000);
+    let mut variable = trained(Setup { replay: true }, TRAINING);
+    // The same learned policy, stepping by the minimal step only.
+    let mut fixed = variable.clone();
+    for (mode, step) in fixed.modes_mut().iter_mut().zip(FIXED_MIN) {
+        *mode = mode.clone().with_step(step).unwrap();
+    }
     let (v_ok, v_steps) = evaluate(&mut variable, 1_000, 1_000);
     let (f_ok, f_steps) = evaluate(&mut fixed, 1_000, 1_000);
-    eprintln!("steps per episode: variable {v_steps:.1} ({v_ok}/1000), fixed {f_steps:.1} ({f_ok}/1000)");
+    eprintln!(
+        "steps per episode: variable {v_steps:.1} ({v_ok}/1000), fixed minimum {f_steps:.1} ({f_ok}/1000)"
+    );
     assert!(v_ok >= 990 && f_ok >= 990, "variable {v_ok}, fixed {f_ok}");
-    assert!(v_steps < f_steps);
+    assert!(
+        v_steps * 5.0 < f_steps,
+        "variable {v_steps}, fixed {f_steps}"
+    );
 }
 
 #[test]
 fn saved_learner_runs_exactly_like_the_trained_one() {
-    let (_, mut learner) = episodes_to_99(Setup { replay: true, variable: true }, 2_000);
+    let mut learner = trained(Setup { replay: true }, 300);
     let mut saved = Vec::new();
     learner.save(&mut saved).unwrap();
     let mut loaded = MultiModeLearner::load(saved.as_slice()).unwrap();
-    assert_eq!(evaluate(&mut learner, 100, 3), evaluate(&mut loaded, 100, 3));
+    assert_eq!(
+        evaluate(&mut learner, 100, 3),
+        evaluate(&mut loaded, 100, 3)
+    );
     let text = String::from_utf8(saved).unwrap();
-    let no_modes = format!("{{\"modes\":[]}}");
-    assert!(matches!(MultiModeLearner::load(no_modes.as_bytes()), Err(LearnError::Corrupt(_))));
+    assert!(matches!(
+        MultiModeLearner::load(&b"{\"modes\":[]}"[..]),
+        Err(LearnError::Corrupt(_))
+    ));
     let bad_step = text.replacen("\"min\":0.002", "\"min\":-0.002", 1);
     assert_ne!(bad_step, text);
-    assert!(matches!(MultiModeLearner::load(bad_step.as_bytes()), Err(LearnError::Corrupt(_))));
+    assert!(matches!(
+        MultiModeLearner::load(bad_step.as_bytes()),
+        Err(LearnError::Corrupt(_))
+    ));
     let nan = text.replacen("\"q\":[", "\"q\":[NaN,", 1);
-    assert!(matches!(MultiModeLearner::load(nan.as_bytes()), Err(LearnError::Corrupt(_))));
+    assert!(matches!(
+        MultiModeLearner::load(nan.as_bytes()),
+        Err(LearnError::Corrupt(_))
+    ));
 }
 
 #[test]
 fn cascade_of_planar_and_height_learners_reaches_the_grasp_pose() {
-    let planar = GraspLearner::new("x/y, θ", two_modes(Setup { replay: true, variable: true }));
+    let planar = GraspLearner::new("x/y, θ", two_modes(Setup { replay: true }));
     let height_table = QTable::new(
         Discretiser::new(vec![Axis::new(0.3, 3.0, 41).unwrap()]).unwrap(),
         2,
@@ -226,26 +268,34 @@ fn cascade_of_planar_and_height_learners_reaches_the_grasp_pose() {
     .unwrap();
     let height = MultiModeLearner::new(vec![
         Mode::new(2, height_table)
-            .with_step(StepSize::Variable(VariableStep { min: 0.001, max: 0.02, gain: 0.05 }))
+            .with_step(StepSize::Variable(VariableStep {
+                min: 0.001,
+                max: 0.01,
+                gain: 0.05,
+            }))
             .unwrap(),
     ])
     .unwrap();
     let mut cascade =
         GraspLearnerCascade::new(vec![planar, GraspLearner::new("height", height)]).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for episode in 0..600 {
+    for episode in 0..TRAINING {
         let options = RunOptions {
             selection: SCHEDULE.selection(episode).unwrap(),
             learn: true,
             ..RunOptions::default()
         };
-        cascade.run(&mut Pose::random(&mut rng), &options, &mut rng).unwrap();
+        cascade
+            .run(&mut Pose::random(&mut rng), &options, &mut rng)
+            .unwrap();
     }
     let mut starts = ChaCha8Rng::seed_from_u64(99);
     let mut ok = 0;
     for _ in 0..500 {
         let mut pose = Pose::random(&mut starts);
-        let r = cascade.run(&mut pose, &RunOptions::default(), &mut rng).unwrap();
+        let r = cascade
+            .run(&mut pose, &RunOptions::default(), &mut rng)
+            .unwrap();
         // The final pose is checked here, not only the learners' reports.
         if r.success {
             assert!(pose.x.abs().max(pose.y.abs()) <= GOAL_XY);

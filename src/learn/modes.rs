@@ -176,8 +176,13 @@ impl Mode {
                     done,
                     backstep,
                 );
-                self.table
-                    .experience(Transition::new(state, action, reward, next.clone(), done))?;
+                self.table.experience(Transition::new(
+                    state,
+                    action,
+                    reward,
+                    next.clone(),
+                    done,
+                ))?;
                 let replays = self.table.replays_per_step();
                 self.table.replay(replays, rng)?;
             }

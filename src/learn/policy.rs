@@ -295,18 +295,29 @@ mod tests {
         let b = Boltzmann::new(1.0).unwrap();
         let draw = |seed| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            (0..50).map(|_| b.sample(&q, &mut rng).unwrap()).collect::<Vec<_>>()
+            (0..50)
+                .map(|_| b.sample(&q, &mut rng).unwrap())
+                .collect::<Vec<_>>()
         };
         assert_eq!(draw(3), draw(3));
     }
 
     #[test]
     fn bad_input_is_a_typed_error() {
-        assert!(matches!(Boltzmann::new(0.0), Err(LearnError::Config { .. })));
-        assert!(matches!(Boltzmann::new(f64::NAN), Err(LearnError::Config { .. })));
+        assert!(matches!(
+            Boltzmann::new(0.0),
+            Err(LearnError::Config { .. })
+        ));
+        assert!(matches!(
+            Boltzmann::new(f64::NAN),
+            Err(LearnError::Config { .. })
+        ));
         let b = Boltzmann::new(1.0).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        assert!(matches!(b.sample(&[], &mut rng), Err(LearnError::Config { .. })));
+        assert!(matches!(
+            b.sample(&[], &mut rng),
+            Err(LearnError::Config { .. })
+        ));
         assert_eq!(
             b.sample(&[0.0, f64::NAN], &mut rng),
             Err(LearnError::NonFinite { what: "Q value" })

@@ -12,7 +12,7 @@
 //! use rand::SeedableRng;
 //!
 //! let disc = Discretiser::new(vec![Axis::new(-1.0, 1.0, 4)?])?;
-//! let mut q = QTable::new(disc, 2, QTableConfig::default())?;
+//! let mut q = QTable::new(disc, 2, QTableConfig { initial_q: 0.0, ..QTableConfig::default() })?;
 //! // Action 1 in state −0.9 reached the goal and earned reward 1.
 //! q.learn(&Transition::new(vec![-0.9], 1, 1.0, vec![-0.4], true))?;
 //! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);

@@ -123,7 +123,8 @@ pub struct RewardShaping {
     /// Reward for reaching the goal. Default 1.0.
     pub goal_reward: f64,
     /// Cost of every step (an image grabbed, a motion made), ≥ 0.
-    /// Default 0.01.
+    /// Default 0.05: large enough that a detour's cost stands out of the
+    /// reward noise of a coarse cell.
     pub step_cost: f64,
     /// Gain `k` of reward distance reduction, ≥ 0 (0 turns it off).
     /// Default 1.0.
@@ -137,7 +138,7 @@ impl Default for RewardShaping {
     fn default() -> Self {
         Self {
             goal_reward: 1.0,
-            step_cost: 0.01,
+            step_cost: 0.05,
             distance_gain: 1.0,
             backstep_punishment: 0.05,
         }
@@ -180,8 +181,8 @@ impl RewardShaping {
         reached_goal: bool,
         backstep: bool,
     ) -> f64 {
-        let mut r = -self.step_cost
-            + self.distance_gain * (distance_before - discount * distance_after);
+        let mut r =
+            -self.step_cost + self.distance_gain * (distance_before - discount * distance_after);
         if reached_goal {
             r += self.goal_reward;
         }
@@ -290,11 +291,16 @@ mod tests {
         let s = RewardShaping::default();
         let base = s.reward(0.3, 0.3, 1.0, false, false);
         assert!((base + s.step_cost).abs() < 1e-15);
-        assert!((s.reward(0.3, 0.3, 1.0, false, true) - (base - s.backstep_punishment)).abs() < 1e-15);
+        assert!(
+            (s.reward(0.3, 0.3, 1.0, false, true) - (base - s.backstep_punishment)).abs() < 1e-15
+        );
         assert!((s.reward(0.3, 0.3, 1.0, true, false) - (base + s.goal_reward)).abs() < 1e-15);
         assert_eq!(inverse_action(0), 1);
         assert_eq!(inverse_action(5), 4);
-        let bad = RewardShaping { step_cost: -1.0, ..s };
+        let bad = RewardShaping {
+            step_cost: -1.0,
+            ..s
+        };
         assert!(bad.validate().is_err());
     }
 }

@@ -127,8 +127,22 @@ mod tests {
     fn bad_steps_are_typed_errors() {
         assert!(StepSize::Fixed(0.0).size(1.0).is_err());
         let v = VariableStep::default();
-        assert!(StepSize::Variable(VariableStep { max: v.min / 2.0, ..v }).size(1.0).is_err());
-        assert!(StepSize::Variable(VariableStep { gain: f64::NAN, ..v }).size(1.0).is_err());
+        assert!(
+            StepSize::Variable(VariableStep {
+                max: v.min / 2.0,
+                ..v
+            })
+            .size(1.0)
+            .is_err()
+        );
+        assert!(
+            StepSize::Variable(VariableStep {
+                gain: f64::NAN,
+                ..v
+            })
+            .size(1.0)
+            .is_err()
+        );
         assert!(StepSize::default().size(f64::NAN).is_err());
         assert!(StepSize::default().size(-1.0).is_err());
     }

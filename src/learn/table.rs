@@ -20,7 +20,8 @@
 //! assert_eq!(disc.cell(&[-1.0, 0.0])?, 0);
 //! assert_eq!(disc.cell(&[9.0, 9.0])?, 14); // beyond the range: the edge cell
 //!
-//! let mut q = QTable::new(disc, 2, QTableConfig::default())?;
+//! let config = QTableConfig { learning_rate: 0.5, initial_q: 0.0, ..QTableConfig::default() };
+//! let mut q = QTable::new(disc, 2, config)?;
 //! q.experience(Transition::new(vec![0.9, 2.5], 0, 1.0, vec![0.0, 0.0], true))?;
 //! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
 //! q.replay(4, &mut rng)?; // learns the same experience four more times
@@ -182,11 +183,15 @@ impl Discretiser {
 /// Learning parameters of a [`QTable`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct QTableConfig {
-    /// Learning rate `α`, in (0, 1]. Default 0.5.
+    /// Learning rate `α`, in (0, 1]. Default 0.3: a coarse cell aliases
+    /// states whose rewards differ, so its Q is a running average.
     pub learning_rate: f64,
     /// Discount `γ` of future reward, in [0, 1]. Default 0.9.
     pub discount: f64,
-    /// The value every `Q̂(s, a)` starts at, finite. Default 0.0.
+    /// The value every `Q̂(s, a)` starts at, finite. Default 2.0:
+    /// optimistic for the default shaping (above the goal reward plus the
+    /// distance reward of a unit coding distance), so that every action of a
+    /// cell is tried before a tried one is trusted.
     pub initial_q: f64,
     /// Rewards: goal, step cost, distance reduction, backstep punishment.
     /// Default [`RewardShaping::default`].
@@ -201,9 +206,9 @@ pub struct QTableConfig {
 impl Default for QTableConfig {
     fn default() -> Self {
         Self {
-            learning_rate: 0.5,
+            learning_rate: 0.3,
             discount: 0.9,
-            initial_q: 0.0,
+            initial_q: 2.0,
             shaping: RewardShaping::default(),
             replay_capacity: 10_000,
             replays_per_step: 8,
@@ -389,7 +394,9 @@ impl QLearner for QTable {
         let td = t.reward + self.config.discount * future - self.q[i];
         let updated = self.q[i] + self.config.learning_rate * td;
         if !updated.is_finite() {
-            return Err(LearnError::NonFinite { what: "updated Q value" });
+            return Err(LearnError::NonFinite {
+                what: "updated Q value",
+            });
         }
         self.q[i] = updated;
         Ok(td)
@@ -437,7 +444,12 @@ mod tests {
 
     // The cell found by enumerating every cell's bin tuple.
     fn naive_cell(d: &Discretiser, state: &[f64]) -> usize {
-        let bins: Vec<usize> = d.axes.iter().zip(state).map(|(a, &v)| naive_bin(a, v)).collect();
+        let bins: Vec<usize> = d
+            .axes
+            .iter()
+            .zip(state)
+            .map(|(a, &v)| naive_bin(a, v))
+            .collect();
         (0..d.cells())
             .find(|&c| {
                 let mut rest = c;
@@ -497,21 +509,48 @@ mod tests {
         assert!(Axis::new(0.0, 1.0, 0).is_err());
         assert!(Discretiser::new(vec![]).is_err());
         let big = vec![Axis::new(0.0, 1.0, 1 << 20).unwrap(); 3];
-        assert!(matches!(Discretiser::new(big), Err(LearnError::TableTooLarge { .. })));
+        assert!(matches!(
+            Discretiser::new(big),
+            Err(LearnError::TableTooLarge { .. })
+        ));
         let d = Discretiser::new(vec![Axis::new(0.0, 1.0, 4).unwrap()]).unwrap();
-        assert!(matches!(d.cell(&[0.0, 1.0]), Err(LearnError::StateSize { expected: 1, given: 2 })));
-        assert!(matches!(d.cell(&[f64::NAN]), Err(LearnError::NonFinite { .. })));
+        assert!(matches!(
+            d.cell(&[0.0, 1.0]),
+            Err(LearnError::StateSize {
+                expected: 1,
+                given: 2
+            })
+        ));
+        assert!(matches!(
+            d.cell(&[f64::NAN]),
+            Err(LearnError::NonFinite { .. })
+        ));
         assert!(QTable::new(d.clone(), 0, QTableConfig::default()).is_err());
-        let bad = QTableConfig { learning_rate: 0.0, ..QTableConfig::default() };
+        let bad = QTableConfig {
+            learning_rate: 0.0,
+            ..QTableConfig::default()
+        };
         assert!(QTable::new(d.clone(), 2, bad).is_err());
         let mut t = QTable::new(d, 2, QTableConfig::default()).unwrap();
         assert!(matches!(
             t.learn(&Transition::new(vec![0.0], 2, 0.0, vec![0.0], false)),
-            Err(LearnError::ActionOutOfRange { action: 2, actions: 2 })
+            Err(LearnError::ActionOutOfRange {
+                action: 2,
+                actions: 2
+            })
         ));
-        assert!(t.learn(&Transition::new(vec![0.0], 0, f64::NAN, vec![0.0], false)).is_err());
-        assert!(t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false)).is_ok());
-        assert!(t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false)).is_err());
+        assert!(
+            t.learn(&Transition::new(vec![0.0], 0, f64::NAN, vec![0.0], false))
+                .is_err()
+        );
+        assert!(
+            t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false))
+                .is_ok()
+        );
+        assert!(
+            t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false))
+                .is_err()
+        );
         assert!(t.values().iter().all(|v| v.is_finite()));
     }
 
@@ -521,12 +560,23 @@ mod tests {
         let t = QTable::new(d, 2, QTableConfig::default()).unwrap();
         let json = serde_json::to_string(&t).unwrap();
         assert_eq!(QTable::load(json.as_bytes()).unwrap(), t);
-        let short = json.replace("[0.0,0.0,0.0,0.0]", "[0.0,0.0,0.0]");
-        assert!(matches!(QTable::load(short.as_bytes()), Err(LearnError::Corrupt(_))));
-        let zero_bins = json.replace("\"bins\":2", "\"bins\":0");
-        assert!(matches!(QTable::load(zero_bins.as_bytes()), Err(LearnError::Corrupt(_))));
-        let bad_rate = json.replace("\"learning_rate\":0.5", "\"learning_rate\":7.0");
-        assert!(matches!(QTable::load(bad_rate.as_bytes()), Err(LearnError::Corrupt(_))));
-        assert!(matches!(QTable::load(&json.as_bytes()[..10]), Err(LearnError::Corrupt(_))));
+        for (from, to) in [
+            ("[2.0,2.0,2.0,2.0]", "[2.0,2.0,2.0]"),
+            ("[2.0,2.0,2.0,2.0]", "[2.0,2.0,2.0,NaN]"),
+            ("\"bins\":2", "\"bins\":0"),
+            ("\"learning_rate\":0.3", "\"learning_rate\":7.0"),
+            ("\"actions\":2", "\"actions\":0"),
+        ] {
+            let bad = json.replace(from, to);
+            assert_ne!(bad, json, "{from} not in {json}");
+            assert!(
+                matches!(QTable::load(bad.as_bytes()), Err(LearnError::Corrupt(_))),
+                "{to}"
+            );
+        }
+        assert!(matches!(
+            QTable::load(&json.as_bytes()[..10]),
+            Err(LearnError::Corrupt(_))
+        ));
     }
 }

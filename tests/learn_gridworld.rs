@@ -85,15 +85,9 @@ fn value_iteration() -> Vec<[f64; 4]> {
         }
         v = nv;
     }
-    let mut q = vec![[0.0; 4]; W * H];
-    for y in 0..H {
-        for x in 0..W {
-            for a in 0..4 {
-                q[y * W + x][a] = q_of(&v, x, y, a);
-            }
-        }
-    }
-    q
+    (0..W * H)
+        .map(|i| std::array::from_fn(|a| q_of(&v, i % W, i / W, a)))
+        .collect()
 }
 
 fn distance(x: usize, y: usize) -> f64 {

@@ -61,7 +61,11 @@ impl Task for Pose {
         })
     }
     fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), LearnError> {
-        let s = if action % 2 == 0 { step } else { -step };
+        let s = if action.is_multiple_of(2) {
+            step
+        } else {
+            -step
+        };
         match (mode, action / 2) {
             (0, 0) => self.x -= s,
             (0, _) => self.y -= s,
@@ -304,5 +308,37 @@ fn cascade_of_planar_and_height_learners_reaches_the_grasp_pose() {
         }
     }
     eprintln!("cascade: {ok}/500");
+    let mut saved = Vec::new();
+    cascade.save(&mut saved).unwrap();
+    let loaded = GraspLearnerCascade::load(saved.as_slice()).unwrap();
+    let tables = |c: &GraspLearnerCascade| -> Vec<Vec<f64>> {
+        c.stages()
+            .iter()
+            .flat_map(|s| {
+                s.learner()
+                    .modes()
+                    .iter()
+                    .map(|m| m.table().values().to_vec())
+            })
+            .collect()
+    };
+    assert_eq!(
+        tables(&loaded).concat().len(),
+        tables(&cascade).concat().len()
+    );
+    // serde_json's default float parser may miss the last bit.
+    for (a, b) in tables(&loaded)
+        .iter()
+        .flatten()
+        .zip(tables(&cascade).iter().flatten())
+    {
+        assert!((a - b).abs() <= 2.0 * f64::EPSILON * b.abs(), "{a} vs {b}");
+    }
+    assert_eq!(loaded.stages()[1].name(), "height");
+    let empty = b"{\"stages\":[]}";
+    assert!(matches!(
+        GraspLearnerCascade::load(&empty[..]),
+        Err(LearnError::Corrupt(_))
+    ));
     assert!(ok >= 495, "{ok}/500");
 }

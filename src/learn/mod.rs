@@ -38,7 +38,7 @@
 //!         Ok(vec![0.0; if mode == 0 { 2 } else { 1 }])
 //!     }
 //!     fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), LearnError> {
-//!         let s = if action % 2 == 0 { step } else { -step };
+//!         let s = if action.is_multiple_of(2) { step } else { -step };
 //!         match (mode, action / 2) {
 //!             (0, 0) => self.x += s,
 //!             (0, _) => self.y += s,

@@ -301,7 +301,7 @@ impl QTable {
             });
         }
         let cells = discretiser.cells();
-        let entries = cells.checked_mul(actions).unwrap_or(usize::MAX);
+        let entries = cells.saturating_mul(actions);
         if entries > MAX_TABLE_ENTRIES {
             return Err(LearnError::TableTooLarge { cells, actions });
         }
@@ -499,6 +499,19 @@ mod tests {
                 prop_assert!((a - b).abs() <= 16.0 * f64::EPSILON * (1.0 + b.abs()));
             }
         }
+    }
+
+    // With Q starting at 0, a tried action whose (positive, shaped) value
+    // was low still beat the untried ones, and greedy runs looped on it.
+    #[test]
+    fn untried_actions_beat_a_tried_poor_one_by_default() {
+        let d = Discretiser::new(vec![Axis::new(0.0, 1.0, 2).unwrap()]).unwrap();
+        let mut t = QTable::new(d, 3, QTableConfig::default()).unwrap();
+        t.learn(&Transition::new(vec![0.2], 0, 0.3, vec![0.7], true))
+            .unwrap();
+        let q = t.q_values(&[0.2]).unwrap();
+        assert!(q[0] < q[1] && q[1] == q[2]);
+        assert_ne!(crate::learn::greedy(&q).unwrap(), 0);
     }
 
     #[test]

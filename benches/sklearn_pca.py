@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""scikit-learn's PCA on the data sets of `benches/eigen.rs`, as the peer of
+`Eigenspace::train`.
+
+One command, from the repository root (the Rust bench writes the data):
+
+    cargo bench --bench eigen && python3 benches/sklearn_pca.py
+
+The script creates `benches/.venv` and installs its pinned packages from PyPI
+the first time, then re-runs itself inside it. For every data set
+(masks / grey crops, 64x64 and 128x128, k = 50, 100, 200, l = 8) it times
+`PCA(n_components=8).fit` with the 'full' (LAPACK SVD) and 'randomized'
+solvers, with BLAS on all cores and on one thread, checks that sklearn's
+subspace matches the Rust eigenspace written beside the data, and prints the
+ratio to criterion's median for the Rust side.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+VENV = ROOT / "benches" / ".venv"
+DATA = ROOT / "target" / "eigen-bench-data"
+CRITERION = ROOT / "target" / "criterion" / "eigen_train"
+PACKAGES = ["numpy==2.2.6", "scikit-learn==1.7.2", "threadpoolctl==3.6.0"]
+REPEATS = 10
+
+
+def ensure_venv():
+    if Path(sys.prefix).resolve() == VENV.resolve():
+        return
+    python = VENV / "bin" / "python"
+    if not python.exists():
+        subprocess.check_call([sys.executable, "-m", "venv", str(VENV)])
+        subprocess.check_call([str(python), "-m", "pip", "install", "--quiet", *PACKAGES])
+    os.execv(str(python), [str(python), __file__, *sys.argv[1:]])
+
+
+def median_seconds(fn):
+    times = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    times.sort()
+    return times[len(times) // 2]
+
+
+def rust_median(kind, size, k):
+    path = CRITERION / kind / f"{size}x{size}" / f"k{k}" / "new" / "estimates.json"
+    if not path.exists():
+        return None
+    return json.loads(path.read_text())["median"]["point_estimate"] / 1e9
+
+
+def main():
+    ensure_venv()
+    import numpy as np
+    from sklearn.decomposition import PCA
+    from threadpoolctl import threadpool_limits
+
+    if not DATA.exists():
+        sys.exit(f"no data in {DATA}: run `cargo bench --bench eigen` first")
+    print(f"numpy {np.__version__}, cores {os.cpu_count()}, median of {REPEATS}")
+    print(f"{'set':<16}{'rust ms':>9}{'full ms':>9}{'full1 ms':>9}{'rand ms':>9}"
+          f"{'rand1 ms':>9}{'ratio':>7}{'ratio1':>7}{'sin θ':>10}{'Δλ rel':>10}")
+    for kind in ["mask", "grey"]:
+        for size in [64, 128]:
+            for k in [50, 100, 200]:
+                name = f"{kind}_{size}_{k}"
+                m = size * size
+                x = np.fromfile(DATA / f"{name}.f64", dtype="<f8").reshape(k, m)
+                rust = json.loads((DATA / f"{name}.json").read_text())
+                l = len(rust["eigenvalues"])
+
+                def fit(solver):
+                    return PCA(n_components=l, svd_solver=solver, random_state=0).fit(x)
+
+                full = median_seconds(lambda: fit("full"))
+                rand = median_seconds(lambda: fit("randomized"))
+                with threadpool_limits(limits=1):
+                    full1 = median_seconds(lambda: fit("full"))
+                    rand1 = median_seconds(lambda: fit("randomized"))
+                # Same subspace: largest principal angle between the spans.
+                pca = fit("full")
+                ours = np.asarray(rust["basis"]).reshape(m, l)
+                theirs = pca.components_.T
+                sine = np.linalg.norm(ours - theirs @ (theirs.T @ ours), 2)
+                # sklearn divides by k - 1, the paper (and the Rust side) by k.
+                lam = pca.explained_variance_ * (k - 1) / k
+                dlam = np.max(np.abs(np.asarray(rust["eigenvalues"]) - lam) / lam)
+                r = rust_median(kind, size, k)
+                best, best1 = min(full, rand), min(full1, rand1)
+                ratio = f"{best / r:7.1f}" if r else "      -"
+                ratio1 = f"{best1 / r:7.1f}" if r else "      -"
+                rust_ms = f"{r * 1e3:9.2f}" if r else "        -"
+                print(f"{name:<16}{rust_ms}{full * 1e3:9.2f}{full1 * 1e3:9.2f}"
+                      f"{rand * 1e3:9.2f}{rand1 * 1e3:9.2f}{ratio}{ratio1}"
+                      f"{sine:10.1e}{dlam:10.1e}")
+    print("ratio: fastest sklearn solver / Rust median (>1: Rust faster); "
+          "ratio1: sklearn on one BLAS thread")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,535 @@
+//! The eigenspace: PCA of k training images by the snapshot method
+//! (paper §5.1–5.2).
+//!
+//! The paper's covariance matrix `Q = 1/k Σ (xⁱ−μ)(xⁱ−μ)ᵀ` is m×m — for a
+//! 128×128 crop that is 16 384² entries — and, as §5.2 says, "completely
+//! intractable". Its non-zero eigenvalues are those of the k×k Gram matrix
+//! `G = X Xᵀ` (rows of `X` are the centred samples) divided by k, and if
+//! `G vᵢ = γᵢ vᵢ` then `aᵢ = Xᵀvᵢ / ‖Xᵀvᵢ‖` satisfies `λᵢ aᵢ = Q aᵢ` with
+//! `λᵢ = γᵢ / k`. So this module forms `G` in f64, decomposes it with
+//! nalgebra's `try_symmetric_eigen` under an iteration budget (plain
+//! `symmetric_eigen` may never return on some inputs), and keeps the l
+//! largest. The projection is the paper's `p = A(x − μ)`, with
+//! `A = (a₁ … a_l)ᵀ`; §5.2 writes `A·x`, which differs only by the constant
+//! `A μ`, and centring keeps the manifold of Fig. 5 around the origin,
+//! which §5.3's atan2 relies on.
+//!
+//! Choices where the paper is silent:
+//! - eigenvalues are those of `Q` with the paper's `1/k` (scikit-learn's
+//!   `explained_variance_` uses `1/(k−1)`);
+//! - each component's sign is fixed so that its entry of largest magnitude
+//!   is positive, which makes training independent of solver details;
+//! - identical training samples are an error unless
+//!   [`EigenspaceConfig::allow_duplicates`] is set: they add nothing but a
+//!   zero eigenvalue, and a rotation sequence that contains them is of a
+//!   symmetric part, which the caller should know.
+//!
+//! # Example
+//!
+//! Train on a rotation sequence of a bar, project a view (Fig. 5):
+//!
+//! ```
+//! use eyeinhand::eigen::{Eigenspace, EigenspaceConfig};
+//! use eyeinhand::vision::Mask;
+//!
+//! // 36 views of an off-centre bar, every 10°.
+//! let views: Vec<Mask> = (0..36)
+//!     .map(|v| {
+//!         let a = v as f64 * 10f64.to_radians();
+//!         Mask::from_fn(32, 32, |x, y| {
+//!             let (dx, dy) = (x as f64 - 15.5, y as f64 - 15.5);
+//!             let u = a.cos() * dx + a.sin() * dy;
+//!             let w = -a.sin() * dx + a.cos() * dy;
+//!             (-4.0..12.0).contains(&u) && w.abs() < 3.0
+//!         })
+//!         .unwrap()
+//!     })
+//!     .collect();
+//! let config = EigenspaceConfig { components: 4, ..Default::default() };
+//! let space = Eigenspace::train(&views, &config)?;
+//! assert_eq!(space.components(), 4);
+//! // The first two components carry most of the variance of a rotation.
+//! let ratio = space.explained_variance_ratio();
+//! assert!(ratio[0] + ratio[1] > 0.3);
+//! let p = space.project(&views[3])?;
+//! assert_eq!(p.len(), 4);
+//! // A model saves and loads losslessly.
+//! let back = Eigenspace::from_json(&space.to_json()?)?;
+//! assert_eq!(back.project(&views[3])?, p);
+//! # Ok::<(), eyeinhand::eigen::EigenError>(())
+//! ```
+
+use super::EigenError;
+use super::gram::{PackedMasks, centred_gram, double_centre, for_each_set_bit};
+use super::sample::Sample;
+use nalgebra::{DMatrix, DMatrixView};
+use serde::{Deserialize, Serialize};
+
+/// How an [`Eigenspace`] is trained.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EigenspaceConfig {
+    /// Number l of principal components kept. Default 8.
+    pub components: usize,
+    /// Whether identical training samples are accepted (as from a
+    /// symmetric part's rotation sequence). Default `false`: they are a
+    /// [`EigenError::DuplicateSamples`].
+    pub allow_duplicates: bool,
+    /// An eigenvalue of at most this fraction of the largest counts as
+    /// zero; asking for more components than remain is
+    /// [`EigenError::RankDeficient`]. Default `1e-10`, well above the
+    /// `k·ε` noise floor of the Gram route.
+    pub rank_tolerance: f64,
+    /// Budget of QR iterations of the eigen-solver, per order of the Gram
+    /// matrix. Default 30 (LAPACK's budget).
+    pub iterations_per_order: usize,
+}
+
+impl Default for EigenspaceConfig {
+    fn default() -> Self {
+        Self {
+            components: 8,
+            allow_duplicates: false,
+            rank_tolerance: 1e-10,
+            iterations_per_order: 30,
+        }
+    }
+}
+
+/// The eigenspace of the first l principal components of a training set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "EigenspaceData")]
+pub struct Eigenspace {
+    dim: usize,
+    samples: usize,
+    mean: Vec<f64>,
+    /// Pixel-major m×l: the l component values of pixel p are contiguous,
+    /// so that one pass over a sample projects it onto all components.
+    basis: Vec<f64>,
+    eigenvalues: Vec<f64>,
+    total_variance: f64,
+}
+
+/// The serialised form, validated into an [`Eigenspace`] on load.
+#[derive(Deserialize)]
+struct EigenspaceData {
+    dim: usize,
+    samples: usize,
+    mean: Vec<f64>,
+    basis: Vec<f64>,
+    eigenvalues: Vec<f64>,
+    total_variance: f64,
+}
+
+impl TryFrom<EigenspaceData> for Eigenspace {
+    type Error = EigenError;
+
+    fn try_from(d: EigenspaceData) -> Result<Self, EigenError> {
+        let corrupt = |why: &str| Err(EigenError::Corrupt(why.to_owned()));
+        let l = d.eigenvalues.len();
+        if d.dim == 0 || l == 0 {
+            return corrupt("no pixels or no components");
+        }
+        if d.mean.len() != d.dim || Some(d.basis.len()) != d.dim.checked_mul(l) {
+            return corrupt("mean or basis size does not match dim and components");
+        }
+        if d.samples <= l {
+            return corrupt("fewer samples than components + 1");
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&d.mean) || !finite(&d.basis) || !finite(&d.eigenvalues) {
+            return corrupt("non-finite value");
+        }
+        if d.eigenvalues.windows(2).any(|w| w[0] < w[1]) || d.eigenvalues[l - 1] <= 0.0 {
+            return corrupt("eigenvalues not positive and descending");
+        }
+        let sum: f64 = d.eigenvalues.iter().sum();
+        if !d.total_variance.is_finite() || d.total_variance < sum * (1.0 - 1e-9) {
+            return corrupt("total variance below the kept eigenvalues");
+        }
+        let basis = DMatrixView::from_slice(&d.basis, l, d.dim);
+        let gram = &basis * basis.transpose();
+        let tol = 1e-8;
+        for i in 0..l {
+            for j in 0..l {
+                let want = if i == j { 1.0 } else { 0.0 };
+                if (gram[(i, j)] - want).abs() > tol {
+                    return corrupt("basis is not orthonormal");
+                }
+            }
+        }
+        Ok(Self {
+            dim: d.dim,
+            samples: d.samples,
+            mean: d.mean,
+            basis: d.basis,
+            eigenvalues: d.eigenvalues,
+            total_variance: d.total_variance,
+        })
+    }
+}
+
+impl Eigenspace {
+    /// Trains the eigenspace of `samples` (all of the same pixel count).
+    ///
+    /// Needs at least `components + 1` samples: k centred samples span at
+    /// most k − 1 directions. When every sample is binary (masks) the Gram
+    /// matrix is formed by the exact bit-packed route.
+    pub fn train<S: Sample>(samples: &[S], config: &EigenspaceConfig) -> Result<Self, EigenError> {
+        let l = config.components;
+        let k = samples.len();
+        if l == 0 {
+            return Err(EigenError::Empty { what: "components" });
+        }
+        if !(config.rank_tolerance.is_finite() && (0.0..1.0).contains(&config.rank_tolerance)) {
+            return Err(EigenError::InvalidParameter {
+                name: "rank_tolerance",
+                reason: format!("{} is not in [0, 1)", config.rank_tolerance),
+            });
+        }
+        if config.iterations_per_order == 0 {
+            return Err(EigenError::InvalidParameter {
+                name: "iterations_per_order",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if k < l + 1 {
+            return Err(EigenError::TooFewSamples {
+                given: k,
+                needed: l + 1,
+            });
+        }
+        let m = samples[0].pixel_count();
+        if m == 0 {
+            return Err(EigenError::Empty { what: "sample" });
+        }
+        for (index, s) in samples.iter().enumerate() {
+            if s.pixel_count() != m {
+                return Err(EigenError::SizeMismatch {
+                    index,
+                    expected: m,
+                    actual: s.pixel_count(),
+                });
+            }
+            if let Some(position) = s.first_non_finite() {
+                return Err(EigenError::NonFinite { index, position });
+            }
+        }
+
+        let binary: Option<Vec<&[u8]>> = samples.iter().map(|s| s.binary()).collect();
+        let route = match binary {
+            Some(bytes) => Route::Packed(PackedMasks::pack(bytes.into_iter(), m)),
+            None => Route::Dense(centred_columns(samples, m)),
+        };
+        let (gram, mean) = match &route {
+            Route::Packed(p) => {
+                let counts = p.pixel_counts(m);
+                let mean = counts.iter().map(|&c| f64::from(c) / k as f64).collect();
+                (double_centre(&p.raw_gram(), k), mean)
+            }
+            Route::Dense((centred, mean)) => (centred_gram(centred, m, k), mean.clone()),
+        };
+
+        let trace: f64 = gram.diagonal().iter().sum();
+        if trace <= 0.0 {
+            return Err(EigenError::ZeroVariance);
+        }
+        if !config.allow_duplicates {
+            if let Some((first, second)) = find_duplicate(samples, &gram) {
+                return Err(EigenError::DuplicateSamples { first, second });
+            }
+        }
+
+        let budget = config.iterations_per_order.saturating_mul(k);
+        let eig = gram
+            .clone()
+            .try_symmetric_eigen(f64::EPSILON, budget)
+            .ok_or(EigenError::NoConvergence { size: k })?;
+        let mut order: Vec<usize> = (0..k).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        let largest = eig.eigenvalues[order[0]];
+        let rank = order
+            .iter()
+            .take_while(|&&i| eig.eigenvalues[i] > config.rank_tolerance * largest)
+            .count();
+        if rank < l {
+            return Err(EigenError::RankDeficient { requested: l, rank });
+        }
+        let kept = &order[..l];
+        let v = DMatrix::from_fn(k, l, |j, c| eig.eigenvectors[(j, kept[c])]);
+
+        let mut basis = match &route {
+            Route::Dense((centred, _)) => {
+                let a = DMatrixView::from_slice(centred, m, k) * &v;
+                // Transposed, the column-major m×l product is pixel-major.
+                a.transpose().as_slice().to_vec()
+            }
+            Route::Packed(p) => scatter_components(p, &v, &mean, m),
+        };
+        normalise_columns(&mut basis, l)?;
+
+        Ok(Self {
+            dim: m,
+            samples: k,
+            mean,
+            basis,
+            eigenvalues: kept
+                .iter()
+                .map(|&i| eig.eigenvalues[i] / k as f64)
+                .collect(),
+            total_variance: trace / k as f64,
+        })
+    }
+
+    /// Number l of components kept.
+    pub fn components(&self) -> usize {
+        self.eigenvalues.len()
+    }
+
+    /// Pixel count m of a sample.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number k of training samples.
+    pub fn training_samples(&self) -> usize {
+        self.samples
+    }
+
+    /// The mean sample μ.
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// Principal component `aᵢ` (unit length, m values); `None` past l.
+    pub fn component(&self, i: usize) -> Option<Vec<f64>> {
+        let l = self.components();
+        (i < l).then(|| self.basis.iter().skip(i).step_by(l).copied().collect())
+    }
+
+    /// Eigenvalues `λ₁ ≥ … ≥ λ_l > 0` of the covariance `Q` (with `1/k`).
+    pub fn eigenvalues(&self) -> &[f64] {
+        &self.eigenvalues
+    }
+
+    /// Total variance `trace Q`, the sum of all k eigenvalues.
+    pub fn total_variance(&self) -> f64 {
+        self.total_variance
+    }
+
+    /// Fraction of the total variance that each kept component explains.
+    pub fn explained_variance_ratio(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|e| e / self.total_variance)
+            .collect()
+    }
+
+    /// The projection `p = A(x − μ)` of a sample, l values.
+    pub fn project<S: Sample + ?Sized>(&self, sample: &S) -> Result<Vec<f64>, EigenError> {
+        let mut p = vec![0.0; self.components()];
+        self.project_into(sample, &mut p)?;
+        Ok(p)
+    }
+
+    /// [`project`](Self::project) into a caller's buffer of length l.
+    pub fn project_into<S: Sample + ?Sized>(
+        &self,
+        sample: &S,
+        out: &mut [f64],
+    ) -> Result<(), EigenError> {
+        let l = self.components();
+        self.check(sample)?;
+        if out.len() != l {
+            return Err(EigenError::SizeMismatch {
+                index: 0,
+                expected: l,
+                actual: out.len(),
+            });
+        }
+        out.fill(0.0);
+        let rows = self.basis.chunks_exact(l);
+        match sample.binary() {
+            // A mask's x − μ is 1 − μ on the foreground and −μ elsewhere.
+            Some(bytes) => {
+                for ((row, &mu), &b) in rows.zip(&self.mean).zip(bytes) {
+                    let d = f64::from(b) - mu;
+                    for (o, a) in out.iter_mut().zip(row) {
+                        *o += a * d;
+                    }
+                }
+            }
+            None => {
+                let mut x = vec![0.0; self.dim];
+                sample.write_f64(&mut x);
+                for ((row, &mu), &v) in rows.zip(&self.mean).zip(&x) {
+                    let d = v - mu;
+                    for (o, a) in out.iter_mut().zip(row) {
+                        *o += a * d;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The sample `μ + Aᵀp` that a projection stands for.
+    pub fn reconstruct(&self, projection: &[f64]) -> Result<Vec<f64>, EigenError> {
+        let l = self.components();
+        if projection.len() != l {
+            return Err(EigenError::SizeMismatch {
+                index: 0,
+                expected: l,
+                actual: projection.len(),
+            });
+        }
+        if let Some(position) = projection.iter().position(|v| !v.is_finite()) {
+            return Err(EigenError::NonFinite { index: 0, position });
+        }
+        Ok(self
+            .basis
+            .chunks_exact(l)
+            .zip(&self.mean)
+            .map(|(row, mu)| mu + row.iter().zip(projection).map(|(a, p)| a * p).sum::<f64>())
+            .collect())
+    }
+
+    /// Squared distance between a sample and its reconstruction from l
+    /// components.
+    pub fn reconstruction_error<S: Sample + ?Sized>(&self, sample: &S) -> Result<f64, EigenError> {
+        let p = self.project(sample)?;
+        let r = self.reconstruct(&p)?;
+        let mut x = vec![0.0; self.dim];
+        sample.write_f64(&mut x);
+        Ok(x.iter().zip(&r).map(|(a, b)| (a - b) * (a - b)).sum())
+    }
+
+    /// The eigenspace as JSON.
+    pub fn to_json(&self) -> Result<String, EigenError> {
+        serde_json::to_string(self).map_err(|e| EigenError::Corrupt(e.to_string()))
+    }
+
+    /// An eigenspace from [`to_json`](Self::to_json) output; anything
+    /// malformed or inconsistent is [`EigenError::Corrupt`].
+    pub fn from_json(json: &str) -> Result<Self, EigenError> {
+        serde_json::from_str(json).map_err(|e| EigenError::Corrupt(e.to_string()))
+    }
+
+    fn check<S: Sample + ?Sized>(&self, sample: &S) -> Result<(), EigenError> {
+        if sample.pixel_count() != self.dim {
+            return Err(EigenError::SizeMismatch {
+                index: 0,
+                expected: self.dim,
+                actual: sample.pixel_count(),
+            });
+        }
+        if let Some(position) = sample.first_non_finite() {
+            return Err(EigenError::NonFinite { index: 0, position });
+        }
+        Ok(())
+    }
+}
+
+enum Route {
+    Packed(PackedMasks),
+    /// Centred samples as an m×k column-major matrix, and the mean.
+    Dense((Vec<f64>, Vec<f64>)),
+}
+
+fn centred_columns<S: Sample>(samples: &[S], m: usize) -> (Vec<f64>, Vec<f64>) {
+    let k = samples.len();
+    let mut data = vec![0.0; m * k];
+    for (col, s) in data.chunks_exact_mut(m).zip(samples) {
+        s.write_f64(col);
+    }
+    let mut mean = vec![0.0; m];
+    for col in data.chunks_exact(m) {
+        for (mu, v) in mean.iter_mut().zip(col) {
+            *mu += v;
+        }
+    }
+    for mu in &mut mean {
+        *mu /= k as f64;
+    }
+    for col in data.chunks_exact_mut(m) {
+        for (v, mu) in col.iter_mut().zip(&mean) {
+            *v -= mu;
+        }
+    }
+    (data, mean)
+}
+
+/// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major, without ever
+/// expanding the masks: each foreground pixel adds its sample's row of V.
+fn scatter_components(p: &PackedMasks, v: &DMatrix<f64>, mean: &[f64], m: usize) -> Vec<f64> {
+    let (k, l) = v.shape();
+    let mut a = vec![0.0; m * l];
+    let mut vrow = vec![0.0; l];
+    for j in 0..k {
+        for (c, slot) in vrow.iter_mut().enumerate() {
+            *slot = v[(j, c)];
+        }
+        for_each_set_bit(p.sample(j), |px| {
+            for (t, w) in a[px * l..(px + 1) * l].iter_mut().zip(&vrow) {
+                *t += w;
+            }
+        });
+    }
+    let col_sums: Vec<f64> = (0..l).map(|c| v.column(c).sum()).collect();
+    for (row, mu) in a.chunks_exact_mut(l).zip(mean) {
+        for (t, s) in row.iter_mut().zip(&col_sums) {
+            *t -= mu * s;
+        }
+    }
+    a
+}
+
+/// Scales each component to unit length and fixes its sign (largest entry
+/// positive).
+fn normalise_columns(basis: &mut [f64], l: usize) -> Result<(), EigenError> {
+    for c in 0..l {
+        let mut norm2 = 0.0;
+        let mut peak = 0.0f64;
+        for row in basis.chunks_exact(l) {
+            norm2 += row[c] * row[c];
+            if row[c].abs() > peak.abs() {
+                peak = row[c];
+            }
+        }
+        let norm = norm2.sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(EigenError::RankDeficient {
+                requested: l,
+                rank: c,
+            });
+        }
+        let scale = peak.signum() / norm;
+        for row in basis.chunks_exact_mut(l) {
+            row[c] *= scale;
+        }
+    }
+    Ok(())
+}
+
+/// The first pair of identical samples. The centred Gram matrix gives
+/// `‖xⁱ − xʲ‖² = Gᵢᵢ + Gⱼⱼ − 2Gᵢⱼ`, which screens all pairs cheaply; a pair
+/// that passes is then compared exactly.
+fn find_duplicate<S: Sample>(samples: &[S], gram: &DMatrix<f64>) -> Option<(usize, usize)> {
+    let k = samples.len();
+    let m = samples[0].pixel_count();
+    let mut a = vec![0.0; m];
+    let mut b = vec![0.0; m];
+    for i in 0..k {
+        for j in (i + 1)..k {
+            let scale = gram[(i, i)] + gram[(j, j)];
+            let dist = scale - 2.0 * gram[(i, j)];
+            if dist <= 1e-9 * scale + f64::MIN_POSITIVE {
+                samples[i].write_f64(&mut a);
+                samples[j].write_f64(&mut b);
+                if a == b {
+                    return Some((i, j));
+                }
+            }
+        }
+    }
+    None
+}

@@ -29,10 +29,17 @@ fn data_dir() -> PathBuf {
 fn write_set(name: &str, rows: &[Vec<f64>], space: &Eigenspace) {
     let dir = data_dir();
     std::fs::create_dir_all(&dir).expect("bench data folder");
-    let bytes: Vec<u8> = rows.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+    let bytes: Vec<u8> = rows
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
     std::fs::write(dir.join(format!("{name}.f64")), bytes).expect("bench data");
-    std::fs::write(dir.join(format!("{name}.json")), space.to_json().expect("json"))
-        .expect("bench eigenspace");
+    std::fs::write(
+        dir.join(format!("{name}.json")),
+        space.to_json().expect("json"),
+    )
+    .expect("bench eigenspace");
 }
 
 fn training(c: &mut Criterion) {

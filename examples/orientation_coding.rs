@@ -49,12 +49,19 @@ fn main() -> Result<()> {
         let ratio = space.explained_variance_ratio();
         println!(
             "  explained variance of PC1..PC8: {}",
-            ratio.iter().map(|r| format!("{:.3}", r)).collect::<Vec<_>>().join(" ")
+            ratio
+                .iter()
+                .map(|r| format!("{:.3}", r))
+                .collect::<Vec<_>>()
+                .join(" ")
         );
         let circular: Vec<String> = coding
             .pairs()
             .iter()
-            .filter_map(|p| p.period.map(|n| format!("({},{})→{n}", p.first + 1, p.second + 1)))
+            .filter_map(|p| {
+                p.period
+                    .map(|n| format!("({},{})→{n}", p.first + 1, p.second + 1))
+            })
             .collect();
         println!("  pairs with circular structure: {}", circular.join(" "));
         println!("  symmetry order: {}", coding.symmetry());
@@ -79,8 +86,17 @@ fn main() -> Result<()> {
         );
 
         let slug = shape.name().replace(' ', "_");
-        draw_manifold(&out.join(format!("{slug}_manifold.png")), shape, &projections)?;
-        draw_atan2(&out.join(format!("{slug}_atan2.png")), shape, &coding, &projections)?;
+        draw_manifold(
+            &out.join(format!("{slug}_manifold.png")),
+            shape,
+            &projections,
+        )?;
+        draw_atan2(
+            &out.join(format!("{slug}_atan2.png")),
+            shape,
+            &coding,
+            &projections,
+        )?;
     }
     println!("plots in {}", out.display());
     Ok(())
@@ -146,7 +162,10 @@ fn draw_atan2(
     root.fill(&WHITE)?;
     let pi = std::f64::consts::PI;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{}: atan2 graphs", shape.name()), ("sans-serif", 22))
+        .caption(
+            format!("{}: atan2 graphs", shape.name()),
+            ("sans-serif", 22),
+        )
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(45)

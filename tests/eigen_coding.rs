@@ -17,7 +17,11 @@ use std::f64::consts::TAU;
 fn harmonics(angles: &[f64], hs: &[f64]) -> Vec<Vec<f64>> {
     angles
         .iter()
-        .map(|&a| hs.iter().flat_map(|&h| [(h * a).cos(), (h * a).sin()]).collect())
+        .map(|&a| {
+            hs.iter()
+                .flat_map(|&h| [(h * a).cos(), (h * a).sin()])
+                .collect()
+        })
         .collect()
 }
 
@@ -38,12 +42,18 @@ fn single_period_pair_is_preferred_and_lowest() {
     let p = harmonics(&angles, &[2.0, 1.0, 1.0]);
     let coding = OrientationCoding::search(&p, &angles, &CodingConfig::default()).unwrap();
     match coding.coding() {
-        Coding::SinglePair(pair) => assert_eq!((pair.first, pair.second, pair.period), (2, 3, Some(1))),
+        Coding::SinglePair(pair) => {
+            assert_eq!((pair.first, pair.second, pair.period), (2, 3, Some(1)))
+        }
         other => panic!("{other:?}"),
     }
     assert_eq!(coding.code_len(), 1);
     assert_eq!(coding.symmetry(), 1);
-    let found = coding.pairs().iter().find(|q| (q.first, q.second) == (0, 1)).unwrap();
+    let found = coding
+        .pairs()
+        .iter()
+        .find(|q| (q.first, q.second) == (0, 1))
+        .unwrap();
     assert_eq!(found.period, Some(2));
 }
 
@@ -62,7 +72,11 @@ fn coprime_pairs_decode_uniquely() {
         let truth = rng.random_range(0.0..TAU);
         let view = harmonics(&[truth], &[2.0, 3.0]).remove(0);
         let e = coding.decode(&view).unwrap();
-        assert!(circular_error(e.angle, truth, TAU) < 0.01, "{truth} -> {}", e.angle);
+        assert!(
+            circular_error(e.angle, truth, TAU) < 0.01,
+            "{truth} -> {}",
+            e.angle
+        );
         assert!((0.0..TAU).contains(&e.angle));
     }
 }
@@ -117,7 +131,8 @@ fn train(shape: Shape, grey: bool) -> (Camera, Eigenspace, OrientationCoding) {
         let p: Vec<Vec<f64>> = views.iter().map(|v| space.project(v).unwrap()).collect();
         (space, p)
     };
-    let coding = OrientationCoding::search(&projections, &angles, &CodingConfig::default()).unwrap();
+    let coding =
+        OrientationCoding::search(&projections, &angles, &CodingConfig::default()).unwrap();
     (camera, space, coding)
 }
 
@@ -145,7 +160,11 @@ fn median_error_between_views(shape: Shape, grey: bool) -> f64 {
 fn asymmetric_part_decodes_within_one_degree() {
     let (_, _, coding) = train(Shape::L, true);
     assert_eq!(coding.symmetry(), 1);
-    assert!(!matches!(coding.coding(), Coding::FirstComponents(_)), "{:?}", coding.coding());
+    assert!(
+        !matches!(coding.coding(), Coding::FirstComponents(_)),
+        "{:?}",
+        coding.coding()
+    );
     let grey = median_error_between_views(Shape::L, true);
     assert!(grey < 1.0, "grey crops: median error {grey}°");
     let mask = median_error_between_views(Shape::L, false);
@@ -156,10 +175,21 @@ fn asymmetric_part_decodes_within_one_degree() {
 fn symmetric_parts_are_reported_as_such() {
     for shape in [Shape::SquareWithHole, Shape::ThreeHoleSlat, Shape::Bolt] {
         let (_, _, coding) = train(shape, true);
-        assert_eq!(coding.symmetry(), shape.symmetry(), "{}: {:?}", shape.name(), coding.pairs());
+        assert_eq!(
+            coding.symmetry(),
+            shape.symmetry(),
+            "{}: {:?}",
+            shape.name(),
+            coding.pairs()
+        );
         assert!((coding.modulo() - TAU / f64::from(shape.symmetry())).abs() < 1e-15);
         let error = median_error_between_views(shape, true);
-        assert!(error < 1.0, "{}: median error {error}° modulo {}°", shape.name(), 360 / shape.symmetry());
+        assert!(
+            error < 1.0,
+            "{}: median error {error}° modulo {}°",
+            shape.name(),
+            360 / shape.symmetry()
+        );
     }
 }
 
@@ -189,13 +219,25 @@ fn bad_input_gives_typed_errors() {
     nan[4][1] = f64::NAN;
     assert!(matches!(
         OrientationCoding::search(&nan, &angles, &cfg),
-        Err(EigenError::NonFinite { index: 4, position: 1 })
+        Err(EigenError::NonFinite {
+            index: 4,
+            position: 1
+        })
     ));
-    let one = CodingConfig { components: Some(1), ..Default::default() };
+    let one = CodingConfig {
+        components: Some(1),
+        ..Default::default()
+    };
     assert!(OrientationCoding::search(&p, &angles, &one).is_err());
     let coding = OrientationCoding::search(&p, &angles, &cfg).unwrap();
-    assert!(matches!(coding.encode(&[1.0]), Err(EigenError::SizeMismatch { .. })));
-    assert!(matches!(coding.decode(&[f64::NAN, 0.0]), Err(EigenError::NonFinite { .. })));
+    assert!(matches!(
+        coding.encode(&[1.0]),
+        Err(EigenError::SizeMismatch { .. })
+    ));
+    assert!(matches!(
+        coding.decode(&[f64::NAN, 0.0]),
+        Err(EigenError::NonFinite { .. })
+    ));
     // The origin has no angle, but decodes to a finite one rather than NaN.
     assert!(coding.decode(&[0.0, 0.0]).unwrap().angle.is_finite());
 }
@@ -209,14 +251,26 @@ fn save_load_roundtrip_and_corrupt_files() {
     let back = OrientationCoding::from_json(&json).unwrap();
     assert_eq!(back, coding);
     assert_eq!(back.decode(&p[7]).unwrap(), coding.decode(&p[7]).unwrap());
-    assert!(matches!(OrientationCoding::from_json(&json[..20]), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        OrientationCoding::from_json(&json[..20]),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["symmetry"] = serde_json::json!(0);
-    assert!(matches!(OrientationCoding::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        OrientationCoding::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["table"].as_array_mut().unwrap().pop();
-    assert!(matches!(OrientationCoding::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        OrientationCoding::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["angles"][3] = serde_json::json!(-5.0);
-    assert!(matches!(OrientationCoding::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        OrientationCoding::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
 }

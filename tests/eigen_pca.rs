@@ -88,13 +88,22 @@ fn well_separated_l(reference: &Reference, max: usize) -> usize {
         .unwrap()
 }
 
-fn check_against_reference<S: eyeinhand::eigen::Sample>(samples: &[S], as_f64: &[Vec<f64>], max_l: usize) {
+fn check_against_reference<S: eyeinhand::eigen::Sample>(
+    samples: &[S],
+    as_f64: &[Vec<f64>],
+    max_l: usize,
+) {
     let reference = reference(as_f64);
     let l = well_separated_l(&reference, max_l);
     let space = Eigenspace::train(samples, &config(l)).unwrap();
     let sine = largest_principal_angle_sine(&space, &reference);
     assert!(sine < 1e-8, "principal angle {sine:e} with l = {l}");
-    for (i, (ours, theirs)) in space.eigenvalues().iter().zip(&reference.eigenvalues).enumerate() {
+    for (i, (ours, theirs)) in space
+        .eigenvalues()
+        .iter()
+        .zip(&reference.eigenvalues)
+        .enumerate()
+    {
         let rel = (ours - theirs).abs() / theirs;
         assert!(rel < 1e-8, "eigenvalue {i}: {ours} vs {theirs} ({rel:e})");
     }
@@ -156,7 +165,11 @@ fn packed_and_dense_routes_agree() {
     // reconstructions agree regardless.
     let ra = a.reconstruct(&pa).unwrap();
     let rb = b.reconstruct(&pb).unwrap();
-    let diff = ra.iter().zip(&rb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let diff = ra
+        .iter()
+        .zip(&rb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(diff < 1e-8, "{diff}");
 }
 
@@ -199,7 +212,10 @@ fn bad_training_input_gives_typed_errors() {
     let samples = structured(5, 50, 6);
     assert_eq!(
         Eigenspace::train(&samples, &config(5)).unwrap_err(),
-        EigenError::TooFewSamples { given: 5, needed: 6 }
+        EigenError::TooFewSamples {
+            given: 5,
+            needed: 6
+        }
     );
     assert!(matches!(
         Eigenspace::train(&samples, &config(0)),
@@ -209,7 +225,10 @@ fn bad_training_input_gives_typed_errors() {
     dup[3] = dup[1].clone();
     assert_eq!(
         Eigenspace::train(&dup, &config(2)).unwrap_err(),
-        EigenError::DuplicateSamples { first: 1, second: 3 }
+        EigenError::DuplicateSamples {
+            first: 1,
+            second: 3
+        }
     );
     // Allowed duplicates still train while enough rank remains, but not
     // past it.
@@ -219,34 +238,67 @@ fn bad_training_input_gives_typed_errors() {
         ..Default::default()
     };
     let space = Eigenspace::train(&dup, &allow).unwrap();
-    assert!(space.eigenvalues().iter().all(|e| e.is_finite() && *e > 0.0));
-    let too_many = EigenspaceConfig { components: 4, ..allow };
+    assert!(
+        space
+            .eigenvalues()
+            .iter()
+            .all(|e| e.is_finite() && *e > 0.0)
+    );
+    let too_many = EigenspaceConfig {
+        components: 4,
+        ..allow
+    };
     assert_eq!(
         Eigenspace::train(&dup, &too_many).unwrap_err(),
-        EigenError::RankDeficient { requested: 4, rank: 3 }
+        EigenError::RankDeficient {
+            requested: 4,
+            rank: 3
+        }
     );
     let same = vec![vec![0.25; 50]; 6];
-    assert_eq!(Eigenspace::train(&same, &config(2)).unwrap_err(), EigenError::ZeroVariance);
+    assert_eq!(
+        Eigenspace::train(&same, &config(2)).unwrap_err(),
+        EigenError::ZeroVariance
+    );
     let same_masks = vec![Mask::from_fn(8, 8, |x, _| x < 3).unwrap(); 6];
-    assert_eq!(Eigenspace::train(&same_masks, &config(2)).unwrap_err(), EigenError::ZeroVariance);
+    assert_eq!(
+        Eigenspace::train(&same_masks, &config(2)).unwrap_err(),
+        EigenError::ZeroVariance
+    );
     let mut nan = samples.clone();
     nan[2][7] = f64::NAN;
     assert_eq!(
         Eigenspace::train(&nan, &config(2)).unwrap_err(),
-        EigenError::NonFinite { index: 2, position: 7 }
+        EigenError::NonFinite {
+            index: 2,
+            position: 7
+        }
     );
     let mut short = samples.clone();
     short[4].pop();
     assert_eq!(
         Eigenspace::train(&short, &config(2)).unwrap_err(),
-        EigenError::SizeMismatch { index: 4, expected: 50, actual: 49 }
+        EigenError::SizeMismatch {
+            index: 4,
+            expected: 50,
+            actual: 49
+        }
     );
     let empty: Vec<Vec<f64>> = vec![Vec::new(); 4];
-    assert!(matches!(Eigenspace::train(&empty, &config(2)), Err(EigenError::Empty { .. })));
-    let bad_tol = EigenspaceConfig { rank_tolerance: f64::NAN, ..config(2) };
+    assert!(matches!(
+        Eigenspace::train(&empty, &config(2)),
+        Err(EigenError::Empty { .. })
+    ));
+    let bad_tol = EigenspaceConfig {
+        rank_tolerance: f64::NAN,
+        ..config(2)
+    };
     assert!(matches!(
         Eigenspace::train(&samples, &bad_tol),
-        Err(EigenError::InvalidParameter { name: "rank_tolerance", .. })
+        Err(EigenError::InvalidParameter {
+            name: "rank_tolerance",
+            ..
+        })
     ));
 }
 
@@ -256,13 +308,26 @@ fn bad_projection_input_gives_typed_errors() {
     let space = Eigenspace::train(&samples, &config(3)).unwrap();
     assert!(matches!(
         space.project(&vec![0.0; 63]),
-        Err(EigenError::SizeMismatch { expected: 64, actual: 63, .. })
+        Err(EigenError::SizeMismatch {
+            expected: 64,
+            actual: 63,
+            ..
+        })
     ));
     let mut nan = samples[0].clone();
     nan[9] = f64::INFINITY;
-    assert!(matches!(space.project(&nan), Err(EigenError::NonFinite { position: 9, .. })));
-    assert!(matches!(space.reconstruct(&[1.0, 2.0]), Err(EigenError::SizeMismatch { .. })));
-    assert!(matches!(space.reconstruct(&[1.0, f64::NAN, 2.0]), Err(EigenError::NonFinite { .. })));
+    assert!(matches!(
+        space.project(&nan),
+        Err(EigenError::NonFinite { position: 9, .. })
+    ));
+    assert!(matches!(
+        space.reconstruct(&[1.0, 2.0]),
+        Err(EigenError::SizeMismatch { .. })
+    ));
+    assert!(matches!(
+        space.reconstruct(&[1.0, f64::NAN, 2.0]),
+        Err(EigenError::NonFinite { .. })
+    ));
     let mut out = [0.0; 2];
     assert!(space.project_into(&samples[0], &mut out).is_err());
     // Huge but finite input stays finite.
@@ -277,19 +342,37 @@ fn save_load_roundtrip_and_corrupt_files() {
     let json = space.to_json().unwrap();
     let back = Eigenspace::from_json(&json).unwrap();
     assert_eq!(back, space);
-    assert_eq!(back.project(&samples[3]).unwrap(), space.project(&samples[3]).unwrap());
+    assert_eq!(
+        back.project(&samples[3]).unwrap(),
+        space.project(&samples[3]).unwrap()
+    );
 
-    assert!(matches!(Eigenspace::from_json(&json[..json.len() / 2]), Err(EigenError::Corrupt(_))));
-    assert!(matches!(Eigenspace::from_json("{}"), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        Eigenspace::from_json(&json[..json.len() / 2]),
+        Err(EigenError::Corrupt(_))
+    ));
+    assert!(matches!(
+        Eigenspace::from_json("{}"),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["basis"][0] = serde_json::json!(7.5);
-    assert!(matches!(Eigenspace::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        Eigenspace::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["mean"].as_array_mut().unwrap().pop();
-    assert!(matches!(Eigenspace::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        Eigenspace::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     v["eigenvalues"][0] = serde_json::json!(-1.0);
-    assert!(matches!(Eigenspace::from_json(&v.to_string()), Err(EigenError::Corrupt(_))));
+    assert!(matches!(
+        Eigenspace::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
 }
 
 /// Naive reference of the projection: `aᵢ·(x − μ)` one component at a time.
@@ -297,7 +380,11 @@ fn naive_projection(space: &Eigenspace, x: &[f64]) -> Vec<f64> {
     (0..space.components())
         .map(|c| {
             let a = space.component(c).unwrap();
-            x.iter().zip(space.mean()).zip(&a).map(|((v, mu), a)| (v - mu) * a).sum()
+            x.iter()
+                .zip(space.mean())
+                .zip(&a)
+                .map(|((v, mu), a)| (v - mu) * a)
+                .sum()
         })
         .collect()
 }

@@ -81,7 +81,10 @@ pub struct CodingConfig {
     pub max_symmetry: u32,
     /// How far, relative to the RMS distance of the training projections
     /// from their mean, the manifold shifted by 2π/n may lie from itself
-    /// for the part to count as n-fold symmetric. Default 0.2.
+    /// for the part to count as n-fold symmetric. Default 0.05: the
+    /// rasterised symmetric parts of the tests miss by 0 (their views
+    /// repeat exactly), asymmetric ones by about 1.5, and a bar whose one
+    /// end has a notch of a quarter of its length by 0.1.
     pub symmetry_tolerance: f64,
 }
 
@@ -90,7 +93,7 @@ impl Default for CodingConfig {
         Self {
             components: None,
             max_symmetry: 12,
-            symmetry_tolerance: 0.2,
+            symmetry_tolerance: 0.05,
         }
     }
 }
@@ -175,8 +178,7 @@ impl TryFrom<CodingData> for OrientationCoding {
             return corrupt("training angles invalid or not matching the table");
         }
         let width = code_len(&d.coding);
-        if d
-            .table
+        if d.table
             .iter()
             .any(|row| row.len() != width || row.iter().any(|v| !v.is_finite()))
         {
@@ -262,10 +264,7 @@ impl OrientationCoding {
         let mut pairs = Vec::new();
         for second in 1..l {
             for first in 0..second {
-                let graph: Vec<f64> = points
-                    .iter()
-                    .map(|p| p[second].atan2(p[first]))
-                    .collect();
+                let graph: Vec<f64> = points.iter().map(|p| p[second].atan2(p[first])).collect();
                 pairs.push(PairPeriod {
                     first,
                     second,
@@ -486,13 +485,13 @@ fn check_angles(angles: &[f64]) -> Result<(), EigenError> {
             reason: "not strictly increasing".into(),
         });
     }
-    if let (Some(first), Some(last)) = (angles.first(), angles.last()) {
-        if last - first >= TAU {
-            return Err(EigenError::InvalidParameter {
-                name: "angles",
-                reason: "span a full turn or more".into(),
-            });
-        }
+    if let (Some(first), Some(last)) = (angles.first(), angles.last())
+        && last - first >= TAU
+    {
+        return Err(EigenError::InvalidParameter {
+            name: "angles",
+            reason: "span a full turn or more".into(),
+        });
     }
     Ok(())
 }
@@ -505,9 +504,9 @@ fn wrap_to(x: f64, period: f64) -> f64 {
 
 /// Circular mean of angles modulo 2π/n.
 fn circular_mean(angles: &[f64], n: f64) -> f64 {
-    let (s, c) = angles
-        .iter()
-        .fold((0.0, 0.0), |(s, c), a| (s + (n * a).sin(), c + (n * a).cos()));
+    let (s, c) = angles.iter().fold((0.0, 0.0), |(s, c), a| {
+        (s + (n * a).sin(), c + (n * a).cos())
+    });
     s.atan2(c) / n
 }
 
@@ -544,7 +543,12 @@ fn shift_invariant(points: &[Vec<f64>], angles: &[f64], n: u32, tolerance: f64) 
     }
     let radius2: f64 = points
         .iter()
-        .map(|p| p.iter().zip(&mean).map(|(v, m)| (v - m) * (v - m)).sum::<f64>())
+        .map(|p| {
+            p.iter()
+                .zip(&mean)
+                .map(|(v, m)| (v - m) * (v - m))
+                .sum::<f64>()
+        })
         .sum::<f64>()
         / k as f64;
     let shift = TAU / f64::from(n);
@@ -553,7 +557,11 @@ fn shift_invariant(points: &[Vec<f64>], angles: &[f64], n: u32, tolerance: f64) 
     for (p, &a) in points.iter().zip(angles) {
         let target = start + (a + shift - start).rem_euclid(TAU);
         let q = point_at(points, angles, target);
-        miss2 += p.iter().zip(&q).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+        miss2 += p
+            .iter()
+            .zip(&q)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>();
     }
     miss2 /= k as f64;
     miss2 <= tolerance * tolerance * radius2

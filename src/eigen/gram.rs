@@ -125,7 +125,9 @@ pub(crate) fn for_each_set_bit(words: &[u64], mut f: impl FnMut(usize)) {
 pub(crate) fn double_centre(raw: &[u64], k: usize) -> DMatrix<f64> {
     let kf = k as f64;
     // Row sums are at most k·m, exact in u64 and in f64 below 2^53.
-    let row_sums: Vec<u64> = (0..k).map(|i| raw[i * k..(i + 1) * k].iter().sum()).collect();
+    let row_sums: Vec<u64> = (0..k)
+        .map(|i| raw[i * k..(i + 1) * k].iter().sum())
+        .collect();
     let total: u64 = row_sums.iter().sum();
     let grand = total as f64 / (kf * kf);
     DMatrix::from_fn(k, k, |i, j| {
@@ -149,7 +151,9 @@ mod tests {
         }
         DMatrix::from_fn(k, k, |i, j| {
             (0..m)
-                .map(|p| (f64::from(samples[i][p]) - mean[p]) * (f64::from(samples[j][p]) - mean[p]))
+                .map(|p| {
+                    (f64::from(samples[i][p]) - mean[p]) * (f64::from(samples[j][p]) - mean[p])
+                })
                 .sum()
         })
     }

@@ -13,7 +13,7 @@
 //!
 //! # Tutorial
 //!
-//! An asymmetric part (a bar with a notch) turned in 10° steps:
+//! An asymmetric part (a bar with a notch in one end) turned in 10° steps:
 //!
 //! ```
 //! use eyeinhand::eigen::{
@@ -34,7 +34,7 @@
 //! };
 //! let angles = OrientationCoding::uniform_angles(36);
 //! let views: Vec<Mask> = angles.iter().map(|&a| view(a)).collect();
-//! let space = Eigenspace::train(&views, &EigenspaceConfig { components: 6, ..Default::default() })?;
+//! let space = Eigenspace::train(&views, &EigenspaceConfig { components: 8, ..Default::default() })?;
 //! let projections: Vec<Vec<f64>> =
 //!     views.iter().map(|v| space.project(v)).collect::<Result<_, _>>()?;
 //! let coding = OrientationCoding::search(&projections, &angles, &CodingConfig::default())?;

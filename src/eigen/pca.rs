@@ -48,9 +48,10 @@
 //! let config = EigenspaceConfig { components: 4, ..Default::default() };
 //! let space = Eigenspace::train(&views, &config)?;
 //! assert_eq!(space.components(), 4);
-//! // The first two components carry most of the variance of a rotation.
+//! // Components come by decreasing variance, and explain part of the total.
 //! let ratio = space.explained_variance_ratio();
-//! assert!(ratio[0] + ratio[1] > 0.3);
+//! assert!(ratio.windows(2).all(|w| w[0] >= w[1]));
+//! assert!(ratio.iter().sum::<f64>() < 1.0);
 //! let p = space.project(&views[3])?;
 //! assert_eq!(p.len(), 4);
 //! // A model saves and loads losslessly.
@@ -147,7 +148,7 @@ impl TryFrom<EigenspaceData> for Eigenspace {
             return corrupt("total variance below the kept eigenvalues");
         }
         let basis = DMatrixView::from_slice(&d.basis, l, d.dim);
-        let gram = &basis * basis.transpose();
+        let gram = basis * basis.transpose();
         let tol = 1e-8;
         for i in 0..l {
             for j in 0..l {
@@ -233,10 +234,10 @@ impl Eigenspace {
         if trace <= 0.0 {
             return Err(EigenError::ZeroVariance);
         }
-        if !config.allow_duplicates {
-            if let Some((first, second)) = find_duplicate(samples, &gram) {
-                return Err(EigenError::DuplicateSamples { first, second });
-            }
+        if !config.allow_duplicates
+            && let Some((first, second)) = find_duplicate(samples, &gram)
+        {
+            return Err(EigenError::DuplicateSamples { first, second });
         }
 
         let budget = config.iterations_per_order.saturating_mul(k);

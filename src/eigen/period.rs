@@ -37,9 +37,9 @@
 //!   `l < level ≤ r` (mirrored when decreasing).
 //! - *A passage inside a spring counts.* Fig. 7's test misses the passage
 //!   of the first value when it falls into the wrap from π to −π, that is,
-//!   when the first value lies within one step of ±π; with z = s the
-//!   pseudocode then answers `t + 1 = p − 1`, and a two-period pair would
-//!   pass for a single-period one. So a wrap step (a jump of more than π
+//!   when the first value lies within one step of ±π; t then falls short
+//!   of z and s by two or more and a clean multi-period graph is reported
+//!   as having no circular structure. So a wrap step (a jump of more than π
 //!   against the monotonous direction) counts as a start-data passage
 //!   where the first value lies on the wrapped path,
 //!   `first > l ∨ first ≤ r` (increasing; mirrored when decreasing).

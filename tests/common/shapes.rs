@@ -23,7 +23,12 @@ pub enum Shape {
 
 impl Shape {
     /// All shapes.
-    pub const ALL: [Shape; 4] = [Shape::SquareWithHole, Shape::ThreeHoleSlat, Shape::L, Shape::Bolt];
+    pub const ALL: [Shape; 4] = [
+        Shape::SquareWithHole,
+        Shape::ThreeHoleSlat,
+        Shape::L,
+        Shape::Bolt,
+    ];
 
     /// Display name.
     pub fn name(self) -> &'static str {
@@ -85,7 +90,10 @@ pub struct Camera {
 impl Camera {
     /// A camera with crops of `size` pixels and a sub-pixel part offset.
     pub fn new(size: u32) -> Self {
-        Self { size, offset: (0.0, 0.0) }
+        Self {
+            size,
+            offset: (0.0, 0.0),
+        }
     }
 
     fn canvas(&self) -> u32 {
@@ -115,10 +123,13 @@ impl Camera {
     /// around its centroid.
     pub fn mask(&self, shape: Shape, angle: f64) -> Mask {
         let n = self.canvas();
-        let full = Mask::from_fn(n, n, |x, y| self.hit(shape, angle, f64::from(x), f64::from(y)))
-            .expect("canvas is not empty");
+        let full = Mask::from_fn(n, n, |x, y| {
+            self.hit(shape, angle, f64::from(x), f64::from(y))
+        })
+        .expect("canvas is not empty");
         let (cx, cy) = centroid(full.as_slice().iter().map(|&v| f64::from(v)), n);
-        full.crop_centered(cx, cy, self.size, self.size).expect("crop is not empty")
+        full.crop_centered(cx, cy, self.size, self.size)
+            .expect("crop is not empty")
     }
 
     /// The grey coverage image (0..1, 4×4 supersampled) of the part turned

@@ -113,25 +113,30 @@ proptest! {
         let (long, short) = (rw.max(rh), rw.min(rh));
         prop_assert!((f.elongation - f64::from(long) / f64::from(short)).abs() < 1e-12 * f.elongation);
         match f.orientation {
-            None => prop_assert!(f.elongation < 1.06),
+            None => prop_assert!(f.elongation < 1.11),
             Some(theta) => prop_assert_eq!(theta, if rw > rh { 0.0 } else { FRAC_PI_2 }),
         }
     }
 
+    // Pixel-centre sampling of a long straight edge flips a whole row of
+    // pixels at once, so the axis error of a rasterised bar shrinks with
+    // its size: the sizes below are where it stays under 0.5° (about 0.3°
+    // at worst for bars ≥ 100 px long, ellipses ≥ 60 px long).
     #[test]
     fn rotated_bars_match_analytic_moments(
-        length in 20.0f64..120.0,
-        ratio in 2.0f64..12.0,
+        length in 100.0f64..150.0,
+        ratio in 2.0f64..16.0,
         angle in -PI..PI,
-        cx in 70.0f64..90.0,
-        cy in 70.0f64..90.0,
+        (cx, cy) in lattice_centre(),
     ) {
-        let width = (length / ratio).max(3.0);
-        let mask = rasterise(160, 160, cx, cy, angle, |u, v| u.abs() <= length / 2.0 && v.abs() <= width / 2.0);
+        let width = (length / ratio).max(6.0);
+        let mask = rasterise(200, 200, cx, cy, angle, |u, v| u.abs() <= length / 2.0 && v.abs() <= width / 2.0);
         let f = Moments::of(&mask).features().unwrap();
         let (area, perimeter) = (length * width, 2.0 * (length + width));
-        prop_assert!((f.area - area).abs() <= 0.5 * perimeter, "area {} vs {area}", f.area);
-        prop_assert!((f.centroid.x - cx).abs() < 0.2 && (f.centroid.y - cy).abs() < 0.2,
+        prop_assert!((f.area - area).abs() <= 0.5 * perimeter + 1.0, "area {} vs {area}", f.area);
+        // Centred on a (half-)pixel, the rasterised bar is point-symmetric
+        // about its centre, so the centroid is exact.
+        prop_assert!((f.centroid.x - cx).abs() < 1e-9 && (f.centroid.y - cy).abs() < 1e-9,
             "centroid {:?} vs ({cx}, {cy})", f.centroid);
         let theta = f.orientation.expect("a bar is long");
         prop_assert!(axis_error(theta, angle) < 0.5f64.to_radians(),
@@ -141,29 +146,42 @@ proptest! {
 
     #[test]
     fn rotated_ellipses_match_analytic_moments(
-        semi_major in 10.0f64..60.0,
-        ratio in 2.0f64..6.0,
+        semi_major in 30.0f64..75.0,
+        ratio in 2.0f64..8.0,
         angle in -PI..PI,
-        cx in 70.0f64..90.0,
-        cy in 70.0f64..90.0,
+        (cx, cy) in lattice_centre(),
     ) {
-        let semi_minor = (semi_major / ratio).max(2.0);
-        let mask = rasterise(160, 160, cx, cy, angle, |u, v| (u / semi_major).powi(2) + (v / semi_minor).powi(2) <= 1.0);
+        let semi_minor = (semi_major / ratio).max(4.0);
+        let mask = rasterise(200, 200, cx, cy, angle, |u, v| (u / semi_major).powi(2) + (v / semi_minor).powi(2) <= 1.0);
         let f = Moments::of(&mask).features().unwrap();
         let area = PI * semi_major * semi_minor;
         let perimeter = PI * (3.0 * (semi_major + semi_minor)
             - ((3.0 * semi_major + semi_minor) * (semi_major + 3.0 * semi_minor)).sqrt());
-        prop_assert!((f.area - area).abs() <= 0.5 * perimeter, "area {} vs {area}", f.area);
-        prop_assert!((f.centroid.x - cx).abs() < 0.2 && (f.centroid.y - cy).abs() < 0.2);
+        prop_assert!((f.area - area).abs() <= 0.5 * perimeter + 1.0, "area {} vs {area}", f.area);
+        prop_assert!((f.centroid.x - cx).abs() < 1e-9 && (f.centroid.y - cy).abs() < 1e-9);
         let theta = f.orientation.expect("elongation ≥ 2");
         prop_assert!(axis_error(theta, angle) < 0.5f64.to_radians(),
             "axis {} vs {}", theta.to_degrees(), angle.to_degrees());
         let expected = semi_major / semi_minor;
-        prop_assert!((f.elongation - expected).abs() < 0.1 * expected, "elongation {} vs {expected}", f.elongation);
+        prop_assert!((f.elongation - expected).abs() < 0.05 * expected, "elongation {} vs {expected}", f.elongation);
     }
 
     #[test]
-    fn discs_and_squares_are_too_round(radius in 6.0f64..40.0, angle in -PI..PI, cx in 45.0f64..55.0, cy in 45.0f64..55.0) {
+    fn off_lattice_centroids_are_sub_pixel(
+        semi_major in 30.0f64..75.0,
+        ratio in 1.0f64..4.0,
+        angle in -PI..PI,
+        cx in 95.0f64..105.0,
+        cy in 95.0f64..105.0,
+    ) {
+        let semi_minor = semi_major / ratio;
+        let mask = rasterise(200, 200, cx, cy, angle, |u, v| (u / semi_major).powi(2) + (v / semi_minor).powi(2) <= 1.0);
+        let c = Moments::of(&mask).centroid().unwrap();
+        prop_assert!((c.x - cx).abs() < 0.1 && (c.y - cy).abs() < 0.1, "centroid {c:?} vs ({cx}, {cy})");
+    }
+
+    #[test]
+    fn discs_and_squares_are_too_round(radius in 10.0f64..40.0, angle in -PI..PI, cx in 45.0f64..55.0, cy in 45.0f64..55.0) {
         let disc = rasterise(100, 100, cx, cy, 0.0, |u, v| u.hypot(v) <= radius);
         prop_assert_eq!(Moments::of(&disc).features().unwrap().orientation, None);
         let side = 2.0 * radius;
@@ -172,35 +190,40 @@ proptest! {
     }
 
     #[test]
-    fn anisotropy_is_scale_free(semi_major in 8.0f64..20.0, ratio in 1.0f64..4.0, angle in -PI..PI, scale in 2.0f64..4.0) {
+    fn anisotropy_is_scale_free(semi_major in 20.0f64..30.0, ratio in 1.0f64..3.0, angle in -PI..PI, scale in 2.0f64..3.0) {
         let shape = |k: f64| {
             let (a, b) = (semi_major * k, semi_major * k / ratio);
-            let size = (2.5 * a) as u32 + 4;
+            let size = (2.2 * a) as u32 + 4;
             let c = f64::from(size) / 2.0;
             rasterise(size, size, c, c, angle, move |u, v| (u / a).powi(2) + (v / b).powi(2) <= 1.0)
         };
         let small = Moments::of(&shape(1.0)).anisotropy().unwrap();
         let large = Moments::of(&shape(scale)).anisotropy().unwrap();
         let exact = (ratio * ratio - 1.0) / (ratio * ratio + 1.0);
-        prop_assert!((small - exact).abs() < 0.04, "{small} vs {exact}");
-        prop_assert!((large - exact).abs() < 0.04, "{large} vs {exact}");
+        prop_assert!((small - exact).abs() < 0.02, "{small} vs {exact}");
+        prop_assert!((large - exact).abs() < 0.01, "{large} vs {exact}");
     }
+}
+
+/// A centre on a pixel centre or halfway between two, where a centrally
+/// symmetric shape rasterises to a point-symmetric pixel set.
+fn lattice_centre() -> impl Strategy<Value = (f64, f64)> {
+    (190u32..210, 190u32..210).prop_map(|(x, y)| (f64::from(x) / 2.0, f64::from(y) / 2.0))
 }
 
 #[test]
 fn round_tolerance_is_the_documented_default() {
-    assert_eq!(DEFAULT_ROUND_TOLERANCE, 0.05);
-    // An 11×10 rectangle: ρ = (121 − 100)/(121 + 100) ≈ 0.095, above it;
-    // a 21×20 one: ρ ≈ 0.049, below it.
+    assert_eq!(DEFAULT_ROUND_TOLERANCE, 0.1);
+    // A 10×8 rectangle: ρ = (100 − 64)/(100 + 64) ≈ 0.22, above it; an
+    // 11×10 one: ρ = 21/221 ≈ 0.095, below it.
     let rect = |w: u32, h: u32| {
         Mask::from_fn(w + 2, h + 2, |x, y| x >= 1 && y >= 1 && x <= w && y <= h).unwrap()
     };
+    assert_eq!(Moments::of(&rect(10, 8)).orientation(DEFAULT_ROUND_TOLERANCE), Some(0.0));
     let m = Moments::of(&rect(11, 10));
     assert!((m.anisotropy().unwrap() - 21.0 / 221.0).abs() < 1e-12);
-    assert_eq!(m.orientation(DEFAULT_ROUND_TOLERANCE), Some(0.0));
-    let m = Moments::of(&rect(21, 20));
     assert_eq!(m.orientation(DEFAULT_ROUND_TOLERANCE), None);
-    assert_eq!(m.orientation(0.01), Some(0.0));
+    assert_eq!(m.orientation(0.09), Some(0.0));
 }
 
 #[test]

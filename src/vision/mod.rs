@@ -86,7 +86,7 @@ pub struct PreprocessorConfig {
     /// `true`: other parts reaching into the view would shift the moments.
     pub largest_component: bool,
     /// Anisotropy below which the silhouette is too round for an
-    /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.05).
+    /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.1).
     pub round_tolerance: f64,
 }
 
@@ -252,7 +252,7 @@ impl PreprocessorBuilder {
         self
     }
 
-    /// "Too round" anisotropy tolerance (default 0.05).
+    /// "Too round" anisotropy tolerance (default 0.1).
     pub fn round_tolerance(mut self, round_tolerance: f64) -> Self {
         self.config.round_tolerance = round_tolerance;
         self

@@ -28,10 +28,20 @@
 //!   square, does not change when the silhouette is scaled or rotated, and
 //!   equals (λ₁ − λ₂)/(λ₁ + λ₂) for the principal second moments λ₁ ≥ λ₂.
 //!   θ is `None` when ρ is below a tolerance, [`DEFAULT_ROUND_TOLERANCE`]
-//!   = 0.05 unless configured, i.e. for an elongation below about 1.05.
+//!   = 0.1 unless configured, i.e. for an elongation below about 1.1. That
+//!   default is above the ρ that pixelation alone gives a rotated square of
+//!   side 16 px or more (≤ 0.094) or a disc of radius 8 px or more
+//!   (≤ 0.045), so those come out round at any angle.
 //! - **Elongation**: √(λ₁/λ₂) = √((1 + ρ)/(1 − ρ)), the ratio of the axes of
 //!   the ellipse with the same second moments; a w × h rectangle has
 //!   elongation w/h.
+//!
+//! **Accuracy on rasterised shapes.** The moments are exact for the pixels
+//! given; what limits the angle is the rasterisation itself (pixel-centre
+//! sampling of a long straight edge adds or drops a whole row of pixels at
+//! once). For elongation ≥ 2 the axis comes within 0.5° of the true one for
+//! bars ≥ 100 px long and ≥ 6 px wide and for ellipses ≥ 60 px long, at any
+//! angle (`tests/vision_moments.rs`); a 640×480 hand-camera part is larger.
 //!
 //! Raw sums up to order two are kept as exact integers, and the central
 //! moments are formed from them exactly (M₀₀·M₂₀ − M₁₀² in integer
@@ -63,7 +73,7 @@ use serde::{Deserialize, Serialize};
 
 /// The default anisotropy below which a silhouette is "too round" for an
 /// orientation (see the [module docs](self)).
-pub const DEFAULT_ROUND_TOLERANCE: f64 = 0.05;
+pub const DEFAULT_ROUND_TOLERANCE: f64 = 0.1;
 
 /// The raw moments of a silhouette up to order three (see the
 /// [module docs](self) for the pixel model).

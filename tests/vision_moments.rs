@@ -20,9 +20,12 @@ fn square_integral(i: f64, p: i32) -> f64 {
     ((i + 0.5).powi(p + 1) - (i - 0.5).powi(p + 1)) / f64::from(p + 1)
 }
 
-/// Raw moments, central second moments, and the scale of each raw moment
-/// (Σ (|x| + 1)ᵖ (|y| + 1)ᑫ) for relative errors; pixel by pixel.
-fn naive(mask: &Mask) -> (Vec<((u32, u32), f64, f64)>, (f64, f64, f64)) {
+/// One raw moment: (p, q), its value, and its scale Σ (|x| + 1)ᵖ (|y| + 1)ᑫ
+/// for relative errors.
+type RawMoment = ((u32, u32), f64, f64);
+
+/// Raw moments and central second moments (a, b, c), pixel by pixel.
+fn naive(mask: &Mask) -> (Vec<RawMoment>, (f64, f64, f64)) {
     let mut raw = Vec::new();
     let pixels: Vec<(f64, f64)> = (0..mask.height())
         .flat_map(|y| (0..mask.width()).map(move |x| (x, y)))
@@ -219,7 +222,10 @@ fn round_tolerance_is_the_documented_default() {
     let rect = |w: u32, h: u32| {
         Mask::from_fn(w + 2, h + 2, |x, y| x >= 1 && y >= 1 && x <= w && y <= h).unwrap()
     };
-    assert_eq!(Moments::of(&rect(10, 8)).orientation(DEFAULT_ROUND_TOLERANCE), Some(0.0));
+    assert_eq!(
+        Moments::of(&rect(10, 8)).orientation(DEFAULT_ROUND_TOLERANCE),
+        Some(0.0)
+    );
     let m = Moments::of(&rect(11, 10));
     assert!((m.anisotropy().unwrap() - 21.0 / 221.0).abs() < 1e-12);
     assert_eq!(m.orientation(DEFAULT_ROUND_TOLERANCE), None);
@@ -230,7 +236,7 @@ fn round_tolerance_is_the_documented_default() {
 fn far_from_origin_loses_no_precision() {
     // A 3×2 block at the far corner of a wide mask: the central moments are
     // exact even though x̄² is about 4·10⁸ times the variance.
-    let mask = Mask::from_fn(40_000, 3, |x, y| x >= 39_990 && x < 39_993 && y < 2).unwrap();
+    let mask = Mask::from_fn(40_000, 3, |x, y| (39_990..39_993).contains(&x) && y < 2).unwrap();
     let (a, b, c) = Moments::of(&mask).central_second().unwrap();
     // Six unit squares: Σ(x − x̄)² = 4, plus 6/12 each axis.
     assert_eq!((a, b, c), (4.5, 0.0, 6.0 * 0.25 + 0.5));

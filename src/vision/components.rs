@@ -46,9 +46,9 @@ pub(super) fn largest(mask: &Mask) -> Mask {
         previous = first..all.len();
     }
     let mut area = vec![0usize; all.len()];
-    for i in 0..all.len() {
+    for (i, run) in all.iter().enumerate() {
         let root = find(&mut parent, i);
-        area[root] += all[i].end - all[i].start;
+        area[root] += run.end - run.start;
     }
     let mut out = vec![0u8; mask.as_slice().len()];
     // `max_by_key` would keep the last of equal maxima; the first is wanted.
@@ -57,9 +57,8 @@ pub(super) fn largest(mask: &Mask) -> Mask {
         _ => Some(i),
     });
     if let Some(best) = best {
-        for i in 0..all.len() {
+        for (i, run) in all.iter().enumerate() {
             if find(&mut parent, i) == best {
-                let run = &all[i];
                 out[run.y * w + run.start..run.y * w + run.end].fill(1);
             }
         }

@@ -48,17 +48,17 @@
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 
-mod colorfulness;
+pub mod colorfulness;
 mod components;
 mod error;
-mod filter;
+pub mod filter;
 mod fused;
 mod input;
-mod mask;
-mod moments;
+pub mod mask;
+pub mod moments;
 mod runs;
-mod synthetic;
-mod threshold;
+pub mod synthetic;
+pub mod threshold;
 
 pub use colorfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
@@ -122,17 +122,11 @@ pub struct Stages {
 }
 
 /// The configured front end: RGB image → [`Mask`] → [`GeometricFeatures`].
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `Preprocessor::default()` uses [`PreprocessorConfig::default`].
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Preprocessor {
     config: PreprocessorConfig,
-}
-
-impl Default for Preprocessor {
-    fn default() -> Self {
-        Self {
-            config: PreprocessorConfig::default(),
-        }
-    }
 }
 
 impl Preprocessor {

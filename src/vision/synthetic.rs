@@ -120,11 +120,11 @@ pub struct SyntheticPart {
 impl SyntheticPart {
     /// Whether the image point (x, y) is on the part.
     pub fn contains(&self, x: f64, y: f64) -> bool {
-        let (u, v) = self.to_part_frame(x, y);
+        let (u, v) = self.in_part_frame(x, y);
         self.shape.contains(u, v)
     }
 
-    fn to_part_frame(&self, x: f64, y: f64) -> (f64, f64) {
+    fn in_part_frame(&self, x: f64, y: f64) -> (f64, f64) {
         let d = Vector2::new(x - self.centre.x, y - self.centre.y);
         let (s, c) = self.angle.sin_cos();
         (c * d.x + s * d.y, -s * d.x + c * d.y)
@@ -283,7 +283,7 @@ fn coverage(part: &SyntheticPart, x: f64, y: f64) -> f64 {
 /// The part's colour at (x, y): its base colour under the light, darkening
 /// a little along its axis, washed towards white in the highlight.
 fn part_colour(part: &SyntheticPart, x: f64, y: f64, light: f64) -> [f64; 3] {
-    let (u, v) = part.to_part_frame(x, y);
+    let (u, v) = part.in_part_frame(x, y);
     let (length, width) = match part.shape {
         PartShape::Rectangle { length, width }
         | PartShape::Ellipse { length, width }

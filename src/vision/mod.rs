@@ -48,17 +48,17 @@
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 
-mod colorfulness;
+pub mod colorfulness;
 mod components;
 mod error;
-mod filter;
+pub mod filter;
 mod fused;
 mod input;
-mod mask;
-mod moments;
+pub mod mask;
+pub mod moments;
 mod runs;
-mod synthetic;
-mod threshold;
+pub mod synthetic;
+pub mod threshold;
 
 pub use colorfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
@@ -86,7 +86,7 @@ pub struct PreprocessorConfig {
     /// `true`: other parts reaching into the view would shift the moments.
     pub largest_component: bool,
     /// Anisotropy below which the silhouette is too round for an
-    /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.05).
+    /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.1).
     pub round_tolerance: f64,
 }
 
@@ -122,17 +122,11 @@ pub struct Stages {
 }
 
 /// The configured front end: RGB image → [`Mask`] → [`GeometricFeatures`].
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `Preprocessor::default()` uses [`PreprocessorConfig::default`].
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Preprocessor {
     config: PreprocessorConfig,
-}
-
-impl Default for Preprocessor {
-    fn default() -> Self {
-        Self {
-            config: PreprocessorConfig::default(),
-        }
-    }
 }
 
 impl Preprocessor {
@@ -252,7 +246,7 @@ impl PreprocessorBuilder {
         self
     }
 
-    /// "Too round" anisotropy tolerance (default 0.05).
+    /// "Too round" anisotropy tolerance (default 0.1).
     pub fn round_tolerance(mut self, round_tolerance: f64) -> Self {
         self.config.round_tolerance = round_tolerance;
         self

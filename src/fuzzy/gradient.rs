@@ -95,7 +95,8 @@ pub struct TrainingReport {
 }
 
 impl TrainingReport {
-    /// The RMS error at the end of training.
+    /// The RMS error at the end of training (infinite for an empty report,
+    /// which no training method returns).
     pub fn final_rms(&self) -> f64 {
         self.epoch_rms.last().copied().unwrap_or(f64::INFINITY)
     }

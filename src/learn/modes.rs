@@ -231,7 +231,14 @@ pub struct EpisodeReport {
 }
 
 /// A container of tables over disjoint degrees of freedom, applied in turn
-/// (paper: `qlearnerERtable2Modes`).
+/// (paper: `qlearnerERtable2Modes`, §6.1).
+///
+/// Each mode runs with its (long, variable) steps until it reports its own
+/// goal, then the next; the turns repeat, because a later mode (rotation)
+/// may disturb an earlier one's goal (translation). The episode succeeds once
+/// the last `n` activations (for `n` modes) all ended at their goals and only
+/// the first of them moved: then no later mode disturbed an earlier goal, and
+/// all goals hold together without extra observations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "MultiModeData")]
 pub struct MultiModeLearner {
@@ -272,8 +279,8 @@ impl MultiModeLearner {
         &mut self.modes
     }
 
-    /// Runs the modes in turn until all report their goals together (see the
-    /// [module docs](self)) or `options.max_rounds` rounds have passed.
+    /// Runs the modes in turn until all report their goals together or
+    /// `options.max_rounds` rounds have passed.
     pub fn run_episode<T: Task>(
         &mut self,
         task: &mut T,

@@ -43,10 +43,14 @@
 
 use super::LearnError;
 
-/// What a learner observes and moves (see the [module docs](self)).
+/// What a learner observes and moves: the state coding of a mode, its goal
+/// coding, whether its goal is reached, and the execution of an action with
+/// a step size.
 ///
-/// `mode` numbers the task's views; a learner's modes each name the view
-/// they read and move, and the task decides what each view is.
+/// `mode` numbers the task's views (translation, rotation, …); a learner's
+/// modes each name the view they read and move, and the task decides what
+/// each view is. Actions come in pairs: `2k` is the `+` and `2k + 1` the `−`
+/// motion along the mode's `k`-th degree of freedom.
 pub trait Task {
     /// Why observing or moving failed; learner errors convert into it, so a
     /// run returns one error type.

@@ -30,5 +30,5 @@ pub enum Error {
     Render(#[from] crate::sim::render::RenderError),
 }
 
-/// `Result` with this crate's [`Error`].
+/// `Result` with this crate's [`Error`](enum@Error).
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -107,6 +107,42 @@ impl RoundingDivider {
     pub(super) fn divide(&self, sum: u32) -> u8 {
         ((u64::from(sum + self.half) * self.multiplier) >> self.shift) as u8
     }
+
+    /// The same division in 16-bit lanes, where the window allows it
+    /// (windows up to 11×11): the multiplier fits 16 bits, the shift is at
+    /// least 16 and every dividend fits 16 bits, so the product's high half
+    /// (one SIMD instruction for eight lanes) does the work.
+    pub(super) fn narrow(&self) -> Option<NarrowDivider> {
+        let n = 2 * self.half + 1;
+        let largest = 255 * n + self.half;
+        if self.multiplier < 1 << 16 && self.shift >= 16 && largest < 1 << 16 {
+            Some(NarrowDivider {
+                half: self.half as u16,
+                multiplier: self.multiplier as u16,
+                extra_shift: self.shift - 16,
+            })
+        } else {
+            None
+        }
+    }
+}
+
+/// [`RoundingDivider`] in 16-bit lanes, see [`RoundingDivider::narrow`].
+#[derive(Debug, Clone, Copy)]
+pub(super) struct NarrowDivider {
+    half: u16,
+    multiplier: u16,
+    extra_shift: u32,
+}
+
+impl NarrowDivider {
+    /// `round(sum / n)` for a window sum of at most 255·n.
+    #[inline(always)]
+    pub(super) fn divide(&self, sum: u16) -> u16 {
+        // ⌊⌊x / 2¹⁶⌋ / 2ᵉ⌋ = ⌊x / 2¹⁶⁺ᵉ⌋.
+        (((u32::from(sum + self.half) * u32::from(self.multiplier)) >> 16) as u16)
+            >> self.extra_shift
+    }
 }
 
 /// Streams the (2r+1)² window sums of an interleaved RGB image, one row at a
@@ -163,6 +199,36 @@ impl<'a> BoxSums<'a> {
     /// Writes the window sums of the next row into `out` (3·width values,
     /// interleaved like the image). Past the last row it repeats the last.
     pub(super) fn next_row(&mut self, out: &mut [u32]) {
+        self.advance();
+        let (r, len) = (self.radius, self.row_len);
+        let out = &mut out[..len];
+        for (o, &c) in out.iter_mut().zip(&self.column[..len]) {
+            *o = u32::from(c);
+        }
+        for k in 1..=2 * r {
+            for (o, &c) in out.iter_mut().zip(&self.column[3 * k..3 * k + len]) {
+                *o += u32::from(c);
+            }
+        }
+    }
+
+    /// Like [`next_row`](Self::next_row) in 16-bit sums, for windows whose
+    /// sums fit (255·(2r+1)² < 2¹⁶, radius ≤ 7; checked by the caller).
+    pub(super) fn next_row_narrow(&mut self, out: &mut [u16]) {
+        debug_assert!(255 * self.window_len() < 1 << 16);
+        self.advance();
+        let (r, len) = (self.radius, self.row_len);
+        let out = &mut out[..len];
+        out.copy_from_slice(&self.column[..len]);
+        for k in 1..=2 * r {
+            for (o, &c) in out.iter_mut().zip(&self.column[3 * k..3 * k + len]) {
+                *o += c;
+            }
+        }
+    }
+
+    /// Moves the vertical sums to the next row and refreshes the padding.
+    fn advance(&mut self) {
         let (r, len) = (self.radius, self.row_len);
         let y = self.next.min(self.height - 1) as isize;
         let interior = 3 * r..3 * r + len;
@@ -192,15 +258,6 @@ impl<'a> BoxSums<'a> {
             let last = 3 * r + len - 3;
             self.column.copy_within(last..last + 3, 3 * r + len + 3 * k);
         }
-        let out = &mut out[..len];
-        for (o, &c) in out.iter_mut().zip(&self.column[..len]) {
-            *o = u32::from(c);
-        }
-        for k in 1..=2 * r {
-            for (o, &c) in out.iter_mut().zip(&self.column[3 * k..3 * k + len]) {
-                *o += u32::from(c);
-            }
-        }
     }
 }
 
@@ -216,6 +273,25 @@ mod tests {
             for sum in 0..=255 * n {
                 let expected = ((f64::from(sum) / f64::from(n)).round()) as u8;
                 assert_eq!(divider.divide(sum), expected, "n = {n}, sum = {sum}");
+            }
+        }
+    }
+
+    #[test]
+    fn narrow_divider_equals_the_wide_one_wherever_it_exists() {
+        for radius in 0..=MAX_MEAN_RADIUS {
+            let n = (2 * radius + 1).pow(2);
+            let wide = RoundingDivider::new(n);
+            let Some(narrow) = wide.narrow() else {
+                assert_ne!(radius, 1, "the default 3×3 window must have the fast path");
+                continue;
+            };
+            for sum in 0..=255 * n {
+                assert_eq!(
+                    narrow.divide(sum as u16),
+                    u16::from(wide.divide(sum)),
+                    "n = {n}"
+                );
             }
         }
     }

@@ -12,7 +12,7 @@
 //! The step-by-step functions are the reference; `tests/vision_fused.rs`
 //! checks that this pass gives bit-identical masks on random images.
 
-use super::filter::{BoxSums, RoundingDivider};
+use super::filter::{BoxSums, NarrowDivider, RoundingDivider};
 use super::mask::erode_row;
 use super::threshold::histogram_of;
 use super::{Threshold, VisionError};
@@ -21,21 +21,46 @@ use super::{Threshold, VisionError};
 struct MaxDiffRows<'a> {
     sums: BoxSums<'a>,
     divider: RoundingDivider,
+    narrow: Option<NarrowDivider>,
     row_sums: Vec<u32>,
+    narrow_sums: Vec<u16>,
+    spread: Vec<u16>,
 }
 
 impl<'a> MaxDiffRows<'a> {
     fn new(src: &'a [u8], width: u32, height: u32, radius: u32) -> Result<Self, VisionError> {
         let sums = BoxSums::new(src, width, height, radius)?;
         let divider = RoundingDivider::new(sums.window_len());
+        let narrow = divider.narrow();
+        let len = 3 * width as usize;
+        let (wide_len, narrow_len) = if narrow.is_some() { (0, len) } else { (len, 0) };
         Ok(Self {
             sums,
             divider,
-            row_sums: vec![0; 3 * width as usize],
+            narrow,
+            row_sums: vec![0; wide_len],
+            narrow_sums: vec![0; narrow_len],
+            spread: vec![0; narrow_len.saturating_sub(2)],
         })
     }
 
     fn next_row(&mut self, out: &mut [u8]) {
+        if let Some(d) = self.narrow {
+            // In 16-bit lanes, the max − min of every three consecutive
+            // interleaved sums is computed, three times the work needed
+            // but vectorised; every third value is a pixel's MaxDiff.
+            self.sums.next_row_narrow(&mut self.narrow_sums);
+            let s = &self.narrow_sums;
+            let len = s.len();
+            let (a, b, c) = (&s[..len - 2], &s[1..len - 1], &s[2..]);
+            for (((q, &x), &y), &z) in self.spread.iter_mut().zip(a).zip(b).zip(c) {
+                *q = d.divide(x.max(y).max(z)) - d.divide(x.min(y).min(z));
+            }
+            for (o, &q) in out.iter_mut().zip(self.spread.iter().step_by(3)) {
+                *o = q as u8;
+            }
+            return;
+        }
         self.sums.next_row(&mut self.row_sums);
         let divider = self.divider;
         for (o, p) in out.iter_mut().zip(self.row_sums.chunks_exact(3)) {

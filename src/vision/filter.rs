@@ -48,11 +48,21 @@ pub fn mean_filter(image: &RgbImage, radius: u32) -> Result<RgbImage, VisionErro
     let divider = RoundingDivider::new(sums.window_len());
     let row_len = 3 * image.width() as usize;
     let mut out = vec![0u8; src.len()];
-    let mut row_sums = vec![0u32; row_len];
-    for out_row in out.chunks_exact_mut(row_len) {
-        sums.next_row(&mut row_sums);
-        for (o, &s) in out_row.iter_mut().zip(&row_sums) {
-            *o = divider.divide(s);
+    if let Some(narrow) = divider.narrow() {
+        let mut row_sums = vec![0u16; row_len];
+        for out_row in out.chunks_exact_mut(row_len) {
+            sums.next_row_narrow(&mut row_sums);
+            for (o, &s) in out_row.iter_mut().zip(&row_sums) {
+                *o = narrow.divide(s) as u8;
+            }
+        }
+    } else {
+        let mut row_sums = vec![0u32; row_len];
+        for out_row in out.chunks_exact_mut(row_len) {
+            sums.next_row(&mut row_sums);
+            for (o, &s) in out_row.iter_mut().zip(&row_sums) {
+                *o = divider.divide(s);
+            }
         }
     }
     Ok(RgbImage::from_raw(image.width(), image.height(), out)

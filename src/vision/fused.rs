@@ -9,7 +9,7 @@
 //! - The cleanup of row y needs only binary rows y − 1, y, y + 1, so a ring
 //!   of three rows replaces the binary image.
 //!
-//! The step-by-step functions are the reference; `tests/vision_fused.rs`
+//! The step-by-step functions are the reference; `tests/vision_pipeline.rs`
 //! checks that this pass gives bit-identical masks on random images.
 
 use super::filter::{BoxSums, NarrowDivider, RoundingDivider};

@@ -6,6 +6,9 @@ One command, from the repository root (the Rust bench writes the data):
 
     cargo bench --bench eigen && python3 benches/sklearn_pca.py
 
+Arguments, if any, restrict the run to the data sets whose names start with
+them (`mask_128`, `grey`, ...).
+
 The script creates `benches/.venv` and installs its pinned packages from PyPI
 the first time, then re-runs itself inside it. For every data set
 (masks / grey crops, 64x64 and 128x128, k = 50, 100, 200, l = 8) it times
@@ -51,7 +54,8 @@ def median_seconds(fn):
 
 
 def rust_median(kind, size, k):
-    path = CRITERION / kind / f"{size}x{size}" / f"k{k}" / "new" / "estimates.json"
+    # criterion writes the parameter "64x64/k50" as the folder "64x64_k50".
+    path = CRITERION / kind / f"{size}x{size}_k{k}" / "new" / "estimates.json"
     if not path.exists():
         return None
     return json.loads(path.read_text())["median"]["point_estimate"] / 1e9
@@ -63,6 +67,7 @@ def main():
     from sklearn.decomposition import PCA
     from threadpoolctl import threadpool_limits
 
+    only = sys.argv[1:]
     if not DATA.exists():
         sys.exit(f"no data in {DATA}: run `cargo bench --bench eigen` first")
     print(f"numpy {np.__version__}, cores {os.cpu_count()}, median of {REPEATS}")
@@ -72,6 +77,8 @@ def main():
         for size in [64, 128]:
             for k in [50, 100, 200]:
                 name = f"{kind}_{size}_{k}"
+                if only and not any(name.startswith(o) for o in only):
+                    continue
                 m = size * size
                 x = np.fromfile(DATA / f"{name}.f64", dtype="<f8").reshape(k, m)
                 rust = json.loads((DATA / f"{name}.json").read_text())

@@ -19,11 +19,11 @@
 //! Beyond the paper:
 //! - **Symmetry.** An n-fold symmetric part looks the same after a turn of
 //!   2π/n, so each of its atan2 graphs has a multiple of n periods over the
-//!   full turn. The search takes the greatest common divisor of all the
-//!   periods found as the candidate order and confirms it (or a divisor of
-//!   it) on the manifold itself: the views shifted by 2π/n must land on the
-//!   manifold points of the unshifted ones, within
-//!   [`CodingConfig::symmetry_tolerance`] of the manifold's RMS radius. With
+//!   full turn. The candidate orders are the divisors of the periods found,
+//!   and the largest one is taken that the manifold itself confirms: the
+//!   views shifted by 2π/n must land on the manifold points of the
+//!   unshifted ones, within [`CodingConfig::symmetry_tolerance`] of the
+//!   manifold's RMS radius. With
 //!   order n, §5.5 is applied to periods in units of n: a pair of period n
 //!   is a unique code modulo 2π/n, and so are two pairs of periods n·a and
 //!   n·b with a, b coprime. [`OrientationCoding::symmetry`] reports n.
@@ -514,18 +514,20 @@ fn gcd(a: u32, b: u32) -> u32 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
-/// Symmetry order: the largest divisor n > 1 of the gcd of all periods
-/// found under which the manifold is invariant to a turn of 2π/n; else 1.
+/// Symmetry order: the largest n ≤ `max_symmetry` that divides one of the
+/// periods found and under which the manifold is invariant to a turn of
+/// 2π/n; else 1. Asking only that n divide *one* period, not all, keeps a
+/// single noisy pair from hiding a symmetry; the manifold test decides.
 fn symmetry_order(
     pairs: &[PairPeriod],
     points: &[Vec<f64>],
     angles: &[f64],
     config: &CodingConfig,
 ) -> u32 {
-    let g = pairs.iter().filter_map(|p| p.period).fold(0, gcd);
-    (2..=g.min(config.max_symmetry))
+    let periods: Vec<u32> = pairs.iter().filter_map(|p| p.period).collect();
+    (2..=config.max_symmetry)
         .rev()
-        .filter(|n| g % n == 0)
+        .filter(|n| periods.iter().any(|p| p % n == 0))
         .find(|&n| shift_invariant(points, angles, n, config.symmetry_tolerance))
         .unwrap_or(1)
 }

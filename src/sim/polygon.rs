@@ -1,0 +1,265 @@
+//! Plane polygons: orientation, convexity and ear-clipping triangulation
+//! with holes, for the caps of extruded parts and their colliders.
+
+use super::SimError;
+
+fn err(what: &str) -> SimError {
+    SimError::Geometry { what: what.into() }
+}
+
+/// Twice the signed area (positive when counter-clockwise).
+pub(crate) fn signed_area2(p: &[[f64; 2]]) -> f64 {
+    (0..p.len())
+        .map(|i| {
+            let a = p[i];
+            let b = p[(i + 1) % p.len()];
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum()
+}
+
+fn cross(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// The polygon, checked (at least 3 finite corners, non-zero area) and
+/// wound counter-clockwise when `ccw`, else clockwise.
+pub(crate) fn oriented(p: &[[f64; 2]], ccw: bool) -> Result<Vec<[f64; 2]>, SimError> {
+    if p.len() < 3 {
+        return Err(err("a polygon needs at least 3 corners"));
+    }
+    if !p.iter().flatten().all(|v| v.is_finite()) {
+        return Err(err("polygon corner not finite"));
+    }
+    let a = signed_area2(p);
+    let scale = p
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    if a.abs() <= 1e-12 * scale * scale {
+        return Err(err("polygon has zero area"));
+    }
+    let mut v = p.to_vec();
+    if (a > 0.0) != ccw {
+        v.reverse();
+    }
+    Ok(v)
+}
+
+/// Whether a counter-clockwise polygon is convex.
+pub(crate) fn is_convex(p: &[[f64; 2]]) -> bool {
+    let n = p.len();
+    (0..n).all(|i| cross(p[i], p[(i + 1) % n], p[(i + 2) % n]) >= -1e-15)
+}
+
+/// Triangles over a list of plane vertices.
+#[derive(Debug, Clone)]
+pub(crate) struct Triangulation {
+    /// The outline's corners, then each hole's.
+    pub vertices: Vec<[f64; 2]>,
+    /// Three indices into `vertices` per triangle, counter-clockwise.
+    pub triangles: Vec<u32>,
+}
+
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let d1 = cross(a, b, c);
+    let d2 = cross(a, b, d);
+    let d3 = cross(c, d, a);
+    let d4 = cross(c, d, b);
+    // Touching counts as crossing: a bridge must pass strictly clear.
+    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
+}
+
+fn in_triangle(p: [f64; 2], a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
+    cross(a, b, p) >= 0.0 && cross(b, c, p) >= 0.0 && cross(c, a, p) >= 0.0
+}
+
+/// Ear-clipping triangulation of a counter-clockwise `outer` polygon with
+/// clockwise `holes`, each hole first joined to the outline by a bridge.
+pub(crate) fn triangulate(
+    outer: &[[f64; 2]],
+    holes: &[Vec<[f64; 2]>],
+) -> Result<Triangulation, SimError> {
+    let mut vertices: Vec<[f64; 2]> = outer.to_vec();
+    let mut ring: Vec<usize> = (0..outer.len()).collect();
+    let mut hole_rings: Vec<Vec<usize>> = Vec::with_capacity(holes.len());
+    for h in holes {
+        let base = vertices.len();
+        vertices.extend_from_slice(h);
+        hole_rings.push((base..base + h.len()).collect());
+    }
+    let rightmost = |r: &Vec<usize>| {
+        r.iter()
+            .map(|&i| vertices[i][0])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    hole_rings.sort_by(|a, b| rightmost(b).total_cmp(&rightmost(a)));
+
+    for k in 0..hole_rings.len() {
+        let hole = &hole_rings[k];
+        let (mpos, &m) = hole
+            .iter()
+            .enumerate()
+            .max_by(|a, b| vertices[*a.1][0].total_cmp(&vertices[*b.1][0]))
+            .ok_or_else(|| err("empty hole"))?;
+        let pm = vertices[m];
+        let mut order: Vec<usize> = (0..ring.len()).collect();
+        let dist = |i: usize| {
+            let p = vertices[ring[i]];
+            (p[0] - pm[0]).powi(2) + (p[1] - pm[1]).powi(2)
+        };
+        order.sort_by(|&a, &b| dist(a).total_cmp(&dist(b)));
+        let edges_of = |r: &Vec<usize>| {
+            (0..r.len())
+                .map(|i| (r[i], r[(i + 1) % r.len()]))
+                .collect::<Vec<_>>()
+        };
+        let mut edges = edges_of(&ring);
+        for other in &hole_rings[k..] {
+            edges.extend(edges_of(other));
+        }
+        let pick = order.into_iter().find(|&i| {
+            let p = vertices[ring[i]];
+            edges.iter().all(|&(e0, e1)| {
+                let (q0, q1) = (vertices[e0], vertices[e1]);
+                let touches = |q: [f64; 2]| q == p || q == pm;
+                touches(q0) || touches(q1) || !segments_cross(pm, p, q0, q1)
+            })
+        });
+        let at = pick.ok_or_else(|| err("a hole touches or crosses the outline"))?;
+        let mut merged = Vec::with_capacity(ring.len() + hole.len() + 2);
+        merged.extend_from_slice(&ring[..=at]);
+        merged.extend_from_slice(&hole[mpos..]);
+        merged.extend_from_slice(&hole[..=mpos]);
+        merged.extend_from_slice(&ring[at..]);
+        ring = merged;
+    }
+
+    let mut triangles = Vec::with_capacity(3 * ring.len());
+    let mut v = ring;
+    while v.len() > 3 {
+        let n = v.len();
+        let mut clipped = false;
+        for i in 0..n {
+            let (ip, inx) = ((i + n - 1) % n, (i + 1) % n);
+            let (a, b, c) = (vertices[v[ip]], vertices[v[i]], vertices[v[inx]]);
+            if cross(a, b, c) <= 0.0 {
+                continue;
+            }
+            let blocked = v.iter().enumerate().any(|(j, &vj)| {
+                if j == ip || j == i || j == inx {
+                    return false;
+                }
+                let p = vertices[vj];
+                p != a && p != b && p != c && in_triangle(p, a, b, c)
+            });
+            if !blocked {
+                triangles.extend_from_slice(&[v[ip] as u32, v[i] as u32, v[inx] as u32]);
+                v.remove(i);
+                clipped = true;
+                break;
+            }
+        }
+        if !clipped {
+            // Only collinear corners can be left without an ear: drop one
+            // (it spans no area).
+            let flat = (0..n).find(|&i| {
+                let (a, b, c) = (
+                    vertices[v[(i + n - 1) % n]],
+                    vertices[v[i]],
+                    vertices[v[(i + 1) % n]],
+                );
+                cross(a, b, c).abs() <= 1e-18
+            });
+            match flat {
+                Some(i) => {
+                    v.remove(i);
+                }
+                None => return Err(err("outline self-intersects: no ear to clip")),
+            }
+        }
+    }
+    let (a, b, c) = (vertices[v[0]], vertices[v[1]], vertices[v[2]]);
+    if cross(a, b, c) > 0.0 {
+        triangles.extend_from_slice(&[v[0] as u32, v[1] as u32, v[2] as u32]);
+    }
+    Ok(Triangulation {
+        vertices,
+        triangles,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn area_of(t: &Triangulation) -> f64 {
+        t.triangles
+            .chunks_exact(3)
+            .map(|k| {
+                let p = |i: u32| t.vertices[i as usize];
+                cross(p(k[0]), p(k[1]), p(k[2])) / 2.0
+            })
+            .sum()
+    }
+
+    fn regular(n: usize, r: f64, c: [f64; 2], phase: f64) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let a = phase + std::f64::consts::TAU * i as f64 / n as f64;
+                [c[0] + r * a.cos(), c[1] + r * a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_square_with_two_holes_keeps_its_area() {
+        let outer = oriented(&[[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [0.0, 2.0]], true).unwrap();
+        let h1 = oriented(&regular(12, 0.5, [1.0, 1.0], 0.1), false).unwrap();
+        let h2 = oriented(&regular(12, 0.5, [3.0, 1.0], 0.2), false).unwrap();
+        let t = triangulate(&outer, &[h1.clone(), h2.clone()]).unwrap();
+        let expect = (signed_area2(&outer) + signed_area2(&h1) + signed_area2(&h2)) / 2.0;
+        assert!((area_of(&t) - expect).abs() < 1e-12 * 8.0, "{} vs {expect}", area_of(&t));
+        assert!(t.triangles.chunks_exact(3).all(|k| {
+            let p = |i: u32| t.vertices[i as usize];
+            cross(p(k[0]), p(k[1]), p(k[2])) > 0.0
+        }));
+    }
+
+    #[test]
+    fn degenerate_polygons_are_typed_errors() {
+        assert!(oriented(&[[0.0, 0.0], [1.0, 0.0]], true).is_err());
+        assert!(oriented(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], true).is_err());
+        assert!(oriented(&[[0.0, 0.0], [f64::NAN, 0.0], [2.0, 1.0]], true).is_err());
+    }
+
+    proptest! {
+        /// Ear clipping against the shoelace formula (the naive reference):
+        /// a star-shaped (generally non-convex) outline with a hole near its
+        /// centre triangulates into triangles of exactly its area.
+        #[test]
+        fn triangulated_area_equals_shoelace_area(
+            radii in proptest::collection::vec(1.0f64..2.0, 5..24),
+            hole_r in 0.1f64..0.6,
+            with_hole in any::<bool>(),
+        ) {
+            let n = radii.len();
+            let outline: Vec<[f64; 2]> = radii.iter().enumerate().map(|(i, r)| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                [r * a.cos(), r * a.sin()]
+            }).collect();
+            let outer = oriented(&outline, true).unwrap();
+            let holes = if with_hole {
+                vec![oriented(&regular(10, hole_r, [0.05, 0.0], 0.3), false).unwrap()]
+            } else {
+                vec![]
+            };
+            let t = triangulate(&outer, &holes).unwrap();
+            let expect = (signed_area2(&outer) + holes.iter().map(|h| signed_area2(h)).sum::<f64>()) / 2.0;
+            prop_assert!((area_of(&t) - expect).abs() < 64.0 * f64::EPSILON * 16.0 * n as f64,
+                "{} vs {}", area_of(&t), expect);
+        }
+    }
+}

@@ -1,0 +1,473 @@
+//! The physical cell: a rapier world with the table, the parts resting on
+//! it and the two gripper fingers, and the physical grasp check.
+//!
+//! The arm itself is position-controlled, as the PUMA's joint servos are:
+//! its links are not simulated (they stay clear of the parts) and the
+//! fingers are kinematic (position-based) boxes that follow the tool pose
+//! from forward kinematics. Parts are dynamic bodies; so whether a grasp
+//! holds is decided by contact and friction, not by a rule.
+//!
+//! A grasp ([`Scene::grasp`]) from the current tool pose:
+//! 1. **Check**: if the open fingers already intersect a part or the table,
+//!    the descent to this pose would have crashed: failure
+//!    [`GraspFailure::FingersCollide`].
+//! 2. **Close**: each finger moves in at [`GraspConfig::close_speed`] until
+//!    it touches a part, then presses [`GraspConfig::squeeze`] further and
+//!    stops (a force-limited gripper, modelled by position). A finger that
+//!    closes fully without touching anything: [`GraspFailure::Missed`].
+//! 3. **Lift** the tool straight up by [`GraspConfig::lift`] at
+//!    [`GraspConfig::lift_speed`], then **hold** for
+//!    [`GraspConfig::hold_time`].
+//! 4. **Success** when the target part rose by at least
+//!    [`GraspConfig::min_rise`] (default 25 mm of the 30 mm lift) and, while
+//!    held, moved less than [`GraspConfig::max_slip`] (default 2 mm)
+//!    relative to the tool.
+//!
+//! Steps are [`PhysicsConfig::dt`] = 1/240 s; rapier's length unit is set
+//! to the parts' scale (2 cm) so that its contact tolerances are fractions of
+//! a millimetre.
+//!
+//! ```
+//! use eyeinhand::sim::parts::{PartColor, PartSpec};
+//! use eyeinhand::sim::puma::Puma;
+//! use eyeinhand::sim::scene::{GraspConfig, PhysicsConfig, Scene};
+//! use eyeinhand::nalgebra::Isometry3;
+//!
+//! let cube = PartSpec::cube(PartColor::Red);
+//! let at = Isometry3::translation(0.3, 0.0, 0.0);
+//! let puma = Puma::puma260()?;
+//! let fingers = puma.fingers();
+//! let mut scene = Scene::new(&[cube.clone()], &[at], fingers, &PhysicsConfig::default())?;
+//! // Put the open gripper at the cube's grasp pose, as an operator would.
+//! let open = cube.grasp_width / 2.0 + GraspConfig::default().clearance;
+//! scene.place_gripper(&(at * cube.grasp), open);
+//! let report = scene.grasp(0, &GraspConfig::default());
+//! assert!(report.success, "{report:?}");
+//! assert!(report.rise > 0.025);
+//! # Ok::<(), eyeinhand::sim::SimError>(())
+//! ```
+
+use super::SimError;
+use super::parts::PartSpec;
+use super::rapier_math::{pose_from_rapier, pose_to_rapier};
+use nalgebra::{Isometry3, Translation3, Vector3};
+use rapier3d::parry::query;
+use rapier3d::prelude::*;
+
+/// Physics settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhysicsConfig {
+    /// Time step, seconds. Default 1/240.
+    pub dt: f64,
+    /// Constraint solver iterations per step. Default 4.
+    pub solver_iterations: usize,
+    /// Friction coefficient of the table. Default 0.6.
+    pub table_friction: f64,
+    /// Friction coefficient of the finger pads. Default 0.9.
+    pub finger_friction: f64,
+    /// Simulated time to let the parts settle after placing them, seconds.
+    /// Default 0.5.
+    pub settle_time: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            dt: 1.0 / 240.0,
+            solver_iterations: 4,
+            table_friction: 0.6,
+            finger_friction: 0.9,
+            settle_time: 0.5,
+        }
+    }
+}
+
+/// How the gripper grasps and when a grasp counts as a success.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspConfig {
+    /// Gap between each open finger and the part's grasp faces, metres: the
+    /// open travel is `grasp_width / 2 + clearance`. Default 0.005.
+    pub clearance: f64,
+    /// Closing speed of each finger, m/s. Default 0.1 (the URDF's limit).
+    pub close_speed: f64,
+    /// How far a finger presses on after touching, metres. Default 0.0005.
+    pub squeeze: f64,
+    /// Lift height, metres. Default 0.03.
+    pub lift: f64,
+    /// Lift speed, m/s. Default 0.1.
+    pub lift_speed: f64,
+    /// Hold time after the lift, seconds. Default 0.5.
+    pub hold_time: f64,
+    /// Least rise of the part for success, metres. Default 0.025.
+    pub min_rise: f64,
+    /// Most motion of the part relative to the tool while held, metres.
+    /// Default 0.002.
+    pub max_slip: f64,
+}
+
+impl Default for GraspConfig {
+    fn default() -> Self {
+        Self {
+            clearance: 0.005,
+            close_speed: 0.1,
+            squeeze: 0.0005,
+            lift: 0.03,
+            lift_speed: 0.1,
+            hold_time: 0.5,
+            min_rise: 0.025,
+            max_slip: 0.002,
+        }
+    }
+}
+
+/// Why a grasp failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GraspFailure {
+    /// The open fingers intersect a part or the table at the grasp pose.
+    FingersCollide,
+    /// A finger closed fully without touching a part.
+    Missed,
+    /// The target part did not rise with the gripper.
+    NotLifted,
+    /// The target part moved in the gripper while held.
+    Slipped,
+}
+
+/// The outcome of one grasp attempt.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspReport {
+    /// Whether the target part rose with the gripper and stayed.
+    pub success: bool,
+    /// Why not, if not.
+    pub failure: Option<GraspFailure>,
+    /// Rise of the target part, metres.
+    pub rise: f64,
+    /// Largest motion of the target part relative to the tool while held,
+    /// metres.
+    pub slip: f64,
+    /// Simulated seconds the attempt took.
+    pub duration: f64,
+}
+
+/// One finger as a box moving with the tool.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerModel {
+    /// Half extents of the finger box, metres.
+    pub half_extents: [f64; 3],
+    /// Pose of the box centre in the tool frame at zero travel (closed).
+    pub closed: Isometry3<f64>,
+    /// Unit direction of opening in the tool frame.
+    pub axis: Vector3<f64>,
+}
+
+impl FingerModel {
+    /// Pose of the box centre in the tool frame at `travel` metres open.
+    pub fn at(&self, travel: f64) -> Isometry3<f64> {
+        Translation3::from(self.axis * travel) * self.closed
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Finger {
+    model: FingerModel,
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+}
+
+/// The rapier world of the cell.
+pub struct Scene {
+    world: PhysicsWorld,
+    dt: f64,
+    table: ColliderHandle,
+    parts: Vec<(RigidBodyHandle, ColliderHandle)>,
+    fingers: [Finger; 2],
+    tool: Isometry3<f64>,
+    travel: [f64; 2],
+    time: f64,
+}
+
+impl std::fmt::Debug for Scene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("parts", &self.parts.len())
+            .field("tool", &self.tool)
+            .field("travel", &self.travel)
+            .field("time", &self.time)
+            .finish()
+    }
+}
+
+/// Half thickness of the table slab, metres; its top is the plane z = 0.
+const TABLE_HALF_THICKNESS: f32 = 0.02;
+
+impl Scene {
+    /// A world with the table (top at z = 0), `parts` at `poses` (world,
+    /// z up) and the gripper parked far above, settled for
+    /// [`PhysicsConfig::settle_time`].
+    pub fn new(
+        parts: &[PartSpec],
+        poses: &[Isometry3<f64>],
+        fingers: [FingerModel; 2],
+        config: &PhysicsConfig,
+    ) -> Result<Self, SimError> {
+        if parts.len() != poses.len() {
+            return Err(SimError::InvalidInput {
+                what: format!("{} parts but {} poses", parts.len(), poses.len()),
+            });
+        }
+        if !(config.dt.is_finite() && config.dt > 0.0 && config.dt <= 0.05) {
+            return Err(SimError::InvalidInput {
+                what: "time step must be in (0, 0.05] s".into(),
+            });
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = config.dt as f32;
+        world.integration_parameters.length_unit = 0.02;
+        world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
+
+        let table = world.insert_collider(
+            ColliderBuilder::cuboid(1.0, 1.0, TABLE_HALF_THICKNESS)
+                .translation(Vector::new(0.0, 0.0, -TABLE_HALF_THICKNESS))
+                .friction(config.table_friction as f32),
+            None,
+        );
+        let mut handles = Vec::with_capacity(parts.len());
+        for (spec, pose) in parts.iter().zip(poses) {
+            spec.validate()?;
+            let shape = spec.geometry.collider()?;
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose_to_rapier(pose))
+                    .angular_damping(0.5)
+                    .linear_damping(0.1),
+            );
+            let collider = world.insert_collider(
+                ColliderBuilder::new(shape)
+                    .density(spec.density as f32)
+                    .friction(spec.friction as f32),
+                Some(body),
+            );
+            handles.push((body, collider));
+        }
+        let park = Isometry3::translation(0.0, 0.0, 1.0);
+        let fingers = fingers.map(|model| {
+            let body = world.insert_body(
+                RigidBodyBuilder::kinematic_position_based().pose(pose_to_rapier(&(park * model.at(0.0)))),
+            );
+            let [hx, hy, hz] = model.half_extents.map(|v| v as f32);
+            let collider = world.insert_collider(
+                ColliderBuilder::cuboid(hx, hy, hz).friction(config.finger_friction as f32),
+                Some(body),
+            );
+            Finger {
+                model,
+                body,
+                collider,
+            }
+        });
+        let mut scene = Scene {
+            world,
+            dt: config.dt,
+            table,
+            parts: handles,
+            fingers,
+            tool: park,
+            travel: [0.0; 2],
+            time: 0.0,
+        };
+        scene.run(config.settle_time);
+        Ok(scene)
+    }
+
+    /// Number of parts.
+    pub fn part_count(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// World pose of part `i`, or `None` when out of range.
+    pub fn part_pose(&self, i: usize) -> Option<Isometry3<f64>> {
+        let (body, _) = self.parts.get(i)?;
+        Some(pose_from_rapier(self.world.bodies[*body].position()))
+    }
+
+    /// The tool pose the fingers follow.
+    pub fn tool_pose(&self) -> Isometry3<f64> {
+        self.tool
+    }
+
+    /// Travel of each finger, metres from the centre line.
+    pub fn finger_travel(&self) -> [f64; 2] {
+        self.travel
+    }
+
+    /// World pose of each finger box centre.
+    pub fn finger_poses(&self) -> [Isometry3<f64>; 2] {
+        std::array::from_fn(|k| self.tool * self.fingers[k].model.at(self.travel[k]))
+    }
+
+    /// Simulated time so far, seconds.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Teleports the gripper (no sweep through the parts) to `tool` with
+    /// both fingers at `travel`.
+    pub fn place_gripper(&mut self, tool: &Isometry3<f64>, travel: f64) {
+        self.tool = *tool;
+        self.travel = [travel; 2];
+        for (k, f) in self.fingers.iter().enumerate() {
+            let pose = pose_to_rapier(&(self.tool * f.model.at(self.travel[k])));
+            self.world.bodies[f.body].set_position(pose, true);
+        }
+        // Refresh contacts for the new finger positions without advancing time.
+        self.world.detect_collisions(&(), &());
+    }
+
+    /// Moves the gripper to `tool` along a straight line (linear in
+    /// position, spherical in rotation) over `duration` seconds, fingers
+    /// keeping their travel, physics running.
+    pub fn move_gripper(&mut self, tool: &Isometry3<f64>, duration: f64) {
+        let steps = (duration / self.dt).ceil().max(1.0) as usize;
+        let start = self.tool;
+        for s in 1..=steps {
+            let t = s as f64 / steps as f64;
+            let pose = start.lerp_slerp(tool, t);
+            self.step_with_tool(pose);
+        }
+    }
+
+    /// Advances the simulation by `seconds` with the gripper still.
+    pub fn run(&mut self, seconds: f64) {
+        let steps = (seconds / self.dt).round() as usize;
+        for _ in 0..steps {
+            self.step_with_tool(self.tool);
+        }
+    }
+
+    fn step_with_tool(&mut self, tool: Isometry3<f64>) {
+        self.tool = tool;
+        for (k, f) in self.fingers.iter().enumerate() {
+            let pose = pose_to_rapier(&(self.tool * f.model.at(self.travel[k])));
+            self.world.bodies[f.body].set_next_kinematic_position(pose);
+        }
+        self.world.step();
+        self.time += self.dt;
+    }
+
+    /// Whether a finger box intersects a part or the table now.
+    pub fn fingers_collide(&self) -> bool {
+        self.fingers.iter().zip(self.travel).any(|(f, travel)| {
+            let fc = &self.world.colliders[f.collider];
+            let fpose = pose_to_rapier(&(self.tool * f.model.at(travel)));
+            self.parts
+                .iter()
+                .map(|(_, c)| *c)
+                .chain(std::iter::once(self.table))
+                .any(|c| {
+                    let other = &self.world.colliders[c];
+                    query::intersection_test(&fpose, fc.shape(), other.position(), other.shape())
+                        .map(|i| i.intersecting)
+                        .unwrap_or(false)
+                })
+        })
+    }
+
+    /// Whether finger `k` touches any part (contact at most 0.1 mm apart).
+    fn finger_touches(&self, k: usize) -> bool {
+        let fc = self.fingers[k].collider;
+        self.parts.iter().any(|(_, pc)| {
+            self.world
+                .narrow_phase
+                .contact_pair(fc, *pc)
+                .and_then(|p| p.find_deepest_contact().map(|(_, c)| c.dist <= 1e-4))
+                .unwrap_or(false)
+        })
+    }
+
+    /// Closes the fingers on part `target`, lifts and holds (see the module
+    /// docs). An index out of range is a failed grasp of nothing.
+    pub fn grasp(&mut self, target: usize, config: &GraspConfig) -> GraspReport {
+        let start_time = self.time;
+        let report = |scene: &Scene, failure: Option<GraspFailure>, rise: f64, slip: f64| GraspReport {
+            success: failure.is_none(),
+            failure,
+            rise,
+            slip,
+            duration: scene.time - start_time,
+        };
+        let Some(start_pose) = self.part_pose(target) else {
+            return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
+        };
+        if self.fingers_collide() {
+            return report(self, Some(GraspFailure::FingersCollide), 0.0, 0.0);
+        }
+
+        // Close: each finger until contact, then `squeeze` further.
+        let step = config.close_speed.max(1e-3) * self.dt;
+        let mut pressed = [None::<f64>; 2];
+        let max_steps = (self.travel.iter().fold(0.0f64, |m, t| m.max(*t)) / step).ceil() as usize
+            + (config.squeeze / step).ceil() as usize
+            + 2;
+        for _ in 0..max_steps {
+            let mut moving = false;
+            for k in 0..2 {
+                if pressed[k].is_none() && self.finger_touches(k) {
+                    pressed[k] = Some((self.travel[k] - config.squeeze).max(0.0));
+                }
+                let goal = pressed[k].unwrap_or(0.0);
+                if self.travel[k] > goal {
+                    self.travel[k] = (self.travel[k] - step).max(goal);
+                    moving = true;
+                }
+            }
+            self.step_with_tool(self.tool);
+            if !moving {
+                break;
+            }
+        }
+        if pressed.iter().any(|p| p.is_none()) {
+            return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
+        }
+
+        // Lift and hold.
+        let lifted = Translation3::new(0.0, 0.0, config.lift) * self.tool;
+        self.move_gripper(&lifted, config.lift / config.lift_speed.max(1e-3));
+        let held = |scene: &Scene| {
+            scene
+                .part_pose(target)
+                .map(|p| scene.tool.inverse() * p)
+                .unwrap_or_else(Isometry3::identity)
+        };
+        let rel0 = held(self);
+        let mut slip = 0.0f64;
+        let steps = (config.hold_time / self.dt).round() as usize;
+        for _ in 0..steps {
+            self.step_with_tool(self.tool);
+            let d = (held(self).translation.vector - rel0.translation.vector).norm();
+            slip = slip.max(d);
+        }
+        let end = self.part_pose(target).unwrap_or(start_pose);
+        let rise = end.translation.z - start_pose.translation.z;
+        let failure = if rise < config.min_rise {
+            Some(GraspFailure::NotLifted)
+        } else if slip > config.max_slip {
+            Some(GraspFailure::Slipped)
+        } else {
+            None
+        };
+        report(self, failure, rise, slip)
+    }
+
+    /// Opens both fingers to `travel` in place (physics running), e.g. to
+    /// release a held part.
+    pub fn open(&mut self, travel: f64, speed: f64) {
+        let step = speed.max(1e-3) * self.dt;
+        while self.travel.iter().any(|t| *t < travel) {
+            for t in &mut self.travel {
+                *t = (*t + step).min(travel);
+            }
+            self.step_with_tool(self.tool);
+        }
+    }
+}

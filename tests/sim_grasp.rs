@@ -64,7 +64,7 @@ fn parts_at_rest_do_not_drift_or_jitter() {
     for chunk in parts.chunks(7) {
         let scenario = Scenario::builder()
             .parts(chunk.to_vec())
-            .region(eyeinhand::sim::TableRegion { centre: [0.3, 0.0], half_extents: [0.1, 0.15] })
+            .region(eyeinhand::sim::TableRegion { centre: [0.26, 0.0], half_extents: [0.07, 0.14] })
             .seed(11)
             .build()
             .unwrap();
@@ -101,7 +101,7 @@ fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
     let scenario = Scenario::builder()
         .parts(vec![PartSpec::slat(7, PartColor::Orange), PartSpec::slat(3, PartColor::Red)])
         .placements(vec![
-            Placement::At { x: 0.3, y: 0.0, yaw: 0.3 },
+            Placement::At { x: 0.27, y: 0.0, yaw: 0.3 },
             Placement::OnTop { of: 0, dx: 0.02, dy: 0.0, yaw: 1.2 },
         ])
         .target(1)
@@ -121,7 +121,7 @@ fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
 fn beside_places_parts_touching() {
     let scenario = Scenario::builder()
         .parts(vec![PartSpec::cube(PartColor::Blue), PartSpec::cube(PartColor::Green)])
-        .placements(vec![Placement::At { x: 0.3, y: 0.0, yaw: 0.0 }, Placement::Beside { of: 0, gap: 0.0 }])
+        .placements(vec![Placement::At { x: 0.27, y: 0.0, yaw: 0.0 }, Placement::Beside { of: 0, gap: 0.0 }])
         .build()
         .unwrap();
     let tb = Testbed::new(scenario).unwrap();

@@ -117,12 +117,13 @@ pub struct TableRegion {
 }
 
 impl Default for TableRegion {
-    /// Centre (0.3, 0.0) m, half extents (0.08, 0.12) m: in front of the
-    /// arm, within its reach with the tool pointing down.
+    /// Centre (0.27, 0.0) m, half extents (0.07, 0.1) m: in front of the
+    /// arm, within its reach with the tool pointing down at table height
+    /// (the wrist centre then reaches about 0.378 m from the base axis).
     fn default() -> Self {
         Self {
-            centre: [0.3, 0.0],
-            half_extents: [0.08, 0.12],
+            centre: [0.27, 0.0],
+            half_extents: [0.07, 0.1],
         }
     }
 }

@@ -111,7 +111,7 @@ impl DhTable {
             );
             t *= a;
         }
-        let r = Rotation3::from_matrix(&t.fixed_view::<3, 3>(0, 0).into_owned());
+        let r = Rotation3::from_matrix_unchecked(t.fixed_view::<3, 3>(0, 0).into_owned());
         Isometry3::from_parts(
             Translation3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]),
             UnitQuaternion::from_rotation_matrix(&r),
@@ -218,10 +218,9 @@ fn wrap_pi(x: f64) -> f64 {
 }
 
 impl Puma {
-    /// A comfortable configuration over the table in front of the arm: tool
-    /// pointing straight down, about 0.11 m above the table, 0.3 m in front
-    /// of the base.
-    pub const HOME: [f64; 6] = [0.0, 0.45, -2.5, 0.0, 0.5, 0.0];
+    /// A configuration over the table in front of the arm: the tool points
+    /// straight down, about 0.1 m above the table at (0.27, 0) m, elbow up.
+    pub const HOME: [f64; 6] = [-0.4897, 0.5002, -3.3422, 0.0, 1.2713, -0.4897];
 
     /// The shipped PUMA 260 ([`PUMA260_URDF`], [`DhTable::PUMA260`]).
     pub fn puma260() -> Result<Self, SimError> {

@@ -34,7 +34,7 @@
 //! use eyeinhand::nalgebra::Isometry3;
 //!
 //! let cube = PartSpec::cube(PartColor::Red);
-//! let at = Isometry3::translation(0.3, 0.0, 0.0);
+//! let at = Isometry3::translation(0.27, 0.0, 0.0);
 //! let puma = Puma::puma260()?;
 //! let fingers = puma.fingers();
 //! let mut scene = Scene::new(&[cube.clone()], &[at], fingers, &PhysicsConfig::default())?;

@@ -143,7 +143,7 @@ fn tool_motions_follow_the_command_and_the_table_stops_them() {
     let after = tb.tool_pose();
     assert!((after.translation.vector - expect.translation.vector).norm() < 1e-6);
     assert!(after.rotation.angle_to(&expect.rotation) < 1e-6);
-    let e = tb.move_tool(&Dof::Tz.motion(0.2));
+    let e = tb.move_tool(&Dof::Tz.motion(0.05));
     assert!(matches!(e, Err(SimError::TableCollision)), "{e:?}");
     let nan = Dof::Tx.motion(f64::NAN);
     assert!(matches!(tb.move_tool(&nan), Err(SimError::InvalidInput { .. })));

@@ -25,8 +25,9 @@
 //! 700 kg/m³ (beech), friction 0.8, fingertips 1 mm above the part's bottom
 //! at the grasp (2 mm for the cube), and colliders that ignore the holes (a
 //! finger never enters one): an extrusion's collider is the convex hull of
-//! its outline when that is convex, else one convex prism per outline
-//! triangle.
+//! its outline, reduced to its 6 most significant corners (Visvalingam),
+//! when that is convex, else one convex prism per outline triangle. The
+//! reduction cuts only the slats' rounded ends, by up to 3 mm.
 //!
 //! ```
 //! use eyeinhand::sim::parts::{catalogue, Geometry, PartColor, PartSpec, Shape, Solid};
@@ -98,6 +99,9 @@ pub enum Shape {
         half_height: f64,
     },
 }
+
+/// Corners kept of a convex outline for its collider.
+const MAX_HULL_CORNERS: usize = 6;
 
 /// Facets around a round edge (holes, shafts) in meshes.
 const ROUND_SEGMENTS: usize = 16;
@@ -174,7 +178,11 @@ impl Shape {
             } => {
                 let outer = polygon::oriented(outline, true)?;
                 if polygon::is_convex(&outer) {
-                    hull(outer, *half_height)
+                    // Parry's polyhedral contacts lose thin hulls with many
+                    // near-coplanar facets (a 4 mm slat fell through
+                    // another): a convex outline's collider keeps its 6
+                    // most significant corners.
+                    hull(polygon::decimated(&outer, MAX_HULL_CORNERS), *half_height)
                 } else {
                     let tri = polygon::triangulate(&outer, &[])?;
                     let prisms = tri

@@ -53,6 +53,24 @@ pub(crate) fn is_convex(p: &[[f64; 2]]) -> bool {
     (0..n).all(|i| cross(p[i], p[(i + 1) % n], p[(i + 2) % n]) >= -1e-15)
 }
 
+/// The polygon reduced to at most `max` corners by repeatedly dropping the
+/// corner whose triangle with its neighbours has the least area
+/// (Visvalingam–Whyatt). A convex polygon stays convex and inside itself.
+pub(crate) fn decimated(p: &[[f64; 2]], max: usize) -> Vec<[f64; 2]> {
+    let mut v = p.to_vec();
+    while v.len() > max.max(3) {
+        let n = v.len();
+        let weakest = (0..n)
+            .min_by(|&a, &b| {
+                let area = |i: usize| cross(v[(i + n - 1) % n], v[i], v[(i + 1) % n]).abs();
+                area(a).total_cmp(&area(b))
+            })
+            .unwrap_or(0);
+        v.remove(weakest);
+    }
+    v
+}
+
 /// Triangles over a list of plane vertices.
 #[derive(Debug, Clone)]
 pub(crate) struct Triangulation {
@@ -226,6 +244,16 @@ mod tests {
             let p = |i: u32| t.vertices[i as usize];
             cross(p(k[0]), p(k[1]), p(k[2])) > 0.0
         }));
+    }
+
+    #[test]
+    fn decimation_keeps_a_convex_polygon_inside_and_convex() {
+        let circle = oriented(&regular(40, 1.0, [0.0, 0.0], 0.0), true).unwrap();
+        let d = decimated(&circle, 8);
+        assert_eq!(d.len(), 8);
+        assert!(is_convex(&d));
+        let (a0, a1) = (signed_area2(&circle), signed_area2(&d));
+        assert!(a1 < a0 && a1 > 0.85 * a0, "{a1} vs {a0}");
     }
 
     #[test]

@@ -68,6 +68,9 @@ pub struct PhysicsConfig {
     /// Simulated time to let the parts settle after placing them, seconds.
     /// Default 0.5.
     pub settle_time: f64,
+    /// Natural frequency of the soft contacts between moving bodies, Hz
+    /// (twice this against the table). Default 120.
+    pub contact_frequency: f64,
 }
 
 impl Default for PhysicsConfig {
@@ -78,6 +81,7 @@ impl Default for PhysicsConfig {
             table_friction: 0.6,
             finger_friction: 0.9,
             settle_time: 0.5,
+            contact_frequency: 120.0,
         }
     }
 }
@@ -220,11 +224,24 @@ impl Scene {
                 what: "time step must be in (0, 0.05] s".into(),
             });
         }
+        if !(config.contact_frequency.is_finite() && config.contact_frequency > 0.0)
+            || !(config.settle_time.is_finite() && config.settle_time >= 0.0)
+        {
+            return Err(SimError::InvalidInput {
+                what: "contact frequency must be positive and settle time non-negative".into(),
+            });
+        }
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = config.dt as f32;
         world.integration_parameters.length_unit = 0.02;
         world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
+        // Stiffer than rapier's game defaults (30 Hz, 60 Hz against fixed
+        // bodies), which let a part sink g/ω² ≈ 0.3 mm: millimetre parts
+        // need contacts an order of magnitude firmer.
+        world.integration_parameters.contact_softness.natural_frequency = config.contact_frequency as f32;
+        world.integration_parameters.static_contact_softness.natural_frequency =
+            2.0 * config.contact_frequency as f32;
 
         let table = world.insert_collider(
             ColliderBuilder::cuboid(1.0, 1.0, TABLE_HALF_THICKNESS)
@@ -318,10 +335,11 @@ impl Scene {
         self.travel = [travel; 2];
         for (k, f) in self.fingers.iter().enumerate() {
             let pose = pose_to_rapier(&(self.tool * f.model.at(self.travel[k])));
-            self.world.bodies[f.body].set_position(pose, true);
+            self.world.bodies[f.body].set_position(pose, false);
+            // Through the island manager: waking only the body leaves it
+            // awake in a sleeping island (rapier asserts on that).
+            self.world.wake_up(f.body, true);
         }
-        // Refresh contacts for the new finger positions without advancing time.
-        self.world.detect_collisions(&(), &());
     }
 
     /// Moves the gripper to `tool` along a straight line (linear in
@@ -350,6 +368,7 @@ impl Scene {
         for (k, f) in self.fingers.iter().enumerate() {
             let pose = pose_to_rapier(&(self.tool * f.model.at(self.travel[k])));
             self.world.bodies[f.body].set_next_kinematic_position(pose);
+            self.world.wake_up(f.body, true);
         }
         self.world.step();
         self.time += self.dt;

@@ -59,7 +59,8 @@ use rapier3d::prelude::*;
 pub struct PhysicsConfig {
     /// Time step, seconds. Default 1/240.
     pub dt: f64,
-    /// Constraint solver iterations per step. Default 4.
+    /// Constraint solver iterations (substeps) per step. Default 8: with 4,
+    /// a long slat could creep 0.1 mm in 2 s.
     pub solver_iterations: usize,
     /// Friction coefficient of the table. Default 0.6.
     pub table_friction: f64,
@@ -77,7 +78,7 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
             dt: 1.0 / 240.0,
-            solver_iterations: 4,
+            solver_iterations: 8,
             table_friction: 0.6,
             finger_friction: 0.9,
             settle_time: 0.5,

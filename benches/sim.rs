@@ -5,10 +5,10 @@
 //! Run: `cargo bench --bench sim`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use eyeinhand::nalgebra::Isometry3;
 use eyeinhand::servo::{Arm, Dof};
 use eyeinhand::sim::puma::Puma;
 use eyeinhand::sim::{Scenario, Testbed, Truth};
-use eyeinhand::nalgebra::Isometry3;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

@@ -10,8 +10,16 @@ use eyeinhand::sim::{Placement, Scenario, SimError, Testbed, Truth};
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// The part alone on the table, the tool placed at `offset` from its grasp.
-fn grasp_with_offset(part: &PartSpec, seed: u64, offset: &Isometry3<f64>) -> eyeinhand::sim::scene::GraspReport {
-    let scenario = Scenario::builder().parts(vec![part.clone()]).seed(seed).build().unwrap();
+fn grasp_with_offset(
+    part: &PartSpec,
+    seed: u64,
+    offset: &Isometry3<f64>,
+) -> eyeinhand::sim::scene::GraspReport {
+    let scenario = Scenario::builder()
+        .parts(vec![part.clone()])
+        .seed(seed)
+        .build()
+        .unwrap();
     let mut tb = Testbed::new(scenario).unwrap();
     Truth::place_tool(&mut tb, offset).unwrap();
     tb.grasp()
@@ -43,7 +51,10 @@ fn a_grasp_10_mm_beside_the_part_fails() {
 #[test]
 fn a_grasp_30_degrees_off_a_long_part_fails() {
     let turn = |a: f64| {
-        Isometry3::from_parts(Default::default(), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a))
+        Isometry3::from_parts(
+            Default::default(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a),
+        )
     };
     let mut checked = 0;
     for part in catalogue().into_iter().filter(|p| p.is_elongated()) {
@@ -64,12 +75,17 @@ fn parts_at_rest_do_not_drift_or_jitter() {
     for chunk in parts.chunks(7) {
         let scenario = Scenario::builder()
             .parts(chunk.to_vec())
-            .region(eyeinhand::sim::TableRegion { centre: [0.26, 0.0], half_extents: [0.07, 0.14] })
+            .region(eyeinhand::sim::TableRegion {
+                centre: [0.26, 0.0],
+                half_extents: [0.07, 0.14],
+            })
             .seed(11)
             .build()
             .unwrap();
         let mut tb = Testbed::new(scenario).unwrap();
-        let before: Vec<_> = (0..chunk.len()).map(|i| Truth::part_pose(&tb, i).unwrap()).collect();
+        let before: Vec<_> = (0..chunk.len())
+            .map(|i| Truth::part_pose(&tb, i).unwrap())
+            .collect();
         tb.wait(2.0);
         for (i, b) in before.iter().enumerate() {
             let a = Truth::part_pose(&tb, i).unwrap();
@@ -83,7 +99,12 @@ fn parts_at_rest_do_not_drift_or_jitter() {
 #[test]
 fn the_same_seed_gives_the_same_scene_and_grasp() {
     let run = |seed: u64| {
-        let scenario = Scenario::builder().parts(catalogue()[..6].to_vec()).target(2).seed(seed).build().unwrap();
+        let scenario = Scenario::builder()
+            .parts(catalogue()[..6].to_vec())
+            .target(2)
+            .seed(seed)
+            .build()
+            .unwrap();
         let mut tb = Testbed::new(scenario).unwrap();
         let poses: Vec<_> = (0..6).map(|i| Truth::part_pose(&tb, i).unwrap()).collect();
         tb.move_tool(&Dof::Tz.motion(0.03)).unwrap();
@@ -99,10 +120,22 @@ fn the_same_seed_gives_the_same_scene_and_grasp() {
 #[test]
 fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
     let scenario = Scenario::builder()
-        .parts(vec![PartSpec::slat(7, PartColor::Orange), PartSpec::slat(3, PartColor::Red)])
+        .parts(vec![
+            PartSpec::slat(7, PartColor::Orange),
+            PartSpec::slat(3, PartColor::Red),
+        ])
         .placements(vec![
-            Placement::At { x: 0.27, y: 0.0, yaw: 0.3 },
-            Placement::OnTop { of: 0, dx: 0.02, dy: 0.0, yaw: 1.2 },
+            Placement::At {
+                x: 0.27,
+                y: 0.0,
+                yaw: 0.3,
+            },
+            Placement::OnTop {
+                of: 0,
+                dx: 0.02,
+                dy: 0.0,
+                yaw: 1.2,
+            },
         ])
         .target(1)
         .build()
@@ -114,18 +147,34 @@ fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
     let r = tb.grasp();
     assert!(r.success, "{r:?}");
     let below = Truth::part_pose(&tb, 0).unwrap();
-    assert!(below.translation.z.abs() < 1e-3, "the lower slat stays: {below:?}");
+    assert!(
+        below.translation.z.abs() < 1e-3,
+        "the lower slat stays: {below:?}"
+    );
 }
 
 #[test]
 fn beside_places_parts_touching() {
     let scenario = Scenario::builder()
-        .parts(vec![PartSpec::cube(PartColor::Blue), PartSpec::cube(PartColor::Green)])
-        .placements(vec![Placement::At { x: 0.27, y: 0.0, yaw: 0.0 }, Placement::Beside { of: 0, gap: 0.0 }])
+        .parts(vec![
+            PartSpec::cube(PartColor::Blue),
+            PartSpec::cube(PartColor::Green),
+        ])
+        .placements(vec![
+            Placement::At {
+                x: 0.27,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            Placement::Beside { of: 0, gap: 0.0 },
+        ])
         .build()
         .unwrap();
     let tb = Testbed::new(scenario).unwrap();
-    let (a, b) = (Truth::part_pose(&tb, 0).unwrap(), Truth::part_pose(&tb, 1).unwrap());
+    let (a, b) = (
+        Truth::part_pose(&tb, 0).unwrap(),
+        Truth::part_pose(&tb, 1).unwrap(),
+    );
     let d = (a.translation.vector - b.translation.vector).norm();
     assert!((d - 0.025).abs() < 1e-3, "{d}");
 }
@@ -146,13 +195,24 @@ fn tool_motions_follow_the_command_and_the_table_stops_them() {
     let e = tb.move_tool(&Dof::Tz.motion(0.05));
     assert!(matches!(e, Err(SimError::TableCollision)), "{e:?}");
     let nan = Dof::Tx.motion(f64::NAN);
-    assert!(matches!(tb.move_tool(&nan), Err(SimError::InvalidInput { .. })));
-    assert_eq!(tb.tool_pose(), after, "a refused motion leaves the arm where it was");
+    assert!(matches!(
+        tb.move_tool(&nan),
+        Err(SimError::InvalidInput { .. })
+    ));
+    assert_eq!(
+        tb.tool_pose(),
+        after,
+        "a refused motion leaves the arm where it was"
+    );
 }
 
 #[test]
 fn pose_error_uses_the_part_symmetry() {
-    let scenario = Scenario::builder().parts(vec![PartSpec::cube(PartColor::Red)]).seed(3).build().unwrap();
+    let scenario = Scenario::builder()
+        .parts(vec![PartSpec::cube(PartColor::Red)])
+        .seed(3)
+        .build()
+        .unwrap();
     let mut tb = Testbed::new(scenario).unwrap();
     let quarter = Isometry3::from_parts(
         Default::default(),
@@ -160,7 +220,10 @@ fn pose_error_uses_the_part_symmetry() {
     );
     Truth::place_tool(&mut tb, &quarter).unwrap();
     let e = Truth::error(&tb);
-    assert!((e.yaw - 0.1).abs() < 1e-6 && e.distance < 1e-6 && e.tilt < 1e-6, "{e:?}");
+    assert!(
+        (e.yaw - 0.1).abs() < 1e-6 && e.distance < 1e-6 && e.tilt < 1e-6,
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -172,13 +235,22 @@ fn snapshots_hold_the_cell_and_the_mounted_camera() {
         [q[0], q[1], q[2], q[3], q[4], q[5]]
     }) * tb.scenario().camera_mount;
     assert!((hand.camera.pose.translation.vector - expect.translation.vector).norm() < 1e-12);
-    assert!(hand.instances.iter().all(|i| hand.meshes.contains_key(&i.mesh)));
+    assert!(
+        hand.instances
+            .iter()
+            .all(|i| hand.meshes.contains_key(&i.mesh))
+    );
     let overview = tb.overview_snapshot();
-    assert_eq!(overview.instances.len(), hand.instances.len() + 1, "camera housing only in the overview");
+    assert_eq!(
+        overview.instances.len(),
+        hand.instances.len() + 1,
+        "camera housing only in the overview"
+    );
     // Every part is in front of the overview camera.
     for i in 0..3 {
         let p = Truth::part_pose(&tb, i).unwrap();
-        let c = overview.camera.pose.inverse() * eyeinhand::nalgebra::Point3::from(p.translation.vector);
+        let c = overview.camera.pose.inverse()
+            * eyeinhand::nalgebra::Point3::from(p.translation.vector);
         let u = overview.camera.fx * c.x / c.z + overview.camera.cx;
         assert!(c.z > 0.0 && u > 0.0 && u < 640.0, "{c:?}");
     }
@@ -188,7 +260,10 @@ fn snapshots_hold_the_cell_and_the_mounted_camera() {
     assert!(c.z > 0.0, "{c:?}");
     let u = hand.camera.fx * c.x / c.z + hand.camera.cx;
     let v = hand.camera.fy * c.y / c.z + hand.camera.cy;
-    assert!((u - hand.camera.cx).abs() < 40.0 && v > 0.0 && v < 240.0, "({u}, {v})");
+    assert!(
+        (u - hand.camera.cx).abs() < 40.0 && v > 0.0 && v < 240.0,
+        "({u}, {v})"
+    );
 }
 
 #[test]
@@ -199,13 +274,21 @@ fn bad_scenarios_are_typed_errors() {
     assert!(matches!(e, Err(SimError::InvalidInput { .. })));
     let e = Scenario::builder()
         .parts(vec![PartSpec::nut(PartColor::Blue)])
-        .placements(vec![Placement::OnTop { of: 0, dx: 0.0, dy: 0.0, yaw: 0.0 }])
+        .placements(vec![Placement::OnTop {
+            of: 0,
+            dx: 0.0,
+            dy: 0.0,
+            yaw: 0.0,
+        }])
         .build();
     assert!(matches!(e, Err(SimError::InvalidInput { .. })));
     // Twenty long slats do not fit in a 2 cm square.
     let e = Scenario::builder()
         .parts(vec![PartSpec::slat(7, PartColor::Red); 20])
-        .region(eyeinhand::sim::TableRegion { centre: [0.3, 0.0], half_extents: [0.01, 0.01] })
+        .region(eyeinhand::sim::TableRegion {
+            centre: [0.3, 0.0],
+            half_extents: [0.01, 0.01],
+        })
         .build()
         .and_then(Testbed::new);
     assert!(matches!(e, Err(SimError::Placement { .. })), "{e:?}");

@@ -55,7 +55,10 @@ fn ik_round_trips_at_1000_configurations_and_respects_limits() {
         let sol = puma.ik_tool(&pose, &current).unwrap();
         assert!(puma.within_limits(&sol), "{sol:?}");
         let (dp, dr) = pose_gap(&puma.tool_pose(&sol), &pose);
-        assert!(dp < 1e-6 && dr < 1e-6, "q {q:?} -> {sol:?}: {dp} m {dr} rad");
+        assert!(
+            dp < 1e-6 && dr < 1e-6,
+            "q {q:?} -> {sol:?}: {dp} m {dr} rad"
+        );
     }
 }
 
@@ -71,7 +74,11 @@ fn ik_picks_the_configuration_nearest_the_current_one() {
             continue;
         }
         let sol = puma.ik_tool(&puma.tool_pose(&q), &q).unwrap();
-        let gap = q.iter().zip(&sol).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let gap = q
+            .iter()
+            .zip(&sol)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(gap < 1e-6, "{q:?} -> {sol:?}");
         checked += 1;
     }
@@ -83,7 +90,11 @@ fn a_small_tool_motion_moves_the_joints_a_little() {
     let q0 = Puma::HOME;
     let goal = puma.tool_pose(&q0) * Isometry3::translation(0.001, 0.0, 0.0);
     let q1 = puma.ik_tool(&goal, &q0).unwrap();
-    let gap = q0.iter().zip(&q1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let gap = q0
+        .iter()
+        .zip(&q1)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     assert!(gap < 0.05, "{q0:?} -> {q1:?}");
 }
 
@@ -96,10 +107,16 @@ fn poses_out_of_reach_are_unreachable() {
         Translation3::new(0.0, 0.0, 1.5),
     ] {
         let e = puma.ik_tool(&Isometry3::from_parts(t, down), &Puma::HOME);
-        assert!(matches!(e, Err(SimError::Unreachable { .. })), "{t:?}: {e:?}");
+        assert!(
+            matches!(e, Err(SimError::Unreachable { .. })),
+            "{t:?}: {e:?}"
+        );
     }
     // Wrist centre on the base axis: inside the 0.127 m shoulder offset.
-    let flange = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.45), UnitQuaternion::identity());
+    let flange = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, 0.45),
+        UnitQuaternion::identity(),
+    );
     let e = puma.ik_flange(&flange, &Puma::HOME);
     assert!(matches!(e, Err(SimError::Unreachable { .. })), "{e:?}");
 }
@@ -133,10 +150,16 @@ fn poses_reachable_only_outside_the_limits_are_refused() {
 fn non_finite_targets_are_typed_errors() {
     let puma = Puma::puma260().unwrap();
     let bad = Isometry3::translation(f64::NAN, 0.0, 0.3);
-    assert!(matches!(puma.ik_tool(&bad, &Puma::HOME), Err(SimError::InvalidInput { .. })));
+    assert!(matches!(
+        puma.ik_tool(&bad, &Puma::HOME),
+        Err(SimError::InvalidInput { .. })
+    ));
     let good = puma.tool_pose(&Puma::HOME);
     let cur = [f64::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0];
-    assert!(matches!(puma.ik_tool(&good, &cur), Err(SimError::InvalidInput { .. })));
+    assert!(matches!(
+        puma.ik_tool(&good, &cur),
+        Err(SimError::InvalidInput { .. })
+    ));
 }
 
 proptest! {

@@ -153,8 +153,14 @@ impl TriMesh {
                     mesh.positions.push([pt[0] as f32, pt[1] as f32, z]);
                     mesh.normals.push(n);
                 }
-                mesh.indices
-                    .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+                mesh.indices.extend_from_slice(&[
+                    base,
+                    base + 1,
+                    base + 2,
+                    base,
+                    base + 2,
+                    base + 3,
+                ]);
             }
         }
         Ok(mesh)
@@ -236,7 +242,10 @@ pub fn stadium(length: f64, width: f64, segments: usize) -> Vec<[f64; 2]> {
     let c = (length / 2.0 - r).max(0.0);
     let n = segments.max(2);
     let mut v = Vec::with_capacity(2 * (n + 1));
-    for (cx, start) in [(c, -std::f64::consts::FRAC_PI_2), (-c, std::f64::consts::FRAC_PI_2)] {
+    for (cx, start) in [
+        (c, -std::f64::consts::FRAC_PI_2),
+        (-c, std::f64::consts::FRAC_PI_2),
+    ] {
         for i in 0..=n {
             let a = start + std::f64::consts::PI * i as f64 / n as f64;
             v.push([cx + r * a.cos(), r * a.sin()]);

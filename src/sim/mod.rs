@@ -229,7 +229,13 @@ pub fn camera_look_at(eye: Point3<f64>, target: Point3<f64>, up: Vector3<f64>) -
 /// transform, for showing that the method needs no calibration.
 pub fn random_camera_mount(seed: u64, translation: f64, rotation: f64) -> Isometry3<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut u = |a: f64| if a > 0.0 { rng.random_range(-a..=a) } else { 0.0 };
+    let mut u = |a: f64| {
+        if a > 0.0 {
+            rng.random_range(-a..=a)
+        } else {
+            0.0
+        }
+    };
     let dt = Vector3::new(u(translation), u(translation), u(translation));
     let dr = Vector3::new(u(rotation), u(rotation), u(rotation));
     default_camera_mount()
@@ -319,7 +325,11 @@ impl Scenario {
             ));
         }
         if self.target >= self.parts.len() {
-            return bad(format!("target {} of {} parts", self.target, self.parts.len()));
+            return bad(format!(
+                "target {} of {} parts",
+                self.target,
+                self.parts.len()
+            ));
         }
         for (i, p) in self.placements.iter().enumerate() {
             let ok = match *p {
@@ -335,24 +345,37 @@ impl Scenario {
             }
         }
         let finite = |p: &Isometry3<f64>| {
-            p.translation.vector.iter().chain(p.rotation.coords.iter()).all(|v| v.is_finite())
+            p.translation
+                .vector
+                .iter()
+                .chain(p.rotation.coords.iter())
+                .all(|v| v.is_finite())
         };
         if !finite(&self.camera_mount) || !finite(&self.start) {
             return bad("camera mount or start pose not finite".into());
         }
-        if !self.region.centre.iter().chain(&self.region.half_extents).all(|v| v.is_finite())
+        if !self
+            .region
+            .centre
+            .iter()
+            .chain(&self.region.half_extents)
+            .all(|v| v.is_finite())
             || self.region.half_extents.iter().any(|v| *v < 0.0)
         {
             return bad("table region not finite".into());
         }
         let m = &self.motion;
-        if !(m.speed > 0.0 && m.angular_speed > 0.0 && m.settle_time >= 0.0)
-            || !(m.speed.is_finite() && m.angular_speed.is_finite() && m.settle_time.is_finite())
-        {
+        let finite = [m.speed, m.angular_speed, m.settle_time]
+            .iter()
+            .all(|v| v.is_finite());
+        if !(finite && m.speed > 0.0 && m.angular_speed > 0.0 && m.settle_time >= 0.0) {
             return bad("motion speeds must be positive".into());
         }
         let c = &self.camera;
-        if c.width == 0 || c.height == 0 || !(c.fx > 0.0 && c.fy > 0.0 && c.near > 0.0 && c.far > c.near) {
+        if c.width == 0
+            || c.height == 0
+            || !(c.fx > 0.0 && c.fy > 0.0 && c.near > 0.0 && c.far > c.near)
+        {
             return bad("camera intrinsics out of range".into());
         }
         self.parts.iter().try_for_each(PartSpec::validate)
@@ -469,7 +492,11 @@ pub struct Testbed {
 /// the height of its top, metres.
 fn footprint(mesh: &TriMesh) -> ([f64; 2], [f64; 2], f64) {
     let (lo, hi) = mesh.bounds().unwrap_or(([0.0; 3], [0.0; 3]));
-    ([lo[0] as f64, lo[1] as f64], [hi[0] as f64, hi[1] as f64], hi[2] as f64)
+    (
+        [lo[0] as f64, lo[1] as f64],
+        [hi[0] as f64, hi[1] as f64],
+        hi[2] as f64,
+    )
 }
 
 /// Whether two footprints (rectangles in their parts' frames, at yaw-only
@@ -489,7 +516,7 @@ fn footprints_overlap(
             [hi[0] + margin, hi[1] + margin],
             [lo[0] - margin, hi[1] + margin],
         ]
-            .map(|c| p * Point3::new(c[0], c[1], 0.0))
+        .map(|c| p * Point3::new(c[0], c[1], 0.0))
     };
     let (ca, cb) = (corners(a, pa), corners(b, pb));
     let axes = [
@@ -500,10 +527,11 @@ fn footprints_overlap(
     ];
     axes.iter().all(|ax| {
         let proj = |c: &[Point3<f64>; 4]| {
-            c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                let d = p.coords.dot(ax);
-                (lo.min(d), hi.max(d))
-            })
+            c.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    let d = p.coords.dot(ax);
+                    (lo.min(d), hi.max(d))
+                })
         };
         let (a0, a1) = proj(&ca);
         let (b0, b1) = proj(&cb);
@@ -589,8 +617,10 @@ impl Testbed {
                 Placement::Random => {
                     let mut found = None;
                     for _ in 0..PLACEMENT_ATTEMPTS {
-                        let x = region.centre[0] + region.half_extents[0] * rng.random_range(-1.0..=1.0);
-                        let y = region.centre[1] + region.half_extents[1] * rng.random_range(-1.0..=1.0);
+                        let x = region.centre[0]
+                            + region.half_extents[0] * rng.random_range(-1.0..=1.0);
+                        let y = region.centre[1]
+                            + region.half_extents[1] * rng.random_range(-1.0..=1.0);
                         let yaw = rng.random_range(-PI..PI);
                         let cand = yaw_pose(x, y, DROP, yaw);
                         let clear = (0..i).all(|j| {
@@ -682,7 +712,11 @@ impl Testbed {
         let mut out = Vec::new();
         out.push(Instance {
             mesh: TABLE_MESH,
-            pose: Isometry3::translation(self.scenario.region.centre[0], self.scenario.region.centre[1], -0.02),
+            pose: Isometry3::translation(
+                self.scenario.region.centre[0],
+                self.scenario.region.centre[1],
+                -0.02,
+            ),
             material: Material {
                 color: [self.scenario.table_grey; 3],
                 specular: 0.05,
@@ -747,7 +781,11 @@ impl Testbed {
     /// image top towards +x (away from the arm).
     pub fn overview_snapshot(&self) -> SceneSnapshot {
         let [cx, cy] = self.scenario.region.centre;
-        let pose = camera_look_at(Point3::new(cx, cy, 0.9), Point3::new(cx, cy, 0.0), Vector3::x());
+        let pose = camera_look_at(
+            Point3::new(cx, cy, 0.9),
+            Point3::new(cx, cy, 0.0),
+            Vector3::x(),
+        );
         let intr = CameraIntrinsics {
             width: 640,
             height: 480,
@@ -778,9 +816,9 @@ impl Testbed {
             let h = f.half_extents;
             [-1.0, 1.0].iter().any(|&sx| {
                 [-1.0, 1.0].iter().any(|&sy| {
-                    [-1.0, 1.0].iter().any(|&sz| {
-                        (centre * Point3::new(sx * h[0], sy * h[1], sz * h[2])).z < 0.0
-                    })
+                    [-1.0, 1.0]
+                        .iter()
+                        .any(|&sz| (centre * Point3::new(sx * h[0], sy * h[1], sz * h[2])).z < 0.0)
                 })
             })
         });
@@ -800,7 +838,12 @@ impl Testbed {
 }
 
 fn yaw_only(p: &Isometry3<f64>) -> Isometry3<f64> {
-    yaw_pose(p.translation.x, p.translation.y, 0.0, p.rotation.euler_angles().2)
+    yaw_pose(
+        p.translation.x,
+        p.translation.y,
+        0.0,
+        p.rotation.euler_angles().2,
+    )
 }
 
 impl Arm for Testbed {
@@ -865,7 +908,9 @@ impl Truth {
     /// part's rotational symmetry.
     pub fn error(testbed: &Testbed) -> PoseError {
         let rel = Self::grasp_pose(testbed).inverse() * testbed.tool_pose();
-        let n = testbed.scenario.parts[testbed.scenario.target].symmetry.max(1) as f64;
+        let n = testbed.scenario.parts[testbed.scenario.target]
+            .symmetry
+            .max(1) as f64;
         let q = rel.rotation;
         // Swing-twist: the twist about z is 2·atan2(q_z, q_w).
         let twist = 2.0 * q.k.atan2(q.w);
@@ -891,7 +936,9 @@ impl Truth {
         let q = testbed.puma.ik_tool(&goal, &testbed.q)?;
         testbed.q = q;
         let travel = testbed.open_travel();
-        testbed.scene.place_gripper(&testbed.puma.tool_pose(&q), travel);
+        testbed
+            .scene
+            .place_gripper(&testbed.puma.tool_pose(&q), travel);
         Ok(())
     }
 }

@@ -190,7 +190,8 @@ impl Shape {
                         .chunks_exact(3)
                         .map(|t| {
                             let corners = t.iter().map(|&i| tri.vertices[i as usize]).collect();
-                            hull(corners, *half_height).map(|s| (pose_to_rapier(&Isometry3::identity()), s))
+                            hull(corners, *half_height)
+                                .map(|s| (pose_to_rapier(&Isometry3::identity()), s))
                         })
                         .collect::<Result<Vec<_>, _>>()?;
                     Ok(SharedShape::compound(prisms))
@@ -418,7 +419,12 @@ impl PartSpec {
     /// A Baufix-like cube: 25 mm, a Ø 7 mm hole through it along z.
     pub fn cube(color: PartColor) -> Self {
         let e = 0.025;
-        let square = vec![[-e / 2.0, -e / 2.0], [e / 2.0, -e / 2.0], [e / 2.0, e / 2.0], [-e / 2.0, e / 2.0]];
+        let square = vec![
+            [-e / 2.0, -e / 2.0],
+            [e / 2.0, -e / 2.0],
+            [e / 2.0, e / 2.0],
+            [-e / 2.0, e / 2.0],
+        ];
         let geometry = Geometry::single(
             Isometry3::translation(0.0, 0.0, e / 2.0),
             Shape::Extrusion {
@@ -427,7 +433,14 @@ impl PartSpec {
                 half_height: e / 2.0,
             },
         );
-        Self::catalogue_part(format!("cube-{}", color.name()), geometry, color, Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.002), down()), e, 4)
+        Self::catalogue_part(
+            format!("cube-{}", color.name()),
+            geometry,
+            color,
+            Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.002), down()),
+            e,
+            4,
+        )
     }
 
     /// A slat with `holes` holes (3, 5 or 7 in the catalogue; at least 1):
@@ -450,7 +463,14 @@ impl PartSpec {
                 half_height: half_t,
             },
         );
-        Self::catalogue_part(format!("slat{n}-{}", color.name()), geometry, color, Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()), width, 2)
+        Self::catalogue_part(
+            format!("slat{n}-{}", color.name()),
+            geometry,
+            color,
+            Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()),
+            width,
+            2,
+        )
     }
 
     /// A bolt: hex head 14 mm across flats and 6 mm thick, Ø 7 mm shaft of
@@ -464,12 +484,17 @@ impl PartSpec {
         // flat is at z = −af/2 and the shaft bottom at z = −r; tilting about
         // the head's bottom edge until the tip touches: tan φ = (af/2 − r)/l.
         let phi = ((af / 2.0 - r) / l).atan();
-        let part_from_b = Isometry3::rotation(Vector3::y() * phi) * Isometry3::translation(0.0, 0.0, af / 2.0);
+        let part_from_b =
+            Isometry3::rotation(Vector3::y() * phi) * Isometry3::translation(0.0, 0.0, af / 2.0);
         let head_rot = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2)
             * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), FRAC_PI_2);
         let head = Solid {
-            pose: part_from_b * Isometry3::from_parts(Translation3::new(-k / 2.0, 0.0, 0.0), head_rot),
-            shape: Shape::HexPrism { across_flats: af, half_height: k / 2.0 },
+            pose: part_from_b
+                * Isometry3::from_parts(Translation3::new(-k / 2.0, 0.0, 0.0), head_rot),
+            shape: Shape::HexPrism {
+                across_flats: af,
+                half_height: k / 2.0,
+            },
         };
         let shaft = Solid {
             pose: part_from_b
@@ -477,7 +502,10 @@ impl PartSpec {
                     Translation3::new(l / 2.0, 0.0, 0.0),
                     UnitQuaternion::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2),
                 ),
-            shape: Shape::Cylinder { radius: r, half_height: l / 2.0 },
+            shape: Shape::Cylinder {
+                radius: r,
+                half_height: l / 2.0,
+            },
         };
         let head_vol = 3f64.sqrt() / 2.0 * af * af * k;
         let shaft_vol = PI * r * r * l;
@@ -486,7 +514,16 @@ impl PartSpec {
         let on_axis = part_from_b * Point3::new(g, 0.0, 0.0);
         let grasp = Isometry3::from_parts(Translation3::new(on_axis.x, 0.0, 0.001), down());
         let mm = (l * 1000.0).round() as u32;
-        Self::catalogue_part(format!("bolt{mm}-{}", color.name()), Geometry { solids: vec![head, shaft] }, color, grasp, 2.0 * r, 1)
+        Self::catalogue_part(
+            format!("bolt{mm}-{}", color.name()),
+            Geometry {
+                solids: vec![head, shaft],
+            },
+            color,
+            grasp,
+            2.0 * r,
+            1,
+        )
     }
 
     /// A nut: hex 14 mm across flats, 8 mm thick, Ø 7 mm hole, lying flat.
@@ -500,7 +537,14 @@ impl PartSpec {
                 half_height: half_t,
             },
         );
-        Self::catalogue_part(format!("nut-{}", color.name()), geometry, color, Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()), af, 6)
+        Self::catalogue_part(
+            format!("nut-{}", color.name()),
+            geometry,
+            color,
+            Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()),
+            af,
+            6,
+        )
     }
 
     fn catalogue_part(
@@ -588,12 +632,19 @@ mod tests {
         let m = PartSpec::cube(PartColor::Red).geometry.mesh().unwrap();
         let hole = 16.0 / 2.0 * 0.0035f64.powi(2) * (std::f64::consts::TAU / 16.0).sin() * 0.025;
         let expect = 0.025f64.powi(3) - hole;
-        assert!((signed_volume(&m) - expect).abs() < 1e-6 * expect, "{} vs {expect}", signed_volume(&m));
+        assert!(
+            (signed_volume(&m) - expect).abs() < 1e-6 * expect,
+            "{} vs {expect}",
+            signed_volume(&m)
+        );
     }
 
     #[test]
     fn a_bolt_rests_on_its_head_flat_and_shaft_tip() {
-        let m = PartSpec::bolt(0.03, PartColor::Red).geometry.mesh().unwrap();
+        let m = PartSpec::bolt(0.03, PartColor::Red)
+            .geometry
+            .mesh()
+            .unwrap();
         let low: Vec<_> = m.positions.iter().filter(|p| p[2].abs() < 2e-5).collect();
         assert!(low.iter().any(|p| p[0] > 0.025), "tip touches");
         assert!(low.iter().any(|p| p[0] < 0.002), "head touches");
@@ -605,7 +656,12 @@ mod tests {
         let mut p = PartSpec::nut(PartColor::Blue);
         p.grasp_width = f64::NAN;
         assert!(matches!(p.validate(), Err(SimError::InvalidInput { .. })));
-        let g = Geometry::single(Isometry3::identity(), Shape::Cuboid { half_extents: [0.01, -1.0, 0.01] });
+        let g = Geometry::single(
+            Isometry3::identity(),
+            Shape::Cuboid {
+                half_extents: [0.01, -1.0, 0.01],
+            },
+        );
         assert!(matches!(g.mesh(), Err(SimError::Geometry { .. })));
         assert!(PartSpec::cube(PartColor::Red).with_symmetry(0).is_err());
     }

@@ -239,7 +239,11 @@ mod tests {
         let h2 = oriented(&regular(12, 0.5, [3.0, 1.0], 0.2), false).unwrap();
         let t = triangulate(&outer, &[h1.clone(), h2.clone()]).unwrap();
         let expect = (signed_area2(&outer) + signed_area2(&h1) + signed_area2(&h2)) / 2.0;
-        assert!((area_of(&t) - expect).abs() < 1e-12 * 8.0, "{} vs {expect}", area_of(&t));
+        assert!(
+            (area_of(&t) - expect).abs() < 1e-12 * 8.0,
+            "{} vs {expect}",
+            area_of(&t)
+        );
         assert!(t.triangles.chunks_exact(3).all(|k| {
             let p = |i: u32| t.vertices[i as usize];
             cross(p(k[0]), p(k[1]), p(k[2])) > 0.0

@@ -86,12 +86,42 @@ impl DhTable {
     /// offsets −2.5 and −2.5, forearm 8.0, flange 2.5, with θ5 offset +π/2.
     pub const PUMA260: DhTable = DhTable {
         rows: [
-            DhRow { alpha: FRAC_PI_2, a: 0.0, d: 13.0 * INCH, theta_offset: 0.0 },
-            DhRow { alpha: 0.0, a: 8.0 * INCH, d: -2.5 * INCH, theta_offset: 0.0 },
-            DhRow { alpha: -FRAC_PI_2, a: 0.0, d: -2.5 * INCH, theta_offset: 0.0 },
-            DhRow { alpha: FRAC_PI_2, a: 0.0, d: 8.0 * INCH, theta_offset: 0.0 },
-            DhRow { alpha: FRAC_PI_2, a: 0.0, d: 0.0, theta_offset: FRAC_PI_2 },
-            DhRow { alpha: 0.0, a: 0.0, d: 2.5 * INCH, theta_offset: 0.0 },
+            DhRow {
+                alpha: FRAC_PI_2,
+                a: 0.0,
+                d: 13.0 * INCH,
+                theta_offset: 0.0,
+            },
+            DhRow {
+                alpha: 0.0,
+                a: 8.0 * INCH,
+                d: -2.5 * INCH,
+                theta_offset: 0.0,
+            },
+            DhRow {
+                alpha: -FRAC_PI_2,
+                a: 0.0,
+                d: -2.5 * INCH,
+                theta_offset: 0.0,
+            },
+            DhRow {
+                alpha: FRAC_PI_2,
+                a: 0.0,
+                d: 8.0 * INCH,
+                theta_offset: 0.0,
+            },
+            DhRow {
+                alpha: FRAC_PI_2,
+                a: 0.0,
+                d: 0.0,
+                theta_offset: FRAC_PI_2,
+            },
+            DhRow {
+                alpha: 0.0,
+                a: 0.0,
+                d: 2.5 * INCH,
+                theta_offset: 0.0,
+            },
         ],
     };
 
@@ -124,7 +154,10 @@ impl DhTable {
     fn has_puma_structure(&self) -> bool {
         let alphas = [FRAC_PI_2, 0.0, -FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, 0.0];
         let close = |x: f64, y: f64| (x - y).abs() < 1e-12;
-        self.rows.iter().zip(alphas).all(|(r, al)| close(r.alpha, al))
+        self.rows
+            .iter()
+            .zip(alphas)
+            .all(|(r, al)| close(r.alpha, al))
             && [0, 2, 3, 4, 5].iter().all(|&i| close(self.rows[i].a, 0.0))
             && close(self.rows[4].d, 0.0)
     }
@@ -268,7 +301,10 @@ impl Puma {
         let mut has_parent = vec![false; link_names.len()];
         for r in &raw {
             if std::mem::replace(&mut has_parent[r.1], true) {
-                return Err(urdf_err(format!("link {} has two parents", link_names[r.1])));
+                return Err(urdf_err(format!(
+                    "link {} has two parents",
+                    link_names[r.1]
+                )));
             }
         }
         let roots: Vec<usize> = (0..link_names.len()).filter(|&i| !has_parent[i]).collect();
@@ -299,13 +335,22 @@ impl Puma {
                 arm.len()
             )));
         }
-        let mut limits = [JointLimit { lower: 0.0, upper: 0.0 }; 6];
+        let mut limits = [JointLimit {
+            lower: 0.0,
+            upper: 0.0,
+        }; 6];
         for (k, &j) in arm.iter().enumerate() {
             let l = &raw[j].4.limit;
             if !(l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper) {
-                return Err(urdf_err(format!("joint {} needs finite limits", raw[j].4.name)));
+                return Err(urdf_err(format!(
+                    "joint {} needs finite limits",
+                    raw[j].4.name
+                )));
             }
-            limits[k] = JointLimit { lower: l.lower, upper: l.upper };
+            limits[k] = JointLimit {
+                lower: l.lower,
+                upper: l.upper,
+            };
         }
 
         let mut finger_limit: Option<JointLimit> = None;
@@ -318,7 +363,10 @@ impl Puma {
                 match r.4.joint_type {
                     urdf_rs::JointType::Fixed => Motion::Fixed,
                     urdf_rs::JointType::Prismatic if r.0 == flange => {
-                        let l = JointLimit { lower: r.4.limit.lower, upper: r.4.limit.upper };
+                        let l = JointLimit {
+                            lower: r.4.limit.lower,
+                            upper: r.4.limit.upper,
+                        };
                         if !(l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper) {
                             return Err(urdf_err(format!(
                                 "finger joint {} needs finite limits",
@@ -577,7 +625,11 @@ impl Puma {
     }
 
     /// Joint values reaching the tool pose `target`, nearest to `current`.
-    pub fn ik_tool(&self, target: &Isometry3<f64>, current: &[f64; 6]) -> Result<[f64; 6], SimError> {
+    pub fn ik_tool(
+        &self,
+        target: &Isometry3<f64>,
+        current: &[f64; 6],
+    ) -> Result<[f64; 6], SimError> {
         self.ik_flange(&(target * self.flange_to_tool.inverse()), current)
     }
 
@@ -766,7 +818,10 @@ mod tests {
         let tool = puma.tool_pose(&Puma::HOME);
         let z = tool.rotation * Vector3::z();
         assert!(z.z < -0.99, "tool z {z:?}");
-        assert!(tool.translation.z > 0.05 && tool.translation.z < 0.2, "{tool:?}");
+        assert!(
+            tool.translation.z > 0.05 && tool.translation.z < 0.2,
+            "{tool:?}"
+        );
     }
 
     #[test]

@@ -225,9 +225,9 @@ impl Scene {
                 what: "time step must be in (0, 0.05] s".into(),
             });
         }
-        if !(config.contact_frequency.is_finite() && config.contact_frequency > 0.0)
-            || !(config.settle_time.is_finite() && config.settle_time >= 0.0)
-        {
+        let positive = config.contact_frequency.is_finite() && config.contact_frequency > 0.0;
+        let settle = config.settle_time.is_finite() && config.settle_time >= 0.0;
+        if !(positive && settle) {
             return Err(SimError::InvalidInput {
                 what: "contact frequency must be positive and settle time non-negative".into(),
             });
@@ -240,9 +240,14 @@ impl Scene {
         // Stiffer than rapier's game defaults (30 Hz, 60 Hz against fixed
         // bodies), which let a part sink g/ω² ≈ 0.3 mm: millimetre parts
         // need contacts an order of magnitude firmer.
-        world.integration_parameters.contact_softness.natural_frequency = config.contact_frequency as f32;
-        world.integration_parameters.static_contact_softness.natural_frequency =
-            2.0 * config.contact_frequency as f32;
+        world
+            .integration_parameters
+            .contact_softness
+            .natural_frequency = config.contact_frequency as f32;
+        world
+            .integration_parameters
+            .static_contact_softness
+            .natural_frequency = 2.0 * config.contact_frequency as f32;
 
         let table = world.insert_collider(
             ColliderBuilder::cuboid(1.0, 1.0, TABLE_HALF_THICKNESS)
@@ -271,7 +276,8 @@ impl Scene {
         let park = Isometry3::translation(0.0, 0.0, 1.0);
         let fingers = fingers.map(|model| {
             let body = world.insert_body(
-                RigidBodyBuilder::kinematic_position_based().pose(pose_to_rapier(&(park * model.at(0.0)))),
+                RigidBodyBuilder::kinematic_position_based()
+                    .pose(pose_to_rapier(&(park * model.at(0.0)))),
             );
             let [hx, hy, hz] = model.half_extents.map(|v| v as f32);
             let collider = world.insert_collider(
@@ -409,13 +415,14 @@ impl Scene {
     /// docs). An index out of range is a failed grasp of nothing.
     pub fn grasp(&mut self, target: usize, config: &GraspConfig) -> GraspReport {
         let start_time = self.time;
-        let report = |scene: &Scene, failure: Option<GraspFailure>, rise: f64, slip: f64| GraspReport {
-            success: failure.is_none(),
-            failure,
-            rise,
-            slip,
-            duration: scene.time - start_time,
-        };
+        let report =
+            |scene: &Scene, failure: Option<GraspFailure>, rise: f64, slip: f64| GraspReport {
+                success: failure.is_none(),
+                failure,
+                rise,
+                slip,
+                duration: scene.time - start_time,
+            };
         let Some(start_pose) = self.part_pose(target) else {
             return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
         };
@@ -431,11 +438,11 @@ impl Scene {
             + 2;
         for _ in 0..max_steps {
             let mut moving = false;
-            for k in 0..2 {
-                if pressed[k].is_none() && self.finger_touches(k) {
-                    pressed[k] = Some((self.travel[k] - config.squeeze).max(0.0));
+            for (k, press) in pressed.iter_mut().enumerate() {
+                if press.is_none() && self.finger_touches(k) {
+                    *press = Some((self.travel[k] - config.squeeze).max(0.0));
                 }
-                let goal = pressed[k].unwrap_or(0.0);
+                let goal = press.unwrap_or(0.0);
                 if self.travel[k] > goal {
                     self.travel[k] = (self.travel[k] - step).max(goal);
                     moving = true;

@@ -300,3 +300,26 @@ fn a_missed_grasp_reports_why() {
     let r = grasp_with_offset(&part, 1, &Isometry3::translation(0.03, 0.0, 0.0));
     assert_eq!(r.failure, Some(GraspFailure::Missed), "{r:?}");
 }
+
+#[test]
+fn random_camera_mounts_are_seeded_and_bounded() {
+    use eyeinhand::sim::{default_camera_mount, random_camera_mount};
+    let (a, b) = (
+        random_camera_mount(4, 0.01, 0.05),
+        random_camera_mount(4, 0.01, 0.05),
+    );
+    assert_eq!(a, b);
+    assert_ne!(a, random_camera_mount(5, 0.01, 0.05));
+    let d = default_camera_mount().inverse() * a;
+    assert!(d.translation.vector.iter().all(|v| v.abs() <= 0.01));
+    assert!(d.rotation.angle() <= 0.05 * 3f64.sqrt() + 1e-12);
+    // A changed mount moves the hand camera, nothing else.
+    let s1 = Scenario::builder().seed(2).build().unwrap();
+    let s2 = Scenario::builder().seed(2).camera_mount(a).build().unwrap();
+    let (t1, t2) = (Testbed::new(s1).unwrap(), Testbed::new(s2).unwrap());
+    assert_eq!(t1.tool_pose(), t2.tool_pose());
+    assert_ne!(
+        t1.hand_snapshot().camera.pose,
+        t2.hand_snapshot().camera.pose
+    );
+}

@@ -292,4 +292,32 @@ mod tests {
             "{v} vs {exact}"
         );
     }
+
+    #[test]
+    fn hex_prism_and_holed_extrusion_have_their_volumes() {
+        let af = 0.014;
+        let hex = TriMesh::hex_prism(af, 0.004).unwrap();
+        let exact = 3f64.sqrt() / 2.0 * af * af * 0.008;
+        assert!((signed_volume(&hex) - exact).abs() < 1e-6 * exact);
+        let square = [[0.0, 0.0], [0.02, 0.0], [0.02, 0.02], [0.0, 0.02]];
+        let hole = vec![
+            [0.005, 0.005],
+            [0.005, 0.015],
+            [0.015, 0.015],
+            [0.015, 0.005],
+        ];
+        let m = TriMesh::extrusion(&square, &[hole], 0.001).unwrap();
+        let exact = (4e-4 - 1e-4) * 0.002;
+        assert!(
+            (signed_volume(&m) - exact).abs() < 1e-6 * exact,
+            "{}",
+            signed_volume(&m)
+        );
+        assert!(m.normals.iter().all(|n| {
+            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            (l - 1.0).abs() < 1e-5
+        }));
+        assert!(TriMesh::extrusion(&square, &[], 0.0).is_err());
+        assert!(TriMesh::hex_prism(f64::NAN, 0.01).is_err());
+    }
 }

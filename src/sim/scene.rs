@@ -485,16 +485,4 @@ impl Scene {
         };
         report(self, failure, rise, slip)
     }
-
-    /// Opens both fingers to `travel` in place (physics running), e.g. to
-    /// release a held part.
-    pub fn open(&mut self, travel: f64, speed: f64) {
-        let step = speed.max(1e-3) * self.dt;
-        while self.travel.iter().any(|t| *t < travel) {
-            for t in &mut self.travel {
-                *t = (*t + step).min(travel);
-            }
-            self.step_with_tool(self.tool);
-        }
-    }
 }

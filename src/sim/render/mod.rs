@@ -1,5 +1,103 @@
-//! The off-screen wgpu renderer of the hand camera.
+//! The off-screen wgpu renderer of the hand camera (and of an overview
+//! camera above the table).
+//!
+//! It produces what the "self-viewing" eye-in-hand camera of the paper's
+//! cell sees (§2, Fig. 2 and Fig. 3): a grey table with a granular texture
+//! — the background disturbance the silhouette extraction of §4.1 must
+//! reject — and colourful plastic parts with diffuse and specular shading,
+//! whose highlights are a real disturbance for the MaxDiff colourfulness of
+//! eq. (1). One directional light with adjustable direction, intensity and
+//! colour, an ambient term, and optional soft shadows (a shadow map with
+//! percentage-closer filtering) complete the look. Defocus blur and sensor
+//! noise ([`Defocus`], [`SensorNoise`]) serve the robustness claims of §9.
+//!
+//! The renderer is headless: wgpu 30, no window or surface. It picks a real
+//! GPU where there is one, else the CPU fallback (Mesa llvmpipe through
+//! wgpu's GL backend, or lavapipe through Vulkan where `mesa-vulkan-drivers`
+//! is installed), honours `WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and
+//! `WGPU_POWER_PREF`, and says which adapter it uses
+//! ([`Renderer::adapter`]). Geometry follows the ideal pinhole model of
+//! [`PinholeCamera`](crate::sim::PinholeCamera) exactly (see [`project`]); 4 samples per pixel by
+//! default make the image a pixel-area integral, as on a real sensor, so
+//! that centroids are right to a fraction of a pixel.
+//!
+//! Choices where the paper is silent: shading is Blinn–Phong in linear
+//! light written to an sRGB image; shininess below 1 is treated as 1; the
+//! shadow map covers the bounding sphere of the whole scene; defocus is a
+//! Gaussian point-spread function (not a pillbox) and noise is additive
+//! Gaussian on the 8-bit values, both applied on the CPU so that they are
+//! identical on every adapter.
+//!
+//! # Tutorial
+//!
+//! A yellow cube on the granular table, seen by the overview camera from
+//! 40 cm above; the cube's centre lands where the pinhole model says:
+//!
+//! ```
+//! use eyeinhand::nalgebra::{Isometry3, Point3, Vector3};
+//! use eyeinhand::sim::render::{overview_camera, project, Intrinsics, RenderConfig, Renderer};
+//! use eyeinhand::sim::{Instance, Lighting, Material, MeshId, SceneSnapshot, Surface, TriMesh};
+//! use std::sync::Arc;
+//!
+//! let table = MeshId(0);
+//! let cube = MeshId(1);
+//! let meshes = [
+//!     (table, Arc::new(TriMesh::cuboid([0.3, 0.2, 0.01]))),
+//!     (cube, Arc::new(TriMesh::cuboid([0.0125; 3]))),
+//! ]
+//! .into_iter()
+//! .collect();
+//! let grey = Material {
+//!     color: [0.35, 0.35, 0.35],
+//!     specular: 0.05,
+//!     shininess: 8.0,
+//!     surface: Surface::Granular { seed: 7, grain: 0.002, contrast: 0.25 },
+//! };
+//! let yellow = Material {
+//!     color: [0.9, 0.7, 0.05],
+//!     specular: 0.5,
+//!     shininess: 40.0,
+//!     surface: Surface::Smooth,
+//! };
+//! let camera = overview_camera(&Point3::new(0.0, 0.0, 0.0), 0.4, &Intrinsics::default());
+//! let scene = SceneSnapshot {
+//!     meshes,
+//!     instances: vec![
+//!         Instance { mesh: table, pose: Isometry3::translation(0.0, 0.0, -0.01), material: grey },
+//!         Instance { mesh: cube, pose: Isometry3::translation(0.05, 0.02, 0.0125), material: yellow },
+//!     ],
+//!     camera,
+//!     lighting: Lighting::default(),
+//! };
+//!
+//! let mut renderer = Renderer::new(RenderConfig::default())?;
+//! println!("drawing with {}", renderer.adapter());
+//! let image = renderer.render(&scene)?;
+//! assert_eq!(image.dimensions(), (320, 240));
+//!
+//! // The top face's centre is yellow: red and green high, blue low.
+//! let top = project(&camera, &Point3::new(0.05, 0.02, 0.025)).unwrap();
+//! let [r, g, b] = image.get_pixel(top.x.round() as u32, top.y.round() as u32).0;
+//! assert!(r > 150 && g > 110 && b < 60, "{r} {g} {b}");
+//! // Meshes are uploaded once and reused.
+//! renderer.render(&scene)?;
+//! assert_eq!(renderer.uploaded_meshes(), 2);
+//! # Ok::<(), eyeinhand::sim::render::RenderError>(())
+//! ```
 
+mod adapter;
+mod camera;
+mod config;
+mod effects;
 mod error;
+mod granular;
+mod renderer;
+mod shadow;
 
+pub use adapter::{AdapterPreference, AdapterSummary};
+pub use camera::{Intrinsics, hand_camera, look_at, overview_camera, project};
+pub use config::{Defocus, RenderConfig, RenderConfigBuilder, SensorNoise, Shadows};
+pub use effects::{apply_defocus, apply_noise};
 pub use error::RenderError;
+pub use granular::GranularTexture;
+pub use renderer::Renderer;

@@ -1,0 +1,125 @@
+// The hand-camera look: Blinn–Phong shading of one directional light with
+// an ambient term, a percentage-closer-filtered shadow map, and the
+// procedural granular texture of the table (CPU reference: granular.rs).
+// All positions are world coordinates relative to the camera centre, so
+// that f32 keeps sub-millimetre precision far from the world origin.
+
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    light_from_world: mat4x4<f32>,
+    // xyz: unit vector towards the light; w: 1 where shadows are on.
+    light_dir: vec4<f32>,
+    // rgb: light colour times intensity; w: ambient fraction.
+    light_color: vec4<f32>,
+    // x: 1 / shadow map size; y: filter radius, texels; z: normal offset, metres.
+    shadow: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) model0: vec4<f32>,
+    @location(3) model1: vec4<f32>,
+    @location(4) model2: vec4<f32>,
+    @location(5) model3: vec4<f32>,
+    // rgb: diffuse colour (linear); a: specular strength.
+    @location(6) albedo: vec4<f32>,
+    // x: shininess; y: grain, metres; z: contrast; w: 1 for granular.
+    @location(7) surface: vec4<f32>,
+    @location(8) seed: vec2<u32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) body: vec3<f32>,
+    @location(3) @interpolate(flat) albedo: vec4<f32>,
+    @location(4) @interpolate(flat) surface: vec4<f32>,
+    @location(5) @interpolate(flat) seed: vec2<u32>,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    let model = mat4x4<f32>(v.model0, v.model1, v.model2, v.model3);
+    let world = model * vec4<f32>(v.position, 1.0);
+    var out: VertexOut;
+    out.clip = frame.clip_from_world * world;
+    out.world = world.xyz;
+    // Poses are rigid, so the model matrix itself turns normals.
+    out.normal = (model * vec4<f32>(v.normal, 0.0)).xyz;
+    out.body = v.position;
+    out.albedo = v.albedo;
+    out.surface = v.surface;
+    out.seed = v.seed;
+    return out;
+}
+
+fn pcg(v: u32) -> u32 {
+    let state = v * 747796405u + 2891336453u;
+    let word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+fn lattice(c: vec3<i32>, seed: vec2<u32>) -> f32 {
+    let h = pcg(seed.x ^ pcg(bitcast<u32>(c.x) ^ pcg(bitcast<u32>(c.y) ^ pcg(bitcast<u32>(c.z) ^ seed.y))));
+    return f32(h >> 8u) / 16777216.0;
+}
+
+fn granular(p: vec3<f32>, grain: f32, seed: vec2<u32>) -> f32 {
+    let q = p / grain;
+    let cell = floor(q);
+    let t = q - cell;
+    let f = t * t * (3.0 - 2.0 * t);
+    let c = vec3<i32>(cell);
+    var value = 0.0;
+    for (var corner = 0; corner < 8; corner++) {
+        let d = vec3<i32>(corner & 1, (corner >> 1u) & 1, (corner >> 2u) & 1);
+        let w = select(1.0 - f, f, d == vec3<i32>(1));
+        value += w.x * w.y * w.z * lattice(c + d, seed);
+    }
+    return value;
+}
+
+fn lit_fraction(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    if frame.light_dir.w < 0.5 {
+        return 1.0;
+    }
+    let p = frame.light_from_world * vec4<f32>(world + n * frame.shadow.z, 1.0);
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || p.z > 1.0 {
+        return 1.0;
+    }
+    let step = frame.shadow.x * frame.shadow.y;
+    var sum = 0.0;
+    for (var i = -1; i <= 1; i++) {
+        for (var j = -1; j <= 1; j++) {
+            let offset = vec2<f32>(f32(i), f32(j)) * step;
+            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + offset, p.z);
+        }
+    }
+    return sum / 9.0;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    var albedo = in.albedo.rgb;
+    if in.surface.w > 0.5 {
+        let value = granular(in.body, in.surface.y, in.seed);
+        albedo = max(albedo * (1.0 + in.surface.z * (2.0 * value - 1.0)), vec3<f32>(0.0));
+    }
+    let n = normalize(in.normal);
+    let l = frame.light_dir.xyz;
+    let view = normalize(-in.world);
+    let ndl = max(dot(n, l), 0.0);
+    let lit = lit_fraction(in.world, n) * select(0.0, 1.0, ndl > 0.0);
+    let h = normalize(l + view);
+    let highlight = in.albedo.a * pow(max(dot(n, h), 1e-4), max(in.surface.x, 1.0));
+    let color = albedo * frame.light_color.w
+        + frame.light_color.rgb * lit * (albedo * ndl + vec3<f32>(highlight));
+    return vec4<f32>(color, 1.0);
+}

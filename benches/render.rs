@@ -22,7 +22,11 @@ fn frames(c: &mut Criterion) {
         ("default", RenderConfig::default()),
         (
             "no_shadows_1x",
-            RenderConfig::builder().samples(1).shadows(None).build().unwrap(),
+            RenderConfig::builder()
+                .samples(1)
+                .shadows(None)
+                .build()
+                .unwrap(),
         ),
     ] {
         let mut renderer = Renderer::new(config).expect("an adapter");
@@ -33,7 +37,10 @@ fn frames(c: &mut Criterion) {
         );
         for (w, h) in [(320, 240), (640, 480)] {
             let intrinsics = Intrinsics::from_fov(w, h, 60f64.to_radians());
-            let scene = cell(7, hand_camera(&tool_pose_over(0.0, 0.04, 0.2, 0.2), &mount, &intrinsics));
+            let scene = cell(
+                7,
+                hand_camera(&tool_pose_over(0.0, 0.04, 0.2, 0.2), &mount, &intrinsics),
+            );
             renderer.render(&scene).unwrap();
             group.bench_function(format!("{label}/{w}x{h}"), |b| {
                 b.iter(|| black_box(renderer.render(black_box(&scene)).unwrap()))

@@ -32,7 +32,10 @@ fn main() -> anyhow::Result<()> {
     for (name, tool) in [("before", goal * offset), ("after", goal)] {
         let scene = cell(7, hand_camera(&tool, &mount, &intrinsics));
         let path = format!("out/fig3_{name}.png");
-        renderer.render(&scene)?.save(&path).with_context(|| format!("writing {path}"))?;
+        renderer
+            .render(&scene)?
+            .save(&path)
+            .with_context(|| format!("writing {path}"))?;
         println!("wrote {path}");
     }
     // And the top view of the §8 recognition step (Fig. 15a).

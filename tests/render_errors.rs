@@ -9,7 +9,9 @@ use std::sync::Arc;
 fn scene() -> SceneSnapshot {
     let id = MeshId(5);
     SceneSnapshot {
-        meshes: [(id, Arc::new(TriMesh::cuboid([0.01; 3])))].into_iter().collect(),
+        meshes: [(id, Arc::new(TriMesh::cuboid([0.01; 3])))]
+            .into_iter()
+            .collect(),
         instances: vec![Instance {
             mesh: id,
             pose: Isometry3::translation(0.0, 0.0, 0.01),
@@ -45,7 +47,10 @@ fn an_invalid_config_is_rejected_before_opening_a_device() {
         samples: 2,
         ..RenderConfig::default()
     };
-    assert!(matches!(Renderer::new(config), Err(RenderError::InvalidConfig { .. })));
+    assert!(matches!(
+        Renderer::new(config),
+        Err(RenderError::InvalidConfig { .. })
+    ));
 }
 
 #[test]
@@ -55,38 +60,78 @@ fn bad_scenes_are_typed_errors_and_the_renderer_recovers() {
 
     let mut s = good.clone();
     s.camera.fx = f64::NAN;
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidCamera { .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidCamera { .. })
+    ));
     s = good.clone();
     s.camera.width = 100_000;
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidCamera { .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidCamera { .. })
+    ));
 
     s = good.clone();
     s.lighting.direction = Vector3::zeros();
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidLighting { .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidLighting { .. })
+    ));
     s = good.clone();
     s.lighting.intensity = f32::NAN;
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidLighting { .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidLighting { .. })
+    ));
 
     s = good.clone();
     s.instances[0].mesh = MeshId(77);
     assert_eq!(
         renderer.render(&s),
-        Err(RenderError::MissingMesh { instance: 0, id: 77 })
+        Err(RenderError::MissingMesh {
+            instance: 0,
+            id: 77
+        })
     );
 
     s = good.clone();
     s.instances[0].pose.translation.vector.y = f64::NAN;
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidInstance { instance: 0, .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidInstance { instance: 0, .. })
+    ));
     s = good.clone();
     s.instances[0].material.color[1] = 1.5;
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidInstance { .. })));
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidInstance { .. })
+    ));
     s = good.clone();
-    s.instances[0].material.surface = Surface::Granular { seed: 1, grain: 0.0, contrast: 0.2 };
-    assert!(matches!(renderer.render(&s), Err(RenderError::InvalidInstance { .. })));
+    s.instances[0].material.surface = Surface::Granular {
+        seed: 1,
+        grain: 0.0,
+        contrast: 0.2,
+    };
+    assert!(matches!(
+        renderer.render(&s),
+        Err(RenderError::InvalidInstance { .. })
+    ));
 
     for (id, broken) in [
-        (10, TriMesh { indices: vec![0, 1, 99], ..TriMesh::cuboid([0.01; 3]) }),
-        (11, TriMesh { normals: vec![], ..TriMesh::cuboid([0.01; 3]) }),
+        (
+            10,
+            TriMesh {
+                indices: vec![0, 1, 99],
+                ..TriMesh::cuboid([0.01; 3])
+            },
+        ),
+        (
+            11,
+            TriMesh {
+                normals: vec![],
+                ..TriMesh::cuboid([0.01; 3])
+            },
+        ),
         (12, {
             let mut m = TriMesh::cuboid([0.01; 3]);
             m.positions[3][0] = f32::INFINITY;
@@ -111,11 +156,18 @@ fn bad_scenes_are_typed_errors_and_the_renderer_recovers() {
 
 #[test]
 fn an_empty_scene_is_the_background() {
-    let config = RenderConfig::builder().background([0.5, 0.0, 1.0]).build().unwrap();
+    let config = RenderConfig::builder()
+        .background([0.5, 0.0, 1.0])
+        .build()
+        .unwrap();
     let mut renderer = Renderer::new(config).unwrap();
     let mut s = scene();
     s.instances.clear();
     let image = renderer.render(&s).unwrap();
     // Linear 0.5 is sRGB code 188.
-    assert!(image.pixels().all(|p| p.0 == [188, 0, 255]), "{:?}", image.get_pixel(0, 0));
+    assert!(
+        image.pixels().all(|p| p.0 == [188, 0, 255]),
+        "{:?}",
+        image.get_pixel(0, 0)
+    );
 }

@@ -3,7 +3,9 @@
 
 use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use eyeinhand::sim::render::{Intrinsics, RenderConfig, Renderer, look_at, overview_camera, project};
+use eyeinhand::sim::render::{
+    Intrinsics, RenderConfig, Renderer, look_at, overview_camera, project,
+};
 use eyeinhand::sim::{Instance, Lighting, Material, MeshId, SceneSnapshot, Surface, TriMesh};
 use std::sync::Arc;
 
@@ -87,13 +89,18 @@ fn marker_centres_land_where_the_pinhole_model_predicts() {
             let centre = camera.pose * (p_cam + Vector3::new(0.0, 0.0, half[2] as f64));
             Instance {
                 mesh: marker,
-                pose: Isometry3::from_parts(Translation3::from(centre.coords), camera.pose.rotation),
+                pose: Isometry3::from_parts(
+                    Translation3::from(centre.coords),
+                    camera.pose.rotation,
+                ),
                 material: white(),
             }
         })
         .collect();
     let scene = SceneSnapshot {
-        meshes: [(marker, Arc::new(TriMesh::cuboid(half)))].into_iter().collect(),
+        meshes: [(marker, Arc::new(TriMesh::cuboid(half)))]
+            .into_iter()
+            .collect(),
         instances,
         camera,
         lighting: flat_light(),
@@ -110,7 +117,10 @@ fn marker_centres_land_where_the_pinhole_model_predicts() {
         let error = ((u - predicted.x).powi(2) + (v - predicted.y).powi(2)).sqrt();
         worst = worst.max(error);
     }
-    println!("worst marker centre error: {worst:.3} px on {}", renderer.adapter());
+    println!(
+        "worst marker centre error: {worst:.3} px on {}",
+        renderer.adapter()
+    );
     assert!(worst < 0.5, "worst marker centre error {worst} px");
 }
 
@@ -122,7 +132,9 @@ fn box_silhouette_from_above_has_its_analytic_area() {
     let half = [0.03, 0.02, 0.01];
     let block = MeshId(3);
     let scene = SceneSnapshot {
-        meshes: [(block, Arc::new(TriMesh::cuboid(half)))].into_iter().collect(),
+        meshes: [(block, Arc::new(TriMesh::cuboid(half)))]
+            .into_iter()
+            .collect(),
         instances: vec![Instance {
             mesh: block,
             // Centred under the camera, so that only the top face is seen.
@@ -143,6 +155,12 @@ fn box_silhouette_from_above_has_its_analytic_area() {
     let coverage: f64 = image.pixels().map(|p| linear(p[0])).sum();
     let binary = image.pixels().filter(|p| linear(p[0]) >= 0.5).count() as f64;
     println!("analytic {analytic:.1} px², coverage {coverage:.1}, binary {binary}");
-    assert!((coverage - analytic).abs() / analytic < 0.01, "{coverage} vs {analytic}");
-    assert!((binary - analytic).abs() / analytic < 0.01, "{binary} vs {analytic}");
+    assert!(
+        (coverage - analytic).abs() / analytic < 0.01,
+        "{coverage} vs {analytic}"
+    );
+    assert!(
+        (binary - analytic).abs() / analytic < 0.01,
+        "{binary} vs {analytic}"
+    );
 }

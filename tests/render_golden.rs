@@ -75,7 +75,11 @@ fn check_golden(name: &str, image: &RgbImage) {
             failed.display()
         );
     }
-    println!("{name}: mean {:.3}, large {:.4} %", d.mean, 100.0 * d.large_fraction);
+    println!(
+        "{name}: mean {:.3}, large {:.4} %",
+        d.mean,
+        100.0 * d.large_fraction
+    );
 }
 
 fn hand_view() -> eyeinhand::sim::PinholeCamera {
@@ -112,7 +116,12 @@ fn golden_tolerance_catches_a_moved_part() {
     let a = renderer.render(&scene).unwrap();
     let b = renderer.render(&moved).unwrap();
     let d = difference(&a, &b);
-    assert!(d.mean >= 1.5 || d.large_fraction >= 0.005, "{} {}", d.mean, d.large_fraction);
+    assert!(
+        d.mean >= 1.5 || d.large_fraction >= 0.005,
+        "{} {}",
+        d.mean,
+        d.large_fraction
+    );
 }
 
 #[test]
@@ -150,7 +159,10 @@ fn meshes_are_uploaded_once_and_reused() {
 #[test]
 fn sensor_noise_is_fixed_by_seed_and_frame() {
     let config = RenderConfig::builder()
-        .noise(Some(SensorNoise { sigma: 0.02, seed: 5 }))
+        .noise(Some(SensorNoise {
+            sigma: 0.02,
+            seed: 5,
+        }))
         .build()
         .unwrap();
     let scene = cell(7, hand_view());

@@ -8,7 +8,9 @@ use eyeinhand::sim::render::{
     Defocus, GranularTexture, Intrinsics, RenderConfig, Renderer, SensorNoise, apply_defocus,
     apply_noise, overview_camera, project,
 };
-use eyeinhand::sim::{Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TriMesh};
+use eyeinhand::sim::{
+    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TriMesh,
+};
 use std::sync::Arc;
 
 fn srgb8(linear: f64) -> u8 {
@@ -111,8 +113,9 @@ fn granular_table_matches_its_cpu_reference() {
         let eye = camera.pose.translation.vector;
         let world = Point3::from(eye + dir * (-eye.z / dir.z));
         let body = table_pose.inverse_transform_point(&world).cast::<f32>();
-        let expected =
-            srgb8(f64::from(albedo * texture.modulation([body.x, body.y, body.z])));
+        let expected = srgb8(f64::from(
+            albedo * texture.modulation([body.x, body.y, body.z]),
+        ));
         let d = px[0].abs_diff(expected);
         worst = worst.max(d);
         total += u64::from(d);
@@ -159,11 +162,18 @@ fn the_light_colour_and_intensity_scale_the_channels() {
         ambient: 0.1,
     };
     let scene = block_scene(matte([0.5; 3]), lighting, camera);
-    let image = Renderer::new(RenderConfig::default()).unwrap().render(&scene).unwrap();
+    let image = Renderer::new(RenderConfig::default())
+        .unwrap()
+        .render(&scene)
+        .unwrap();
     let px = pixel_at(&image, &camera, Point3::new(0.0, 0.0, 0.02));
     for (c, light) in [1.0, 0.6, 0.3].into_iter().enumerate() {
         let expected = srgb8(0.5 * 0.1 + 0.5 * 0.8 * light);
-        assert!(px[c].abs_diff(expected) <= 1, "channel {c}: {} vs {expected}", px[c]);
+        assert!(
+            px[c].abs_diff(expected) <= 1,
+            "channel {c}: {} vs {expected}",
+            px[c]
+        );
     }
 }
 
@@ -188,17 +198,30 @@ fn specular_highlights_follow_blinn_phong() {
         .render(&block_scene(material, lighting, camera))
         .unwrap();
     let eye = Point3::from(camera.pose.translation.vector);
-    for (x, y) in [(0.0, 0.0), (0.01, 0.0), (0.02, 0.01), (-0.03, 0.03), (0.04, -0.04)] {
+    for (x, y) in [
+        (0.0, 0.0),
+        (0.01, 0.0),
+        (0.02, 0.01),
+        (-0.03, 0.03),
+        (0.04, -0.04),
+    ] {
         // Shade where the ray through the pixel centre meets the top face.
         let uv = project(&camera, &Point3::new(x, y, 0.02)).unwrap();
         let (i, j) = (uv.x.round(), uv.y.round());
         let dir = camera.pose.rotation
-            * Vector3::new((i - camera.cx) / camera.fx, (j - camera.cy) / camera.fy, 1.0);
+            * Vector3::new(
+                (i - camera.cx) / camera.fx,
+                (j - camera.cy) / camera.fy,
+                1.0,
+            );
         let p = eye + dir * ((0.02 - eye.z) / dir.z);
         let h = (Vector3::z() + (eye - p).normalize()).normalize();
         let expected = srgb8(0.2 + 0.5 * h.z.powf(f64::from(shininess)));
         let got = image.get_pixel(i as u32, j as u32)[0];
-        assert!(got.abs_diff(expected) <= 2, "({x}, {y}): {got} vs {expected}");
+        assert!(
+            got.abs_diff(expected) <= 2,
+            "({x}, {y}): {got} vs {expected}"
+        );
     }
 }
 
@@ -238,7 +261,10 @@ fn a_part_casts_a_shadow_only_with_shadows_on() {
     // The cube's shadow falls along +x, 25 mm long.
     let shadowed = Point3::new(0.025, 0.0, 0.0);
     let sunny = Point3::new(-0.025, 0.0, 0.0);
-    let with = Renderer::new(RenderConfig::default()).unwrap().render(&scene).unwrap();
+    let with = Renderer::new(RenderConfig::default())
+        .unwrap()
+        .render(&scene)
+        .unwrap();
     assert!(pixel_at(&with, &camera, shadowed)[0].abs_diff(dark) <= 2);
     assert!(pixel_at(&with, &camera, sunny)[0].abs_diff(lit) <= 2);
     let config = RenderConfig::builder().shadows(None).build().unwrap();
@@ -250,9 +276,15 @@ fn a_part_casts_a_shadow_only_with_shadows_on() {
 fn defocus_and_noise_are_applied_after_readback() {
     let camera = top_camera();
     let scene = block_scene(matte([0.9, 0.6, 0.1]), Lighting::default(), camera);
-    let sharp = Renderer::new(RenderConfig::default()).unwrap().render(&scene).unwrap();
+    let sharp = Renderer::new(RenderConfig::default())
+        .unwrap()
+        .render(&scene)
+        .unwrap();
     let defocus = Defocus { sigma: 1.5 };
-    let noise = SensorNoise { sigma: 0.03, seed: 4 };
+    let noise = SensorNoise {
+        sigma: 0.03,
+        seed: 4,
+    };
     let config = RenderConfig::builder()
         .defocus(Some(defocus))
         .noise(Some(noise))

@@ -5,7 +5,9 @@
 #![allow(dead_code)]
 
 use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use eyeinhand::sim::{Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TriMesh};
+use eyeinhand::sim::{
+    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TriMesh,
+};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -20,7 +22,10 @@ pub const TABLE_HALF_THICKNESS: f64 = 0.01;
 
 pub fn meshes() -> BTreeMap<MeshId, Arc<TriMesh>> {
     [
-        (TABLE, TriMesh::cuboid([0.3, 0.2, TABLE_HALF_THICKNESS as f32])),
+        (
+            TABLE,
+            TriMesh::cuboid([0.3, 0.2, TABLE_HALF_THICKNESS as f32]),
+        ),
         (CUBE, TriMesh::cuboid([0.0125; 3])),
         (SLAT, TriMesh::cuboid([0.035, 0.006, 0.002])),
         (BOLT, TriMesh::cylinder(0.004, 0.018, 24)),
@@ -47,8 +52,8 @@ pub fn table_material(seed: u64) -> Material {
 pub fn plastic(color: [f32; 3]) -> Material {
     Material {
         color,
-        specular: 0.6,
-        shininess: 60.0,
+        specular: 0.4,
+        shininess: 80.0,
         surface: Surface::Smooth,
     }
 }

@@ -120,10 +120,7 @@ pub(crate) async fn choose(
     name_filter: Option<&str>,
 ) -> Result<wgpu::Adapter, RenderError> {
     let env_name = std::env::var("WGPU_ADAPTER_NAME").ok();
-    let wanted = env_name
-        .as_deref()
-        .or(name_filter)
-        .map(str::to_lowercase);
+    let wanted = env_name.as_deref().or(name_filter).map(str::to_lowercase);
     let power = wgpu::PowerPreference::from_env().unwrap_or_default();
     let mut adapters = instance.enumerate_adapters(backends).await;
     let found: Vec<String> = adapters
@@ -182,10 +179,16 @@ mod tests {
 
     #[test]
     fn low_power_prefers_the_integrated_gpu() {
-        let i = rank(D::IntegratedGpu, false, AdapterPreference::Auto, P::LowPower);
+        let i = rank(
+            D::IntegratedGpu,
+            false,
+            AdapterPreference::Auto,
+            P::LowPower,
+        );
         let d = rank(D::DiscreteGpu, false, AdapterPreference::Auto, P::LowPower);
         assert!(i < d);
         let i = rank(D::IntegratedGpu, false, AdapterPreference::Auto, P::None);
+        let d = rank(D::DiscreteGpu, false, AdapterPreference::Auto, P::None);
         assert!(d < i);
     }
 }

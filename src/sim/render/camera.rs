@@ -91,7 +91,11 @@ pub fn hand_camera(
 /// The overview camera: `height` metres above `centre`, looking straight
 /// down (world −z), image right along world +x and image up along world +y,
 /// so that the top view reads like a map of the table.
-pub fn overview_camera(centre: &Point3<f64>, height: f64, intrinsics: &Intrinsics) -> PinholeCamera {
+pub fn overview_camera(
+    centre: &Point3<f64>,
+    height: f64,
+    intrinsics: &Intrinsics,
+) -> PinholeCamera {
     // Columns are the camera axes in world: x = +x, y (down) = −y, z = −z.
     let r = Rotation3::from_matrix_unchecked(Matrix3::new(
         1.0, 0.0, 0.0, //
@@ -145,10 +149,22 @@ pub(crate) fn clip_from_camera(camera: &PinholeCamera) -> Matrix4<f64> {
     let (w, h) = (f64::from(camera.width), f64::from(camera.height));
     let (n, f) = (camera.near, camera.far);
     Matrix4::new(
-        2.0 * camera.fx / w, 0.0, 2.0 * (camera.cx + 0.5) / w - 1.0, 0.0, //
-        0.0, -2.0 * camera.fy / h, 1.0 - 2.0 * (camera.cy + 0.5) / h, 0.0, //
-        0.0, 0.0, f / (f - n), -f * n / (f - n), //
-        0.0, 0.0, 1.0, 0.0,
+        2.0 * camera.fx / w,
+        0.0,
+        2.0 * (camera.cx + 0.5) / w - 1.0,
+        0.0, //
+        0.0,
+        -2.0 * camera.fy / h,
+        1.0 - 2.0 * (camera.cy + 0.5) / h,
+        0.0, //
+        0.0,
+        0.0,
+        f / (f - n),
+        -f * n / (f - n), //
+        0.0,
+        0.0,
+        1.0,
+        0.0,
     )
 }
 
@@ -166,10 +182,16 @@ pub(crate) fn validate(camera: &PinholeCamera, max_size: u32) -> Result<(), Rend
         ));
     }
     if !(camera.fx.is_finite() && camera.fy.is_finite() && camera.fx > 0.0 && camera.fy > 0.0) {
-        return bad(format!("focal lengths {}, {} must be positive", camera.fx, camera.fy));
+        return bad(format!(
+            "focal lengths {}, {} must be positive",
+            camera.fx, camera.fy
+        ));
     }
     if !(camera.cx.is_finite() && camera.cy.is_finite()) {
-        return bad(format!("principal point {}, {} is not finite", camera.cx, camera.cy));
+        return bad(format!(
+            "principal point {}, {} is not finite",
+            camera.cx, camera.cy
+        ));
     }
     if !(camera.near > 0.0 && camera.far > camera.near && camera.far.is_finite()) {
         return bad(format!(
@@ -195,10 +217,7 @@ mod tests {
         i.fy *= 1.1;
         i.cx = cx;
         i.cy = cy;
-        let pose = Isometry3::new(
-            Vector3::new(0.1, -0.2, 0.5),
-            Vector3::new(pitch, yaw, 0.3),
-        );
+        let pose = Isometry3::new(Vector3::new(0.1, -0.2, 0.5), Vector3::new(pitch, yaw, 0.3));
         i.at(pose)
     }
 
@@ -281,7 +300,10 @@ mod tests {
         bads[3].far = bads[3].near;
         bads[4].pose.translation.vector.x = f64::INFINITY;
         for cam in bads {
-            assert!(matches!(validate(&cam, 8192), Err(RenderError::InvalidCamera { .. })));
+            assert!(matches!(
+                validate(&cam, 8192),
+                Err(RenderError::InvalidCamera { .. })
+            ));
         }
         assert!(validate(&good, 100).is_err());
     }

@@ -69,7 +69,9 @@ pub fn apply_defocus(image: &mut RgbImage, defocus: &Defocus) {
                 rows[(y * w + x) * 3 + c] = kernel
                     .iter()
                     .enumerate()
-                    .map(|(k, t)| t * linear[(y * w + clamp(x as isize + k as isize - r, w)) * 3 + c])
+                    .map(|(k, t)| {
+                        t * linear[(y * w + clamp(x as isize + k as isize - r, w)) * 3 + c]
+                    })
                     .sum();
             }
         }
@@ -181,7 +183,10 @@ mod tests {
     #[test]
     fn noise_is_seeded_per_frame_and_has_its_spread() {
         let base = RgbImage::from_pixel(64, 64, image::Rgb([128, 128, 128]));
-        let noise = SensorNoise { sigma: 0.02, seed: 11 };
+        let noise = SensorNoise {
+            sigma: 0.02,
+            seed: 11,
+        };
         let frame = |k| {
             let mut img = base.clone();
             apply_noise(&mut img, &noise, k);
@@ -192,10 +197,19 @@ mod tests {
         let img = frame(0);
         let n = img.as_raw().len() as f64;
         let mean = img.as_raw().iter().map(|&b| f64::from(b)).sum::<f64>() / n;
-        let var = img.as_raw().iter().map(|&b| (f64::from(b) - mean).powi(2)).sum::<f64>() / n;
+        let var = img
+            .as_raw()
+            .iter()
+            .map(|&b| (f64::from(b) - mean).powi(2))
+            .sum::<f64>()
+            / n;
         let expected = 0.02 * 255.0;
         assert!((mean - 128.0).abs() < 0.2, "mean {mean}");
         // Rounding to integers adds 1/12 of a level squared.
-        assert!((var.sqrt() - expected).abs() / expected < 0.05, "sd {}", var.sqrt());
+        assert!(
+            (var.sqrt() - expected).abs() / expected < 0.05,
+            "sd {}",
+            var.sqrt()
+        );
     }
 }

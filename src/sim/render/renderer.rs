@@ -107,7 +107,8 @@ impl std::fmt::Debug for Renderer {
 }
 
 fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
-    const VERTEX: [wgpu::VertexAttribute; 2] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    const VERTEX: [wgpu::VertexAttribute; 2] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
     const INSTANCE: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_array![
         2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
         6 => Float32x4, 7 => Float32x4, 8 => Uint32x2
@@ -166,9 +167,13 @@ impl Renderer {
         let descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         let backends = descriptor.backends;
         let instance = wgpu::Instance::new(descriptor);
-        let adapter =
-            adapter::choose(&instance, backends, config.adapter, config.adapter_name.as_deref())
-                .await?;
+        let adapter = adapter::choose(
+            &instance,
+            backends,
+            config.adapter,
+            config.adapter_name.as_deref(),
+        )
+        .await?;
         let summary = AdapterSummary::of(&adapter.get_info());
         if config.samples > 1 {
             let flags = adapter.get_texture_format_features(COLOR_FORMAT).flags;
@@ -311,11 +316,12 @@ impl Renderer {
             cull_mode: Some(wgpu::Face::Back),
             ..Default::default()
         };
-        let scene_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene"),
-            bind_group_layouts: &[Some(&scene_layout)],
-            immediate_size: 0,
-        });
+        let scene_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("scene"),
+                bind_group_layouts: &[Some(&scene_layout)],
+                immediate_size: 0,
+            });
         let layouts = vertex_layouts().map(Some);
         let scene_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("scene"),
@@ -351,11 +357,12 @@ impl Renderer {
             multiview_mask: None,
             cache: None,
         });
-        let shadow_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow"),
-            bind_group_layouts: &[Some(&shadow_layout)],
-            immediate_size: 0,
-        });
+        let shadow_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shadow"),
+                bind_group_layouts: &[Some(&shadow_layout)],
+                immediate_size: 0,
+            });
         let shadow_layouts = shadow_vertex_layouts().map(Some);
         let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow"),
@@ -461,10 +468,13 @@ impl Renderer {
         for (i, instance) in scene.instances.iter().enumerate() {
             validate_instance(i, instance)?;
             if !self.meshes.contains_key(&instance.mesh) {
-                let mesh = scene.meshes.get(&instance.mesh).ok_or(RenderError::MissingMesh {
-                    instance: i,
-                    id: instance.mesh.0,
-                })?;
+                let mesh = scene
+                    .meshes
+                    .get(&instance.mesh)
+                    .ok_or(RenderError::MissingMesh {
+                        instance: i,
+                        id: instance.mesh.0,
+                    })?;
                 let gpu = self.upload(instance.mesh, mesh)?;
                 self.meshes.insert(instance.mesh, gpu);
             }
@@ -480,8 +490,8 @@ impl Renderer {
             spheres.push((pose * mesh.centre, mesh.radius));
             raw.push(instance_raw(&pose.to_homogeneous(), &instance.material));
         }
-        let clip_from_world = camera::clip_from_camera(cam)
-            * cam.pose.rotation.inverse().to_homogeneous();
+        let clip_from_world =
+            camera::clip_from_camera(cam) * cam.pose.rotation.inverse().to_homogeneous();
         let travel = scene.lighting.direction;
         let towards_light = -travel.normalize();
         let bounds = Bounds::enclosing(&spheres);
@@ -519,7 +529,9 @@ impl Renderer {
 
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
         let instances = self.instance_buffer.as_ref().map(|(b, _)| b);
         if shadows.is_some()
             && let Some(instance_buffer) = instances
@@ -643,10 +655,20 @@ impl Renderer {
             )));
         }
         if mesh.indices.len() % 3 != 0 {
-            return Err(bad(format!("{} indices is not whole triangles", mesh.indices.len())));
+            return Err(bad(format!(
+                "{} indices is not whole triangles",
+                mesh.indices.len()
+            )));
         }
-        if let Some(i) = mesh.indices.iter().find(|&&i| i as usize >= mesh.positions.len()) {
-            return Err(bad(format!("index {i} past {} positions", mesh.positions.len())));
+        if let Some(i) = mesh
+            .indices
+            .iter()
+            .find(|&&i| i as usize >= mesh.positions.len())
+        {
+            return Err(bad(format!(
+                "index {i} past {} positions",
+                mesh.positions.len()
+            )));
         }
         let finite = |v: &[f32; 3]| v.iter().all(|c| c.is_finite());
         if !mesh.positions.iter().all(finite) || !mesh.normals.iter().all(finite) {
@@ -657,28 +679,34 @@ impl Renderer {
             .iter()
             .map(|p| Point3::from(Vector3::from(*p).cast::<f64>()))
             .collect();
-        let (lo, hi) = points.iter().fold(
-            (points[0], points[0]),
-            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-        );
+        let (lo, hi) = points
+            .iter()
+            .fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
         let centre = nalgebra::center(&lo, &hi);
-        let radius = points.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
+        let radius = points
+            .iter()
+            .map(|p| (p - centre).norm())
+            .fold(0.0, f64::max);
         let vertices: Vec<VertexRaw> = mesh
             .positions
             .iter()
             .zip(&mesh.normals)
             .map(|(&position, &normal)| VertexRaw { position, normal })
             .collect();
-        let vertices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh vertices"),
-            contents: bytemuck::cast_slice(&vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh indices"),
-            contents: bytemuck::cast_slice(&mesh.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
+        let vertices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh vertices"),
+                contents: bytemuck::cast_slice(&vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let indices = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mesh indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
         Ok(GpuMesh {
             vertices,
             indices,
@@ -707,7 +735,8 @@ impl Renderer {
             self.instance_buffer = Some((buffer, capacity));
         }
         if let Some((buffer, _)) = &self.instance_buffer {
-            self.queue.write_buffer(buffer, 0, bytemuck::cast_slice(raw));
+            self.queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(raw));
         }
     }
 
@@ -724,21 +753,19 @@ impl Renderer {
             height,
             depth_or_array_layers: 1,
         };
-        let texture = |label: &str,
-                       samples: u32,
-                       format: wgpu::TextureFormat,
-                       usage: wgpu::TextureUsages| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let texture =
+            |label: &str, samples: u32, format: wgpu::TextureFormat, usage: wgpu::TextureUsages| {
+                self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
         let samples = self.config.samples;
         let multisampled = (samples > 1).then(|| {
             texture(
@@ -756,8 +783,13 @@ impl Renderer {
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
         let resolved_view = resolved.create_view(&Default::default());
-        let depth = texture("depth", samples, DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT)
-            .create_view(&Default::default());
+        let depth = texture(
+            "depth",
+            samples,
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
         // Rows of a texture-to-buffer copy must be padded to 256 bytes.
         let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let padded_row = (width * 4).div_ceil(align) * align;
@@ -829,7 +861,12 @@ fn validate_lighting(lighting: &Lighting) -> Result<(), RenderError> {
 }
 
 fn validate_instance(index: usize, instance: &Instance) -> Result<(), RenderError> {
-    let bad = |reason: String| Err(RenderError::InvalidInstance { instance: index, reason });
+    let bad = |reason: String| {
+        Err(RenderError::InvalidInstance {
+            instance: index,
+            reason,
+        })
+    };
     let pose = &instance.pose;
     if !(pose.translation.vector.iter().all(|v| v.is_finite())
         && pose.rotation.coords.iter().all(|v| v.is_finite()))
@@ -845,9 +882,14 @@ fn validate_instance(index: usize, instance: &Instance) -> Result<(), RenderErro
         return bad(format!("specular {} not in [0, 1]", m.specular));
     }
     if !(m.shininess.is_finite() && m.shininess >= 0.0) {
-        return bad(format!("shininess {} must be finite and non-negative", m.shininess));
+        return bad(format!(
+            "shininess {} must be finite and non-negative",
+            m.shininess
+        ));
     }
-    if let Surface::Granular { grain, contrast, .. } = m.surface
+    if let Surface::Granular {
+        grain, contrast, ..
+    } = m.surface
         && !(grain.is_finite() && grain > 0.0 && unit(contrast))
     {
         return bad(format!(

@@ -16,7 +16,10 @@ impl Bounds {
     /// √3 of it, which is what a shadow map needs).
     pub fn enclosing(spheres: &[(Point3<f64>, f64)]) -> Option<Self> {
         let (first, rest) = spheres.split_first()?;
-        let (mut lo, mut hi) = (first.0 - Vector3::repeat(first.1), first.0 + Vector3::repeat(first.1));
+        let (mut lo, mut hi) = (
+            first.0 - Vector3::repeat(first.1),
+            first.0 + Vector3::repeat(first.1),
+        );
         for (c, r) in rest {
             lo = lo.inf(&(c - Vector3::repeat(*r)));
             hi = hi.sup(&(c + Vector3::repeat(*r)));
@@ -36,15 +39,31 @@ impl Bounds {
 pub(crate) fn light_from_world(bounds: &Bounds, travel: &Vector3<f64>) -> Matrix4<f64> {
     let z = travel.normalize();
     // Any axis not parallel to z gives an orthonormal basis.
-    let helper = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if z.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let x = helper.cross(&z).normalize();
     let y = z.cross(&x);
     let (r, c) = (bounds.radius.max(1e-9), bounds.centre.coords);
     Matrix4::new(
-        x.x / r, x.y / r, x.z / r, -x.dot(&c) / r, //
-        y.x / r, y.y / r, y.z / r, -y.dot(&c) / r, //
-        z.x / (2.0 * r), z.y / (2.0 * r), z.z / (2.0 * r), 0.5 - z.dot(&c) / (2.0 * r), //
-        0.0, 0.0, 0.0, 1.0,
+        x.x / r,
+        x.y / r,
+        x.z / r,
+        -x.dot(&c) / r, //
+        y.x / r,
+        y.y / r,
+        y.z / r,
+        -y.dot(&c) / r, //
+        z.x / (2.0 * r),
+        z.y / (2.0 * r),
+        z.z / (2.0 * r),
+        0.5 - z.dot(&c) / (2.0 * r), //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 

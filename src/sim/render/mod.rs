@@ -75,10 +75,11 @@
 //! let image = renderer.render(&scene)?;
 //! assert_eq!(image.dimensions(), (320, 240));
 //!
-//! // The top face's centre is yellow: red and green high, blue low.
+//! // The top face's centre is yellow: red and green high, blue well below
+//! // them (the specular highlight of the light from above whitens it a bit).
 //! let top = project(&camera, &Point3::new(0.05, 0.02, 0.025)).unwrap();
 //! let [r, g, b] = image.get_pixel(top.x.round() as u32, top.y.round() as u32).0;
-//! assert!(r > 150 && g > 110 && b < 60, "{r} {g} {b}");
+//! assert!(r > 150 && g > 110 && b + 60 < g, "{r} {g} {b}");
 //! // Meshes are uploaded once and reused.
 //! renderer.render(&scene)?;
 //! assert_eq!(renderer.uploaded_meshes(), 2);

@@ -654,7 +654,7 @@ impl Renderer {
                 mesh.positions.len()
             )));
         }
-        if mesh.indices.len() % 3 != 0 {
+        if !mesh.indices.len().is_multiple_of(3) {
             return Err(bad(format!(
                 "{} indices is not whole triangles",
                 mesh.indices.len()

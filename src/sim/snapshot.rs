@@ -109,9 +109,7 @@ impl Default for Lighting {
 }
 
 /// Everything needed to draw one frame.
-///
-/// Meshes are shared (`Arc`) so that a snapshot per frame costs no copies.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SceneSnapshot {
     /// The meshes the instances use, by id.
     pub meshes: BTreeMap<MeshId, Arc<TriMesh>>,

@@ -109,7 +109,9 @@ impl Default for Lighting {
 }
 
 /// Everything needed to draw one frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Meshes are shared (`Arc`) so that a snapshot per frame costs no copies.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SceneSnapshot {
     /// The meshes the instances use, by id.
     pub meshes: BTreeMap<MeshId, Arc<TriMesh>>,

@@ -2,7 +2,12 @@
 //! full grasp attempt (close, lift, hold), and building a scene (placement +
 //! settling), each on a three-part scenario.
 //!
-//! Run: `cargo bench --bench sim`.
+//! Run: `cargo bench --bench sim -- --warm-up-time 1 --measurement-time 3`.
+//!
+//! Measured 2026-12-13 on the shared 2-core build machine under load
+//! (load average 5–9), release profile, criterion medians: ik_tool 2.7 µs,
+//! tool_move_2mm 51 µs, grasp_attempt 3.0 ms (target: well under 100 ms),
+//! scene_build 3.6 ms.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::nalgebra::Isometry3;

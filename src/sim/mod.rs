@@ -45,6 +45,7 @@
 //! # Ok::<(), eyeinhand::sim::SimError>(())
 //! ```
 
+mod cell;
 mod error;
 pub mod mesh;
 pub mod parts;
@@ -55,6 +56,7 @@ pub mod render;
 pub mod scene;
 pub mod snapshot;
 
+pub use cell::Cell;
 pub use error::SimError;
 pub use mesh::TriMesh;
 pub use snapshot::{Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface};
@@ -65,6 +67,7 @@ use parts::PartSpec;
 use puma::Puma;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use render::Intrinsics;
 use scene::{GraspConfig, GraspReport, PhysicsConfig, Scene};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -124,58 +127,6 @@ impl Default for TableRegion {
         Self {
             centre: [0.27, 0.0],
             half_extents: [0.07, 0.1],
-        }
-    }
-}
-
-/// Pinhole intrinsics of a camera (its pose comes from the testbed).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CameraIntrinsics {
-    /// Image width, pixels. Default 320.
-    pub width: u32,
-    /// Image height, pixels. Default 240.
-    pub height: u32,
-    /// Focal length along u, pixels. Default 280.
-    pub fx: f64,
-    /// Focal length along v, pixels. Default 280.
-    pub fy: f64,
-    /// Principal point u, pixels. Default 159.5 (image centre).
-    pub cx: f64,
-    /// Principal point v, pixels. Default 119.5 (image centre).
-    pub cy: f64,
-    /// Near clipping distance, metres. Default 0.01.
-    pub near: f64,
-    /// Far clipping distance, metres. Default 2.
-    pub far: f64,
-}
-
-impl Default for CameraIntrinsics {
-    fn default() -> Self {
-        Self {
-            width: 320,
-            height: 240,
-            fx: 280.0,
-            fy: 280.0,
-            cx: 159.5,
-            cy: 119.5,
-            near: 0.01,
-            far: 2.0,
-        }
-    }
-}
-
-impl CameraIntrinsics {
-    fn with_pose(&self, pose: Isometry3<f64>) -> PinholeCamera {
-        PinholeCamera {
-            pose,
-            width: self.width,
-            height: self.height,
-            fx: self.fx,
-            fy: self.fy,
-            cx: self.cx,
-            cy: self.cy,
-            near: self.near,
-            far: self.far,
         }
     }
 }
@@ -256,8 +207,9 @@ pub struct Scenario {
     /// Pose of the hand camera in the flange frame. Default
     /// [`default_camera_mount`].
     pub camera_mount: Isometry3<f64>,
-    /// Hand camera intrinsics. Default [`CameraIntrinsics::default`].
-    pub camera: CameraIntrinsics,
+    /// Hand camera intrinsics. Default [`Intrinsics::default`] (320 × 240,
+    /// 60° horizontal field of view).
+    pub camera: Intrinsics,
     /// Lighting for the renderer. Default [`Lighting::default`].
     pub lighting: Lighting,
     /// Start pose of the tool in the target's grasp frame. Default 30 mm
@@ -289,7 +241,7 @@ impl Default for Scenario {
             target: 0,
             region: TableRegion::default(),
             camera_mount: default_camera_mount(),
-            camera: CameraIntrinsics::default(),
+            camera: Intrinsics::default(),
             lighting: Lighting::default(),
             start: Isometry3::translation(0.0, 0.0, -0.03),
             table_grey: 0.45,
@@ -422,7 +374,7 @@ impl ScenarioBuilder {
     }
 
     /// The hand camera's intrinsics.
-    pub fn camera(mut self, camera: CameraIntrinsics) -> Self {
+    pub fn camera(mut self, camera: Intrinsics) -> Self {
         self.inner.camera = camera;
         self
     }
@@ -772,34 +724,25 @@ impl Testbed {
         SceneSnapshot {
             meshes: self.meshes.clone(),
             instances: self.instances(false),
-            camera: self.scenario.camera.with_pose(self.hand_camera_pose()),
+            camera: self.scenario.camera.at(self.hand_camera_pose()),
             lighting: self.scenario.lighting,
         }
     }
 
     /// The whole cell from 0.9 m above the table region's centre, 640 × 480,
-    /// image top towards +x (away from the arm).
+    /// looking straight down ([`render::overview_camera`]).
     pub fn overview_snapshot(&self) -> SceneSnapshot {
         let [cx, cy] = self.scenario.region.centre;
-        let pose = camera_look_at(
-            Point3::new(cx, cy, 0.9),
-            Point3::new(cx, cy, 0.0),
-            Vector3::x(),
-        );
-        let intr = CameraIntrinsics {
-            width: 640,
-            height: 480,
+        let intrinsics = Intrinsics {
             fx: 600.0,
             fy: 600.0,
-            cx: 319.5,
-            cy: 239.5,
             near: 0.05,
-            far: 3.0,
+            ..Intrinsics::from_fov(640, 480, 1.0)
         };
         SceneSnapshot {
             meshes: self.meshes.clone(),
             instances: self.instances(true),
-            camera: intr.with_pose(pose),
+            camera: render::overview_camera(&Point3::new(cx, cy, 0.0), 0.9, &intrinsics),
             lighting: self.scenario.lighting,
         }
     }

@@ -20,6 +20,9 @@ pub enum Error {
     /// A Q-learner rejected a configuration, state or saved table.
     #[error(transparent)]
     Learn(#[from] crate::learn::LearnError),
+    /// A closed loop (teaching or servoing) failed.
+    #[error(transparent)]
+    Servo(#[from] crate::servo::ServoError),
     /// The simulated cell (kinematics, scene, grasp) failed.
     #[cfg(feature = "sim")]
     #[error(transparent)]

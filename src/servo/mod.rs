@@ -4,6 +4,12 @@
 //! Nothing here knows where the camera is: a controller sees images and
 //! commands [`ToolMotion`]s, which is what makes the method calibration-free.
 
+mod error;
+pub mod supervised;
+
+pub use error::ServoError;
+pub use supervised::{PlanarConfig, PlanarServo, ServoReport};
+
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 

@@ -1,9 +1,8 @@
 //! # eyeinhand
 //!
 //! Calibration-free, learned visual fine-positioning of robot arms with an
-//! eye-in-hand camera, after Zhang, Schmidt and Knoll, *A General Learning
-//! Approach to Visually Guided 3D-Positioning and Pose Control of Robot
-//! Arms*.
+//! eye-in-hand camera, after the paper *A General Learning Approach to
+//! Visually Guided 3D-Positioning and Pose Control of Robot Arms*.
 //!
 //! A robot arm has coarsely reached a part on a table. From the hand
 //! camera's image alone, the controllers of this crate bring the gripper to
@@ -97,14 +96,50 @@
 //! ```
 //!
 //! - [`eigen`]: appearance-based orientation coding for parts without a
-//!   long axis (§5).
-//! - [`fuzzy`]: the B-spline fuzzy controller trained from perturbation
-//!   motions (§6).
-//! - [`learn`]: the Q-learner hierarchy with experience replay (§7).
+//!   long axis (§5): snapshot PCA, the period count of Fig. 7, the pair
+//!   search of §5.5.
+//! - [`fuzzy`]: the B-spline fuzzy controller (§7.1, §7.2).
+//! - [`learn`]: the Q-learner hierarchy of Fig. 13 with experience replay,
+//!   learner modes and cascades (§6, §7.3, §7.4).
 //! - [`servo`]: the [`Arm`](servo::Arm) and [`HandCamera`](servo::HandCamera)
-//!   traits and the closed loops.
-//! - `sim` (feature `sim`): a simulated PUMA 260 cell with a rendered hand
-//!   camera, standing in for the real arm.
+//!   traits and the closed loops, such as
+//!   [`PlanarServo`](servo::PlanarServo), taught by perturbation (§7.2).
+//! - `sim` (feature `sim`): a simulated PUMA 260 cell — URDF arm, rapier
+//!   physics, wgpu hand camera — standing in for the real arm.
+//!
+//! ## 3. The whole loop, on the simulated cell
+//!
+//! Teach a controller from the arm's own perturbation motions around the
+//! goal, then bring the gripper back from an offset with images alone. The
+//! truth about poses is used only to put the gripper at the goal once (as
+//! an operator would) and to score.
+//!
+#![cfg_attr(feature = "sim", doc = "```")]
+#![cfg_attr(not(feature = "sim"), doc = "```ignore")]
+//! use eyeinhand::nalgebra::Isometry3;
+//! use eyeinhand::prelude::*;
+//! use eyeinhand::servo::{PlanarConfig, PlanarServo};
+//! use eyeinhand::sim::render::{RenderConfig, Renderer};
+//! use eyeinhand::sim::{parts::catalogue, Cell, Scenario, Testbed, Truth};
+//!
+//! let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).build()?;
+//! let mut cell = Cell::new(Testbed::new(scenario)?, Renderer::new(RenderConfig::default())?);
+//!
+//! // The goal: 30 mm above the grasp pose (the tool's z points down).
+//! let goal = Isometry3::translation(0.0, 0.0, -0.03);
+//! Truth::place_tool(cell.testbed_mut(), &goal)?;
+//! let config = PlanarConfig { teach_steps: 3, ..PlanarConfig::default() };
+//! let servo = PlanarServo::teach(&mut cell, Preprocessor::default(), config)?;
+//!
+//! // Off by 4 mm, −3 mm and 8°, then servo back.
+//! let offset = Isometry3::new([0.004, -0.003, 0.0].into(), [0.0, 0.0, 0.14].into());
+//! Truth::place_tool(cell.testbed_mut(), &(goal * offset))?;
+//! let report = servo.run(&mut cell)?;
+//! let error = Truth::error(cell.testbed());
+//! assert!(report.converged);
+//! assert!(error.translation.xy().norm() < 1e-3 && error.yaw.abs() < 1f64.to_radians());
+//! # Ok::<(), eyeinhand::Error>(())
+//! ```
 //!
 //! Units are metres and radians in every API; image quantities are in
 //! pixels, with the centre of pixel column i at x = i.
@@ -125,10 +160,14 @@ pub use nalgebra;
 
 /// The types most programs need.
 pub mod prelude {
+    pub use crate::eigen::{Eigenspace, EigenspaceConfig, OrientationCoding};
     pub use crate::error::{Error, Result};
+    pub use crate::fuzzy::{BSplineBasis, FuzzyController, TrainingSet};
+    pub use crate::learn::{GraspLearnerCascade, MultiModeLearner, QLearner, QTable, Task};
     pub use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
-    pub use crate::vision::Mask;
+    #[cfg(feature = "sim")]
+    pub use crate::sim::{Cell, Scenario, Testbed, Truth};
     pub use crate::vision::{
-        GeometricFeatures, Moments, Preprocessor, PreprocessorConfig, Threshold,
+        GeometricFeatures, Mask, Moments, Preprocessor, PreprocessorConfig, Threshold,
     };
 }

@@ -94,6 +94,22 @@ impl TriMesh {
         mesh
     }
 
+    /// Enclosed volume by the divergence theorem, m³: positive only when
+    /// the mesh is closed and every triangle winds counter-clockwise seen
+    /// from outside, which makes it a check of both.
+    pub fn signed_volume(&self) -> f64 {
+        self.indices
+            .chunks_exact(3)
+            .map(|t| {
+                let p = |i: u32| {
+                    let [x, y, z] = self.positions.get(i as usize).copied().unwrap_or_default();
+                    nalgebra::Vector3::new(f64::from(x), f64::from(y), f64::from(z))
+                };
+                p(t[0]).dot(&p(t[1]).cross(&p(t[2]))) / 6.0
+            })
+            .sum()
+    }
+
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
@@ -262,22 +278,10 @@ fn geometry_err(what: &str) -> SimError {
 mod tests {
     use super::*;
 
-    /// Signed volume by the divergence theorem: positive only when every
-    /// triangle winds counter-clockwise seen from outside.
-    fn signed_volume(mesh: &TriMesh) -> f64 {
-        mesh.indices
-            .chunks_exact(3)
-            .map(|t| {
-                let p = |i: u32| Vector3::from(mesh.positions[i as usize]).cast::<f64>();
-                p(t[0]).dot(&p(t[1]).cross(&p(t[2]))) / 6.0
-            })
-            .sum()
-    }
-
     #[test]
     fn cuboid_is_closed_outward_and_has_its_volume() {
         let mesh = TriMesh::cuboid([0.01, 0.02, 0.03]);
-        let v = signed_volume(&mesh);
+        let v = mesh.signed_volume();
         assert!((v - 8.0 * 0.01 * 0.02 * 0.03).abs() < 1e-9, "{v}");
         assert_eq!(mesh.triangle_count(), 12);
     }
@@ -285,7 +289,7 @@ mod tests {
     #[test]
     fn cylinder_is_outward_and_close_to_its_volume() {
         let mesh = TriMesh::cylinder(0.01, 0.02, 64);
-        let v = signed_volume(&mesh);
+        let v = mesh.signed_volume();
         let exact = std::f64::consts::PI * 1e-4 * 0.04;
         assert!(
             v > 0.0 && (v - exact).abs() / exact < 0.01,
@@ -298,7 +302,7 @@ mod tests {
         let af = 0.014;
         let hex = TriMesh::hex_prism(af, 0.004).unwrap();
         let exact = 3f64.sqrt() / 2.0 * af * af * 0.008;
-        assert!((signed_volume(&hex) - exact).abs() < 1e-6 * exact);
+        assert!((hex.signed_volume() - exact).abs() < 1e-6 * exact);
         let square = [[0.0, 0.0], [0.02, 0.0], [0.02, 0.02], [0.0, 0.02]];
         let hole = vec![
             [0.005, 0.005],
@@ -309,9 +313,9 @@ mod tests {
         let m = TriMesh::extrusion(&square, &[hole], 0.001).unwrap();
         let exact = (4e-4 - 1e-4) * 0.002;
         assert!(
-            (signed_volume(&m) - exact).abs() < 1e-6 * exact,
+            (m.signed_volume() - exact).abs() < 1e-6 * exact,
             "{}",
-            signed_volume(&m)
+            m.signed_volume()
         );
         assert!(m.normals.iter().all(|n| {
             let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();

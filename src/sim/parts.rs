@@ -600,16 +600,6 @@ pub fn catalogue() -> Vec<PartSpec> {
 mod tests {
     use super::*;
 
-    fn signed_volume(mesh: &TriMesh) -> f64 {
-        mesh.indices
-            .chunks_exact(3)
-            .map(|t| {
-                let p = |i: u32| Vector3::from(mesh.positions[i as usize]).cast::<f64>();
-                p(t[0]).dot(&p(t[1]).cross(&p(t[2]))) / 6.0
-            })
-            .sum()
-    }
-
     #[test]
     fn catalogue_parts_are_valid_closed_and_rest_on_the_table() {
         let parts = catalogue();
@@ -620,7 +610,7 @@ mod tests {
         for p in &parts {
             p.validate().unwrap();
             let m = p.geometry.mesh().unwrap();
-            assert!(signed_volume(&m) > 0.0, "{} winds outward", p.name);
+            assert!(m.signed_volume() > 0.0, "{} winds outward", p.name);
             let (lo, _) = m.bounds().unwrap();
             assert!(lo[2].abs() < 1e-6, "{} bottom at {}", p.name, lo[2]);
             p.geometry.collider().unwrap();
@@ -633,9 +623,9 @@ mod tests {
         let hole = 16.0 / 2.0 * 0.0035f64.powi(2) * (std::f64::consts::TAU / 16.0).sin() * 0.025;
         let expect = 0.025f64.powi(3) - hole;
         assert!(
-            (signed_volume(&m) - expect).abs() < 1e-6 * expect,
+            (m.signed_volume() - expect).abs() < 1e-6 * expect,
             "{} vs {expect}",
-            signed_volume(&m)
+            m.signed_volume()
         );
     }
 

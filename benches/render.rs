@@ -4,13 +4,15 @@
 //!
 //! `cargo bench --bench render`; force an adapter with `WGPU_BACKEND=gl`
 //! or `WGPU_BACKEND=vulkan`. Criterion's throughput line reads in frames
-//! per second ("elem/s").
+//! per second ("elem/s"). The `empty` cases draw nothing: their time is
+//! the floor of clearing, resolving and reading back the image.
 
 #[path = "../tests/render_scene/mod.rs"]
 mod render_scene;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use eyeinhand::nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use eyeinhand::sim::Surface;
 use eyeinhand::sim::render::{Intrinsics, RenderConfig, Renderer, hand_camera};
 use render_scene::{cell, tool_pose_over};
 use std::hint::black_box;
@@ -44,6 +46,18 @@ fn frames(c: &mut Criterion) {
             renderer.render(&scene).unwrap();
             group.bench_function(format!("{label}/{w}x{h}"), |b| {
                 b.iter(|| black_box(renderer.render(black_box(&scene)).unwrap()))
+            });
+            // Without the granular texture, to show its share.
+            let mut smooth = scene.clone();
+            smooth.instances[0].material.surface = Surface::Smooth;
+            group.bench_function(format!("{label}/smooth_table/{w}x{h}"), |b| {
+                b.iter(|| black_box(renderer.render(black_box(&smooth)).unwrap()))
+            });
+            // The floor: clear and readback of an empty scene.
+            let mut empty = scene.clone();
+            empty.instances.clear();
+            group.bench_function(format!("{label}/empty/{w}x{h}"), |b| {
+                b.iter(|| black_box(renderer.render(black_box(&empty)).unwrap()))
             });
         }
     }

@@ -38,9 +38,15 @@ pub(crate) fn seed_words(seed: u64) -> [u32; 2] {
     [seed as u32, (seed >> 32) as u32]
 }
 
-/// Value in [0, 1) of one lattice point.
+/// Value in [0, 1) of one lattice point: the coordinates mixed by the
+/// spatial hash of Teschner et al. (2003, large odd multipliers and xor),
+/// then two PCG rounds with the seed words, which is half the cost of one
+/// PCG round per coordinate with no visible pattern.
 fn lattice(x: i32, y: i32, z: i32, seed: [u32; 2]) -> f32 {
-    let h = pcg(seed[0] ^ pcg(x as u32 ^ pcg(y as u32 ^ pcg(z as u32 ^ seed[1]))));
+    let mix = (x as u32).wrapping_mul(0x8da6_b343)
+        ^ (y as u32).wrapping_mul(0xd816_3841)
+        ^ (z as u32).wrapping_mul(0xcb1a_b31f);
+    let h = pcg(pcg(mix ^ seed[0]) ^ seed[1]);
     // 24 bits convert to f32 exactly.
     (h >> 8) as f32 / 16_777_216.0
 }

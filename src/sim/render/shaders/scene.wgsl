@@ -66,7 +66,9 @@ fn pcg(v: u32) -> u32 {
 }
 
 fn lattice(c: vec3<i32>, seed: vec2<u32>) -> f32 {
-    let h = pcg(seed.x ^ pcg(bitcast<u32>(c.x) ^ pcg(bitcast<u32>(c.y) ^ pcg(bitcast<u32>(c.z) ^ seed.y))));
+    let mix = (bitcast<u32>(c.x) * 0x8da6b343u) ^ (bitcast<u32>(c.y) * 0xd8163841u)
+        ^ (bitcast<u32>(c.z) * 0xcb1ab31fu);
+    let h = pcg(pcg(mix ^ seed.x) ^ seed.y);
     return f32(h >> 8u) / 16777216.0;
 }
 

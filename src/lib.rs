@@ -166,6 +166,8 @@ pub mod prelude {
     pub use crate::learn::{GraspLearnerCascade, MultiModeLearner, QLearner, QTable, Task};
     pub use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
     #[cfg(feature = "sim")]
+    pub use crate::sim::render::{RenderConfig, Renderer};
+    #[cfg(feature = "sim")]
     pub use crate::sim::{Cell, Scenario, Testbed, Truth};
     pub use crate::vision::{
         GeometricFeatures, Mask, Moments, Preprocessor, PreprocessorConfig, Threshold,

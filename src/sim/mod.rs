@@ -159,20 +159,9 @@ impl Default for MotionConfig {
 pub fn default_camera_mount() -> Isometry3<f64> {
     let eye = Point3::new(-0.055, 0.0, 0.02);
     let look = Point3::new(0.0, 0.0, 0.08);
-    camera_look_at(eye, look, Vector3::new(-1.0, 0.0, 0.0))
-}
-
-/// A camera pose (x right, y down, z forward) at `eye` looking at
-/// `target`, with `up` pointing to the top of the image.
-pub fn camera_look_at(eye: Point3<f64>, target: Point3<f64>, up: Vector3<f64>) -> Isometry3<f64> {
-    let z = (target - eye).normalize();
-    let x = z.cross(&up).normalize();
-    let y = z.cross(&x);
-    let r = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
-    Isometry3::from_parts(
-        Translation3::from(eye.coords),
-        UnitQuaternion::from_rotation_matrix(&r),
-    )
+    // The eye, target and up of this constant mount are never degenerate.
+    render::look_at_pose(&eye, &look, &Vector3::new(-1.0, 0.0, 0.0))
+        .unwrap_or_else(Isometry3::identity)
 }
 
 /// The nominal mount perturbed by up to `translation` metres per axis and

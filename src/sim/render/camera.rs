@@ -118,15 +118,25 @@ pub fn look_at(
     up: &Vector3<f64>,
     intrinsics: &Intrinsics,
 ) -> Option<PinholeCamera> {
+    look_at_pose(eye, target, up).map(|pose| intrinsics.at(pose))
+}
+
+/// The camera pose (camera to world; x right, y down, z forward) of
+/// [`look_at`], without intrinsics: for camera mounts.
+pub fn look_at_pose(
+    eye: &Point3<f64>,
+    target: &Point3<f64>,
+    up: &Vector3<f64>,
+) -> Option<Isometry3<f64>> {
     let z = (target - eye).try_normalize(1e-12)?;
     // Image y points down, so x = y × z = z × up.
     let x = z.cross(up).try_normalize(1e-12)?;
     let y = z.cross(&x);
     let r = Rotation3::from_basis_unchecked(&[x, y, z]);
-    Some(intrinsics.at(Isometry3::from_parts(
+    Some(Isometry3::from_parts(
         eye.coords.into(),
         UnitQuaternion::from_rotation_matrix(&r),
-    )))
+    ))
 }
 
 /// Where the pinhole model puts the world point `p` in the image (pixel

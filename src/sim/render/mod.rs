@@ -96,7 +96,7 @@ mod renderer;
 mod shadow;
 
 pub use adapter::{AdapterPreference, AdapterSummary};
-pub use camera::{Intrinsics, hand_camera, look_at, overview_camera, project};
+pub use camera::{Intrinsics, hand_camera, look_at, look_at_pose, overview_camera, project};
 pub use config::{Defocus, RenderConfig, RenderConfigBuilder, SensorNoise, Shadows};
 pub use effects::{apply_defocus, apply_noise};
 pub use error::RenderError;

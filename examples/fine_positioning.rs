@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 
 /// Height of the fine-positioning plane above the grasp pose, metres (§6.1:
 /// gripper perpendicular to the table, height known).
-const APPROACH: f64 = 0.03;
+const APPROACH: f64 = 0.05;
 
 /// The approach pose in the grasp frame, moved by (dx, dy, dθ) in the tool
 /// frame.
@@ -95,9 +95,14 @@ fn main() -> Result<()> {
                 e.yaw.to_degrees(),
                 if ok { "positioned" } else { "NOT positioned" },
                 if grasp.success {
-                    "grasped"
+                    String::from("grasped")
                 } else {
-                    "grasp failed"
+                    format!(
+                        "grasp failed: {:?}, rise {:.1} mm, slip {:.2} mm",
+                        grasp.failure,
+                        grasp.rise * 1e3,
+                        grasp.slip * 1e3
+                    )
                 },
             );
             positioned += usize::from(ok);

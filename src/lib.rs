@@ -125,8 +125,8 @@
 //! let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).build()?;
 //! let mut cell = Cell::new(Testbed::new(scenario)?, Renderer::new(RenderConfig::default())?);
 //!
-//! // The goal: 30 mm above the grasp pose (the tool's z points down).
-//! let goal = Isometry3::translation(0.0, 0.0, -0.03);
+//! // The goal: 50 mm above the grasp pose (the tool's z points down).
+//! let goal = Isometry3::translation(0.0, 0.0, -0.05);
 //! Truth::place_tool(cell.testbed_mut(), &goal)?;
 //! let config = PlanarConfig { teach_steps: 3, ..PlanarConfig::default() };
 //! let servo = PlanarServo::teach(&mut cell, Preprocessor::default(), config)?;

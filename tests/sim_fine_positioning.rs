@@ -9,7 +9,7 @@ use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount};
 use rand::{Rng, SeedableRng};
 
-const APPROACH: f64 = 0.03;
+const APPROACH: f64 = 0.05;
 
 fn approach(dx: f64, dy: f64, dtheta: f64) -> Isometry3<f64> {
     Isometry3::from_parts(

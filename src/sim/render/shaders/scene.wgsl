@@ -4,18 +4,7 @@
 // All positions are world coordinates relative to the camera centre, so
 // that f32 keeps sub-millimetre precision far from the world origin.
 
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    light_from_world: mat4x4<f32>,
-    // xyz: unit vector towards the light; w: 1 where shadows are on.
-    light_dir: vec4<f32>,
-    // rgb: light colour times intensity; w: ambient fraction.
-    light_color: vec4<f32>,
-    // x: 1 / shadow map size; y: filter radius, texels; z: normal offset, metres.
-    shadow: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> frame: Frame;
+// `Frame` and `frame` come from frame.wgsl, prepended by renderer.rs.
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 

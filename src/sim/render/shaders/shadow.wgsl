@@ -2,15 +2,7 @@
 // shadow map the scene shader filters. Same uniform and instance layout as
 // scene.wgsl.
 
-struct Frame {
-    clip_from_world: mat4x4<f32>,
-    light_from_world: mat4x4<f32>,
-    light_dir: vec4<f32>,
-    light_color: vec4<f32>,
-    shadow: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> frame: Frame;
+// `Frame` and `frame` come from frame.wgsl, prepended by renderer.rs.
 
 struct VertexIn {
     @location(0) position: vec3<f32>,

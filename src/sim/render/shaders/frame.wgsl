@@ -1,0 +1,16 @@
+// The per-frame uniform both shaders read; its layout is the `Frame` struct
+// of renderer.rs. Prepended to scene.wgsl and shadow.wgsl, so it is defined
+// once.
+
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    light_from_world: mat4x4<f32>,
+    // xyz: unit vector towards the light; w: 1 where shadows are on.
+    light_dir: vec4<f32>,
+    // rgb: light colour times intensity; w: ambient fraction.
+    light_color: vec4<f32>,
+    // x: 1 / shadow map size; y: filter radius, texels; z: normal offset, metres.
+    shadow: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;

@@ -1,36 +1,48 @@
 //! Frames per second of the hand-camera view of the cell (table and ten
-//! parts, shadows and 4× multisampling on, readback included), at 320×240
-//! and 640×480, on whatever adapter the renderer picks.
+//! parts, readback included), at 320×240 and 640×480, on whatever adapter
+//! the renderer picks: the default look (1 sample per pixel, soft shadows
+//! from a fitted map), hard shadows (one lookup), no shadows, and 4
+//! samples per pixel with soft shadows.
 //!
 //! `cargo bench --bench render`; force an adapter with `WGPU_BACKEND=gl`
 //! or `WGPU_BACKEND=vulkan`. Criterion's throughput line reads in frames
 //! per second ("elem/s"). The `empty` cases draw nothing: their time is
-//! the floor of clearing, resolving and reading back the image.
+//! the floor of clearing and reading back the image.
 
 #[path = "../tests/render_scene/mod.rs"]
 mod render_scene;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use eyeinhand::nalgebra::{Isometry3, UnitQuaternion, Vector3};
-use eyeinhand::sim::Surface;
-use eyeinhand::sim::render::{Intrinsics, RenderConfig, Renderer, hand_camera};
+use eyeinhand::sim::render::{Intrinsics, RenderConfig, Renderer, Shadows, hand_camera};
 use render_scene::{cell, tool_pose_over};
 use std::hint::black_box;
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("render");
     group.throughput(Throughput::Elements(1));
-    for (label, config) in [
+    let configs = [
         ("default", RenderConfig::default()),
         (
-            "no_shadows_1x",
+            "hard_shadows",
             RenderConfig::builder()
-                .samples(1)
-                .shadows(None)
+                .shadows(Some(Shadows {
+                    penumbra: 0.0,
+                    ..Shadows::default()
+                }))
                 .build()
                 .unwrap(),
         ),
-    ] {
+        (
+            "no_shadows",
+            RenderConfig::builder().shadows(None).build().unwrap(),
+        ),
+        (
+            "samples_4",
+            RenderConfig::builder().samples(4).build().unwrap(),
+        ),
+    ];
+    for (label, config) in configs {
         let mut renderer = Renderer::new(config).expect("an adapter");
         eprintln!("adapter: {}", renderer.adapter());
         let mount = Isometry3::from_parts(
@@ -46,12 +58,6 @@ fn frames(c: &mut Criterion) {
             renderer.render(&scene).unwrap();
             group.bench_function(format!("{label}/{w}x{h}"), |b| {
                 b.iter(|| black_box(renderer.render(black_box(&scene)).unwrap()))
-            });
-            // Without the granular texture, to show its share.
-            let mut smooth = scene.clone();
-            smooth.instances[0].material.surface = Surface::Smooth;
-            group.bench_function(format!("{label}/smooth_table/{w}x{h}"), |b| {
-                b.iter(|| black_box(renderer.render(black_box(&smooth)).unwrap()))
             });
             // The floor: clear and readback of an empty scene.
             let mut empty = scene.clone();

@@ -5,8 +5,8 @@
 use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::sim::render::{
-    Defocus, GranularTexture, Intrinsics, RenderConfig, Renderer, SensorNoise, apply_defocus,
-    apply_noise, overview_camera, project,
+    Defocus, GranularTexture, Intrinsics, RenderConfig, Renderer, SensorNoise, Shadows,
+    apply_defocus, apply_noise, overview_camera, project,
 };
 use eyeinhand::sim::{
     Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TriMesh,
@@ -270,6 +270,111 @@ fn a_part_casts_a_shadow_only_with_shadows_on() {
     let config = RenderConfig::builder().shadows(None).build().unwrap();
     let without = Renderer::new(config).unwrap().render(&scene).unwrap();
     assert!(pixel_at(&without, &camera, shadowed)[0].abs_diff(lit) <= 2);
+}
+
+/// A 25 mm cube on a grey slab under a light at 45° along +x: its shadow on
+/// the slab spans x ∈ [12.5, 37.5] mm, y ∈ [−12.5, 12.5] mm.
+fn shadow_scene(camera: PinholeCamera) -> SceneSnapshot {
+    SceneSnapshot {
+        meshes: [
+            (SLAB, Arc::new(TriMesh::cuboid([0.2, 0.2, 0.01]))),
+            (BLOCK, Arc::new(TriMesh::cuboid([0.0125; 3]))),
+        ]
+        .into_iter()
+        .collect(),
+        instances: vec![
+            Instance {
+                mesh: SLAB,
+                pose: Isometry3::translation(0.0, 0.0, -0.01),
+                material: matte([0.5; 3]),
+            },
+            Instance {
+                mesh: BLOCK,
+                pose: Isometry3::translation(0.0, 0.0, 0.0125),
+                material: matte([0.5, 0.1, 0.1]),
+            },
+        ],
+        camera,
+        lighting: Lighting {
+            direction: Vector3::new(1.0, 0.0, -1.0),
+            color: [1.0; 3],
+            intensity: 1.0,
+            ambient: 0.3,
+        },
+    }
+}
+
+#[test]
+fn a_caster_out_of_view_still_shadows_what_is_in_view() {
+    // 3 cm above the far half of the shadow: the cube is out of the image.
+    let camera = overview_camera(&Point3::new(0.035, 0.0, 0.0), 0.03, &Intrinsics::default());
+    let scene = shadow_scene(camera);
+    assert!(project(&camera, &Point3::new(0.0125, 0.0, 0.0125)).is_none_or(|uv| uv.x < 0.0));
+    let image = Renderer::new(RenderConfig::default())
+        .unwrap()
+        .render(&scene)
+        .unwrap();
+    let lit = srgb8(0.5 * (0.3 + std::f64::consts::FRAC_1_SQRT_2));
+    let dark = srgb8(0.5 * 0.3);
+    let shadowed = pixel_at(&image, &camera, Point3::new(0.03, 0.0, 0.0))[0];
+    let sunny = pixel_at(&image, &camera, Point3::new(0.045, 0.0, 0.0))[0];
+    assert!(shadowed.abs_diff(dark) <= 2, "{shadowed} vs {dark}");
+    assert!(sunny.abs_diff(lit) <= 2, "{sunny} vs {lit}");
+}
+
+/// Width (metres) over which the slab goes from 10 % to 90 % lit across the
+/// shadow's far edge at x = 37.5 mm, seen from `height` above it.
+fn penumbra_width(config: RenderConfig, height: f64) -> f64 {
+    let intrinsics = Intrinsics::from_fov(640, 480, 60f64.to_radians());
+    let camera = overview_camera(&Point3::new(0.0375, 0.0, 0.0), height, &intrinsics);
+    let image = Renderer::new(config)
+        .unwrap()
+        .render(&shadow_scene(camera))
+        .unwrap();
+    let (lit, dark) = (0.5 * (0.3 + std::f64::consts::FRAC_1_SQRT_2), 0.5 * 0.3);
+    let xs: Vec<f64> = (0..=160).map(|k| 0.0295 + 1e-4 * f64::from(k)).collect();
+    let fraction: Vec<f64> = xs
+        .iter()
+        .map(|&x| {
+            let code = pixel_at(&image, &camera, Point3::new(x, 0.0, 0.0))[0];
+            let l = f64::from(code) / 255.0;
+            let linear = if l <= 0.04045 {
+                l / 12.92
+            } else {
+                ((l + 0.055) / 1.055).powf(2.4)
+            };
+            (linear - dark) / (lit - dark)
+        })
+        .collect();
+    let crossing = |level: f64| {
+        let k = fraction.iter().position(|&f| f >= level).unwrap();
+        xs[k]
+    };
+    crossing(0.9) - crossing(0.1)
+}
+
+#[test]
+fn the_penumbra_is_set_in_metres_and_kept_from_every_height() {
+    let soft = RenderConfig::default();
+    let near = penumbra_width(soft.clone(), 0.12);
+    let far = penumbra_width(soft, 0.3);
+    let hard = penumbra_width(
+        RenderConfig::builder()
+            .shadows(Some(Shadows {
+                penumbra: 0.0,
+                ..Shadows::default()
+            }))
+            .build()
+            .unwrap(),
+        0.12,
+    );
+    // The default 3 mm edge is 2.2–2.4 mm from 10 % to 90 % from 12 cm and
+    // from 30 cm above (where a pixel is 0.54 mm), on GL and Vulkan.
+    for width in [near, far] {
+        assert!((0.0015..=0.0035).contains(&width), "{near} {far}");
+    }
+    assert!((near - far).abs() < 0.2 * near, "{near} vs {far}");
+    assert!(hard < 0.5 * near, "hard {hard} vs soft {near}");
 }
 
 #[test]

@@ -8,20 +8,32 @@ use serde::{Deserialize, Serialize};
 
 /// Soft shadows of the one directional light, by a shadow map filtered with
 /// percentage-closer filtering.
+///
+/// The map is fitted each frame to the part of the scene in view (see the
+/// renderer's `shadow` module), so its texels shrink as the camera closes
+/// in; the penumbra is therefore set in metres, not texels, and the
+/// shadows look the same from every height.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Shadows {
-    /// Side of the square shadow map, texels, in 64..=4096. Default 1024.
+    /// Side of the square shadow map, texels, in 64..=4096. Of it, a frame
+    /// uses as many texels as make each a third of the penumbra wide (all
+    /// of them for a hard shadow), so the map's size only bounds the cost of
+    /// wide views. Default 512: the hand camera 0.2 m above the table uses
+    /// about 260², the overview camera 0.5 m above all 512².
     pub map_size: u32,
-    /// Radius of the percentage-closer filter, shadow-map texels, in
-    /// [0, 8]: larger is a softer penumbra. Default 1.5.
-    pub softness: f32,
+    /// Width of the soft edge of a shadow, metres, in [0, 0.05], by four
+    /// filtered lookups a pixel; never narrower than two shadow-map texels.
+    /// 0 takes one lookup, an edge one texel wide, and draws about a third
+    /// faster on a CPU rasteriser. Default 0.003 (a lamp of a few degrees'
+    /// angular size over parts a few centimetres tall).
+    pub penumbra: f32,
 }
 
 impl Default for Shadows {
     fn default() -> Self {
         Self {
-            map_size: 1024,
-            softness: 1.5,
+            map_size: 512,
+            penumbra: 0.003,
         }
     }
 }
@@ -72,9 +84,11 @@ pub struct RenderConfig {
     /// Use only an adapter whose name contains this (case-insensitive).
     /// Default `None` (any).
     pub adapter_name: Option<String>,
-    /// Multisamples per pixel, 1 or 4. Default 4: a sensor pixel integrates
-    /// the light over its area, which is what makes sub-pixel centroids
-    /// right.
+    /// Multisamples per pixel, 1 or 4. Default 1. With 4 a pixel integrates
+    /// the light over its area as a sensor pixel does; that costs about
+    /// twice the time on a CPU rasteriser and, after the front end's
+    /// threshold, does not change the servo's result: the main job
+    /// positions within 0.07 mm on average with either (40 trials each).
     pub samples: u32,
     /// Soft shadows, or `None` for none. Default `Some(Shadows::default())`.
     pub shadows: Option<Shadows>,
@@ -91,7 +105,7 @@ impl Default for RenderConfig {
         Self {
             adapter: AdapterPreference::Auto,
             adapter_name: None,
-            samples: 4,
+            samples: 1,
             shadows: Some(Shadows::default()),
             defocus: None,
             noise: None,
@@ -118,8 +132,8 @@ impl RenderConfig {
             if !(64..=4096).contains(&s.map_size) {
                 return bad(format!("shadow map size {} not in 64..=4096", s.map_size));
             }
-            if !(0.0..=8.0).contains(&s.softness) {
-                return bad(format!("shadow softness {} not in [0, 8]", s.softness));
+            if !(0.0..=0.05).contains(&s.penumbra) {
+                return bad(format!("shadow penumbra {} m not in [0, 0.05]", s.penumbra));
             }
         }
         if let Some(d) = &self.defocus
@@ -212,7 +226,7 @@ mod tests {
             RenderConfig::builder()
                 .shadows(Some(Shadows {
                     map_size: 16,
-                    softness: 1.0,
+                    penumbra: 0.003,
                 }))
                 .build(),
             RenderConfig::builder()

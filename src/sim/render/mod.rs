@@ -17,13 +17,27 @@
 //! is installed), honours `WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and
 //! `WGPU_POWER_PREF`, and says which adapter it uses
 //! ([`Renderer::adapter`]). Geometry follows the ideal pinhole model of
-//! [`PinholeCamera`](crate::sim::PinholeCamera) exactly (see [`project`]); 4 samples per pixel by
-//! default make the image a pixel-area integral, as on a real sensor, so
-//! that centroids are right to a fraction of a pixel.
+//! [`PinholeCamera`](crate::sim::PinholeCamera) exactly (see [`project`]). One sample per
+//! pixel by default; 4 ([`RenderConfig::samples`]) make the image a
+//! pixel-area integral, as on a real sensor, at twice the cost on a CPU
+//! rasteriser and with no measurable gain for the servo, whose front end
+//! thresholds the image anyway.
+//!
+//! # Speed on a CPU
+//!
+//! On a machine without a GPU every fragment is shaded in software, so the
+//! renderer spends lookups only where they show: the shadow map is fitted
+//! each frame to what the camera sees (see the `shadow` module), the shadow
+//! lookups are compiled out of the pipeline when shadows are off (a
+//! software rasteriser runs both sides of a branch, so a uniform flag would
+//! not save them), and bodies are drawn near to far so that the table is
+//! not shaded under the parts. `cargo bench --bench render` measures frames
+//! per second with readback.
 //!
 //! Choices where the paper is silent: shading is Blinn–Phong in linear
 //! light written to an sRGB image; shininess below 1 is treated as 1; the
-//! shadow map covers the bounding sphere of the whole scene; defocus is a
+//! shadow penumbra is set in metres, so that shadows look alike from every
+//! camera height while the fitted map's texels change; defocus is a
 //! Gaussian point-spread function (not a pillbox) and noise is additive
 //! Gaussian on the 8-bit values, both applied on the CPU so that they are
 //! identical on every adapter.

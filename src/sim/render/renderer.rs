@@ -3,11 +3,11 @@
 
 use super::adapter::{self, AdapterSummary};
 use super::camera;
-use super::config::RenderConfig;
+use super::config::{RenderConfig, Shadows};
 use super::effects;
 use super::error::RenderError;
 use super::granular::seed_words;
-use super::shadow::{self, Bounds};
+use super::shadow::{self, Bounds, LightView};
 use crate::sim::mesh::TriMesh;
 use crate::sim::snapshot::{Instance, Lighting, Material, MeshId, SceneSnapshot, Surface};
 use bytemuck::{Pod, Zeroable};
@@ -53,7 +53,10 @@ struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
-    /// Bounding sphere in the body frame.
+    /// Bounding box in the body frame, for the shadow map's fit.
+    lo: Point3<f64>,
+    hi: Point3<f64>,
+    /// Bounding sphere in the body frame, for the shadow map's depth range.
     centre: Point3<f64>,
     radius: f64,
 }
@@ -87,7 +90,6 @@ pub struct Renderer {
     scene_bind: wgpu::BindGroup,
     shadow_bind: wgpu::BindGroup,
     shadow_map: wgpu::TextureView,
-    shadow_size: u32,
     meshes: HashMap<MeshId, GpuMesh>,
     instance_buffer: Option<(wgpu::Buffer, usize)>,
     target: Option<Target>,
@@ -335,6 +337,10 @@ impl Renderer {
                 immediate_size: 0,
             });
         let layouts = vertex_layouts().map(Some);
+        let pcf_taps = match config.shadows {
+            Some(s) if s.penumbra == 0.0 => 1.0,
+            _ => 4.0,
+        };
         let scene_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("scene"),
             layout: Some(&scene_pipeline_layout),
@@ -359,7 +365,16 @@ impl Renderer {
             fragment: Some(wgpu::FragmentState {
                 module: &scene_shader,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                // A constant, not a uniform flag: software rasterisers run
+                // both sides of a branch, so only a shader built without
+                // the shadow lookups saves their cost.
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[
+                        ("SHADOWS", f64::from(u8::from(config.shadows.is_some()))),
+                        ("PCF_TAPS", pcf_taps),
+                    ],
+                    ..Default::default()
+                },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: COLOR_FORMAT,
                     blend: None,
@@ -416,7 +431,6 @@ impl Renderer {
             scene_bind,
             shadow_bind,
             shadow_map,
-            shadow_size,
             meshes: HashMap::new(),
             instance_buffer: None,
             target: None,
@@ -494,27 +508,55 @@ impl Renderer {
 
         // Everything is drawn relative to the camera centre (see scene.wgsl).
         let to_camera_centre = Translation3::from(-cam.pose.translation.vector);
-        let mut raw = Vec::with_capacity(scene.instances.len());
-        let mut spheres = Vec::with_capacity(scene.instances.len());
-        for instance in &scene.instances {
+        // Near to far by each body's far end, so the table, whose far end
+        // is farthest, comes last and is not shaded under the parts.
+        let forward = cam.pose.rotation * Vector3::z();
+        let far_end = |instance: &Instance| {
             let mesh = &self.meshes[&instance.mesh];
-            let pose: Isometry3<f64> = to_camera_centre * instance.pose;
-            spheres.push((pose * mesh.centre, mesh.radius));
-            raw.push(instance_raw(&pose.to_homogeneous(), &instance.material));
-        }
+            forward.dot(&(to_camera_centre * instance.pose * mesh.centre).coords) + mesh.radius
+        };
+        let mut order: Vec<(f64, &Instance)> =
+            scene.instances.iter().map(|i| (far_end(i), i)).collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let order: Vec<&Instance> = order.into_iter().map(|(_, i)| i).collect();
+        let raw: Vec<InstanceRaw> = order
+            .iter()
+            .map(|instance| {
+                let pose: Isometry3<f64> = to_camera_centre * instance.pose;
+                instance_raw(&pose.to_homogeneous(), &instance.material)
+            })
+            .collect();
         let clip_from_world =
             camera::clip_from_camera(cam) * cam.pose.rotation.inverse().to_homogeneous();
         let travel = scene.lighting.direction;
         let towards_light = -travel.normalize();
-        let bounds = Bounds::enclosing(&spheres);
-        let shadows = self.config.shadows.zip(bounds);
-        let (light_from_world, shadow_on, texel_world) = match &shadows {
-            Some((_, b)) => (
-                shadow::light_from_world(b, &travel),
-                1.0,
-                2.0 * b.radius / f64::from(self.shadow_size),
-            ),
-            None => (Matrix4::identity(), 0.0, 0.0),
+        let light_view = self
+            .config
+            .shadows
+            .and_then(|settings| self.light_view(scene, &travel, &settings));
+        let (light_from_world, shadow) = match (&light_view, &self.config.shadows) {
+            (Some((view, texels)), Some(settings)) => {
+                let used = f64::from(*texels);
+                let texel = view.extent.map(|e| e / used);
+                // The window covers the first `texels` of each side.
+                let scale = used / f64::from(settings.map_size);
+                // Four bilinear taps at ±a reach a + 1 texel to each side,
+                // so a = penumbra/2 − 1 texel gives the asked-for width.
+                let offset = [0, 1].map(|k| {
+                    (0.5 * f64::from(settings.penumbra) - texel[k]).max(0.0) / view.extent[k]
+                        * scale
+                });
+                (
+                    view.light_from_world,
+                    [
+                        offset[0] as f32,
+                        offset[1] as f32,
+                        texel[0].max(texel[1]) as f32,
+                        scale as f32,
+                    ],
+                )
+            }
+            _ => (Matrix4::identity(), [0.0; 4]),
         };
         let light = scene.lighting.color.map(|c| c * scene.lighting.intensity);
         let frame = FrameRaw {
@@ -524,15 +566,10 @@ impl Renderer {
                 towards_light.x as f32,
                 towards_light.y as f32,
                 towards_light.z as f32,
-                shadow_on,
-            ],
-            light_color: [light[0], light[1], light[2], scene.lighting.ambient],
-            shadow: [
-                1.0 / self.shadow_size as f32,
-                self.config.shadows.map_or(0.0, |s| s.softness),
-                texel_world as f32,
                 0.0,
             ],
+            light_color: [light[0], light[1], light[2], scene.lighting.ambient],
+            shadow,
         };
         self.queue
             .write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(&frame));
@@ -545,7 +582,7 @@ impl Renderer {
                 label: Some("frame"),
             });
         let instances = self.instance_buffer.as_ref().map(|(b, _)| b);
-        if shadows.is_some()
+        if let Some((_, texels)) = light_view
             && let Some(instance_buffer) = instances
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -560,10 +597,12 @@ impl Renderer {
                 }),
                 ..Default::default()
             });
+            let side = texels as f32;
+            pass.set_viewport(0.0, 0.0, side, side, 0.0, 1.0);
             pass.set_pipeline(&self.shadow_pipeline);
             pass.set_bind_group(0, &self.shadow_bind, &[]);
             pass.set_vertex_buffer(1, instance_buffer.slice(..));
-            draw_instances(&mut pass, &self.meshes, &scene.instances);
+            draw_instances(&mut pass, &self.meshes, &order);
         }
         let target = self.target.as_ref().expect("ensure_target made it");
         {
@@ -597,7 +636,7 @@ impl Renderer {
                 pass.set_pipeline(&self.scene_pipeline);
                 pass.set_bind_group(0, &self.scene_bind, &[]);
                 pass.set_vertex_buffer(1, instance_buffer.slice(..));
-                draw_instances(&mut pass, &self.meshes, &scene.instances);
+                draw_instances(&mut pass, &self.meshes, &order);
             }
         }
         encoder.copy_texture_to_buffer(
@@ -625,6 +664,43 @@ impl Renderer {
         let image = self.read_back()?;
         self.take_errors()?;
         Ok(image)
+    }
+
+    /// The shadow map's light view for this frame, fitted to the receivers
+    /// in view (see [`super::shadow`]), and how many texels of each side of
+    /// the map it uses; `None` where nothing is in view.
+    fn light_view(
+        &self,
+        scene: &SceneSnapshot,
+        travel: &Vector3<f64>,
+        settings: &Shadows,
+    ) -> Option<(LightView, u32)> {
+        let cam = &scene.camera;
+        let to_camera_centre = Translation3::from(-cam.pose.translation.vector);
+        let frustum = shadow::frustum(cam, &cam.pose.rotation);
+        let mut spheres = Vec::with_capacity(scene.instances.len());
+        let mut receivers = Vec::new();
+        let mut planes = frustum.to_vec();
+        for instance in &scene.instances {
+            let mesh = &self.meshes[&instance.mesh];
+            let pose: Isometry3<f64> = to_camera_centre * instance.pose;
+            spheres.push((pose * mesh.centre, mesh.radius));
+            planes.truncate(frustum.len());
+            planes.extend(shadow::oriented_box(&mesh.lo, &mesh.hi, &pose));
+            receivers.extend(shadow::polytope_vertices(&planes));
+        }
+        let casters = Bounds::enclosing(&spheres)?;
+        // Grow the window by what the filter and the normal offset reach
+        // beyond a receiver: half the penumbra and one texel, plus one more
+        // texel since the margin itself widens the texels.
+        let penumbra = f64::from(settings.penumbra);
+        let side = |view: &LightView| view.extent[0].max(view.extent[1]);
+        let tight = shadow::fit(&receivers, &casters, travel, 0.0)?;
+        let texels = shadow::resolution(side(&tight), penumbra, settings.map_size);
+        let margin = 0.5 * penumbra + 2.0 * side(&tight) / f64::from(texels);
+        let view = shadow::fit(&receivers, &casters, travel, margin)?;
+        let texels = shadow::resolution(side(&view), penumbra, settings.map_size);
+        Some((view, texels))
     }
 
     fn read_back(&self) -> Result<RgbImage, RenderError> {
@@ -723,6 +799,8 @@ impl Renderer {
             vertices,
             indices,
             index_count: mesh.indices.len() as u32,
+            lo,
+            hi,
             centre,
             radius,
         })
@@ -827,7 +905,7 @@ impl Renderer {
 fn draw_instances(
     pass: &mut wgpu::RenderPass<'_>,
     meshes: &HashMap<MeshId, GpuMesh>,
-    instances: &[Instance],
+    instances: &[&Instance],
 ) {
     for (i, instance) in instances.iter().enumerate() {
         let mesh = &meshes[&instance.mesh];

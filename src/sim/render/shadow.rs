@@ -1,7 +1,18 @@
-//! The light's view for the shadow map: an orthographic box along the
-//! light direction that just holds the bounding sphere of the scene.
+//! The light's view for the shadow map: an orthographic box along the light
+//! direction, fitted each frame to the part of the scene the camera sees.
+//!
+//! Only receivers in view need shadow-map texels, and under a directional
+//! light a caster shadows exactly the receivers that share its light-space
+//! (x, y). So the box's x–y window is the light-space bounding rectangle of
+//! the visible receivers — bounded by the vertices of (view frustum ∩ each
+//! instance's oriented bounding box) — while its depth range holds every
+//! caster. Seen from the hand camera 0.2 m above the table, that window is
+//! about 0.25 m across instead of the 0.7 m of the whole table's bounding
+//! sphere, so a 256² map has texels as fine as a 768² map over the table
+//! at a ninth of the fill.
 
-use nalgebra::{Matrix4, Point3, Vector3};
+use crate::sim::snapshot::PinholeCamera;
+use nalgebra::{Isometry3, Matrix3, Matrix4, Point3, UnitQuaternion, Vector3};
 
 /// A sphere that holds every instance of the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -13,7 +24,7 @@ pub(crate) struct Bounds {
 impl Bounds {
     /// The smallest sphere about the centre of the spheres' bounding box
     /// that holds them all (not the minimal sphere, but within a factor
-    /// √3 of it, which is what a shadow map needs).
+    /// √3 of it, which is what a shadow map's depth range needs).
     pub fn enclosing(spheres: &[(Point3<f64>, f64)]) -> Option<Self> {
         let (first, rest) = spheres.split_first()?;
         let (mut lo, mut hi) = (
@@ -33,10 +44,124 @@ impl Bounds {
     }
 }
 
-/// World to light clip space: x, y in [−1, 1] across the sphere as seen
-/// along `travel` (the direction the light travels), depth in [0, 1] from
-/// the sphere's light-facing end to its far end.
-pub(crate) fn light_from_world(bounds: &Bounds, travel: &Vector3<f64>) -> Matrix4<f64> {
+/// The half-space `normal · p ≤ offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct HalfSpace {
+    pub normal: Vector3<f64>,
+    pub offset: f64,
+}
+
+impl HalfSpace {
+    fn holds(&self, p: &Point3<f64>, tolerance: f64) -> bool {
+        self.normal.dot(&p.coords) <= self.offset + tolerance
+    }
+}
+
+/// The six half-spaces of the camera's view frustum: the four through the
+/// outer edges of the border pixels, then near and far. `rotation` turns
+/// camera axes into the frame drawn in, whose origin is the camera centre
+/// (the renderer draws relative to it).
+pub(crate) fn frustum(camera: &PinholeCamera, rotation: &UnitQuaternion<f64>) -> [HalfSpace; 6] {
+    // Pixel i spans u ∈ [i − ½, i + ½], so the image spans −½ .. W − ½.
+    let left = (-0.5 - camera.cx) / camera.fx;
+    let right = (f64::from(camera.width) - 0.5 - camera.cx) / camera.fx;
+    let top = (-0.5 - camera.cy) / camera.fy;
+    let bottom = (f64::from(camera.height) - 0.5 - camera.cy) / camera.fy;
+    let plane = |normal: Vector3<f64>, offset: f64| HalfSpace {
+        normal: rotation * normal,
+        offset,
+    };
+    [
+        plane(Vector3::new(-1.0, 0.0, left), 0.0),
+        plane(Vector3::new(1.0, 0.0, -right), 0.0),
+        plane(Vector3::new(0.0, -1.0, top), 0.0),
+        plane(Vector3::new(0.0, 1.0, -bottom), 0.0),
+        plane(-Vector3::z(), -camera.near),
+        plane(Vector3::z(), camera.far),
+    ]
+}
+
+/// The six half-spaces of the box `lo..hi` of a body placed at `pose`.
+pub(crate) fn oriented_box(
+    lo: &Point3<f64>,
+    hi: &Point3<f64>,
+    pose: &Isometry3<f64>,
+) -> [HalfSpace; 6] {
+    std::array::from_fn(|k| {
+        let axis = Vector3::ith(k % 3, 1.0);
+        let (normal, bound) = if k < 3 {
+            (axis, hi[k % 3])
+        } else {
+            (-axis, -lo[k % 3])
+        };
+        let normal = pose.rotation * normal;
+        HalfSpace {
+            normal,
+            offset: bound + normal.dot(&pose.translation.vector),
+        }
+    })
+}
+
+/// The vertices of the bounded convex polytope that `planes` cut out: each
+/// point where three of the planes meet and which lies in all of them.
+/// Empty where they hold no volume.
+pub(crate) fn polytope_vertices(planes: &[HalfSpace]) -> Vec<Point3<f64>> {
+    let scale = planes.iter().map(|h| h.offset.abs()).fold(1e-3, f64::max);
+    let tolerance = 1e-9 * scale;
+    let mut vertices = Vec::new();
+    for (i, a) in planes.iter().enumerate() {
+        for (j, b) in planes.iter().enumerate().skip(i + 1) {
+            for c in &planes[j + 1..] {
+                let m = Matrix3::from_rows(&[
+                    a.normal.transpose(),
+                    b.normal.transpose(),
+                    c.normal.transpose(),
+                ]);
+                // Nearly parallel planes meet far away or nowhere.
+                if m.determinant().abs() < 1e-12 {
+                    continue;
+                }
+                let Some(p) = m
+                    .lu()
+                    .solve(&Vector3::new(a.offset, b.offset, c.offset))
+                    .map(Point3::from)
+                else {
+                    continue;
+                };
+                if planes.iter().all(|h| h.holds(&p, tolerance)) {
+                    vertices.push(p);
+                }
+            }
+        }
+    }
+    vertices
+}
+
+/// How many texels along each side of the shadow map a window `extent`
+/// metres wide uses: enough for texels of a third of the penumbra, so that
+/// the four filter taps make the same edge from every distance, but at most
+/// `map_size`; all of them for a hard shadow (no penumbra).
+pub(crate) fn resolution(extent: f64, penumbra: f64, map_size: u32) -> u32 {
+    if penumbra <= 0.0 {
+        return map_size;
+    }
+    let wanted = (3.0 * extent / penumbra).ceil();
+    // At least 16 texels, so that a window seen edge-on is not one texel.
+    wanted.clamp(16.0, f64::from(map_size)) as u32
+}
+
+/// An orthographic light view: world to light clip space, and the world
+/// size of the window it maps onto the shadow map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LightView {
+    /// x, y in [−1, 1] across the window; depth in [0, 1] along the light.
+    pub light_from_world: Matrix4<f64>,
+    /// Width and height of the window, metres.
+    pub extent: [f64; 2],
+}
+
+/// An orthonormal basis whose z is the direction the light travels.
+fn light_basis(travel: &Vector3<f64>) -> [Vector3<f64>; 3] {
     let z = travel.normalize();
     // Any axis not parallel to z gives an orthonormal basis.
     let helper = if z.x.abs() < 0.9 {
@@ -46,49 +171,212 @@ pub(crate) fn light_from_world(bounds: &Bounds, travel: &Vector3<f64>) -> Matrix
     };
     let x = helper.cross(&z).normalize();
     let y = z.cross(&x);
-    let (r, c) = (bounds.radius.max(1e-9), bounds.centre.coords);
-    Matrix4::new(
-        x.x / r,
-        x.y / r,
-        x.z / r,
-        -x.dot(&c) / r, //
-        y.x / r,
-        y.y / r,
-        y.z / r,
-        -y.dot(&c) / r, //
+    [x, y, z]
+}
+
+/// The light view whose window is the light-space bounding rectangle of
+/// `receivers`, grown by `margin` metres on every side, and whose depth
+/// range holds `casters`. `None` when there are no receivers.
+pub(crate) fn fit(
+    receivers: &[Point3<f64>],
+    casters: &Bounds,
+    travel: &Vector3<f64>,
+    margin: f64,
+) -> Option<LightView> {
+    let [x, y, z] = light_basis(travel);
+    let first = receivers.first()?;
+    let start = [x.dot(&first.coords), y.dot(&first.coords)];
+    let (lo, hi) = receivers.iter().fold((start, start), |(lo, hi), p| {
+        let q = [x.dot(&p.coords), y.dot(&p.coords)];
+        (
+            [lo[0].min(q[0]), lo[1].min(q[1])],
+            [hi[0].max(q[0]), hi[1].max(q[1])],
+        )
+    });
+    // A window of zero width (a receiver seen edge-on) still gets texels.
+    let half = [0, 1].map(|k| (0.5 * (hi[k] - lo[k]) + margin).max(1e-6));
+    let mid = [0, 1].map(|k| 0.5 * (lo[k] + hi[k]));
+    let c = casters.centre.coords;
+    let r = casters.radius.max(1e-9);
+    let near = z.dot(&c) - r;
+    let m = Matrix4::new(
+        x.x / half[0],
+        x.y / half[0],
+        x.z / half[0],
+        -mid[0] / half[0], //
+        y.x / half[1],
+        y.y / half[1],
+        y.z / half[1],
+        -mid[1] / half[1], //
         z.x / (2.0 * r),
         z.y / (2.0 * r),
         z.z / (2.0 * r),
-        0.5 - z.dot(&c) / (2.0 * r), //
+        -near / (2.0 * r), //
         0.0,
         0.0,
         0.0,
         1.0,
-    )
+    );
+    Some(LightView {
+        light_from_world: m,
+        extent: half.map(|h| 2.0 * h),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::render::camera::{Intrinsics, look_at};
     use proptest::prelude::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn unit_cube() -> [HalfSpace; 6] {
+        oriented_box(
+            &Point3::new(-1.0, -1.0, -1.0),
+            &Point3::new(1.0, 1.0, 1.0),
+            &Isometry3::identity(),
+        )
+    }
+
+    #[test]
+    fn a_box_has_its_eight_corners() {
+        let pose = Isometry3::new(Vector3::new(0.3, -0.2, 0.1), Vector3::new(0.4, 0.2, -0.7));
+        let (lo, hi) = (Point3::new(-0.1, -0.2, -0.3), Point3::new(0.2, 0.1, 0.05));
+        let found = polytope_vertices(&oriented_box(&lo, &hi, &pose));
+        assert_eq!(found.len(), 8);
+        for corner in 0..8 {
+            let body = Point3::from(Vector3::from_fn(|k, _| {
+                if corner >> k & 1 == 1 { hi[k] } else { lo[k] }
+            }));
+            let world = pose * body;
+            let nearest = found
+                .iter()
+                .map(|p| (p - world).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-12, "corner {corner} off by {nearest}");
+        }
+    }
+
+    #[test]
+    fn disjoint_half_spaces_have_no_vertices() {
+        let mut planes = unit_cube().to_vec();
+        planes.push(HalfSpace {
+            normal: Vector3::x(),
+            offset: -2.0,
+        });
+        assert!(polytope_vertices(&planes).is_empty());
+    }
 
     proptest! {
+        /// The hull of the vertices is the polytope: random points in
+        /// frustum ∩ box (by rejection) are all inside the vertices' light
+        /// window, and every vertex lies in every half-space.
         #[test]
-        fn the_sphere_fits_the_light_box_and_depth_grows_along_the_light(
-            cx in -1.0f64..1.0, cy in -1.0f64..1.0, r in 0.01f64..2.0,
-            dx in -1.0f64..1.0, dy in -1.0f64..1.0, dz in -1.0f64..-0.1,
-            px in -1.0f64..1.0, py in -1.0f64..1.0, pz in -1.0f64..1.0,
+        fn the_fitted_window_holds_every_visible_point(
+            ex in -0.3f64..0.3, ey in -0.3f64..0.3, ez in 0.1f64..0.6,
+            tx in -0.2f64..0.2, ty in -0.2f64..0.2,
+            lx in -1.0f64..1.0, ly in -1.0f64..1.0,
+            yaw in -1.0f64..1.0, seed in 0u64..1000,
         ) {
-            let bounds = Bounds { centre: Point3::new(cx, cy, 0.1), radius: r };
-            let travel = Vector3::new(dx, dy, dz);
-            let m = light_from_world(&bounds, &travel);
-            let offset = Vector3::new(px, py, pz);
-            let p = bounds.centre + offset.normalize() * r * 0.999;
-            let q = m * p.to_homogeneous();
-            prop_assert!(q.x.abs() <= 1.0 && q.y.abs() <= 1.0 && (0.0..=1.0).contains(&q.z));
-            let further = m * (p + travel.normalize() * 1e-3).to_homogeneous();
-            prop_assert!(further.z > q.z);
+            let eye = Point3::new(ex, ey, ez);
+            let Some(camera) = look_at(
+                &eye, &Point3::new(tx, ty, 0.0), &Vector3::y(), &Intrinsics::default(),
+            ) else { return Ok(()) };
+            let pose = Isometry3::new(Vector3::new(0.0, 0.0, -0.01), Vector3::z() * yaw);
+            let (lo, hi) = (Point3::new(-0.3, -0.2, -0.01), Point3::new(0.3, 0.2, 0.01));
+            // Drawn relative to the camera centre, as the renderer does.
+            let shift = Isometry3::translation(-ex, -ey, -ez);
+            let body = oriented_box(&lo, &hi, &(shift * pose));
+            let mut planes = frustum(&camera, &camera.pose.rotation).to_vec();
+            planes.extend(body);
+            let vertices = polytope_vertices(&planes);
+            for v in &vertices {
+                prop_assert!(planes.iter().all(|h| h.holds(v, 1e-9)));
+            }
+            let travel = Vector3::new(lx, ly, -1.0);
+            let casters = Bounds { centre: Point3::new(-ex, -ey, -ez), radius: 0.4 };
+            let Some(view) = fit(&vertices, &casters, &travel, 0.0) else {
+                return Ok(());
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..200 {
+                let b = Point3::new(
+                    rng.random_range(lo.x..hi.x),
+                    rng.random_range(lo.y..hi.y),
+                    rng.random_range(lo.z..hi.z),
+                );
+                let p = shift * pose * b;
+                if !planes.iter().all(|h| h.holds(&p, 0.0)) {
+                    continue;
+                }
+                let q = view.light_from_world * p.to_homogeneous();
+                prop_assert!(q.x.abs() <= 1.0 + 1e-9 && q.y.abs() <= 1.0 + 1e-9);
+                prop_assert!((0.0..=1.0).contains(&q.z));
+            }
         }
+    }
+
+    #[test]
+    fn from_above_the_window_is_the_footprint_of_the_view() {
+        // 0.2 m above a table, looking straight down, light straight down:
+        // the window is the image's footprint on the table top.
+        let intrinsics = Intrinsics::default();
+        let camera = look_at(
+            &Point3::new(0.0, 0.0, 0.2),
+            &Point3::origin(),
+            &Vector3::y(),
+            &intrinsics,
+        )
+        .unwrap();
+        let shift = Isometry3::translation(0.0, 0.0, -0.2);
+        let table = oriented_box(
+            &Point3::new(-0.3, -0.2, -0.02),
+            &Point3::new(0.3, 0.2, 0.0),
+            &shift,
+        );
+        let mut planes = frustum(&camera, &camera.pose.rotation).to_vec();
+        planes.extend(table);
+        let vertices = polytope_vertices(&planes);
+        let casters = Bounds {
+            centre: Point3::new(0.0, 0.0, -0.21),
+            radius: 0.37,
+        };
+        let view = fit(&vertices, &casters, &-Vector3::z(), 0.0).unwrap();
+        // The far side of the table top is 0.22 m away.
+        let width = 320.0 * 0.22 / intrinsics.fx;
+        let height = 240.0 * 0.22 / intrinsics.fy;
+        let [a, b] = view.extent;
+        let (a, b) = (a.max(b), a.min(b));
+        assert!(
+            (a - width).abs() < 1e-9 && (b - height).abs() < 1e-9,
+            "{a} {b}"
+        );
+    }
+
+    #[test]
+    fn depth_grows_along_the_light_across_the_casters() {
+        let casters = Bounds {
+            centre: Point3::new(0.1, 0.0, 0.0),
+            radius: 0.5,
+        };
+        let travel = Vector3::new(0.3, -0.2, -1.0);
+        let view = fit(&[Point3::origin()], &casters, &travel, 0.01).unwrap();
+        let t = travel.normalize();
+        let first = view.light_from_world * (casters.centre - t * 0.5).to_homogeneous();
+        let last = view.light_from_world * (casters.centre + t * 0.5).to_homogeneous();
+        assert!(first.z.abs() < 1e-12 && (last.z - 1.0).abs() < 1e-12);
+        let seen = view.light_from_world * Point3::origin().to_homogeneous();
+        assert!(seen.x.abs() < 1e-12 && seen.y.abs() < 1e-12);
+        assert!(view.extent.iter().all(|e| (e - 0.02).abs() < 1e-12));
+    }
+
+    #[test]
+    fn the_resolution_keeps_texels_a_third_of_the_penumbra_up_to_the_map() {
+        assert_eq!(resolution(0.25, 0.003, 512), 250);
+        assert_eq!(resolution(0.25, 0.003, 128), 128);
+        assert_eq!(resolution(0.25, 0.0, 512), 512);
+        assert_eq!(resolution(1e-6, 0.003, 512), 16);
     }
 
     #[test]

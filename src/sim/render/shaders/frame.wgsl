@@ -5,11 +5,12 @@
 struct Frame {
     clip_from_world: mat4x4<f32>,
     light_from_world: mat4x4<f32>,
-    // xyz: unit vector towards the light; w: 1 where shadows are on.
+    // xyz: unit vector towards the light; w: unused.
     light_dir: vec4<f32>,
     // rgb: light colour times intensity; w: ambient fraction.
     light_color: vec4<f32>,
-    // x: 1 / shadow map size; y: filter radius, texels; z: normal offset, metres.
+    // xy: offset of the four filter taps, shadow-map uv; z: normal offset,
+    // metres (one texel); w: fraction of the map's side the window uses.
     shadow: vec4<f32>,
 };
 

@@ -30,6 +30,9 @@ struct VertexOut {
     @location(3) @interpolate(flat) albedo: vec4<f32>,
     @location(4) @interpolate(flat) surface: vec4<f32>,
     @location(5) @interpolate(flat) seed: vec2<u32>,
+    // Where the shadow map is looked up: the light's view is orthographic,
+    // hence affine, so the vertices' values interpolate to each fragment's.
+    @location(6) light: vec3<f32>,
 };
 
 @vertex
@@ -41,6 +44,9 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.world = world.xyz;
     // Poses are rigid, so the model matrix itself turns normals.
     out.normal = (model * vec4<f32>(v.normal, 0.0)).xyz;
+    // Offset along the normal by a texel against shadow acne.
+    let lookup = world.xyz + out.normal * frame.shadow.z;
+    out.light = (frame.light_from_world * vec4<f32>(lookup, 1.0)).xyz;
     out.body = v.position;
     out.albedo = v.albedo;
     out.surface = v.surface;
@@ -76,24 +82,31 @@ fn granular(p: vec3<f32>, grain: f32, seed: vec2<u32>) -> f32 {
     return value;
 }
 
-fn lit_fraction(world: vec3<f32>, n: vec3<f32>) -> f32 {
-    if frame.light_dir.w < 0.5 {
-        return 1.0;
-    }
-    let p = frame.light_from_world * vec4<f32>(world + n * frame.shadow.z, 1.0);
+// Set per pipeline: a uniform flag would not do, as a software rasteriser
+// evaluates both sides of a branch and pays for the lookups either way.
+override SHADOWS: bool = true;
+// 4: percentage-closer filtering by four bilinear comparison taps at ±a, a
+// filter 2a + 2 texels wide; 1: one bilinear tap, an edge one texel wide,
+// for a quarter of the lookups.
+override PCF_TAPS: u32 = 4u;
+
+fn lit_fraction(p: vec3<f32>) -> f32 {
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) || p.z > 1.0 {
         return 1.0;
     }
-    let step = frame.shadow.x * frame.shadow.y;
-    var sum = 0.0;
-    for (var i = -1; i <= 1; i++) {
-        for (var j = -1; j <= 1; j++) {
-            let offset = vec2<f32>(f32(i), f32(j)) * step;
-            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + offset, p.z);
-        }
+    // The window fills only the map's first texels (see renderer.rs).
+    let t = uv * frame.shadow.w;
+    if PCF_TAPS == 1u {
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, t, p.z);
     }
-    return sum / 9.0;
+    let a = frame.shadow.xy;
+    let b = vec2<f32>(a.x, -a.y);
+    let sum = textureSampleCompareLevel(shadow_map, shadow_sampler, t - a, p.z)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, t - b, p.z)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, t + b, p.z)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, t + a, p.z);
+    return 0.25 * sum;
 }
 
 @fragment
@@ -107,7 +120,10 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let l = frame.light_dir.xyz;
     let view = normalize(-in.world);
     let ndl = max(dot(n, l), 0.0);
-    let lit = lit_fraction(in.world, n) * select(0.0, 1.0, ndl > 0.0);
+    var lit = select(0.0, 1.0, ndl > 0.0);
+    if SHADOWS {
+        lit *= lit_fraction(in.light);
+    }
     let h = normalize(l + view);
     let highlight = in.albedo.a * pow(max(dot(n, h), 1e-4), max(in.surface.x, 1.0));
     let color = albedo * frame.light_color.w

@@ -323,3 +323,49 @@ fn random_camera_mounts_are_seeded_and_bounded() {
         t2.hand_snapshot().camera.pose
     );
 }
+
+/// Regression: 0.1 mm beside the 3-hole slat's grasp pose, 4 of 24
+/// directions and yaws failed with `NotLifted` (rise 0, slip 0). A parallel
+/// jaw pushes a part that far off-centre into the middle and clamps it.
+#[test]
+fn a_grasp_up_to_half_a_millimetre_or_degree_off_still_lifts() {
+    let parts = [
+        PartSpec::slat(3, PartColor::Red),
+        PartSpec::cube(PartColor::Blue),
+        PartSpec::slat(7, PartColor::Orange),
+    ];
+    let mut offsets = Vec::new();
+    for r in [1e-4, 3e-4, 5e-4] {
+        for k in 0..8 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+            offsets.push(Isometry3::translation(r * a.cos(), r * a.sin(), 0.0));
+        }
+    }
+    for yaw in [0.5f64.to_radians(), -0.5f64.to_radians()] {
+        offsets.push(Isometry3::rotation(Vector3::z() * yaw));
+    }
+    let mut failed = Vec::new();
+    let mut tried = 0;
+    for part in &parts {
+        for seed in SEEDS {
+            for offset in &offsets {
+                let r = grasp_with_offset(part, seed, offset);
+                tried += 1;
+                if !r.success {
+                    failed.push(format!(
+                        "{} seed {seed} at {:?} yaw {:.2}°: {r:?}",
+                        part.name,
+                        offset.translation.vector.xy().map(|v| v * 1e3),
+                        offset.rotation.angle().to_degrees(),
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "{} of {tried} failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
+}

@@ -12,9 +12,12 @@
 //!    the descent to this pose would have crashed: failure
 //!    [`GraspFailure::FingersCollide`].
 //! 2. **Close**: each finger moves in at [`GraspConfig::close_speed`] until
-//!    it touches a part, then presses [`GraspConfig::squeeze`] further and
-//!    stops (a force-limited gripper, modelled by position). A finger that
-//!    closes fully without touching anything: [`GraspFailure::Missed`].
+//!    it presses [`GraspConfig::squeeze`] deep into a part, and then holds
+//!    that depth: it follows a part pushed away from it and gives way to a
+//!    part pushed into it (a force-limited gripper, modelled by position:
+//!    the grip force is the soft contact's at that depth). Closing ends
+//!    when both fingers hold their depth. A finger that closes fully
+//!    without touching anything: [`GraspFailure::Missed`].
 //! 3. **Lift** the tool straight up by [`GraspConfig::lift`] at
 //!    [`GraspConfig::lift_speed`], then **hold** for
 //!    [`GraspConfig::hold_time`].
@@ -26,6 +29,37 @@
 //! Steps are [`PhysicsConfig::dt`] = 1/240 s; rapier's length unit is set
 //! to the parts' scale (2 cm) so that its contact tolerances are fractions of
 //! a millimetre.
+//!
+//! ## Why the fingers press to a depth, sensed fresh every step
+//!
+//! A closing finger moves 0.42 mm per step, about its squeeze (0.5 mm), and
+//! the fingers reach only 3 mm up the side of a 4 mm slat. Once a finger is
+//! more than about 1.5 mm inside a slat, the deepest contact's normal runs
+//! across the slat's top edge, tilted some 30° down: the fingers wedge the
+//! slat onto the table instead of clamping it, and it stays behind when
+//! they lift (`NotLifted` with rise 0, which grasps 0.1 mm off-centre hit in
+//! 4 of 24 directions). Three things let the fingers sink that far, and
+//! each is ruled out:
+//! - **Stale contacts.** Rapier recycles a pair's contact points, skipping
+//!   contact detection, while the pair has moved less than 1 mm (0.05
+//!   length units) since its last full update: over two finger steps. On
+//!   recycled points a finger sank 2 mm into a slat before the solver saw
+//!   it. Pairs with active physics hooks are never recycled, so the finger
+//!   colliders declare the solver-contact hook (the world steps with no
+//!   hook, so nothing is modified). Parts at rest and on each other keep
+//!   recycling: its frozen contact anchors are what keeps a nut from
+//!   creeping 0.15 mm in 2 s.
+//! - **Late touch.** The narrow phase's contacts are computed at the start
+//!   of a step, before that step's finger motion, so a touch sensed from
+//!   them is a step old, and a squeeze counted from the finger's travel at
+//!   that moment overshoots by up to a step. The finger's depth is instead
+//!   measured by a geometric query at the current poses.
+//! - **Ratcheting.** Stopping each finger for good once it has pressed in
+//!   lets the first finger push the part into the second finger's depth,
+//!   and neither gives way: 0.1 mm off-centre, the fingers ended up 2.4 mm
+//!   narrower than the slat instead of 1 mm. A finger that holds a depth
+//!   keeps the sum near twice the squeeze and centres the part between
+//!   the jaws, as a real gripper's jaws do.
 //!
 //! ```
 //! use eyeinhand::sim::parts::{PartColor, PartSpec};
@@ -95,7 +129,8 @@ pub struct GraspConfig {
     pub clearance: f64,
     /// Closing speed of each finger, m/s. Default 0.1 (the URDF's limit).
     pub close_speed: f64,
-    /// How far a finger presses on after touching, metres. Default 0.0005.
+    /// How deep each closed finger presses into the part, metres: with the
+    /// soft contacts, this sets the grip force. Default 0.0005.
     pub squeeze: f64,
     /// Lift height, metres. Default 0.03.
     pub lift: f64,
@@ -205,6 +240,19 @@ impl std::fmt::Debug for Scene {
 /// Half thickness of the table slab, metres; its top is the plane z = 0.
 const TABLE_HALF_THICKNESS: f32 = 0.02;
 
+/// A finger holds its squeeze when its depth is within this fraction of
+/// [`GraspConfig::squeeze`]: the solver pushes a clamped part back and forth
+/// by some hundredths of a millimetre, so an exact depth is never met.
+const SQUEEZE_TOLERANCE: f64 = 0.1;
+
+/// Simulated time the fingers get, beyond closing their full travel, to
+/// settle on their squeeze, seconds; a part still settling then is lifted
+/// as it is held.
+const SQUEEZE_SETTLE_TIME: f64 = 0.1;
+
+/// Distance within which a finger counts as touching a part, metres.
+const TOUCH_DISTANCE: f32 = 1e-4;
+
 impl Scene {
     /// A world with the table (top at z = 0), `parts` at `poses` (world,
     /// z up) and the gripper parked far above, settled for
@@ -280,8 +328,12 @@ impl Scene {
                     .pose(pose_to_rapier(&(park * model.at(0.0)))),
             );
             let [hx, hy, hz] = model.half_extents.map(|v| v as f32);
+            // The hook flag only keeps rapier from recycling the finger's
+            // contacts (see the module docs): no hook is ever installed.
             let collider = world.insert_collider(
-                ColliderBuilder::cuboid(hx, hy, hz).friction(config.finger_friction as f32),
+                ColliderBuilder::cuboid(hx, hy, hz)
+                    .friction(config.finger_friction as f32)
+                    .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
                 Some(body),
             );
             Finger {
@@ -399,16 +451,28 @@ impl Scene {
         })
     }
 
-    /// Whether finger `k` touches any part (contact at most 0.1 mm apart).
-    fn finger_touches(&self, k: usize) -> bool {
-        let fc = self.fingers[k].collider;
-        self.parts.iter().any(|(_, pc)| {
-            self.world
-                .narrow_phase
-                .contact_pair(fc, *pc)
-                .and_then(|p| p.find_deepest_contact().map(|(_, c)| c.dist <= 1e-4))
-                .unwrap_or(false)
-        })
+    /// How deep finger `k` is in the part it presses most now, metres (0
+    /// when it touches within [`TOUCH_DISTANCE`]), or `None` when it touches
+    /// no part. From the current poses, not from the narrow phase's
+    /// contacts, which are a step old (see the module docs).
+    fn finger_depth(&self, k: usize) -> Option<f64> {
+        let finger = &self.fingers[k];
+        let fc = &self.world.colliders[finger.collider];
+        let fpose = pose_to_rapier(&(self.tool * finger.model.at(self.travel[k])));
+        self.parts
+            .iter()
+            .filter_map(|(_, pc)| {
+                let part = &self.world.colliders[*pc];
+                let contact = query::contact(
+                    &fpose,
+                    fc.shape(),
+                    part.position(),
+                    part.shape(),
+                    TOUCH_DISTANCE,
+                );
+                contact.ok().flatten().map(|c| f64::from(-c.dist).max(0.0))
+            })
+            .reduce(f64::max)
     }
 
     /// Closes the fingers on part `target`, lifts and holds (see the module
@@ -430,30 +494,39 @@ impl Scene {
             return report(self, Some(GraspFailure::FingersCollide), 0.0, 0.0);
         }
 
-        // Close: each finger until contact, then `squeeze` further.
+        // Close: each finger in until it presses `squeeze` deep, then hold
+        // that depth until both do.
         let step = config.close_speed.max(1e-3) * self.dt;
-        let mut pressed = [None::<f64>; 2];
-        let max_steps = (self.travel.iter().fold(0.0f64, |m, t| m.max(*t)) / step).ceil() as usize
-            + (config.squeeze / step).ceil() as usize
-            + 2;
+        let squeeze = config.squeeze.max(0.0);
+        let open = self.travel.iter().fold(0.0f64, |m, t| m.max(*t));
+        let max_steps =
+            (open / step).ceil() as usize + (SQUEEZE_SETTLE_TIME / self.dt).ceil() as usize;
+        let mut touched = [false; 2];
         for _ in 0..max_steps {
-            let mut moving = false;
-            for (k, press) in pressed.iter_mut().enumerate() {
-                if press.is_none() && self.finger_touches(k) {
-                    *press = Some((self.travel[k] - config.squeeze).max(0.0));
-                }
-                let goal = press.unwrap_or(0.0);
-                if self.travel[k] > goal {
-                    self.travel[k] = (self.travel[k] - step).max(goal);
-                    moving = true;
-                }
+            let mut holding = [false; 2];
+            for (k, hold) in holding.iter_mut().enumerate() {
+                let inward = match self.finger_depth(k) {
+                    Some(depth) => {
+                        touched[k] = true;
+                        *hold = (depth - squeeze).abs() <= SQUEEZE_TOLERANCE * squeeze;
+                        (squeeze - depth).clamp(-step, step)
+                    }
+                    None => step,
+                };
+                // A finger that gives way never opens beyond where it started.
+                self.travel[k] = (self.travel[k] - inward).clamp(0.0, open);
             }
             self.step_with_tool(self.tool);
-            if !moving {
+            let closed_empty = self
+                .travel
+                .iter()
+                .zip(touched)
+                .any(|(t, touched)| *t <= 0.0 && !touched);
+            if holding == [true; 2] || closed_empty {
                 break;
             }
         }
-        if pressed.iter().any(|p| p.is_none()) {
+        if touched.contains(&false) {
             return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
         }
 

@@ -26,10 +26,7 @@ fn frames(c: &mut Criterion) {
         (
             "hard_shadows",
             RenderConfig::builder()
-                .shadows(Some(Shadows {
-                    penumbra: 0.0,
-                    ..Shadows::default()
-                }))
+                .shadows(Some(Shadows::hard()))
                 .build()
                 .unwrap(),
         ),

@@ -4,10 +4,10 @@
 //!
 //! Run: `cargo bench --bench sim -- --warm-up-time 1 --measurement-time 3`.
 //!
-//! Measured 2026-12-13 on the shared 2-core build machine under load
-//! (load average 5–9), release profile, criterion medians: ik_tool 2.7 µs,
-//! tool_move_2mm 51 µs, grasp_attempt 3.0 ms (target: well under 100 ms),
-//! scene_build 3.6 ms.
+//! Measured 2026-12-13 on the 2-core machine, otherwise idle, release
+//! profile, criterion medians: ik_tool 3.2 µs, tool_move_2mm 67 µs,
+//! grasp_attempt 4.5 ms (target: well under 100 ms; the fingers query their
+//! depth in the part every step), scene_build 4.3 ms.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::nalgebra::Isometry3;

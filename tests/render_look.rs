@@ -225,53 +225,6 @@ fn specular_highlights_follow_blinn_phong() {
     }
 }
 
-#[test]
-fn a_part_casts_a_shadow_only_with_shadows_on() {
-    let camera = top_camera();
-    let lighting = Lighting {
-        direction: Vector3::new(1.0, 0.0, -1.0),
-        color: [1.0; 3],
-        intensity: 1.0,
-        ambient: 0.3,
-    };
-    let scene = SceneSnapshot {
-        meshes: [
-            (SLAB, Arc::new(TriMesh::cuboid([0.2, 0.2, 0.01]))),
-            (BLOCK, Arc::new(TriMesh::cuboid([0.0125; 3]))),
-        ]
-        .into_iter()
-        .collect(),
-        instances: vec![
-            Instance {
-                mesh: SLAB,
-                pose: Isometry3::translation(0.0, 0.0, -0.01),
-                material: matte([0.5; 3]),
-            },
-            Instance {
-                mesh: BLOCK,
-                pose: Isometry3::translation(0.0, 0.0, 0.0125),
-                material: matte([0.5, 0.1, 0.1]),
-            },
-        ],
-        camera,
-        lighting,
-    };
-    let lit = srgb8(0.5 * (0.3 + std::f64::consts::FRAC_1_SQRT_2));
-    let dark = srgb8(0.5 * 0.3);
-    // The cube's shadow falls along +x, 25 mm long.
-    let shadowed = Point3::new(0.025, 0.0, 0.0);
-    let sunny = Point3::new(-0.025, 0.0, 0.0);
-    let with = Renderer::new(RenderConfig::default())
-        .unwrap()
-        .render(&scene)
-        .unwrap();
-    assert!(pixel_at(&with, &camera, shadowed)[0].abs_diff(dark) <= 2);
-    assert!(pixel_at(&with, &camera, sunny)[0].abs_diff(lit) <= 2);
-    let config = RenderConfig::builder().shadows(None).build().unwrap();
-    let without = Renderer::new(config).unwrap().render(&scene).unwrap();
-    assert!(pixel_at(&without, &camera, shadowed)[0].abs_diff(lit) <= 2);
-}
-
 /// A 25 mm cube on a grey slab under a light at 45° along +x: its shadow on
 /// the slab spans x ∈ [12.5, 37.5] mm, y ∈ [−12.5, 12.5] mm.
 fn shadow_scene(camera: PinholeCamera) -> SceneSnapshot {
@@ -302,6 +255,25 @@ fn shadow_scene(camera: PinholeCamera) -> SceneSnapshot {
             ambient: 0.3,
         },
     }
+}
+
+#[test]
+fn a_part_casts_a_shadow_only_with_shadows_on() {
+    let camera = top_camera();
+    let scene = shadow_scene(camera);
+    let lit = srgb8(0.5 * (0.3 + std::f64::consts::FRAC_1_SQRT_2));
+    let dark = srgb8(0.5 * 0.3);
+    let shadowed = Point3::new(0.025, 0.0, 0.0);
+    let sunny = Point3::new(-0.025, 0.0, 0.0);
+    let with = Renderer::new(RenderConfig::default())
+        .unwrap()
+        .render(&scene)
+        .unwrap();
+    assert!(pixel_at(&with, &camera, shadowed)[0].abs_diff(dark) <= 2);
+    assert!(pixel_at(&with, &camera, sunny)[0].abs_diff(lit) <= 2);
+    let config = RenderConfig::builder().shadows(None).build().unwrap();
+    let without = Renderer::new(config).unwrap().render(&scene).unwrap();
+    assert!(pixel_at(&without, &camera, shadowed)[0].abs_diff(lit) <= 2);
 }
 
 #[test]
@@ -360,10 +332,7 @@ fn the_penumbra_is_set_in_metres_and_kept_from_every_height() {
     let far = penumbra_width(soft, 0.3);
     let hard = penumbra_width(
         RenderConfig::builder()
-            .shadows(Some(Shadows {
-                penumbra: 0.0,
-                ..Shadows::default()
-            }))
+            .shadows(Some(Shadows::hard()))
             .build()
             .unwrap(),
         0.12,

@@ -38,6 +38,16 @@ impl Default for Shadows {
     }
 }
 
+impl Shadows {
+    /// Hard shadows: no penumbra, one lookup a pixel, the default map size.
+    pub fn hard() -> Self {
+        Self {
+            penumbra: 0.0,
+            ..Self::default()
+        }
+    }
+}
+
 /// Defocus blur: the image of a point is a Gaussian of this spread, applied
 /// in linear light (the paper's §9 robustness claim: "even when the camera
 /// focus is not correctly adjusted").

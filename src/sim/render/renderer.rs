@@ -9,7 +9,9 @@ use super::error::RenderError;
 use super::granular::seed_words;
 use super::shadow::{self, Bounds, LightView};
 use crate::sim::mesh::TriMesh;
-use crate::sim::snapshot::{Instance, Lighting, Material, MeshId, SceneSnapshot, Surface};
+use crate::sim::snapshot::{
+    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface,
+};
 use bytemuck::{Pod, Zeroable};
 use image::RgbImage;
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, Vector3};
@@ -508,23 +510,26 @@ impl Renderer {
 
         // Everything is drawn relative to the camera centre (see scene.wgsl).
         let to_camera_centre = Translation3::from(-cam.pose.translation.vector);
-        // Near to far by each body's far end, so the table, whose far end
-        // is farthest, comes last and is not shaded under the parts.
         let forward = cam.pose.rotation * Vector3::z();
-        let far_end = |instance: &Instance| {
-            let mesh = &self.meshes[&instance.mesh];
-            forward.dot(&(to_camera_centre * instance.pose * mesh.centre).coords) + mesh.radius
-        };
-        let mut order: Vec<(f64, &Instance)> =
-            scene.instances.iter().map(|i| (far_end(i), i)).collect();
-        order.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let order: Vec<&Instance> = order.into_iter().map(|(_, i)| i).collect();
-        let raw: Vec<InstanceRaw> = order
+        let mut placed: Vec<Placed> = scene
+            .instances
             .iter()
             .map(|instance| {
-                let pose: Isometry3<f64> = to_camera_centre * instance.pose;
-                instance_raw(&pose.to_homogeneous(), &instance.material)
+                let mesh = &self.meshes[&instance.mesh];
+                let pose = to_camera_centre * instance.pose;
+                Placed {
+                    far_end: forward.dot(&(pose * mesh.centre).coords) + mesh.radius,
+                    instance,
+                    pose,
+                }
             })
+            .collect();
+        // Near to far by each body's far end, so the table, whose far end
+        // is farthest, comes last and is not shaded under the parts.
+        placed.sort_by(|a, b| a.far_end.total_cmp(&b.far_end));
+        let raw: Vec<InstanceRaw> = placed
+            .iter()
+            .map(|p| instance_raw(&p.pose.to_homogeneous(), &p.instance.material))
             .collect();
         let clip_from_world =
             camera::clip_from_camera(cam) * cam.pose.rotation.inverse().to_homogeneous();
@@ -533,7 +538,7 @@ impl Renderer {
         let light_view = self
             .config
             .shadows
-            .and_then(|settings| self.light_view(scene, &travel, &settings));
+            .and_then(|settings| self.light_view(cam, &placed, &travel, &settings));
         let (light_from_world, shadow) = match (&light_view, &self.config.shadows) {
             (Some((view, texels)), Some(settings)) => {
                 let used = f64::from(*texels);
@@ -602,7 +607,7 @@ impl Renderer {
             pass.set_pipeline(&self.shadow_pipeline);
             pass.set_bind_group(0, &self.shadow_bind, &[]);
             pass.set_vertex_buffer(1, instance_buffer.slice(..));
-            draw_instances(&mut pass, &self.meshes, &order);
+            draw_instances(&mut pass, &self.meshes, &placed);
         }
         let target = self.target.as_ref().expect("ensure_target made it");
         {
@@ -636,7 +641,7 @@ impl Renderer {
                 pass.set_pipeline(&self.scene_pipeline);
                 pass.set_bind_group(0, &self.scene_bind, &[]);
                 pass.set_vertex_buffer(1, instance_buffer.slice(..));
-                draw_instances(&mut pass, &self.meshes, &order);
+                draw_instances(&mut pass, &self.meshes, &placed);
             }
         }
         encoder.copy_texture_to_buffer(
@@ -671,22 +676,20 @@ impl Renderer {
     /// the map it uses; `None` where nothing is in view.
     fn light_view(
         &self,
-        scene: &SceneSnapshot,
+        cam: &PinholeCamera,
+        placed: &[Placed],
         travel: &Vector3<f64>,
         settings: &Shadows,
     ) -> Option<(LightView, u32)> {
-        let cam = &scene.camera;
-        let to_camera_centre = Translation3::from(-cam.pose.translation.vector);
         let frustum = shadow::frustum(cam, &cam.pose.rotation);
-        let mut spheres = Vec::with_capacity(scene.instances.len());
+        let mut spheres = Vec::with_capacity(placed.len());
         let mut receivers = Vec::new();
         let mut planes = frustum.to_vec();
-        for instance in &scene.instances {
+        for Placed { instance, pose, .. } in placed {
             let mesh = &self.meshes[&instance.mesh];
-            let pose: Isometry3<f64> = to_camera_centre * instance.pose;
             spheres.push((pose * mesh.centre, mesh.radius));
             planes.truncate(frustum.len());
-            planes.extend(shadow::oriented_box(&mesh.lo, &mesh.hi, &pose));
+            planes.extend(shadow::oriented_box(&mesh.lo, &mesh.hi, pose));
             receivers.extend(shadow::polytope_vertices(&planes));
         }
         let casters = Bounds::enclosing(&spheres)?;
@@ -902,12 +905,21 @@ impl Renderer {
     }
 }
 
+/// An instance of this frame, in the camera-centred frame it is drawn in.
+struct Placed<'a> {
+    instance: &'a Instance,
+    pose: Isometry3<f64>,
+    /// Distance of its bounding sphere's far end along the view direction.
+    far_end: f64,
+}
+
+/// Draws `placed` in order; instance i of the instance buffer is the i-th.
 fn draw_instances(
     pass: &mut wgpu::RenderPass<'_>,
     meshes: &HashMap<MeshId, GpuMesh>,
-    instances: &[&Instance],
+    placed: &[Placed],
 ) {
-    for (i, instance) in instances.iter().enumerate() {
+    for (i, Placed { instance, .. }) in placed.iter().enumerate() {
         let mesh = &meshes[&instance.mesh];
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

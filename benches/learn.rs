@@ -1,7 +1,8 @@
 //! Per-step costs of the Q-learners: action selection (Boltzmann, eq. 13,
 //! and greedy) and the learning update (one Q-learning backup, and one real
 //! step with 8 replayed experiences), on the 21 × 21-cell, 4-action
-//! translation table of the positioning tests.
+//! translation table of the positioning tests; and one whole learning step
+//! of `servo::reinforce` (state coding, selection, update, replay).
 //!
 //! Run with `cargo bench --bench learn --no-default-features`.
 
@@ -67,5 +68,66 @@ fn update(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, selection, update);
+/// One learning step of `servo::reinforce`'s translation-learner, without
+/// the arm: code the state of a 320 × 240 silhouette (moments, axis), pick
+/// an action by eq. 13 on the asinh-binned 16 × 16 table, learn the
+/// transition and replay 4 experiences (the default). Compare with grabbing
+/// one image (`cargo bench --bench render`).
+fn reinforce_step(c: &mut Criterion) {
+    use eyeinhand::learn::{StepSize, coding_distance};
+    use eyeinhand::servo::{EncoderConfig, ReinforceConfig, StateEncoder};
+    use eyeinhand::vision::{Mask, Preprocessor};
+    let bar = |dx: f64| {
+        Mask::from_fn(320, 240, |x, y| {
+            let (u, v) = (x as f64 - 160.0 - dx, y as f64 - 60.0);
+            u.abs() < 40.0 && v.abs() < 9.0
+        })
+        .unwrap()
+    };
+    let encoder = StateEncoder::from_goal_views(
+        Preprocessor::default(),
+        &bar(0.0),
+        &[],
+        &EncoderConfig::default(),
+    )
+    .unwrap();
+    let config = ReinforceConfig::default();
+    let mut learner = config.learner().unwrap();
+    let goal = *encoder.goal();
+    let (now, next) = (bar(3.0), bar(1.0));
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut group = c.benchmark_group("reinforce");
+    group.bench_function("state_coding", |b| {
+        b.iter(|| encoder.encode_mask(black_box(&now)).unwrap())
+    });
+    group.bench_function("learning_step", |b| {
+        b.iter(|| {
+            let code = |m: &Mask| {
+                let r = encoder.encode_mask(m).unwrap().relative_to(&goal);
+                vec![r[0], r[1]]
+            };
+            let (s, s2) = (code(black_box(&now)), code(black_box(&next)));
+            let table = learner.learner_mut().modes_mut()[0].table_mut();
+            let a = table
+                .choose(&s, Selection::explore(0.05).unwrap(), &mut rng)
+                .unwrap();
+            let (d, d2) = (
+                coding_distance(&s, &[0.0, 0.0]).unwrap(),
+                coding_distance(&s2, &[0.0, 0.0]).unwrap(),
+            );
+            let step = StepSize::Variable(config.translation_step).size(d).unwrap();
+            let r = table
+                .shaping()
+                .reward(d, d2, table.discount(), false, false);
+            table
+                .experience(Transition::new(s, a, r, s2, false))
+                .unwrap();
+            table.replay(table.replays_per_step(), &mut rng).unwrap();
+            step
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, selection, update, reinforce_step);
 criterion_main!(benches);

@@ -3,40 +3,70 @@
 //! 1. Teach: the operator brings the gripper to the goal once (through
 //!    `Truth`, as a person would); then the arm makes systematic
 //!    perturbation motions around it and records, for each hand-camera
-//!    image, the motion back to the goal ([`PlanarServo::teach`]).
-//! 2. Fine-position from unseen coarse starts with the hand camera alone
-//!    ([`PlanarServo::run`]), then descend and grasp physically. `Truth`
+//!    image, the motion back to the goal ([`SupervisedServo::teach`]).
+//! 2. Fine-position from unseen coarse starts (±5 mm, ±12°, ±15 mm in
+//!    height) with the hand camera alone
+//!    ([`SupervisedServo::run`]), then descend and grasp physically. `Truth`
 //!    only scores.
 //! 3. Change the camera mount (the hand-eye transform) and do it again: no
 //!    calibration, only the same automatic teaching.
 //!
-//! `cargo run --release --example fine_positioning [-- TRIALS]` (default 20).
-//! Writes the first and last hand-camera image of trial 0 under
-//! `out/fine_positioning/`.
+//! `cargo run --release --example fine_positioning [-- TRIALS] [--record PATH]`
+//! (default 20 trials). Writes the first and last hand-camera image of
+//! trial 0 under `out/fine_positioning/`. With `--record PATH`, the whole
+//! run (teaching, every trial, both mounts) goes to one MCAP file for
+//! Foxglove: images, silhouettes, states, motions, the arm's transforms,
+//! the parts' truth, an overview per trial and the URDF of each mount.
 
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{PlanarConfig, PlanarServo};
+use eyeinhand::record::{Recorded, Recorder};
+use eyeinhand::servo::Observer;
+use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
-use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount};
+use eyeinhand::sim::{
+    Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount,
+};
 use rand::{Rng, SeedableRng};
 
-/// Height of the fine-positioning plane above the grasp pose, metres (§6.1:
-/// gripper perpendicular to the table, height known).
-const APPROACH: f64 = 0.05;
+/// Height of the fine-positioning pose above the grasp pose, metres (§6.1:
+/// gripper perpendicular to the table).
+const APPROACH: f64 = DEFAULT_APPROACH;
 
-/// The approach pose in the grasp frame, moved by (dx, dy, dθ) in the tool
-/// frame.
-fn approach(dx: f64, dy: f64, dtheta: f64) -> Isometry3<f64> {
+/// The approach pose in the grasp frame, moved by (dx, dy, dz, dθ) in the
+/// tool frame.
+fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(0.0, 0.0, -APPROACH),
         UnitQuaternion::identity(),
-    ) * Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::new(0.0, 0.0, dtheta))
+    ) * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
+}
+
+/// The cell as a servo sees it, recorded when a recorder is given: every
+/// image with its silhouette, every motion, and the arm's transforms and
+/// the parts' truth at the pose of each image.
+fn recorded<'a>(
+    cell: &'a mut Cell,
+    recorder: &'a mut Recorder,
+) -> Recorded<'a, Cell, std::io::BufWriter<std::fs::File>> {
+    Recorded::new(cell, recorder, Preprocessor::default())
+        .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()))
 }
 
 fn main() -> Result<()> {
-    let trials: usize = std::env::args().nth(1).map_or(Ok(20), |s| s.parse())?;
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let record = match args.iter().position(|a| a == "--record") {
+        Some(i) => {
+            let path = args.get(i + 1).context("--record needs a PATH")?.clone();
+            args.drain(i..i + 2);
+            Some(path)
+        }
+        None => None,
+    };
+    let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
+    let mut recorder = record.as_deref().map(Recorder::create).transpose()?;
+    let mut overview_renderer: Option<Renderer> = None;
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let slat = catalogue()[6].clone();
     println!("part: {}", slat.name);
@@ -47,7 +77,7 @@ fn main() -> Result<()> {
             Some(random_camera_mount(5, 0.01, 0.1)),
         ),
     ] {
-        let mut builder = Scenario::builder().parts(vec![slat.clone()]).seed(11);
+        let mut builder = Scenario::builder().parts(vec![slat.clone()]).seed(100);
         if let Some(m) = mount {
             builder = builder.camera_mount(m);
         }
@@ -55,12 +85,19 @@ fn main() -> Result<()> {
         let mut cell = Cell::new(testbed, renderer.take().context("renderer")?);
         println!("\n== {label} ({}) ==", cell.renderer().adapter());
 
-        Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0))?;
-        let servo =
-            PlanarServo::teach(&mut cell, Preprocessor::default(), PlanarConfig::default())?;
+        Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+        let (pre, config) = (Preprocessor::default(), SupervisedConfig::default());
+        let servo = match recorder.as_mut() {
+            Some(r) => {
+                r.robot_description(cell.testbed())?;
+                SupervisedServo::teach(&mut recorded(&mut cell, r), pre, &config)?
+            }
+            None => SupervisedServo::teach(&mut cell, pre, &config)?,
+        };
         println!(
-            "taught from {} images: {} rules",
-            PlanarConfig::default().teach_steps.pow(3),
+            "taught from {} images ({}): {} rules",
+            servo.teaching_images(),
+            servo.encoder().source(),
             servo.controller().rule_count()
         );
 
@@ -73,25 +110,42 @@ fn main() -> Result<()> {
             let start = approach(
                 rng.random_range(-5e-3..5e-3),
                 rng.random_range(-5e-3..5e-3),
+                rng.random_range(-15e-3..15e-3),
                 rng.random_range(-12f64..12.0).to_radians(),
             );
             Truth::place_tool(cell.testbed_mut(), &start)?;
             if trial == 0 {
                 cell.grab()?.save("out/fine_positioning/start.png")?;
             }
-            let report = servo.run(&mut cell)?;
+            let report = match recorder.as_mut() {
+                Some(r) => {
+                    // Its own renderer: the cell's frame count (which
+                    // seeds sensor noise) stays as without recording.
+                    let overview = overview_renderer
+                        .get_or_insert(Renderer::new(RenderConfig::default())?)
+                        .render(&cell.testbed().overview_snapshot())?;
+                    r.overview(cell.testbed(), &overview)?;
+                    let report = servo.run(&mut recorded(&mut cell, r))?;
+                    r.stage(&format!("{label}: trial {trial}"), &report);
+                    report
+                }
+                None => servo.run(&mut cell)?,
+            };
             if trial == 0 {
                 cell.grab()?.save("out/fine_positioning/end.png")?;
             }
             let e = Truth::error(cell.testbed());
             let planar = e.translation.xy().norm();
-            let ok = planar <= 0.5e-3 && e.yaw.abs() <= 0.5f64.to_radians();
+            let height = (e.translation.z + APPROACH).abs();
+            let ok = planar <= 0.5e-3 && height <= 0.5e-3 && e.yaw.abs() <= 0.5f64.to_radians();
             cell.move_tool(&Dof::Tz.motion(APPROACH))?;
             let grasp = cell.testbed_mut().grasp();
             println!(
-                "trial {trial:2}: {:2} images, error {:.3} mm, {:+.3}°, {}, {}",
+                "trial {trial:2}: {:2} images, {}, error {:.3} mm, height {:.3} mm, {:+.3}°, {}, {}",
                 report.images,
+                report.outcome,
                 planar * 1e3,
+                height * 1e3,
                 e.yaw.to_degrees(),
                 if ok { "positioned" } else { "NOT positioned" },
                 if grasp.success {
@@ -115,6 +169,13 @@ fn main() -> Result<()> {
             images.get(trials / 2).copied().unwrap_or(0),
         );
         renderer = Some(cell.into_parts().1);
+    }
+    if let (Some(r), Some(path)) = (recorder, record) {
+        let summary = r.finish()?;
+        println!(
+            "\nrecorded {} cycles, {} messages to {path}: open it in Foxglove",
+            summary.cycles, summary.messages
+        );
     }
     Ok(())
 }

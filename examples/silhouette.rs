@@ -1,5 +1,5 @@
 //! The image front end on one image: `cargo run --release --example
-//! silhouette [-- IMAGE.png]`.
+//! silhouette [-- IMAGE.png] [--record PATH]`.
 //!
 //! Without an argument it synthesises a seeded hand-camera-like view (a
 //! coloured slat with a specular highlight and a cube on a grey, granular
@@ -7,10 +7,14 @@
 //! front end, writes every stage of the paper's Fig. 4 (`out/filtered.png`,
 //! `out/maxdiff.png`, `out/binary.png`, `out/cleaned.png`) and the final
 //! silhouette `out/mask.png`, and prints the geometric features (and, for
-//! the synthetic view, their error against the known pose).
+//! the synthetic view, their error against the known pose). With
+//! `--record PATH`, the image, its silhouette and its state also go to an
+//! MCAP file for Foxglove (one cycle).
 
 use anyhow::{Context, Result};
 use eyeinhand::prelude::*;
+#[cfg(feature = "record")]
+use eyeinhand::servo::{Cycle, Observer, State};
 use eyeinhand::vision::SyntheticScene;
 use std::path::Path;
 use std::time::Instant;
@@ -18,7 +22,16 @@ use std::time::Instant;
 fn main() -> Result<()> {
     let out = Path::new("out");
     std::fs::create_dir_all(out).context("creating out/")?;
-    let (image, scene) = match std::env::args().nth(1) {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let record = match args.iter().position(|a| a == "--record") {
+        Some(i) => {
+            let path = args.get(i + 1).context("--record needs a PATH")?.clone();
+            args.drain(i..i + 2);
+            Some(path)
+        }
+        None => None,
+    };
+    let (image, scene) = match args.first().cloned() {
         Some(path) => {
             let image = eyeinhand::image::open(&path)
                 .with_context(|| format!("reading {path}"))?
@@ -54,6 +67,30 @@ fn main() -> Result<()> {
         mask.count(),
         elapsed.as_secs_f64() * 1e3
     );
+
+    if let Some(path) = &record {
+        #[cfg(feature = "record")]
+        {
+            let mut r = eyeinhand::record::Recorder::create(path)?;
+            let state = features.map(|f| State {
+                centroid: f.centroid,
+                area: f.area,
+                orientation: f.orientation.unwrap_or(0.0),
+                touches_border: false,
+            });
+            r.cycle(&Cycle {
+                index: 0,
+                image: &image,
+                silhouette: &mask,
+                state: state.as_ref(),
+                motion: None,
+            });
+            r.finish()?;
+            println!("recorded to {path}: open it in Foxglove");
+        }
+        #[cfg(not(feature = "record"))]
+        anyhow::bail!("--record {path} needs the feature `record`");
+    }
 
     let Some(f) = features else {
         println!("no part in view");

@@ -20,6 +20,12 @@ pub enum Error {
     /// A Q-learner rejected a configuration, state or saved table.
     #[error(transparent)]
     Learn(#[from] crate::learn::LearnError),
+    /// A pick failed before or outside its stages.
+    #[error(transparent)]
+    Pick(#[from] crate::pick::PickError),
+    /// The overview recogniser rejected its input or catalogue.
+    #[error(transparent)]
+    Recognize(#[from] crate::recognize::RecognizeError),
     /// A closed loop (teaching or servoing) failed.
     #[error(transparent)]
     Servo(#[from] crate::servo::ServoError),
@@ -31,6 +37,10 @@ pub enum Error {
     #[cfg(feature = "sim")]
     #[error(transparent)]
     Render(#[from] crate::sim::render::RenderError),
+    /// Recording an episode failed.
+    #[cfg(feature = "record")]
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
 }
 
 /// `Result` with this crate's [`Error`](enum@Error).

@@ -103,7 +103,10 @@
 //!   learner modes and cascades (§6, §7.3, §7.4).
 //! - [`servo`]: the [`Arm`](servo::Arm) and [`HandCamera`](servo::HandCamera)
 //!   traits and the closed loops, such as
-//!   [`PlanarServo`](servo::PlanarServo), taught by perturbation (§7.2).
+//!   [`SupervisedServo`](servo::SupervisedServo) for x, y, θ and height,
+//!   taught by perturbation (§7.2), over the hybrid state of
+//!   [`StateEncoder`](servo::StateEncoder) (centroid, area, moment axis or
+//!   eigenspace coding).
 //! - `sim` (feature `sim`): a simulated PUMA 260 cell — URDF arm, rapier
 //!   physics, wgpu hand camera — standing in for the real arm.
 //!
@@ -118,25 +121,25 @@
 #![cfg_attr(not(feature = "sim"), doc = "```ignore")]
 //! use eyeinhand::nalgebra::Isometry3;
 //! use eyeinhand::prelude::*;
-//! use eyeinhand::servo::{PlanarConfig, PlanarServo};
+//! use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
 //! use eyeinhand::sim::render::{RenderConfig, Renderer};
-//! use eyeinhand::sim::{parts::catalogue, Cell, Scenario, Testbed, Truth};
+//! use eyeinhand::sim::{parts::catalogue, Cell, Scenario, Testbed, Truth, DEFAULT_APPROACH};
 //!
-//! let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).build()?;
+//! let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).seed(100).build()?;
 //! let mut cell = Cell::new(Testbed::new(scenario)?, Renderer::new(RenderConfig::default())?);
 //!
-//! // The goal: 50 mm above the grasp pose (the tool's z points down).
-//! let goal = Isometry3::translation(0.0, 0.0, -0.05);
+//! // The goal: 70 mm above the grasp pose (the tool's z points down).
+//! let goal = Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH);
 //! Truth::place_tool(cell.testbed_mut(), &goal)?;
-//! let config = PlanarConfig { teach_steps: 3, ..PlanarConfig::default() };
-//! let servo = PlanarServo::teach(&mut cell, Preprocessor::default(), config)?;
+//! let config = SupervisedConfig { teach_samples: 30, ..SupervisedConfig::default() };
+//! let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config)?;
 //!
-//! // Off by 4 mm, −3 mm and 8°, then servo back.
-//! let offset = Isometry3::new([0.004, -0.003, 0.0].into(), [0.0, 0.0, 0.14].into());
+//! // Off by 4 mm, −3 mm, 8 mm in height and 8°, then servo back.
+//! let offset = Isometry3::new([0.004, -0.003, 0.008].into(), [0.0, 0.0, 0.14].into());
 //! Truth::place_tool(cell.testbed_mut(), &(goal * offset))?;
 //! let report = servo.run(&mut cell)?;
 //! let error = Truth::error(cell.testbed());
-//! assert!(report.converged);
+//! assert!(report.converged(), "{:?}", report.outcome);
 //! assert!(error.translation.xy().norm() < 1e-3 && error.yaw.abs() < 1f64.to_radians());
 //! # Ok::<(), eyeinhand::Error>(())
 //! ```
@@ -149,6 +152,10 @@ pub mod eigen;
 pub mod error;
 pub mod fuzzy;
 pub mod learn;
+pub mod pick;
+pub mod recognize;
+#[cfg(feature = "record")]
+pub mod record;
 pub mod servo;
 #[cfg(feature = "sim")]
 pub mod sim;

@@ -3,7 +3,7 @@
 #[path = "common/shapes.rs"]
 mod shapes;
 
-use eyeinhand::eigen::{EigenError, Eigenspace, EigenspaceConfig};
+use eyeinhand::eigen::{EigenError, Eigenspace, EigenspaceConfig, MAX_SAMPLE_MAGNITUDE};
 use eyeinhand::vision::Mask;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
@@ -330,9 +330,14 @@ fn bad_projection_input_gives_typed_errors() {
     ));
     let mut out = [0.0; 2];
     assert!(space.project_into(&samples[0], &mut out).is_err());
-    // Huge but finite input stays finite.
-    let big = vec![1e150; 64];
+    // Huge but finite input within MAX_SAMPLE_MAGNITUDE stays finite;
+    // beyond it, it is a typed error.
+    let big = vec![MAX_SAMPLE_MAGNITUDE; 64];
     assert!(space.project(&big).unwrap().iter().all(|v| v.is_finite()));
+    assert!(matches!(
+        space.project(&vec![1e150; 64]),
+        Err(EigenError::OutOfRange { position: 0, .. })
+    ));
 }
 
 #[test]

@@ -157,6 +157,34 @@ fn meshes_are_uploaded_once_and_reused() {
 }
 
 #[test]
+fn a_renderer_handed_to_another_scene_draws_that_scene_meshes() {
+    // Regression: meshes were cached by id alone, so a renderer reused for
+    // a testbed with another part under the same id drew the old part.
+    use eyeinhand::sim::parts::{PartColor, PartSpec};
+    use eyeinhand::sim::{Cell, Scenario, Testbed};
+    let view = |part: PartSpec, renderer: Renderer| {
+        let scenario = Scenario::builder()
+            .parts(vec![part])
+            .seed(3)
+            .build()
+            .unwrap();
+        let mut cell = Cell::new(Testbed::new(scenario).unwrap(), renderer);
+        let image = eyeinhand::servo::HandCamera::grab(&mut cell).unwrap();
+        (image, cell.into_parts().1)
+    };
+    let (_, renderer) = view(
+        PartSpec::cube(PartColor::Red),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    let (reused, _) = view(PartSpec::slat(5, PartColor::Red), renderer);
+    let (fresh, _) = view(
+        PartSpec::slat(5, PartColor::Red),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    assert!(reused == fresh, "a reused renderer drew a stale mesh");
+}
+
+#[test]
 fn sensor_noise_is_fixed_by_seed_and_frame() {
     let config = RenderConfig::builder()
         .noise(Some(SensorNoise {

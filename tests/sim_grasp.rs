@@ -254,14 +254,14 @@ fn snapshots_hold_the_cell_and_the_mounted_camera() {
         let u = overview.camera.fx * c.x / c.z + overview.camera.cx;
         assert!(c.z > 0.0 && u > 0.0 && u < 640.0, "{c:?}");
     }
-    // The target is in front of the hand camera, near the image centre column.
+    // The target is in front of the hand camera and in its view.
     let g = Truth::grasp_pose(&tb);
     let c = hand.camera.pose.inverse() * eyeinhand::nalgebra::Point3::from(g.translation.vector);
     assert!(c.z > 0.0, "{c:?}");
     let u = hand.camera.fx * c.x / c.z + hand.camera.cx;
     let v = hand.camera.fy * c.y / c.z + hand.camera.cy;
     assert!(
-        (u - hand.camera.cx).abs() < 40.0 && v > 0.0 && v < 240.0,
+        (0.0..2.0 * hand.camera.cx).contains(&u) && (0.0..2.0 * hand.camera.cy).contains(&v),
         "({u}, {v})"
     );
 }

@@ -66,6 +66,7 @@
 //! ```
 
 use super::EigenError;
+use super::pca::{MAX_COMPONENTS, MAX_PROJECTION_MAGNITUDE};
 use super::period::period_count;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -168,20 +169,39 @@ impl TryFrom<CodingData> for OrientationCoding {
             Coding::CoprimePairs(a, b) => pair_ok(a) && pair_ok(b),
             Coding::FirstComponents(n) => *n == l,
         };
+        if l > MAX_COMPONENTS {
+            return corrupt("more components than MAX_COMPONENTS");
+        }
         if l < 2 || !coding_ok || !d.pairs.iter().all(pair_ok) {
             return corrupt("component indices out of range");
+        }
+        // The search lists every pair once, in its own order.
+        if !d
+            .pairs
+            .iter()
+            .map(|p| (p.first, p.second))
+            .eq(pair_order(l))
+        {
+            return corrupt("pairs are not the l(l - 1)/2 pairs in search order");
         }
         if d.symmetry == 0 {
             return corrupt("symmetry order 0");
         }
-        if check_angles(&d.angles).is_err() || d.table.len() != d.angles.len() {
+        if d.angles.len() < MIN_VIEWS
+            || check_angles(&d.angles).is_err()
+            || d.table.len() != d.angles.len()
+        {
             return corrupt("training angles invalid or not matching the table");
         }
         let width = code_len(&d.coding);
-        if d.table
-            .iter()
-            .any(|row| row.len() != width || row.iter().any(|v| !v.is_finite()))
-        {
+        // atan2 codes lie in [−π, π]; first-component codes are projections.
+        let bound = match d.coding {
+            Coding::FirstComponents(_) => MAX_PROJECTION_MAGNITUDE,
+            _ => std::f64::consts::PI,
+        };
+        if d.table.iter().any(|row| {
+            row.len() != width || row.iter().any(|v| !(v.is_finite() && v.abs() <= bound))
+        }) {
             return corrupt("decoding table rows malformed");
         }
         Ok(Self {
@@ -211,10 +231,10 @@ impl OrientationCoding {
         config: &CodingConfig,
     ) -> Result<Self, EigenError> {
         let k = projections.len();
-        if k < 4 {
+        if k < MIN_VIEWS {
             return Err(EigenError::TooFewSamples {
                 given: k,
-                needed: 4,
+                needed: MIN_VIEWS,
             });
         }
         if angles.len() != k {
@@ -245,6 +265,13 @@ impl OrientationCoding {
                 reason: format!("{l} components cannot form a pair"),
             });
         }
+        if l > MAX_COMPONENTS {
+            return Err(EigenError::TooMany {
+                what: "components",
+                given: l,
+                max: MAX_COMPONENTS,
+            });
+        }
         let mut points = Vec::with_capacity(k);
         for (index, p) in projections.iter().enumerate() {
             let p = p.as_ref();
@@ -255,23 +282,20 @@ impl OrientationCoding {
                     actual: p.len(),
                 });
             }
-            if let Some(position) = p[..l].iter().position(|v| !v.is_finite()) {
-                return Err(EigenError::NonFinite { index, position });
-            }
+            check_projection(&p[..l], index)?;
             points.push(p[..l].to_vec());
         }
 
-        let mut pairs = Vec::new();
-        for second in 1..l {
-            for first in 0..second {
+        let pairs: Vec<PairPeriod> = pair_order(l)
+            .map(|(first, second)| {
                 let graph: Vec<f64> = points.iter().map(|p| p[second].atan2(p[first])).collect();
-                pairs.push(PairPeriod {
+                PairPeriod {
                     first,
                     second,
                     period: period_count(&graph),
-                });
-            }
-        }
+                }
+            })
+            .collect();
         let symmetry = symmetry_order(&pairs, &points, angles, config);
         let coding = choose(&pairs, symmetry, l);
         let mut out = Self {
@@ -330,9 +354,7 @@ impl OrientationCoding {
             });
         }
         let p = &projection[..self.components];
-        if let Some(position) = p.iter().position(|v| !v.is_finite()) {
-            return Err(EigenError::NonFinite { index: 0, position });
-        }
+        check_projection(p, 0)?;
         let angle = |q: &PairPeriod| p[q.second].atan2(p[q.first]);
         Ok(match &self.coding {
             Coding::SinglePair(a) => vec![angle(a)],
@@ -464,6 +486,28 @@ impl OrientationCoding {
     }
 }
 
+/// The fewest views a coding is searched on (and a saved one holds): the
+/// decoding table needs a closed manifold of a few segments.
+const MIN_VIEWS: usize = 4;
+
+/// Every pair `(first, second)` of `l` components, `first < second`, in the
+/// order the search tries them.
+fn pair_order(l: usize) -> impl Iterator<Item = (usize, usize)> {
+    (1..l).flat_map(|second| (0..second).map(move |first| (first, second)))
+}
+
+/// Refuses a projection with a NaN, an infinity or a value beyond
+/// [`MAX_PROJECTION_MAGNITUDE`]; `index` names it in the error.
+fn check_projection(p: &[f64], index: usize) -> Result<(), EigenError> {
+    if let Some(position) = p.iter().position(|v| !v.is_finite()) {
+        return Err(EigenError::NonFinite { index, position });
+    }
+    if let Some(position) = p.iter().position(|v| v.abs() > MAX_PROJECTION_MAGNITUDE) {
+        return Err(EigenError::OutOfRange { index, position });
+    }
+    Ok(())
+}
+
 fn code_len(coding: &Coding) -> usize {
     match coding {
         Coding::SinglePair(_) => 1,
@@ -525,7 +569,10 @@ fn symmetry_order(
     config: &CodingConfig,
 ) -> u32 {
     let periods: Vec<u32> = pairs.iter().filter_map(|p| p.period).collect();
-    (2..=config.max_symmetry)
+    // An order divides a period, so none exceeds the largest one: this
+    // bound keeps a huge `max_symmetry` from counting down for ever.
+    let largest = periods.iter().copied().max().unwrap_or(1);
+    (2..=config.max_symmetry.min(largest))
         .rev()
         .filter(|n| periods.iter().any(|p| p % n == 0))
         .find(|&n| shift_invariant(points, angles, n, config.symmetry_tolerance))

@@ -37,6 +37,37 @@ pub enum EigenError {
         /// Position of the first non-finite value in it.
         position: usize,
     },
+    /// A sample value beyond
+    /// [`MAX_SAMPLE_MAGNITUDE`](super::MAX_SAMPLE_MAGNITUDE), or a
+    /// projection value beyond
+    /// [`MAX_PROJECTION_MAGNITUDE`](super::MAX_PROJECTION_MAGNITUDE).
+    #[error("sample {index} holds a value beyond the magnitude limit at position {position}")]
+    OutOfRange {
+        /// Index of the offending sample (0 for a single sample).
+        index: usize,
+        /// Position of the first such value in it.
+        position: usize,
+    },
+    /// More components or training samples than the documented limit
+    /// ([`MAX_COMPONENTS`](super::MAX_COMPONENTS),
+    /// [`MAX_TRAINING_SAMPLES`](super::MAX_TRAINING_SAMPLES)).
+    #[error("{given} {what} given, at most {max} are supported")]
+    TooMany {
+        /// What was counted.
+        what: &'static str,
+        /// How many were given.
+        given: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// Training produced a model that fails its own consistency checks,
+    /// because the samples' variance is too small (or their spread too
+    /// narrow) for f64 to resolve; scaling the samples up helps.
+    #[error("the samples cannot be resolved in f64: {reason}")]
+    Unresolvable {
+        /// Which check the trained model failed.
+        reason: &'static str,
+    },
     /// Two training samples are identical, which makes the Gram matrix
     /// singular; a symmetric part's rotation sequence does this (see
     /// `EigenspaceConfig::allow_duplicates`).

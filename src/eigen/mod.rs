@@ -56,6 +56,9 @@ mod sample;
 
 pub use coding::{AngleEstimate, Coding, CodingConfig, OrientationCoding, PairPeriod};
 pub use error::EigenError;
-pub use pca::{Eigenspace, EigenspaceConfig};
+pub use pca::{
+    Eigenspace, EigenspaceConfig, MAX_COMPONENTS, MAX_PROJECTION_MAGNITUDE, MAX_SAMPLE_MAGNITUDE,
+    MAX_TRAINING_SAMPLES,
+};
 pub use period::{KeyFigures, MonotonousDirection, period_count};
 pub use sample::Sample;

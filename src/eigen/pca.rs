@@ -24,6 +24,16 @@
 //!   zero eigenvalue, and a rotation sequence that contains them is of a
 //!   symmetric part, which the caller should know.
 //!
+//! # Limits
+//!
+//! Training and loading check counts before they allocate: at most
+//! [`MAX_COMPONENTS`] components and [`MAX_TRAINING_SAMPLES`] samples (the
+//! Gram matrix is k×k), and sample values (and a saved mean) of magnitude
+//! at most [`MAX_SAMPLE_MAGNITUDE`], so that projections stay finite. A
+//! trained eigenspace passes the same consistency checks as a loaded one,
+//! so it always loads back; samples whose variance is too small for f64 to
+//! resolve (values around 10⁻¹⁶⁰) are [`EigenError::Unresolvable`].
+//!
 //! # Example
 //!
 //! Train on a rotation sequence of a bar, project a view (Fig. 5):
@@ -65,6 +75,29 @@ use super::gram::{PackedMasks, centred_gram, double_centre, for_each_set_bit};
 use super::sample::Sample;
 use nalgebra::{DMatrix, DMatrixView};
 use serde::{Deserialize, Serialize};
+
+/// The most principal components an eigenspace (or an orientation coding)
+/// may keep: 2¹⁰. The paper keeps about 10; the limit bounds the l×l
+/// orthonormality check of a loaded basis and the l(l − 1)/2 pairs that
+/// [`OrientationCoding::search`](super::OrientationCoding::search) tries.
+pub const MAX_COMPONENTS: usize = 1 << 10;
+
+/// The most training samples: 2¹², which bounds the k×k Gram matrix and its
+/// eigen-decomposition (128 MiB). A rotation sequence has one view a degree
+/// or a few, 360 at most in the paper.
+pub const MAX_TRAINING_SAMPLES: usize = 1 << 12;
+
+/// The largest magnitude of a sample value and of a saved mean: 10¹⁰⁰.
+/// Pixel values are grey levels or 0/1; with values this bounded, every
+/// projection stays below [`MAX_PROJECTION_MAGNITUDE`] and every variance
+/// finite.
+pub const MAX_SAMPLE_MAGNITUDE: f64 = 1e100;
+
+/// The largest magnitude of a projection (or of a value in a saved
+/// decoding table): 10¹⁵⁰. A projection of a sample within
+/// [`MAX_SAMPLE_MAGNITUDE`] onto unit components stays below it for any
+/// pixel count, and squared distances between such values stay finite.
+pub const MAX_PROJECTION_MAGNITUDE: f64 = 1e150;
 
 /// How an [`Eigenspace`] is trained.
 #[derive(Debug, Clone, PartialEq)]
@@ -125,61 +158,104 @@ impl TryFrom<EigenspaceData> for Eigenspace {
     type Error = EigenError;
 
     fn try_from(d: EigenspaceData) -> Result<Self, EigenError> {
-        let corrupt = |why: &str| Err(EigenError::Corrupt(why.to_owned()));
-        let l = d.eigenvalues.len();
-        if d.dim == 0 || l == 0 {
-            return corrupt("no pixels or no components");
-        }
-        if d.mean.len() != d.dim || Some(d.basis.len()) != d.dim.checked_mul(l) {
-            return corrupt("mean or basis size does not match dim and components");
-        }
-        if d.samples <= l {
-            return corrupt("fewer samples than components + 1");
-        }
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&d.mean) || !finite(&d.basis) || !finite(&d.eigenvalues) {
-            return corrupt("non-finite value");
-        }
-        if d.eigenvalues.windows(2).any(|w| w[0] < w[1]) || d.eigenvalues[l - 1] <= 0.0 {
-            return corrupt("eigenvalues not positive and descending");
-        }
-        let sum: f64 = d.eigenvalues.iter().sum();
-        if !d.total_variance.is_finite() || d.total_variance < sum * (1.0 - 1e-9) {
-            return corrupt("total variance below the kept eigenvalues");
-        }
-        let basis = DMatrixView::from_slice(&d.basis, l, d.dim);
-        let gram = basis * basis.transpose();
-        let tol = 1e-8;
-        for i in 0..l {
-            for j in 0..l {
-                let want = if i == j { 1.0 } else { 0.0 };
-                if (gram[(i, j)] - want).abs() > tol {
-                    return corrupt("basis is not orthonormal");
-                }
-            }
-        }
-        Ok(Self {
+        let space = Self {
             dim: d.dim,
             samples: d.samples,
             mean: d.mean,
             basis: d.basis,
             eigenvalues: d.eigenvalues,
             total_variance: d.total_variance,
-        })
+        };
+        space
+            .consistency()
+            .map_err(|why| EigenError::Corrupt(why.to_owned()))?;
+        Ok(space)
     }
 }
 
 impl Eigenspace {
+    /// Why this eigenspace breaks its invariants, if it does: the checks of
+    /// a load, which training repeats on its result. Counts are checked
+    /// before the l×l product of the orthonormality test is formed.
+    fn consistency(&self) -> Result<(), &'static str> {
+        let l = self.eigenvalues.len();
+        if self.dim == 0 || l == 0 {
+            return Err("no pixels or no components");
+        }
+        if l > MAX_COMPONENTS {
+            return Err("more components than MAX_COMPONENTS");
+        }
+        if self.samples > MAX_TRAINING_SAMPLES {
+            return Err("more training samples than MAX_TRAINING_SAMPLES");
+        }
+        if self.mean.len() != self.dim || Some(self.basis.len()) != self.dim.checked_mul(l) {
+            return Err("mean or basis size does not match dim and components");
+        }
+        if self.samples <= l {
+            return Err("fewer samples than components + 1");
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.mean) || !finite(&self.basis) || !finite(&self.eigenvalues) {
+            return Err("non-finite value");
+        }
+        if self.mean.iter().any(|m| m.abs() > MAX_SAMPLE_MAGNITUDE) {
+            return Err("mean beyond MAX_SAMPLE_MAGNITUDE");
+        }
+        if self.eigenvalues.windows(2).any(|w| w[0] < w[1]) || self.eigenvalues[l - 1] <= 0.0 {
+            return Err("eigenvalues not positive and descending");
+        }
+        let sum: f64 = self.eigenvalues.iter().sum();
+        if !(sum.is_finite()
+            && self.total_variance.is_finite()
+            && self.total_variance >= sum * (1.0 - 1e-9))
+        {
+            return Err("total variance below the kept eigenvalues");
+        }
+        let basis = DMatrixView::from_slice(&self.basis, l, self.dim);
+        let gram = basis * basis.transpose();
+        let tol = 1e-8;
+        for i in 0..l {
+            for j in 0..l {
+                let want = if i == j { 1.0 } else { 0.0 };
+                if (gram[(i, j)] - want).abs() > tol {
+                    return Err("basis is not orthonormal");
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Trains the eigenspace of `samples` (all of the same pixel count).
     ///
     /// Needs at least `components + 1` samples: k centred samples span at
     /// most k − 1 directions. When every sample is binary (masks) the Gram
     /// matrix is formed by the exact bit-packed route.
+    ///
+    /// # Errors
+    /// Besides the size and rank errors, [`EigenError::TooMany`] past
+    /// [`MAX_COMPONENTS`] or [`MAX_TRAINING_SAMPLES`],
+    /// [`EigenError::OutOfRange`] for a sample value beyond
+    /// [`MAX_SAMPLE_MAGNITUDE`], and [`EigenError::Unresolvable`] where the
+    /// result would fail its own load checks (variance too small for f64).
     pub fn train<S: Sample>(samples: &[S], config: &EigenspaceConfig) -> Result<Self, EigenError> {
         let l = config.components;
         let k = samples.len();
         if l == 0 {
             return Err(EigenError::Empty { what: "components" });
+        }
+        if l > MAX_COMPONENTS {
+            return Err(EigenError::TooMany {
+                what: "components",
+                given: l,
+                max: MAX_COMPONENTS,
+            });
+        }
+        if k > MAX_TRAINING_SAMPLES {
+            return Err(EigenError::TooMany {
+                what: "training samples",
+                given: k,
+                max: MAX_TRAINING_SAMPLES,
+            });
         }
         if !(config.rank_tolerance.is_finite() && (0.0..1.0).contains(&config.rank_tolerance)) {
             return Err(EigenError::InvalidParameter {
@@ -203,6 +279,7 @@ impl Eigenspace {
         if m == 0 {
             return Err(EigenError::Empty { what: "sample" });
         }
+        let mut scratch = vec![0.0; m];
         for (index, s) in samples.iter().enumerate() {
             if s.pixel_count() != m {
                 return Err(EigenError::SizeMismatch {
@@ -213,6 +290,10 @@ impl Eigenspace {
             }
             if let Some(position) = s.first_non_finite() {
                 return Err(EigenError::NonFinite { index, position });
+            }
+            if s.binary().is_none() {
+                s.write_f64(&mut scratch);
+                check_magnitude(&scratch, index)?;
             }
         }
 
@@ -268,7 +349,7 @@ impl Eigenspace {
         };
         normalise_columns(&mut basis, l)?;
 
-        Ok(Self {
+        let space = Self {
             dim: m,
             samples: k,
             mean,
@@ -278,7 +359,14 @@ impl Eigenspace {
                 .map(|&i| eig.eigenvalues[i] / k as f64)
                 .collect(),
             total_variance: trace / k as f64,
-        })
+        };
+        // What a load would refuse must not come out of training: with a
+        // variance near f64's underflow the basis loses its orthonormality
+        // to rounding.
+        space
+            .consistency()
+            .map_err(|reason| EigenError::Unresolvable { reason })?;
+        Ok(space)
     }
 
     /// Number l of components kept.
@@ -362,6 +450,7 @@ impl Eigenspace {
             None => {
                 let mut x = vec![0.0; self.dim];
                 sample.write_f64(&mut x);
+                check_magnitude(&x, 0)?;
                 for ((row, &mu), &v) in rows.zip(&self.mean).zip(&x) {
                     let d = v - mu;
                     for (o, a) in out.iter_mut().zip(row) {
@@ -385,6 +474,12 @@ impl Eigenspace {
         }
         if let Some(position) = projection.iter().position(|v| !v.is_finite()) {
             return Err(EigenError::NonFinite { index: 0, position });
+        }
+        if let Some(position) = projection
+            .iter()
+            .position(|v| v.abs() > MAX_PROJECTION_MAGNITUDE)
+        {
+            return Err(EigenError::OutOfRange { index: 0, position });
         }
         Ok(self
             .basis
@@ -427,6 +522,15 @@ impl Eigenspace {
             return Err(EigenError::NonFinite { index: 0, position });
         }
         Ok(())
+    }
+}
+
+/// Refuses sample values beyond [`MAX_SAMPLE_MAGNITUDE`] (binary samples
+/// never are); `index` names the sample in the error.
+fn check_magnitude(values: &[f64], index: usize) -> Result<(), EigenError> {
+    match values.iter().position(|v| v.abs() > MAX_SAMPLE_MAGNITUDE) {
+        Some(position) => Err(EigenError::OutOfRange { index, position }),
+        None => Ok(()),
     }
 }
 

@@ -26,6 +26,11 @@
 //!   is SciPy's `BSpline` convention; inside, spans are half-open
 //!   [t<sub>j</sub>, t<sub>j+1</sub>).
 //!
+//! * **Limits**: at most [`MAX_TERMS`] terms, and knots far enough apart
+//!   to be distinct in f64 ([`MIN_RELATIVE_SPACING`], [`MIN_SPACING`]);
+//!   both are checked by the constructor and on load, before anything is
+//!   allocated.
+//!
 //! At any point exactly k functions can be non-zero; [`BSplineBasis::active`]
 //! evaluates only those, with the triangular de Boor–Cox recursion
 //! (Piegl & Tiller, *The NURBS Book*, algorithms A2.2 and A2.3).
@@ -58,6 +63,28 @@ pub const DEFAULT_ORDER: usize = 3;
 /// The largest order supported (degree 7); the active values live on the
 /// stack in arrays of this length.
 pub const MAX_ORDER: usize = 8;
+
+/// The most terms one basis may have: 2¹⁶.
+///
+/// It bounds what [`BSplineBasis::values`] and [`BSplineBasis::knots`]
+/// allocate and keeps every knot index sum far from overflow; a controller
+/// input has a handful of terms (the paper uses 3 to 5), and even one input
+/// of this many would exceed [`DEFAULT_MAX_RULES`](super::DEFAULT_MAX_RULES)
+/// with a second input of 16 terms.
+pub const MAX_TERMS: usize = 1 << 16;
+
+/// The narrowest knot spacing relative to the interval's magnitude: the
+/// spacing h = (hi − lo)/(terms − order + 1) must be at least
+/// `MIN_RELATIVE_SPACING · max(|lo|, |hi|)`.
+///
+/// Knots closer than that are barely distinct in f64 (an interval such as
+/// [1, 1 + ε] has them coincide), and the de Boor–Cox recursion then
+/// divides by zero or by rounding noise.
+pub const MIN_RELATIVE_SPACING: f64 = 1e-9;
+
+/// The narrowest knot spacing at all: 10⁻¹⁰⁰. Derivatives scale with 1/h
+/// (and a squared derivative with 1/h²), which must stay finite.
+pub const MIN_SPACING: f64 = 1e-100;
 
 /// The `order` non-zero basis functions (or their derivatives) at one point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -145,8 +172,10 @@ impl BSplineBasis {
     /// # Errors
     /// [`FuzzyError::Order`] unless 1 ≤ order ≤ [`MAX_ORDER`];
     /// [`FuzzyError::TooFewTerms`] if terms < order;
+    /// [`FuzzyError::TooManyTerms`] past [`MAX_TERMS`];
     /// [`FuzzyError::Interval`] unless lo and hi are finite with lo < hi
-    /// (and hi − lo is finite).
+    /// (and hi − lo is finite), and the knot spacing is at least
+    /// [`MIN_SPACING`] and [`MIN_RELATIVE_SPACING`] · max(|lo|, |hi|).
     pub fn with_order(order: usize, lo: f64, hi: f64, terms: usize) -> Result<Self, FuzzyError> {
         if order == 0 || order > MAX_ORDER {
             return Err(FuzzyError::Order {
@@ -157,11 +186,21 @@ impl BSplineBasis {
         if terms < order {
             return Err(FuzzyError::TooFewTerms { terms, order });
         }
+        if terms > MAX_TERMS {
+            return Err(FuzzyError::TooManyTerms {
+                terms,
+                max: MAX_TERMS,
+            });
+        }
         // `!(lo < hi)` also catches NaN.
         if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() && lo < hi) {
             return Err(FuzzyError::Interval { lo, hi });
         }
         let spans = terms - order + 1;
+        let spacing = (hi - lo) / spans as f64;
+        if !(spacing >= MIN_SPACING && spacing >= MIN_RELATIVE_SPACING * lo.abs().max(hi.abs())) {
+            return Err(FuzzyError::Interval { lo, hi });
+        }
         Ok(Self {
             order,
             terms,

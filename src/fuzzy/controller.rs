@@ -54,6 +54,19 @@ pub const DEFAULT_MAX_RULES: usize = 1 << 20;
 /// are held on the stack during an evaluation.
 pub const MAX_INPUTS: usize = 16;
 
+/// The largest magnitude of a training target and of a de Boor point:
+/// 10¹⁵⁰.
+///
+/// An output is a convex combination of de Boor points and an error the
+/// difference of two such values, so with both bounded by 10¹⁵⁰ the squared
+/// errors of training and [`FuzzyController::rms_error`] stay below 10³⁰¹,
+/// far inside f64. Targets are checked where they enter
+/// ([`TrainingSet::push`], [`FuzzyController::train_step`]), points where
+/// they are set or loaded, and a training step or fit that would carry a
+/// point past the limit is refused, so a trained controller always saves and
+/// loads back.
+pub const MAX_MAGNITUDE: f64 = 1e150;
+
 /// Multi-input, multi-output B-spline fuzzy controller. See the
 /// [module docs](self).
 ///
@@ -250,7 +263,8 @@ impl FuzzyController {
     ///
     /// # Errors
     /// [`FuzzyError::Corrupt`] for the wrong length (no change made),
-    /// [`FuzzyError::NotFinite`] for a NaN or infinite point.
+    /// [`FuzzyError::NotFinite`] for a NaN or infinite point,
+    /// [`FuzzyError::OutOfRange`] for a point beyond [`MAX_MAGNITUDE`].
     pub fn set_de_boor_points(&mut self, points: &[f64]) -> Result<(), FuzzyError> {
         let expected = self.rule_count() * self.outputs;
         if points.len() != expected {
@@ -261,6 +275,12 @@ impl FuzzyController {
         if !points.iter().all(|p| p.is_finite()) {
             return Err(FuzzyError::NotFinite {
                 what: "de Boor point",
+            });
+        }
+        if points.iter().any(|p| p.abs() > MAX_MAGNITUDE) {
+            return Err(FuzzyError::OutOfRange {
+                what: "de Boor point",
+                max: MAX_MAGNITUDE,
             });
         }
         self.points.clear();

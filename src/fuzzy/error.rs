@@ -44,8 +44,18 @@ pub enum FuzzyError {
         /// Order of the basis.
         order: usize,
     },
-    /// An input interval that is empty, reversed or not finite.
-    #[error("input interval [{lo}, {hi}] is not a finite interval with lo < hi")]
+    /// More linguistic terms than [`MAX_TERMS`](super::MAX_TERMS).
+    #[error("{terms} linguistic terms given, at most {max} are supported")]
+    TooManyTerms {
+        /// Terms asked for.
+        terms: usize,
+        /// Most terms supported.
+        max: usize,
+    },
+    /// An input interval that is empty, reversed, not finite, or too narrow
+    /// for its terms to have distinct knots (see
+    /// [`MIN_RELATIVE_SPACING`](super::MIN_RELATIVE_SPACING)).
+    #[error("input interval [{lo}, {hi}] is not a finite interval with lo < hi and distinct knots")]
     Interval {
         /// Lower end given.
         lo: f64,
@@ -74,6 +84,17 @@ pub enum FuzzyError {
         rules: usize,
         /// The limit in force.
         limit: usize,
+    },
+    /// A value past the magnitude limit where it enters (a target or a de
+    /// Boor point beyond [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE)), or a
+    /// training step or fit that would leave it: the result would not stay
+    /// finite through evaluation and training.
+    #[error("{what} exceeds the magnitude limit {max:e}")]
+    OutOfRange {
+        /// Which value it was.
+        what: &'static str,
+        /// The limit.
+        max: f64,
     },
     /// Input rows and target rows of a training set differ in number.
     #[error("{inputs} input rows but {targets} target rows")]

@@ -53,7 +53,8 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use super::controller::Activation;
+use super::controller::{Activation, MAX_MAGNITUDE};
+use super::training_set::check_targets;
 use super::{FuzzyController, FuzzyError, TrainingSet};
 
 /// Settings of [`FuzzyController::train_gradient_descent`].
@@ -122,6 +123,8 @@ impl FuzzyController {
     /// # Errors
     /// [`FuzzyError::InputSize`], [`FuzzyError::OutputSize`],
     /// [`FuzzyError::NotFinite`] for NaN or infinite x or y,
+    /// [`FuzzyError::OutOfRange`] for a target beyond [`MAX_MAGNITUDE`] or a
+    /// step that would carry a de Boor point past it,
     /// [`FuzzyError::Parameter`] unless 0 < rate < 2. Nothing changes on error.
     pub fn train_step(&mut self, x: &[f64], y: &[f64], rate: f64) -> Result<f64, FuzzyError> {
         check_rate(rate)?;
@@ -136,14 +139,22 @@ impl FuzzyController {
                 what: "training sample",
             });
         }
+        check_targets(y)?;
         let act = self.activate(x)?;
         let mut error = vec![0.0; self.output_count()];
-        Ok(self.step(&act, y, rate, &mut error))
+        self.step(&act, y, rate, &mut error)
     }
 
     /// The step itself on a checked sample; `error` is scratch of output
-    /// length.
-    fn step(&mut self, act: &Activation, y: &[f64], rate: f64, error: &mut [f64]) -> f64 {
+    /// length. A step that would carry a de Boor point past
+    /// [`MAX_MAGNITUDE`] is refused before anything changes.
+    fn step(
+        &mut self,
+        act: &Activation,
+        y: &[f64],
+        rate: f64,
+        error: &mut [f64],
+    ) -> Result<f64, FuzzyError> {
         self.accumulate(act, error);
         let mut sq = 0.0;
         for (e, t) in error.iter_mut().zip(y) {
@@ -153,13 +164,25 @@ impl FuzzyController {
         // S = 1: see the module docs.
         let gain = rate;
         let o = self.output_count();
+        let mut in_range = true;
+        FuzzyController::visit_rules(&self.strides, act, |r, w| {
+            for (c, e) in self.points[r * o..(r + 1) * o].iter().zip(error.iter()) {
+                in_range &= (c + gain * w * e).abs() <= MAX_MAGNITUDE;
+            }
+        });
+        if !in_range {
+            return Err(FuzzyError::OutOfRange {
+                what: "de Boor point after a training step",
+                max: MAX_MAGNITUDE,
+            });
+        }
         let points = &mut self.points;
         FuzzyController::visit_rules(&self.strides, act, |r, w| {
             for (c, e) in points[r * o..(r + 1) * o].iter_mut().zip(error.iter()) {
                 *c += gain * w * e;
             }
         });
-        (sq / o as f64).sqrt()
+        Ok((sq / o as f64).sqrt())
     }
 
     /// Online training: `config.epochs` passes over `set` in a freshly
@@ -198,20 +221,32 @@ impl FuzzyController {
         let rows: Vec<(&[f64], &[f64])> = set.iter().collect();
         let mut order: Vec<usize> = (0..rows.len()).collect();
         let mut error = vec![0.0; self.output_count()];
-        let mut epoch_rms = Vec::with_capacity(config.epochs);
-        for epoch in 0..config.epochs {
-            order.shuffle(&mut rng);
-            let rate = config.rate / (1.0 + config.decay * epoch as f64);
-            for &i in &order {
-                let (x, y) = rows[i];
-                let act = self.activate(x)?;
-                self.step(&act, y, rate, &mut error);
+        // The report grows one entry an epoch; its capacity is reserved only
+        // up to a modest count, as `epochs` is a caller's number.
+        let mut epoch_rms = Vec::with_capacity(config.epochs.min(1 << 12));
+        // Restored if a step fails, so that an error leaves the controller
+        // as it was.
+        let saved = self.points.clone();
+        let mut run = || -> Result<(), FuzzyError> {
+            for epoch in 0..config.epochs {
+                order.shuffle(&mut rng);
+                let rate = config.rate / (1.0 + config.decay * epoch as f64);
+                for &i in &order {
+                    let (x, y) = rows[i];
+                    let act = self.activate(x)?;
+                    self.step(&act, y, rate, &mut error)?;
+                }
+                let rms = self.rms_error(set)?;
+                epoch_rms.push(rms);
+                if rms <= config.target_rms {
+                    break;
+                }
             }
-            let rms = self.rms_error(set)?;
-            epoch_rms.push(rms);
-            if rms <= config.target_rms {
-                break;
-            }
+            Ok(())
+        };
+        if let Err(e) = run() {
+            self.points = saved;
+            return Err(e);
         }
         Ok(TrainingReport { epoch_rms })
     }

@@ -73,7 +73,9 @@ impl FuzzyController {
     /// [`FuzzyError::InputSize`] / [`FuzzyError::OutputSize`] for a set of
     /// other sizes, [`FuzzyError::EmptyTrainingSet`],
     /// [`FuzzyError::Parameter`] for a negative or non-finite ridge,
-    /// [`FuzzyError::TooManyRules`] past `config.max_rules`, and
+    /// [`FuzzyError::TooManyRules`] past `config.max_rules`,
+    /// [`FuzzyError::OutOfRange`] if a fitted point lies beyond
+    /// [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE), and
     /// [`FuzzyError::Singular`] if the system cannot be factorised. The
     /// controller is unchanged on error.
     pub fn fit_least_squares(
@@ -127,6 +129,14 @@ impl FuzzyController {
         chol.solve_mut(&mut rhs);
         if !rhs.iter().all(|v| v.is_finite()) {
             return Err(FuzzyError::Singular);
+        }
+        // An ill-conditioned fit can land far beyond its targets; such
+        // points would not load back (see `MAX_MAGNITUDE`).
+        if rhs.iter().any(|v| v.abs() > super::MAX_MAGNITUDE) {
+            return Err(FuzzyError::OutOfRange {
+                what: "fitted de Boor point",
+                max: super::MAX_MAGNITUDE,
+            });
         }
         for r in 0..p {
             for k in 0..o {

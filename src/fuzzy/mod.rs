@@ -76,8 +76,13 @@ pub mod gradient;
 pub mod least_squares;
 pub mod training_set;
 
-pub use basis::{ActiveBasis, BSplineBasis, DEFAULT_ORDER, MAX_ORDER};
-pub use controller::{DEFAULT_MAX_RULES, FuzzyController, FuzzyControllerBuilder, MAX_INPUTS};
+pub use basis::{
+    ActiveBasis, BSplineBasis, DEFAULT_ORDER, MAX_ORDER, MAX_TERMS, MIN_RELATIVE_SPACING,
+    MIN_SPACING,
+};
+pub use controller::{
+    DEFAULT_MAX_RULES, FuzzyController, FuzzyControllerBuilder, MAX_INPUTS, MAX_MAGNITUDE,
+};
 pub use error::FuzzyError;
 pub use gradient::{GradientDescentConfig, TrainingReport};
 pub use least_squares::{DEFAULT_MAX_BATCH_RULES, LeastSquaresConfig};

@@ -69,8 +69,9 @@ impl TrainingSet {
     /// [`FuzzyError::InputSize`] / [`FuzzyError::OutputSize`] for a row of
     /// the wrong length, [`FuzzyError::NotFinite`] for a NaN or infinite
     /// value (an input beyond the basis interval is fine: it is clamped,
-    /// but an infinite one carries no information worth training on).
-    /// Nothing is appended on error.
+    /// but an infinite one carries no information worth training on), and
+    /// [`FuzzyError::OutOfRange`] for a target beyond
+    /// [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE). Nothing is appended on error.
     pub fn push(&mut self, x: &[f64], y: &[f64]) -> Result<(), FuzzyError> {
         if x.len() != self.inputs {
             return Err(FuzzyError::InputSize {
@@ -94,6 +95,7 @@ impl TrainingSet {
                 what: "training target",
             });
         }
+        check_targets(y)?;
         self.x.extend_from_slice(x);
         self.y.extend_from_slice(y);
         Ok(())
@@ -135,6 +137,18 @@ impl TrainingSet {
             .chunks_exact(self.inputs)
             .zip(self.y.chunks_exact(self.outputs))
     }
+}
+
+/// Refuses targets beyond [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE), whose
+/// training errors could overflow.
+pub(super) fn check_targets(y: &[f64]) -> Result<(), FuzzyError> {
+    if y.iter().any(|v| v.abs() > super::MAX_MAGNITUDE) {
+        return Err(FuzzyError::OutOfRange {
+            what: "training target",
+            max: super::MAX_MAGNITUDE,
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

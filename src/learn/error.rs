@@ -26,6 +26,15 @@ pub enum LearnError {
         /// Which input held the value.
         what: &'static str,
     },
+    /// A value past its documented magnitude limit (such as a Q update
+    /// beyond [`MAX_Q_MAGNITUDE`](super::MAX_Q_MAGNITUDE)).
+    #[error("{what} exceeds the magnitude limit {max:e}")]
+    OutOfRange {
+        /// Which value it was.
+        what: &'static str,
+        /// The limit.
+        max: f64,
+    },
     /// A configuration value outside its allowed range.
     #[error("{field}: {reason}")]
     Config {

@@ -101,10 +101,14 @@ mod task;
 
 pub use error::LearnError;
 pub use grasp::{CascadeReport, GraspLearner, GraspLearnerCascade};
+pub use modes::MAX_STEPS_PER_ACTIVATION;
 pub use modes::{EpisodeReport, Mode, MultiModeLearner, RunOptions};
 pub use policy::{Boltzmann, Selection, TemperatureSchedule, greedy};
 pub use qlearner::{QLearner, Transition};
 pub use replay::{QLearnerEr, ReplayMemory, RewardShaping, inverse_action};
 pub use step::{StepSize, VariableStep, coding_distance};
-pub use table::{Axis, Discretiser, MAX_TABLE_ENTRIES, QTable, QTableConfig};
+pub use table::{
+    Axis, Discretiser, MAX_Q_MAGNITUDE, MAX_REPLAY_CAPACITY, MAX_REPLAYS_PER_STEP,
+    MAX_TABLE_ENTRIES, QTable, QTableConfig,
+};
 pub use task::Task;

@@ -60,6 +60,12 @@ use rand::RngCore;
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 
+/// The most steps one activation of a [`Mode`] may take: 2²⁰. Each step
+/// moves the arm and grabs an image, so real budgets are in the hundreds;
+/// the limit stops a saved learner with an absurd budget from running
+/// practically forever.
+pub const MAX_STEPS_PER_ACTIVATION: usize = 1 << 20;
+
 /// One learner of a [`MultiModeLearner`]: a table, the task view (mode) it
 /// reads and moves, its step size and its step budget per activation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,12 +113,13 @@ impl Mode {
         Ok(self)
     }
 
-    /// Sets the steps one activation may take before it gives up (≥ 1).
+    /// Sets the steps one activation may take before it gives up, in
+    /// `1..=`[`MAX_STEPS_PER_ACTIVATION`].
     pub fn with_max_steps(mut self, max_steps: usize) -> Result<Self, LearnError> {
-        if max_steps == 0 {
+        if !(1..=MAX_STEPS_PER_ACTIVATION).contains(&max_steps) {
             return Err(LearnError::Config {
                 field: "max_steps",
-                reason: "must be >= 1",
+                reason: "must lie in 1..=MAX_STEPS_PER_ACTIVATION",
             });
         }
         self.max_steps = max_steps;

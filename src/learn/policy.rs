@@ -32,9 +32,26 @@ use serde::{Deserialize, Serialize};
 
 /// The Boltzmann (softmax) distribution over actions of eq. 13, with its
 /// exploration temperature `T`.
+///
+/// Deserialisation checks the temperature as [`Boltzmann::new`] does: zero
+/// would give NaN probabilities and a negative one an inverted distribution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "BoltzmannData")]
 pub struct Boltzmann {
     temperature: f64,
+}
+
+/// The serialised form, validated into a [`Boltzmann`] on load.
+#[derive(Deserialize)]
+struct BoltzmannData {
+    temperature: f64,
+}
+
+impl TryFrom<BoltzmannData> for Boltzmann {
+    type Error = LearnError;
+    fn try_from(d: BoltzmannData) -> Result<Self, LearnError> {
+        Boltzmann::new(d.temperature)
+    }
 }
 
 impl Boltzmann {

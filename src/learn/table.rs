@@ -10,6 +10,12 @@
 //! Q-learning rule of [`QLearner`], with experience replay, reward distance
 //! reduction and backstep punishment from [`QLearnerEr`].
 //!
+//! Tables hold at most [`MAX_TABLE_ENTRIES`] values, each of magnitude at
+//! most [`MAX_Q_MAGNITUDE`], and replay within [`MAX_REPLAY_CAPACITY`] and
+//! [`MAX_REPLAYS_PER_STEP`]; construction and loading check these (a saved
+//! table's size before its values are accepted), and a deserialised
+//! [`Axis`] is checked as [`Axis::new`] checks it.
+//!
 //! ```
 //! use eyeinhand::learn::{Axis, Discretiser, QLearner, QLearnerEr, QTable, QTableConfig, Transition};
 //! use rand::SeedableRng;
@@ -43,14 +49,61 @@ use std::borrow::Cow;
 use std::io::{Read, Write};
 
 /// Entries (cells × actions) a table may hold: 2²⁶ values are 512 MiB.
+/// Checked before the table is allocated, and on load before the saved
+/// values are accepted.
 pub const MAX_TABLE_ENTRIES: usize = 1 << 26;
 
-/// One dimension of a discretiser: `bins` equal bins over `[min, max]`.
+/// The largest magnitude of a Q value: 10¹⁵⁰, for `initial_q`, saved
+/// values and every update. Rewards are of order 1, so real values are
+/// nowhere near it; the bound keeps the temporal difference
+/// `r + γ·max Q − Q` finite, and a learning step that would pass it is
+/// refused, so that a trained table always loads back.
+pub const MAX_Q_MAGNITUDE: f64 = 1e150;
+
+/// The most experiences replayed after one real step: 2¹⁰. Each replay is
+/// a table update; the paper replays a few, and a saved configuration with
+/// an absurd count would make every step hang.
+pub const MAX_REPLAYS_PER_STEP: usize = 1 << 10;
+
+/// The most experiences a replay memory may hold: 2²⁰. Each holds two
+/// state vectors, so this bounds the memory that learning can grow to.
+pub const MAX_REPLAY_CAPACITY: usize = 1 << 20;
+
+/// One dimension of a discretiser: `bins` equal bins over `[min, max]`,
+/// or (made by [`Axis::asinh`]) bins equal in `asinh(v / scale)`, fine near
+/// 0 and coarse far from it.
+///
+/// Deserialisation checks the same invariants as [`Axis::new`] and
+/// [`Axis::asinh`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "AxisData")]
 pub struct Axis {
     min: f64,
     max: f64,
     bins: usize,
+    /// The scale of the asinh warp; `None` for equal bins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scale: Option<f64>,
+}
+
+/// The serialised form, validated into an [`Axis`] on load.
+#[derive(Deserialize)]
+struct AxisData {
+    min: f64,
+    max: f64,
+    bins: usize,
+    #[serde(default)]
+    scale: Option<f64>,
+}
+
+impl TryFrom<AxisData> for Axis {
+    type Error = LearnError;
+    fn try_from(d: AxisData) -> Result<Self, LearnError> {
+        match d.scale {
+            Some(scale) => Axis::asinh(d.min, d.max, d.bins, scale),
+            None => Axis::new(d.min, d.max, d.bins),
+        }
+    }
 }
 
 impl Axis {
@@ -74,7 +127,42 @@ impl Axis {
                 reason: "must be >= 1",
             });
         }
-        Ok(Self { min, max, bins })
+        Ok(Self {
+            min,
+            max,
+            bins,
+            scale: None,
+        })
+    }
+
+    /// `bins` (≥ 1) bins over `[min, max]` that are equal in
+    /// `asinh(v / scale)`: about `scale` wide near 0 and growing
+    /// logarithmically beyond, so that a state coding whose goal is 0 is
+    /// resolved finely near the goal with few cells in all (`scale` finite
+    /// and > 0).
+    pub fn asinh(min: f64, max: f64, bins: usize, scale: f64) -> Result<Self, LearnError> {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(LearnError::Config {
+                field: "axis scale",
+                reason: "must be finite and > 0",
+            });
+        }
+        let axis = Self::new(min, max, bins)?;
+        if !((max / scale).asinh() - (min / scale).asinh()).is_finite() {
+            return Err(LearnError::Config {
+                field: "axis scale",
+                reason: "range / scale too large",
+            });
+        }
+        Ok(Self {
+            scale: Some(scale),
+            ..axis
+        })
+    }
+
+    /// The scale of the asinh warp ([`Axis::asinh`]); `None` for equal bins.
+    pub fn scale(&self) -> Option<f64> {
+        self.scale
     }
 
     /// Lower end of the range.
@@ -94,7 +182,13 @@ impl Axis {
 
     /// The bin of a finite value, the edge bins taking what lies beyond.
     pub fn bin(&self, value: f64) -> usize {
-        let t = (value - self.min) / (self.max - self.min) * self.bins as f64;
+        let t = match self.scale {
+            Some(s) => {
+                let w = |v: f64| (v / s).asinh();
+                (w(value) - w(self.min)) / (w(self.max) - w(self.min)) * self.bins as f64
+            }
+            None => (value - self.min) / (self.max - self.min) * self.bins as f64,
+        };
         // `as` saturates, so values far outside (and t = bins) clamp cleanly.
         (t.floor().max(0.0) as usize).min(self.bins - 1)
     }
@@ -108,9 +202,7 @@ struct DiscretiserData {
 impl TryFrom<DiscretiserData> for Discretiser {
     type Error = LearnError;
     fn try_from(d: DiscretiserData) -> Result<Self, LearnError> {
-        for a in &d.axes {
-            Axis::new(a.min, a.max, a.bins)?;
-        }
+        // Each axis was checked as it was read.
         Discretiser::new(d.axes)
     }
 }
@@ -196,10 +288,11 @@ pub struct QTableConfig {
     /// Rewards: goal, step cost, distance reduction, backstep punishment.
     /// Default [`RewardShaping::default`].
     pub shaping: RewardShaping,
-    /// Experiences the replay memory holds (0 turns replay off).
-    /// Default 10,000.
+    /// Experiences the replay memory holds (0 turns replay off), at most
+    /// [`MAX_REPLAY_CAPACITY`]. Default 10,000.
     pub replay_capacity: usize,
-    /// Experiences replayed after every real step. Default 8.
+    /// Experiences replayed after every real step, at most
+    /// [`MAX_REPLAYS_PER_STEP`]. Default 8.
     pub replays_per_step: usize,
 }
 
@@ -231,10 +324,22 @@ impl QTableConfig {
                 reason: "must lie in [0, 1]",
             });
         }
-        if !self.initial_q.is_finite() {
+        if !(self.initial_q.is_finite() && self.initial_q.abs() <= MAX_Q_MAGNITUDE) {
             return Err(LearnError::Config {
                 field: "initial_q",
-                reason: "must be finite",
+                reason: "must be finite, of magnitude at most MAX_Q_MAGNITUDE",
+            });
+        }
+        if self.replay_capacity > MAX_REPLAY_CAPACITY {
+            return Err(LearnError::Config {
+                field: "replay_capacity",
+                reason: "must be at most MAX_REPLAY_CAPACITY",
+            });
+        }
+        if self.replays_per_step > MAX_REPLAYS_PER_STEP {
+            return Err(LearnError::Config {
+                field: "replays_per_step",
+                reason: "must be at most MAX_REPLAYS_PER_STEP",
             });
         }
         self.shaping.validate()
@@ -252,19 +357,31 @@ struct QTableData {
 impl TryFrom<QTableData> for QTable {
     type Error = LearnError;
     fn try_from(d: QTableData) -> Result<Self, LearnError> {
-        let mut table = QTable::new(d.discretiser, d.actions, d.config)?;
-        if d.q.len() != table.q.len() {
+        // The saved values are checked against the size the header claims
+        // before anything is allocated for it: a small file may claim a
+        // huge table.
+        let entries = QTable::check(&d.discretiser, d.actions, &d.config)?;
+        if d.q.len() != entries {
             return Err(LearnError::Corrupt(format!(
-                "{} Q values for a table of {}",
+                "{} Q values for a table of {entries}",
                 d.q.len(),
-                table.q.len()
             )));
         }
-        if d.q.iter().any(|v| !v.is_finite()) {
-            return Err(LearnError::Corrupt("a Q value is not finite".into()));
+        if d.q
+            .iter()
+            .any(|v| !(v.is_finite() && v.abs() <= MAX_Q_MAGNITUDE))
+        {
+            return Err(LearnError::Corrupt(
+                "a Q value is not finite or exceeds MAX_Q_MAGNITUDE".into(),
+            ));
         }
-        table.q = d.q;
-        Ok(table)
+        Ok(QTable {
+            memory: ReplayMemory::new(d.config.replay_capacity),
+            discretiser: d.discretiser,
+            actions: d.actions,
+            config: d.config,
+            q: d.q,
+        })
     }
 }
 
@@ -293,6 +410,23 @@ impl QTable {
         actions: usize,
         config: QTableConfig,
     ) -> Result<Self, LearnError> {
+        let entries = Self::check(&discretiser, actions, &config)?;
+        Ok(Self {
+            discretiser,
+            actions,
+            memory: ReplayMemory::new(config.replay_capacity),
+            q: vec![config.initial_q; entries],
+            config,
+        })
+    }
+
+    /// Checks a table's parts and returns its entry count, without
+    /// allocating.
+    fn check(
+        discretiser: &Discretiser,
+        actions: usize,
+        config: &QTableConfig,
+    ) -> Result<usize, LearnError> {
         config.validate()?;
         if actions == 0 {
             return Err(LearnError::Config {
@@ -305,13 +439,7 @@ impl QTable {
         if entries > MAX_TABLE_ENTRIES {
             return Err(LearnError::TableTooLarge { cells, actions });
         }
-        Ok(Self {
-            discretiser,
-            actions,
-            memory: ReplayMemory::new(config.replay_capacity),
-            q: vec![config.initial_q; entries],
-            config,
-        })
+        Ok(entries)
     }
 
     /// The discretiser of the state.
@@ -396,6 +524,12 @@ impl QLearner for QTable {
         if !updated.is_finite() {
             return Err(LearnError::NonFinite {
                 what: "updated Q value",
+            });
+        }
+        if updated.abs() > MAX_Q_MAGNITUDE {
+            return Err(LearnError::OutOfRange {
+                what: "updated Q value",
+                max: MAX_Q_MAGNITUDE,
             });
         }
         self.q[i] = updated;
@@ -556,15 +690,14 @@ mod tests {
             t.learn(&Transition::new(vec![0.0], 0, f64::NAN, vec![0.0], false))
                 .is_err()
         );
-        assert!(
-            t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false))
-                .is_ok()
-        );
-        assert!(
-            t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false))
-                .is_err()
-        );
-        assert!(t.values().iter().all(|v| v.is_finite()));
+        // A huge reward would carry Q past MAX_Q_MAGNITUDE (and the next
+        // one past f64): refused, and the table stays as it was.
+        let before = t.values().to_vec();
+        assert!(matches!(
+            t.learn(&Transition::new(vec![0.0], 0, f64::MAX, vec![0.0], false)),
+            Err(LearnError::OutOfRange { .. })
+        ));
+        assert_eq!(t.values(), &before[..]);
     }
 
     #[test]
@@ -591,5 +724,27 @@ mod tests {
             QTable::load(&json.as_bytes()[..10]),
             Err(LearnError::Corrupt(_))
         ));
+    }
+
+    #[test]
+    fn asinh_bins_are_fine_near_zero_and_survive_a_round_trip() {
+        let a = Axis::asinh(-32.0, 32.0, 16, 1.0).unwrap();
+        // Equal in asinh: the two bins either side of 0 are about 0.54 wide,
+        // the outermost about 11.
+        assert_eq!(a.bin(0.3), 8);
+        assert_eq!(a.bin(-0.3), 7);
+        assert_eq!(a.bin(0.7), 9);
+        assert_eq!(a.bin(25.0), 15);
+        assert_eq!(a.bin(1e9), 15);
+        assert_eq!(a.bin(-1e9), 0);
+        assert!(Axis::asinh(-1.0, 1.0, 4, 0.0).is_err());
+        assert!(Axis::asinh(-1.0, 1.0, 4, f64::NAN).is_err());
+        let d = Discretiser::new(vec![a, Axis::new(0.0, 1.0, 2).unwrap()]).unwrap();
+        let json = serde_json::to_string(&d).unwrap();
+        let back: Discretiser = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, d);
+        let bad = json.replace("\"scale\":1.0", "\"scale\":-1.0");
+        assert_ne!(bad, json);
+        assert!(serde_json::from_str::<Discretiser>(&bad).is_err());
     }
 }

@@ -1,4 +1,6 @@
+use crate::eigen::EigenError;
 use crate::fuzzy::FuzzyError;
+use crate::learn::LearnError;
 use crate::vision::VisionError;
 use thiserror::Error;
 
@@ -18,13 +20,42 @@ pub enum ServoError {
     /// The controller rejected its configuration or input.
     #[error(transparent)]
     Fuzzy(#[from] FuzzyError),
+    /// The eigenspace coding could not be trained or applied.
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
+    /// A learner rejected its configuration or input.
+    #[error(transparent)]
+    Learn(#[from] LearnError),
     /// No part in the image.
     #[error("no part in view")]
     OutOfView,
+    /// The part in the goal view (or in a view taught around it) touches
+    /// the image border, so its moments would describe only the part of it
+    /// in view: teach from a higher approach or with the part nearer the
+    /// image centre.
+    #[error("the part in the goal view touches the image border")]
+    GoalAtBorder,
+    /// An image (or silhouette) of another size than the ones the model was
+    /// taught from.
+    #[error("image of {found:?} pixels, taught from {expected:?}")]
+    ImageSize {
+        /// Width and height the model was taught from.
+        expected: (u32, u32),
+        /// Width and height of the image given.
+        found: (u32, u32),
+    },
+    /// A saved model is malformed or inconsistent.
+    #[error("corrupt saved model: {0}")]
+    Corrupt(String),
     /// The part in view is too round for a moment axis; this controller
     /// codes orientation by the axis and needs a long part.
     #[error("the part in view has no distinct axis")]
     NoAxis,
+    /// The calibrated IBVS law could not be solved: its interaction matrix
+    /// (restricted to the controlled degrees of freedom) is singular or
+    /// not finite.
+    #[error("the IBVS interaction matrix is singular")]
+    SingularInteraction,
     /// A configuration value out of its range.
     #[error("invalid {name}: {value} (expected {expected})")]
     InvalidConfig {

@@ -4,11 +4,26 @@
 //! Nothing here knows where the camera is: a controller sees images and
 //! commands [`ToolMotion`]s, which is what makes the method calibration-free.
 
+pub mod cascade;
+mod design;
 mod error;
+pub mod ibvs;
+mod observer;
+pub mod reinforce;
+mod report;
+mod state;
 pub mod supervised;
 
+pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
 pub use error::ServoError;
-pub use supervised::{PlanarConfig, PlanarServo, ServoReport};
+pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
+pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
+pub use report::{Outcome, ServoReport};
+pub use state::{EncoderConfig, OrientationSource, State, StateEncoder};
+pub use supervised::{
+    Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
+};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -104,6 +119,14 @@ pub trait HandCamera {
 
     /// Grabs one RGB frame.
     fn grab(&mut self) -> Result<image::RgbImage, Self::Error>;
+}
+
+pub(crate) fn arm_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> ServoError {
+    ServoError::Arm(Box::new(e))
+}
+
+pub(crate) fn camera_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> ServoError {
+    ServoError::Camera(Box::new(e))
 }
 
 #[cfg(test)]

@@ -1,274 +1,653 @@
-//! Supervised fine-positioning (paper §7.2, Fig. 12, in the three-DOF
-//! setting of §6.1): teach a B-spline fuzzy controller from the arm's own
-//! perturbation motions, then servo with it.
+//! Supervised fine-positioning in x, y, θ and height (paper §7.2, Fig. 12;
+//! the gripper perpendicular to the table as in §6.1): teach a B-spline
+//! fuzzy controller from the arm's own perturbation motions, then servo
+//! with it.
 //!
 //! *Teaching.* With the gripper at the goal pose (brought there once, as an
-//! operator would), the arm makes a systematic grid of perturbation motions
-//! in x, y and the rotation θ about the tool axis, grabs an image at each,
-//! and records the motion back to the goal. No camera model, no hand-eye
-//! transform: the mapping image → correction is learned from these pairs.
+//! operator would), the [`StateEncoder`] is taught first (the goal view,
+//! and for a part without a long axis one turn about the tool axis for the
+//! eigenspace coding, §5). Then the arm visits a space-filling design of
+//! [`SupervisedConfig::teach_samples`] perturbations in (x, y, z, θ) — a
+//! Halton sequence, shifted by [`SupervisedConfig::seed`], scaled to the
+//! taught ranges — grabs an image at each, and records the state relative
+//! to the goal view with the motion back to the goal. No camera model, no
+//! hand-eye transform: the mapping image → correction is learned from these
+//! pairs. A full grid, as §7.2 would have it, needs `n⁴` images for `n`
+//! levels per axis; 60 scattered samples cover the same box with 100
+//! images or fewer per part, the sweep included.
 //!
-//! *State.* The geometric features of §4.2: the centroid (eq. 3) codes the
-//! planar position, the moment axis (eq. 10), taken relative to the goal
-//! view's, the rotation. That restricts this controller to long parts; the
-//! eigenspace coding of §5 is the route for round ones.
+//! *State.* The four inputs of [`State::relative_to`]: centroid offset
+//! (planar position), orientation relative to the goal view (moment axis or
+//! eigenspace coding), and the scale change √(area / goal area) − 1 (height,
+//! §4.2).
 //!
-//! *Controller.* One [`FuzzyController`] with three inputs and three
-//! outputs (t<sub>x</sub>, t<sub>y</sub>, r<sub>z</sub>), its input ranges
-//! those seen while teaching, fitted by batch least squares — the fast,
-//! exact alternative to the paper's gradient descent on the same model.
+//! *Controller.* One [`FuzzyController`] with these four inputs and four
+//! outputs (t<sub>x</sub>, t<sub>y</sub>, t<sub>z</sub>, r<sub>z</sub> of the
+//! motion back), its input ranges those seen while teaching, fitted by batch
+//! ridge least squares ([`Fit::LeastSquares`], the default) or by the
+//! paper's gradient descent ([`Fit::GradientDescent`]). The controller's
+//! output at the goal view is subtracted from every command, so the goal
+//! view is exactly the loop's fixed point.
 //!
-//! *Servoing.* Grab, code, evaluate, move; stop when the commanded
-//! correction is below the tolerance, or after a bounded number of images.
+//! *Servoing, honestly.* Each cycle grabs an image and codes its state.
+//! - **Converged** means the state matches the goal view's: the state
+//!   difference, mapped to metres and radians by the linear image Jacobian
+//!   learned from the same teaching pairs (a least-squares fit of motion on
+//!   state difference, exactly zero at the goal view), is within
+//!   [`GoalTolerance`] in every degree of freedom. The size of the
+//!   commanded correction plays no part.
+//! - Every step is clamped to [`StepLimit`] (by default the taught range).
+//! - A part lost from view, a silhouette at the image border, and a state
+//!   beyond the taught range by more than [`ServoLimits::range_margin`] end
+//!   the run with their [`Outcome`] before any motion is made from them.
 //!
 //! The whole loop runs on anything that is an [`Arm`] and a [`HandCamera`]:
 //! the simulated cell (`sim::Cell`) or a real robot.
 
-use super::{Arm, HandCamera, ServoError, ToolMotion};
-use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
-use crate::vision::Preprocessor;
-use nalgebra::Vector3;
-use std::f64::consts::{FRAC_PI_2, PI};
+use super::observer::TeachOffset;
+use super::{
+    Arm, Cycle, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport,
+    State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
+};
+use crate::fuzzy::{
+    BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, TrainingSet,
+};
+use crate::vision::{Preprocessor, Target};
+use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+use std::io::{Read, Write};
 
-/// How to teach and run the planar controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlanarConfig {
-    /// Largest perturbation taught in x and y, metres. Default 0.006.
-    pub teach_translation: f64,
-    /// Largest perturbation taught about the tool axis, radians. Default
-    /// 15° (0.2618).
-    pub teach_rotation: f64,
-    /// Grid points per perturbed axis, odd so that the goal is one of them;
-    /// teaching takes the cube of this many images. Default 5.
-    pub teach_steps: usize,
-    /// Linguistic terms (B-spline basis functions) per input. Default 5.
-    pub terms: usize,
-    /// Ridge of the least-squares fit. Default 1e-6.
-    pub ridge: f64,
-    /// A commanded translation below this ends servoing, metres. Default
-    /// 0.0002.
-    pub done_translation: f64,
-    /// A commanded rotation below this ends servoing, radians. Default
-    /// 0.2° (0.00349).
-    pub done_rotation: f64,
-    /// Most images per servo run. Default 10.
-    pub max_images: usize,
+/// How close to the goal view counts as arrived, in the units of the motion
+/// it would still take (metres, radians), as estimated by the learned image
+/// Jacobian.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GoalTolerance {
+    /// In x and y, metres. Default 0.1 mm.
+    pub translation: f64,
+    /// In height, metres. Default 0.1 mm.
+    pub height: f64,
+    /// About the tool axis, radians. Default 0.2°.
+    pub rotation: f64,
 }
 
-impl Default for PlanarConfig {
+impl Default for GoalTolerance {
     fn default() -> Self {
         Self {
-            teach_translation: 0.006,
-            teach_rotation: 15f64.to_radians(),
-            teach_steps: 5,
-            terms: 5,
-            ridge: 1e-6,
-            done_translation: 0.0002,
-            done_rotation: 0.2f64.to_radians(),
-            max_images: 10,
+            translation: 0.1e-3,
+            height: 0.1e-3,
+            rotation: 0.2f64.to_radians(),
         }
     }
 }
 
-impl PlanarConfig {
+/// The largest step commanded in one cycle, per degree of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepLimit {
+    /// |t<sub>x</sub>| and |t<sub>y</sub>|, metres.
+    pub translation: f64,
+    /// |t<sub>z</sub>|, metres.
+    pub height: f64,
+    /// |r<sub>z</sub>|, radians.
+    pub rotation: f64,
+}
+
+/// What a taught servo does at run time (saved with it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ServoLimits {
+    /// When the state counts as the goal view's. Default
+    /// [`GoalTolerance::default`].
+    pub tolerance: GoalTolerance,
+    /// The step clamp. Default: the taught ranges of
+    /// [`SupervisedConfig`] (6 mm, 18 mm, 15°).
+    pub max_step: StepLimit,
+    /// How far beyond the taught range of each input, as a fraction of that
+    /// range's width, a state may lie before the run stops with
+    /// [`Outcome::OutOfRange`]; inside the margin inputs are clamped to the
+    /// range. Default 0.5.
+    pub range_margin: f64,
+    /// Most images per run. Default 15.
+    pub max_images: usize,
+    /// Gain on the controller's correction, in (0, 1]. Default 1.
+    pub gain: f64,
+}
+
+impl Default for ServoLimits {
+    fn default() -> Self {
+        let c = SupervisedConfig::default();
+        Self {
+            tolerance: GoalTolerance::default(),
+            max_step: StepLimit {
+                translation: c.teach_translation,
+                height: c.teach_height,
+                rotation: c.teach_rotation,
+            },
+            range_margin: 0.5,
+            max_images: 15,
+            gain: 1.0,
+        }
+    }
+}
+
+impl ServoLimits {
     fn validate(&self) -> Result<(), ServoError> {
-        let positive = |name, value: f64| {
-            if value.is_finite() && value > 0.0 {
+        let positive = |name, v: f64| {
+            if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
                 Err(ServoError::InvalidConfig {
                     name,
-                    value,
+                    value: v,
                     expected: "finite and > 0",
                 })
             }
         };
-        positive("teach_translation", self.teach_translation)?;
-        positive("teach_rotation", self.teach_rotation)?;
-        positive("done_translation", self.done_translation)?;
-        positive("done_rotation", self.done_rotation)?;
-        if self.teach_steps < 3 || self.teach_steps.is_multiple_of(2) {
+        positive("tolerance.translation", self.tolerance.translation)?;
+        positive("tolerance.height", self.tolerance.height)?;
+        positive("tolerance.rotation", self.tolerance.rotation)?;
+        positive("max_step.translation", self.max_step.translation)?;
+        positive("max_step.height", self.max_step.height)?;
+        positive("max_step.rotation", self.max_step.rotation)?;
+        if !(self.range_margin.is_finite() && self.range_margin >= 0.0) {
             return Err(ServoError::InvalidConfig {
-                name: "teach_steps",
-                value: self.teach_steps as f64,
-                expected: "odd and >= 3",
+                name: "range_margin",
+                value: self.range_margin,
+                expected: "finite and >= 0",
             });
         }
-        if self.max_images == 0 {
+        if !(self.gain > 0.0 && self.gain <= 1.0) {
+            return Err(ServoError::InvalidConfig {
+                name: "gain",
+                value: self.gain,
+                expected: "in (0, 1]",
+            });
+        }
+        if !(1..=10_000).contains(&self.max_images) {
             return Err(ServoError::InvalidConfig {
                 name: "max_images",
-                value: 0.0,
-                expected: ">= 1",
+                value: self.max_images as f64,
+                expected: "in [1, 10000]",
             });
         }
         Ok(())
     }
 }
 
-/// What one servo run did.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ServoReport {
-    /// Images grabbed, the last one included.
-    pub images: usize,
-    /// Whether the last commanded correction was below the tolerance.
-    pub converged: bool,
+/// How the controller is fitted to the teaching pairs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Fit {
+    /// Batch ridge least squares (exact, fast); the ridge is relative to
+    /// the mean diagonal of ΦᵀΦ.
+    LeastSquares {
+        /// Default 1e-6.
+        ridge: f64,
+    },
+    /// The paper's gradient descent on the same model (§7.2).
+    GradientDescent(GradientDescentConfig),
 }
 
-/// The taught planar (x, y, θ) fine-positioning controller.
-#[derive(Debug, Clone)]
-pub struct PlanarServo {
-    front_end: Preprocessor,
-    controller: FuzzyController,
-    goal_axis: f64,
-    config: PlanarConfig,
+/// How to teach a [`SupervisedServo`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupervisedConfig {
+    /// The state encoder's teaching. Default [`EncoderConfig::default`].
+    pub encoder: EncoderConfig,
+    /// Largest perturbation taught in x and y, metres. Default 6 mm.
+    pub teach_translation: f64,
+    /// Largest perturbation taught in height, metres. Default 18 mm.
+    pub teach_height: f64,
+    /// Largest perturbation taught about the tool axis, radians. Default
+    /// 15°.
+    pub teach_rotation: f64,
+    /// Perturbations of the space-filling design, at least 8. Default 60.
+    pub teach_samples: usize,
+    /// Seed of the design's shift. Default 0.
+    pub seed: u64,
+    /// Linguistic terms (B-spline basis functions) per input, at least the
+    /// order. Default 2: with order 2 the controller is multilinear in the
+    /// four inputs (16 rules), which 60 teaching pairs determine well; 3
+    /// terms (81 rules) are underdetermined by them, and the ridge then
+    /// shrinks the gains so much that runs need twice the images (measured
+    /// on the catalogue: median 12–15 images instead of 3–6 for bolts,
+    /// nuts and the L-bracket).
+    pub terms: usize,
+    /// B-spline order (2: triangular terms). Default 2.
+    pub order: usize,
+    /// The fit. Default `Fit::LeastSquares { ridge: 1e-6 }`.
+    pub fit: Fit,
+    /// Run-time limits. Default [`ServoLimits::default`].
+    pub limits: ServoLimits,
 }
 
-/// Axis angle difference reduced to [−π/2, π/2): a moment axis has no
-/// direction.
-fn axis_difference(a: f64) -> f64 {
-    (a + FRAC_PI_2).rem_euclid(PI) - FRAC_PI_2
+impl Default for SupervisedConfig {
+    fn default() -> Self {
+        Self {
+            encoder: EncoderConfig::default(),
+            teach_translation: 0.006,
+            teach_height: 0.018,
+            teach_rotation: 15f64.to_radians(),
+            teach_samples: 60,
+            seed: 0,
+            terms: 2,
+            order: 2,
+            fit: Fit::LeastSquares { ridge: 1e-6 },
+            limits: ServoLimits {
+                tolerance: GoalTolerance::default(),
+                max_step: StepLimit {
+                    translation: 0.006,
+                    height: 0.018,
+                    rotation: 15f64.to_radians(),
+                },
+                range_margin: 0.5,
+                max_images: 15,
+                gain: 1.0,
+            },
+        }
+    }
 }
 
-fn planar(dx: f64, dy: f64, dtheta: f64) -> ToolMotion {
+impl SupervisedConfig {
+    fn validate(&self) -> Result<(), ServoError> {
+        for (name, v) in [
+            ("teach_translation", self.teach_translation),
+            ("teach_height", self.teach_height),
+            ("teach_rotation", self.teach_rotation),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ServoError::InvalidConfig {
+                    name,
+                    value: v,
+                    expected: "finite and > 0",
+                });
+            }
+        }
+        if !(8..=10_000).contains(&self.teach_samples) {
+            return Err(ServoError::InvalidConfig {
+                name: "teach_samples",
+                value: self.teach_samples as f64,
+                expected: "in [8, 10000]",
+            });
+        }
+        self.limits.validate()
+    }
+}
+
+/// `n` points of a 4-D Halton design in [−1, 1]⁴, shifted by `seed` (the
+/// same seed gives the same design).
+fn design(n: usize, seed: u64) -> Vec<[f64; 4]> {
+    super::design::halton(n, seed, 0x9E37_79B9_7F4A_7C15)
+}
+
+/// The motion of a perturbation (dx, dy, dz, dθ) in the goal's tool frame.
+fn perturbation(dx: f64, dy: f64, dz: f64, dtheta: f64) -> ToolMotion {
     ToolMotion {
-        translation: Vector3::new(dx, dy, 0.0),
+        translation: Vector3::new(dx, dy, dz),
         rotation: Vector3::new(0.0, 0.0, dtheta),
     }
 }
 
 /// The motion that undoes `m`, in the tool frame after it.
 fn inverse(m: &ToolMotion) -> ToolMotion {
-    let inv = m.to_isometry().inverse();
+    from_isometry(&m.to_isometry().inverse())
+}
+
+fn from_isometry(i: &nalgebra::Isometry3<f64>) -> ToolMotion {
     ToolMotion {
-        translation: inv.translation.vector,
-        rotation: inv.rotation.scaled_axis(),
+        translation: i.translation.vector,
+        rotation: i.rotation.scaled_axis(),
     }
 }
 
-fn arm_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> ServoError {
-    ServoError::Arm(Box::new(e))
+/// The four controller outputs (t<sub>x</sub>, t<sub>y</sub>,
+/// t<sub>z</sub>, r<sub>z</sub>) as a motion.
+fn motion_of(u: &[f64; 4]) -> ToolMotion {
+    perturbation(u[0], u[1], u[2], u[3])
 }
 
-fn camera_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> ServoError {
-    ServoError::Camera(Box::new(e))
+/// The taught four-DOF (x, y, θ, height) fine-positioning servo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ServoData", into = "ServoData")]
+pub struct SupervisedServo {
+    encoder: StateEncoder,
+    controller: FuzzyController,
+    /// The controller's output at the goal view, subtracted from commands.
+    bias: [f64; 4],
+    /// Motion ≈ jacobian · state difference, fitted from the teaching
+    /// pairs; judges arrival.
+    jacobian: Matrix4<f64>,
+    /// The taught range of each input.
+    range: [(f64, f64); 4],
+    limits: ServoLimits,
+    teaching_images: usize,
 }
 
-/// Centroid and raw axis angle of the part in the camera's current image.
-fn features<C: HandCamera>(
-    camera: &mut C,
-    front_end: &Preprocessor,
-) -> Result<[f64; 3], ServoError> {
-    let image = camera.grab().map_err(camera_err)?;
-    let mask = front_end.silhouette(&image)?;
-    let f = front_end.features(&mask).ok_or(ServoError::OutOfView)?;
-    let axis = f.orientation.ok_or(ServoError::NoAxis)?;
-    Ok([f.centroid.x, f.centroid.y, axis])
+#[derive(Serialize, Deserialize)]
+struct ServoData {
+    encoder: StateEncoder,
+    controller: FuzzyController,
+    bias: [f64; 4],
+    jacobian: Matrix4<f64>,
+    range: [(f64, f64); 4],
+    limits: ServoLimits,
+    teaching_images: usize,
 }
 
-impl PlanarServo {
-    /// Teaches from the current pose, which must be the goal: perturbs the
-    /// tool over the grid of [`PlanarConfig`], records (features, motion
-    /// back), returns to the goal after each image, and fits the
-    /// controller. Takes `teach_steps³` images.
+impl From<SupervisedServo> for ServoData {
+    fn from(s: SupervisedServo) -> Self {
+        ServoData {
+            encoder: s.encoder,
+            controller: s.controller,
+            bias: s.bias,
+            jacobian: s.jacobian,
+            range: s.range,
+            limits: s.limits,
+            teaching_images: s.teaching_images,
+        }
+    }
+}
+
+impl TryFrom<ServoData> for SupervisedServo {
+    type Error = ServoError;
+
+    fn try_from(d: ServoData) -> Result<Self, ServoError> {
+        d.limits.validate()?;
+        let corrupt = |why: &str| Err(ServoError::Corrupt(why.to_owned()));
+        if d.controller.input_count() != 4 || d.controller.output_count() != 4 {
+            return corrupt("the controller must have 4 inputs and 4 outputs");
+        }
+        if !d
+            .bias
+            .iter()
+            .chain(d.jacobian.iter())
+            .all(|v| v.is_finite())
+            || !d
+                .range
+                .iter()
+                .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi)
+        {
+            return corrupt("bias, Jacobian or ranges not finite and ordered");
+        }
+        Ok(SupervisedServo {
+            encoder: d.encoder,
+            controller: d.controller,
+            bias: d.bias,
+            jacobian: d.jacobian,
+            range: d.range,
+            limits: d.limits,
+            teaching_images: d.teaching_images,
+        })
+    }
+}
+
+impl SupervisedServo {
+    /// Teaches from the current pose, which must be the goal: the state
+    /// encoder, then the perturbation design (see the [module
+    /// docs](self)); ends back at the goal.
+    ///
+    /// Errors: an invalid configuration, a goal view without a part or at
+    /// the image border ([`ServoError::GoalAtBorder`]), a taught view that
+    /// loses the part ([`ServoError::OutOfView`]: teach smaller ranges),
+    /// and the errors of the arm, the camera and the fit.
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         front_end: Preprocessor,
-        config: PlanarConfig,
+        config: &SupervisedConfig,
+    ) -> Result<Self, ServoError> {
+        Self::teach_observed(robot, front_end, config, &mut NoObserver)
+    }
+
+    /// [`teach`](Self::teach), telling `observer` of every image grabbed
+    /// ([`Observer::teaching`]), for a progress display.
+    pub fn teach_observed<R: Arm + HandCamera>(
+        robot: &mut R,
+        front_end: Preprocessor,
+        config: &SupervisedConfig,
+        observer: &mut dyn Observer,
     ) -> Result<Self, ServoError> {
         config.validate()?;
-        let goal_axis = features(robot, &front_end)?[2];
-        let n = config.teach_steps;
-        let level = |i: usize, max: f64| max * (2.0 * i as f64 / (n - 1) as f64 - 1.0);
-        let mut set = TrainingSet::new(3, 3)?;
-        for ix in 0..n {
-            for iy in 0..n {
-                for it in 0..n {
-                    let out = planar(
-                        level(ix, config.teach_translation),
-                        level(iy, config.teach_translation),
-                        level(it, config.teach_rotation),
-                    );
-                    robot.move_tool(&out).map_err(arm_err)?;
-                    let mut x = features(robot, &front_end)?;
-                    x[2] = axis_difference(x[2] - goal_axis);
-                    let back = inverse(&out);
-                    set.push(
-                        &x,
-                        &[back.translation.x, back.translation.y, back.rotation.z],
-                    )?;
-                    robot.move_tool(&back).map_err(arm_err)?;
-                }
-            }
-        }
-        let bases = (0..3)
-            .map(|i| {
-                let (lo, hi) = set
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (x, _)| {
-                        (lo.min(x[i]), hi.max(x[i]))
-                    });
-                BSplineBasis::new(lo, hi, config.terms)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let mut controller = FuzzyController::new(bases, 3)?;
-        controller.fit_least_squares(
-            &set,
-            &LeastSquaresConfig {
-                ridge: config.ridge,
-                ..LeastSquaresConfig::default()
+        let encoder = StateEncoder::teach_observed(
+            robot,
+            front_end,
+            &config.encoder,
+            &mut TeachOffset {
+                inner: &mut *observer,
+                images: 0,
+                later: config.teach_samples,
             },
         )?;
+        let planned = encoder.teaching_images() + config.teach_samples;
+        let goal = *encoder.goal();
+        let mut set = TrainingSet::new(4, 4)?;
+        let mut rows = Vec::with_capacity(config.teach_samples);
+        let mut at = ToolMotion::default();
+        for p in design(config.teach_samples, config.seed) {
+            let out = perturbation(
+                p[0] * config.teach_translation,
+                p[1] * config.teach_translation,
+                p[2] * config.teach_height,
+                p[3] * config.teach_rotation,
+            );
+            // From the last perturbation straight to the next one.
+            let step = from_isometry(&(at.to_isometry().inverse() * out.to_isometry()));
+            robot.move_tool(&step).map_err(arm_err)?;
+            at = out;
+            let state = encoder.encode(&robot.grab().map_err(camera_err)?)?;
+            let x = state.relative_to(&goal);
+            let back = inverse(&out);
+            let y = [
+                back.translation.x,
+                back.translation.y,
+                back.translation.z,
+                back.rotation.z,
+            ];
+            set.push(&x, &y)?;
+            rows.push((x, y));
+            observer.teaching(&TeachEvent {
+                image: encoder.teaching_images() + rows.len(),
+                planned,
+            });
+        }
+        robot.move_tool(&inverse(&at)).map_err(arm_err)?;
+        let images = encoder.teaching_images() + config.teach_samples;
+        Self::fit(encoder, &set, &rows, config, images)
+    }
+
+    fn fit(
+        encoder: StateEncoder,
+        set: &TrainingSet,
+        rows: &[([f64; 4], [f64; 4])],
+        config: &SupervisedConfig,
+        teaching_images: usize,
+    ) -> Result<Self, ServoError> {
+        let mut range = [(0.0, 0.0); 4];
+        for (i, r) in range.iter_mut().enumerate() {
+            // The goal view (0) is always inside the taught range.
+            *r = rows.iter().fold((0.0f64, 0.0f64), |(lo, hi), (x, _)| {
+                (lo.min(x[i]), hi.max(x[i]))
+            });
+            if r.1 - r.0 <= f64::EPSILON {
+                // An input that never changed (an uncoded orientation): a
+                // unit range keeps the basis valid and the input inert.
+                *r = (r.0 - 0.5, r.0 + 0.5);
+            }
+        }
+        let bases = range
+            .iter()
+            .map(|&(lo, hi)| BSplineBasis::with_order(config.order, lo, hi, config.terms))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut controller = FuzzyController::new(bases, 4)?;
+        match &config.fit {
+            Fit::LeastSquares { ridge } => {
+                controller.fit_least_squares(
+                    set,
+                    &LeastSquaresConfig {
+                        ridge: *ridge,
+                        ..LeastSquaresConfig::default()
+                    },
+                )?;
+            }
+            Fit::GradientDescent(gd) => {
+                controller.train_gradient_descent(set, gd)?;
+            }
+        }
+        let mut bias = [0.0; 4];
+        controller.evaluate_into(&[0.0; 4], &mut bias)?;
+        // Least squares through the origin: motion ≈ J · Δs.
+        let n = rows.len();
+        let s = DMatrix::from_fn(n, 4, |r, c| rows[r].0[c]);
+        let m = DMatrix::from_fn(n, 4, |r, c| rows[r].1[c]);
+        let jt = s
+            .svd(true, true)
+            .solve(&m, 1e-12)
+            .map_err(|e| ServoError::Corrupt(format!("image Jacobian: {e}")))?;
+        let jacobian = Matrix4::from_fn(|r, c| jt[(c, r)]);
+        if !jacobian.iter().all(|v| v.is_finite()) {
+            return Err(ServoError::Corrupt("image Jacobian not finite".into()));
+        }
         Ok(Self {
-            front_end,
+            encoder,
             controller,
-            goal_axis,
-            config,
+            bias,
+            jacobian,
+            range,
+            limits: config.limits,
+            teaching_images,
         })
     }
 
-    /// The learned controller (inputs: centroid x, y in pixels and the axis
-    /// angle relative to the goal view's; outputs: t<sub>x</sub>,
-    /// t<sub>y</sub> in metres and r<sub>z</sub> in radians).
+    /// The state encoder (goal view, orientation coding).
+    pub fn encoder(&self) -> &StateEncoder {
+        &self.encoder
+    }
+
+    /// The learned controller (inputs: [`State::relative_to`] the goal;
+    /// outputs: t<sub>x</sub>, t<sub>y</sub>, t<sub>z</sub> in metres and
+    /// r<sub>z</sub> in radians of the motion back).
     pub fn controller(&self) -> &FuzzyController {
         &self.controller
     }
 
-    /// The correction motion the controller commands for `image`.
-    pub fn correction(&self, image: &image::RgbImage) -> Result<ToolMotion, ServoError> {
-        let mask = self.front_end.silhouette(image)?;
-        let f = self
-            .front_end
-            .features(&mask)
-            .ok_or(ServoError::OutOfView)?;
-        let axis = f.orientation.ok_or(ServoError::NoAxis)?;
-        let c = self.controller.evaluate(&[
-            f.centroid.x,
-            f.centroid.y,
-            axis_difference(axis - self.goal_axis),
-        ])?;
-        Ok(planar(c[0], c[1], c[2]))
+    /// Images grabbed to teach it (encoder and perturbation design).
+    pub fn teaching_images(&self) -> usize {
+        self.teaching_images
     }
 
-    /// Servos to the goal: grab, correct, move, until the commanded
-    /// correction is below the tolerance or `max_images` are used.
-    pub fn run<R: Arm + HandCamera>(&self, robot: &mut R) -> Result<ServoReport, ServoError> {
-        for images in 1..=self.config.max_images {
-            let image = robot.grab().map_err(camera_err)?;
-            let step = self.correction(&image)?;
-            if step.translation.norm() < self.config.done_translation
-                && step.rotation.norm() < self.config.done_rotation
-            {
-                return Ok(ServoReport {
-                    images,
-                    converged: true,
-                });
-            }
-            robot.move_tool(&step).map_err(arm_err)?;
+    /// Selects the target silhouette by `target` from now on, see
+    /// [`StateEncoder::set_target`].
+    pub fn set_target(&mut self, target: Target) -> Result<(), ServoError> {
+        self.encoder.set_target(target)
+    }
+
+    /// The run-time limits.
+    pub fn limits(&self) -> &ServoLimits {
+        &self.limits
+    }
+
+    /// Replaces the run-time limits.
+    pub fn set_limits(&mut self, limits: ServoLimits) -> Result<(), ServoError> {
+        limits.validate()?;
+        self.limits = limits;
+        Ok(())
+    }
+
+    /// The motion still needed to reach the goal view from `state`, by the
+    /// learned image Jacobian (t<sub>x</sub>, t<sub>y</sub>,
+    /// t<sub>z</sub>, r<sub>z</sub>): exactly zero at the goal view.
+    pub fn remaining(&self, state: &State) -> [f64; 4] {
+        let d = Vector4::from(state.relative_to(self.encoder.goal()));
+        (self.jacobian * d).into()
+    }
+
+    /// Whether `state` is the goal view's within [`GoalTolerance`].
+    pub fn at_goal(&self, state: &State) -> bool {
+        let r = self.remaining(state);
+        let t = &self.limits.tolerance;
+        r[0].abs() <= t.translation
+            && r[1].abs() <= t.translation
+            && r[2].abs() <= t.height
+            && r[3].abs() <= t.rotation
+    }
+
+    /// The bounded correction for `state`, or the outcome that forbids one.
+    pub fn correction(&self, state: &State) -> Result<Result<ToolMotion, Outcome>, ServoError> {
+        if state.touches_border {
+            return Ok(Err(Outcome::AtBorder));
         }
-        Ok(ServoReport {
-            images: self.config.max_images,
-            converged: false,
-        })
+        let d = state.relative_to(self.encoder.goal());
+        let mut x = [0.0; 4];
+        for i in 0..4 {
+            let (lo, hi) = self.range[i];
+            let margin = self.limits.range_margin * (hi - lo);
+            if !(d[i] >= lo - margin && d[i] <= hi + margin) {
+                return Ok(Err(Outcome::OutOfRange));
+            }
+            x[i] = d[i].clamp(lo, hi);
+        }
+        let mut u = [0.0; 4];
+        self.controller.evaluate_into(&x, &mut u)?;
+        let l = &self.limits.max_step;
+        let caps = [l.translation, l.translation, l.height, l.rotation];
+        for i in 0..4 {
+            u[i] = (self.limits.gain * (u[i] - self.bias[i])).clamp(-caps[i], caps[i]);
+        }
+        Ok(Ok(motion_of(&u)))
+    }
+
+    /// Servos to the goal view (see the [module docs](self)).
+    pub fn run<R: Arm + HandCamera>(&self, robot: &mut R) -> Result<ServoReport, ServoError> {
+        self.run_observed(robot, &mut NoObserver)
+    }
+
+    /// [`run`](Self::run), with `observer` watching every cycle.
+    pub fn run_observed<R: Arm + HandCamera>(
+        &self,
+        robot: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<ServoReport, ServoError> {
+        let mut report = ServoReport::start();
+        for index in 0..self.limits.max_images {
+            let image = robot.grab().map_err(camera_err)?;
+            report.images = index + 1;
+            let (mask, state) = self.encoder.observe(&image)?;
+            report.last_state = state;
+            let decision = match &state {
+                None => Err(Outcome::Lost),
+                Some(s) if self.at_goal(s) && !s.touches_border => Err(Outcome::Converged),
+                Some(s) => self.correction(s)?,
+            };
+            // The last image of the budget is only judged, never acted on.
+            let decision = match decision {
+                Ok(_) if index + 1 == self.limits.max_images => Err(Outcome::NotConverged),
+                d => d,
+            };
+            observer.cycle(&Cycle {
+                index,
+                image: &image,
+                silhouette: &mask,
+                state: state.as_ref(),
+                motion: decision.as_ref().ok(),
+            });
+            match decision {
+                Ok(step) => {
+                    robot.move_tool(&step).map_err(arm_err)?;
+                    report.record_motion(&step);
+                }
+                Err(outcome) => {
+                    report.outcome = outcome;
+                    return Ok(report);
+                }
+            }
+        }
+        Ok(report)
+    }
+
+    /// Writes the servo (encoder, controller, limits) as JSON.
+    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
+        serde_json::to_writer(writer, self).map_err(|e| ServoError::Corrupt(e.to_string()))
+    }
+
+    /// Reads a servo written by [`save`](Self::save); malformed or
+    /// inconsistent data are [`ServoError::Corrupt`].
+    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
+        serde_json::from_reader(reader).map_err(|e| ServoError::Corrupt(e.to_string()))
     }
 }
 
@@ -277,24 +656,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn axis_difference_wraps_into_half_turn() {
-        for (a, want) in [
-            (0.1, 0.1),
-            (PI - 0.1, -0.1),
-            (-PI + 0.1, 0.1),
-            (FRAC_PI_2, -FRAC_PI_2),
-        ] {
-            assert!(
-                (axis_difference(a) - want).abs() < 1e-12,
-                "{a} -> {}",
-                axis_difference(a)
-            );
+    fn the_design_fills_the_box_and_is_seeded() {
+        let d = design(60, 3);
+        assert_eq!(d, design(60, 3));
+        assert_ne!(d, design(60, 4));
+        for k in 0..4 {
+            let (lo, hi) = d.iter().fold((1.0f64, -1.0f64), |(lo, hi), p| {
+                (lo.min(p[k]), hi.max(p[k]))
+            });
+            assert!(lo < -0.85 && hi > 0.85, "axis {k}: [{lo}, {hi}]");
+            // Each half of every axis holds about half the points.
+            let neg = d.iter().filter(|p| p[k] < 0.0).count();
+            assert!((24..=36).contains(&neg), "axis {k}: {neg}");
         }
     }
 
     #[test]
-    fn inverse_undoes_a_planar_motion() {
-        let m = planar(0.004, -0.002, 0.2);
+    fn inverse_undoes_a_motion() {
+        let m = perturbation(0.004, -0.002, 0.01, 0.2);
         let id = m.to_isometry() * inverse(&m).to_isometry();
         assert!(id.translation.vector.norm() < 1e-15);
         assert!(id.rotation.angle() < 1e-15);
@@ -302,22 +681,21 @@ mod tests {
 
     #[test]
     fn bad_configs_are_refused() {
-        let even = PlanarConfig {
-            teach_steps: 4,
-            ..PlanarConfig::default()
+        let few = SupervisedConfig {
+            teach_samples: 4,
+            ..SupervisedConfig::default()
         };
         assert!(matches!(
-            even.validate(),
+            few.validate(),
             Err(ServoError::InvalidConfig {
-                name: "teach_steps",
+                name: "teach_samples",
                 ..
             })
         ));
-        let nan = PlanarConfig {
-            done_rotation: f64::NAN,
-            ..PlanarConfig::default()
-        };
+        let mut nan = SupervisedConfig::default();
+        nan.limits.tolerance.rotation = f64::NAN;
         assert!(nan.validate().is_err());
-        assert!(PlanarConfig::default().validate().is_ok());
+        assert!(SupervisedConfig::default().validate().is_ok());
+        assert_eq!(SupervisedConfig::default().limits, ServoLimits::default());
     }
 }

@@ -28,7 +28,19 @@
 
 use super::render::{RenderError, Renderer};
 use super::{SimError, Testbed};
+use crate::pick::Workcell;
 use crate::servo::{Arm, HandCamera, ToolMotion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// The survey pose of the simulated cell: the tool pointing straight down
+/// 0.12 m above the table at (0.12, −0.2) m, beside the table region, so
+/// that the arm hides none of the region from the overview camera.
+pub fn survey_pose() -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(0.12, -0.2, 0.12),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    )
+}
 
 /// A [`Testbed`] with a [`Renderer`] for its hand camera.
 #[derive(Debug)]
@@ -84,5 +96,46 @@ impl HandCamera for Cell {
     /// Renders the hand camera's view of the testbed as it stands now.
     fn grab(&mut self) -> Result<image::RgbImage, RenderError> {
         self.renderer.render(&self.testbed.hand_snapshot())
+    }
+}
+
+/// Why the cell's overview camera, survey move or gripper failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CellError {
+    /// The arm could not move.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The overview image could not be drawn.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+}
+
+impl Workcell for Cell {
+    type CellError = CellError;
+
+    /// Moves the tool to [`survey_pose`].
+    fn survey(&mut self) -> Result<(), CellError> {
+        Ok(self.testbed.move_tool_to_pose(&survey_pose())?)
+    }
+
+    /// Renders [`Testbed::overview_snapshot`].
+    fn overview(&mut self) -> Result<image::RgbImage, CellError> {
+        Ok(self.renderer.render(&self.testbed.overview_snapshot())?)
+    }
+
+    fn open_gripper(&mut self, width: f64) -> Result<(), CellError> {
+        self.testbed.open_gripper(width);
+        Ok(())
+    }
+
+    /// [`Testbed::grasp_here`].
+    fn grasp(&mut self) -> Result<bool, CellError> {
+        Ok(self.testbed.grasp_here().success)
+    }
+
+    /// [`Testbed::put_away`].
+    fn put_away(&mut self) -> Result<(), CellError> {
+        self.testbed.put_away();
+        Ok(())
     }
 }

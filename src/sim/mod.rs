@@ -47,6 +47,7 @@
 
 mod cell;
 mod error;
+mod frames;
 pub mod mesh;
 pub mod parts;
 mod polygon;
@@ -56,8 +57,9 @@ pub mod render;
 pub mod scene;
 pub mod snapshot;
 
-pub use cell::Cell;
+pub use cell::{Cell, CellError, survey_pose};
 pub use error::SimError;
+pub use frames::Frame;
 pub use mesh::TriMesh;
 pub use snapshot::{Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface};
 
@@ -152,16 +154,45 @@ impl Default for MotionConfig {
     }
 }
 
-/// The camera mount of the paper's self-viewing hand camera: 55 mm behind
-/// the fingers' plane and 20 mm below the flange, looking at the point 10 mm
-/// beyond the fingertips, image x along the tool's y (the closing
-/// direction). Camera frame: x right, y down, z along the optical axis.
+/// The camera mount of the paper's self-viewing hand camera: 50 mm behind
+/// the fingers' plane and 20 mm below the flange, looking at the point
+/// [`DEFAULT_APPROACH`] + 5 mm beyond the fingertips, image x along the
+/// tool's x (the long axis of a part grasped across its width), so that a
+/// part seen from the approach pose lies along the image's long side; the
+/// left finger shows at the image's left edge. Camera frame: x right, y
+/// down, z along the optical axis.
+///
+/// With [`default_hand_camera`] and [`DEFAULT_APPROACH`], every catalogue
+/// part's view stays inside the image from ±15 mm in height, ±5 mm and
+/// ±12° around the approach pose (the longest, the 7-hole slat, spans
+/// about 80 % of the width).
 pub fn default_camera_mount() -> Isometry3<f64> {
-    let eye = Point3::new(-0.055, 0.0, 0.02);
-    let look = Point3::new(0.0, 0.0, 0.08);
+    let eye = Point3::new(-0.05, 0.0, 0.02);
+    let look = Point3::new(0.0, 0.0, FINGERTIP + DEFAULT_APPROACH + 0.005);
     // The eye, target and up of this constant mount are never degenerate.
-    render::look_at_pose(&eye, &look, &Vector3::new(-1.0, 0.0, 0.0))
+    render::look_at_pose(&eye, &look, &Vector3::new(0.0, 1.0, 0.0))
         .unwrap_or_else(Isometry3::identity)
+}
+
+/// Distance of the tool point (between the fingertips) from the flange
+/// along the tool axis, metres (see `assets/puma260.urdf`).
+const FINGERTIP: f64 = 0.07;
+
+/// The height of the fine-positioning (approach) pose above the grasp pose
+/// that the default camera is aimed for, metres: 70 mm.
+pub const DEFAULT_APPROACH: f64 = 0.07;
+
+/// The default hand camera: 640 × 480 pixels with a 70° horizontal field of
+/// view.
+///
+/// Why 640 × 480 and not 320 × 240: from the 70 mm approach a nut spans
+/// about 27 pixels at 320 × 240, and its eigenspace code then moves in
+/// steps of about half a degree (a 1° turn reads as 0.1°–0.6°), so the
+/// 0.5° goal cannot be judged from the image; at 640 × 480 the same turn
+/// reads as 0.9°–1.0° and the 6-fold symmetry is found for every nut
+/// colour. A frame costs about three times as much to draw.
+pub fn default_hand_camera() -> Intrinsics {
+    Intrinsics::from_fov(640, 480, 70f64.to_radians())
 }
 
 /// The nominal mount perturbed by up to `translation` metres per axis and
@@ -196,8 +227,8 @@ pub struct Scenario {
     /// Pose of the hand camera in the flange frame. Default
     /// [`default_camera_mount`].
     pub camera_mount: Isometry3<f64>,
-    /// Hand camera intrinsics. Default [`Intrinsics::default`] (320 × 240,
-    /// 60° horizontal field of view).
+    /// Hand camera intrinsics. Default [`default_hand_camera`] (320 × 240,
+    /// 70° horizontal field of view).
     pub camera: Intrinsics,
     /// Lighting for the renderer. Default [`Lighting::default`].
     pub lighting: Lighting,
@@ -230,7 +261,7 @@ impl Default for Scenario {
             target: 0,
             region: TableRegion::default(),
             camera_mount: default_camera_mount(),
-            camera: Intrinsics::default(),
+            camera: default_hand_camera(),
             lighting: Lighting::default(),
             start: Isometry3::translation(0.0, 0.0, -0.03),
             table_grey: 0.45,
@@ -427,6 +458,8 @@ pub struct Testbed {
     meshes: BTreeMap<MeshId, Arc<TriMesh>>,
     part_meshes: Vec<MeshId>,
     camera_link: Option<usize>,
+    held: Option<usize>,
+    last_grasp: Option<GraspReport>,
 }
 
 /// Footprint of a part in its own frame: (x, y) lower and upper bounds and
@@ -524,6 +557,8 @@ impl Testbed {
             meshes,
             part_meshes,
             camera_link,
+            held: None,
+            last_grasp: None,
         };
         testbed.go_to_start()?;
         Ok(testbed)
@@ -636,6 +671,70 @@ impl Testbed {
             self.q = q;
         }
         report
+    }
+
+    /// Opens the fingers to `width` metres between them (each travels
+    /// half of it), within their travel; a non-finite width opens fully.
+    pub fn open_gripper(&mut self, width: f64) {
+        let lim = self.puma.finger_limit();
+        let travel = if width.is_finite() {
+            (width / 2.0).clamp(lim.lower, lim.upper)
+        } else {
+            lim.upper
+        };
+        let tool = self.scene.tool_pose();
+        self.scene.place_gripper(&tool, travel);
+    }
+
+    /// Closes the gripper on whatever is between the fingers, lifts and
+    /// holds, as [`grasp`](Self::grasp) does for the target: the physics
+    /// judges the part whose grasp point lies nearest the tool point (the
+    /// one the fingers close on; of two stacked parts the upper one). The report says whether it rose and
+    /// stayed; [`Truth::held`] says which part that was.
+    pub fn grasp_here(&mut self) -> GraspReport {
+        let tool = self.scene.tool_pose();
+        let nearest = (0..self.scenario.parts.len())
+            .filter_map(|i| {
+                let p = self.scene.part_pose(i)? * self.scenario.parts[i].grasp;
+                let d = (p.translation.vector - tool.translation.vector).norm();
+                (p.translation.z < 1.0).then_some((i, d))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(usize::MAX, |(i, _)| i);
+        let report = self.scene.grasp(nearest, &self.scenario.grasp);
+        self.held = report.success.then_some(nearest);
+        self.last_grasp = Some(report.clone());
+        if let Ok(q) = self.puma.ik_tool(&self.scene.tool_pose(), &self.q) {
+            self.q = q;
+        }
+        report
+    }
+
+    /// The report of the last [`grasp_here`](Self::grasp_here), if any.
+    pub fn last_grasp(&self) -> Option<&GraspReport> {
+        self.last_grasp.as_ref()
+    }
+
+    /// Drops the part held since [`grasp_here`](Self::grasp_here) into a
+    /// bin beyond the table (it leaves the cell) and opens the fingers
+    /// fully; without a held part only the fingers open.
+    pub fn put_away(&mut self) {
+        let travel = self.puma.finger_limit().upper;
+        match self.held.take() {
+            Some(i) => self.scene.bin_part(i, travel),
+            None => {
+                let tool = self.scene.tool_pose();
+                self.scene.place_gripper(&tool, travel);
+            }
+        }
+    }
+
+    /// Moves the tool to the world pose `pose` (the arm's own base frame,
+    /// what a robot controller's absolute move takes) along a straight
+    /// line with the physics running. Errors: unreachable poses and poses
+    /// that put a finger into the table.
+    pub fn move_tool_to_pose(&mut self, pose: &Isometry3<f64>) -> Result<(), SimError> {
+        self.move_tool_to(pose)
     }
 
     /// Advances the physics by `seconds` with the arm still.
@@ -834,6 +933,24 @@ impl Truth {
     /// World pose of part `i`, or `None` when out of range.
     pub fn part_pose(testbed: &Testbed, i: usize) -> Option<Isometry3<f64>> {
         testbed.scene.part_pose(i)
+    }
+
+    /// The part held since the last successful [`Testbed::grasp_here`],
+    /// if any (cleared by [`Testbed::put_away`]).
+    pub fn held(testbed: &Testbed) -> Option<usize> {
+        testbed.held
+    }
+
+    /// The tool motion (in the current tool frame) that brings the tool to
+    /// `offset` in the grasp frame of part `i`: an operator jogging the
+    /// arm to the goal when teaching. `None` for an index out of range.
+    pub fn jog_to(testbed: &Testbed, i: usize, offset: &Isometry3<f64>) -> Option<ToolMotion> {
+        let goal = testbed.scene.part_pose(i)? * testbed.scenario.parts[i].grasp * offset;
+        let rel = testbed.tool_pose().inverse() * goal;
+        Some(ToolMotion {
+            translation: rel.translation.vector,
+            rotation: rel.rotation.scaled_axis(),
+        })
     }
 
     /// The tool pose relative to the target's grasp pose, reduced by the

@@ -566,6 +566,12 @@ impl Puma {
         &self.link_names
     }
 
+    /// The link tree: `(parent, child)` link indices of every joint, a
+    /// parent's joint before its child's.
+    pub fn joint_links(&self) -> Vec<(usize, usize)> {
+        self.joints.iter().map(|j| (j.parent, j.child)).collect()
+    }
+
     /// Link indices of the fingers.
     pub fn finger_links(&self) -> &[usize] {
         &self.finger_links

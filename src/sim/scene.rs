@@ -433,6 +433,21 @@ impl Scene {
         self.time += self.dt;
     }
 
+    /// Takes part `i` out of the cell into a bin far beyond the table,
+    /// where it stays fixed; the fingers open to `travel`. An index out of
+    /// range changes nothing.
+    pub fn bin_part(&mut self, i: usize, travel: f64) {
+        if let Some((body, _)) = self.parts.get(i) {
+            let bin = Isometry3::translation(5.0 + 0.1 * i as f64, 5.0, 0.0);
+            let b = &mut self.world.bodies[*body];
+            b.set_body_type(RigidBodyType::Fixed, true);
+            b.set_position(pose_to_rapier(&bin), true);
+        }
+        let tool = self.tool;
+        self.place_gripper(&tool, travel);
+        self.run(self.dt);
+    }
+
     /// Whether a finger box intersects a part or the table now.
     pub fn fingers_collide(&self) -> bool {
         self.fingers.iter().zip(self.travel).any(|(f, travel)| {

@@ -1,4 +1,5 @@
-//! The largest 8-connected component of a mask: the object in focus.
+//! 8-connected components of a mask: the largest (the object in focus),
+//! the one nearest an expected place, or all of them.
 //!
 //! The paper's hand camera looks at one part at a time, but neighbouring
 //! parts can reach into the image. Keeping only the largest 8-connected
@@ -19,8 +20,9 @@ struct Run {
     end: usize,
 }
 
-/// See [`Mask::largest_component`].
-pub(super) fn largest(mask: &Mask) -> Mask {
+/// The runs of `mask` and, for each, the index of its component's root
+/// run (the component's first run in row-major order).
+fn label(mask: &Mask) -> (Vec<Run>, Vec<usize>) {
     let w = mask.width() as usize;
     let mut all: Vec<Run> = Vec::new();
     let mut parent: Vec<usize> = Vec::new();
@@ -45,25 +47,73 @@ pub(super) fn largest(mask: &Mask) -> Mask {
         }
         previous = first..all.len();
     }
-    let mut area = vec![0usize; all.len()];
-    for (i, run) in all.iter().enumerate() {
-        let root = find(&mut parent, i);
-        area[root] += run.end - run.start;
-    }
+    let roots = (0..all.len()).map(|i| find(&mut parent, i)).collect();
+    (all, roots)
+}
+
+/// The mask of the runs whose root is `keep`.
+fn keep_root(mask: &Mask, all: &[Run], roots: &[usize], keep: Option<usize>) -> Mask {
+    let w = mask.width() as usize;
     let mut out = vec![0u8; mask.as_slice().len()];
-    // `max_by_key` would keep the last of equal maxima; the first is wanted.
-    let best = (0..all.len()).fold(None, |best: Option<usize>, i| match best {
-        Some(b) if area[b] >= area[i] => Some(b),
-        _ => Some(i),
-    });
-    if let Some(best) = best {
-        for (i, run) in all.iter().enumerate() {
-            if find(&mut parent, i) == best {
+    if let Some(keep) = keep {
+        for (run, &root) in all.iter().zip(roots) {
+            if root == keep {
                 out[run.y * w + run.start..run.y * w + run.end].fill(1);
             }
         }
     }
     Mask::from_binary(mask.width(), mask.height(), out)
+}
+
+/// See [`Mask::largest_component`].
+pub(super) fn largest(mask: &Mask) -> Mask {
+    let (all, roots) = label(mask);
+    let mut area = vec![0usize; all.len()];
+    for (run, &root) in all.iter().zip(&roots) {
+        area[root] += run.end - run.start;
+    }
+    // `max_by_key` would keep the last of equal maxima; the first is wanted.
+    let best = (0..all.len()).fold(None, |best: Option<usize>, i| match best {
+        Some(b) if area[b] >= area[i] => Some(b),
+        _ => Some(i),
+    });
+    keep_root(mask, &all, &roots, best)
+}
+
+/// See [`Mask::nearest_component`].
+pub(super) fn nearest(mask: &Mask, x: f64, y: f64) -> Mask {
+    let (all, roots) = label(mask);
+    // Squared distance from (x, y) to the nearest pixel centre of each
+    // component, and its area (the tie break: the larger wins).
+    let mut best = vec![(f64::INFINITY, 0usize); all.len()];
+    for (run, &root) in all.iter().zip(&roots) {
+        let cx = x.clamp(run.start as f64, (run.end - 1) as f64);
+        let d2 = (cx - x).powi(2) + (run.y as f64 - y).powi(2);
+        let b = &mut best[root];
+        b.0 = b.0.min(d2);
+        b.1 += run.end - run.start;
+    }
+    let keep = (0..all.len())
+        .filter(|&i| roots[i] == i)
+        .fold(None, |keep: Option<usize>, i| match keep {
+            Some(k)
+                if best[k].0 < best[i].0 || (best[k].0 == best[i].0 && best[k].1 >= best[i].1) =>
+            {
+                Some(k)
+            }
+            _ => Some(i),
+        });
+    keep_root(mask, &all, &roots, keep)
+}
+
+/// Every 8-connected component, as one mask each, in the row-major order
+/// of their first pixels.
+pub(super) fn all(mask: &Mask) -> Vec<Mask> {
+    let (all, roots) = label(mask);
+    (0..all.len())
+        .filter(|&i| roots[i] == i)
+        .map(|root| keep_root(mask, &all, &roots, Some(root)))
+        .collect()
 }
 
 fn find(parent: &mut [usize], mut i: usize) -> usize {
@@ -106,6 +156,19 @@ mod tests {
         let largest = mask.largest_component();
         assert_eq!(largest.count(), 7);
         assert!(!largest.get(4, 1));
+    }
+
+    #[test]
+    fn the_nearest_component_is_the_one_at_or_closest_to_the_point() {
+        // A big blob at the left, a small one at the right.
+        let mask = Mask::from_fn(20, 5, |x, _| x < 8 || (15..17).contains(&x)).unwrap();
+        assert_eq!(mask.nearest_component(15.5, 2.0).count(), 10);
+        assert_eq!(mask.nearest_component(12.0, 2.0).count(), 10);
+        assert_eq!(mask.nearest_component(10.0, -30.0).count(), 40);
+        assert_eq!(mask.components().len(), 2);
+        let empty = Mask::new(4, 4).unwrap();
+        assert_eq!(empty.nearest_component(1.0, 1.0).count(), 0);
+        assert!(empty.components().is_empty());
     }
 
     #[test]

@@ -24,6 +24,30 @@ pub enum VisionError {
         /// Elements given.
         actual: usize,
     },
+    /// A mask of more pixels than [`MAX_MASK_PIXELS`](super::MAX_MASK_PIXELS).
+    #[error("a {width}×{height} mask exceeds the limit of {max_pixels} pixels")]
+    TooLarge {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// The limit.
+        max_pixels: u64,
+    },
+    /// A saved mask holding a byte other than 0 or 1.
+    #[error("mask byte {position} is {value}, expected 0 or 1")]
+    NotBinary {
+        /// Index of the first offending byte, row-major.
+        position: usize,
+        /// Its value.
+        value: u8,
+    },
+    /// Saved values that no real input can produce.
+    #[error("saved {what} are inconsistent")]
+    Inconsistent {
+        /// What was loaded.
+        what: &'static str,
+    },
     /// A configuration value outside its documented range.
     #[error("{name} = {value} is out of range (expected {expected})")]
     InvalidParameter {

@@ -3,7 +3,9 @@
 //! `image::ImageBuffer::from_raw` accepts a container longer than its
 //! width × height × channels, so a size check alone is not enough: a buffer
 //! of any other length than the exact one is rejected, which keeps every
-//! row slice of the pixel loops inside the image it describes.
+//! row slice of the pixel loops inside the image it describes. An image
+//! of more than [`MAX_MASK_PIXELS`](super::MAX_MASK_PIXELS) pixels is
+//! rejected too, as the mask made from it would be.
 
 use super::VisionError;
 use image::{GrayImage, RgbImage};
@@ -24,9 +26,9 @@ fn exact_bytes(
     channels: usize,
     data: &[u8],
 ) -> Result<&[u8], VisionError> {
-    if width == 0 || height == 0 {
-        return Err(VisionError::EmptyImage { width, height });
-    }
+    // Every image becomes a mask of the same size, so the mask's limits
+    // (no zero side, at most `MAX_MASK_PIXELS`) apply from the start.
+    super::mask::check_size(width, height)?;
     let expected = (width as usize)
         .checked_mul(height as usize)
         .and_then(|n| n.checked_mul(channels));

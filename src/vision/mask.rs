@@ -13,6 +13,10 @@
 //! [`Mask::largest_component`] keeps the largest 8-connected component, the
 //! object in focus when other parts are in view.
 //!
+//! A mask holds at most [`MAX_MASK_PIXELS`] pixels; the constructors and
+//! deserialisation check that (and every other invariant: non-zero sizes,
+//! a buffer of `width × height` bytes, each 0 or 1) before allocating.
+//!
 //! ```
 //! use eyeinhand::vision::Mask;
 //!
@@ -32,36 +36,100 @@ use super::VisionError;
 use super::components;
 use serde::{Deserialize, Serialize};
 
+/// The most pixels a [`Mask`] may have: 2²⁶ (a 8192 × 8192 image, 64 MiB
+/// at one byte a pixel).
+///
+/// It bounds what a mask's constructors, [`Mask::crop_centered`] and a
+/// deserialised mask may allocate, and keeps every pixel index
+/// `y · width + x` well inside `u32`. A hand camera's images are far
+/// smaller (the paper's are 192 × 144).
+pub const MAX_MASK_PIXELS: u64 = 1 << 26;
+
 /// A binary image (silhouette): row-major, one byte a pixel, each 0 or 1.
 ///
 /// One byte a pixel rather than packed bits: the front end writes and the
 /// eigenspace reads whole rows, and bytes keep both loops branch-free.
+///
+/// Deserialisation checks the same invariants as [`Mask::from_vec`] and
+/// also that every byte is 0 or 1, so a loaded mask is as sound as a built
+/// one.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "MaskData")]
 pub struct Mask {
     width: u32,
     height: u32,
     data: Vec<u8>,
 }
 
-impl Mask {
-    /// An all-background mask. Zero width or height is an error.
-    pub fn new(width: u32, height: u32) -> Result<Self, VisionError> {
-        if width == 0 || height == 0 {
-            return Err(VisionError::EmptyImage { width, height });
+/// The serialised form, validated into a [`Mask`] on load.
+#[derive(Deserialize)]
+struct MaskData {
+    width: u32,
+    height: u32,
+    data: Vec<u8>,
+}
+
+impl TryFrom<MaskData> for Mask {
+    type Error = VisionError;
+
+    fn try_from(d: MaskData) -> Result<Self, VisionError> {
+        let expected = check_size(d.width, d.height)?;
+        if d.data.len() != expected {
+            return Err(VisionError::BufferSize {
+                width: d.width,
+                height: d.height,
+                expected,
+                actual: d.data.len(),
+            });
         }
+        if let Some(position) = d.data.iter().position(|&v| v > 1) {
+            return Err(VisionError::NotBinary {
+                position,
+                value: d.data[position],
+            });
+        }
+        Ok(Self {
+            width: d.width,
+            height: d.height,
+            data: d.data,
+        })
+    }
+}
+
+/// The pixel count of a `width`×`height` mask, checked against zero sizes
+/// and [`MAX_MASK_PIXELS`] before anything is allocated.
+pub(super) fn check_size(width: u32, height: u32) -> Result<usize, VisionError> {
+    if width == 0 || height == 0 {
+        return Err(VisionError::EmptyImage { width, height });
+    }
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_MASK_PIXELS {
+        return Err(VisionError::TooLarge {
+            width,
+            height,
+            max_pixels: MAX_MASK_PIXELS,
+        });
+    }
+    // Below 2²⁶, so it fits any usize of 32 bits or more.
+    Ok(pixels as usize)
+}
+
+impl Mask {
+    /// An all-background mask. Zero width or height is an error, and so
+    /// is a mask of more than [`MAX_MASK_PIXELS`] pixels.
+    pub fn new(width: u32, height: u32) -> Result<Self, VisionError> {
+        let pixels = check_size(width, height)?;
         Ok(Self {
             width,
             height,
-            data: vec![0; width as usize * height as usize],
+            data: vec![0; pixels],
         })
     }
 
     /// A mask from row-major bytes, where any non-zero byte is foreground.
+    /// The sizes are checked as in [`Mask::new`].
     pub fn from_vec(width: u32, height: u32, mut data: Vec<u8>) -> Result<Self, VisionError> {
-        if width == 0 || height == 0 {
-            return Err(VisionError::EmptyImage { width, height });
-        }
-        let expected = width as usize * height as usize;
+        let expected = check_size(width, height)?;
         if data.len() != expected {
             return Err(VisionError::BufferSize {
                 width,
@@ -140,11 +208,18 @@ impl Mask {
         height: u32,
     ) -> Result<Mask, VisionError> {
         let mut out = Mask::new(width, height)?;
-        // Non-finite centres give an all-background crop rather than a panic.
+        // A centre more than 2³³ pixels away from the mask crops nothing
+        // whatever its distance (both sizes are below 2³²), so clamping it
+        // there keeps the index arithmetic below far from overflow.
+        // Non-finite centres likewise give an all-background crop.
+        const FAR: f64 = (1u64 << 33) as f64;
         let (cx, cy) = if cx.is_finite() && cy.is_finite() {
-            (cx.round() as i64, cy.round() as i64)
+            (
+                cx.clamp(-FAR, FAR).round() as i64,
+                cy.clamp(-FAR, FAR).round() as i64,
+            )
         } else {
-            (i64::MIN / 4, i64::MIN / 4)
+            (-(1i64 << 33), -(1i64 << 33))
         };
         let x0 = cx - i64::from(width / 2);
         let y0 = cy - i64::from(height / 2);
@@ -185,6 +260,24 @@ impl Mask {
     /// order. An empty mask stays empty.
     pub fn largest_component(&self) -> Mask {
         components::largest(self)
+    }
+
+    /// The 8-connected component nearest to the image point (`x`, `y`)
+    /// (pixel units, pixel centres at integers): the one containing it, or
+    /// else the one with the nearest pixel; of equally near components the
+    /// larger. An empty mask stays empty; a non-finite point gives the
+    /// [`largest_component`](Self::largest_component).
+    pub fn nearest_component(&self, x: f64, y: f64) -> Mask {
+        if !(x.is_finite() && y.is_finite()) {
+            return self.largest_component();
+        }
+        components::nearest(self, x, y)
+    }
+
+    /// Every 8-connected component as a mask of its own, in the row-major
+    /// order of their first pixels.
+    pub fn components(&self) -> Vec<Mask> {
+        components::all(self)
     }
 
     /// A mask from bytes that are already 0 or 1, of the right length.

@@ -9,7 +9,10 @@
 //!    on the [`histogram`] of the MaxDiff image);
 //! 4. [`Mask::eight_neighbour_cleanup`]: drop 1-pixels without eight
 //!    1-neighbours;
-//! 5. optionally [`Mask::largest_component`]: the object in focus;
+//! 5. the target's silhouette: by default [`Mask::largest_component`], the
+//!    object in focus; with a [`Target`] the pixels of the target's colour
+//!    and the component at its expected place (§8, Fig. 16: the other
+//!    parts clipped, see [`select`]);
 //!
 //! and then §4.2: [`Moments`] of the [`Mask`] give [`GeometricFeatures`]
 //! (area, centroid, orientation, elongation).
@@ -48,6 +51,7 @@
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 
+pub mod balance;
 pub mod colorfulness;
 mod components;
 mod error;
@@ -57,14 +61,19 @@ mod input;
 pub mod mask;
 pub mod moments;
 mod runs;
+pub mod select;
 pub mod synthetic;
 pub mod threshold;
 
+pub use balance::{LEVEL_STRIDE, TINT_TOLERANCE, WhiteBalance, channel_levels};
 pub use colorfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
 pub use filter::{MAX_MEAN_RADIUS, mean_filter};
-pub use mask::Mask;
+pub use mask::{MAX_MASK_PIXELS, Mask};
 pub use moments::{DEFAULT_ROUND_TOLERANCE, GeometricFeatures, Moments};
+pub use select::{
+    ColourKey, DEFAULT_COLOUR_TOLERANCE, MIN_SATURATION, Target, hue, hue_difference,
+};
 pub use synthetic::{PartShape, SyntheticPart, SyntheticScene};
 pub use threshold::{Threshold, binarize, histogram, otsu_threshold};
 
@@ -88,6 +97,11 @@ pub struct PreprocessorConfig {
     /// Anisotropy below which the silhouette is too round for an
     /// orientation, in [0, 1). Default [`DEFAULT_ROUND_TOLERANCE`] (0.1).
     pub round_tolerance: f64,
+    /// Which silhouette is the target (§8): by colour and expected place.
+    /// Default [`Target::default`]: the largest component (or all, with
+    /// `largest_component` off), as before there was a choice.
+    #[serde(default)]
+    pub target: Target,
 }
 
 impl Default for PreprocessorConfig {
@@ -98,6 +112,7 @@ impl Default for PreprocessorConfig {
             cleanup: true,
             largest_component: true,
             round_tolerance: DEFAULT_ROUND_TOLERANCE,
+            target: Target::default(),
         }
     }
 }
@@ -116,8 +131,9 @@ pub struct Stages {
     pub binary: Mask,
     /// After the 8-neighbour cleanup (equal to `binary` when disabled).
     pub cleaned: Mask,
-    /// The final silhouette (the largest component of `cleaned`, or
-    /// `cleaned` itself when disabled).
+    /// The final silhouette: the [`Target`]'s selection from `cleaned`
+    /// (by default its largest component, or `cleaned` itself with
+    /// `largest_component` off).
     pub silhouette: Mask,
 }
 
@@ -131,11 +147,21 @@ pub struct Preprocessor {
 
 impl Preprocessor {
     /// A front end with this configuration. Errors: a radius above
-    /// [`MAX_MEAN_RADIUS`], or a round tolerance outside [0, 1).
+    /// [`MAX_MEAN_RADIUS`], a round tolerance outside [0, 1), or a target
+    /// with a non-finite place or a colour key out of range.
     pub fn new(config: PreprocessorConfig) -> Result<Self, VisionError> {
         filter::check_radius(config.radius)?;
         moments::check_round_tolerance(config.round_tolerance)?;
+        config.target.validate()?;
         Ok(Self { config })
+    }
+
+    /// The same front end selecting `target` (errors as [`new`](Self::new)).
+    pub fn with_target(&self, target: Target) -> Result<Self, VisionError> {
+        Self::new(PreprocessorConfig {
+            target,
+            ..self.config
+        })
     }
 
     /// A builder starting from the default configuration.
@@ -170,7 +196,7 @@ impl Preprocessor {
             c.cleanup,
         )?;
         let mask = Mask::from_binary(image.width(), image.height(), bytes);
-        Ok((self.select(mask), t))
+        Ok((self.select(image, mask), t))
     }
 
     /// The step-by-step chain, keeping every stage. Its `silhouette` equals
@@ -188,7 +214,7 @@ impl Preprocessor {
         } else {
             binary.clone()
         };
-        let silhouette = self.select(cleaned.clone());
+        let silhouette = self.select(image, cleaned.clone());
         Ok(Stages {
             filtered,
             max_diff,
@@ -205,12 +231,9 @@ impl Preprocessor {
         Moments::of(mask).features_with(self.config.round_tolerance)
     }
 
-    fn select(&self, mask: Mask) -> Mask {
-        if self.config.largest_component {
-            mask.largest_component()
-        } else {
-            mask
-        }
+    fn select(&self, image: &RgbImage, mask: Mask) -> Mask {
+        let c = &self.config;
+        c.target.apply(image, mask, c.radius, c.largest_component)
     }
 }
 
@@ -249,6 +272,13 @@ impl PreprocessorBuilder {
     /// "Too round" anisotropy tolerance (default 0.1).
     pub fn round_tolerance(mut self, round_tolerance: f64) -> Self {
         self.config.round_tolerance = round_tolerance;
+        self
+    }
+
+    /// Target selection (default [`Target::default`]: the largest
+    /// component).
+    pub fn target(mut self, target: Target) -> Self {
+        self.config.target = target;
         self
     }
 

@@ -77,13 +77,48 @@ pub const DEFAULT_ROUND_TOLERANCE: f64 = 0.1;
 
 /// The raw moments of a silhouette up to order three (see the
 /// [module docs](self) for the pixel model).
+///
+/// Deserialisation accepts only sums that a silhouette can have: all zero,
+/// or a positive area whose second central moments form a positive definite
+/// matrix, so that the features of a loaded value are finite.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(try_from = "MomentsData")]
 pub struct Moments {
     /// Exact sums Σ xᵖ yᑫ over pixel centres, order ≤ 2:
     /// [s00, s10, s01, s20, s11, s02].
     exact: [u128; 6],
     /// Sums over pixel centres of order 3: [s30, s21, s12, s03].
     third: [f64; 4],
+}
+
+/// The serialised form, validated into [`Moments`] on load.
+#[derive(Deserialize)]
+struct MomentsData {
+    exact: [u128; 6],
+    third: [f64; 4],
+}
+
+impl TryFrom<MomentsData> for Moments {
+    type Error = VisionError;
+
+    fn try_from(d: MomentsData) -> Result<Self, VisionError> {
+        let m = Moments {
+            exact: d.exact,
+            third: d.third,
+        };
+        let empty = m.exact == [0; 6] && m.third == [0.0; 4];
+        // Every pixel square adds 1/12 to both central second moments, so a
+        // real silhouette's (a, b, c) is positive definite.
+        let sound = m.third.iter().all(|v| v.is_finite())
+            && m.central_second()
+                .is_some_and(|(a, b, c)| a > 0.0 && c > 0.0 && a * c - 0.25 * b * b > 0.0)
+            && m.elongation().is_some_and(f64::is_finite);
+        if empty || sound {
+            Ok(m)
+        } else {
+            Err(VisionError::Inconsistent { what: "moments" })
+        }
+    }
 }
 
 /// Area, centre of gravity, orientation and elongation of a silhouette

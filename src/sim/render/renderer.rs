@@ -78,7 +78,9 @@ struct Target {
 /// The off-screen renderer of the hand camera and the overview camera.
 ///
 /// Meshes are uploaded the first time their [`MeshId`] is drawn and reused
-/// for every later frame; image-sized attachments are kept until the image
+/// for every later frame while the snapshot's mesh of that id stays the
+/// same (a renderer handed on to another testbed uploads the meshes that
+/// differ under the same id); image-sized attachments are kept until the image
 /// size changes.
 pub struct Renderer {
     config: RenderConfig,
@@ -93,6 +95,8 @@ pub struct Renderer {
     shadow_bind: wgpu::BindGroup,
     shadow_map: wgpu::TextureView,
     meshes: HashMap<MeshId, GpuMesh>,
+    /// The mesh each uploaded id was made from.
+    sources: HashMap<MeshId, Arc<TriMesh>>,
     instance_buffer: Option<(wgpu::Buffer, usize)>,
     target: Option<Target>,
     frame: u64,
@@ -161,7 +165,8 @@ fn gpu_error(reason: impl std::fmt::Display) -> RenderError {
 
 impl Renderer {
     /// Opens the adapter the configuration and wgpu's environment overrides
-    /// choose (see [`super::adapter`]) and builds the pipelines.
+    /// choose (see [`AdapterPreference`](super::AdapterPreference)
+    /// and [`RenderConfig`]) and builds the pipelines.
     pub fn new(config: RenderConfig) -> Result<Self, RenderError> {
         config.validate()?;
         pollster::block_on(Self::open(config))
@@ -434,6 +439,7 @@ impl Renderer {
             shadow_bind,
             shadow_map,
             meshes: HashMap::new(),
+            sources: HashMap::new(),
             instance_buffer: None,
             target: None,
             frame: 0,
@@ -495,16 +501,25 @@ impl Renderer {
         validate_lighting(&scene.lighting)?;
         for (i, instance) in scene.instances.iter().enumerate() {
             validate_instance(i, instance)?;
-            if !self.meshes.contains_key(&instance.mesh) {
-                let mesh = scene
-                    .meshes
-                    .get(&instance.mesh)
-                    .ok_or(RenderError::MissingMesh {
-                        instance: i,
-                        id: instance.mesh.0,
-                    })?;
-                let gpu = self.upload(instance.mesh, mesh)?;
-                self.meshes.insert(instance.mesh, gpu);
+            let Some(mesh) = scene.meshes.get(&instance.mesh) else {
+                // A snapshot need not carry a mesh already uploaded.
+                if self.meshes.contains_key(&instance.mesh) {
+                    continue;
+                }
+                return Err(RenderError::MissingMesh {
+                    instance: i,
+                    id: instance.mesh.0,
+                });
+            };
+            // Pointer equality is the per-frame fast path; contents are
+            // compared only when a new testbed brings new meshes.
+            let known = self.sources.get(&instance.mesh);
+            if !known.is_some_and(|old| Arc::ptr_eq(old, mesh)) {
+                if !known.is_some_and(|old| **old == **mesh) {
+                    let gpu = self.upload(instance.mesh, mesh)?;
+                    self.meshes.insert(instance.mesh, gpu);
+                }
+                self.sources.insert(instance.mesh, Arc::clone(mesh));
             }
         }
 

@@ -1,0 +1,317 @@
+//! Every part in the loop (paper §4.2, §5, §7.2): for each catalogue part
+//! and two user-defined parts, teach the supervised x/y/θ/height servo at
+//! the approach pose, fine-position from seeded coarse starts (±5 mm in x
+//! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
+//! and grasp. `Truth` only places the goal once and scores.
+//!
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--record PATH]`
+//! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
+//! for the user parts). Writes `out/catalogue/table.md` and
+//! `out/catalogue/goal_views.png` (each goal view beside its silhouette).
+//! With `--record PATH`, the first run of every part goes to an MCAP file
+//! for Foxglove (images, silhouettes, states, motions, transforms, truth).
+
+#[path = "support/record_arg.rs"]
+mod record_arg;
+
+use anyhow::Result;
+use eyeinhand::image::{Rgb, RgbImage};
+use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use eyeinhand::prelude::*;
+use eyeinhand::record::Recorded;
+use eyeinhand::servo::Observer;
+use eyeinhand::servo::{SupervisedConfig, SupervisedServo, TeachEvent};
+use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
+use eyeinhand::sim::{DEFAULT_APPROACH, mesh};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::{Rng, SeedableRng};
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+/// The grasp rotation of a flat part: tool z down.
+fn down() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
+}
+
+/// An L-bracket: 44 × 12 mm and 32 × 12 mm arms, 4 mm thick, two Ø 5 mm
+/// holes; asymmetric and non-convex, grasped across its long arm near its
+/// end (nearer the corner a finger can catch on the seams of the
+/// collider's convex prisms and push the part instead of lifting it).
+fn l_bracket() -> Result<PartSpec> {
+    let outline = vec![
+        [-0.022, -0.006],
+        [0.022, -0.006],
+        [0.022, 0.006],
+        [-0.010, 0.006],
+        [-0.010, 0.026],
+        [-0.022, 0.026],
+    ];
+    let holes = vec![
+        mesh::circle([0.012, 0.0], 0.0025, 16),
+        mesh::circle([-0.016, 0.016], 0.0025, 16),
+    ];
+    let geometry = Geometry::single(
+        Isometry3::translation(0.0, 0.0, 0.002),
+        Shape::Extrusion {
+            outline,
+            holes,
+            half_height: 0.002,
+        },
+    );
+    let grasp = Isometry3::from_parts(Translation3::new(0.008, 0.0, 0.002), down());
+    Ok(PartSpec::new(
+        "l-bracket-green",
+        geometry,
+        [0.1, 0.55, 0.15],
+        grasp,
+        0.012,
+    )?)
+}
+
+/// A cross: four 10 mm wide arms, 36 mm across, a Ø 6 mm hole; 4-fold
+/// symmetric and non-convex, grasped at its centre across the ends of one
+/// arm pair.
+fn cross() -> Result<PartSpec> {
+    let (a, b) = (0.018, 0.005);
+    let outline = vec![
+        [b, -b],
+        [a, -b],
+        [a, b],
+        [b, b],
+        [b, a],
+        [-b, a],
+        [-b, b],
+        [-a, b],
+        [-a, -b],
+        [-b, -b],
+        [-b, -a],
+        [b, -a],
+    ];
+    let geometry = Geometry::single(
+        Isometry3::translation(0.0, 0.0, 0.003),
+        Shape::Extrusion {
+            outline,
+            holes: vec![mesh::circle([0.0, 0.0], 0.003, 16)],
+            half_height: 0.003,
+        },
+    );
+    let grasp = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.003), down());
+    Ok(PartSpec::new("cross-blue", geometry, [0.1, 0.2, 0.7], grasp, 2.0 * a)?.with_symmetry(4)?)
+}
+
+/// The approach pose in the grasp frame, moved by (dx, dy, dz, dθ) in the
+/// tool frame.
+fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
+    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
+        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
+}
+
+struct Row {
+    name: String,
+    coding: String,
+    teaching: usize,
+    positioned: usize,
+    grasped: usize,
+    trials: usize,
+    median_images: usize,
+    max_images: usize,
+    worst_mm: f64,
+    worst_deg: f64,
+}
+
+/// Teaching progress in the bar's message.
+struct Teaching<'a> {
+    bar: &'a ProgressBar,
+    name: &'a str,
+}
+
+impl Observer for Teaching<'_> {
+    fn teaching(&mut self, e: &TeachEvent) {
+        self.bar.set_message(format!(
+            "{}: teaching, image {}/{}",
+            self.name, e.image, e.planned
+        ));
+    }
+}
+
+fn main() -> Result<()> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut recorder = record_arg::recorder(&mut args)?;
+    let mut args = args.into_iter();
+    let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
+    let mut parts: Vec<PartSpec> = catalogue();
+    parts.push(l_bracket()?);
+    parts.push(cross()?);
+    let chosen: Vec<String> = args.collect();
+    let picked: Vec<PartSpec> = if chosen.is_empty() {
+        parts
+    } else {
+        chosen
+            .iter()
+            .map(|c| match c.as_str() {
+                "l" => Ok(parts[20].clone()),
+                "cross" => Ok(parts[21].clone()),
+                i => Ok(parts[i.parse::<usize>()?].clone()),
+            })
+            .collect::<Result<_>>()?
+    };
+    std::fs::create_dir_all("out/catalogue")?;
+    let bar = ProgressBar::new((picked.len() * (trials + 1)) as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} {msg} [{elapsed_precise}]",
+    )?);
+    let mut renderer = Some(Renderer::new(RenderConfig::default())?);
+    let mut rows = Vec::new();
+    let mut views = Vec::new();
+    for (k, part) in picked.iter().enumerate() {
+        bar.set_message(format!("{}: teaching", part.name));
+        let scenario = Scenario::builder()
+            .parts(vec![part.clone()])
+            .seed(100 + k as u64)
+            .build()?;
+        let mut cell = Cell::new(Testbed::new(scenario)?, renderer.take().expect("renderer"));
+        Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+        let goal_image = cell.grab()?;
+        let config = SupervisedConfig::default();
+        let mut teaching = Teaching {
+            bar: &bar,
+            name: &part.name,
+        };
+        let servo = SupervisedServo::teach_observed(
+            &mut cell,
+            Preprocessor::default(),
+            &config,
+            &mut teaching,
+        )?;
+        views.push((
+            goal_image.clone(),
+            Preprocessor::default().silhouette(&goal_image)?,
+        ));
+        bar.inc(1);
+        bar.set_message(part.name.clone());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
+        let mut images = Vec::new();
+        let (mut positioned, mut grasped, mut worst_mm, mut worst_deg) = (0, 0, 0.0f64, 0.0f64);
+        for trial in 0..trials {
+            cell.testbed_mut().reset()?;
+            let start = approach(
+                rng.random_range(-5e-3..5e-3),
+                rng.random_range(-5e-3..5e-3),
+                rng.random_range(-15e-3..15e-3),
+                rng.random_range(-12f64..12.0).to_radians(),
+            );
+            Truth::place_tool(cell.testbed_mut(), &start)?;
+            let run = match recorder.as_mut() {
+                Some(r) if trial == 0 => {
+                    r.robot_description(cell.testbed())?;
+                    let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
+                        .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));
+                    let run = servo.run(&mut seen);
+                    if let Ok(report) = &run {
+                        seen.recorder()
+                            .stage(&format!("{}: trial 0", part.name), report);
+                    }
+                    run
+                }
+                _ => servo.run(&mut cell),
+            };
+            let report = match run {
+                Ok(r) => r,
+                Err(e) => {
+                    // A refused motion (e.g. into the table) fails the trial.
+                    bar.suspend(|| eprintln!("{}: {e}", part.name));
+                    images.push(config.limits.max_images);
+                    bar.inc(1);
+                    continue;
+                }
+            };
+            let e = Truth::error(cell.testbed());
+            let mm = e
+                .translation
+                .xy()
+                .norm()
+                .max((e.translation.z + DEFAULT_APPROACH).abs())
+                * 1e3;
+            let deg = e.yaw.abs().to_degrees();
+            worst_mm = worst_mm.max(mm);
+            worst_deg = worst_deg.max(deg);
+            positioned += usize::from(mm <= 0.5 && deg <= 0.5);
+            images.push(report.images);
+            if !report.converged() {
+                bar.suspend(|| {
+                    eprintln!(
+                        "{}: {} after {} images ({mm:.2} mm, {deg:.2}°)",
+                        part.name, report.outcome, report.images
+                    )
+                });
+            }
+            // Descend by the approach height, as taught, and grasp.
+            if cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok() {
+                grasped += usize::from(cell.testbed_mut().grasp().success);
+            }
+            bar.inc(1);
+        }
+        images.sort_unstable();
+        rows.push(Row {
+            name: part.name.clone(),
+            coding: servo.encoder().source().to_string(),
+            teaching: servo.teaching_images(),
+            positioned,
+            grasped,
+            trials,
+            median_images: images.get(trials / 2).copied().unwrap_or(0),
+            max_images: images.last().copied().unwrap_or(0),
+            worst_mm,
+            worst_deg,
+        });
+        renderer = Some(cell.into_parts().1);
+    }
+    bar.finish_and_clear();
+
+    let mut table = String::from(
+        "| part | orientation coding | teaching images | within 0.5 mm / 0.5° | median images | max images | worst error | grasped |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &rows {
+        writeln!(
+            table,
+            "| {} | {} | {} | {}/{} | {} | {} | {:.2} mm, {:.2}° | {}/{} |",
+            r.name,
+            r.coding,
+            r.teaching,
+            r.positioned,
+            r.trials,
+            r.median_images,
+            r.max_images,
+            r.worst_mm,
+            r.worst_deg,
+            r.grasped,
+            r.trials
+        )?;
+    }
+    print!("{table}");
+    std::fs::write("out/catalogue/table.md", &table)?;
+    montage(&views)?.save("out/catalogue/goal_views.png")?;
+    record_arg::finish(recorder)?;
+    Ok(())
+}
+
+/// Goal views at half size, each beside its silhouette, four pairs a row.
+fn montage(views: &[(RgbImage, Mask)]) -> Result<RgbImage> {
+    let (w, h) = (160u32, 120u32);
+    let cols = 4u32;
+    let rows = (views.len() as u32).div_ceil(cols).max(1);
+    let mut out = RgbImage::from_pixel(cols * 2 * w, rows * h, Rgb([255, 255, 255]));
+    for (i, (image, mask)) in views.iter().enumerate() {
+        let (cx, cy) = ((i as u32 % cols) * 2 * w, (i as u32 / cols) * h);
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = (x * image.width() / w, y * image.height() / h);
+                out.put_pixel(cx + x, cy + y, *image.get_pixel(sx, sy));
+                let on = mask.get(sx.min(mask.width() - 1), sy.min(mask.height() - 1));
+                let v = if on { 255 } else { 0 };
+                out.put_pixel(cx + w + x, cy + y, Rgb([v, v, v]));
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,428 @@
+//! The complete task of the paper's §8 (Fig. 15–17): recognise the parts
+//! on the table from the overview camera, move approximately above the
+//! chosen one, fine-position on it with the hand camera — the other parts
+//! clipped from the view — and grasp and lift it.
+//!
+//! Everything is learned, nothing calibrated:
+//!
+//! - the **recogniser** ([`Recogniser`]) names the parts from a catalogue
+//!   taught from views of each part;
+//! - the **coarse map** ([`CoarseMap`]) from overview pixels to tool
+//!   motions is fitted to the arm's own motions: each time the arm was
+//!   above a part (jogged there by the operator when teaching, or after a
+//!   pick's fine-positioning), the part's overview pixel and the arm's
+//!   motion from the survey pose there are one sample;
+//! - each part's **skill** ([`PartSkill`]) is a [`SupervisedServo`] taught
+//!   at its goal pose, with the part's colour learned from the goal view,
+//!   and the approach height and gripper opening of that goal.
+//!
+//! One [`Picker::pick`] call runs the stages on any [`Workcell`]:
+//!
+//! 1. **survey**: the arm to its survey pose (clear of the overview
+//!    camera's view of the table), an overview image, recognition;
+//! 2. **choose**: the requested part's detection — a part not on the
+//!    table is [`PickError::NotFound`], one the recogniser could not tell
+//!    apart from another is [`PickError::Ambiguous`], never a grasp of the
+//!    wrong part;
+//! 3. **coarse move**: the coarse map's translation to above the part at
+//!    the skill's approach height;
+//! 4. **orient**: one turn about the tool axis by the orientation the hand
+//!    camera's state codes (the servo's learned image Jacobian turns it
+//!    into radians), so that any yaw on the table comes within the servo's
+//!    taught range;
+//! 5. **fine-position**: the skill's servo, with the target selected by
+//!    its colour and the goal view's centroid (Fig. 16: the other parts
+//!    clipped, see [`crate::vision::select`]);
+//! 6. **grasp**: when the servo converged (or used up its images within
+//!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
+//!    descend along the approach axis, close, lift.
+//!
+//! Each stage's result is in the [`PickReport`]; how the pick ended is a
+//! [`PickOutcome`].
+//!
+//! ```no_run
+//! # fn run<C: eyeinhand::pick::Workcell>(cell: &mut C, picker: &eyeinhand::pick::Picker) -> Result<(), eyeinhand::pick::PickError> {
+//! let report = picker.pick(cell, "slat-3-red")?;
+//! println!("{}: {:?}", report.part, report.outcome);
+//! # Ok(()) }
+//! ```
+
+mod coarse;
+
+pub use coarse::{CoarseMap, CoarseSample};
+
+use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
+use crate::servo::{
+    Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, SupervisedConfig,
+    SupervisedServo, ToolMotion,
+};
+use crate::vision::{ColourKey, Preprocessor, Target};
+use image::RgbImage;
+use nalgebra::{Point2, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// How far from the goal view (across, metres; about the tool axis,
+/// radians) a fine-positioning run that used up its images may have ended
+/// for the pick still to grasp: 1.5 mm and 2°, well inside the gripper's
+/// 5 mm clearance.
+pub const GRASP_TOLERANCE: (f64, f64) = (1.5e-3, 0.035);
+
+/// A cell that can run the whole task: an [`Arm`] with a [`HandCamera`],
+/// an overview camera, a survey pose and a gripper.
+pub trait Workcell: Arm + HandCamera {
+    /// Why the overview camera, the survey move or the gripper failed.
+    type CellError: std::error::Error + Send + Sync + 'static;
+
+    /// Moves the tool to the cell's survey pose: pointing down above the
+    /// table, clear of the overview camera's view of the parts. Every
+    /// coarse motion starts there.
+    fn survey(&mut self) -> Result<(), Self::CellError>;
+
+    /// Grabs the overview camera's image of the table.
+    fn overview(&mut self) -> Result<RgbImage, Self::CellError>;
+
+    /// Opens the gripper to `width` metres between the jaws.
+    fn open_gripper(&mut self, width: f64) -> Result<(), Self::CellError>;
+
+    /// Closes the gripper, lifts and holds; whether a part is held.
+    fn grasp(&mut self) -> Result<bool, Self::CellError>;
+
+    /// Puts the held part away (into a bin) and opens the gripper.
+    fn put_away(&mut self) -> Result<(), Self::CellError>;
+}
+
+/// Why a pick could not even start, or the cell failed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum PickError {
+    /// No skill of that name was taught.
+    #[error("no skill taught for {0:?}")]
+    NotTaught(String),
+    /// The requested part is not on the table (no detection names it).
+    #[error("{0:?} is not on the table")]
+    NotFound(String),
+    /// The only detections that could be the requested part could as
+    /// well be another: picking would be a guess.
+    #[error("{name:?} cannot be told apart from {others:?}")]
+    Ambiguous {
+        /// The requested part.
+        name: String,
+        /// The catalogue entries it is confused with.
+        others: Vec<String>,
+    },
+    /// The coarse map cannot be fitted or loaded.
+    #[error("coarse map: {0}")]
+    CoarseMap(String),
+    /// The overview recogniser failed.
+    #[error(transparent)]
+    Recognize(#[from] RecognizeError),
+    /// Teaching or running a servo failed.
+    #[error(transparent)]
+    Servo(#[from] ServoError),
+    /// The cell (overview camera, survey move, gripper, hand camera)
+    /// failed.
+    #[error("cell: {0}")]
+    Cell(Box<dyn std::error::Error + Send + Sync>),
+}
+
+fn cell_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> PickError {
+    PickError::Cell(Box::new(e))
+}
+
+/// How a pick ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum PickOutcome {
+    /// The part was grasped and lifted.
+    Picked,
+    /// The arm refused the coarse motion (out of reach, joint limits, a
+    /// finger into the table): the arm's error, in words.
+    Unreachable(String),
+    /// The part was not in the hand camera's view after the coarse move,
+    /// or left it while servoing.
+    LostFromView,
+    /// Fine-positioning ended away from the goal view, for this reason.
+    NotPositioned(Outcome),
+    /// Positioned, but the grasp held nothing.
+    GraspFailed,
+}
+
+/// What each stage of one pick did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PickReport {
+    /// The requested part.
+    pub part: String,
+    /// How it ended.
+    pub outcome: PickOutcome,
+    /// Every detection of the overview image.
+    pub detections: Vec<Detection>,
+    /// The detection chosen.
+    pub chosen: Detection,
+    /// The coarse motion from the survey pose.
+    pub coarse: ToolMotion,
+    /// The turn of the orient stage, radians.
+    pub turn: f64,
+    /// The fine-positioning run, where it ran.
+    pub servo: Option<ServoReport>,
+}
+
+impl PickReport {
+    /// Whether the part was picked.
+    pub fn picked(&self) -> bool {
+        self.outcome == PickOutcome::Picked
+    }
+}
+
+/// What the arm learned about one catalogue part to pick it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PartSkill {
+    /// The recogniser's name of the part.
+    pub name: String,
+    /// The fine-positioning servo, taught at the goal (approach) pose,
+    /// selecting the target by colour and the goal view's centroid.
+    pub servo: SupervisedServo,
+    /// The part's colour in the hand camera, learned from the goal view.
+    pub colour: ColourKey,
+    /// Tool translation along the survey pose's approach axis to the goal
+    /// pose, metres (the coarse move's height).
+    pub approach_height: f64,
+    /// Motion along the approach axis from the goal to the grasp pose,
+    /// metres.
+    pub descend: f64,
+    /// Gripper opening for the part, metres.
+    pub open_width: f64,
+}
+
+impl PartSkill {
+    /// Teaches the skill at the current pose, which must be the part's
+    /// goal (approach) pose, reached from the survey pose by a motion
+    /// whose translation along the approach axis is `approach_height`:
+    /// the hand-camera colour of the part (the goal view's largest
+    /// component), then the servo (see [`SupervisedServo::teach`]).
+    /// `descend` and `open_width` are what the operator knows of the
+    /// grasp. Errors: the servo's, and a goal view without a part.
+    pub fn teach<R: Arm + HandCamera>(
+        robot: &mut R,
+        name: &str,
+        config: &SupervisedConfig,
+        approach_height: f64,
+        descend: f64,
+        open_width: f64,
+    ) -> Result<Self, PickError> {
+        for (what, v) in [
+            ("approach height", approach_height),
+            ("descend", descend),
+            ("open width", open_width),
+        ] {
+            if !v.is_finite() {
+                return Err(PickError::Servo(ServoError::InvalidConfig {
+                    name: what,
+                    value: v,
+                    expected: "finite",
+                }));
+            }
+        }
+        let front_end = Preprocessor::default();
+        let image = robot
+            .grab()
+            .map_err(|e| PickError::Servo(ServoError::Camera(Box::new(e))))?;
+        let goal = front_end.silhouette(&image).map_err(ServoError::from)?;
+        let colour = ColourKey::learn(&image, &goal).map_err(ServoError::from)?;
+        // Taught through the same colour clipping it runs with, so the
+        // goal view's silhouette is the one the runs compare with.
+        let front_end = front_end
+            .with_target(Target::colour(colour))
+            .map_err(ServoError::from)?;
+        let mut servo = SupervisedServo::teach(robot, front_end, config)?;
+        servo.set_target(Target::colour(colour).near(servo.encoder().goal().centroid))?;
+        Ok(Self {
+            name: name.to_owned(),
+            servo,
+            colour,
+            approach_height,
+            descend,
+            open_width,
+        })
+    }
+}
+
+/// The recogniser, the coarse map and the skills: everything needed to
+/// pick taught parts (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Picker {
+    /// The overview recogniser.
+    pub recogniser: Recogniser,
+    /// The overview → motion map.
+    pub map: CoarseMap,
+    /// The taught parts.
+    pub skills: Vec<PartSkill>,
+}
+
+impl Picker {
+    /// The skill for `name`.
+    pub fn skill(&self, name: &str) -> Option<&PartSkill> {
+        self.skills.iter().find(|s| s.name == name)
+    }
+
+    /// Survey, recognise and choose (stages 1–2): the overview image's
+    /// detections and the index of the one to pick. Errors:
+    /// [`PickError::NotTaught`], [`PickError::NotFound`],
+    /// [`PickError::Ambiguous`], and the cell's and recogniser's.
+    pub fn locate<C: Workcell>(
+        &self,
+        cell: &mut C,
+        name: &str,
+    ) -> Result<(Vec<Detection>, usize), PickError> {
+        let entry = self
+            .recogniser
+            .find(name)
+            .ok_or_else(|| PickError::NotTaught(name.to_owned()))?;
+        cell.survey().map_err(cell_err)?;
+        let image = cell.overview().map_err(cell_err)?;
+        let detections = self.recogniser.recognise(&image)?;
+        let best = detections
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| d.label == Label::Part(entry))
+            .max_by(|a, b| a.1.confidence.total_cmp(&b.1.confidence))
+            .map(|(i, _)| i);
+        if let Some(i) = best {
+            return Ok((detections, i));
+        }
+        let confused: Vec<String> = detections
+            .iter()
+            .filter_map(|d| match &d.label {
+                Label::Ambiguous(v) if v.contains(&entry) => Some(v),
+                _ => None,
+            })
+            .flatten()
+            .filter(|&&k| k != entry)
+            .map(|&k| self.recogniser.label_name(&Label::Part(k)))
+            .collect();
+        if confused.is_empty() {
+            Err(PickError::NotFound(name.to_owned()))
+        } else {
+            Err(PickError::Ambiguous {
+                name: name.to_owned(),
+                others: confused,
+            })
+        }
+    }
+
+    /// Picks the part called `name` (every stage of the [module
+    /// docs](self)); the part stays held on [`PickOutcome::Picked`].
+    pub fn pick<C: Workcell>(&self, cell: &mut C, name: &str) -> Result<PickReport, PickError> {
+        self.pick_observed(cell, name, &mut NoObserver)
+    }
+
+    /// [`pick`](Self::pick), with `observer` watching the servo's cycles.
+    pub fn pick_observed<C: Workcell>(
+        &self,
+        cell: &mut C,
+        name: &str,
+        observer: &mut dyn Observer,
+    ) -> Result<PickReport, PickError> {
+        let skill = self
+            .skill(name)
+            .ok_or_else(|| PickError::NotTaught(name.to_owned()))?;
+        let (detections, chosen) = self.locate(cell, name)?;
+        let detection = detections[chosen].clone();
+        let xy = self
+            .map
+            .motion(detection.centre)
+            .unwrap_or_else(Vector2::zeros);
+        let coarse = ToolMotion {
+            translation: Vector3::new(xy.x, xy.y, skill.approach_height),
+            rotation: Vector3::zeros(),
+        };
+        let mut report = PickReport {
+            part: name.to_owned(),
+            outcome: PickOutcome::LostFromView,
+            detections,
+            chosen: detection,
+            coarse,
+            turn: 0.0,
+            servo: None,
+        };
+        cell.open_gripper(skill.open_width).map_err(cell_err)?;
+        if let Err(e) = cell.move_tool(&coarse) {
+            report.outcome = PickOutcome::Unreachable(e.to_string());
+            return Ok(report);
+        }
+        let encoder = skill.servo.encoder();
+        let image = cell.grab().map_err(cell_err)?;
+        let Ok(state) = encoder.encode(&image) else {
+            return Ok(report);
+        };
+        let turn = skill.servo.remaining(&state)[3];
+        if turn.is_finite() && turn.abs() > skill.servo.limits().tolerance.rotation {
+            let m = ToolMotion {
+                translation: Vector3::zeros(),
+                rotation: Vector3::new(0.0, 0.0, turn),
+            };
+            if let Err(e) = cell.move_tool(&m) {
+                report.outcome = PickOutcome::Unreachable(e.to_string());
+                return Ok(report);
+            }
+            report.turn = turn;
+        }
+        let servo = skill.servo.run_observed(cell, observer)?;
+        let outcome = servo.outcome;
+        // A run that used up its images may still have ended close enough
+        // to grasp: judged from its last image by the learned Jacobian.
+        let close = servo.last_state.is_some_and(|s| {
+            let r = skill.servo.remaining(&s);
+            r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
+        });
+        report.servo = Some(servo);
+        report.outcome = match outcome {
+            Outcome::NotConverged if !close => PickOutcome::NotPositioned(outcome),
+            Outcome::Converged | Outcome::NotConverged => {
+                let down = ToolMotion {
+                    translation: Vector3::new(0.0, 0.0, skill.descend),
+                    rotation: Vector3::zeros(),
+                };
+                if let Err(e) = cell.move_tool(&down) {
+                    PickOutcome::Unreachable(e.to_string())
+                } else if cell.grasp().map_err(cell_err)? {
+                    PickOutcome::Picked
+                } else {
+                    PickOutcome::GraspFailed
+                }
+            }
+            Outcome::Lost => PickOutcome::LostFromView,
+            other => PickOutcome::NotPositioned(other),
+        };
+        Ok(report)
+    }
+}
+
+/// Gathers one coarse-map sample and teaches one skill, with the operator
+/// bringing the tool from the survey pose to the part's goal: the cell at
+/// its survey pose saw the part at `pixel` in the overview; `jog` is the
+/// operator's motion from the survey pose to the goal, which the arm makes
+/// now. The sample pairs `pixel` with the jog's translation across the
+/// table, the skill takes its translation along the approach axis as the
+/// approach height. The arm ends at the goal.
+pub fn teach_at_goal<R: Arm + HandCamera>(
+    robot: &mut R,
+    name: &str,
+    pixel: Point2<f64>,
+    jog: &ToolMotion,
+    config: &SupervisedConfig,
+    descend: f64,
+    open_width: f64,
+) -> Result<(CoarseSample, PartSkill), PickError> {
+    robot
+        .move_tool(jog)
+        .map_err(|e| PickError::Servo(ServoError::Arm(Box::new(e))))?;
+    let t = jog.translation;
+    let skill = PartSkill::teach(robot, name, config, t.z, descend, open_width)?;
+    Ok((
+        CoarseSample {
+            pixel,
+            motion: Vector2::new(t.x, t.y),
+        },
+        skill,
+    ))
+}

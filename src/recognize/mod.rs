@@ -1,0 +1,790 @@
+//! The overview camera's recogniser (paper §8, Fig. 15): find every part on
+//! the table, name it from a catalogue the user taught, and say where it
+//! lies and how sure the name is.
+//!
+//! The paper's recogniser (fuzzy invariant indexing, its ref. \[6\]) indexes
+//! invariant features of contour pieces. This one keeps its spirit — only
+//! features that do not change with position and rotation, learned from
+//! views of each part, no per-part code — with region features that a
+//! top view at about 1.5 mm a pixel measures reliably:
+//!
+//! 1. **Silhouette.** The front end of §4.1 ([`Preprocessor`], every
+//!    component kept): MaxDiff colourfulness separates the parts from the
+//!    grey table.
+//! 2. **Colour split.** Every silhouette pixel is given the nearest colour
+//!    the catalogue learned (hue, [`ColourKey`]), or none; regions
+//!    are the 8-connected components of each colour. Touching or
+//!    overlapping parts of different colours come apart here.
+//! 3. **Shape.** Each region is described by invariants of its silhouette
+//!    ([`Shape`]): its extents along and across the moment axis, how much
+//!    of that box it fills, and the share of holes. Each catalogue entry
+//!    holds their mean and spread over its taught views; a region's
+//!    distance to an entry is the root-mean-square of the feature
+//!    differences in units of that spread (with floors, so three views
+//!    suffice).
+//! 4. **Occlusion.** A region that touches a region of another colour may
+//!    be partly hidden (the 7-hole slat under the 3-hole slat of Fig. 15),
+//!    so only its extents count, and pieces of one colour that another
+//!    colour's region separates are joined when together they match an
+//!    entry better than apart.
+//! 5. **Shape split.** A region that matches no entry — two same-coloured
+//!    parts touching side by side or end to end — is cut by straight lines
+//!    along and across its axis; a cut whose two sides both match entries
+//!    is taken.
+//! 6. **Honest names.** The confidence of a name is its share of the
+//!    evidence `exp(−d²/2)` among the entries of that colour and an
+//!    "unknown" alternative at the acceptance distance. A region no entry
+//!    explains is [`Label::Unknown`]; one that two entries explain nearly
+//!    equally well is [`Label::Ambiguous`] — never silently guessed.
+//!
+//! The centre of a detection is the centre of its extent box (for a partly
+//! hidden part better than the centroid of what is visible), its
+//! orientation the moment axis (image angle from +x towards +y, in
+//! (−π/2, π/2]), `None` for round regions.
+//!
+//! ```
+//! use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+//! use eyeinhand::image::{Rgb, RgbImage};
+//!
+//! // A top view: bars of given colour and size at (x, y) on grey.
+//! let view = |bars: &[([u8; 3], i32, i32, i32, i32)]| {
+//!     RgbImage::from_fn(160, 120, |x, y| {
+//!         let (x, y) = (x as i32, y as i32);
+//!         for &(c, bx, by, len, wid) in bars {
+//!             if (bx..bx + len).contains(&x) && (by..by + wid).contains(&y) {
+//!                 return Rgb(c);
+//!             }
+//!         }
+//!         Rgb([110, 110, 110])
+//!     })
+//! };
+//! let (red, blue) = ([190, 25, 20], [25, 40, 180]);
+//! let mut rec = Recogniser::new(RecogniserConfig::default())?;
+//! rec.teach("long red", &[view(&[(red, 20, 20, 60, 10)]), view(&[(red, 50, 70, 60, 10)])])?;
+//! rec.teach("short red", &[view(&[(red, 20, 20, 30, 10)]), view(&[(red, 90, 30, 30, 10)])])?;
+//! rec.teach("blue", &[view(&[(blue, 20, 20, 20, 20)]), view(&[(blue, 60, 60, 20, 20)])])?;
+//!
+//! // A blue square touching a short red bar, a long red bar apart.
+//! let scene = view(&[(blue, 10, 10, 20, 20), (red, 30, 15, 30, 10), (red, 40, 80, 60, 10)]);
+//! let found = rec.recognise(&scene)?;
+//! let names: Vec<_> = found.iter().map(|d| rec.label_name(&d.label)).collect();
+//! assert_eq!(found.len(), 3, "{names:?}");
+//! for name in ["long red", "short red", "blue"] {
+//!     assert!(names.contains(&name.to_string()), "{names:?}");
+//! }
+//! assert!(found.iter().all(|d| matches!(d.label, Label::Part(_)) && d.confidence > 0.5));
+//! # Ok::<(), eyeinhand::recognize::RecognizeError>(())
+//! ```
+
+mod region;
+
+pub use region::Shape;
+
+use crate::vision::{ColourKey, Preprocessor, VisionError, hue_difference};
+use image::RgbImage;
+use nalgebra::Point2;
+use region::Region;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+use std::io::{Read, Write};
+use thiserror::Error;
+
+/// Why the recogniser failed.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum RecognizeError {
+    /// The image front end rejected the image.
+    #[error(transparent)]
+    Vision(#[from] VisionError),
+    /// A taught view held no part.
+    #[error("view {view} of {name:?} shows no part")]
+    EmptyView {
+        /// The entry being taught.
+        name: String,
+        /// Index of the view.
+        view: usize,
+    },
+    /// Teaching without views, or with a name already taught.
+    #[error("cannot teach {name:?}: {why}")]
+    BadTeaching {
+        /// The entry.
+        name: String,
+        /// Why.
+        why: &'static str,
+    },
+    /// A configuration value out of range.
+    #[error("{name} = {value} is out of range (expected {expected})")]
+    InvalidConfig {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
+    /// A saved recogniser that does not load.
+    #[error("corrupt recogniser: {0}")]
+    Corrupt(String),
+}
+
+/// How a [`Recogniser`] finds regions and judges names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RecogniserConfig {
+    /// Smallest region kept, pixels. Default 8.
+    pub min_area: usize,
+    /// Largest distance (in feature spreads) at which an entry can explain
+    /// a region. Default 3.
+    pub accept: f64,
+    /// Least confidence of a name; below it, with a second entry within
+    /// reach, the detection is [`Label::Ambiguous`]. Default 0.6.
+    pub min_confidence: f64,
+    /// Floor of the spread of length and width, pixels, and as a share of
+    /// the mean. Defaults 1.5 px and 0.06.
+    pub extent_floor: (f64, f64),
+    /// Floor of the spread of fill and holes. Default 0.08.
+    pub ratio_floor: f64,
+    /// Largest gap between pieces of one colour that may be one hidden
+    /// part, pixels: about the width of a part lying across it. Default
+    /// 16.
+    pub join_gap: f64,
+}
+
+impl Default for RecogniserConfig {
+    fn default() -> Self {
+        Self {
+            min_area: 8,
+            accept: 3.0,
+            min_confidence: 0.6,
+            extent_floor: (1.5, 0.06),
+            ratio_floor: 0.08,
+            join_gap: 16.0,
+        }
+    }
+}
+
+impl RecogniserConfig {
+    fn validate(&self) -> Result<(), RecognizeError> {
+        let check = |name, v: f64, ok: bool, expected| {
+            if ok && v.is_finite() {
+                Ok(())
+            } else {
+                Err(RecognizeError::InvalidConfig {
+                    name,
+                    value: v,
+                    expected,
+                })
+            }
+        };
+        check("accept", self.accept, self.accept > 0.0, "> 0")?;
+        check(
+            "min_confidence",
+            self.min_confidence,
+            (0.0..1.0).contains(&self.min_confidence),
+            "in [0, 1)",
+        )?;
+        check(
+            "extent_floor.0",
+            self.extent_floor.0,
+            self.extent_floor.0 > 0.0,
+            "> 0",
+        )?;
+        check(
+            "extent_floor.1",
+            self.extent_floor.1,
+            self.extent_floor.1 >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "ratio_floor",
+            self.ratio_floor,
+            self.ratio_floor > 0.0,
+            "> 0",
+        )?;
+        check("join_gap", self.join_gap, self.join_gap >= 0.0, ">= 0")
+    }
+}
+
+/// One taught catalogue entry: its colour and the spread of its shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Entry {
+    /// The name the user gave.
+    pub name: String,
+    /// Its colour, learned from the views.
+    pub colour: ColourKey,
+    /// Mean of the shape features over the views.
+    pub mean: Shape,
+    /// Their standard deviation over the views (before the floors).
+    pub spread: Shape,
+    /// Views taught.
+    pub views: usize,
+}
+
+/// What a detection is.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Label {
+    /// The catalogue entry of this index.
+    Part(usize),
+    /// One of these entries (best first), which the views cannot tell
+    /// apart.
+    Ambiguous(Vec<usize>),
+    /// A colourful region that no entry explains.
+    Unknown,
+}
+
+/// One part found on the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Detection {
+    /// What it is.
+    pub label: Label,
+    /// Centre of the part's extent box in the image, pixels.
+    pub centre: Point2<f64>,
+    /// Moment axis in the image, radians in (−π/2, π/2]; `None` when the
+    /// region is round.
+    pub orientation: Option<f64>,
+    /// The name's share of the evidence, in [0, 1].
+    pub confidence: f64,
+    /// Its shape features.
+    pub shape: Shape,
+    /// Pixels of the region (visible part only).
+    pub area: usize,
+    /// Whether it touches a part of another colour (and so may be partly
+    /// hidden, or lie on or under it).
+    pub touching: bool,
+}
+
+/// The overview recogniser: a taught catalogue and the method of the
+/// [module docs](self).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recogniser {
+    config: RecogniserConfig,
+    #[serde(skip, default = "overview_front_end")]
+    front_end: Preprocessor,
+    entries: Vec<Entry>,
+}
+
+/// The front end of step 1: every component kept, and a fixed MaxDiff
+/// threshold of 25 (Otsu's threshold splits the table from the brightest
+/// parts and loses the small ones lying in the arm's shadow).
+fn overview_front_end() -> Preprocessor {
+    Preprocessor::new(crate::vision::PreprocessorConfig {
+        largest_component: false,
+        threshold: crate::vision::Threshold::Fixed(25),
+        ..crate::vision::PreprocessorConfig::default()
+    })
+    .unwrap_or_default()
+}
+
+/// Anisotropy below which a region counts as round (no orientation).
+const ROUND: f64 = 0.15;
+
+impl Recogniser {
+    /// An empty recogniser. Errors: a configuration out of range.
+    pub fn new(config: RecogniserConfig) -> Result<Self, RecognizeError> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            front_end: overview_front_end(),
+            entries: Vec::new(),
+        })
+    }
+
+    /// The taught entries, in teaching order ([`Label::Part`] indexes
+    /// them).
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
+    }
+
+    /// The index of the entry called `name`.
+    pub fn find(&self, name: &str) -> Option<usize> {
+        self.entries.iter().position(|e| e.name == name)
+    }
+
+    /// A printable name of a label: the entry's name, `"a|b"` for an
+    /// ambiguous one, `"unknown"`.
+    pub fn label_name(&self, label: &Label) -> String {
+        let name = |i: &usize| self.entries.get(*i).map_or("?", |e| e.name.as_str());
+        match label {
+            Label::Part(i) => name(i).to_owned(),
+            Label::Ambiguous(v) => v.iter().map(name).collect::<Vec<_>>().join("|"),
+            Label::Unknown => "unknown".to_owned(),
+        }
+    }
+
+    /// Teaches entry `name` from top views showing that part alone (its
+    /// largest colourful region is taken in each): its colour and the mean
+    /// and spread of its shape. Errors: no views, a name already taught, a
+    /// view without a part, and the front end's errors.
+    pub fn teach(&mut self, name: &str, views: &[RgbImage]) -> Result<(), RecognizeError> {
+        let bad = |why| RecognizeError::BadTeaching {
+            name: name.to_owned(),
+            why,
+        };
+        if views.is_empty() {
+            return Err(bad("no views"));
+        }
+        if self.find(name).is_some() {
+            return Err(bad("the name is taught already"));
+        }
+        let mut shapes = Vec::with_capacity(views.len());
+        let mut hues = Vec::with_capacity(views.len());
+        let mut tolerance: f64 = 0.0;
+        for (view, image) in views.iter().enumerate() {
+            let mask = self.front_end.silhouette(image)?.largest_component();
+            if mask.count() < self.config.min_area {
+                return Err(RecognizeError::EmptyView {
+                    name: name.to_owned(),
+                    view,
+                });
+            }
+            let key = ColourKey::learn(image, &mask)?;
+            hues.push(key.hue);
+            tolerance = tolerance.max(key.tolerance);
+            let pixels = pixels_of(mask.as_slice());
+            let region = Region::new(pixels, image.width(), image.height()).ok_or(
+                RecognizeError::EmptyView {
+                    name: name.to_owned(),
+                    view,
+                },
+            )?;
+            shapes.push(region.shape.to_array());
+        }
+        let n = views.len() as f64;
+        let mean: [f64; 4] = std::array::from_fn(|k| shapes.iter().map(|s| s[k]).sum::<f64>() / n);
+        let spread: [f64; 4] = std::array::from_fn(|k| {
+            (shapes.iter().map(|s| (s[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt()
+        });
+        let shape = |a: [f64; 4]| Shape {
+            length: a[0],
+            width: a[1],
+            fill: a[2],
+            holes: a[3],
+        };
+        self.entries.push(Entry {
+            name: name.to_owned(),
+            colour: ColourKey {
+                hue: circular_mean(&hues),
+                tolerance,
+            },
+            mean: shape(mean),
+            spread: shape(spread),
+            views: views.len(),
+        });
+        Ok(())
+    }
+
+    /// Distance of `shape` to entry `e` in feature spreads; with
+    /// `extents_only` only length and width count.
+    fn distance(&self, e: &Entry, shape: &Shape, extents_only: bool) -> f64 {
+        let (m, s, x) = (e.mean.to_array(), e.spread.to_array(), shape.to_array());
+        let c = &self.config;
+        let k = if extents_only { 2 } else { 4 };
+        let sum: f64 = (0..k)
+            .map(|i| {
+                let floor = if i < 2 {
+                    c.extent_floor.0.max(c.extent_floor.1 * m[i])
+                } else {
+                    c.ratio_floor
+                };
+                ((x[i] - m[i]) / s[i].max(floor)).powi(2)
+            })
+            .sum();
+        (sum / k as f64).sqrt()
+    }
+
+    /// The entries of colour group `group`, their distances to `shape`,
+    /// best first.
+    fn ranked(
+        &self,
+        group: usize,
+        groups: &[usize],
+        shape: &Shape,
+        occluded: bool,
+    ) -> Vec<(usize, f64)> {
+        let mut r: Vec<(usize, f64)> = (0..self.entries.len())
+            .filter(|&i| groups[i] == group)
+            .map(|i| (i, self.distance(&self.entries[i], shape, occluded)))
+            .collect();
+        r.sort_by(|a, b| a.1.total_cmp(&b.1));
+        r
+    }
+
+    /// The best distance of any entry of the group, infinite if none.
+    fn best(&self, group: usize, groups: &[usize], region: &Region, occluded: bool) -> f64 {
+        self.ranked(group, groups, &region.shape, occluded)
+            .first()
+            .map_or(f64::INFINITY, |b| b.1)
+    }
+
+    /// Finds and names every part in a top view (see the [module
+    /// docs](self)); detections in no particular order. Errors: the front
+    /// end's (a zero-sized image).
+    pub fn recognise(&self, image: &RgbImage) -> Result<Vec<Detection>, RecognizeError> {
+        let (w, h) = (image.width(), image.height());
+        let silhouette = self.front_end.silhouette(image)?;
+        if self.entries.is_empty() {
+            return Ok(Vec::new());
+        }
+        // Colour groups: entries whose colours lie within each other's
+        // tolerance share a group (single linkage).
+        let groups = self.colour_groups();
+        let group_count = groups.iter().max().map_or(0, |g| g + 1);
+        let keys: Vec<ColourKey> = (0..group_count)
+            .map(|g| {
+                let members: Vec<&Entry> = self
+                    .entries
+                    .iter()
+                    .zip(&groups)
+                    .filter(|(_, gg)| **gg == g)
+                    .map(|(e, _)| e)
+                    .collect();
+                let hues: Vec<f64> = members.iter().map(|e| e.colour.hue).collect();
+                ColourKey {
+                    hue: circular_mean(&hues),
+                    tolerance: members
+                        .iter()
+                        .fold(0.0f64, |t, e| t.max(e.colour.tolerance)),
+                }
+            })
+            .collect();
+        // Per-pixel colour group (255: none), from a 3×3 mean colour.
+        let label = colour_labels(image, silhouette.as_slice(), &keys);
+        // Regions: connected components per colour group.
+        let mut regions: Vec<(usize, Region)> = Vec::new();
+        for g in 0..group_count {
+            let mask_bytes: Vec<u8> = label.iter().map(|&l| u8::from(l as usize == g)).collect();
+            let mask = crate::vision::Mask::from_vec(w, h, mask_bytes)?;
+            for comp in mask.components() {
+                if comp.count() < self.config.min_area {
+                    continue;
+                }
+                if let Some(r) = Region::new(pixels_of(comp.as_slice()), w, h) {
+                    regions.push((g, r));
+                }
+            }
+        }
+        let touching: Vec<bool> = regions
+            .iter()
+            .enumerate()
+            .map(|(i, (g, r))| {
+                regions
+                    .iter()
+                    .enumerate()
+                    .any(|(j, (gj, rj))| i != j && gj != g && r.gap_below(rj, 2.0))
+            })
+            .collect();
+        // Join pieces of one colour split by another colour's region.
+        let mut items: Vec<(usize, Region, bool)> = Vec::new();
+        let mut used = vec![false; regions.len()];
+        for i in 0..regions.len() {
+            if used[i] {
+                continue;
+            }
+            let (g, ri) = &regions[i];
+            let mut current = ri.clone();
+            let mut occluded = touching[i];
+            for j in i + 1..regions.len() {
+                let (gj, rj) = &regions[j];
+                if used[j] || gj != g || !(touching[i] && touching[j]) {
+                    continue;
+                }
+                if !current.gap_below(rj, self.config.join_gap) {
+                    continue;
+                }
+                let Some(joined) = current.union(rj, h) else {
+                    continue;
+                };
+                let apart = self
+                    .best(*g, &groups, &current, true)
+                    .max(self.best(*g, &groups, rj, true));
+                let together = self.best(*g, &groups, &joined, true);
+                if together <= self.config.accept && together < apart {
+                    current = joined;
+                    occluded = true;
+                    used[j] = true;
+                }
+            }
+            used[i] = true;
+            items.push((*g, current, occluded));
+        }
+        // Name each item, splitting what no entry explains.
+        let mut out = Vec::new();
+        for (g, region, occluded) in items {
+            let best = self.best(g, &groups, &region, occluded);
+            if best > self.config.accept
+                && let Some((a, b)) = self.split(g, &groups, &region, occluded, h)
+            {
+                out.push(self.detection(g, &groups, &a, occluded));
+                out.push(self.detection(g, &groups, &b, occluded));
+                continue;
+            }
+            out.push(self.detection(g, &groups, &region, occluded));
+        }
+        Ok(out)
+    }
+
+    /// The best straight cut of `region` into two sides that both match
+    /// an entry, if any.
+    fn split(
+        &self,
+        g: usize,
+        groups: &[usize],
+        region: &Region,
+        occluded: bool,
+        h: u32,
+    ) -> Option<(Region, Region)> {
+        let mut best: Option<(f64, Region, Region)> = None;
+        for (angle, extent) in [
+            (region.axis, region.shape.width),
+            (region.axis + FRAC_PI_2, region.shape.length),
+        ] {
+            for k in -8..=8 {
+                let offset = f64::from(k) / 20.0 * extent;
+                let (Some(a), Some(b)) = (
+                    region.half(angle, offset, true, h),
+                    region.half(angle, offset, false, h),
+                ) else {
+                    continue;
+                };
+                if a.pixels.len() < self.config.min_area || b.pixels.len() < self.config.min_area {
+                    continue;
+                }
+                let d = self
+                    .best(g, groups, &a, occluded)
+                    .max(self.best(g, groups, &b, occluded));
+                if d <= self.config.accept && best.as_ref().is_none_or(|b| d < b.0) {
+                    best = Some((d, a, b));
+                }
+            }
+        }
+        best.map(|(_, a, b)| (a, b))
+    }
+
+    fn detection(&self, g: usize, groups: &[usize], region: &Region, occluded: bool) -> Detection {
+        let ranked = self.ranked(g, groups, &region.shape, occluded);
+        let c = &self.config;
+        let evidence = |d: f64| (-d * d / 2.0).exp();
+        let unknown = evidence(c.accept);
+        let total: f64 = ranked.iter().map(|r| evidence(r.1)).sum::<f64>() + unknown;
+        let (label, confidence) = match ranked.first() {
+            Some(&(i, d)) if d <= c.accept => {
+                let conf = evidence(d) / total;
+                let rivals: Vec<usize> = ranked
+                    .iter()
+                    .filter(|r| r.1 <= c.accept && evidence(r.1) >= 0.5 * evidence(d))
+                    .map(|r| r.0)
+                    .collect();
+                if conf < c.min_confidence && rivals.len() > 1 {
+                    (Label::Ambiguous(rivals), conf)
+                } else {
+                    (Label::Part(i), conf)
+                }
+            }
+            _ => (Label::Unknown, unknown / total),
+        };
+        Detection {
+            label,
+            centre: region.centre,
+            orientation: (region.anisotropy >= ROUND).then_some(region.axis),
+            confidence,
+            shape: region.shape,
+            area: region.pixels.len(),
+            touching: occluded,
+        }
+    }
+
+    /// Colour group of each entry: entries whose hues lie within
+    /// half the smaller tolerance share one (single linkage).
+    fn colour_groups(&self) -> Vec<usize> {
+        let n = self.entries.len();
+        let mut group: Vec<usize> = (0..n).collect();
+        for i in 0..n {
+            for j in 0..i {
+                let (a, b) = (&self.entries[i].colour, &self.entries[j].colour);
+                if hue_difference(a.hue, b.hue) <= 0.5 * a.tolerance.min(b.tolerance) {
+                    let (gi, gj) = (group[i], group[j]);
+                    for g in group.iter_mut() {
+                        if *g == gi {
+                            *g = gj;
+                        }
+                    }
+                }
+            }
+        }
+        // Renumber 0..k in order of first appearance.
+        let mut ids: Vec<usize> = Vec::new();
+        group
+            .iter()
+            .map(|g| match ids.iter().position(|x| x == g) {
+                Some(p) => p,
+                None => {
+                    ids.push(*g);
+                    ids.len() - 1
+                }
+            })
+            .collect()
+    }
+
+    /// Writes the recogniser (configuration and catalogue) as JSON.
+    pub fn save(&self, writer: impl Write) -> Result<(), RecognizeError> {
+        serde_json::to_writer(writer, self).map_err(|e| RecognizeError::Corrupt(e.to_string()))
+    }
+
+    /// Reads a recogniser written by [`save`](Self::save); malformed data
+    /// are [`RecognizeError::Corrupt`].
+    pub fn load(reader: impl Read) -> Result<Self, RecognizeError> {
+        let r: Self =
+            serde_json::from_reader(reader).map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
+        r.config
+            .validate()
+            .map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
+        let finite = r.entries.iter().all(|e| {
+            e.mean
+                .to_array()
+                .iter()
+                .chain(e.spread.to_array().iter())
+                .all(|v| v.is_finite())
+                && e.colour.hue.is_finite()
+                && e.colour.tolerance > 0.0
+                && e.colour.tolerance <= std::f64::consts::PI
+        });
+        if !finite {
+            return Err(RecognizeError::Corrupt("entry not finite".into()));
+        }
+        Ok(r)
+    }
+}
+
+/// Row-major indices of the 1-bytes.
+fn pixels_of(data: &[u8]) -> Vec<u32> {
+    data.iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0)
+        .map(|(i, _)| i as u32)
+        .collect()
+}
+
+/// Mean of angles on the circle.
+fn circular_mean(angles: &[f64]) -> f64 {
+    let (s, c) = angles
+        .iter()
+        .fold((0.0, 0.0), |(s, c), a| (s + a.sin(), c + a.cos()));
+    s.atan2(c)
+}
+
+/// The colour group (index into `keys`) of every silhouette pixel, 255
+/// where none matches or off the silhouette: the nearest key in hue of the
+/// pixel's own colour, or else of its 3×3 mean.
+fn colour_labels(image: &RgbImage, silhouette: &[u8], keys: &[ColourKey]) -> Vec<u8> {
+    let (w, h) = (image.width() as i64, image.height() as i64);
+    let raw = image.as_raw();
+    let nearest = |rgb: [f64; 3]| {
+        keys.iter()
+            .enumerate()
+            .map(|(g, k)| (g, k.distance(rgb), k.tolerance))
+            .filter(|(_, d, t)| d <= t)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(g, _, _)| g.min(254) as u8)
+    };
+    silhouette
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if v == 0 {
+                return 255;
+            }
+            let o = 3 * i;
+            if let Some(g) = nearest([raw[o], raw[o + 1], raw[o + 2]].map(f64::from)) {
+                return g;
+            }
+            let (x, y) = (i as i64 % w, i as i64 / w);
+            let mut sum = [0.0f64; 3];
+            for yy in (y - 1).max(0)..=(y + 1).min(h - 1) {
+                for xx in (x - 1).max(0)..=(x + 1).min(w - 1) {
+                    let o = 3 * (yy * w + xx) as usize;
+                    for (c, v) in sum.iter_mut().enumerate() {
+                        *v += f64::from(raw[o + c]);
+                    }
+                }
+            }
+            nearest(sum).unwrap_or(255)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    /// A top view: bars of colour `c` at (x, y), `len` × `wid` pixels.
+    fn view(bars: &[([u8; 3], u32, u32, u32, u32)]) -> RgbImage {
+        RgbImage::from_fn(160, 120, |x, y| {
+            for &(c, bx, by, len, wid) in bars {
+                if (bx..bx + len).contains(&x) && (by..by + wid).contains(&y) {
+                    return Rgb(c);
+                }
+            }
+            Rgb([110, 110, 110])
+        })
+    }
+
+    const RED: [u8; 3] = [190, 25, 20];
+    const BLUE: [u8; 3] = [25, 40, 180];
+
+    #[test]
+    fn two_same_coloured_bars_side_by_side_are_split_by_shape() {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        rec.teach(
+            "bar",
+            &[
+                view(&[(RED, 20, 20, 40, 10)]),
+                view(&[(RED, 60, 70, 40, 10)]),
+            ],
+        )
+        .unwrap();
+        rec.teach("square", &[view(&[(BLUE, 20, 20, 20, 20)])])
+            .unwrap();
+        let found = rec
+            .recognise(&view(&[(RED, 30, 30, 40, 10), (RED, 30, 40, 40, 10)]))
+            .unwrap();
+        assert_eq!(found.len(), 2, "{found:?}");
+        for d in &found {
+            assert_eq!(d.label, Label::Part(0), "{d:?}");
+        }
+        let mut ys: Vec<f64> = found.iter().map(|d| d.centre.y).collect();
+        ys.sort_by(f64::total_cmp);
+        assert!(
+            (ys[0] - 34.5).abs() < 2.0 && (ys[1] - 44.5).abs() < 2.0,
+            "{ys:?}"
+        );
+    }
+
+    #[test]
+    fn parts_the_views_cannot_tell_apart_are_ambiguous_and_strangers_unknown() {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        rec.teach("a", &[view(&[(RED, 20, 20, 40, 10)])]).unwrap();
+        rec.teach("b", &[view(&[(RED, 20, 20, 41, 10)])]).unwrap();
+        let found = rec.recognise(&view(&[(RED, 50, 50, 40, 10)])).unwrap();
+        assert_eq!(found.len(), 1);
+        assert!(
+            matches!(&found[0].label, Label::Ambiguous(v) if v.len() == 2),
+            "{found:?}"
+        );
+        assert_eq!(rec.label_name(&found[0].label).len(), 3);
+        // A blue blob matches no entry's colour: nothing is reported; a
+        // red square matches no entry's shape: unknown.
+        let found = rec
+            .recognise(&view(&[(BLUE, 10, 10, 20, 20), (RED, 100, 60, 25, 25)]))
+            .unwrap();
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].label, Label::Unknown);
+        // Saved and loaded, it is the same recogniser.
+        let mut json = Vec::new();
+        rec.save(&mut json).unwrap();
+        assert_eq!(Recogniser::load(json.as_slice()).unwrap(), rec);
+        assert!(Recogniser::load(&b"{}"[..]).is_err());
+        assert!(rec.teach("a", &[view(&[(RED, 20, 20, 40, 10)])]).is_err());
+        assert!(rec.teach("c", &[]).is_err());
+        assert!(rec.teach("d", &[view(&[])]).is_err());
+    }
+}

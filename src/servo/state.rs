@@ -1,0 +1,872 @@
+//! The hybrid state of one hand-camera image (paper §4.2, §5, §7.2,
+//! Fig. 9): what every controller of [`crate::servo`] sees.
+//!
+//! From the silhouette of the part in focus, [`StateEncoder`] codes
+//! - the **planar position** by the centre of gravity (eq. 3), in pixels;
+//! - the **height** by the area M₀₀ (§4.2, "Height Perception"): the
+//!   nearer the camera, the larger the part;
+//! - the **orientation**, by one of two codings chosen automatically at
+//!   teaching time from the goal view:
+//!   - the *moment axis* (eq. 10) for long parts: a silhouette whose
+//!     anisotropy is at least [`EncoderConfig::axis_anisotropy`];
+//!   - the *eigenspace coding* (§5) for every other shape: the arm turns the
+//!     tool once about its axis in [`EncoderConfig::rotation_views`] steps,
+//!     the centroid-centred crops of these views span an eigenspace
+//!     (snapshot PCA, §5.1–5.2), and the pair search of §5.5 picks the PC
+//!     pairs whose atan2 graphs code the turn uniquely (one single-period
+//!     pair, two coprime pairs, or the first l PCs), detecting the part's
+//!     symmetry order n on the way. The decoded angle is then unique
+//!     modulo 2π/n, which is all a symmetric part has.
+//!
+//! The orientation in a [`State`] is relative to the goal view's, so it is
+//! 0 at the goal: for the moment axis, the image-plane angle difference in
+//! [−π/2, π/2); for the eigenspace coding, the tool rotation the view
+//! decodes to (the training angles are the arm's own rotations), in
+//! [−π/n, π/n).
+//!
+//! No camera model, no hand-eye transform, no object model: only images and
+//! the arm's own motions.
+//!
+//! # Choices where the paper is vague
+//! - **The crop** (Fig. 9) is sampled, not cut: a `crop_size`² grid centred
+//!   on the sub-pixel centroid, read bilinearly from the silhouette, with a
+//!   spacing that covers 1.25 times the goal silhouette's radius and scales
+//!   with √(area / goal area). The sub-pixel centre removes the one-pixel
+//!   jumps of a cut crop, and the scale makes the code blind to height,
+//!   which the area codes already.
+//! - **The sweep** visits the angles in [−π, π) in increasing order, so the
+//!   wrist turns at most half a turn either way from the goal.
+//! - **Symmetry and duplicates**: a symmetric part's sweep repeats views, so
+//!   the eigenspace is trained with duplicates allowed.
+//!
+//! # Example
+//!
+//! The state of a synthetic silhouette, without an arm: the goal is taught
+//! from views made by hand (on an arm, [`StateEncoder::teach`] grabs them).
+//!
+//! ```
+//! use eyeinhand::servo::{EncoderConfig, OrientationSource, StateEncoder};
+//! use eyeinhand::vision::{Mask, Preprocessor};
+//!
+//! // A bar turned by `a` about (40, 30), moved by (dx, 0).
+//! let bar = |a: f64, dx: f64| {
+//!     Mask::from_fn(80, 60, |x, y| {
+//!         let (u, v) = (x as f64 - 40.0 - dx, y as f64 - 30.0);
+//!         let along = a.cos() * u + a.sin() * v;
+//!         let across = -a.sin() * u + a.cos() * v;
+//!         along.abs() < 20.0 && across.abs() < 4.0
+//!     })
+//!     .unwrap()
+//! };
+//! let encoder = StateEncoder::from_goal_views(
+//!     Preprocessor::default(),
+//!     &bar(0.0, 0.0),
+//!     &[],
+//!     &EncoderConfig::default(),
+//! )?;
+//! assert_eq!(encoder.source(), OrientationSource::Axis);
+//! let state = encoder.encode_mask(&bar(0.1, 3.0))?;
+//! assert!((state.centroid.x - 43.0).abs() < 0.1);
+//! // The bar's pixels quantise the angle: 0.09 for a 0.1 turn.
+//! assert!((state.orientation - 0.1).abs() < 0.02);
+//! assert!(!state.touches_border);
+//! # Ok::<(), eyeinhand::servo::ServoError>(())
+//! ```
+
+use super::{
+    Arm, HandCamera, NoObserver, Observer, ServoError, TeachEvent, ToolMotion, arm_err, camera_err,
+};
+use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
+use crate::vision::{Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance};
+use image::RgbImage;
+use nalgebra::{Point2, Vector3};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// The hybrid state of one image.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Centre of gravity of the silhouette (eq. 3), pixels.
+    pub centroid: Point2<f64>,
+    /// Area M₀₀ of the silhouette, pixels: the height cue.
+    pub area: f64,
+    /// Orientation relative to the goal view, radians: for the moment
+    /// axis the image-plane angle difference in [−π/2, π/2), for the
+    /// eigenspace coding the tool rotation the view decodes to, in
+    /// [−π/n, π/n) for an n-fold symmetric part; 0 where the coding
+    /// ignores rotation ([`OrientationSource::Uncoded`]).
+    pub orientation: f64,
+    /// Whether the silhouette touches the image border (then its moments
+    /// describe only the part of it in view).
+    pub touches_border: bool,
+}
+
+impl State {
+    /// The state relative to `goal` as the four controller inputs:
+    /// centroid offset x and y (pixels), orientation (radians, already
+    /// goal-relative) and the scale change √(area / goal area) − 1
+    /// (dimensionless, nearly proportional to the height change).
+    pub fn relative_to(&self, goal: &State) -> [f64; 4] {
+        [
+            self.centroid.x - goal.centroid.x,
+            self.centroid.y - goal.centroid.y,
+            self.orientation - goal.orientation,
+            (self.area / goal.area).sqrt() - 1.0,
+        ]
+    }
+}
+
+/// How the orientation is coded, as chosen at teaching time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OrientationSource {
+    /// The moment axis (eq. 10): long parts.
+    Axis,
+    /// The eigenspace coding (§5): its inputs and the part's symmetry
+    /// order.
+    Eigen {
+        /// The inputs §5.5 chose.
+        coding: Coding,
+        /// The symmetry order found (the code is unique modulo 2π/n).
+        symmetry: u32,
+    },
+    /// No orientation: the part looks the same at every angle.
+    Uncoded,
+}
+
+impl std::fmt::Display for OrientationSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OrientationSource::Axis => f.write_str("moment axis"),
+            OrientationSource::Eigen { coding, symmetry } => {
+                match coding {
+                    Coding::SinglePair(p) => write!(f, "PC{}-PC{}", p.first + 1, p.second + 1)?,
+                    Coding::CoprimePairs(a, b) => write!(
+                        f,
+                        "PC{}-PC{} + PC{}-PC{}",
+                        a.first + 1,
+                        a.second + 1,
+                        b.first + 1,
+                        b.second + 1
+                    )?,
+                    Coding::FirstComponents(l) => write!(f, "first {l} PCs")?,
+                }
+                write!(f, ", {symmetry}-fold")
+            }
+            OrientationSource::Uncoded => f.write_str("none (round)"),
+        }
+    }
+}
+
+/// How a [`StateEncoder`] is taught.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EncoderConfig {
+    /// Anisotropy (see [`Moments::anisotropy`]) of the goal silhouette from
+    /// which on the moment axis codes the orientation; rounder parts get
+    /// the eigenspace coding. Default 0.5 (an axis ratio of about 1.7).
+    pub axis_anisotropy: f64,
+    /// Views of the rotation sweep over one full turn, for the eigenspace
+    /// coding, at least 8. Default 36 (10° apart).
+    pub rotation_views: usize,
+    /// Side of the sampled crop, samples, at least 8. Default 48.
+    pub crop_size: u32,
+    /// Principal components kept (at most `rotation_views − 1`). Default 8.
+    pub components: usize,
+    /// The pair search of §5.5. Default [`CodingConfig::default`] with a
+    /// symmetry tolerance of 0.3: under a light fixed in the cell, a
+    /// symmetric part's shading (and so its silhouette's darker flanks)
+    /// turns with the camera, so its views repeat only roughly — a nut's
+    /// shifted manifold misses by 0.2–0.3 of its radius at 320 × 240,
+    /// where an asymmetric part misses by more than 1.
+    pub coding: CodingConfig,
+    /// Whether holes in the silhouette are filled before coding: what
+    /// shows through a hole changes with the view direction, the outline
+    /// does not. Default `true`.
+    pub fill_holes: bool,
+    /// Whether [`StateEncoder::teach`] remembers the goal view's table
+    /// colour and white-balances later images back to it when the light's
+    /// colour has changed ([`WhiteBalance`]): a coloured light tints the
+    /// grey table until it passes the colourfulness threshold. Default
+    /// `true`.
+    pub white_balance: bool,
+}
+
+impl Default for EncoderConfig {
+    fn default() -> Self {
+        Self {
+            axis_anisotropy: 0.5,
+            rotation_views: 36,
+            crop_size: 48,
+            components: 8,
+            coding: CodingConfig {
+                symmetry_tolerance: 0.3,
+                ..CodingConfig::default()
+            },
+            fill_holes: true,
+            white_balance: true,
+        }
+    }
+}
+
+impl EncoderConfig {
+    fn validate(&self) -> Result<(), ServoError> {
+        let invalid = |name, value: f64, expected| {
+            Err(ServoError::InvalidConfig {
+                name,
+                value,
+                expected,
+            })
+        };
+        if !(self.axis_anisotropy.is_finite() && (0.0..=1.0).contains(&self.axis_anisotropy)) {
+            return invalid("axis_anisotropy", self.axis_anisotropy, "in [0, 1]");
+        }
+        if !(8..=720).contains(&self.rotation_views) {
+            return invalid("rotation_views", self.rotation_views as f64, "in [8, 720]");
+        }
+        if !(8..=256).contains(&self.crop_size) {
+            return invalid("crop_size", f64::from(self.crop_size), "in [8, 256]");
+        }
+        if self.components < 2 || self.components >= self.rotation_views {
+            return invalid(
+                "components",
+                self.components as f64,
+                ">= 2 and < rotation_views",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The sampling grid of the crop at the goal: side and spacing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct CropGrid {
+    size: u32,
+    /// Pixels between samples at the goal's area.
+    spacing: f64,
+}
+
+impl CropGrid {
+    /// The crop of `mask` centred on `centre`, bilinear, its spacing scaled
+    /// by `scale`.
+    fn sample(&self, mask: &Mask, centre: Point2<f64>, scale: f64) -> Vec<f64> {
+        let (w, h) = (mask.width() as usize, mask.height() as usize);
+        let data = mask.as_slice();
+        let at = |x: i64, y: i64| -> f64 {
+            if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
+                0.0
+            } else {
+                f64::from(data[y as usize * w + x as usize])
+            }
+        };
+        let n = self.size as usize;
+        let half = (n as f64 - 1.0) / 2.0;
+        let step = self.spacing * scale;
+        let mut out = Vec::with_capacity(n * n);
+        for v in 0..n {
+            let y = centre.y + (v as f64 - half) * step;
+            let (y0, fy) = (y.floor(), y - y.floor());
+            for u in 0..n {
+                let x = centre.x + (u as f64 - half) * step;
+                let (x0, fx) = (x.floor(), x - x.floor());
+                let (xi, yi) = (x0 as i64, y0 as i64);
+                let top = at(xi, yi) * (1.0 - fx) + at(xi + 1, yi) * fx;
+                let bottom = at(xi, yi + 1) * (1.0 - fx) + at(xi + 1, yi + 1) * fx;
+                out.push(top * (1.0 - fy) + bottom * fy);
+            }
+        }
+        out
+    }
+}
+
+/// The eigenspace coding of a taught part.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct EigenModel {
+    space: Eigenspace,
+    coding: OrientationCoding,
+    grid: CropGrid,
+    /// The decoded angle of the goal view.
+    goal_angle: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum OrientationModel {
+    Axis { goal_axis: f64 },
+    Eigen(Box<EigenModel>),
+    Uncoded,
+}
+
+/// Turns hand-camera images into [`State`]s; taught once at the goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "EncoderData", into = "EncoderData")]
+pub struct StateEncoder {
+    front_end: Preprocessor,
+    balance: Option<WhiteBalance>,
+    fill_holes: bool,
+    model: OrientationModel,
+    goal: State,
+    teaching_images: usize,
+    /// Width and height of the images taught from.
+    image_size: (u32, u32),
+}
+
+#[derive(Serialize, Deserialize)]
+struct EncoderData {
+    front_end: PreprocessorConfig,
+    balance: Option<WhiteBalance>,
+    fill_holes: bool,
+    model: OrientationModel,
+    goal: State,
+    teaching_images: usize,
+    /// Width and height of the images taught from.
+    image_size: (u32, u32),
+}
+
+impl From<StateEncoder> for EncoderData {
+    fn from(e: StateEncoder) -> Self {
+        EncoderData {
+            front_end: *e.front_end.config(),
+            balance: e.balance,
+            fill_holes: e.fill_holes,
+            model: e.model,
+            goal: e.goal,
+            teaching_images: e.teaching_images,
+            image_size: e.image_size,
+        }
+    }
+}
+
+impl TryFrom<EncoderData> for StateEncoder {
+    type Error = ServoError;
+
+    fn try_from(d: EncoderData) -> Result<Self, ServoError> {
+        let corrupt = |why: &str| Err(ServoError::Corrupt(why.to_owned()));
+        let g = &d.goal;
+        let finite_goal =
+            g.centroid.x.is_finite() && g.centroid.y.is_finite() && g.area.is_finite();
+        if !finite_goal || g.area < 1.0 || g.orientation != 0.0 || g.touches_border {
+            return corrupt("goal state invalid");
+        }
+        let model_ok = match &d.model {
+            OrientationModel::Axis { goal_axis } => goal_axis.is_finite(),
+            OrientationModel::Eigen(m) => {
+                m.space.components() >= m.coding.components()
+                    && m.space.dim() == (m.grid.size as usize).pow(2)
+                    && (8..=256).contains(&m.grid.size)
+                    && m.grid.spacing.is_finite()
+                    && m.grid.spacing > 0.0
+                    && m.goal_angle.is_finite()
+            }
+            OrientationModel::Uncoded => true,
+        };
+        if !model_ok {
+            return corrupt("orientation model inconsistent");
+        }
+        let (w, h) = d.image_size;
+        let inside = g.centroid.x < f64::from(w) && g.centroid.y < f64::from(h);
+        if w == 0 || h == 0 || !inside || g.area > f64::from(w) * f64::from(h) {
+            return corrupt("image size inconsistent with the goal state");
+        }
+        Ok(StateEncoder {
+            front_end: Preprocessor::new(d.front_end)?,
+            balance: d.balance,
+            fill_holes: d.fill_holes,
+            model: d.model,
+            goal: d.goal,
+            teaching_images: d.teaching_images,
+            image_size: d.image_size,
+        })
+    }
+}
+
+/// Axis angle difference reduced to [−π/2, π/2): a moment axis has no
+/// direction.
+pub(crate) fn axis_difference(a: f64) -> f64 {
+    (a + FRAC_PI_2).rem_euclid(PI) - FRAC_PI_2
+}
+
+/// `x` reduced into [−period/2, period/2).
+fn wrap(x: f64, period: f64) -> f64 {
+    (x + period / 2.0).rem_euclid(period) - period / 2.0
+}
+
+/// The moment axis ½·atan2(b, a − c), defined for every silhouette that is
+/// not exactly round (the round tolerance is for reporting, not coding).
+fn raw_axis(moments: &Moments) -> Option<f64> {
+    let (a, b, c) = moments.central_second()?;
+    Some(0.5 * b.atan2(a - c))
+}
+
+fn touches_border(mask: &Mask) -> bool {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let d = mask.as_slice();
+    d[..w].iter().chain(&d[(h - 1) * w..]).any(|&v| v != 0)
+        || (0..h).any(|y| d[y * w] != 0 || d[y * w + w - 1] != 0)
+}
+
+/// The silhouette with its holes filled: background pixels that no path of
+/// 4-connected background reaches from outside the silhouette's bounding
+/// box become foreground. What shows through a hole changes with the view
+/// direction, the outline does not.
+fn fill_holes(mask: &Mask) -> Mask {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let d = mask.as_slice();
+    let (mut x0, mut x1, mut y0, mut y1) = (w, 0, h, 0);
+    for (i, &v) in d.iter().enumerate() {
+        if v != 0 {
+            let (x, y) = (i % w, i / w);
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if x0 > x1 {
+        return mask.clone();
+    }
+    // Flood the background from the box's rim, within the box.
+    let mut outside = vec![false; d.len()];
+    let mut stack = Vec::new();
+    for x in x0..=x1 {
+        stack.push(y0 * w + x);
+        stack.push(y1 * w + x);
+    }
+    for y in y0..=y1 {
+        stack.push(y * w + x0);
+        stack.push(y * w + x1);
+    }
+    while let Some(i) = stack.pop() {
+        if d[i] != 0 || outside[i] {
+            continue;
+        }
+        outside[i] = true;
+        let (x, y) = (i % w, i / w);
+        if x > x0 {
+            stack.push(i - 1);
+        }
+        if x < x1 {
+            stack.push(i + 1);
+        }
+        if y > y0 {
+            stack.push(i - w);
+        }
+        if y < y1 {
+            stack.push(i + w);
+        }
+    }
+    let filled: Vec<u8> = (0..d.len())
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let inside_box = (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
+            u8::from(d[i] != 0 || (inside_box && !outside[i]))
+        })
+        .collect();
+    Mask::from_vec(mask.width(), mask.height(), filled).unwrap_or_else(|_| mask.clone())
+}
+
+/// Largest distance of a foreground pixel centre from `c`.
+fn radius(mask: &Mask, c: Point2<f64>) -> f64 {
+    let w = mask.width() as usize;
+    let mut r2: f64 = 0.0;
+    for (i, &v) in mask.as_slice().iter().enumerate() {
+        if v != 0 {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            r2 = r2.max((x - c.x).powi(2) + (y - c.y).powi(2));
+        }
+    }
+    r2.sqrt()
+}
+
+/// A pure rotation about the tool axis.
+fn turn(angle: f64) -> ToolMotion {
+    ToolMotion {
+        translation: Vector3::zeros(),
+        rotation: Vector3::new(0.0, 0.0, angle),
+    }
+}
+
+impl StateEncoder {
+    /// Teaches the encoder at the current pose, which must be the goal:
+    /// grabs the goal view and, for a part without a long axis, turns the
+    /// tool once about its axis in [`EncoderConfig::rotation_views`] steps
+    /// (ending back at the goal) to learn the eigenspace coding.
+    ///
+    /// Errors: [`ServoError::OutOfView`] without a part in the goal view,
+    /// [`ServoError::GoalAtBorder`] when it touches the image border (in
+    /// the goal view or, for the sweep, in any turned view), and the errors
+    /// of the arm, the camera and the eigenspace.
+    pub fn teach<R: Arm + HandCamera>(
+        robot: &mut R,
+        front_end: Preprocessor,
+        config: &EncoderConfig,
+    ) -> Result<Self, ServoError> {
+        Self::teach_observed(robot, front_end, config, &mut NoObserver)
+    }
+
+    /// [`teach`](Self::teach), telling `observer` of every image grabbed
+    /// ([`Observer::teaching`]).
+    pub fn teach_observed<R: Arm + HandCamera>(
+        robot: &mut R,
+        front_end: Preprocessor,
+        config: &EncoderConfig,
+        observer: &mut dyn Observer,
+    ) -> Result<Self, ServoError> {
+        config.validate()?;
+        let goal_image = robot.grab().map_err(camera_err)?;
+        let balance = config
+            .white_balance
+            .then(|| WhiteBalance::from_image(&goal_image))
+            .flatten();
+        let goal = front_end.silhouette(&goal_image)?;
+        let axis = Self::wants_axis(&goal, config)?;
+        let planned = if axis { 1 } else { 1 + config.rotation_views };
+        observer.teaching(&TeachEvent { image: 1, planned });
+        if axis {
+            return Ok(Self::from_goal_views(front_end, &goal, &[], config)?.with_balance(balance));
+        }
+        let views = config.rotation_views;
+        // Angles in [−π, π), visited in increasing order.
+        let angles: Vec<f64> = (0..views)
+            .map(|i| -PI + TAU * i as f64 / views as f64)
+            .collect();
+        let mut sweep = Vec::with_capacity(views);
+        let mut at = 0.0;
+        for &a in &angles {
+            robot.move_tool(&turn(a - at)).map_err(arm_err)?;
+            at = a;
+            sweep.push((front_end.silhouette(&robot.grab().map_err(camera_err)?)?, a));
+            observer.teaching(&TeachEvent {
+                image: 1 + sweep.len(),
+                planned,
+            });
+        }
+        robot.move_tool(&turn(-at)).map_err(arm_err)?;
+        Ok(Self::from_goal_views(front_end, &goal, &sweep, config)?.with_balance(balance))
+    }
+
+    /// The encoder balancing images to `balance` before the front end
+    /// (`None`: images as they come); [`teach`](Self::teach) sets the goal
+    /// view's when [`EncoderConfig::white_balance`] is on.
+    pub fn with_balance(self, balance: Option<WhiteBalance>) -> Self {
+        Self { balance, ..self }
+    }
+
+    /// The white balance applied before the front end, if any.
+    pub fn balance(&self) -> Option<&WhiteBalance> {
+        self.balance.as_ref()
+    }
+
+    fn wants_axis(goal: &Mask, config: &EncoderConfig) -> Result<bool, ServoError> {
+        let m = Moments::of(goal);
+        let anisotropy = m.anisotropy().ok_or(ServoError::OutOfView)?;
+        Ok(anisotropy >= config.axis_anisotropy)
+    }
+
+    /// The encoder of a goal silhouette and, for the eigenspace coding, the
+    /// silhouettes of a rotation sweep with the tool rotation of each
+    /// (radians, strictly increasing, spanning less than a turn). With an
+    /// empty sweep the part must be long enough for the moment axis.
+    ///
+    /// [`teach`](Self::teach) grabs these views on an arm; this is the same
+    /// step for views obtained otherwise.
+    pub fn from_goal_views(
+        front_end: Preprocessor,
+        goal_view: &Mask,
+        sweep: &[(Mask, f64)],
+        config: &EncoderConfig,
+    ) -> Result<Self, ServoError> {
+        config.validate()?;
+        fn prepare<'m>(m: &'m Mask, config: &EncoderConfig) -> Cow<'m, Mask> {
+            if config.fill_holes {
+                Cow::Owned(fill_holes(m))
+            } else {
+                Cow::Borrowed(m)
+            }
+        }
+        let image_size = (goal_view.width(), goal_view.height());
+        if let Some((m, _)) = sweep
+            .iter()
+            .find(|(m, _)| (m.width(), m.height()) != image_size)
+        {
+            return Err(ServoError::ImageSize {
+                expected: image_size,
+                found: (m.width(), m.height()),
+            });
+        }
+        let goal_view = &*prepare(goal_view, config);
+        let moments = Moments::of(goal_view);
+        let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
+        if touches_border(goal_view) {
+            return Err(ServoError::GoalAtBorder);
+        }
+        let goal = State {
+            centroid,
+            area: moments.area(),
+            orientation: 0.0,
+            touches_border: false,
+        };
+        if Self::wants_axis(goal_view, config)? {
+            let goal_axis = raw_axis(&moments).ok_or(ServoError::OutOfView)?;
+            return Ok(Self {
+                front_end,
+                balance: None,
+                fill_holes: config.fill_holes,
+                model: OrientationModel::Axis { goal_axis },
+                goal,
+                teaching_images: 1,
+                image_size,
+            });
+        }
+        if sweep.len() < 8 {
+            return Err(ServoError::InvalidConfig {
+                name: "rotation sweep views",
+                value: sweep.len() as f64,
+                expected: ">= 8 for a part without a long axis",
+            });
+        }
+        let grid = CropGrid {
+            size: config.crop_size,
+            spacing: 2.5 * radius(goal_view, centroid).max(1.0) / f64::from(config.crop_size),
+        };
+        let mut crops = Vec::with_capacity(sweep.len());
+        let mut angles = Vec::with_capacity(sweep.len());
+        for (mask, angle) in sweep {
+            let mask = &*prepare(mask, config);
+            if touches_border(mask) {
+                return Err(ServoError::GoalAtBorder);
+            }
+            let m = Moments::of(mask);
+            let c = m.centroid().ok_or(ServoError::OutOfView)?;
+            crops.push(grid.sample(mask, c, (m.area() / goal.area).sqrt()));
+            angles.push(*angle);
+        }
+        let space = Eigenspace::train(
+            &crops,
+            &EigenspaceConfig {
+                components: config.components,
+                allow_duplicates: true,
+                ..EigenspaceConfig::default()
+            },
+        )?;
+        let projections = crops
+            .iter()
+            .map(|c| space.project(c))
+            .collect::<Result<Vec<_>, _>>()?;
+        let coding = OrientationCoding::search(&projections, &angles, &config.coding)?;
+        let goal_crop = grid.sample(goal_view, centroid, 1.0);
+        let goal_angle = coding.decode(&space.project(&goal_crop)?)?.angle;
+        Ok(Self {
+            front_end,
+            balance: None,
+            fill_holes: config.fill_holes,
+            model: OrientationModel::Eigen(Box::new(EigenModel {
+                space,
+                coding,
+                grid,
+                goal_angle,
+            })),
+            goal,
+            teaching_images: 1 + sweep.len(),
+            image_size,
+        })
+    }
+
+    /// The state of a hand-camera image; [`ServoError::OutOfView`] when no
+    /// part is in it.
+    pub fn encode(&self, image: &RgbImage) -> Result<State, ServoError> {
+        let (_, state) = self.observe(image)?;
+        state.ok_or(ServoError::OutOfView)
+    }
+
+    /// The silhouette of `image` and its state (`None` without a part).
+    pub fn observe(&self, image: &RgbImage) -> Result<(Mask, Option<State>), ServoError> {
+        let balanced = self.balance.and_then(|b| b.apply(image));
+        let mask = self
+            .front_end
+            .silhouette(balanced.as_ref().unwrap_or(image))?;
+        let state = match self.encode_mask(&mask) {
+            Ok(s) => Some(s),
+            Err(ServoError::OutOfView) => None,
+            Err(e) => return Err(e),
+        };
+        Ok((mask, state))
+    }
+
+    /// The state of a silhouette (for example one a target selection made);
+    /// [`ServoError::OutOfView`] when it is empty.
+    pub fn encode_mask(&self, mask: &Mask) -> Result<State, ServoError> {
+        let found = (mask.width(), mask.height());
+        if found != self.image_size {
+            return Err(ServoError::ImageSize {
+                expected: self.image_size,
+                found,
+            });
+        }
+        let filled;
+        let mask = if self.fill_holes {
+            filled = fill_holes(mask);
+            &filled
+        } else {
+            mask
+        };
+        let moments = Moments::of(mask);
+        let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
+        let area = moments.area();
+        let orientation = match &self.model {
+            OrientationModel::Axis { goal_axis } => {
+                axis_difference(raw_axis(&moments).ok_or(ServoError::OutOfView)? - goal_axis)
+            }
+            OrientationModel::Eigen(m) => {
+                let crop = m
+                    .grid
+                    .sample(mask, centroid, (area / self.goal.area).sqrt());
+                let estimate = m.coding.decode(&m.space.project(&crop)?)?;
+                wrap(estimate.angle - m.goal_angle, estimate.modulo)
+            }
+            OrientationModel::Uncoded => 0.0,
+        };
+        Ok(State {
+            centroid,
+            area,
+            orientation,
+            touches_border: touches_border(mask),
+        })
+    }
+
+    /// Width and height of the images the encoder was taught from; it
+    /// encodes only images of this size.
+    pub fn image_size(&self) -> (u32, u32) {
+        self.image_size
+    }
+
+    /// The goal view's state.
+    pub fn goal(&self) -> &State {
+        &self.goal
+    }
+
+    /// How the orientation is coded.
+    pub fn source(&self) -> OrientationSource {
+        match &self.model {
+            OrientationModel::Axis { .. } => OrientationSource::Axis,
+            OrientationModel::Eigen(m) => OrientationSource::Eigen {
+                coding: *m.coding.coding(),
+                symmetry: m.coding.symmetry(),
+            },
+            OrientationModel::Uncoded => OrientationSource::Uncoded,
+        }
+    }
+
+    /// The period of the orientation, radians: π for the moment axis,
+    /// 2π/n for an n-fold symmetric part's eigenspace coding.
+    pub fn orientation_period(&self) -> f64 {
+        match &self.model {
+            OrientationModel::Axis { .. } => PI,
+            OrientationModel::Eigen(m) => m.coding.modulo(),
+            OrientationModel::Uncoded => TAU,
+        }
+    }
+
+    /// Images grabbed to teach it (the goal view and the sweep).
+    pub fn teaching_images(&self) -> usize {
+        self.teaching_images
+    }
+
+    /// The front end it codes silhouettes with.
+    pub fn front_end(&self) -> &Preprocessor {
+        &self.front_end
+    }
+
+    /// Selects the target silhouette by `target` from now on (§8, Fig. 16:
+    /// the other parts in view clipped); typically the target's colour and
+    /// the goal view's centroid as its expected place. Errors: a target
+    /// the front end refuses.
+    pub fn set_target(&mut self, target: Target) -> Result<(), ServoError> {
+        self.front_end = self.front_end.with_target(target)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blob(w: u32, h: u32, f: impl Fn(f64, f64) -> bool) -> Mask {
+        Mask::from_fn(w, h, |x, y| f(x as f64, y as f64)).unwrap()
+    }
+
+    /// A notched square (no long axis, no symmetry) turned by `a` about
+    /// (50, 40), shifted by `dx`.
+    fn notched(a: f64, dx: f64) -> Mask {
+        blob(100, 80, |x, y| {
+            let (u, v) = (x - 50.0 - dx, y - 40.0);
+            let p = a.cos() * u + a.sin() * v;
+            let q = -a.sin() * u + a.cos() * v;
+            p.abs() < 14.0 && q.abs() < 14.0 && !(p > 4.0 && q > 4.0)
+        })
+    }
+
+    #[test]
+    fn a_notched_square_gets_an_eigen_coding_that_reads_its_turn() {
+        let config = EncoderConfig::default();
+        let sweep: Vec<(Mask, f64)> = (0..36)
+            .map(|i| {
+                let a = -PI + TAU * i as f64 / 36.0;
+                // Turning the tool by a turns the view by −a.
+                (notched(-a, 0.0), a)
+            })
+            .collect();
+        let enc = StateEncoder::from_goal_views(
+            Preprocessor::default(),
+            &notched(0.0, 0.0),
+            &sweep,
+            &config,
+        )
+        .unwrap();
+        assert!(matches!(
+            enc.source(),
+            OrientationSource::Eigen { symmetry: 1, .. }
+        ));
+        for a in [-0.2, -0.05, 0.0, 0.07, 0.21] {
+            let s = enc.encode_mask(&notched(-a, 2.0)).unwrap();
+            assert!((s.orientation - a).abs() < 0.02, "{a}: {}", s.orientation);
+        }
+        let json = serde_json::to_string(&enc).unwrap();
+        let back: StateEncoder = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, enc);
+    }
+
+    #[test]
+    fn a_goal_view_at_the_border_is_refused() {
+        let edge = blob(60, 40, |x, y| x < 30.0 && (y - 20.0).abs() < 3.0);
+        let err = StateEncoder::from_goal_views(
+            Preprocessor::default(),
+            &edge,
+            &[],
+            &EncoderConfig::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, ServoError::GoalAtBorder), "{err}");
+    }
+
+    #[test]
+    fn wrap_and_axis_difference_reduce_into_half_open_ranges() {
+        assert!((wrap(PI / 4.0 + 0.1, PI / 2.0) - (-PI / 4.0 + 0.1)).abs() < 1e-12);
+        assert!((axis_difference(PI - 0.1) + 0.1).abs() < 1e-12);
+        assert_eq!(axis_difference(FRAC_PI_2), -FRAC_PI_2);
+    }
+
+    #[test]
+    fn corrupt_saved_encoders_are_refused() {
+        let enc = StateEncoder::from_goal_views(
+            Preprocessor::default(),
+            &blob(80, 60, |x, y| {
+                (x - 40.0).abs() < 20.0 && (y - 30.0).abs() < 4.0
+            }),
+            &[],
+            &EncoderConfig::default(),
+        )
+        .unwrap();
+        let json = serde_json::to_string(&enc).unwrap();
+        let bad = json.replace("\"touches_border\":false", "\"touches_border\":true");
+        assert!(serde_json::from_str::<StateEncoder>(&bad).is_err());
+    }
+}

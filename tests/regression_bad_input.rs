@@ -1,0 +1,652 @@
+//! Regression tests for issue 17: every case of bad input it lists, each
+//! now a typed error or a finite result. A counting allocator measures the
+//! peak memory of the cases where a small file claimed a huge size.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use eyeinhand::eigen::{
+    CodingConfig, EigenError, Eigenspace, EigenspaceConfig, MAX_COMPONENTS, OrientationCoding,
+};
+use eyeinhand::fuzzy::{
+    BSplineBasis, FuzzyController, FuzzyError, GradientDescentConfig, MAX_MAGNITUDE, MAX_TERMS,
+    TrainingSet,
+};
+use eyeinhand::learn::{
+    Axis, Boltzmann, Discretiser, LearnError, Mode, MultiModeLearner, QLearner, QTable,
+    QTableConfig, Selection, Transition,
+};
+use eyeinhand::vision::{MAX_MASK_PIXELS, Mask, Moments, VisionError};
+use serde_json::{Value, json};
+
+// ---------------------------------------------------------------------------
+// Peak memory of one call, on this thread.
+
+struct Counting;
+
+thread_local! {
+    // Bytes allocated minus bytes freed on this thread (a block freed on
+    // another thread than its own makes it drift, hence signed).
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
+
+fn track(delta: isize) {
+    // `try_with`: the allocator also runs while thread locals are torn down.
+    let _ = LIVE.try_with(|live| {
+        let now = live.get() + delta;
+        live.set(now);
+        let _ = PEAK.try_with(|peak| peak.set(peak.get().max(now)));
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            track(layout.size() as isize);
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) };
+        track(-(layout.size() as isize));
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            track(new_size as isize - layout.size() as isize);
+        }
+        p
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// The result of `f` and the most bytes it held at once beyond what was
+/// live when it started.
+fn peak_bytes<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let start = LIVE.with(Cell::get);
+    PEAK.with(|p| p.set(start));
+    let out = f();
+    let peak = PEAK.with(Cell::get) - start;
+    (out, peak.max(0) as usize)
+}
+
+const MIB: usize = 1 << 20;
+
+// ---------------------------------------------------------------------------
+// vision
+
+fn mask_json(width: u64, height: u64, data: &[u8]) -> String {
+    json!({ "width": width, "height": height, "data": data }).to_string()
+}
+
+#[test]
+fn mask_json_of_zero_size_is_refused() {
+    // Was accepted, and Moments::of, features, eight_neighbour_cleanup and
+    // largest_component then panicked ("chunk size must be non-zero").
+    let err = serde_json::from_str::<Mask>(&mask_json(0, 0, &[])).unwrap_err();
+    assert!(err.to_string().contains("empty image"), "{err}");
+    assert!(serde_json::from_str::<Mask>(&mask_json(0, 3, &[])).is_err());
+}
+
+#[test]
+fn mask_json_with_too_little_data_is_refused() {
+    // Was accepted, and get, crop_centered and to_luma indexed out of bounds.
+    let err = serde_json::from_str::<Mask>(&mask_json(4, 4, &[1])).unwrap_err();
+    assert!(err.to_string().contains("expected 16"), "{err}");
+    assert!(serde_json::from_str::<Mask>(&mask_json(2, 2, &[0; 5])).is_err());
+}
+
+#[test]
+fn mask_json_with_bytes_above_one_is_refused() {
+    // Bytes of 2 or more made Moments::of and largest_component never
+    // return (an empty run forever; 9 GiB in 20 s).
+    let err = serde_json::from_str::<Mask>(&mask_json(2, 2, &[0, 1, 2, 1])).unwrap_err();
+    assert!(err.to_string().contains("mask byte 2 is 2"), "{err}");
+    assert!(serde_json::from_str::<Mask>(&mask_json(1, 1, &[255])).is_err());
+}
+
+#[test]
+fn mask_json_claiming_a_huge_size_is_refused_before_allocating() {
+    let json = mask_json(1 << 31, 1 << 31, &[]);
+    let (result, peak) = peak_bytes(|| serde_json::from_str::<Mask>(&json));
+    assert!(
+        result
+            .unwrap_err()
+            .to_string()
+            .contains("exceeds the limit")
+    );
+    assert!(peak < MIB, "{peak} bytes");
+}
+
+#[test]
+fn mask_constructors_refuse_more_than_the_pixel_limit() {
+    let side = 1u32 << 14; // 2²⁸ pixels
+    assert!(u64::from(side) * u64::from(side) > MAX_MASK_PIXELS);
+    let (result, peak) = peak_bytes(|| Mask::new(side, side));
+    assert!(matches!(result, Err(VisionError::TooLarge { .. })));
+    assert!(peak < MIB);
+    assert!(matches!(
+        Mask::new(u32::MAX, u32::MAX),
+        Err(VisionError::TooLarge { .. })
+    ));
+    let mask = Mask::new(4, 4).unwrap();
+    assert!(matches!(
+        mask.crop_centered(0.0, 0.0, u32::MAX, 2),
+        Err(VisionError::TooLarge { .. })
+    ));
+}
+
+#[test]
+fn crop_centered_at_an_absurd_centre_is_an_empty_crop() {
+    // (1e300, −1e300) overflowed the index arithmetic in the dev profile.
+    let mask = Mask::from_fn(8, 8, |_, _| true).unwrap();
+    for (cx, cy) in [
+        (1e300, -1e300),
+        (-1e300, 1e300),
+        (f64::MAX, f64::MIN),
+        (9.2e18, 9.2e18),
+        (f64::INFINITY, 0.0),
+        (f64::NAN, 3.0),
+    ] {
+        let crop = mask.crop_centered(cx, cy, 5, 5).unwrap();
+        assert_eq!(crop.count(), 0, "centre ({cx}, {cy})");
+    }
+    assert_eq!(mask.crop_centered(3.5, 3.5, 5, 5).unwrap().count(), 25);
+}
+
+#[test]
+fn moments_json_with_impossible_sums_is_refused() {
+    // One pixel whose Σx is 5 but whose Σx² is 0 has a negative variance:
+    // its anisotropy and elongation were NaN.
+    for exact in [
+        [1u64, 5, 0, 0, 0, 0],
+        [0, 1, 0, 0, 0, 0],
+        [4, 2, 2, 0, 9, 0],
+    ] {
+        let bad = json!({ "exact": exact, "third": [0.0, 0.0, 0.0, 0.0] });
+        assert!(serde_json::from_value::<Moments>(bad).is_err(), "{exact:?}");
+    }
+    let real = Moments::of(&Mask::from_fn(5, 3, |x, y| x > 0 && y < 2).unwrap());
+    let back: Moments = serde_json::from_str(&serde_json::to_string(&real).unwrap()).unwrap();
+    assert_eq!(back, real);
+    let empty: Moments =
+        serde_json::from_str(&serde_json::to_string(&Moments::default()).unwrap()).unwrap();
+    assert!(empty.features().is_none());
+}
+
+// ---------------------------------------------------------------------------
+// fuzzy
+
+#[test]
+fn basis_with_an_astronomical_term_count_is_refused() {
+    // 1 << 61 terms was Ok and values/knots then panicked (capacity
+    // overflow); 1 << 40 aborted the process on an 8 TiB allocation.
+    for terms in [1usize << 61, 1 << 40, usize::MAX, MAX_TERMS + 1] {
+        let (result, peak) = peak_bytes(|| BSplineBasis::with_order(3, 0.0, 1.0, terms));
+        assert_eq!(
+            result,
+            Err(FuzzyError::TooManyTerms {
+                terms,
+                max: MAX_TERMS
+            })
+        );
+        assert!(peak < MIB);
+    }
+}
+
+#[test]
+fn basis_at_the_term_limit_evaluates_without_overflow() {
+    // active() and knots() overflowed on additions in the dev profile.
+    let basis = BSplineBasis::with_order(8, -1.0, 1.0, MAX_TERMS).unwrap();
+    assert_eq!(basis.knots().len(), MAX_TERMS + 8);
+    for x in [-1.0, -0.3, 0.0, 0.999_999, 1.0, 1e300, f64::NEG_INFINITY] {
+        let active = basis.active(x).unwrap();
+        let sum: f64 = active.values().iter().sum();
+        assert!((sum - 1.0).abs() < 1e-12, "x = {x}: {sum}");
+        let (_, d) = basis.active_with_derivatives(x).unwrap();
+        assert!(d.values().iter().all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn basis_over_an_interval_too_narrow_for_distinct_knots_is_refused() {
+    // [1, 1 + ε] gave NaN values.
+    let hi = 1.0 + f64::EPSILON;
+    assert!(matches!(
+        BSplineBasis::new(1.0, hi, 5),
+        Err(FuzzyError::Interval { .. })
+    ));
+    assert!(BSplineBasis::new(0.0, 5e-324, 3).is_err());
+    assert!(BSplineBasis::new(1e300, 1e300 * (1.0 + 1e-12), 4).is_err());
+    // A narrow but resolvable interval is fine, and its values finite.
+    let narrow = BSplineBasis::new(1.0, 1.0 + 1e-6, 5).unwrap();
+    let values = narrow.values(1.0 + 3e-7).unwrap();
+    assert!((values.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    let json = r#"{"order":3,"terms":5,"lo":1.0,"hi":1.0000000000000002}"#;
+    assert!(serde_json::from_str::<BSplineBasis>(json).is_err());
+}
+
+fn small_controller() -> FuzzyController {
+    FuzzyController::new(
+        vec![
+            BSplineBasis::new(-1.0, 1.0, 4).unwrap(),
+            BSplineBasis::new(0.0, 2.0, 3).unwrap(),
+        ],
+        2,
+    )
+    .unwrap()
+}
+
+#[test]
+fn gradient_descent_on_targets_of_1e308_is_refused() {
+    // Returned Ok with non-finite de Boor points, whose save did not load.
+    let mut set = TrainingSet::new(2, 2).unwrap();
+    assert!(matches!(
+        set.push(&[0.0, 1.0], &[1e308, -1e308]),
+        Err(FuzzyError::OutOfRange { .. })
+    ));
+    assert!(set.is_empty());
+    // Targets at the limit train to finite points that load back.
+    for (i, x) in [-1.0, -0.4, 0.2, 0.9].iter().enumerate() {
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        set.push(
+            &[*x, 1.0 + x],
+            &[sign * MAX_MAGNITUDE, -sign * MAX_MAGNITUDE],
+        )
+        .unwrap();
+    }
+    let mut c = small_controller();
+    let config = GradientDescentConfig {
+        epochs: 50,
+        ..GradientDescentConfig::default()
+    };
+    match c.train_gradient_descent(&set, &config) {
+        Ok(report) => assert!(report.epoch_rms.iter().all(|r| r.is_finite())),
+        Err(e) => assert!(matches!(e, FuzzyError::OutOfRange { .. }), "{e}"),
+    }
+    assert!(c.de_boor_points().iter().all(|p| p.abs() <= MAX_MAGNITUDE));
+    assert_eq!(
+        FuzzyController::from_json(&c.to_json().unwrap()).unwrap(),
+        c
+    );
+}
+
+#[test]
+fn train_step_with_targets_of_f64_max_is_refused() {
+    // Returned Ok(inf) and Ok(NaN).
+    let mut c = small_controller();
+    let before = c.de_boor_points().to_vec();
+    for y in [[f64::MAX, 0.0], [-f64::MAX, f64::MAX], [0.0, 1e151]] {
+        assert!(matches!(
+            c.train_step(&[0.1, 0.5], &y, 1.0),
+            Err(FuzzyError::OutOfRange { .. })
+        ));
+    }
+    assert_eq!(c.de_boor_points(), &before[..]);
+    let rms = c.train_step(&[0.1, 0.5], &[1e150, -1e150], 1.9).unwrap();
+    assert!(rms.is_finite());
+    assert!(
+        c.evaluate(&[0.1, 0.5])
+            .unwrap()
+            .iter()
+            .all(|v| v.is_finite())
+    );
+}
+
+#[test]
+fn controller_json_with_points_of_1e308_is_refused() {
+    let c = small_controller();
+    let mut v: Value = serde_json::from_str(&c.to_json().unwrap()).unwrap();
+    v["de_boor_points"][0] = json!(1e308);
+    assert!(matches!(
+        FuzzyController::from_json(&v.to_string()),
+        Err(FuzzyError::Corrupt { .. })
+    ));
+}
+
+// ---------------------------------------------------------------------------
+// learn
+
+fn table() -> QTable {
+    let d = Discretiser::new(vec![Axis::new(0.0, 1.0, 3).unwrap()]).unwrap();
+    QTable::new(d, 2, QTableConfig::default()).unwrap()
+}
+
+fn table_json() -> Value {
+    let mut saved = Vec::new();
+    table().save(&mut saved).unwrap();
+    serde_json::from_slice(&saved).unwrap()
+}
+
+fn load_table(v: &Value) -> Result<QTable, LearnError> {
+    QTable::load(v.to_string().as_bytes())
+}
+
+#[test]
+fn axis_json_with_zero_bins_is_refused() {
+    // Was accepted by Discretiser::new and QTable::new; q_values and learn
+    // then panicked (slice out of range).
+    let axis = json!({ "min": 0.0, "max": 1.0, "bins": 0 });
+    assert!(serde_json::from_value::<Axis>(axis.clone()).is_err());
+    let mut v = table_json();
+    v["discretiser"]["axes"][0] = axis;
+    assert!(matches!(load_table(&v), Err(LearnError::Corrupt(_))));
+}
+
+#[test]
+fn axis_json_with_reversed_or_empty_range_is_refused() {
+    // Such a table's own save did not load back.
+    for (min, max) in [(1.0, 0.0), (0.5, 0.5), (-1e308, 1e308)] {
+        let axis = json!({ "min": min, "max": max, "bins": 2 });
+        assert!(
+            serde_json::from_value::<Axis>(axis).is_err(),
+            "[{min}, {max}]"
+        );
+    }
+    let good: Axis = serde_json::from_value(json!({ "min": 0.0, "max": 1.0, "bins": 2 })).unwrap();
+    assert_eq!(good, Axis::new(0.0, 1.0, 2).unwrap());
+}
+
+#[test]
+fn boltzmann_json_with_zero_or_negative_temperature_is_refused() {
+    // 0 gave NaN probabilities, −1 an inverted distribution.
+    for t in [0.0, -1.0, -0.0] {
+        assert!(serde_json::from_value::<Boltzmann>(json!({ "temperature": t })).is_err());
+        let selection = json!({ "Boltzmann": { "temperature": t } });
+        assert!(serde_json::from_value::<Selection>(selection).is_err());
+    }
+    let b: Boltzmann = serde_json::from_value(json!({ "temperature": 0.5 })).unwrap();
+    let mut p = [0.0; 3];
+    b.probabilities(&[1.0, 0.0, -1e308], &mut p).unwrap();
+    assert!(p.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(p[0] > p[1] && p[1] > p[2]);
+}
+
+#[test]
+fn qtable_json_claiming_2_pow_26_bins_is_refused_before_allocating() {
+    // A 284-byte file peaked at 515 MiB before it was rejected.
+    let mut v = table_json();
+    v["discretiser"]["axes"][0]["bins"] = json!(1u64 << 26);
+    v["actions"] = json!(1);
+    let json = v.to_string();
+    assert!(json.len() < 400);
+    let (result, peak) = peak_bytes(|| QTable::load(json.as_bytes()));
+    assert!(matches!(result, Err(LearnError::Corrupt(_))));
+    assert!(peak < MIB, "{peak} bytes");
+}
+
+#[test]
+fn qtable_json_with_absurd_replay_counts_is_refused() {
+    for field in ["replays_per_step", "replay_capacity"] {
+        let mut v = table_json();
+        v["config"][field] = json!(u64::MAX);
+        assert!(
+            matches!(load_table(&v), Err(LearnError::Corrupt(_))),
+            "{field}"
+        );
+    }
+}
+
+#[test]
+fn qtable_json_with_a_value_of_1e308_is_refused() {
+    let mut v = table_json();
+    v["q"][0] = json!(1e308);
+    assert!(load_table(&v).is_err());
+    let mut v = table_json();
+    v["config"]["initial_q"] = json!(-1e308);
+    assert!(load_table(&v).is_err());
+}
+
+#[test]
+fn learner_json_with_absurd_max_steps_is_refused() {
+    let learner = MultiModeLearner::new(vec![Mode::new(0, table())]).unwrap();
+    let mut saved = Vec::new();
+    learner.save(&mut saved).unwrap();
+    let mut v: Value = serde_json::from_slice(&saved).unwrap();
+    assert!(MultiModeLearner::load(v.to_string().as_bytes()).is_ok());
+    v["modes"][0]["max_steps"] = json!(u64::MAX);
+    assert!(matches!(
+        MultiModeLearner::load(v.to_string().as_bytes()),
+        Err(LearnError::Corrupt(_))
+    ));
+    assert!(Mode::new(0, table()).with_max_steps(usize::MAX).is_err());
+}
+
+#[test]
+fn learning_from_huge_rewards_is_refused_and_keeps_the_table_loadable() {
+    let mut t = table();
+    for reward in [f64::MAX, -1e300, 1e200] {
+        assert!(
+            t.learn(&Transition::new(vec![0.5], 1, reward, vec![0.5], false))
+                .is_err()
+        );
+    }
+    let mut saved = Vec::new();
+    t.save(&mut saved).unwrap();
+    assert_eq!(QTable::load(saved.as_slice()).unwrap(), t);
+}
+
+// ---------------------------------------------------------------------------
+// eigen
+
+fn bar_views(n: usize) -> (Vec<Mask>, Vec<f64>) {
+    let angles = OrientationCoding::uniform_angles(n);
+    let views = angles
+        .iter()
+        .map(|&a| {
+            Mask::from_fn(17, 17, |x, y| {
+                let (dx, dy) = (f64::from(x) - 8.0, f64::from(y) - 8.0);
+                let u = a.cos() * dx + a.sin() * dy;
+                let w = -a.sin() * dx + a.cos() * dy;
+                u.abs() < 7.0 && w.abs() < 2.5 && !(u > 3.0 && w > 0.0)
+            })
+            .unwrap()
+        })
+        .collect();
+    (views, angles)
+}
+
+fn trained() -> (Eigenspace, OrientationCoding) {
+    let (views, angles) = bar_views(24);
+    let config = EigenspaceConfig {
+        components: 4,
+        ..EigenspaceConfig::default()
+    };
+    let space = Eigenspace::train(&views, &config).unwrap();
+    let projections: Vec<Vec<f64>> = views.iter().map(|v| space.project(v).unwrap()).collect();
+    let coding =
+        OrientationCoding::search(&projections, &angles, &CodingConfig::default()).unwrap();
+    (space, coding)
+}
+
+#[test]
+fn eigenspace_train_with_usize_max_components_is_a_typed_error() {
+    // `components + 1` overflowed in the dev profile.
+    let (views, _) = bar_views(8);
+    for components in [usize::MAX, MAX_COMPONENTS + 1] {
+        let config = EigenspaceConfig {
+            components,
+            ..EigenspaceConfig::default()
+        };
+        assert!(matches!(
+            Eigenspace::train(&views, &config),
+            Err(EigenError::TooMany { .. })
+        ));
+    }
+}
+
+#[test]
+fn eigenspace_trained_on_samples_near_1e_minus_160_loads_back_or_is_refused() {
+    // Returned a basis that its own load rejected as not orthonormal.
+    let samples: Vec<Vec<f64>> = (0..12)
+        .map(|i| {
+            (0..20)
+                .map(|j| 1e-160 * (((i * 7 + j * 13) % 17) as f64 - 8.0))
+                .collect()
+        })
+        .collect();
+    let config = EigenspaceConfig {
+        components: 3,
+        ..EigenspaceConfig::default()
+    };
+    match Eigenspace::train(&samples, &config) {
+        Ok(space) => {
+            let back = Eigenspace::from_json(&space.to_json().unwrap()).unwrap();
+            assert!(
+                back.project(&samples[0])
+                    .unwrap()
+                    .iter()
+                    .all(|v| v.is_finite())
+            );
+        }
+        Err(e) => assert!(
+            matches!(
+                e,
+                EigenError::Unresolvable { .. } | EigenError::RankDeficient { .. }
+            ),
+            "{e}"
+        ),
+    }
+    // The same samples scaled up train and load back.
+    let scaled: Vec<Vec<f64>> = samples
+        .iter()
+        .map(|s| s.iter().map(|v| v * 1e160).collect())
+        .collect();
+    let space = Eigenspace::train(&scaled, &config).unwrap();
+    assert!(Eigenspace::from_json(&space.to_json().unwrap()).is_ok());
+}
+
+#[test]
+fn eigenspace_json_with_u64_max_samples_is_refused() {
+    let (space, _) = trained();
+    let mut v: Value = serde_json::from_str(&space.to_json().unwrap()).unwrap();
+    v["samples"] = json!(u64::MAX);
+    assert!(matches!(
+        Eigenspace::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
+}
+
+#[test]
+fn eigenspace_json_with_a_mean_of_1e308_is_refused() {
+    let (space, _) = trained();
+    for mean in [1e308, -1e308] {
+        let mut v: Value = serde_json::from_str(&space.to_json().unwrap()).unwrap();
+        v["mean"][3] = json!(mean);
+        assert!(matches!(
+            Eigenspace::from_json(&v.to_string()),
+            Err(EigenError::Corrupt(_))
+        ));
+    }
+}
+
+#[test]
+fn eigenspace_json_with_10000_eigenvalues_is_refused_before_allocating() {
+    // A 109 KB file with 10,000 eigenvalues peaked at 766 MiB.
+    let n = 10_000;
+    let eigenvalues: Vec<f64> = (0..n).map(|i| (n - i) as f64).collect();
+    let json = json!({
+        "dim": 1,
+        "samples": n + 1,
+        "mean": [0.0],
+        "basis": vec![0.0; n],
+        "eigenvalues": eigenvalues,
+        "total_variance": 1e12,
+    })
+    .to_string();
+    assert!(json.len() < 200_000);
+    let (result, peak) = peak_bytes(|| Eigenspace::from_json(&json));
+    assert!(matches!(result, Err(EigenError::Corrupt(_))));
+    assert!(peak < 4 * MIB, "{peak} bytes");
+}
+
+#[test]
+fn orientation_coding_json_with_u64_max_components_is_refused() {
+    let (_, coding) = trained();
+    let mut v: Value = serde_json::from_str(&coding.to_json().unwrap()).unwrap();
+    v["components"] = json!(u64::MAX);
+    if v["coding"].get("FirstComponents").is_some() {
+        v["coding"]["FirstComponents"] = json!(u64::MAX);
+    }
+    assert!(matches!(
+        OrientationCoding::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
+}
+
+#[test]
+fn orientation_coding_json_with_a_table_entry_of_1e308_is_refused() {
+    let (_, coding) = trained();
+    let mut v: Value = serde_json::from_str(&coding.to_json().unwrap()).unwrap();
+    v["table"][2][0] = json!(1e308);
+    assert!(matches!(
+        OrientationCoding::from_json(&v.to_string()),
+        Err(EigenError::Corrupt(_))
+    ));
+}
+
+#[test]
+fn orientation_coding_json_with_its_pairs_emptied_is_refused() {
+    let (space, coding) = trained();
+    let mut v: Value = serde_json::from_str(&coding.to_json().unwrap()).unwrap();
+    v["pairs"] = json!([]);
+    assert!(OrientationCoding::from_json(&v.to_string()).is_err());
+    // The untouched coding loads back and decodes finitely.
+    let back = OrientationCoding::from_json(&coding.to_json().unwrap()).unwrap();
+    let (views, _) = bar_views(24);
+    let p = space.project(&views[5]).unwrap();
+    assert!(back.decode(&p).unwrap().angle.is_finite());
+}
+
+#[test]
+fn orientation_coding_json_with_its_views_emptied_is_refused() {
+    // An empty table made decode index out of bounds.
+    let (_, coding) = trained();
+    let mut v: Value = serde_json::from_str(&coding.to_json().unwrap()).unwrap();
+    v["angles"] = json!([]);
+    v["table"] = json!([]);
+    assert!(OrientationCoding::from_json(&v.to_string()).is_err());
+}
+
+#[test]
+fn projections_beyond_the_magnitude_limit_are_refused() {
+    let (space, coding) = trained();
+    let mut p = vec![0.5; space.components()];
+    p[1] = 1e300;
+    assert!(matches!(
+        coding.encode(&p),
+        Err(EigenError::OutOfRange { .. })
+    ));
+    assert!(matches!(
+        space.reconstruct(&p),
+        Err(EigenError::OutOfRange { .. })
+    ));
+    let huge = vec![1e200; space.dim()];
+    assert!(matches!(
+        space.project(&huge),
+        Err(EigenError::OutOfRange { .. })
+    ));
+}
+
+#[test]
+fn orientation_search_with_u32_max_symmetry_returns_promptly() {
+    // Found by the fuzz harness: the symmetry search counted down from
+    // `max_symmetry`, about 4·10⁹ steps for u32::MAX.
+    let (space, _) = trained();
+    let (views, angles) = bar_views(24);
+    let projections: Vec<Vec<f64>> = views.iter().map(|v| space.project(v).unwrap()).collect();
+    let config = CodingConfig {
+        max_symmetry: u32::MAX,
+        ..CodingConfig::default()
+    };
+    let start = std::time::Instant::now();
+    let coding = OrientationCoding::search(&projections, &angles, &config).unwrap();
+    assert_eq!(coding.symmetry(), 1);
+    assert!(start.elapsed().as_secs() < 5, "{:?}", start.elapsed());
+}

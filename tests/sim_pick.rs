@@ -1,0 +1,287 @@
+//! The complete task of §8 on the simulated cell: target selection in the
+//! hand camera with touching and stacked slats (Fig. 15/16), recognition
+//! from the overview camera, and a cluttered table from which two parts are
+//! picked, with the typed errors for a part not on the table.
+
+use eyeinhand::nalgebra::{Isometry3, Point2, Vector3};
+use eyeinhand::pick::{
+    CoarseMap, CoarseSample, PartSkill, PickError, Picker, Workcell, teach_at_goal,
+};
+use eyeinhand::prelude::*;
+use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+use eyeinhand::servo::SupervisedConfig;
+use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
+use eyeinhand::vision::Target;
+use rand::{Rng, SeedableRng};
+
+fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
+    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
+        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
+}
+
+fn cell(
+    parts: Vec<PartSpec>,
+    placements: Option<Vec<Placement>>,
+    target: usize,
+    seed: u64,
+) -> Cell {
+    let mut b = Scenario::builder().parts(parts).target(target).seed(seed);
+    if let Some(p) = placements {
+        b = b.placements(p);
+    }
+    let testbed = Testbed::new(b.build().unwrap()).unwrap();
+    Cell::new(testbed, Renderer::new(RenderConfig::default()).unwrap())
+}
+
+/// The part alone on the table (seed 100), the skill taught at its goal.
+fn skill(part: &PartSpec) -> PartSkill {
+    let mut c = cell(vec![part.clone()], None, 0, 100);
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    PartSkill::teach(
+        &mut c,
+        &part.name,
+        &SupervisedConfig::default(),
+        0.0,
+        DEFAULT_APPROACH,
+        part.grasp_width + 0.01,
+    )
+    .unwrap()
+}
+
+/// Seeded coarse starts (±4 mm, ±10°, ±10 mm height) around the target's
+/// goal; how many ended within 1.5 mm across, 2 mm in height and 1° of it
+/// (well inside what the gripper's 5 mm clearance grasps). The servo was
+/// taught with the part alone elsewhere on the table: shading under the
+/// fixed light changes with the part's place and yaw, which alone moves the
+/// converged pose by up to about 1 mm.
+fn positioned(cell: &mut Cell, servo: &eyeinhand::servo::SupervisedServo, trials: usize) -> usize {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut ok = 0;
+    for _ in 0..trials {
+        let start = approach(
+            rng.random_range(-4e-3..4e-3),
+            rng.random_range(-4e-3..4e-3),
+            rng.random_range(-10e-3..10e-3),
+            rng.random_range(-10f64..10.0).to_radians(),
+        );
+        Truth::place_tool(cell.testbed_mut(), &start).unwrap();
+        let report = servo.run(cell).unwrap();
+        let e = Truth::error(cell.testbed());
+        eprintln!("{:?} {} images, error {e:?}", report.outcome, report.images);
+        ok += usize::from(
+            e.translation.xy().norm() <= 1.5e-3
+                && (e.translation.z + DEFAULT_APPROACH).abs() <= 2e-3
+                && e.yaw.abs() <= 1f64.to_radians(),
+        );
+    }
+    ok
+}
+
+#[test]
+fn target_selection_reaches_a_slat_touching_another_or_lying_on_one() {
+    let red3 = PartSpec::slat(3, PartColor::Red);
+    let skill = skill(&red3);
+    // The same servo choosing the largest component, as before selection.
+    let mut largest = skill.servo.clone();
+    largest.set_target(Target::default()).unwrap();
+    // Side by side, touching: the red 3-hole slat and a green one.
+    let beside = vec![
+        Placement::At {
+            x: 0.27,
+            y: 0.0,
+            yaw: 0.4,
+        },
+        Placement::Beside { of: 0, gap: 0.0 },
+    ];
+    let mut touching = cell(
+        vec![red3.clone(), PartSpec::slat(3, PartColor::Green)],
+        Some(beside),
+        0,
+        5,
+    );
+    let ok = positioned(&mut touching, &skill.servo, 5);
+    assert_eq!(ok, 5, "touching: {ok}/5 positioned");
+    let before = positioned(&mut touching, &largest, 5);
+    assert!(before <= 1, "touching, largest component: {before}/5");
+    // Fig. 15: the 3-hole slat lying across the 7-hole slat.
+    let stacked = vec![
+        Placement::At {
+            x: 0.27,
+            y: 0.0,
+            yaw: -0.3,
+        },
+        Placement::OnTop {
+            of: 0,
+            dx: 0.01,
+            dy: 0.0,
+            yaw: 0.9,
+        },
+    ];
+    let mut on_top = cell(
+        vec![PartSpec::slat(7, PartColor::Orange), red3],
+        Some(stacked),
+        1,
+        6,
+    );
+    let ok = positioned(&mut on_top, &skill.servo, 5);
+    assert_eq!(ok, 5, "on top: {ok}/5 positioned");
+    let before = positioned(&mut on_top, &largest, 5);
+    assert!(before <= 1, "on top, largest component: {before}/5");
+}
+
+/// A cell for `scenario` drawn by `renderer`, surveyed, and its overview.
+fn surveyed(scenario: Scenario, renderer: Renderer) -> (Cell, image::RgbImage) {
+    let mut c = Cell::new(Testbed::new(scenario).unwrap(), renderer);
+    c.survey().unwrap();
+    let view = c.overview().unwrap();
+    (c, view)
+}
+
+fn alone(part: &PartSpec, seed: u64) -> Scenario {
+    Scenario::builder()
+        .parts(vec![part.clone()])
+        .seed(seed)
+        .build()
+        .unwrap()
+}
+
+/// The detection of `name` in `view` (the only part there).
+fn pixel_of(rec: &Recogniser, view: &image::RgbImage, name: &str) -> Point2<f64> {
+    let entry = rec.find(name).unwrap();
+    let found = rec.recognise(view).unwrap();
+    let d = found
+        .iter()
+        .find(|d| d.label == Label::Part(entry))
+        .unwrap_or_else(|| panic!("{name} not recognised alone: {found:?}"));
+    d.centre
+}
+
+#[test]
+fn two_parts_are_picked_from_a_cluttered_table_and_a_missing_one_is_an_error() {
+    let red3 = PartSpec::slat(3, PartColor::Red);
+    let green3 = PartSpec::slat(3, PartColor::Green);
+    let orange7 = PartSpec::slat(7, PartColor::Orange);
+    let cube = PartSpec::cube(PartColor::Blue);
+    let nut = PartSpec::nut(PartColor::Yellow);
+    let blue5 = PartSpec::slat(5, PartColor::Blue);
+    let parts = [&red3, &green3, &orange7, &cube, &nut, &blue5];
+    let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
+
+    // The catalogue: each part alone at three seeded places.
+    let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+    for p in parts {
+        let mut views = Vec::new();
+        for seed in [1, 2, 3] {
+            let (c, view) = surveyed(alone(p, seed), renderer);
+            renderer = c.into_parts().1;
+            views.push(view);
+        }
+        rec.teach(&p.name, &views).unwrap();
+    }
+
+    // Skills for the two parts to pick, and coarse samples: the operator
+    // jogs the arm from the survey pose to a part's goal at several places.
+    let mut samples = Vec::new();
+    let mut skills = Vec::new();
+    for (p, seed) in [(&red3, 100), (&cube, 101)] {
+        let (mut c, view) = surveyed(alone(p, seed), renderer);
+        let pixel = pixel_of(&rec, &view, &p.name);
+        let jog = Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        let (sample, skill) = teach_at_goal(
+            &mut c,
+            &p.name,
+            pixel,
+            &jog,
+            &SupervisedConfig::default(),
+            DEFAULT_APPROACH,
+            p.grasp_width + 0.01,
+        )
+        .unwrap();
+        samples.push(sample);
+        skills.push(skill);
+        renderer = c.into_parts().1;
+    }
+    for (p, seed) in [(&green3, 102), (&orange7, 103), (&blue5, 104)] {
+        let (c, view) = surveyed(alone(p, seed), renderer);
+        let pixel = pixel_of(&rec, &view, &p.name);
+        let jog = Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        samples.push(CoarseSample {
+            pixel,
+            motion: jog.translation.xy(),
+        });
+        renderer = c.into_parts().1;
+    }
+    let map = CoarseMap::fit(&samples).unwrap();
+    eprintln!("coarse map residual {:.2} mm", map.residual() * 1e3);
+    assert!(map.residual() < 2e-3, "{}", map.residual());
+    let picker = Picker {
+        recogniser: rec,
+        map,
+        skills,
+    };
+
+    // Fig. 15: the red 3-hole slat across the orange 7-hole slat, the
+    // others at random.
+    let table = Scenario::builder()
+        .parts(vec![
+            orange7.clone(),
+            red3.clone(),
+            green3.clone(),
+            cube.clone(),
+            nut.clone(),
+            blue5.clone(),
+        ])
+        .placements(vec![
+            Placement::At {
+                x: 0.25,
+                y: 0.04,
+                yaw: 0.3,
+            },
+            Placement::OnTop {
+                of: 0,
+                dx: 0.0,
+                dy: 0.0,
+                yaw: 1.2,
+            },
+            Placement::Random,
+            Placement::Random,
+            Placement::Random,
+            Placement::Random,
+        ])
+        .seed(21)
+        .build()
+        .unwrap();
+    let mut c = Cell::new(Testbed::new(table).unwrap(), renderer);
+    for (name, index) in [(&red3.name, 1), (&cube.name, 3)] {
+        let report = picker.pick(&mut c, name).unwrap();
+        eprintln!(
+            "{name}: {:?}, turn {:.1}°, servo {:?}",
+            report.outcome,
+            report.turn.to_degrees(),
+            report.servo.as_ref().map(|s| (s.outcome, s.images))
+        );
+        assert!(
+            report.picked(),
+            "{name}: {:?}, error at the end {:?}",
+            report.outcome,
+            Truth::error(c.testbed())
+        );
+        assert_eq!(
+            Truth::held(c.testbed()),
+            Some(index),
+            "{name}: the wrong part"
+        );
+        c.put_away().unwrap();
+    }
+    // Picked and put away: no longer on the table.
+    match picker.pick(&mut c, &red3.name) {
+        Err(PickError::NotFound(n)) => assert_eq!(n, red3.name),
+        other => panic!("{other:?}"),
+    }
+    // Never taught as a skill.
+    assert!(matches!(
+        picker.pick(&mut c, &nut.name),
+        Err(PickError::NotTaught(_))
+    ));
+}

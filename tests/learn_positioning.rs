@@ -117,13 +117,17 @@ const VARIABLE: [StepSize; 2] = [
 const FIXED_MIN: [StepSize; 2] = [StepSize::Fixed(0.002), StepSize::Fixed(0.005)];
 
 fn two_modes(setup: Setup) -> MultiModeLearner {
+    two_modes_stepping(setup, VARIABLE)
+}
+
+fn two_modes_stepping(setup: Setup, steps: [StepSize; 2]) -> MultiModeLearner {
     let t_disc = Discretiser::new(vec![Axis::new(-1.0, 1.0, 21).unwrap(); 2]).unwrap();
     let r_disc = Discretiser::new(vec![Axis::new(-1.5, 1.5, 61).unwrap()]).unwrap();
     let translation = QTable::new(t_disc, 4, config(setup.replay)).unwrap();
     let rotation = QTable::new(r_disc, 2, config(setup.replay)).unwrap();
     MultiModeLearner::new(vec![
-        Mode::new(0, translation).with_step(VARIABLE[0]).unwrap(),
-        Mode::new(1, rotation).with_step(VARIABLE[1]).unwrap(),
+        Mode::new(0, translation).with_step(steps[0]).unwrap(),
+        Mode::new(1, rotation).with_step(steps[1]).unwrap(),
     ])
     .unwrap()
 }
@@ -191,6 +195,38 @@ fn episodes_to_99(setup: Setup, cap: usize) -> Option<usize> {
 }
 
 const TRAINING: usize = 1_500;
+
+/// The camera is turned by `MOUNT`, so a step as long as the whole coding
+/// distance along one tool axis overshoots it; a step along what the
+/// action was seen to do does not.
+#[test]
+fn projected_steps_need_fewer_steps_than_proportional_ones() {
+    let projected = VARIABLE.map(|s| match s {
+        StepSize::Variable(v) => StepSize::Projected(v),
+        other => other,
+    });
+    let mut results = Vec::new();
+    for steps in [VARIABLE, projected] {
+        let mut learner = two_modes_stepping(Setup { replay: true }, steps);
+        train(
+            &mut learner,
+            0..TRAINING,
+            &mut ChaCha8Rng::seed_from_u64(42),
+        );
+        results.push(evaluate(&mut learner, 500, 1_000));
+    }
+    let [(ok_v, steps_v), (ok_p, steps_p)] = results[..] else {
+        unreachable!()
+    };
+    eprintln!(
+        "proportional: {ok_v}/500, {steps_v:.2} steps; projected: {ok_p}/500, {steps_p:.2} steps"
+    );
+    assert!(ok_p >= 495 && ok_p >= ok_v, "{ok_p} vs {ok_v} of 500");
+    assert!(
+        steps_p < 0.9 * steps_v,
+        "{steps_p:.2} vs {steps_v:.2} steps"
+    );
+}
 
 #[test]
 fn two_mode_learner_reaches_99_percent_over_1000_starts() {

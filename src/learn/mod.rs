@@ -89,6 +89,7 @@
 //! # Ok::<(), LearnError>(())
 //! ```
 
+mod effect;
 mod error;
 mod grasp;
 mod modes;
@@ -99,6 +100,7 @@ mod step;
 mod table;
 mod task;
 
+pub use effect::{ActionEffects, EFFECT_WEIGHT, MAX_EFFECT_SIZE, Projection};
 pub use error::LearnError;
 pub use grasp::{CascadeReport, GraspLearner, GraspLearnerCascade};
 pub use modes::MAX_STEPS_PER_ACTIVATION;
@@ -106,7 +108,7 @@ pub use modes::{EpisodeReport, Mode, MultiModeLearner, RunOptions};
 pub use policy::{Boltzmann, Selection, TemperatureSchedule, greedy};
 pub use qlearner::{QLearner, Transition};
 pub use replay::{QLearnerEr, ReplayMemory, RewardShaping, inverse_action};
-pub use step::{StepSize, VariableStep, coding_distance};
+pub use step::{MIN_ALIGNMENT, StepSize, VariableStep, coding_distance};
 pub use table::{
     Axis, Discretiser, MAX_Q_MAGNITUDE, MAX_REPLAY_CAPACITY, MAX_REPLAYS_PER_STEP,
     MAX_TABLE_ENTRIES, QTable, QTableConfig,

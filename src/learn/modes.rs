@@ -53,7 +53,7 @@
 
 use super::step::coding_distance;
 use super::{
-    LearnError, QLearner, QLearnerEr, QTable, Selection, StepSize, Task, Transition,
+    ActionEffects, LearnError, QLearner, QLearnerEr, QTable, Selection, StepSize, Task, Transition,
     inverse_action, table::load_json,
 };
 use rand::RngCore;
@@ -75,6 +75,8 @@ pub struct Mode {
     table: QTable,
     step: StepSize,
     max_steps: usize,
+    /// What each action did to the coding, once a step measured it.
+    effects: Option<ActionEffects>,
 }
 
 #[derive(Deserialize)]
@@ -83,14 +85,28 @@ struct ModeData {
     table: QTable,
     step: StepSize,
     max_steps: usize,
+    #[serde(default)]
+    effects: Option<ActionEffects>,
 }
 
 impl TryFrom<ModeData> for Mode {
     type Error = LearnError;
     fn try_from(d: ModeData) -> Result<Self, LearnError> {
-        Mode::new(d.task_mode, d.table)
+        let mut mode = Mode::new(d.task_mode, d.table)
             .with_step(d.step)?
-            .with_max_steps(d.max_steps)
+            .with_max_steps(d.max_steps)?;
+        if let Some(effects) = d.effects {
+            if effects.actions() != mode.table.action_count()
+                || effects.dims() != mode.table.state_dims()
+            {
+                return Err(LearnError::Config {
+                    field: "effects",
+                    reason: "must have the table's actions and dimensions",
+                });
+            }
+            mode.effects = Some(effects);
+        }
+        Ok(mode)
     }
 }
 
@@ -103,6 +119,7 @@ impl Mode {
             table,
             step: StepSize::default(),
             max_steps: 200,
+            effects: None,
         }
     }
 
@@ -151,6 +168,52 @@ impl Mode {
         self.max_steps
     }
 
+    /// What each action did to the coding per unit of step, once measured
+    /// (see [`ActionEffects`]; the direction of [`StepSize::Projected`]).
+    pub fn effects(&self) -> Option<&ActionEffects> {
+        self.effects.as_ref()
+    }
+
+    /// Records that `action` with `step` moved the coding from `before` to
+    /// `after`, if the step is long enough to measure
+    /// ([`StepSize::measures`]). A run records its own steps while it
+    /// learns; a warm start records the motions it made.
+    pub fn record_effect(
+        &mut self,
+        action: usize,
+        before: &[f64],
+        after: &[f64],
+        step: f64,
+    ) -> Result<(), LearnError> {
+        if !self.step.measures(step) {
+            return Ok(());
+        }
+        let effects = match &mut self.effects {
+            Some(e) => e,
+            None => self.effects.insert(ActionEffects::new(
+                self.table.action_count(),
+                self.table.state_dims(),
+            )?),
+        };
+        effects.record(action, before, after, step)
+    }
+
+    /// The step this mode takes with `action` from `state`, `distance` from
+    /// `goal`.
+    fn step_for(
+        &self,
+        action: usize,
+        state: &[f64],
+        goal: &[f64],
+        distance: f64,
+    ) -> Result<f64, LearnError> {
+        let along = match (&self.effects, self.step) {
+            (Some(e), StepSize::Projected(_)) => e.step_to_goal(action, state, goal)?,
+            _ => None,
+        };
+        self.step.size_along(distance, along)
+    }
+
     /// Runs this mode until its goal or its step budget; returns whether it
     /// ended at its goal and how many steps it took.
     pub fn run<T: Task>(
@@ -170,11 +233,13 @@ impl Mode {
         let mut previous = None;
         for steps in 1..=self.max_steps {
             let action = self.table.choose(&state, selection, rng)?;
-            task.execute(m, action, self.step.size(distance)?)?;
+            let step = self.step_for(action, &state, &goal, distance)?;
+            task.execute(m, action, step)?;
             let next = task.observe(m)?;
             let next_distance = coding_distance(&next, &goal)?;
             let done = task.goal_reached(m)?;
             if learn {
+                self.record_effect(action, &state, &next, step)?;
                 let backstep = previous == Some(inverse_action(action));
                 let reward = self.table.shaping().reward(
                     distance,

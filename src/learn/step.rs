@@ -19,8 +19,13 @@
 //! # Ok::<(), eyeinhand::learn::LearnError>(())
 //! ```
 
-use super::LearnError;
+use super::{LearnError, Projection};
 use serde::{Deserialize, Serialize};
+
+/// The least alignment ([`Projection::alignment`], the cosine of the angle
+/// between an action's effect and the way to the goal) at which a
+/// [`StepSize::Projected`] step follows the projection: 0.5, within 60°.
+pub const MIN_ALIGNMENT: f64 = 0.5;
 
 /// The proportional, clamped step of §7.3.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,6 +55,18 @@ pub enum StepSize {
     Fixed(f64),
     /// Proportional to the estimated distance from the goal (§7.3).
     Variable(VariableStep),
+    /// The distance from the goal *along the chosen action's measured
+    /// effect* ([`ActionEffects::step_to_goal`](super::ActionEffects::step_to_goal)),
+    /// clamped to `min..=max`, where the action points at the goal (within
+    /// 60°: alignment ≥ [`MIN_ALIGNMENT`]); elsewhere, and until the
+    /// action's effect is measured, the variable step (`gain · distance`,
+    /// clamped). For a mode whose actions move different degrees of
+    /// freedom: a step along one of them does not overshoot by the others'
+    /// share of the distance, and an action that cannot bring the state
+    /// nearer moves as far as the paper's step would, so that its reward
+    /// shows it (a short sideways step would look like progress under the
+    /// discounted distance reward).
+    Projected(VariableStep),
 }
 
 impl Default for StepSize {
@@ -68,13 +85,17 @@ impl StepSize {
                 field: "step",
                 reason: "must be finite and > 0",
             }),
-            StepSize::Variable(v) if !(positive(v.min) && positive(v.gain)) => {
+            StepSize::Variable(v) | StepSize::Projected(v)
+                if !(positive(v.min) && positive(v.gain)) =>
+            {
                 Err(LearnError::Config {
                     field: "min/gain",
                     reason: "must be finite and > 0",
                 })
             }
-            StepSize::Variable(v) if !(v.max.is_finite() && v.max >= v.min) => {
+            StepSize::Variable(v) | StepSize::Projected(v)
+                if !(v.max.is_finite() && v.max >= v.min) =>
+            {
                 Err(LearnError::Config {
                     field: "max",
                     reason: "must be finite and >= min",
@@ -95,8 +116,40 @@ impl StepSize {
         }
         Ok(match *self {
             StepSize::Fixed(s) => s,
-            StepSize::Variable(v) => (v.gain * distance).clamp(v.min, v.max),
+            StepSize::Variable(v) | StepSize::Projected(v) => {
+                (v.gain * distance).clamp(v.min, v.max)
+            }
         })
+    }
+
+    /// The step for an action whose projection on the goal is `along`
+    /// ([`ActionEffects::step_to_goal`](super::ActionEffects::step_to_goal);
+    /// `None` while unmeasured), `distance` from it: the projected step,
+    /// clamped, for [`StepSize::Projected`] and an action that points at
+    /// the goal; [`size`](Self::size) otherwise.
+    pub fn size_along(&self, distance: f64, along: Option<Projection>) -> Result<f64, LearnError> {
+        match (*self, along) {
+            (StepSize::Projected(v), Some(p)) if p.alignment >= MIN_ALIGNMENT => {
+                self.validate()?;
+                if !p.step.is_finite() {
+                    return Err(LearnError::NonFinite {
+                        what: "step along the action's effect",
+                    });
+                }
+                Ok(p.step.clamp(v.min, v.max))
+            }
+            _ => self.size(distance),
+        }
+    }
+
+    /// Whether a step of this length is long enough to measure the action's
+    /// effect: at least a tenth of the maximal step (any fixed step), so
+    /// that the coding's noise near the goal does not swamp it.
+    pub fn measures(&self, step: f64) -> bool {
+        match *self {
+            StepSize::Fixed(_) => true,
+            StepSize::Variable(v) | StepSize::Projected(v) => step >= 0.1 * v.max,
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! Regions of the overview image and their shape features.
 
+use crate::vision::holes::fill_padded;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
@@ -175,33 +176,13 @@ fn filled_count(pixels: &[u32], width: u32, height: u32) -> usize {
     }
     let (bw, bh) = (x1 - x0 + 3, y1 - y0 + 3);
     // A box one pixel larger on every side, so the rim is background.
-    let mut fg = vec![false; bw * bh];
+    let mut fg = vec![0u8; bw * bh];
     for &i in pixels {
         let (x, y) = (i as usize % w, i as usize / w);
-        fg[(y - y0 + 1) * bw + (x - x0 + 1)] = true;
+        fg[(y - y0 + 1) * bw + (x - x0 + 1)] = 1;
     }
-    let mut outside = vec![false; bw * bh];
-    let mut stack = vec![0usize];
-    while let Some(i) = stack.pop() {
-        if fg[i] || outside[i] {
-            continue;
-        }
-        outside[i] = true;
-        let (x, y) = (i % bw, i / bw);
-        if x > 0 {
-            stack.push(i - 1);
-        }
-        if x + 1 < bw {
-            stack.push(i + 1);
-        }
-        if y > 0 {
-            stack.push(i - bw);
-        }
-        if y + 1 < bh {
-            stack.push(i + bw);
-        }
-    }
-    outside.iter().filter(|o| !**o).count()
+    fill_padded(&mut fg, bw);
+    fg.iter().filter(|&&v| v != 0).count()
 }
 
 #[cfg(test)]

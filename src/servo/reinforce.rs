@@ -37,13 +37,22 @@
 //!
 //! # Variable learning steps (§7.3)
 //!
-//! Each action moves by `clamp(gain · ‖s − g‖, min, max)`, the coding
+//! The paper's step is `clamp(gain · ‖s − g‖, min, max)`, the coding
 //! distance of the current state from the goal state times a gain
 //! ([`VariableStep`]): long steps far from the goal, short ones near it, so
-//! that few images are needed. The defaults (see [`ReinforceConfig`]) are
-//! about 0.8 of the distance in translation (0.05–4 mm) and 0.85 in
-//! rotation (0.15°–15°); the minima lie below the goal tolerances, so a
-//! final fine step can always land inside them.
+//! that few images are needed. The translation-learner's actions move one
+//! axis each, so a step as long as the whole distance overshoots along the
+//! chosen axis whenever the offset lies mostly along the other. The servo
+//! therefore takes [`StepSize::Projected`] steps: the distance *along what
+//! the chosen action did to the coding so far* ([`ActionEffects`](crate::learn::ActionEffects), measured
+//! from the arm's own motions as the tables learn, and from the warm
+//! start's grid), clamped to the same bounds; until an action's effect is
+//! measured, the paper's proportional step (defaults: about 0.8 of the
+//! distance in translation, 0.85 in rotation). This is no camera model: a
+//! mean of observed coding changes per step, per action, which follows a
+//! bumped camera within a few steps. The bounds are 0.05–4 mm and
+//! 0.15°–15°; the minima lie below the goal tolerances, so a final fine
+//! step can always land inside them.
 //!
 //! # Rewards from the images alone
 //!
@@ -101,24 +110,27 @@
 //!
 //! # Measured on the simulated cell
 //!
-//! `cargo run --example reinforce` (dev profile, 2-core machine, llvmpipe,
+//! `cargo run --release --example reinforce` (2-core machine, llvmpipe,
 //! the default 640 × 480 camera 70 mm above the part; success = within
 //! 0.5 mm and 0.5° by `Truth`, rolling over 20 episodes):
 //!
 //! | | 3-hole slat | cube |
 //! |---|---|---|
-//! | episodes to ≥ 95 %, from scratch | 41 | 28 |
-//! | episodes to ≥ 95 %, warm-started (92 images) | 40 | 20 |
-//! | learned, still learning (100 starts) | 100 %, median 12 images | 99 %, median 12 images |
-//! | learned, frozen (100 starts) | 100 %, median 12 images | 98 %, median 12 images |
+//! | episodes to ≥ 95 %, from scratch | 22 | 24 |
+//! | episodes to ≥ 95 %, warm-started (92 images) | ≤ 20 (from the first window) | ≤ 20 |
+//! | learned, still learning (100 starts) | 99 %, median 6 images | 100 %, median 7 images |
+//! | learned, frozen (100 starts) | 100 %, median 6 images | 100 %, median 6 images |
 //!
-//! After three seeded camera bumps (up to 10 mm and 0.1 rad per axis) and
-//! one goal image, the slat servo succeeded in 100 %, 90 % and 90 % of the
-//! first 10 episodes for each mount and was at ≥ 95 % over 20 episodes
-//! after 20, 20 and 40 episodes; the supervised servo taught before the
-//! bump: 0 of 20 for each. One learning step (state coding, selection,
-//! update, 4 replays) takes about 25 µs (`cargo bench --bench learn --
-//! reinforce`), against several milliseconds to grab a 640 × 480 image.
+//! With the paper's proportional steps alone (before [`StepSize::Projected`])
+//! the same runs needed a median of 12 images, and 41 (slat) and 28 (cube)
+//! episodes from scratch. After three seeded camera bumps (up to 10 mm and
+//! 0.1 rad per axis) and one goal image, the slat servo succeeded in 100 %
+//! of the first 10 episodes for each mount and in 100 % of the 100
+//! episodes after the bump, median 6 images; the supervised servo taught
+//! before the bump: 0 of 20 for each. One learning step (state coding,
+//! selection, update, 4 replays) takes about 25 µs (`cargo bench --bench
+//! learn -- reinforce`), against several milliseconds to grab a 640 × 480
+//! image.
 //!
 //! # Example
 //!
@@ -208,12 +220,14 @@ pub struct ReinforceConfig {
     /// Scale of the rotation bins' asinh warp, radians. Default 0.5°
     /// (0.00873).
     pub rotation_scale: f64,
-    /// Variable translation step: metres per reference pixel of coding
-    /// distance, clamped. Default gain 0.5 mm (about 0.8 of the distance on
+    /// Translation step: metres per reference pixel of coding distance,
+    /// clamped; the projected step ([`StepSize::Projected`]) keeps the
+    /// bounds and takes the gain only until an action's effect is measured
+    /// or where the action does not point at the goal. Default gain 0.5 mm (about 0.8 of the distance on
     /// the simulated cell at 70 mm), min 0.05 mm, max 4 mm.
     pub translation_step: VariableStep,
-    /// Variable rotation step: radians per radian of coding distance,
-    /// clamped. Default gain 0.6, min 0.15°, max 15°.
+    /// Rotation step: radians per radian of coding distance, clamped (and
+    /// projected, as the translation step). Default gain 0.6, min 0.15°, max 15°.
     pub rotation_step: VariableStep,
     /// The translation table. Default [`QTableConfig::default`] with a
     /// distance gain of 0.1 per pixel and 4 replays per step.
@@ -371,10 +385,10 @@ impl ReinforceConfig {
         let rotation = QTable::new(Discretiser::new(vec![rot])?, 2, self.rotation_table)?;
         let modes = MultiModeLearner::new(vec![
             Mode::new(TRANSLATION, translation)
-                .with_step(StepSize::Variable(self.translation_step))?
+                .with_step(StepSize::Projected(self.translation_step))?
                 .with_max_steps(self.max_steps)?,
             Mode::new(ROTATION, rotation)
-                .with_step(StepSize::Variable(self.rotation_step))?
+                .with_step(StepSize::Projected(self.rotation_step))?
                 .with_max_steps(self.max_steps)?,
         ])?;
         Ok(GraspLearner::new(SUBTASK, modes))
@@ -1032,9 +1046,13 @@ impl ReinforceServo {
                     if ratio > 3f64.ln() {
                         continue;
                     }
-                    let next = if action < 2 { plane[k][j] } else { plane[i][k] };
+                    let (next, moved) = if action < 2 {
+                        (plane[k][j], xs[k] - xs[i])
+                    } else {
+                        (plane[i][k], xs[k] - xs[j])
+                    };
                     let Some(next) = next else { continue };
-                    translation.push((s, action, next));
+                    translation.push((s, action, next, moved.abs()));
                 }
             }
         }
@@ -1058,7 +1076,7 @@ impl ReinforceServo {
                     continue;
                 }
                 let Some(next) = line[k] else { continue };
-                rotation.push((s, action, next));
+                rotation.push((s, action, next, (thetas[k] - thetas[i]).abs()));
             }
         }
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -1070,9 +1088,19 @@ impl ReinforceServo {
             } else {
                 &rotation
             };
+            // The grid's motions measure what each action does, so the
+            // first episode's steps are already projected ones.
+            for (s, action, next, moved) in experiences {
+                m.record_effect(
+                    *action,
+                    &mode_coding(s, mode),
+                    &mode_coding(next, mode),
+                    *moved,
+                )?;
+            }
             let table = m.table_mut();
             let (shaping, discount) = (*table.shaping(), table.discount());
-            for (s, action, next) in experiences {
+            for (s, action, next, _) in experiences {
                 let (before, after) = (mode_coding(s, mode), mode_coding(next, mode));
                 let distance = |c: &[f64]| c.iter().map(|v| v * v).sum::<f64>().sqrt();
                 let done = if mode == TRANSLATION {

@@ -403,66 +403,6 @@ fn touches_border(mask: &Mask) -> bool {
         || (0..h).any(|y| d[y * w] != 0 || d[y * w + w - 1] != 0)
 }
 
-/// The silhouette with its holes filled: background pixels that no path of
-/// 4-connected background reaches from outside the silhouette's bounding
-/// box become foreground. What shows through a hole changes with the view
-/// direction, the outline does not.
-fn fill_holes(mask: &Mask) -> Mask {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let d = mask.as_slice();
-    let (mut x0, mut x1, mut y0, mut y1) = (w, 0, h, 0);
-    for (i, &v) in d.iter().enumerate() {
-        if v != 0 {
-            let (x, y) = (i % w, i / w);
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0 > x1 {
-        return mask.clone();
-    }
-    // Flood the background from the box's rim, within the box.
-    let mut outside = vec![false; d.len()];
-    let mut stack = Vec::new();
-    for x in x0..=x1 {
-        stack.push(y0 * w + x);
-        stack.push(y1 * w + x);
-    }
-    for y in y0..=y1 {
-        stack.push(y * w + x0);
-        stack.push(y * w + x1);
-    }
-    while let Some(i) = stack.pop() {
-        if d[i] != 0 || outside[i] {
-            continue;
-        }
-        outside[i] = true;
-        let (x, y) = (i % w, i / w);
-        if x > x0 {
-            stack.push(i - 1);
-        }
-        if x < x1 {
-            stack.push(i + 1);
-        }
-        if y > y0 {
-            stack.push(i - w);
-        }
-        if y < y1 {
-            stack.push(i + w);
-        }
-    }
-    let filled: Vec<u8> = (0..d.len())
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            let inside_box = (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
-            u8::from(d[i] != 0 || (inside_box && !outside[i]))
-        })
-        .collect();
-    Mask::from_vec(mask.width(), mask.height(), filled).unwrap_or_else(|_| mask.clone())
-}
-
 /// Largest distance of a foreground pixel centre from `c`.
 fn radius(mask: &Mask, c: Point2<f64>) -> f64 {
     let w = mask.width() as usize;
@@ -577,7 +517,7 @@ impl StateEncoder {
         config.validate()?;
         fn prepare<'m>(m: &'m Mask, config: &EncoderConfig) -> Cow<'m, Mask> {
             if config.fill_holes {
-                Cow::Owned(fill_holes(m))
+                Cow::Owned(m.fill_holes())
             } else {
                 Cow::Borrowed(m)
             }
@@ -703,7 +643,7 @@ impl StateEncoder {
         }
         let filled;
         let mask = if self.fill_holes {
-            filled = fill_holes(mask);
+            filled = mask.fill_holes();
             &filled
         } else {
             mask

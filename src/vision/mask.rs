@@ -190,6 +190,12 @@ impl Mask {
         &self.data
     }
 
+    /// The pixels to write, for this module's siblings: every byte they
+    /// write must be 0 or 1.
+    pub(super) fn as_mut_slice(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+
     /// Number of foreground pixels.
     pub fn count(&self) -> usize {
         self.data.iter().map(|&v| v as usize).sum()

@@ -57,6 +57,7 @@ mod components;
 mod error;
 pub mod filter;
 mod fused;
+pub(crate) mod holes;
 mod input;
 pub mod mask;
 pub mod moments;

@@ -168,7 +168,7 @@
 
 use super::{
     Arm, Cycle, EncoderConfig, HandCamera, LearnerEvent, NoObserver, Observer, Outcome, ServoError,
-    ServoReport, State, StateEncoder, ToolMotion, arm_err, camera_err,
+    ServoReport, State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
@@ -965,6 +965,17 @@ impl ReinforceServo {
         robot: &mut R,
         design: &WarmStartConfig,
     ) -> Result<WarmStartReport, ServoError> {
+        self.warm_start_observed(robot, design, &mut NoObserver)
+    }
+
+    /// [`warm_start`](Self::warm_start), telling `observer` of every image
+    /// grabbed ([`Observer::teaching`]), for a progress bar.
+    pub fn warm_start_observed<R: Arm + HandCamera>(
+        &mut self,
+        robot: &mut R,
+        design: &WarmStartConfig,
+        observer: &mut dyn Observer,
+    ) -> Result<WarmStartReport, ServoError> {
         let xs = WarmStartConfig::grid(&design.translations, "translations")?;
         let thetas = WarmStartConfig::grid(&design.rotations, "rotations")?;
         let mut report = WarmStartReport {
@@ -972,10 +983,15 @@ impl ReinforceServo {
             experiences: 0,
             skipped: 0,
         };
+        let planned = xs.len() * xs.len() + thetas.len();
         let mut view = |robot: &mut R, motion: ToolMotion| -> Result<Option<State>, ServoError> {
             robot.move_tool(&motion).map_err(arm_err)?;
             let image = robot.grab().map_err(camera_err)?;
             report.images += 1;
+            observer.teaching(&TeachEvent {
+                image: report.images,
+                planned,
+            });
             let state = self.encoder.observe(&image)?.1;
             let back = motion.to_isometry().inverse();
             robot
@@ -1203,6 +1219,7 @@ mod tests {
         moved: usize,
         events: usize,
         last_without_motion: bool,
+        taught: Vec<(usize, usize)>,
     }
 
     impl Observer for Count {
@@ -1215,16 +1232,22 @@ mod tests {
         fn learner(&mut self, _: &LearnerEvent) {
             self.events += 1;
         }
+        fn teaching(&mut self, e: &TeachEvent) {
+            self.taught.push((e.image, e.planned));
+        }
     }
 
     #[test]
     fn the_toy_cell_is_learned_from_a_warm_start() {
         let mut toy = Toy { pose: [0.0; 3] };
         let mut servo = toy_servo(&mut toy);
+        let mut teaching = Count::default();
         let warm = servo
-            .warm_start(&mut toy, &WarmStartConfig::default())
+            .warm_start_observed(&mut toy, &WarmStartConfig::default(), &mut teaching)
             .unwrap();
         assert_eq!(warm.images, 92);
+        let expected: Vec<_> = (1..=92).map(|i| (i, 92)).collect();
+        assert_eq!(teaching.taught, expected);
         assert!(toy.pose.iter().all(|v| v.abs() < 1e-12), "{:?}", toy.pose);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut ok = Vec::new();

@@ -45,6 +45,7 @@
 //! # Ok::<(), eyeinhand::sim::SimError>(())
 //! ```
 
+mod batch;
 mod cell;
 mod error;
 mod frames;
@@ -57,6 +58,7 @@ pub mod render;
 pub mod scene;
 pub mod snapshot;
 
+pub use batch::{BatchError, MAX_BATCH_THREADS, run_batch};
 pub use cell::{Cell, CellError, survey_pose};
 pub use error::SimError;
 pub use frames::Frame;

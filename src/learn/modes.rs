@@ -175,7 +175,8 @@ impl Mode {
     }
 
     /// Records that `action` with `step` moved the coding from `before` to
-    /// `after`, if the step is long enough to measure
+    /// `after`, for a mode with [`StepSize::Projected`] steps (no other
+    /// uses the effects) and a step long enough to measure
     /// ([`StepSize::measures`]). A run records its own steps while it
     /// learns; a warm start records the motions it made.
     pub fn record_effect(
@@ -185,7 +186,7 @@ impl Mode {
         after: &[f64],
         step: f64,
     ) -> Result<(), LearnError> {
-        if !self.step.measures(step) {
+        if !matches!(self.step, StepSize::Projected(_)) || !self.step.measures(step) {
             return Ok(());
         }
         let effects = match &mut self.effects {

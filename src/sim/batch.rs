@@ -80,6 +80,10 @@ pub enum BatchError<E> {
     },
 }
 
+/// What one worker did: its trials' indices and results, or its first
+/// error.
+type Worked<T, E> = Result<Vec<(usize, T)>, BatchError<E>>;
+
 /// Runs `trial(i, cell)` for `i` in `0..trials` on `threads` worker
 /// threads (each with its own renderer from `render`), each on a cell of a
 /// fresh `testbed(i)`; returns the results in trial order. Trial `i` runs
@@ -102,7 +106,7 @@ where
         return Err(BatchError::Threads(threads));
     }
     let workers = threads.min(trials.max(1));
-    let worker = |k: usize| -> Result<Vec<(usize, T)>, BatchError<E>> {
+    let worker = |k: usize| -> Worked<T, E> {
         let mut renderer = Renderer::new(render.clone())?;
         let mut done = Vec::new();
         for i in (k..trials).step_by(workers) {
@@ -115,7 +119,7 @@ where
         }
         Ok(done)
     };
-    let outcomes: Vec<Result<Vec<(usize, T)>, BatchError<E>>> = std::thread::scope(|scope| {
+    let outcomes: Vec<Worked<T, E>> = std::thread::scope(|scope| {
         let handles: Vec<_> = (1..workers)
             .map(|k| scope.spawn(move || worker(k)))
             .collect();

@@ -127,10 +127,10 @@
 //! 0.1 rad per axis) and one goal image, the slat servo succeeded in 100 %
 //! of the first 10 episodes for each mount and in 100 % of the 100
 //! episodes after the bump, median 6 images; the supervised servo taught
-//! before the bump: 0 of 20 for each. One learning step (state coding,
-//! selection, update, 4 replays) takes about 25 µs (`cargo bench --bench
-//! learn -- reinforce`), against several milliseconds to grab a 640 × 480
-//! image.
+//! before the bump: 0 of 20 for each. One learning step (coding the states
+//! of two 320 × 240 silhouettes, selection, update, 4 replays) takes about
+//! 118 µs, of which the two codings take 2 × 57 µs (`cargo bench --bench
+//! learn -- reinforce`), against several milliseconds to grab an image.
 //!
 //! # Example
 //!

@@ -70,11 +70,12 @@ fn update(c: &mut Criterion) {
 
 /// One learning step of `servo::reinforce`'s translation-learner, without
 /// the arm: code the state of a 320 × 240 silhouette (moments, axis), pick
-/// an action by eq. 13 on the asinh-binned 16 × 16 table, learn the
+/// an action by eq. 13 on the asinh-binned 16 × 16 table, its projected
+/// step, learn the
 /// transition and replay 4 experiences (the default). Compare with grabbing
 /// one image (`cargo bench --bench render`).
 fn reinforce_step(c: &mut Criterion) {
-    use eyeinhand::learn::{StepSize, coding_distance};
+    use eyeinhand::learn::coding_distance;
     use eyeinhand::servo::{EncoderConfig, ReinforceConfig, StateEncoder};
     use eyeinhand::vision::{Mask, Preprocessor};
     let bar = |dx: f64| {
@@ -95,6 +96,16 @@ fn reinforce_step(c: &mut Criterion) {
     let mut learner = config.learner().unwrap();
     let goal = *encoder.goal();
     let (now, next) = (bar(3.0), bar(1.0));
+    // Each action's effect measured once (1.6 px per mm, about the cell's),
+    // so the steps are projected ones, as on the arm after a few motions.
+    let mode = &mut learner.learner_mut().modes_mut()[0];
+    for (action, effect) in [[1.6, 0.0], [-1.6, 0.0], [0.0, 1.6], [0.0, -1.6]]
+        .iter()
+        .enumerate()
+    {
+        mode.record_effect(action, &[0.0, 0.0], effect, 1e-3)
+            .unwrap();
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut group = c.benchmark_group("reinforce");
     group.bench_function("state_coding", |b| {
@@ -107,15 +118,17 @@ fn reinforce_step(c: &mut Criterion) {
                 vec![r[0], r[1]]
             };
             let (s, s2) = (code(black_box(&now)), code(black_box(&next)));
-            let table = learner.learner_mut().modes_mut()[0].table_mut();
-            let a = table
+            let mode = &mut learner.learner_mut().modes_mut()[0];
+            let a = mode
+                .table()
                 .choose(&s, Selection::explore(0.05).unwrap(), &mut rng)
                 .unwrap();
             let (d, d2) = (
                 coding_distance(&s, &[0.0, 0.0]).unwrap(),
                 coding_distance(&s2, &[0.0, 0.0]).unwrap(),
             );
-            let step = StepSize::Variable(config.translation_step).size(d).unwrap();
+            let step = mode.step_for(a, &s, &[0.0, 0.0]).unwrap();
+            let table = mode.table_mut();
             let r = table
                 .shaping()
                 .reward(d, d2, table.discount(), false, false);

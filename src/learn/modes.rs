@@ -199,15 +199,11 @@ impl Mode {
         effects.record(action, before, after, step)
     }
 
-    /// The step this mode takes with `action` from `state`, `distance` from
-    /// `goal`.
-    fn step_for(
-        &self,
-        action: usize,
-        state: &[f64],
-        goal: &[f64],
-        distance: f64,
-    ) -> Result<f64, LearnError> {
+    /// The step this mode takes with `action` from `state` towards `goal`:
+    /// its [`StepSize`], projected on the action's measured effect where
+    /// the step is [`StepSize::Projected`].
+    pub fn step_for(&self, action: usize, state: &[f64], goal: &[f64]) -> Result<f64, LearnError> {
+        let distance = coding_distance(state, goal)?;
         let along = match (&self.effects, self.step) {
             (Some(e), StepSize::Projected(_)) => e.step_to_goal(action, state, goal)?,
             _ => None,
@@ -234,7 +230,7 @@ impl Mode {
         let mut previous = None;
         for steps in 1..=self.max_steps {
             let action = self.table.choose(&state, selection, rng)?;
-            let step = self.step_for(action, &state, &goal, distance)?;
+            let step = self.step_for(action, &state, &goal)?;
             task.execute(m, action, step)?;
             let next = task.observe(m)?;
             let next_distance = coding_distance(&next, &goal)?;

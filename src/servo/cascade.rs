@@ -1045,13 +1045,13 @@ impl CascadeServo {
 
     /// Writes the cascade (every stage, limits) as JSON.
     pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        serde_json::to_writer(writer, self).map_err(|e| ServoError::Corrupt(e.to_string()))
+        super::json::save(self, writer)
     }
 
     /// Reads a cascade written by [`save`](Self::save); malformed or
     /// inconsistent data are [`ServoError::Corrupt`].
     pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        serde_json::from_reader(reader).map_err(|e| ServoError::Corrupt(e.to_string()))
+        super::json::load(reader)
     }
 }
 

@@ -8,6 +8,7 @@ pub mod cascade;
 mod design;
 mod error;
 pub mod ibvs;
+mod json;
 mod observer;
 pub mod reinforce;
 mod report;

@@ -128,8 +128,8 @@
 //! of the first 10 episodes for each mount and in 100 % of the 100
 //! episodes after the bump, median 6 images; the supervised servo taught
 //! before the bump: 0 of 20 for each. One learning step (coding the states
-//! of two 320 × 240 silhouettes, selection, update, 4 replays) takes about
-//! 118 µs, of which the two codings take 2 × 57 µs (`cargo bench --bench
+//! of two 320 × 240 silhouettes, selection, the projected step, update, 4
+//! replays) takes about 120 µs, of which the two codings take 2 × 59 µs (`cargo bench --bench
 //! learn -- reinforce`), against several milliseconds to grab an image.
 //!
 //! # Example
@@ -1046,7 +1046,9 @@ impl ReinforceServo {
                 let step = StepSize::Variable(config.translation_step).size(d)?;
                 for action in 0..4 {
                     // The grid point along the action's line nearest in log
-                    // ratio to the step the servo would take here.
+                    // ratio to the paper's proportional step here (the
+                    // effects, and so the projected steps, are measured from
+                    // these same grid motions below).
                     let sign = if action % 2 == 0 { 1.0 } else { -1.0 };
                     let best = (0..n)
                         .filter_map(|k| {
@@ -1137,17 +1139,14 @@ impl ReinforceServo {
     /// Writes the servo (encoder, goal state, tables, configuration and
     /// episode count) as JSON.
     pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        serde_json::to_writer(writer, self).map_err(|e| ServoError::Corrupt(e.to_string()))
+        super::json::save(self, writer)
     }
 
     /// Reads a servo written by [`save`](Self::save); malformed JSON, a
     /// foreign format, an invalid configuration or tables that do not match
     /// it give [`ServoError::Corrupt`].
     pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        serde_json::from_reader(reader).map_err(|e| match e.classify() {
-            serde_json::error::Category::Io => ServoError::Corrupt(format!("i/o: {e}")),
-            _ => ServoError::Corrupt(e.to_string()),
-        })
+        super::json::load(reader)
     }
 }
 

@@ -641,13 +641,13 @@ impl SupervisedServo {
 
     /// Writes the servo (encoder, controller, limits) as JSON.
     pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        serde_json::to_writer(writer, self).map_err(|e| ServoError::Corrupt(e.to_string()))
+        super::json::save(self, writer)
     }
 
     /// Reads a servo written by [`save`](Self::save); malformed or
     /// inconsistent data are [`ServoError::Corrupt`].
     pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        serde_json::from_reader(reader).map_err(|e| ServoError::Corrupt(e.to_string()))
+        super::json::load(reader)
     }
 }
 

@@ -1,21 +1,30 @@
 //! Six degrees of freedom: the cascade of Fig. 10 (paper §6.2) on a slat,
-//! a cube and a nut.
+//! a cube and a nut, in both variants: supervised ([`CascadeServo`], one
+//! B-spline fuzzy controller per stage, §7.2) and reinforcement learning
+//! ([`ReinforceCascadeServo`], a `graspLearnerCascade` of Q-learners,
+//! §7.4).
 //!
-//! For each part: teach a [`CascadeServo`] at the goal (the operator brings
-//! the gripper there once, through `Truth`), then fine-position from N
-//! seeded starts off in all six degrees of freedom (±5 mm x/y, ±15 mm
-//! height, ±12° θ, ±8° tilt about the tool's x and y axes) with the hand
-//! camera alone, descend and grasp physically. `Truth` only places the
-//! starts and scores. Prints per stage the images used and the error after
-//! it, a success table, and draws the six errors over the images of the
-//! first run as `out/six_dof/<part>.png`.
+//! For each part: teach at the goal (the operator brings the gripper there
+//! once, through `Truth`); the reinforcement-learning variant then learns
+//! on the arm for `--episodes E` seeded episodes (default 60) and is
+//! frozen. Both then fine-position from the same N seeded starts off in all
+//! six degrees of freedom (±5 mm x/y, ±15 mm height, ±12° θ, ±8° tilt about
+//! the tool's x and y axes) with the hand camera alone, descend and grasp
+//! physically. `Truth` only places the starts and scores. Prints per stage
+//! the images used and the error after it, a success table, and draws the
+//! six errors over the images of the first run as
+//! `out/six_dof/<variant>-<part>.png`.
 //!
 //! With `--record PATH`, run 0 of every part goes to an MCAP file for
 //! Foxglove (images, silhouettes, states, motions, transforms, truth).
 //!
-//! `cargo run --release --example six_dof [-- N] [--mount SEED] [--record PATH]` (default
-//! N = 20; `--mount SEED` changes the camera mount by up to 10 mm and
-//! 0.1 rad per axis from SEED and re-teaches: no calibration).
+//! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
+//! [--episodes E] [--record PATH]` (default N = 20, both variants;
+//! `--mount SEED` changes the camera mount by up to 10 mm and 0.1 rad per
+//! axis from SEED: the supervised cascade is re-taught on it, the
+//! reinforcement-learning one is taught and learns on the default mount,
+//! is shown the goal once on the changed one and keeps learning for
+//! `--episodes` more before it is scored — no calibration either way).
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
@@ -25,9 +34,13 @@ use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorded;
-use eyeinhand::servo::Observer;
 use eyeinhand::servo::cascade::{CascadeConfig, CascadeServo, Stage};
-use eyeinhand::sim::parts::catalogue;
+use eyeinhand::servo::reinforce::{ROTATION, TRANSLATION};
+use eyeinhand::servo::reinforce_cascade::{
+    HEIGHT, ReinforceCascadeConfig, ReinforceCascadeServo, TILT_X, TILT_Y,
+};
+use eyeinhand::servo::{LearnerEvent, Observer, ServoReport};
+use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::RenderError;
 use eyeinhand::sim::{DEFAULT_APPROACH, SimError, random_camera_mount};
 use plotters::prelude::*;
@@ -158,181 +171,371 @@ fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Option<Stage>
     Ok(())
 }
 
+/// The active stage of every image of a reinforcement-learning run: the
+/// stage of the action taken on it (none on the last image).
+#[derive(Default)]
+struct Trace(Vec<Option<Stage>>);
+
+impl Observer for Trace {
+    fn learner(&mut self, e: &LearnerEvent) {
+        self.0.push(match e.mode {
+            TILT_X | TILT_Y => Some(Stage::Perspective),
+            TRANSLATION => Some(Stage::Translation),
+            ROTATION => Some(Stage::Rotation),
+            HEIGHT => Some(Stage::Height),
+            _ => None,
+        });
+    }
+}
+
+/// Either variant, taught.
+enum Servo {
+    Supervised(Box<CascadeServo>),
+    Reinforce(Box<ReinforceCascadeServo>),
+}
+
+impl Servo {
+    fn name(&self) -> &'static str {
+        match self {
+            Servo::Supervised(_) => "supervised",
+            Servo::Reinforce(_) => "reinforce",
+        }
+    }
+
+    fn teaching_images(&self) -> usize {
+        match self {
+            Servo::Supervised(s) => s.teaching_images(),
+            Servo::Reinforce(s) => s.teaching_images(),
+        }
+    }
+
+    /// One run from the current pose: the report and the active stage per
+    /// image.
+    fn run<R: Arm + HandCamera>(
+        &mut self,
+        robot: &mut R,
+    ) -> Result<(ServoReport, Vec<Option<Stage>>)> {
+        Ok(match self {
+            Servo::Supervised(s) => {
+                let r = s.run(robot)?;
+                (r.servo, r.trace)
+            }
+            Servo::Reinforce(s) => {
+                let mut trace = Trace::default();
+                let r = s.run_observed(robot, &mut trace)?;
+                trace.0.resize(r.images, None);
+                (r, trace.0)
+            }
+        })
+    }
+}
+
+/// A seeded start off in all six degrees of freedom.
+fn start(rng: &mut impl Rng) -> [f64; 6] {
+    [
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-15e-3..15e-3),
+        rng.random_range(-12f64..12.0).to_radians(),
+        rng.random_range(-8f64..8.0).to_radians(),
+        rng.random_range(-8f64..8.0).to_radians(),
+    ]
+}
+
+/// The cell for `part` under `mount`, the tool at the goal.
+fn cell(part: &PartSpec, mount: Option<Isometry3<f64>>, renderer: Renderer) -> Result<Cell> {
+    let mut builder = Scenario::builder().parts(vec![part.clone()]).seed(100);
+    if let Some(m) = mount {
+        builder = builder.camera_mount(m);
+    }
+    let mut cell = Cell::new(Testbed::new(builder.build()?)?, renderer);
+    Truth::place_tool(cell.testbed_mut(), &approach([0.0; 6]))?;
+    Ok(cell)
+}
+
+/// `episodes` learning episodes from seeded starts (seed `seed`); prints
+/// the success rate per block of 20.
+fn learn(
+    servo: &mut ReinforceCascadeServo,
+    cell: &mut Cell,
+    episodes: usize,
+    seed: u64,
+) -> Result<()> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let bar = indicatif::ProgressBar::new(episodes as u64);
+    let mut blocks = Vec::new();
+    let mut ok = 0;
+    for k in 0..episodes {
+        Truth::place_tool(cell.testbed_mut(), &approach(start(&mut rng)))?;
+        servo.run(cell)?;
+        ok += usize::from(within(cell));
+        cell.testbed_mut().reset()?;
+        bar.inc(1);
+        if (k + 1) % 20 == 0 || k + 1 == episodes {
+            blocks.push(format!("{ok}/{}", (k % 20) + 1));
+            ok = 0;
+        }
+    }
+    bar.finish_and_clear();
+    println!(
+        "  learned {episodes} episodes; within per block of 20: {}",
+        blocks.join(", ")
+    );
+    Ok(())
+}
+
+fn within(cell: &Cell) -> bool {
+    let e = Truth::error(cell.testbed());
+    e.translation.xy().norm() <= 0.5e-3
+        && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
+        && e.yaw.abs() <= 0.5f64.to_radians()
+        && e.tilt <= 0.5f64.to_radians()
+}
+
+/// What the runs of one variant on one part gave.
+struct Row {
+    variant: &'static str,
+    part: String,
+    teach: usize,
+    ok: usize,
+    converged: usize,
+    grasped: usize,
+    images: f64,
+}
+
+/// Scores `servo` from `trials` seeded starts (seed 7), grasping from each
+/// end pose; run 0 is drawn and, with a recorder, recorded.
+fn score(
+    servo: &mut Servo,
+    cell: &mut Cell,
+    part: &str,
+    trials: usize,
+    tag: &str,
+    recorder: &mut Option<eyeinhand::record::Recorder>,
+) -> Result<Row> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (mut ok, mut converged, mut grasped) = (0, 0, 0);
+    let mut images = Vec::new();
+    // Per stage: images used, and the error it corrects after its last visit.
+    let mut used = vec![Vec::new(); 4];
+    let mut after = vec![Vec::new(); 4];
+    let ran = std::time::Instant::now();
+    for trial in 0..trials {
+        Truth::place_tool(cell.testbed_mut(), &approach(start(&mut rng)))?;
+        let mut scored = Scored {
+            cell: &mut *cell,
+            trajectory: Vec::new(),
+        };
+        let (report, trace) = match recorder.as_mut() {
+            Some(r) if trial == 0 => {
+                r.robot_description(scored.cell.testbed())?;
+                let mut seen = Recorded::new(&mut scored, r, Preprocessor::default())
+                    .after_grab(|s: &Scored, r| r.testbed(s.cell.testbed()));
+                let run = servo.run(&mut seen)?;
+                seen.recorder()
+                    .stage(&format!("{} {part}: run 0", servo.name()), &run.0);
+                run
+            }
+            _ => servo.run(&mut scored)?,
+        };
+        let trajectory = scored.trajectory;
+        for (k, stage) in Stage::ALL.into_iter().enumerate() {
+            used[k].push(trace.iter().filter(|s| **s == Some(stage)).count() as f64);
+            let last = trace.iter().rposition(|s| *s == Some(stage));
+            if let Some(e) = last.and_then(|i| trajectory.get(i + 1)) {
+                after[k].push(match stage {
+                    Stage::Perspective => e[4].hypot(e[5]),
+                    Stage::Translation => e[0].hypot(e[1]),
+                    Stage::Rotation => e[3].abs(),
+                    Stage::Height => e[2].abs(),
+                });
+            }
+        }
+        let e = Truth::error(cell.testbed());
+        let good = within(cell);
+        if !good || report.images > 12 {
+            // The active stage per image: p(erspective), x(/y), θ, h(eight).
+            let stages: String = trace
+                .iter()
+                .map(|s| s.map_or('-', |s| s.name().chars().next().unwrap_or('?')))
+                .collect();
+            println!(
+                "  run {trial}: {} after {} images ({stages}), off by {:.2} mm x/y, {:.2} mm z, {:.2}° θ, {:.2}° tilt",
+                report.outcome,
+                report.images,
+                e.translation.xy().norm() * 1e3,
+                (e.translation.z + DEFAULT_APPROACH) * 1e3,
+                e.yaw.to_degrees(),
+                e.tilt.to_degrees()
+            );
+        }
+        ok += usize::from(good);
+        converged += usize::from(report.converged());
+        images.push(report.images as f64);
+        if trial == 0 {
+            let path = format!("out/six_dof/{}-{part}{tag}.png", servo.name());
+            plot(
+                &path,
+                &format!(
+                    "{} {part}: the six errors over the images of run 0",
+                    servo.name()
+                ),
+                &trajectory,
+                &trace,
+            )?;
+            println!("  run 0 drawn to {path}");
+        }
+        // A descent the table stops is a failed grasp.
+        if cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok() {
+            grasped += usize::from(cell.testbed_mut().grasp().success);
+        }
+        cell.testbed_mut().reset()?;
+    }
+    println!("  {trials} runs in {:.1} s", ran.elapsed().as_secs_f64());
+    for (k, stage) in Stage::ALL.into_iter().enumerate() {
+        let unit = if matches!(stage, Stage::Translation | Stage::Height) {
+            "mm"
+        } else {
+            "°"
+        };
+        println!(
+            "  {:<11} median {:.0} images (mean {:.1}); its error after its last visit: {}",
+            stage.name(),
+            median(used[k].clone()),
+            used[k].iter().sum::<f64>() / trials.max(1) as f64,
+            if after[k].is_empty() {
+                String::from("never visited")
+            } else {
+                format!("median {:.3} {unit}", median(after[k].clone()))
+            },
+        );
+    }
+    Ok(Row {
+        variant: servo.name(),
+        part: part.to_owned(),
+        teach: servo.teaching_images(),
+        ok,
+        converged,
+        grasped,
+        images: median(images),
+    })
+}
+
+/// The value of `--flag VALUE`, taken out of `args`.
+fn flag(args: &mut Vec<String>, flag: &str) -> Result<Option<String>> {
+    let Some(i) = args.iter().position(|a| a == flag) else {
+        return Ok(None);
+    };
+    let value = args
+        .get(i + 1)
+        .with_context(|| format!("{flag} needs a value"))?
+        .clone();
+    args.drain(i..i + 2);
+    Ok(Some(value))
+}
+
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
-    let mount = match args.iter().position(|a| a == "--mount") {
-        Some(i) => {
-            let seed: u64 = args
-                .get(i + 1)
-                .context("--mount needs a seed")?
-                .parse()
-                .context("--mount SEED")?;
-            Some(random_camera_mount(seed, 0.01, 0.1))
-        }
+    let mount = match flag(&mut args, "--mount")? {
+        Some(seed) => Some(random_camera_mount(
+            seed.parse().context("--mount SEED")?,
+            0.01,
+            0.1,
+        )),
         None => None,
     };
-    let trials: usize = match args.first().filter(|a| !a.starts_with("--")) {
+    let variants: Vec<String> = match flag(&mut args, "--variant")? {
+        Some(v) if v == "supervised" || v == "reinforce" => vec![v],
+        Some(v) => anyhow::bail!("--variant {v}: supervised or reinforce"),
+        None => vec!["supervised".into(), "reinforce".into()],
+    };
+    let episodes: usize = match flag(&mut args, "--episodes")? {
+        Some(e) => e.parse().context("--episodes E")?,
+        None => 60,
+    };
+    let trials: usize = match args.first() {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
     };
     if mount.is_some() {
         println!(
-            "camera mount changed (up to 10 mm and 0.1 rad per axis): re-taught, not calibrated"
+            "camera mount changed (up to 10 mm and 0.1 rad per axis): supervised re-taught, \
+             reinforcement learning shown the goal once and learning on; not calibrated"
         );
     }
     std::fs::create_dir_all("out/six_dof")?;
+    let tag = if mount.is_some() { "-mount" } else { "" };
     let parts = catalogue();
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let mut table = Vec::new();
     for index in [6, 0, 17] {
         let part = parts[index].clone();
-        let mut builder = Scenario::builder().parts(vec![part.clone()]).seed(100);
-        if let Some(m) = mount {
-            builder = builder.camera_mount(m);
-        }
-        let scenario = builder.build()?;
-        let mut cell = Cell::new(
-            Testbed::new(scenario)?,
-            renderer.take().context("renderer")?,
-        );
-        Truth::place_tool(cell.testbed_mut(), &approach([0.0; 6]))?;
-        let taught = std::time::Instant::now();
-        let servo = CascadeServo::teach(
-            &mut cell,
-            Preprocessor::default(),
-            &CascadeConfig::default(),
-        )?;
-        println!(
-            "{}: taught from {} images ({} for x/y/θ/height, orientation by {}) in {:.1} s",
-            part.name,
-            servo.teaching_images(),
-            servo.planar().teaching_images(),
-            servo.planar().encoder().source(),
-            taught.elapsed().as_secs_f64()
-        );
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let (mut ok, mut converged, mut grasped) = (0, 0, 0);
-        let mut images = Vec::new();
-        // Per stage: images used, and the error it corrects after its last visit.
-        let mut used = vec![Vec::new(); 4];
-        let mut after = vec![Vec::new(); 4];
-        let ran = std::time::Instant::now();
-        for trial in 0..trials {
-            let start = [
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-15e-3..15e-3),
-                rng.random_range(-12f64..12.0).to_radians(),
-                rng.random_range(-8f64..8.0).to_radians(),
-                rng.random_range(-8f64..8.0).to_radians(),
-            ];
-            Truth::place_tool(cell.testbed_mut(), &approach(start))?;
-            let mut scored = Scored {
-                cell: &mut cell,
-                trajectory: Vec::new(),
-            };
-            let report = match recorder.as_mut() {
-                Some(r) if trial == 0 => {
-                    r.robot_description(scored.cell.testbed())?;
-                    let mut seen = Recorded::new(&mut scored, r, Preprocessor::default())
-                        .after_grab(|s: &Scored, r| r.testbed(s.cell.testbed()));
-                    let report = servo.run(&mut seen)?;
-                    seen.recorder()
-                        .stage(&format!("{}: run 0", part.name), &report.servo);
-                    report
-                }
-                _ => servo.run(&mut scored)?,
-            };
-            let trajectory = scored.trajectory;
-            for (k, stage) in Stage::ALL.into_iter().enumerate() {
-                used[k].push(report.images_in(stage) as f64);
-                let last = report.trace.iter().rposition(|s| *s == Some(stage));
-                if let Some(e) = last.and_then(|i| trajectory.get(i + 1)) {
-                    after[k].push(match stage {
-                        Stage::Perspective => e[4].hypot(e[5]),
-                        Stage::Translation => e[0].hypot(e[1]),
-                        Stage::Rotation => e[3].abs(),
-                        Stage::Height => e[2].abs(),
-                    });
-                }
-            }
-            let e = Truth::error(cell.testbed());
-            let good = e.translation.xy().norm() <= 0.5e-3
-                && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
-                && e.yaw.abs() <= 0.5f64.to_radians()
-                && e.tilt <= 0.5f64.to_radians();
-            if !good || report.servo.images > 12 {
-                // The active stage per image: p(erspective), x(/y), θ, h(eight).
-                let trace: String = report
-                    .trace
-                    .iter()
-                    .map(|s| s.map_or('-', |s| s.name().chars().next().unwrap_or('?')))
-                    .collect();
-                println!(
-                    "  run {trial}: {} after {} images ({trace}), off by {:.2} mm x/y, {:.2} mm z, {:.2}° θ, {:.2}° tilt",
-                    report.servo.outcome,
-                    report.servo.images,
-                    e.translation.xy().norm() * 1e3,
-                    (e.translation.z + DEFAULT_APPROACH) * 1e3,
-                    e.yaw.to_degrees(),
-                    e.tilt.to_degrees()
-                );
-            }
-            ok += usize::from(good);
-            converged += usize::from(report.converged());
-            images.push(report.servo.images as f64);
-            if trial == 0 {
-                let tag = if mount.is_some() { "-mount" } else { "" };
-                let path = format!("out/six_dof/{}{tag}.png", part.name);
-                plot(
-                    &path,
-                    &format!("{}: the six errors over the images of run 0", part.name),
-                    &trajectory,
-                    &report.trace,
+        for variant in &variants {
+            let taught = std::time::Instant::now();
+            let mut servo = if variant == "supervised" {
+                let mut c = cell(&part, mount, renderer.take().context("renderer")?)?;
+                let servo = CascadeServo::teach(
+                    &mut c,
+                    Preprocessor::default(),
+                    &CascadeConfig::default(),
                 )?;
-                println!("  run 0 drawn to {path}");
-            }
-            // A descent the table stops is a failed grasp.
-            if cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok() {
-                grasped += usize::from(cell.testbed_mut().grasp().success);
-            }
-            cell.testbed_mut().reset()?;
-        }
-        println!("  {trials} runs in {:.1} s", ran.elapsed().as_secs_f64());
-        for (k, stage) in Stage::ALL.into_iter().enumerate() {
-            let unit = if matches!(stage, Stage::Translation | Stage::Height) {
-                "mm"
+                println!(
+                    "{} supervised: taught from {} images ({} for x/y/θ/height, orientation by {}) in {:.1} s",
+                    part.name,
+                    servo.teaching_images(),
+                    servo.planar().teaching_images(),
+                    servo.planar().encoder().source(),
+                    taught.elapsed().as_secs_f64()
+                );
+                renderer = Some(c.into_parts().1);
+                Servo::Supervised(Box::new(servo))
             } else {
-                "°"
+                let mut c = cell(&part, None, renderer.take().context("renderer")?)?;
+                let mut servo = ReinforceCascadeServo::teach(
+                    &mut c,
+                    Preprocessor::default(),
+                    &CascadeConfig::default(),
+                    ReinforceCascadeConfig::default(),
+                )?;
+                println!(
+                    "{} reinforce: state codings taught from {} images in {:.1} s",
+                    part.name,
+                    servo.teaching_images(),
+                    taught.elapsed().as_secs_f64()
+                );
+                let learning = std::time::Instant::now();
+                learn(&mut servo, &mut c, episodes, 1000)?;
+                if let Some(m) = mount {
+                    c = cell(&part, Some(m), c.into_parts().1)?;
+                    servo.set_goal_view(&mut c)?;
+                    println!("  camera moved: goal shown once, learning on");
+                    learn(&mut servo, &mut c, episodes, 2000)?;
+                }
+                println!("  learning took {:.1} s", learning.elapsed().as_secs_f64());
+                servo.set_frozen(true);
+                renderer = Some(c.into_parts().1);
+                Servo::Reinforce(Box::new(servo))
             };
-            println!(
-                "  {:<11} median {:.0} images (mean {:.1}); its error after its last visit: {}",
-                stage.name(),
-                median(used[k].clone()),
-                used[k].iter().sum::<f64>() / trials.max(1) as f64,
-                if after[k].is_empty() {
-                    String::from("never visited")
-                } else {
-                    format!("median {:.3} {unit}", median(after[k].clone()))
-                },
-            );
+            let mut c = cell(&part, mount, renderer.take().context("renderer")?)?;
+            table.push(score(
+                &mut servo,
+                &mut c,
+                &part.name,
+                trials,
+                tag,
+                &mut recorder,
+            )?);
+            renderer = Some(c.into_parts().1);
         }
-        table.push((
-            part.name.clone(),
-            servo.teaching_images(),
-            ok,
-            converged,
-            grasped,
-            median(images),
-        ));
-        renderer = Some(cell.into_parts().1);
     }
-    println!("\npart          teach  within 0.5 mm/0.5°/0.5°  converged  grasped  median images");
-    for (name, teach, ok, converged, grasped, images) in table {
+    println!(
+        "\nvariant     part          teach  within 0.5 mm/0.5°/0.5°  converged  grasped  median images"
+    );
+    for r in table {
         println!(
-            "{name:<13} {teach:>5}  {:>12}/{trials:<11} {converged:>6}/{trials:<3} {grasped:>4}/{trials:<3} {images:>6.0}",
-            ok
+            "{:<11} {:<13} {:>5}  {:>12}/{trials:<11} {:>6}/{trials:<3} {:>4}/{trials:<3} {:>6.0}",
+            r.variant, r.part, r.teach, r.ok, r.converged, r.grasped, r.images
         );
     }
     record_arg::finish(recorder)?;

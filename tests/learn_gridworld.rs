@@ -107,6 +107,7 @@ fn greedy_policy_equals_value_iteration_in_every_state() {
             distance_gain: DISTANCE_GAIN,
             // Value iteration's MDP has no memory of the previous action.
             backstep_punishment: 0.0,
+            distance_discount: None,
         },
         replay_capacity: 5_000,
         replays_per_step: 16,

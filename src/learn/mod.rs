@@ -95,6 +95,7 @@ mod effect;
 mod error;
 mod grasp;
 mod modes;
+mod planning;
 mod policy;
 mod qlearner;
 mod replay;

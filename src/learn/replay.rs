@@ -132,6 +132,16 @@ pub struct RewardShaping {
     /// Penalty for an action that undoes the previous one, ≥ 0 (0 turns it
     /// off). Default 0.05.
     pub backstep_punishment: f64,
+    /// The factor on the distance after the step, in [0, 1]; `None` (the
+    /// default) takes the table's discount `γ`, which makes the shaping
+    /// potential-based, `k · (d − γ d′)`. With coarse cells far from the
+    /// goal that form favours moving away (it pays `(1 − γ) k d′` for
+    /// being far, and a far cell's Q values alias over a wide range of
+    /// distances); `Some(1.0)` rewards the plain distance reduction
+    /// `k · (d − d′)`, under which an action pays by how much nearer it
+    /// brings the coding now.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance_discount: Option<f64>,
 }
 
 impl Default for RewardShaping {
@@ -141,6 +151,7 @@ impl Default for RewardShaping {
             step_cost: 0.05,
             distance_gain: 1.0,
             backstep_punishment: 0.05,
+            distance_discount: None,
         }
     }
 }
@@ -166,6 +177,14 @@ impl RewardShaping {
                 });
             }
         }
+        if let Some(g) = self.distance_discount
+            && !(0.0..=1.0).contains(&g)
+        {
+            return Err(LearnError::Config {
+                field: "distance_discount",
+                reason: "must be in [0, 1]",
+            });
+        }
         Ok(())
     }
 
@@ -181,8 +200,8 @@ impl RewardShaping {
         reached_goal: bool,
         backstep: bool,
     ) -> f64 {
-        let mut r =
-            -self.step_cost + self.distance_gain * (distance_before - discount * distance_after);
+        let g = self.distance_discount.unwrap_or(discount);
+        let mut r = -self.step_cost + self.distance_gain * (distance_before - g * distance_after);
         if reached_goal {
             r += self.goal_reward;
         }

@@ -192,6 +192,21 @@ impl Axis {
         // `as` saturates, so values far outside (and t = bins) clamp cleanly.
         (t.floor().max(0.0) as usize).min(self.bins - 1)
     }
+
+    /// The value at fraction `t` of the axis in its binning (0 the lower
+    /// end, 1 the upper, equal steps in `t` crossing equal numbers of
+    /// bins): the inverse of [`bin`](Self::bin)'s map; `t` is clamped to
+    /// [0, 1].
+    pub fn value_at(&self, t: f64) -> f64 {
+        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+        match self.scale {
+            Some(s) => {
+                let (lo, hi) = ((self.min / s).asinh(), (self.max / s).asinh());
+                s * (lo + t * (hi - lo)).sinh()
+            }
+            None => self.min + t * (self.max - self.min),
+        }
+    }
 }
 
 #[derive(Deserialize)]

@@ -534,6 +534,16 @@ struct Perspective {
     range: [(f64, f64); 2],
 }
 
+/// A tilt reading (the remaining correction about the tool's x and y
+/// axes, radians) and the model that gave it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum TiltReading {
+    /// The fine model's, near the goal.
+    Fine([f64; 2]),
+    /// The coarse model's, elsewhere.
+    Coarse([f64; 2]),
+}
+
 /// Why a view gives no tilt reading.
 enum Reading {
     Tilt([f64; 2]),
@@ -913,6 +923,37 @@ impl CascadeServo {
         Ok(self.assess(image, mask, Some(&state))?.0)
     }
 
+    /// The tilt reading of a view with features `f` whose state relative
+    /// to the goal view is `relative` ([`State::relative_to`]): the fine
+    /// model's where the planar servo reads the view within the fine
+    /// design's ranges and the fine projection lies in its taught range,
+    /// the coarse model's elsewhere; or the outcome that forbids reading
+    /// (beyond the coarse model's range).
+    pub(crate) fn read_tilt(
+        &self,
+        f: &PerspectiveFeatures,
+        relative: [f64; 4],
+    ) -> Result<Result<TiltReading, Outcome>, ServoError> {
+        let coarse = match self.coarse.read(f, self.limits.range_margin)? {
+            Reading::Tilt(t) => t,
+            Reading::Refused(o) => return Ok(Err(o)),
+        };
+        let r = self.planar.remaining_relative(relative);
+        if (0..4).all(|i| r[i].abs() <= self.near[i])
+            && let Reading::Tilt(t) = self.fine.read(f, 0.0)?
+        {
+            return Ok(Ok(TiltReading::Fine(t)));
+        }
+        Ok(Ok(TiltReading::Coarse(coarse)))
+    }
+
+    /// Takes `goal` as the goal view's perspective features (after the
+    /// camera moved: the projections and controllers are kept).
+    pub(crate) fn set_goal_features(&mut self, goal: &PerspectiveFeatures) {
+        self.coarse.goal.clone_from(&goal.values);
+        self.fine.goal.clone_from(&goal.values);
+    }
+
     /// The tilt reading of a view and the cascade's decision on it: the
     /// active stage and its bounded motion, or the outcome that ends the
     /// run.
@@ -932,27 +973,19 @@ impl CascadeServo {
         let Some(f) = PerspectiveFeatures::of(image, mask) else {
             return Ok((None, Err(Outcome::Lost)));
         };
-        let coarse = match self.coarse.read(&f, self.limits.range_margin)? {
-            Reading::Tilt(t) => t,
-            Reading::Refused(o) => return Ok((None, Err(o))),
-        };
-        let r = self.planar.remaining(s);
-        let near = (0..4).all(|i| r[i].abs() <= self.near[i]);
-        let fine = match near {
-            true => match self.fine.read(&f, 0.0)? {
-                Reading::Tilt(t) => Some(t),
-                Reading::Refused(_) => None,
-            },
-            false => None,
+        let reading = match self.read_tilt(&f, s.relative_to(self.planar.encoder().goal()))? {
+            Ok(r) => r,
+            Err(o) => return Ok((None, Err(o))),
         };
         let beyond = |t: [f64; 2], tol: f64| t[0].abs() > tol || t[1].abs() > tol;
-        let (reading, due) = match fine {
-            Some(t) => (t, beyond(t, self.limits.tilt_tolerance)),
-            None => (
-                coarse,
-                beyond(coarse, self.limits.coarse_tilt_tolerance) || self.planar.at_goal(s),
+        let (reading, due) = match reading {
+            TiltReading::Fine(t) => (t, beyond(t, self.limits.tilt_tolerance)),
+            TiltReading::Coarse(t) => (
+                t,
+                beyond(t, self.limits.coarse_tilt_tolerance) || self.planar.at_goal(s),
             ),
         };
+        let r = self.planar.remaining(s);
         if due {
             let c = self.limits.max_tilt_step;
             let step = tilt([reading[0].clamp(-c, c), reading[1].clamp(-c, c)]);

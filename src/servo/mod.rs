@@ -4,6 +4,7 @@
 //! Nothing here knows where the camera is: a controller sees images and
 //! commands [`ToolMotion`]s, which is what makes the method calibration-free.
 
+mod arm_task;
 pub mod cascade;
 mod design;
 mod error;
@@ -11,7 +12,9 @@ pub mod ibvs;
 mod json;
 mod observer;
 pub mod reinforce;
+pub mod reinforce_cascade;
 mod report;
+mod saved_learners;
 mod state;
 pub mod supervised;
 
@@ -20,6 +23,7 @@ pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
 pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
+pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 pub use report::{Outcome, ServoReport};
 pub use state::{EncoderConfig, OrientationSource, State, StateEncoder};
 pub use supervised::{

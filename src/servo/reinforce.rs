@@ -166,14 +166,16 @@
 //! # }
 //! ```
 
+use super::arm_task::{ArmTask, Coder, punish};
+use super::saved_learners;
 use super::{
-    Arm, Cycle, EncoderConfig, HandCamera, LearnerEvent, NoObserver, Observer, Outcome, ServoError,
-    ServoReport, State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
+    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
+    StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
-    QTableConfig, RewardShaping, RunOptions, Selection, StepSize, Task, TemperatureSchedule,
-    Transition, VariableStep,
+    QTableConfig, RewardShaping, RunOptions, Selection, StepSize, TemperatureSchedule, Transition,
+    VariableStep,
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
@@ -479,15 +481,8 @@ struct SavedServo {
 
 impl From<ReinforceServo> for SavedServo {
     fn from(s: ReinforceServo) -> Self {
-        let memories = s
-            .learner
-            .learner()
-            .modes()
-            .iter()
-            .map(|m| m.table().memory().iter().cloned().collect())
-            .collect();
         SavedServo {
-            memories,
+            memories: saved_learners::memories(s.learner.learner().modes().iter()),
             format: FORMAT.to_owned(),
             encoder: s.encoder,
             goal: s.goal,
@@ -503,52 +498,23 @@ impl TryFrom<SavedServo> for ReinforceServo {
     type Error = ServoError;
 
     fn try_from(d: SavedServo) -> Result<Self, ServoError> {
-        let corrupt = |why: String| Err(ServoError::Corrupt(why));
         if d.format != FORMAT {
-            return corrupt(format!("format {:?}, expected {FORMAT:?}", d.format));
+            return Err(ServoError::Corrupt(format!(
+                "format {:?}, expected {FORMAT:?}",
+                d.format
+            )));
         }
         d.config
             .validate()
             .map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
         check_goal(&d.goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))?;
         let expected = d.config.learner()?;
-        let modes = d.learner.learner().modes();
-        let shapes = |m: &[Mode]| -> Vec<(usize, usize, usize, Vec<Axis>)> {
-            m.iter()
-                .map(|m| {
-                    (
-                        m.task_mode(),
-                        m.table().discretiser().dims(),
-                        crate::learn::QLearner::action_count(m.table()),
-                        m.table().discretiser().axes().to_vec(),
-                    )
-                })
-                .collect()
-        };
-        if shapes(modes) != shapes(expected.learner().modes()) {
-            return corrupt("the tables do not match the configuration".into());
-        }
         let mut learner = d.learner;
-        if d.memories.len() > learner.learner().modes().len() {
-            return corrupt("more replay memories than modes".into());
-        }
-        for (m, memory) in learner.learner_mut().modes_mut().iter_mut().zip(d.memories) {
-            let table = m.table_mut();
-            for t in memory {
-                // The experience must fit the table (its cell is checked).
-                let dims = table.discretiser().dims();
-                let bad = t.state.len() != dims
-                    || t.next_state.len() != dims
-                    || t.action >= crate::learn::QLearner::action_count(table)
-                    || !t.reward.is_finite()
-                    || table.discretiser().cell(&t.state).is_err()
-                    || table.discretiser().cell(&t.next_state).is_err();
-                if bad {
-                    return corrupt("a replayed experience does not fit its table".into());
-                }
-                table.memory_mut().record(t);
-            }
-        }
+        saved_learners::restore(
+            learner.learner_mut().modes_mut().iter_mut().collect(),
+            expected.learner().modes().iter().collect(),
+            d.memories,
+        )?;
         Ok(ReinforceServo {
             encoder: d.encoder,
             goal: d.goal,
@@ -560,7 +526,7 @@ impl TryFrom<SavedServo> for ReinforceServo {
     }
 }
 
-fn check_goal(goal: &State) -> Result<(), ServoError> {
+pub(super) fn check_goal(goal: &State) -> Result<(), ServoError> {
     let finite = goal.centroid.x.is_finite()
         && goal.centroid.y.is_finite()
         && goal.orientation.is_finite()
@@ -576,12 +542,16 @@ fn check_goal(goal: &State) -> Result<(), ServoError> {
 }
 
 /// `x` reduced into [−period/2, period/2).
-fn wrap(x: f64, period: f64) -> f64 {
+pub(super) fn wrap(x: f64, period: f64) -> f64 {
     (x + period / 2.0).rem_euclid(period) - period / 2.0
 }
 
 /// The motion of `action` of `mode` with `step`.
-fn action_motion(mode: usize, action: usize, step: f64) -> Result<ToolMotion, LearnError> {
+pub(super) fn action_motion(
+    mode: usize,
+    action: usize,
+    step: f64,
+) -> Result<ToolMotion, LearnError> {
     let mut m = ToolMotion::default();
     match (mode, action) {
         (TRANSLATION, 0) => m.translation.x = step,
@@ -615,7 +585,7 @@ pub const REFERENCE_WIDTH: f64 = 320.0;
 /// The codings of `state` relative to `goal`: `[dx, dy]` in reference
 /// pixels ([`REFERENCE_WIDTH`]) and `[dθ]` radians (wrapped into the
 /// orientation's period).
-fn codings(state: &State, goal: &State, encoder: &StateEncoder) -> [f64; 3] {
+pub(super) fn codings(state: &State, goal: &State, encoder: &StateEncoder) -> [f64; 3] {
     let r = state.relative_to(goal);
     let scale = REFERENCE_WIDTH / f64::from(encoder.image_size().0);
     [
@@ -625,84 +595,78 @@ fn codings(state: &State, goal: &State, encoder: &StateEncoder) -> [f64; 3] {
     ]
 }
 
-/// The arm as a [`Task`] of the learners, for one episode.
-struct ArmTask<'a, R, O> {
-    robot: &'a mut R,
+/// What the servo's images code to and its actions do (see
+/// [`Coder`]).
+struct PlanarCoder<'a> {
     encoder: &'a StateEncoder,
     goal: &'a State,
     config: &'a ReinforceConfig,
-    observer: &'a mut O,
-    episode: usize,
-    temperature: Option<f64>,
-    /// The state of the current pose's image, once grabbed.
-    current: Option<Option<State>>,
-    /// The last image, its silhouette and state, until the motion after it
-    /// is known.
-    pending: Option<(RgbImage, Mask, Option<State>)>,
-    cycles: usize,
-    report: ServoReport,
-    /// Why the run stopped early, when it did.
-    stop: Option<Outcome>,
-    /// Mode, coding and action of the last motion.
-    last: Option<(usize, Vec<f64>, usize)>,
 }
 
-impl<R: Arm + HandCamera, O: Observer> ArmTask<'_, R, O> {
-    fn halt<T>(&mut self, outcome: Outcome) -> Result<T, ServoError> {
-        self.stop = Some(outcome);
-        // Only a marker: `run` reads `stop` and reports the outcome.
-        Err(ServoError::OutOfView)
+impl Coder for PlanarCoder<'_> {
+    type Codes = [f64; 3];
+
+    fn encoder(&self) -> &StateEncoder {
+        self.encoder
     }
 
-    fn flush(&mut self, motion: Option<&ToolMotion>) {
-        if let Some((image, mask, state)) = self.pending.take() {
-            self.observer.cycle(&Cycle {
-                index: self.cycles,
-                image: &image,
-                silhouette: &mask,
-                state: state.as_ref(),
-                motion,
-            });
-            self.cycles += 1;
-        }
-    }
-
-    /// The codings at the current pose, grabbing an image if the arm moved.
-    fn look(&mut self) -> Result<[f64; 3], ServoError> {
-        let state = match self.current {
-            Some(s) => s,
-            None => {
-                let image = self.robot.grab().map_err(camera_err)?;
-                self.report.images += 1;
-                let (mask, state) = self.encoder.observe(&image)?;
-                self.pending = Some((image, mask, state));
-                self.current = Some(state);
-                self.report.last_state = state;
-                state
-            }
-        };
+    fn code(
+        &self,
+        _image: &RgbImage,
+        _mask: &Mask,
+        state: Option<&State>,
+    ) -> Result<Result<[f64; 3], Outcome>, ServoError> {
         let Some(state) = state else {
-            return self.halt(Outcome::Lost);
+            return Ok(Err(Outcome::Lost));
         };
         if state.touches_border {
-            return self.halt(Outcome::AtBorder);
+            return Ok(Err(Outcome::AtBorder));
         }
-        let c = codings(&state, self.goal, self.encoder);
+        let c = codings(state, self.goal, self.encoder);
         let k = self.config.out_of_range;
         if c[0].abs().max(c[1].abs()) > k * self.config.translation_range
             || c[2].abs() > k * self.config.rotation_range
         {
-            return self.halt(Outcome::OutOfRange);
+            return Ok(Err(Outcome::OutOfRange));
         }
-        Ok(c)
+        Ok(Ok(c))
+    }
+
+    fn coding(&self, c: &[f64; 3], mode: usize) -> Result<Vec<f64>, LearnError> {
+        check_mode(mode)?;
+        Ok(mode_coding(c, mode))
     }
 
     fn reached(&self, c: &[f64; 3], mode: usize) -> bool {
-        if mode == TRANSLATION {
-            c[0].hypot(c[1]) <= self.config.tolerance_px
+        reached(self.config, c, mode)
+    }
+
+    fn converged(&self, c: &[f64; 3]) -> bool {
+        self.reached(c, TRANSLATION) && self.reached(c, ROTATION)
+    }
+
+    fn motion(
+        &self,
+        mode: usize,
+        action: usize,
+        step: f64,
+    ) -> Result<(ToolMotion, f64), LearnError> {
+        let bound = if mode == TRANSLATION {
+            self.config.translation_step.max
         } else {
-            c[2].abs() <= self.config.tolerance_angle
-        }
+            self.config.rotation_step.max
+        };
+        Ok((action_motion(mode, action, step)?, bound))
+    }
+}
+
+/// Whether the translation (mode 0) or rotation (mode 1) goal holds in the
+/// codings `c` (`[dx, dy, dθ]`).
+pub(super) fn reached(config: &ReinforceConfig, c: &[f64; 3], mode: usize) -> bool {
+    if mode == TRANSLATION {
+        c[0].hypot(c[1]) <= config.tolerance_px
+    } else {
+        c[2].abs() <= config.tolerance_angle
     }
 }
 
@@ -722,56 +686,6 @@ fn check_mode(mode: usize) -> Result<(), LearnError> {
             field: "mode",
             reason: "the arm task has modes 0 (translation) and 1 (rotation)",
         })
-    }
-}
-
-impl<R: Arm + HandCamera, O: Observer> Task for ArmTask<'_, R, O> {
-    type Error = ServoError;
-
-    fn observe(&mut self, mode: usize) -> Result<Vec<f64>, ServoError> {
-        check_mode(mode)?;
-        Ok(mode_coding(&self.look()?, mode))
-    }
-
-    fn goal_coding(&mut self, mode: usize) -> Result<Vec<f64>, ServoError> {
-        check_mode(mode)?;
-        Ok(vec![0.0; if mode == TRANSLATION { 2 } else { 1 }])
-    }
-
-    fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), ServoError> {
-        let motion = action_motion(mode, action, step)?;
-        let bound = if mode == TRANSLATION {
-            self.config.translation_step.max
-        } else {
-            self.config.rotation_step.max
-        };
-        if !(step.is_finite() && step > 0.0 && step <= bound && motion.is_finite()) {
-            return Err(invalid("step", step, "finite, > 0 and <= the maximal step"));
-        }
-        // One more image must judge the motion.
-        if self.report.images >= self.config.max_images {
-            return self.halt(Outcome::NotConverged);
-        }
-        let c = self.look()?;
-        self.last = Some((mode, mode_coding(&c, mode), action));
-        self.observer.learner(&LearnerEvent {
-            episode: self.episode,
-            mode,
-            action,
-            step,
-            temperature: self.temperature,
-        });
-        self.flush(Some(&motion));
-        self.robot.move_tool(&motion).map_err(arm_err)?;
-        self.report.record_motion(&motion);
-        self.current = None;
-        Ok(())
-    }
-
-    fn goal_reached(&mut self, mode: usize) -> Result<bool, ServoError> {
-        check_mode(mode)?;
-        let c = self.look()?;
-        Ok(self.reached(&c, mode))
     }
 }
 
@@ -888,66 +802,31 @@ impl ReinforceServo {
         };
         let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
         rng.set_stream(self.episodes as u64);
-        let mut task = ArmTask {
-            robot,
+        let coder = PlanarCoder {
             encoder: &self.encoder,
             goal: &self.goal,
             config: &self.config,
+        };
+        let mut task = ArmTask::new(
+            robot,
+            &coder,
             observer,
-            episode: self.episodes,
+            self.episodes,
             temperature,
-            current: None,
-            pending: None,
-            cycles: 0,
-            report: ServoReport::start(),
-            stop: None,
-            last: None,
-        };
-        if let Err(e) = self.learner.run(&mut task, &options, &mut rng)
-            && task.stop.is_none()
-        {
-            return Err(e);
-        }
-        let outcome = match task.stop {
-            Some(o) => o,
-            None => match task.look() {
-                Ok(c) if task.reached(&c, TRANSLATION) && task.reached(&c, ROTATION) => {
-                    Outcome::Converged
-                }
-                Ok(_) => Outcome::NotConverged,
-                Err(_) => task.stop.unwrap_or(Outcome::NotConverged),
-            },
-        };
-        task.flush(None);
-        let mut report = task.report;
-        report.outcome = outcome;
-        let punish = matches!(
-            outcome,
-            Outcome::Lost | Outcome::AtBorder | Outcome::OutOfRange
+            self.config.max_images,
         );
+        let result = self.learner.run(&mut task, &options, &mut rng);
+        let (report, lost) = task.finish(result)?;
         if learn
-            && punish
-            && let Some((mode, coding, action)) = task.last
-        {
-            let penalty = -self.config.lost_penalty;
-            if let Some(m) = self
+            && let Some((mode, coding, action)) = lost
+            && let Some(m) = self
                 .learner
                 .learner_mut()
                 .modes_mut()
                 .iter_mut()
                 .find(|m| m.task_mode() == mode)
-            {
-                let table = m.table_mut();
-                table.experience(Transition::new(
-                    coding.clone(),
-                    action,
-                    penalty,
-                    coding,
-                    true,
-                ))?;
-                let replays = table.replays_per_step();
-                table.replay(replays, &mut rng)?;
-            }
+        {
+            punish(m, coding, action, self.config.lost_penalty, &mut rng)?;
         }
         if learn {
             self.episodes += 1;

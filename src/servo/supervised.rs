@@ -552,8 +552,13 @@ impl SupervisedServo {
     /// learned image Jacobian (t<sub>x</sub>, t<sub>y</sub>,
     /// t<sub>z</sub>, r<sub>z</sub>): exactly zero at the goal view.
     pub fn remaining(&self, state: &State) -> [f64; 4] {
-        let d = Vector4::from(state.relative_to(self.encoder.goal()));
-        (self.jacobian * d).into()
+        self.remaining_relative(state.relative_to(self.encoder.goal()))
+    }
+
+    /// [`remaining`](Self::remaining) of a state already relative to a
+    /// goal view ([`State::relative_to`]).
+    pub(crate) fn remaining_relative(&self, relative: [f64; 4]) -> [f64; 4] {
+        (self.jacobian * Vector4::from(relative)).into()
     }
 
     /// Whether `state` is the goal view's within [`GoalTolerance`].

@@ -1,0 +1,251 @@
+//! The arm as a [`Task`] of the learners: one episode of a
+//! reinforcement-learning servo on the hand camera's images.
+//!
+//! Shared by [`super::ReinforceServo`] (x/y and θ) and
+//! [`super::ReinforceCascadeServo`] (perspective, x/y, θ and height): they
+//! differ only in what an image codes to, when a mode is at its goal and
+//! what an action moves, which a [`Coder`] says. The task grabs an image
+//! only after the arm moved, so every mode judges the same image until the
+//! next motion, and it stops the episode (with the [`Outcome`] the coder
+//! names) before any motion from a view that forbids one.
+
+use super::{
+    Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
+    StateEncoder, ToolMotion, arm_err, camera_err,
+};
+use crate::learn::{LearnError, Mode, QLearnerEr, Task, Transition};
+use crate::vision::Mask;
+use image::RgbImage;
+use rand::RngCore;
+
+/// What the images of one servo code to, and what its actions do.
+pub(super) trait Coder {
+    /// The codings of one image, every mode's together.
+    type Codes: Clone;
+
+    /// The encoder of the silhouettes and states.
+    fn encoder(&self) -> &StateEncoder;
+
+    /// The codings of `image` (silhouette `mask`, state `state`), or the
+    /// outcome that ends the episode at this view (lost, at the border,
+    /// out of the coded range).
+    fn code(
+        &self,
+        image: &RgbImage,
+        mask: &Mask,
+        state: Option<&State>,
+    ) -> Result<Result<Self::Codes, Outcome>, ServoError>;
+
+    /// The coding `mode`'s learner sees (its goal is the zero vector of
+    /// the same length); an unknown mode is an error.
+    fn coding(&self, codes: &Self::Codes, mode: usize) -> Result<Vec<f64>, LearnError>;
+
+    /// Whether `mode` is at its goal in `codes`.
+    fn reached(&self, codes: &Self::Codes, mode: usize) -> bool;
+
+    /// Whether every mode is at its goal in `codes`: the only
+    /// [`Outcome::Converged`].
+    fn converged(&self, codes: &Self::Codes) -> bool;
+
+    /// The tool motion of `action` of `mode` with `step`, and the largest
+    /// step that mode may take.
+    fn motion(
+        &self,
+        mode: usize,
+        action: usize,
+        step: f64,
+    ) -> Result<(ToolMotion, f64), LearnError>;
+}
+
+/// The mode, coding and action of a motion (the last one, to punish when
+/// the episode ended lost).
+pub(super) type LastMotion = (usize, Vec<f64>, usize);
+
+/// The arm as a [`Task`], for one episode.
+pub(super) struct ArmTask<'a, R, O, C: Coder> {
+    pub robot: &'a mut R,
+    pub coder: &'a C,
+    pub observer: &'a mut O,
+    pub episode: usize,
+    pub temperature: Option<f64>,
+    pub max_images: usize,
+    /// The codings of the current pose's image, once grabbed.
+    current: Option<Result<C::Codes, Outcome>>,
+    /// The last image, its silhouette and state, until the motion after it
+    /// is known.
+    pending: Option<(RgbImage, Mask, Option<State>)>,
+    cycles: usize,
+    pub report: ServoReport,
+    /// Why the run stopped early, when it did.
+    pub stop: Option<Outcome>,
+    /// Mode, coding and action of the last motion.
+    pub last: Option<LastMotion>,
+}
+
+impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
+    pub fn new(
+        robot: &'a mut R,
+        coder: &'a C,
+        observer: &'a mut O,
+        episode: usize,
+        temperature: Option<f64>,
+        max_images: usize,
+    ) -> Self {
+        Self {
+            robot,
+            coder,
+            observer,
+            episode,
+            temperature,
+            max_images,
+            current: None,
+            pending: None,
+            cycles: 0,
+            report: ServoReport::start(),
+            stop: None,
+            last: None,
+        }
+    }
+
+    fn halt<T>(&mut self, outcome: Outcome) -> Result<T, ServoError> {
+        self.stop = Some(outcome);
+        // Only a marker: `finish` reads `stop` and reports the outcome.
+        Err(ServoError::OutOfView)
+    }
+
+    fn flush(&mut self, motion: Option<&ToolMotion>) {
+        if let Some((image, mask, state)) = self.pending.take() {
+            self.observer.cycle(&Cycle {
+                index: self.cycles,
+                image: &image,
+                silhouette: &mask,
+                state: state.as_ref(),
+                motion,
+            });
+            self.cycles += 1;
+        }
+    }
+
+    /// The codings at the current pose, grabbing an image if the arm moved.
+    pub fn look(&mut self) -> Result<C::Codes, ServoError> {
+        let codes = match &self.current {
+            Some(c) => c.clone(),
+            None => {
+                let image = self.robot.grab().map_err(camera_err)?;
+                self.report.images += 1;
+                let (mask, state) = self.coder.encoder().observe(&image)?;
+                let codes = self.coder.code(&image, &mask, state.as_ref())?;
+                self.pending = Some((image, mask, state));
+                self.current = Some(codes.clone());
+                self.report.last_state = state;
+                codes
+            }
+        };
+        match codes {
+            Ok(c) => Ok(c),
+            Err(outcome) => self.halt(outcome),
+        }
+    }
+
+    /// Ends the episode after the learners returned `result`: the report
+    /// with its outcome (converged only when the last image shows every
+    /// mode at its goal), and the last motion when the episode ended lost,
+    /// at the border or out of range (to be punished).
+    pub fn finish<T>(
+        mut self,
+        result: Result<T, ServoError>,
+    ) -> Result<(ServoReport, Option<LastMotion>), ServoError> {
+        if let Err(e) = result
+            && self.stop.is_none()
+        {
+            return Err(e);
+        }
+        let outcome = match self.stop {
+            Some(o) => o,
+            None => match self.look() {
+                Ok(c) if self.coder.converged(&c) => Outcome::Converged,
+                Ok(_) => Outcome::NotConverged,
+                Err(_) => self.stop.unwrap_or(Outcome::NotConverged),
+            },
+        };
+        self.flush(None);
+        let mut report = self.report;
+        report.outcome = outcome;
+        let punish = matches!(
+            outcome,
+            Outcome::Lost | Outcome::AtBorder | Outcome::OutOfRange
+        );
+        Ok((report, self.last.filter(|_| punish)))
+    }
+}
+
+impl<R: Arm + HandCamera, O: Observer, C: Coder> Task for ArmTask<'_, R, O, C> {
+    type Error = ServoError;
+
+    fn observe(&mut self, mode: usize) -> Result<Vec<f64>, ServoError> {
+        let c = self.look()?;
+        Ok(self.coder.coding(&c, mode)?)
+    }
+
+    fn goal_coding(&mut self, mode: usize) -> Result<Vec<f64>, ServoError> {
+        let c = self.look()?;
+        Ok(vec![0.0; self.coder.coding(&c, mode)?.len()])
+    }
+
+    fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), ServoError> {
+        let (motion, bound) = self.coder.motion(mode, action, step)?;
+        if !(step.is_finite() && step > 0.0 && step <= bound && motion.is_finite()) {
+            return Err(ServoError::InvalidConfig {
+                name: "step",
+                value: step,
+                expected: "finite, > 0 and <= the maximal step",
+            });
+        }
+        // One more image must judge the motion.
+        if self.report.images >= self.max_images {
+            return self.halt(Outcome::NotConverged);
+        }
+        let c = self.look()?;
+        self.last = Some((mode, self.coder.coding(&c, mode)?, action));
+        self.observer.learner(&LearnerEvent {
+            episode: self.episode,
+            mode,
+            action,
+            step,
+            temperature: self.temperature,
+        });
+        self.flush(Some(&motion));
+        self.robot.move_tool(&motion).map_err(arm_err)?;
+        self.report.record_motion(&motion);
+        self.current = None;
+        Ok(())
+    }
+
+    fn goal_reached(&mut self, mode: usize) -> Result<bool, ServoError> {
+        let c = self.look()?;
+        self.coder.coding(&c, mode)?;
+        Ok(self.coder.reached(&c, mode))
+    }
+}
+
+/// Teaches `mode` that `action` from `coding` lost the part (a terminal
+/// experience with reward `−penalty`), and replays.
+pub(super) fn punish(
+    mode: &mut Mode,
+    coding: Vec<f64>,
+    action: usize,
+    penalty: f64,
+    rng: &mut dyn RngCore,
+) -> Result<(), LearnError> {
+    let table = mode.table_mut();
+    table.experience(Transition::new(
+        coding.clone(),
+        action,
+        -penalty,
+        coding,
+        true,
+    ))?;
+    let replays = table.replays_per_step();
+    table.replay(replays, rng)?;
+    Ok(())
+}

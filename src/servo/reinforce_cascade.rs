@@ -1,0 +1,825 @@
+//! Six degrees of freedom by reinforcement learning: the cascade of
+//! Fig. 10 as a `graspLearnerCascade` of Q-learners (paper §6.2, §7.4).
+//!
+//! The [`CascadeServo`](super::CascadeServo) applies one taught B-spline
+//! fuzzy controller per stage. The [`ReinforceCascadeServo`] runs the same
+//! four stages, in the same order, as a [`GraspLearnerCascade`] whose
+//! policies are learned on the arm, episode after episode, from rewards
+//! judged on the images alone. Each learner of Fig. 10 is a mode (one
+//! Q table, its actions, its state coding) of a [`GraspLearner`]:
+//!
+//! 1. **perspective** ([`SUBTASKS`]`[0]`): the modes [`TILT_X`] and
+//!    [`TILT_Y`], two actions each (`±r_x`, `±r_y`, a tilt about the tool
+//!    point); the state of each is its component of the remaining tilt the
+//!    taught perspective reading gives (radians, 0 at the goal view);
+//! 2. **x/y, θ, height** ([`SUBTASKS`]`[1]`): the translation-learner
+//!    ([`TRANSLATION`], `±x`, `±y`) and the rotation-learner ([`ROTATION`],
+//!    `±θ`) with the states of [`ReinforceServo`](super::ReinforceServo),
+//!    and the height-learner ([`HEIGHT`], `±z` along the tool axis) whose
+//!    state is the scale change √(area / goal area) − 1 of the silhouette
+//!    (§4.2, "Height Perception").
+//!
+//! The modes of a learner take turns, each until its goal or its step
+//! budget, until all report their goals together (§6.1). Height is a mode
+//! of the second learner rather than a stage of its own because the hand
+//! camera looks obliquely past the fingers: a height error shifts the
+//! centroid and scales the eigenspace crop, so a θ-learner run at the wrong
+//! height can chase its tolerance without end, and only turns that include
+//! the height converge (measured: with height as a fourth stage, the cube
+//! and the nut ended a quarter of their runs cycling in θ or height). A
+//! pass runs the two learners in order; a later one may disturb the
+//! perspective, so passes repeat until one image shows every mode at its
+//! goal without a motion — the only [`Outcome::Converged`] — or the image
+//! budget runs out.
+//!
+//! # Learning fast: planning from the measured effects
+//!
+//! After every learning episode each mode plans ([`Mode::plan`], Dyna-Q):
+//! it imagines steps from states drawn over its table's range, predicting
+//! their codings from the mean effect each action was seen to have on the
+//! arm, and learns from them as from real ones. The rewards are the plain
+//! distance reduction ([`RewardShaping::distance_discount`] `Some(1.0)`):
+//! the discounted form favours moving away where far cells alias wide
+//! ranges of distance, which measured here as policies that turned away
+//! from the goal after a few episodes of planning. Measured on the slat:
+//! without planning, 15 of 20 frozen runs within tolerance after 100
+//! learning episodes (median 27 images); with it, 20 of 20 after 60
+//! (median 15).
+//!
+//! # What is taught and what is learned
+//!
+//! The states need codings: centroid, area and the orientation code of the
+//! [`StateEncoder`], and a reading of the tilt. Tilt has no simple image
+//! cue (a tilt and a translation move the part's image alike), so the
+//! perspective state is the reading of a taught
+//! [`CascadeServo`](super::CascadeServo) (its normalised silhouette moments
+//! and table-texture gradient, projected by a regression taught from the
+//! arm's own tilt perturbations, coarse-to-fine; see
+//! [`super::cascade`]). [`teach`](ReinforceCascadeServo::teach) teaches it
+//! (at most 200 images per part, all stages); its controllers are not used
+//! to move the arm — which action to take, and how far, is only learned:
+//! from fresh, optimistic tables, by Boltzmann exploration on a temperature
+//! schedule, experience replay, reward distance reduction and backstep
+//! punishment, with [`StepSize::Projected`] variable steps (the step along
+//! what the chosen action was seen to do to the coding, §7.3). The choice
+//! between the fine and the coarse tilt reading is the taught cascade's:
+//! fine where its planar map reads the view within the fine design's
+//! ranges.
+//!
+//! # When the camera moves
+//!
+//! As for [`ReinforceServo`](super::ReinforceServo): the operator shows the
+//! goal once more ([`set_goal_view`](ReinforceCascadeServo::set_goal_view):
+//! one image, no motion, no re-teaching); the goal state and the
+//! perspective reading's goal features are replaced, the tables keep
+//! learning.
+//!
+//! # Choices where the paper is vague
+//!
+//! - **Tolerances**: the perspective stage is at its goal within 0.2° of
+//!   fine reading per axis (0.8° of coarse reading while another stage is
+//!   not yet at its goal); the height stage within a scale change of 0.003
+//!   (about 0.2 mm at 70 mm); x/y within 0.35 reference pixel (a residual
+//!   tilt within its tolerance already moves the view by about 0.2 mm).
+//! - **Discretisation**: asinh-spaced bins (see
+//!   [`Axis::asinh`]), 12 × 12 for tilt (±12°, 0.2° wide at the goal) and
+//!   16 for height (±0.3).
+//! - **Passes**: at most [`ReinforceCascadeConfig::max_passes`] passes of
+//!   the cascade; within a pass each learner has at most 8 rounds of its
+//!   modes, each mode at most 6 steps per turn (shorter than the planar
+//!   servo's 16, so that a mode disturbed by another hands over soon).
+//!
+//! # Example
+//!
+#![cfg_attr(feature = "sim", doc = "```no_run")]
+#![cfg_attr(not(feature = "sim"), doc = "```ignore")]
+//! use eyeinhand::nalgebra::Isometry3;
+//! use eyeinhand::prelude::*;
+//! use eyeinhand::servo::cascade::CascadeConfig;
+//! use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
+//! use eyeinhand::sim::{parts::catalogue, DEFAULT_APPROACH};
+//!
+//! let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).seed(100).build()?;
+//! let mut cell = Cell::new(Testbed::new(scenario)?, Renderer::new(RenderConfig::default())?);
+//! let goal = Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH);
+//! Truth::place_tool(cell.testbed_mut(), &goal)?;
+//! let mut servo = ReinforceCascadeServo::teach(
+//!     &mut cell,
+//!     Preprocessor::default(),
+//!     &CascadeConfig::default(),
+//!     ReinforceCascadeConfig::default(),
+//! )?;
+//! let tilted = Isometry3::new([0.003, 0.0, 0.01].into(), [0.1, -0.05, 0.1].into());
+//! Truth::place_tool(cell.testbed_mut(), &(goal * tilted))?;
+//! let report = servo.run(&mut cell)?; // learns from this episode too
+//! println!("{}: {} images", report.outcome, report.images);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use super::arm_task::{ArmTask, Coder, punish};
+use super::cascade::{PerspectiveFeatures, TiltReading};
+use super::reinforce::{ROTATION, TRANSLATION, action_motion, check_goal, codings, reached};
+use super::{
+    Arm, CascadeConfig, CascadeServo, HandCamera, NoObserver, Observer, Outcome, ReinforceConfig,
+    ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err, saved_learners,
+};
+use crate::learn::{
+    Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
+    QTable, QTableConfig, RewardShaping, RunOptions, Selection, StepSize, Transition, VariableStep,
+};
+use crate::vision::{Mask, Preprocessor};
+use image::RgbImage;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::io::{Read, Write};
+
+/// The task mode of the perspective-learner's first mode (actions `+r_x`,
+/// `−r_x`, a tilt about the tool's x axis; state the remaining tilt about
+/// it the perspective reading gives, radians).
+pub const TILT_X: usize = 2;
+/// The task mode of the perspective-learner's second mode (`±r_y`, about
+/// the tool's y axis).
+pub const TILT_Y: usize = 3;
+/// The task mode of the height-learner (actions `+z`, `−z` along the tool
+/// axis; state the scale change √(area / goal area) − 1).
+pub const HEIGHT: usize = 4;
+
+/// The names of the two subtasks, in the order they run.
+pub const SUBTASKS: [&str; 2] = ["perspective", "x/y/θ/height"];
+
+const FORMAT: &str = "eyeinhand.reinforce-cascade.v1";
+
+/// How the reinforcement-learning cascade codes, steps, learns and stops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReinforceCascadeConfig {
+    /// The x/y and θ learners, and what the whole cascade shares: the
+    /// exploration schedule, per-activation step budget, rounds of a
+    /// learner's modes, image budget (here of the whole run), lost
+    /// penalty, out-of-range factor and seed. Default
+    /// [`ReinforceConfig::default`] with `tolerance_px` 0.35, `max_images`
+    /// 40, `max_steps` 6, `max_rounds` 8, and the plain distance reduction
+    /// as reward (`distance_discount` `Some(1.0)`).
+    pub planar: ReinforceConfig,
+    /// The perspective goal holds when the fine tilt reading lies within
+    /// this about each tool axis, radians. Default 0.2° (0.00349).
+    pub tilt_tolerance: f64,
+    /// Where only the coarse reading is available, the perspective stage
+    /// hands over once it reads within this, radians, unless every other
+    /// stage is at its goal. Default 0.8°.
+    pub coarse_tilt_tolerance: f64,
+    /// Range of the tilt coding, ± radians per axis. Default 12°.
+    pub tilt_range: f64,
+    /// Tilt bins per axis (asinh-spaced). Default 16.
+    pub tilt_bins: usize,
+    /// Scale of the tilt bins' asinh warp, radians. Default 0.2°.
+    pub tilt_scale: f64,
+    /// Tilt step: radians per radian of reading, clamped (projected).
+    /// Default gain 0.8, min 0.05°, max 9°.
+    pub tilt_step: VariableStep,
+    /// The perspective table. Default [`QTableConfig::default`] with a
+    /// distance gain of 20 per radian and 4 replays per step.
+    pub tilt_table: QTableConfig,
+    /// The height goal holds within this scale change. Default 0.003.
+    pub height_tolerance: f64,
+    /// Range of the height coding, ± scale change. Default 0.3.
+    pub height_range: f64,
+    /// Height bins (asinh-spaced). Default 16.
+    pub height_bins: usize,
+    /// Scale of the height bins' asinh warp. Default 0.002.
+    pub height_scale: f64,
+    /// Height step: metres per unit of scale change, clamped (projected).
+    /// Default gain 56 mm (about 0.8 of the distance at 70 mm), min
+    /// 0.05 mm, max 8 mm.
+    pub height_step: VariableStep,
+    /// The height table. Default [`QTableConfig::default`] with a distance
+    /// gain of 20 per unit and 4 replays per step.
+    pub height_table: QTableConfig,
+    /// Passes of the whole cascade per run, ≥ 1. Default 6.
+    pub max_passes: usize,
+    /// Imagined states per mode planned after every learning episode from
+    /// the measured action effects ([`Mode::plan`], Dyna-Q), at most
+    /// 100,000. Default 500.
+    pub planning_sweeps: usize,
+}
+
+impl Default for ReinforceCascadeConfig {
+    fn default() -> Self {
+        let base = ReinforceConfig::default();
+        let table = |t: QTableConfig, distance_gain| QTableConfig {
+            shaping: RewardShaping {
+                distance_gain,
+                distance_discount: Some(1.0),
+                ..t.shaping
+            },
+            ..t
+        };
+        let planar = ReinforceConfig {
+            tolerance_px: 0.35,
+            max_images: 40,
+            max_steps: 6,
+            max_rounds: 8,
+            translation_table: table(
+                base.translation_table,
+                base.translation_table.shaping.distance_gain,
+            ),
+            rotation_table: table(
+                base.rotation_table,
+                base.rotation_table.shaping.distance_gain,
+            ),
+            ..base
+        };
+        let table = |distance_gain| table(base.rotation_table, distance_gain);
+        Self {
+            planar,
+            tilt_tolerance: 0.2f64.to_radians(),
+            coarse_tilt_tolerance: 0.8f64.to_radians(),
+            tilt_range: 12f64.to_radians(),
+            tilt_bins: 16,
+            tilt_scale: 0.2f64.to_radians(),
+            tilt_step: VariableStep {
+                min: 0.05f64.to_radians(),
+                max: 9f64.to_radians(),
+                gain: 0.8,
+            },
+            tilt_table: table(20.0),
+            height_tolerance: 0.003,
+            height_range: 0.3,
+            height_bins: 16,
+            height_scale: 0.002,
+            height_step: VariableStep {
+                min: 0.05e-3,
+                max: 8e-3,
+                gain: 56e-3,
+            },
+            height_table: table(20.0),
+            max_passes: 6,
+            planning_sweeps: 500,
+        }
+    }
+}
+
+fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
+    ServoError::InvalidConfig {
+        name,
+        value,
+        expected,
+    }
+}
+
+impl ReinforceCascadeConfig {
+    /// Checks every field against its stated range.
+    pub fn validate(&self) -> Result<(), ServoError> {
+        self.planar.validate()?;
+        for (name, v) in [
+            ("tilt_tolerance", self.tilt_tolerance),
+            ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
+            ("tilt_range", self.tilt_range),
+            ("tilt_scale", self.tilt_scale),
+            ("height_tolerance", self.height_tolerance),
+            ("height_range", self.height_range),
+            ("height_scale", self.height_scale),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(name, v, "finite and > 0"));
+            }
+        }
+        for (name, bins) in [
+            ("tilt_bins", self.tilt_bins),
+            ("height_bins", self.height_bins),
+        ] {
+            if !(2..=256).contains(&bins) {
+                return Err(invalid(name, bins as f64, "in [2, 256]"));
+            }
+        }
+        StepSize::Variable(self.tilt_step).validate()?;
+        StepSize::Variable(self.height_step).validate()?;
+        self.tilt_table.validate()?;
+        self.height_table.validate()?;
+        if !(1..=100).contains(&self.max_passes) {
+            return Err(invalid("max_passes", self.max_passes as f64, "in [1, 100]"));
+        }
+        if self.planning_sweeps > 100_000 {
+            return Err(invalid(
+                "planning_sweeps",
+                self.planning_sweeps as f64,
+                "at most 100000",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether the coding `c` of `mode` lies within its goal tolerance
+    /// (the fine tilt tolerance for the tilt modes).
+    fn within(&self, mode: usize, c: &[f64]) -> bool {
+        match mode {
+            TRANSLATION => c[0].hypot(c[1]) <= self.planar.tolerance_px,
+            ROTATION => c[0].abs() <= self.planar.tolerance_angle,
+            TILT_X | TILT_Y => c[0].abs() <= self.tilt_tolerance,
+            _ => c[0].abs() <= self.height_tolerance,
+        }
+    }
+
+    /// The cascade of two learners with fresh tables: perspective (tilt x,
+    /// tilt y) and x/y/θ/height (the two modes of
+    /// [`ReinforceConfig::learner`] and height).
+    pub fn learners(&self) -> Result<GraspLearnerCascade, ServoError> {
+        self.validate()?;
+        let t = Axis::asinh(
+            -self.tilt_range,
+            self.tilt_range,
+            self.tilt_bins,
+            self.tilt_scale,
+        )?;
+        let h = Axis::asinh(
+            -self.height_range,
+            self.height_range,
+            self.height_bins,
+            self.height_scale,
+        )?;
+        let tilt_mode = |mode| -> Result<Mode, ServoError> {
+            let table = QTable::new(Discretiser::new(vec![t])?, 2, self.tilt_table)?;
+            Ok(Mode::new(mode, table)
+                .with_step(StepSize::Projected(self.tilt_step))?
+                .with_max_steps(self.planar.max_steps)?)
+        };
+        let perspective = GraspLearner::new(
+            SUBTASKS[0],
+            MultiModeLearner::new(vec![tilt_mode(TILT_X)?, tilt_mode(TILT_Y)?])?,
+        );
+        let height = QTable::new(Discretiser::new(vec![h])?, 2, self.height_table)?;
+        let mut modes = self.planar.learner()?.learner().modes().to_vec();
+        modes.push(
+            Mode::new(HEIGHT, height)
+                .with_step(StepSize::Projected(self.height_step))?
+                .with_max_steps(self.planar.max_steps)?,
+        );
+        let planar = GraspLearner::new(SUBTASKS[1], MultiModeLearner::new(modes)?);
+        Ok(GraspLearnerCascade::new(vec![perspective, planar])?)
+    }
+}
+
+/// The codings of one image: `[dx, dy, dθ]` of the planar learners, the
+/// scale change, and the tilt reading.
+#[derive(Debug, Clone, Copy)]
+struct Codes {
+    planar: [f64; 3],
+    height: f64,
+    tilt: TiltReading,
+}
+
+struct CascadeCoder<'a> {
+    perspective: &'a CascadeServo,
+    goal: &'a State,
+    config: &'a ReinforceCascadeConfig,
+}
+
+fn tilt_values(t: TiltReading) -> [f64; 2] {
+    match t {
+        TiltReading::Fine(v) | TiltReading::Coarse(v) => v,
+    }
+}
+
+impl CascadeCoder<'_> {
+    fn others_reached(&self, c: &Codes) -> bool {
+        [TRANSLATION, ROTATION, HEIGHT]
+            .iter()
+            .all(|&m| self.reached(c, m))
+    }
+}
+
+impl Coder for CascadeCoder<'_> {
+    type Codes = Codes;
+
+    fn encoder(&self) -> &StateEncoder {
+        self.perspective.planar().encoder()
+    }
+
+    fn code(
+        &self,
+        image: &RgbImage,
+        mask: &Mask,
+        state: Option<&State>,
+    ) -> Result<Result<Codes, Outcome>, ServoError> {
+        let Some(state) = state else {
+            return Ok(Err(Outcome::Lost));
+        };
+        if state.touches_border {
+            return Ok(Err(Outcome::AtBorder));
+        }
+        let Some(f) = PerspectiveFeatures::of(image, mask) else {
+            return Ok(Err(Outcome::Lost));
+        };
+        let tilt = match self
+            .perspective
+            .read_tilt(&f, state.relative_to(self.goal))?
+        {
+            Ok(t) => t,
+            Err(o) => return Ok(Err(o)),
+        };
+        let planar = codings(state, self.goal, self.encoder());
+        let height = state.relative_to(self.goal)[3];
+        let (p, k) = (&self.config.planar, self.config.planar.out_of_range);
+        let t = tilt_values(tilt);
+        if planar[0].abs().max(planar[1].abs()) > k * p.translation_range
+            || planar[2].abs() > k * p.rotation_range
+            || height.abs() > k * self.config.height_range
+            || t[0].abs().max(t[1].abs()) > k * self.config.tilt_range
+        {
+            return Ok(Err(Outcome::OutOfRange));
+        }
+        Ok(Ok(Codes {
+            planar,
+            height,
+            tilt,
+        }))
+    }
+
+    fn coding(&self, c: &Codes, mode: usize) -> Result<Vec<f64>, LearnError> {
+        match mode {
+            TRANSLATION => Ok(vec![c.planar[0], c.planar[1]]),
+            ROTATION => Ok(vec![c.planar[2]]),
+            TILT_X | TILT_Y => Ok(vec![tilt_values(c.tilt)[mode - TILT_X]]),
+            HEIGHT => Ok(vec![c.height]),
+            _ => Err(LearnError::Config {
+                field: "mode",
+                reason: "the cascade has modes 0 (x/y), 1 (θ), 2 and 3 (tilt x, y) and 4 (height)",
+            }),
+        }
+    }
+
+    fn reached(&self, c: &Codes, mode: usize) -> bool {
+        match mode {
+            TILT_X | TILT_Y => match c.tilt {
+                TiltReading::Fine(t) => t[mode - TILT_X].abs() <= self.config.tilt_tolerance,
+                TiltReading::Coarse(t) => {
+                    t[mode - TILT_X].abs() <= self.config.coarse_tilt_tolerance
+                        && !self.others_reached(c)
+                }
+            },
+            HEIGHT => c.height.abs() <= self.config.height_tolerance,
+            _ => reached(&self.config.planar, &c.planar, mode),
+        }
+    }
+
+    fn converged(&self, c: &Codes) -> bool {
+        matches!(c.tilt, TiltReading::Fine(_))
+            && [TILT_X, TILT_Y, TRANSLATION, ROTATION, HEIGHT]
+                .iter()
+                .all(|&m| self.reached(c, m))
+    }
+
+    fn motion(
+        &self,
+        mode: usize,
+        action: usize,
+        step: f64,
+    ) -> Result<(ToolMotion, f64), LearnError> {
+        let out_of_range = |actions| LearnError::ActionOutOfRange { action, actions };
+        let mut m = ToolMotion::default();
+        let sign = if action.is_multiple_of(2) {
+            step
+        } else {
+            -step
+        };
+        match mode {
+            TILT_X | TILT_Y | HEIGHT if action > 1 => Err(out_of_range(2)),
+            TILT_X => {
+                m.rotation.x = sign;
+                Ok((m, self.config.tilt_step.max))
+            }
+            TILT_Y => {
+                m.rotation.y = sign;
+                Ok((m, self.config.tilt_step.max))
+            }
+            HEIGHT => {
+                m.translation.z = sign;
+                Ok((m, self.config.height_step.max))
+            }
+            _ => {
+                let p = &self.config.planar;
+                let bound = if mode == TRANSLATION {
+                    p.translation_step.max
+                } else {
+                    p.rotation_step.max
+                };
+                Ok((action_motion(mode, action, step)?, bound))
+            }
+        }
+    }
+}
+
+/// The reinforcement-learning six-DOF cascade (see the [module
+/// docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SavedCascade", into = "SavedCascade")]
+pub struct ReinforceCascadeServo {
+    perspective: CascadeServo,
+    goal: State,
+    learners: GraspLearnerCascade,
+    config: ReinforceCascadeConfig,
+    episodes: usize,
+    frozen: bool,
+}
+
+#[derive(Serialize, Deserialize)]
+struct SavedCascade {
+    format: String,
+    perspective: CascadeServo,
+    goal: State,
+    learners: GraspLearnerCascade,
+    config: ReinforceCascadeConfig,
+    episodes: usize,
+    frozen: bool,
+    /// Every mode's replay memory, in stage and mode order.
+    #[serde(default)]
+    memories: Vec<Vec<Transition>>,
+}
+
+fn modes(c: &GraspLearnerCascade) -> impl Iterator<Item = &Mode> {
+    c.stages().iter().flat_map(|s| s.learner().modes())
+}
+
+fn modes_mut(c: &mut GraspLearnerCascade) -> impl Iterator<Item = &mut Mode> {
+    c.stages_mut()
+        .iter_mut()
+        .flat_map(|s| s.learner_mut().modes_mut())
+}
+
+impl From<ReinforceCascadeServo> for SavedCascade {
+    fn from(s: ReinforceCascadeServo) -> Self {
+        SavedCascade {
+            memories: saved_learners::memories(modes(&s.learners)),
+            format: FORMAT.to_owned(),
+            perspective: s.perspective,
+            goal: s.goal,
+            learners: s.learners,
+            config: s.config,
+            episodes: s.episodes,
+            frozen: s.frozen,
+        }
+    }
+}
+
+impl TryFrom<SavedCascade> for ReinforceCascadeServo {
+    type Error = ServoError;
+
+    fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
+        if d.format != FORMAT {
+            return Err(ServoError::Corrupt(format!(
+                "format {:?}, expected {FORMAT:?}",
+                d.format
+            )));
+        }
+        d.config
+            .validate()
+            .map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
+        check_goal(&d.goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))?;
+        let expected = d.config.learners()?;
+        let mut learners = d.learners;
+        let names = |c: &GraspLearnerCascade| -> Vec<String> {
+            c.stages().iter().map(|s| s.name().to_owned()).collect()
+        };
+        if names(&learners) != names(&expected) {
+            return Err(ServoError::Corrupt(
+                "the subtasks do not match the configuration".into(),
+            ));
+        }
+        saved_learners::restore(
+            modes_mut(&mut learners).collect(),
+            modes(&expected).collect(),
+            d.memories,
+        )?;
+        Ok(Self {
+            perspective: d.perspective,
+            goal: d.goal,
+            learners,
+            config: d.config,
+            episodes: d.episodes,
+            frozen: d.frozen,
+        })
+    }
+}
+
+impl ReinforceCascadeServo {
+    /// A servo reading its states with the taught `perspective` cascade
+    /// (its goal view is the goal state) and learning with fresh tables.
+    pub fn new(
+        perspective: CascadeServo,
+        config: ReinforceCascadeConfig,
+    ) -> Result<Self, ServoError> {
+        let learners = config.learners()?;
+        let goal = *perspective.planar().encoder().goal();
+        check_goal(&goal)?;
+        Ok(Self {
+            perspective,
+            goal,
+            learners,
+            config,
+            episodes: 0,
+            frozen: false,
+        })
+    }
+
+    /// Teaches the state codings at the current pose, which must be the
+    /// goal ([`CascadeServo::teach`] with `teaching`), and starts with
+    /// fresh tables.
+    pub fn teach<R: Arm + HandCamera>(
+        robot: &mut R,
+        front_end: Preprocessor,
+        teaching: &CascadeConfig,
+        config: ReinforceCascadeConfig,
+    ) -> Result<Self, ServoError> {
+        config.validate()?;
+        Self::new(CascadeServo::teach(robot, front_end, teaching)?, config)
+    }
+
+    /// The taught cascade whose readings are the states.
+    pub fn perspective(&self) -> &CascadeServo {
+        &self.perspective
+    }
+
+    /// Images grabbed to teach the codings, all stages.
+    pub fn teaching_images(&self) -> usize {
+        self.perspective.teaching_images()
+    }
+
+    /// The goal state.
+    pub fn goal(&self) -> &State {
+        &self.goal
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ReinforceCascadeConfig {
+        &self.config
+    }
+
+    /// The learners, one per subtask ([`SUBTASKS`]).
+    pub fn learners(&self) -> &GraspLearnerCascade {
+        &self.learners
+    }
+
+    /// Learning episodes run so far.
+    pub fn episodes(&self) -> usize {
+        self.episodes
+    }
+
+    /// Whether runs only apply the tables.
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// Freezes the tables (greedy runs that learn nothing) or thaws them.
+    pub fn set_frozen(&mut self, frozen: bool) {
+        self.frozen = frozen;
+    }
+
+    /// Takes the current view as the goal view (one image, no motion)
+    /// after the camera was moved: the goal state and the perspective
+    /// reading's goal features; tables and taught readings are kept.
+    pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
+        let image = camera.grab().map_err(camera_err)?;
+        let (mask, state) = self.perspective.planar().encoder().observe(&image)?;
+        let state = state.ok_or(ServoError::OutOfView)?;
+        check_goal(&state)?;
+        let features = PerspectiveFeatures::of(&image, &mask).ok_or(ServoError::OutOfView)?;
+        self.perspective.set_goal_features(&features);
+        self.goal = state;
+        Ok(state)
+    }
+
+    /// One episode from the current pose (see
+    /// [`run_observed`](Self::run_observed)).
+    pub fn run<R: Arm + HandCamera>(&mut self, robot: &mut R) -> Result<ServoReport, ServoError> {
+        self.run_observed(robot, &mut NoObserver)
+    }
+
+    /// One episode from the current pose: passes of the cascade until one
+    /// image shows every stage at its goal, learning from every step unless
+    /// frozen. [`Outcome::Converged`] only when the last image's codings
+    /// are all within their tolerances (with the fine tilt reading); a lost
+    /// part, a silhouette at the border and a view beyond the coded ranges
+    /// stop the run before any further motion. `observer` sees every cycle
+    /// and learner action ([`super::LearnerEvent::mode`] names the
+    /// learner: [`TILT_X`], [`TILT_Y`], [`TRANSLATION`], [`ROTATION`],
+    /// [`HEIGHT`]).
+    pub fn run_observed<R: Arm + HandCamera, O: Observer>(
+        &mut self,
+        robot: &mut R,
+        observer: &mut O,
+    ) -> Result<ServoReport, ServoError> {
+        let learn = !self.frozen;
+        let p = &self.config.planar;
+        let (selection, temperature) = if learn {
+            let t = p.schedule.temperature(self.episodes)?;
+            (Selection::explore(t)?, Some(t))
+        } else {
+            (Selection::Greedy, None)
+        };
+        let options = RunOptions {
+            selection,
+            learn,
+            max_rounds: p.max_rounds,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+        rng.set_stream(self.episodes as u64);
+        let coder = CascadeCoder {
+            perspective: &self.perspective,
+            goal: &self.goal,
+            config: &self.config,
+        };
+        let mut task = ArmTask::new(
+            robot,
+            &coder,
+            observer,
+            self.episodes,
+            temperature,
+            p.max_images,
+        );
+        let mut result = Ok(());
+        for _ in 0..self.config.max_passes {
+            match self.learners.run(&mut task, &options, &mut rng) {
+                // Every stage at its goal on one image, nothing moved.
+                Ok(r) if r.success && r.steps == 0 => break,
+                Ok(_) => {}
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        let (report, lost) = task.finish(result)?;
+        if learn
+            && let Some((mode, coding, action)) = lost
+            && let Some(m) = modes_mut(&mut self.learners).find(|m| m.task_mode() == mode)
+        {
+            punish(m, coding, action, p.lost_penalty, &mut rng)?;
+        }
+        if learn {
+            let config = self.config;
+            for m in modes_mut(&mut self.learners) {
+                let mode = m.task_mode();
+                let goal = vec![0.0; m.table().discretiser().dims()];
+                m.plan(
+                    &goal,
+                    config.planning_sweeps,
+                    &|c| config.within(mode, c),
+                    &mut rng,
+                )?;
+            }
+            self.episodes += 1;
+        }
+        Ok(report)
+    }
+
+    /// Writes the servo (taught readings, goal, tables with their replay
+    /// memories, configuration, episode count) as JSON.
+    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
+        super::json::save(self, writer)
+    }
+
+    /// Reads a servo written by [`save`](Self::save); malformed JSON, a
+    /// foreign format, an invalid configuration or tables that do not
+    /// match it give [`ServoError::Corrupt`].
+    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
+        super::json::load(reader)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn configs_out_of_range_are_refused() {
+        let d = ReinforceCascadeConfig::default();
+        assert!(d.validate().is_ok());
+        let cascade = d.learners().unwrap();
+        let names: Vec<_> = cascade.stages().iter().map(|s| s.name()).collect();
+        assert_eq!(names, SUBTASKS);
+        let mode_ids: Vec<_> = modes(&cascade).map(|m| m.task_mode()).collect();
+        assert_eq!(mode_ids, [TILT_X, TILT_Y, TRANSLATION, ROTATION, HEIGHT]);
+        assert!(modes(&cascade).all(|m| m.max_steps() == 6));
+        for bad in [
+            ReinforceCascadeConfig {
+                tilt_tolerance: 0.0,
+                ..d
+            },
+            ReinforceCascadeConfig {
+                height_bins: 1,
+                ..d
+            },
+            ReinforceCascadeConfig { max_passes: 0, ..d },
+            ReinforceCascadeConfig {
+                height_step: VariableStep {
+                    min: f64::NAN,
+                    ..d.height_step
+                },
+                ..d
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+            assert!(bad.learners().is_err());
+        }
+    }
+}

@@ -13,7 +13,8 @@
 //!
 //! plus the variable learning steps of §7.3 ([`StepSize`]; projected on
 //! each action's measured effect, [`ActionEffects`], where a mode's actions
-//! move different degrees of freedom) and the [`Task`] the learners run
+//! move different degrees of freedom), planning from those effects
+//! ([`Mode::plan`], Dyna-Q) and the [`Task`] the learners run
 //! against. The module depends on nothing else in the
 //! crate: a task is anything that can report a state coding, execute an
 //! action with a step size and say whether the goal is reached.

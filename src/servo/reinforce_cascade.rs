@@ -40,11 +40,12 @@
 //! arm, and learns from them as from real ones. The rewards are the plain
 //! distance reduction ([`RewardShaping::distance_discount`] `Some(1.0)`):
 //! the discounted form favours moving away where far cells alias wide
-//! ranges of distance, which measured here as policies that turned away
-//! from the goal after a few episodes of planning. Measured on the slat:
-//! without planning, 15 of 20 frozen runs within tolerance after 100
-//! learning episodes (median 27 images); with it, 20 of 20 after 60
-//! (median 15).
+//! ranges of distance. Measured on the slat (with height as a stage of its
+//! own): the paper's discounted reward without planning, 15 of 20 frozen
+//! runs within tolerance after 100 learning episodes (median 27 images);
+//! planning with the discounted reward, 0 of 20 after 40 (the translation
+//! policy turned away from the goal); planning with the plain distance
+//! reduction, 20 of 20 after 60 (median 15).
 //!
 //! # What is taught and what is learned
 //!
@@ -88,6 +89,32 @@
 //!   the cascade; within a pass each learner has at most 8 rounds of its
 //!   modes, each mode at most 6 steps per turn (shorter than the planar
 //!   servo's 16, so that a mode disturbed by another hands over soon).
+//!
+//! # Measured
+//!
+//! `cargo run --release --example six_dof -- 20 --variant reinforce
+//! [--mount 5]` (2-core machine, llvmpipe, the default 640 × 480 camera;
+//! 60 learning episodes from seeded starts, then frozen; 20 seeded starts
+//! off in all six DOFs, ±5 mm x/y, ±15 mm height, ±12° θ, ±8° tilt;
+//! *within* is 0.5 mm in x/y and z, 0.5° in θ and 0.5° of tilt, by
+//! `Truth`):
+//!
+//! | mount | part | teaching images | within | converged | grasped | median images |
+//! |---|---|---|---|---|---|---|
+//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 18 |
+//! | default | cube | 198 | 16/20 | 16/20 | 16/20 | 16 |
+//! | default | nut | 198 | 15/20 | 15/20 | 17/20 | 25 |
+//!
+//! The misses are runs that end unconverged at the 40-image budget with a
+//! mode cycling near its tolerance (θ or height of the cube and nut). After
+//! a camera-mount change (seed 5; taught and learned on the default mount,
+//! the goal shown once, 60 more learning episodes) the slat reached 13/20
+//! and the nut 4/20 (the cube 20/20), and most of the misses *claimed*
+//! convergence 0.5–2° of tilt away: the perspective reading's projection,
+//! taught on the old mount, no longer reads zero at the goal's tilt once
+//! only its goal features are replaced. The supervised cascade, re-taught,
+//! keeps 20/20 there. Both gaps are open: the targets are ≥ 99 % and a
+//! median of at most 12 images.
 //!
 //! # Example
 //!

@@ -21,10 +21,11 @@
 //! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
 //! [--episodes E] [--record PATH]` (default N = 20, both variants;
 //! `--mount SEED` changes the camera mount by up to 10 mm and 0.1 rad per
-//! axis from SEED: the supervised cascade is re-taught on it, the
+//! axis from SEED: the supervised cascade is re-taught on it; the
 //! reinforcement-learning one is taught and learns on the default mount,
-//! is shown the goal once on the changed one and keeps learning for
-//! `--episodes` more before it is scored — no calibration either way).
+//! then has its codings re-taught on the changed one and its tables keep
+//! learning for `--episodes` more before it is scored — no calibration
+//! either way).
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
@@ -461,7 +462,7 @@ fn main() -> Result<()> {
     if mount.is_some() {
         println!(
             "camera mount changed (up to 10 mm and 0.1 rad per axis): supervised re-taught, \
-             reinforcement learning shown the goal once and learning on; not calibrated"
+             reinforcement learning re-taught codings and learning on; not calibrated"
         );
     }
     std::fs::create_dir_all("out/six_dof")?;
@@ -508,8 +509,11 @@ fn main() -> Result<()> {
                 learn(&mut servo, &mut c, episodes, 1000)?;
                 if let Some(m) = mount {
                     c = cell(&part, Some(m), c.into_parts().1)?;
-                    servo.set_goal_view(&mut c)?;
-                    println!("  camera moved: goal shown once, learning on");
+                    let images = servo.teaching_images();
+                    servo.reteach(&mut c, Preprocessor::default(), &CascadeConfig::default())?;
+                    println!(
+                        "  camera moved: codings re-taught ({images} images), the tables learning on"
+                    );
                     learn(&mut servo, &mut c, episodes, 2000)?;
                 }
                 println!("  learning took {:.1} s", learning.elapsed().as_secs_f64());

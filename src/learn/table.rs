@@ -199,13 +199,15 @@ impl Axis {
     /// [0, 1].
     pub fn value_at(&self, t: f64) -> f64 {
         let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-        match self.scale {
+        let v = match self.scale {
             Some(s) => {
                 let (lo, hi) = ((self.min / s).asinh(), (self.max / s).asinh());
                 s * (lo + t * (hi - lo)).sinh()
             }
             None => self.min + t * (self.max - self.min),
-        }
+        };
+        // Rounding in sinh must not step outside the range.
+        v.clamp(self.min, self.max)
     }
 }
 
@@ -761,5 +763,24 @@ mod tests {
         let bad = json.replace("\"scale\":1.0", "\"scale\":-1.0");
         assert_ne!(bad, json);
         assert!(serde_json::from_str::<Discretiser>(&bad).is_err());
+    }
+
+    #[test]
+    fn value_at_inverts_the_bin_map_on_both_kinds_of_axis() {
+        for axis in [
+            Axis::asinh(-48.0, 48.0, 16, 0.5).unwrap(),
+            Axis::new(-3.0, 5.0, 7).unwrap(),
+        ] {
+            assert_eq!(axis.value_at(0.0), axis.min());
+            assert_eq!(axis.value_at(1.0), axis.max());
+            assert_eq!(axis.value_at(-1.0), axis.min());
+            assert_eq!(axis.value_at(f64::NAN), axis.min());
+            let n = axis.bins();
+            for k in 0..n {
+                // The middle of bin k, in the axis' own binning.
+                let v = axis.value_at((k as f64 + 0.5) / n as f64);
+                assert_eq!(axis.bin(v), k, "{axis:?} bin {k}: {v}");
+            }
+        }
     }
 }

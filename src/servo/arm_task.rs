@@ -9,14 +9,16 @@
 //! next motion, and it stops the episode (with the [`Outcome`] the coder
 //! names) before any motion from a view that forbids one.
 
+use super::ReinforceConfig;
 use super::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
 };
-use crate::learn::{LearnError, Mode, QLearnerEr, Task, Transition};
+use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition};
 use crate::vision::Mask;
 use image::RgbImage;
-use rand::RngCore;
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// What the images of one servo code to, and what its actions do.
 pub(super) trait Coder {
@@ -228,16 +230,49 @@ impl<R: Arm + HandCamera, O: Observer, C: Coder> Task for ArmTask<'_, R, O, C> {
     }
 }
 
-/// Teaches `mode` that `action` from `coding` lost the part (a terminal
-/// experience with reward `−penalty`), and replays.
-pub(super) fn punish(
-    mode: &mut Mode,
-    coding: Vec<f64>,
-    action: usize,
+/// How an episode of a servo with `config` runs after `episodes` learning
+/// episodes: greedy and without learning when `frozen`, else at the
+/// schedule's temperature; its random stream is stream `episodes` of the
+/// seed, so the same seed and tables give the same episodes.
+pub(super) fn episode_options(
+    config: &ReinforceConfig,
+    episodes: usize,
+    frozen: bool,
+) -> Result<(RunOptions, Option<f64>, ChaCha8Rng), ServoError> {
+    let learn = !frozen;
+    let (selection, temperature) = if learn {
+        let t = config.schedule.temperature(episodes)?;
+        (Selection::explore(t)?, Some(t))
+    } else {
+        (Selection::Greedy, None)
+    };
+    let options = RunOptions {
+        selection,
+        learn,
+        max_rounds: config.max_rounds,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    rng.set_stream(episodes as u64);
+    Ok((options, temperature, rng))
+}
+
+/// Teaches the mode among `modes` that made the `lost` motion (from
+/// [`ArmTask::finish`]) that it lost the part: a terminal experience from
+/// its coding with reward `−penalty`, then a replay.
+pub(super) fn punish_lost<'a>(
+    modes: impl Iterator<Item = &'a mut Mode>,
+    lost: Option<LastMotion>,
     penalty: f64,
     rng: &mut dyn RngCore,
 ) -> Result<(), LearnError> {
-    let table = mode.table_mut();
+    let Some((mode, coding, action)) = lost else {
+        return Ok(());
+    };
+    let mut modes = modes;
+    let Some(m) = modes.find(|m| m.task_mode() == mode) else {
+        return Ok(());
+    };
+    let table = m.table_mut();
     table.experience(Transition::new(
         coding.clone(),
         action,

@@ -166,7 +166,7 @@
 //! # }
 //! ```
 
-use super::arm_task::{ArmTask, Coder, punish};
+use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::saved_learners;
 use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
@@ -174,8 +174,7 @@ use super::{
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
-    QTableConfig, RewardShaping, RunOptions, Selection, StepSize, TemperatureSchedule, Transition,
-    VariableStep,
+    QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, VariableStep,
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
@@ -498,16 +497,7 @@ impl TryFrom<SavedServo> for ReinforceServo {
     type Error = ServoError;
 
     fn try_from(d: SavedServo) -> Result<Self, ServoError> {
-        if d.format != FORMAT {
-            return Err(ServoError::Corrupt(format!(
-                "format {:?}, expected {FORMAT:?}",
-                d.format
-            )));
-        }
-        d.config
-            .validate()
-            .map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
-        check_goal(&d.goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))?;
+        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
         let expected = d.config.learner()?;
         let mut learner = d.learner;
         saved_learners::restore(
@@ -788,20 +778,8 @@ impl ReinforceServo {
         robot: &mut R,
         observer: &mut O,
     ) -> Result<ServoReport, ServoError> {
-        let learn = !self.frozen;
-        let (selection, temperature) = if learn {
-            let t = self.config.schedule.temperature(self.episodes)?;
-            (Selection::explore(t)?, Some(t))
-        } else {
-            (Selection::Greedy, None)
-        };
-        let options = RunOptions {
-            selection,
-            learn,
-            max_rounds: self.config.max_rounds,
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
-        rng.set_stream(self.episodes as u64);
+        let (options, temperature, mut rng) =
+            episode_options(&self.config, self.episodes, self.frozen)?;
         let coder = PlanarCoder {
             encoder: &self.encoder,
             goal: &self.goal,
@@ -817,18 +795,13 @@ impl ReinforceServo {
         );
         let result = self.learner.run(&mut task, &options, &mut rng);
         let (report, lost) = task.finish(result)?;
-        if learn
-            && let Some((mode, coding, action)) = lost
-            && let Some(m) = self
-                .learner
-                .learner_mut()
-                .modes_mut()
-                .iter_mut()
-                .find(|m| m.task_mode() == mode)
-        {
-            punish(m, coding, action, self.config.lost_penalty, &mut rng)?;
-        }
-        if learn {
+        if options.learn {
+            punish_lost(
+                self.learner.learner_mut().modes_mut().iter_mut(),
+                lost,
+                self.config.lost_penalty,
+                &mut rng,
+            )?;
             self.episodes += 1;
         }
         Ok(report)

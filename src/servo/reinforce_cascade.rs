@@ -161,7 +161,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use super::arm_task::{ArmTask, Coder, punish};
+use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::cascade::{PerspectiveFeatures, TiltReading};
 use super::reinforce::{ROTATION, TRANSLATION, action_motion, check_goal, codings, reached};
 use super::{
@@ -170,12 +170,10 @@ use super::{
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
-    QTable, QTableConfig, RewardShaping, RunOptions, Selection, StepSize, Transition, VariableStep,
+    QTable, QTableConfig, RewardShaping, StepSize, Transition, VariableStep,
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 
@@ -615,16 +613,7 @@ impl TryFrom<SavedCascade> for ReinforceCascadeServo {
     type Error = ServoError;
 
     fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
-        if d.format != FORMAT {
-            return Err(ServoError::Corrupt(format!(
-                "format {:?}, expected {FORMAT:?}",
-                d.format
-            )));
-        }
-        d.config
-            .validate()
-            .map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
-        check_goal(&d.goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))?;
+        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
         let expected = d.config.learners()?;
         let mut learners = d.learners;
         let names = |c: &GraspLearnerCascade| -> Vec<String> {
@@ -778,21 +767,8 @@ impl ReinforceCascadeServo {
         robot: &mut R,
         observer: &mut O,
     ) -> Result<ServoReport, ServoError> {
-        let learn = !self.frozen;
         let p = &self.config.planar;
-        let (selection, temperature) = if learn {
-            let t = p.schedule.temperature(self.episodes)?;
-            (Selection::explore(t)?, Some(t))
-        } else {
-            (Selection::Greedy, None)
-        };
-        let options = RunOptions {
-            selection,
-            learn,
-            max_rounds: p.max_rounds,
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
-        rng.set_stream(self.episodes as u64);
+        let (options, temperature, mut rng) = episode_options(p, self.episodes, self.frozen)?;
         let coder = CascadeCoder {
             perspective: &self.perspective,
             goal: &self.goal,
@@ -819,13 +795,13 @@ impl ReinforceCascadeServo {
             }
         }
         let (report, lost) = task.finish(result)?;
-        if learn
-            && let Some((mode, coding, action)) = lost
-            && let Some(m) = modes_mut(&mut self.learners).find(|m| m.task_mode() == mode)
-        {
-            punish(m, coding, action, p.lost_penalty, &mut rng)?;
-        }
-        if learn {
+        if options.learn {
+            punish_lost(
+                modes_mut(&mut self.learners),
+                lost,
+                p.lost_penalty,
+                &mut rng,
+            )?;
             let config = self.config;
             for m in modes_mut(&mut self.learners) {
                 let mode = m.task_mode();

@@ -2,8 +2,27 @@
 //! the tables must match the configuration they are loaded with, and the
 //! replay memories (saved beside the tables) must fit them.
 
-use super::ServoError;
+use super::reinforce::check_goal;
+use super::{ServoError, State};
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
+
+/// Checks what every saved servo carries besides its tables: the `format`
+/// string against the `expected` one, the configuration's validation, and
+/// the goal state; each failure is [`ServoError::Corrupt`].
+pub(super) fn check_saved(
+    format: &str,
+    expected: &str,
+    config: Result<(), ServoError>,
+    goal: &State,
+) -> Result<(), ServoError> {
+    if format != expected {
+        return Err(ServoError::Corrupt(format!(
+            "format {format:?}, expected {expected:?}"
+        )));
+    }
+    config.map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
+    check_goal(goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))
+}
 
 /// Each mode's replay memory, oldest first.
 pub(super) fn memories<'a>(modes: impl Iterator<Item = &'a Mode>) -> Vec<Vec<Transition>> {

@@ -61,6 +61,16 @@ def rust_median(kind, size, k):
     return json.loads(path.read_text())["median"]["point_estimate"] / 1e9
 
 
+def snapshot(np, x, l):
+    """The method of snapshots in numpy, the same algorithm as the Rust
+    side: centre, Gram matrix X Xᵀ (numpy hands `a @ a.T` to BLAS syrk),
+    LAPACK `eigh`, then the l leading components Xᵀ v / ‖Xᵀ v‖."""
+    xc = x - x.mean(axis=0)
+    w, v = np.linalg.eigh(xc @ xc.T)
+    u = xc.T @ v[:, -l:]
+    return w[-l:], u / np.linalg.norm(u, axis=0)
+
+
 def main():
     ensure_venv()
     import numpy as np
@@ -72,7 +82,8 @@ def main():
         sys.exit(f"no data in {DATA}: run `cargo bench --bench eigen` first")
     print(f"numpy {np.__version__}, cores {os.cpu_count()}, median of {REPEATS}")
     print(f"{'set':<16}{'rust ms':>9}{'full ms':>9}{'full1 ms':>9}{'rand ms':>9}"
-          f"{'rand1 ms':>9}{'ratio':>7}{'ratio1':>7}{'sin θ':>10}{'Δλ rel':>10}")
+          f"{'rand1 ms':>9}{'snap1 ms':>9}{'ratio':>7}{'ratio1':>7}{'snap1':>7}"
+          f"{'sin θ':>10}{'Δλ rel':>10}")
     for kind in ["mask", "grey"]:
         for size in [64, 128]:
             for k in [50, 100, 200]:
@@ -92,6 +103,7 @@ def main():
                 with threadpool_limits(limits=1):
                     full1 = median_seconds(lambda: fit("full"))
                     rand1 = median_seconds(lambda: fit("randomized"))
+                    snap1 = median_seconds(lambda: snapshot(np, x, l))
                 # Same subspace: largest principal angle between the spans.
                 pca = fit("full")
                 ours = np.asarray(rust["basis"]).reshape(m, l)
@@ -104,12 +116,15 @@ def main():
                 best, best1 = min(full, rand), min(full1, rand1)
                 ratio = f"{best / r:7.1f}" if r else "      -"
                 ratio1 = f"{best1 / r:7.1f}" if r else "      -"
+                ratio_snap = f"{snap1 / r:7.2f}" if r else "      -"
                 rust_ms = f"{r * 1e3:9.2f}" if r else "        -"
                 print(f"{name:<16}{rust_ms}{full * 1e3:9.2f}{full1 * 1e3:9.2f}"
-                      f"{rand * 1e3:9.2f}{rand1 * 1e3:9.2f}{ratio}{ratio1}"
+                      f"{rand * 1e3:9.2f}{rand1 * 1e3:9.2f}{snap1 * 1e3:9.2f}"
+                      f"{ratio}{ratio1}{ratio_snap}"
                       f"{sine:10.1e}{dlam:10.1e}")
     print("ratio: fastest sklearn solver / Rust median (>1: Rust faster); "
-          "ratio1: sklearn on one BLAS thread")
+          "ratio1: sklearn on one BLAS thread; snap1: the numpy snapshot on "
+          "one BLAS thread / Rust median")
 
 
 if __name__ == "__main__":

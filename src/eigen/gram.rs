@@ -2,50 +2,15 @@
 //! rows of `X` being `xⁱ − μ` (paper §5.2, after its reference [8]).
 //!
 //! Two routes compute it:
-//! - grey samples are centred in f64 and multiplied with one blocked
-//!   matrix product (nalgebra's `gemm`, which hands it to `matrixmultiply`);
+//! - grey samples take the dense, vectorised kernel of
+//!   [`dense_gram`](super::dense_gram), which centres as it multiplies;
 //! - binary samples (masks) are packed 64 pixels to a word, the raw inner
 //!   products `xⁱ·xʲ` are exact integer popcounts of `xⁱ AND xʲ`, and the
 //!   centring is applied afterwards as `G = J R J` with `J = I − 11ᵀ/k`.
 //!   The packed route reads 1/64 of the memory of the f64 route and its raw
 //!   products carry no rounding error at all.
 
-use nalgebra::{DMatrix, DMatrixView};
-
-/// Above this order gemm goes to matrixmultiply (nalgebra's threshold is 5).
-const SMALL: usize = 8;
-
-/// Gram matrix of the centred columns of `centred`, an m×k column-major
-/// matrix whose column j is sample j minus the mean.
-pub(crate) fn centred_gram(centred: &[f64], m: usize, k: usize) -> DMatrix<f64> {
-    let d = DMatrixView::from_slice(centred, m, k);
-    // Xᵀ as a strided view costs no copy, and gemm hands both to
-    // matrixmultiply. nalgebra's own loop for matrices of 5 or fewer rows or
-    // columns mis-indexes such views, so small inputs take the dot products.
-    let mut g = if k.min(m) > SMALL {
-        let dt = DMatrixView::from_slice_with_strides(centred, k, m, m, 1);
-        let mut g = DMatrix::zeros(k, k);
-        g.gemm(1.0, &dt, &d, 0.0);
-        g
-    } else {
-        d.tr_mul(&d)
-    };
-    // gemm sums in a blocked order, so G_ij and G_ji can differ in the last
-    // bit; the eigen-solver reads only one triangle, but callers compare.
-    symmetrise(&mut g);
-    g
-}
-
-fn symmetrise(g: &mut DMatrix<f64>) {
-    let k = g.nrows();
-    for j in 0..k {
-        for i in (j + 1)..k {
-            let v = 0.5 * (g[(i, j)] + g[(j, i)]);
-            g[(i, j)] = v;
-            g[(j, i)] = v;
-        }
-    }
-}
+use nalgebra::DMatrix;
 
 /// Binary samples packed 64 pixels to a `u64`, sample after sample.
 #[derive(Debug, Clone)]
@@ -175,27 +140,6 @@ mod tests {
             let fast = double_centre(&packed.raw_gram(), k);
             let naive = naive_gram(&samples, m);
             let tol = 16.0 * f64::EPSILON * (m as f64) * (k as f64);
-            for (a, b) in fast.iter().zip(naive.iter()) {
-                prop_assert!((a - b).abs() <= tol, "{a} vs {b}");
-            }
-        }
-
-        #[test]
-        fn blocked_gram_equals_naive((m, samples) in samples_strategy()) {
-            let k = samples.len();
-            let naive = naive_gram(&samples, m);
-            let mut mean = vec![0.0; m];
-            for s in &samples {
-                for (mu, &v) in mean.iter_mut().zip(s) {
-                    *mu += f64::from(v) / k as f64;
-                }
-            }
-            let centred: Vec<f64> = samples
-                .iter()
-                .flat_map(|s| s.iter().zip(&mean).map(|(&v, mu)| f64::from(v) - mu))
-                .collect();
-            let fast = centred_gram(&centred, m, k);
-            let tol = 16.0 * f64::EPSILON * (m as f64);
             for (a, b) in fast.iter().zip(naive.iter()) {
                 prop_assert!((a - b).abs() <= tol, "{a} vs {b}");
             }

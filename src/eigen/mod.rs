@@ -48,8 +48,10 @@
 //! ```
 
 mod coding;
+mod dense_gram;
 mod error;
 mod gram;
+mod leading;
 mod pca;
 mod period;
 mod sample;

@@ -71,7 +71,9 @@
 //! ```
 
 use super::EigenError;
-use super::gram::{PackedMasks, centred_gram, double_centre, for_each_set_bit};
+use super::dense_gram::centre_and_gram;
+use super::gram::{PackedMasks, double_centre, for_each_set_bit};
+use super::leading::leading_eigenpairs;
 use super::sample::Sample;
 use nalgebra::{DMatrix, DMatrixView};
 use serde::{Deserialize, Serialize};
@@ -279,36 +281,23 @@ impl Eigenspace {
         if m == 0 {
             return Err(EigenError::Empty { what: "sample" });
         }
-        let mut scratch = vec![0.0; m];
-        for (index, s) in samples.iter().enumerate() {
-            if s.pixel_count() != m {
-                return Err(EigenError::SizeMismatch {
-                    index,
-                    expected: m,
-                    actual: s.pixel_count(),
-                });
-            }
-            if let Some(position) = s.first_non_finite() {
-                return Err(EigenError::NonFinite { index, position });
-            }
-            if s.binary().is_none() {
-                s.write_f64(&mut scratch);
-                check_magnitude(&scratch, index)?;
-            }
-        }
-
         let binary: Option<Vec<&[u8]>> = samples.iter().map(|s| s.binary()).collect();
-        let route = match binary {
-            Some(bytes) => Route::Packed(PackedMasks::pack(bytes.into_iter(), m)),
-            None => Route::Dense(centred_columns(samples, m)),
-        };
-        let (gram, mean) = match &route {
-            Route::Packed(p) => {
+        let (route, gram, mean) = match binary {
+            Some(bytes) => {
+                for (index, s) in samples.iter().enumerate() {
+                    check_size(s, index, m)?;
+                }
+                let p = PackedMasks::pack(bytes.into_iter(), m);
                 let counts = p.pixel_counts(m);
                 let mean = counts.iter().map(|&c| f64::from(c) / k as f64).collect();
-                (double_centre(&p.raw_gram(), k), mean)
+                let gram = double_centre(&p.raw_gram(), k);
+                (Route::Packed(p), gram, mean)
             }
-            Route::Dense((centred, mean)) => (centred_gram(centred, m, k), mean.clone()),
+            None => {
+                let (mut data, mean) = checked_columns(samples, m)?;
+                let gram = centre_and_gram(&mut data, &mean, m, k);
+                (Route::Dense(data), gram, mean)
+            }
         };
 
         let trace: f64 = gram.diagonal().iter().sum();
@@ -321,26 +310,35 @@ impl Eigenspace {
             return Err(EigenError::DuplicateSamples { first, second });
         }
 
-        let budget = config.iterations_per_order.saturating_mul(k);
-        let eig = gram
-            .clone()
-            .try_symmetric_eigen(f64::EPSILON, budget)
-            .ok_or(EigenError::NoConvergence { size: k })?;
-        let mut order: Vec<usize> = (0..k).collect();
-        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-        let largest = eig.eigenvalues[order[0]];
-        let rank = order
+        let (values, v) = match leading_eigenpairs(&gram, l) {
+            Some(pairs) => pairs,
+            None => {
+                let budget = config.iterations_per_order.saturating_mul(k);
+                let eig = gram
+                    .clone()
+                    .try_symmetric_eigen(f64::EPSILON, budget)
+                    .ok_or(EigenError::NoConvergence { size: k })?;
+                let mut order: Vec<usize> = (0..k).collect();
+                order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+                let kept = &order[..l];
+                (
+                    kept.iter().map(|&i| eig.eigenvalues[i]).collect(),
+                    DMatrix::from_fn(k, l, |j, c| eig.eigenvectors[(j, kept[c])]),
+                )
+            }
+        };
+        // The values are in decreasing order, so the rank (eigenvalues
+        // above the tolerance) is below l exactly when this count is.
+        let rank = values
             .iter()
-            .take_while(|&&i| eig.eigenvalues[i] > config.rank_tolerance * largest)
+            .take_while(|&&value| value > config.rank_tolerance * values[0])
             .count();
         if rank < l {
             return Err(EigenError::RankDeficient { requested: l, rank });
         }
-        let kept = &order[..l];
-        let v = DMatrix::from_fn(k, l, |j, c| eig.eigenvectors[(j, kept[c])]);
 
         let mut basis = match &route {
-            Route::Dense((centred, _)) => {
+            Route::Dense(centred) => {
                 let a = DMatrixView::from_slice(centred, m, k) * &v;
                 // Transposed, the column-major m×l product is pixel-major.
                 a.transpose().as_slice().to_vec()
@@ -354,10 +352,7 @@ impl Eigenspace {
             samples: k,
             mean,
             basis,
-            eigenvalues: kept
-                .iter()
-                .map(|&i| eig.eigenvalues[i] / k as f64)
-                .collect(),
+            eigenvalues: values.iter().map(|value| value / k as f64).collect(),
             total_variance: trace / k as f64,
         };
         // What a load would refuse must not come out of training: with a
@@ -536,31 +531,49 @@ fn check_magnitude(values: &[f64], index: usize) -> Result<(), EigenError> {
 
 enum Route {
     Packed(PackedMasks),
-    /// Centred samples as an m×k column-major matrix, and the mean.
-    Dense((Vec<f64>, Vec<f64>)),
+    /// Centred samples as an m×k column-major matrix.
+    Dense(Vec<f64>),
 }
 
-fn centred_columns<S: Sample>(samples: &[S], m: usize) -> (Vec<f64>, Vec<f64>) {
+fn check_size<S: Sample>(s: &S, index: usize, m: usize) -> Result<(), EigenError> {
+    if s.pixel_count() == m {
+        Ok(())
+    } else {
+        Err(EigenError::SizeMismatch {
+            index,
+            expected: m,
+            actual: s.pixel_count(),
+        })
+    }
+}
+
+/// The samples as the columns of an m×k column-major matrix, and their
+/// mean, checked sample by sample as they are written (size, then finite
+/// values, then magnitude), so the checks read each column while it is
+/// still in cache instead of passing over the input again.
+fn checked_columns<S: Sample>(samples: &[S], m: usize) -> Result<(Vec<f64>, Vec<f64>), EigenError> {
     let k = samples.len();
     let mut data = vec![0.0; m * k];
-    for (col, s) in data.chunks_exact_mut(m).zip(samples) {
-        s.write_f64(col);
-    }
     let mut mean = vec![0.0; m];
-    for col in data.chunks_exact(m) {
-        for (mu, v) in mean.iter_mut().zip(col) {
+    for (index, (col, s)) in data.chunks_exact_mut(m).zip(samples).enumerate() {
+        check_size(s, index, m)?;
+        s.write_f64(col);
+        // One scan finds both faults (NaN fails `<=`); only a faulty column
+        // is scanned again to name the first, non-finite values first.
+        if !col.iter().all(|v| v.abs() <= MAX_SAMPLE_MAGNITUDE) {
+            if let Some(position) = col.iter().position(|v| !v.is_finite()) {
+                return Err(EigenError::NonFinite { index, position });
+            }
+            check_magnitude(col, index)?;
+        }
+        for (mu, v) in mean.iter_mut().zip(col.iter()) {
             *mu += v;
         }
     }
     for mu in &mut mean {
         *mu /= k as f64;
     }
-    for col in data.chunks_exact_mut(m) {
-        for (v, mu) in col.iter_mut().zip(&mean) {
-            *v -= mu;
-        }
-    }
-    (data, mean)
+    Ok((data, mean))
 }
 
 /// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major, without ever

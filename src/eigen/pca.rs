@@ -6,10 +6,12 @@
 //! intractable". Its non-zero eigenvalues are those of the k×k Gram matrix
 //! `G = X Xᵀ` (rows of `X` are the centred samples) divided by k, and if
 //! `G vᵢ = γᵢ vᵢ` then `aᵢ = Xᵀvᵢ / ‖Xᵀvᵢ‖` satisfies `λᵢ aᵢ = Q aᵢ` with
-//! `λᵢ = γᵢ / k`. So this module forms `G` in f64, decomposes it with
-//! nalgebra's `try_symmetric_eigen` under an iteration budget (plain
-//! `symmetric_eigen` may never return on some inputs), and keeps the l
-//! largest. The projection is the paper's `p = A(x − μ)`, with
+//! `λᵢ = γᵢ / k`. So this module forms `G` in f64 (exactly by popcounts for
+//! masks, by a vectorised upper-triangle kernel for grey samples), finds its
+//! l largest eigenpairs by subspace iteration where that pays (k ≥ 4(2l+8)),
+//! and otherwise, or where the iteration does not reach rounding, by
+//! nalgebra's full `try_symmetric_eigen` under an iteration budget (plain
+//! `symmetric_eigen` may never return on some inputs). The projection is the paper's `p = A(x − μ)`, with
 //! `A = (a₁ … a_l)ᵀ`; §5.2 writes `A·x`, which differs only by the constant
 //! `A μ`, and centring keeps the manifold of Fig. 5 around the origin,
 //! which §5.3's atan2 relies on.

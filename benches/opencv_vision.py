@@ -5,8 +5,8 @@ One command, from the repository root:
 
     python3 benches/opencv_vision.py
 
-It creates benches/.venv with pinned opencv-python-headless and numpy from
-PyPI (first run only) and re-runs itself there; runs the Rust side
+It re-runs itself in benches/.venv (see peer_venv.py), installing pinned
+opencv-python-headless and numpy from PyPI where they are missing; runs the Rust side
 (`cargo bench --no-default-features --bench vision -- chain/`), which also
 writes the seeded images to out/bench/; times the OpenCV chain on those
 images, single-threaded; checks that OpenCV's mask equals the crate's; and
@@ -26,25 +26,15 @@ import statistics
 import subprocess
 import sys
 import timeit
-import venv
 from pathlib import Path
 
+import peer_venv
+
 ROOT = Path(__file__).resolve().parent.parent
-VENV = ROOT / "benches" / ".venv"
-PINS = ["opencv-python-headless==5.1.0.95", "numpy==2.4.6"]
+PINS = ["opencv-python-headless==5.1.0.95", peer_venv.NUMPY]
 SIZES = [(320, 240), (640, 480)]
 FIXED = 40  # as FIXED in benches/vision.rs
 OTSU_MIN = 30  # as Threshold::default()
-
-
-def ensure_venv():
-    python = VENV / "bin" / "python"
-    if Path(sys.prefix).resolve() == VENV.resolve():
-        return
-    if not python.exists():
-        venv.create(VENV, with_pip=True)
-        subprocess.run([python, "-m", "pip", "install", "--quiet", *PINS], check=True)
-    os.execv(python, [str(python), __file__, *sys.argv[1:]])
 
 
 def rust_median_ns(name, w, h):
@@ -53,7 +43,7 @@ def rust_median_ns(name, w, h):
 
 
 def main():
-    ensure_venv()
+    peer_venv.ensure(PINS)
     import cv2
     import numpy as np
 

@@ -9,8 +9,8 @@ One command, from the repository root (the Rust bench writes the data):
 Arguments, if any, restrict the run to the data sets whose names start with
 them (`mask_128`, `grey`, ...).
 
-The script creates `benches/.venv` and installs its pinned packages from PyPI
-the first time, then re-runs itself inside it. For every data set
+The script re-runs itself in `benches/.venv` (see `peer_venv.py`), installing
+its pinned packages from PyPI where they are missing. For every data set
 (masks / grey crops, 64x64 and 128x128, k = 50, 100, 200, l = 8) it times
 `PCA(n_components=8).fit` with the 'full' (LAPACK SVD) and 'randomized'
 solvers, with BLAS on all cores and on one thread, checks that sklearn's
@@ -25,22 +25,13 @@ import sys
 import time
 from pathlib import Path
 
+import peer_venv
+
 ROOT = Path(__file__).resolve().parent.parent
-VENV = ROOT / "benches" / ".venv"
 DATA = ROOT / "target" / "eigen-bench-data"
 CRITERION = ROOT / "target" / "criterion" / "eigen_train"
-PACKAGES = ["numpy==2.2.6", "scikit-learn==1.7.2", "threadpoolctl==3.6.0"]
+PACKAGES = [peer_venv.NUMPY, "scikit-learn==1.7.2", "threadpoolctl==3.6.0"]
 REPEATS = 10
-
-
-def ensure_venv():
-    if Path(sys.prefix).resolve() == VENV.resolve():
-        return
-    python = VENV / "bin" / "python"
-    if not python.exists():
-        subprocess.check_call([sys.executable, "-m", "venv", str(VENV)])
-        subprocess.check_call([str(python), "-m", "pip", "install", "--quiet", *PACKAGES])
-    os.execv(str(python), [str(python), __file__, *sys.argv[1:]])
 
 
 def median_seconds(fn):
@@ -72,7 +63,7 @@ def snapshot(np, x, l):
 
 
 def main():
-    ensure_venv()
+    peer_venv.ensure(PACKAGES)
     import numpy as np
     from sklearn.decomposition import PCA
     from threadpoolctl import threadpool_limits

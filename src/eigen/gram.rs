@@ -3,7 +3,7 @@
 //!
 //! Two routes compute it:
 //! - grey samples take the dense, vectorised kernel of
-//!   [`dense_gram`](super::dense_gram), which centres as it multiplies;
+//!   [`dense`](super::dense), which centres as it multiplies;
 //! - binary samples (masks) are packed 64 pixels to a word, the raw inner
 //!   products `xⁱ·xʲ` are exact integer popcounts of `xⁱ AND xʲ`, and the
 //!   centring is applied afterwards as `G = J R J` with `J = I − 11ᵀ/k`.

@@ -48,7 +48,7 @@
 //! ```
 
 mod coding;
-mod dense_gram;
+mod dense;
 mod error;
 mod gram;
 mod leading;

@@ -73,7 +73,7 @@
 //! ```
 
 use super::EigenError;
-use super::dense_gram::centre_and_gram;
+use super::dense::{centred_gram, project_centred};
 use super::gram::{PackedMasks, double_centre, for_each_set_bit};
 use super::leading::leading_eigenpairs;
 use super::sample::Sample;
@@ -284,6 +284,8 @@ impl Eigenspace {
             return Err(EigenError::Empty { what: "sample" });
         }
         let binary: Option<Vec<&[u8]>> = samples.iter().map(|s| s.binary()).collect();
+        // Grey samples that do not hold f64 values are copied here once.
+        let mut copy = Vec::new();
         let (route, gram, mean) = match binary {
             Some(bytes) => {
                 for (index, s) in samples.iter().enumerate() {
@@ -296,9 +298,9 @@ impl Eigenspace {
                 (Route::Packed(p), gram, mean)
             }
             None => {
-                let (mut data, mean) = checked_columns(samples, m)?;
-                let gram = centre_and_gram(&mut data, &mean, m, k);
-                (Route::Dense(data), gram, mean)
+                let (cols, mean) = checked_columns(samples, m, &mut copy)?;
+                let gram = centred_gram(&cols, &mean);
+                (Route::Dense(cols), gram, mean)
             }
         };
 
@@ -340,11 +342,7 @@ impl Eigenspace {
         }
 
         let mut basis = match &route {
-            Route::Dense(centred) => {
-                let a = DMatrixView::from_slice(centred, m, k) * &v;
-                // Transposed, the column-major m×l product is pixel-major.
-                a.transpose().as_slice().to_vec()
-            }
+            Route::Dense(cols) => project_centred(cols, &mean, &v),
             Route::Packed(p) => scatter_components(p, &v, &mean, m),
         };
         normalise_columns(&mut basis, l)?;
@@ -531,10 +529,10 @@ fn check_magnitude(values: &[f64], index: usize) -> Result<(), EigenError> {
     }
 }
 
-enum Route {
+enum Route<'a> {
     Packed(PackedMasks),
-    /// Centred samples as an m×k column-major matrix.
-    Dense(Vec<f64>),
+    /// The samples' values, one slice per sample (not centred).
+    Dense(Vec<&'a [f64]>),
 }
 
 fn check_size<S: Sample>(s: &S, index: usize, m: usize) -> Result<(), EigenError> {
@@ -549,17 +547,18 @@ fn check_size<S: Sample>(s: &S, index: usize, m: usize) -> Result<(), EigenError
     }
 }
 
-/// The samples as the columns of an m×k column-major matrix, and their
-/// mean, checked sample by sample as they are written (size, then finite
-/// values, then magnitude), so the checks read each column while it is
-/// still in cache instead of passing over the input again.
-fn checked_columns<S: Sample>(samples: &[S], m: usize) -> Result<(Vec<f64>, Vec<f64>), EigenError> {
+/// The samples as k columns of m values, where they lie if they hold f64
+/// values ([`Sample::as_f64`]) or else written into `copy`, and their
+/// mean; checked sample by sample (size, then finite values, then
+/// magnitude) as each is read.
+fn checked_columns<'a, S: Sample>(
+    samples: &'a [S],
+    m: usize,
+    copy: &'a mut Vec<f64>,
+) -> Result<(Vec<&'a [f64]>, Vec<f64>), EigenError> {
     let k = samples.len();
-    let mut data = vec![0.0; m * k];
     let mut mean = vec![0.0; m];
-    for (index, (col, s)) in data.chunks_exact_mut(m).zip(samples).enumerate() {
-        check_size(s, index, m)?;
-        s.write_f64(col);
+    let mut check = |index: usize, col: &[f64]| {
         // One scan finds both faults (NaN fails `<=`); only a faulty column
         // is scanned again to name the first, non-finite values first.
         if !col.iter().all(|v| v.abs() <= MAX_SAMPLE_MAGNITUDE) {
@@ -568,14 +567,34 @@ fn checked_columns<S: Sample>(samples: &[S], m: usize) -> Result<(Vec<f64>, Vec<
             }
             check_magnitude(col, index)?;
         }
-        for (mu, v) in mean.iter_mut().zip(col.iter()) {
+        for (mu, v) in mean.iter_mut().zip(col) {
             *mu += v;
         }
-    }
+        Ok(())
+    };
+    let held: Option<Vec<&[f64]>> = samples.iter().map(|s| s.as_f64()).collect();
+    let cols = match held {
+        Some(cols) => {
+            for (index, (col, s)) in cols.iter().zip(samples).enumerate() {
+                check_size(s, index, m)?;
+                check(index, col)?;
+            }
+            cols
+        }
+        None => {
+            copy.resize(m * k, 0.0);
+            for (index, (col, s)) in copy.chunks_exact_mut(m).zip(samples).enumerate() {
+                check_size(s, index, m)?;
+                s.write_f64(col);
+                check(index, col)?;
+            }
+            copy.chunks_exact(m).collect()
+        }
+    };
     for mu in &mut mean {
         *mu /= k as f64;
     }
-    Ok((data, mean))
+    Ok((cols, mean))
 }
 
 /// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major, without ever

@@ -24,11 +24,22 @@ pub trait Sample {
 
     /// Position of the first NaN or infinity, if any.
     fn first_non_finite(&self) -> Option<usize>;
+
+    /// The m pixel values, where the sample holds them as f64: training
+    /// then reads them where they lie instead of copying them. Default
+    /// `None`.
+    fn as_f64(&self) -> Option<&[f64]> {
+        None
+    }
 }
 
 impl Sample for [f64] {
     fn pixel_count(&self) -> usize {
         self.len()
+    }
+
+    fn as_f64(&self) -> Option<&[f64]> {
+        Some(self)
     }
 
     fn write_f64(&self, out: &mut [f64]) {
@@ -43,6 +54,10 @@ impl Sample for [f64] {
 impl Sample for Vec<f64> {
     fn pixel_count(&self) -> usize {
         self.len()
+    }
+
+    fn as_f64(&self) -> Option<&[f64]> {
+        Some(self)
     }
 
     fn write_f64(&self, out: &mut [f64]) {
@@ -89,5 +104,9 @@ impl<T: Sample + ?Sized> Sample for &T {
 
     fn first_non_finite(&self) -> Option<usize> {
         (**self).first_non_finite()
+    }
+
+    fn as_f64(&self) -> Option<&[f64]> {
+        (**self).as_f64()
     }
 }

@@ -1,26 +1,26 @@
-//! The Gram matrix `G = X Xᵀ` of dense (grey) samples, centred on the fly
-//! (paper §5.2, the snapshot method).
+//! The dense (grey) route's two products over all the pixels: the Gram
+//! matrix `G = X Xᵀ` of the centred samples (paper §5.2, the snapshot
+//! method) and the components `A = (X − μ)ᵀ V` from its eigenvectors.
 //!
-//! The samples are the k columns of an m×k column-major matrix, each one
-//! contiguous; m (pixels) is large and k (samples) small, so the product is
-//! k(k+1)/2 long dot products. Where the CPU has AVX2 + FMA or AVX-512F
-//! (checked at run time), a kernel written for it:
-//! - computes only the upper triangle, half the work of a general matrix
+//! The samples are k columns of m pixels, read where they lie (the caller's
+//! own `f64` buffers, or one copy); m is large and k small. Both products
+//! walk the pixels in chunks that fit the L2 cache and subtract the mean
+//! from each chunk as they read it, so no centred copy of the data is ever
+//! made. Where the CPU has AVX2 + FMA or AVX-512F (checked at run time),
+//! the Gram matrix comes from a kernel written for it:
+//! - only the upper triangle is computed, half the work of a general matrix
 //!   product, as BLAS `syrk` does;
-//! - walks the pixels in chunks that keep every sample's chunk in the L2
-//!   cache, and centres each chunk (subtracts the mean) as it packs it, so
-//!   the centring costs no pass of its own over memory;
-//! - packs each block of `B` samples lane group by lane group (L pixels of
-//!   the B samples after one another): in place the samples lie m apart,
-//!   and with m a power of two, as image sizes often are, their chunks would
-//!   all fall into the same cache sets;
-//! - multiplies two blocks at once with B² vector accumulators, one per
-//!   pair, so that each vector loaded feeds B multiply-adds and no sum is
+//! - each block of `B` samples is packed lane group by lane group (L pixels
+//!   of the B samples after one another): in place the samples lie apart
+//!   by m or more, and with m a power of two, as image sizes often are,
+//!   their chunks would all fall into the same cache sets;
+//! - two blocks are multiplied at once with B² vector accumulators, one per
+//!   pair, so each vector loaded feeds B multiply-adds and no sum is
 //!   reordered across lanes. The last block is moved back to end at sample
 //!   k, overlapping the one before it, and each pair is added from one
 //!   block only.
 //!
-//! Elsewhere the samples are centred and multiplied by nalgebra's `gemm`
+//! Elsewhere the Gram matrix is nalgebra's `gemm` of a centred copy
 //! (matrixmultiply, with kernels of its own per CPU). Every route sums each
 //! pair in a fixed order, so a CPU gives the same result on every run;
 //! routes differ from one another only by rounding.
@@ -78,23 +78,17 @@ impl Route {
     }
 }
 
-/// Centres the k columns of `data` (m×k, column-major) in place by
-/// subtracting `mean`, and returns their k×k Gram matrix.
-pub(crate) fn centre_and_gram(data: &mut [f64], mean: &[f64], m: usize, k: usize) -> DMatrix<f64> {
-    centre_and_gram_on(Route::detect(), data, mean, m, k)
+/// The k×k Gram matrix of the columns `cols` (each of m values) less
+/// `mean`.
+pub(crate) fn centred_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
+    centred_gram_on(Route::detect(), cols, mean)
 }
 
-/// [`centre_and_gram`] on a chosen route; one this CPU does not run, or
-/// fewer samples than its block, takes the portable route.
-pub(crate) fn centre_and_gram_on(
-    route: Route,
-    data: &mut [f64],
-    mean: &[f64],
-    m: usize,
-    k: usize,
-) -> DMatrix<f64> {
-    assert_eq!(data.len(), m * k, "data is m×k");
-    assert_eq!(mean.len(), m, "one mean per pixel");
+/// [`centred_gram`] on a chosen route; one this CPU does not run, or fewer
+/// samples than its block, takes the portable route.
+pub(crate) fn centred_gram_on(route: Route, cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
+    let (k, m) = (cols.len(), mean.len());
+    assert!(cols.iter().all(|c| c.len() == m), "one mean per pixel");
     let route = if route.runs_here() && k >= 4 {
         route
     } else {
@@ -105,29 +99,29 @@ pub(crate) fn centre_and_gram_on(
         let mut upper = vec![0.0; k * k];
         match route {
             // SAFETY: `runs_here` found AVX2 and FMA on this CPU.
-            Route::Avx2 => unsafe { avx2::gram(data, mean, m, k, &mut upper) },
+            Route::Avx2 => unsafe { avx2::gram(cols, mean, &mut upper) },
             // SAFETY: `runs_here` found AVX-512F on this CPU.
-            Route::Avx512 => unsafe { avx512::gram(data, mean, m, k, &mut upper) },
-            Route::Portable => return portable_gram(data, mean, m, k),
+            Route::Avx512 => unsafe { avx512::gram(cols, mean, &mut upper) },
+            Route::Portable => return portable_gram(cols, mean),
         }
         DMatrix::from_fn(k, k, |i, j| upper[i.min(j) * k + i.max(j)])
     }
     #[cfg(not(target_arch = "x86_64"))]
-    portable_gram(data, mean, m, k)
+    portable_gram(cols, mean)
 }
 
-fn portable_gram(data: &mut [f64], mean: &[f64], m: usize, k: usize) -> DMatrix<f64> {
-    for col in data.chunks_exact_mut(m) {
-        for (v, mu) in col.iter_mut().zip(mean) {
-            *v -= mu;
-        }
+fn portable_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
+    let (k, m) = (cols.len(), mean.len());
+    let mut data = Vec::with_capacity(m * k);
+    for col in cols {
+        data.extend(col.iter().zip(mean).map(|(v, mu)| v - mu));
     }
-    let d = DMatrixView::from_slice(data, m, k);
+    let d = DMatrixView::from_slice(&data, m, k);
     // Xᵀ as a strided view costs no copy, and gemm hands both to
     // matrixmultiply. nalgebra's own loop for matrices of 5 or fewer rows or
     // columns mis-indexes such views, so small inputs take the dot products.
     let mut g = if k.min(m) > SMALL {
-        let dt = DMatrixView::from_slice_with_strides(data, k, m, m, 1);
+        let dt = DMatrixView::from_slice_with_strides(&data, k, m, m, 1);
         let mut g = DMatrix::zeros(k, k);
         g.gemm(1.0, &dt, &d, 0.0);
         g
@@ -146,19 +140,83 @@ fn portable_gram(data: &mut [f64], mean: &[f64], m: usize, k: usize) -> DMatrix<
     g
 }
 
+/// Pixels per chunk of the projection: its k×l weights and l·CHUNK sums stay
+/// in L1 beside one chunk of a sample.
+const PROJECTION_CHUNK: usize = 256;
+
+/// `A = Σⱼ (xʲ − μ) vⱼᵀ`, pixel-major (m rows of l), for the columns
+/// `cols` and the k×l eigenvectors `v`.
+pub(crate) fn project_centred(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>) -> Vec<f64> {
+    let (m, l) = (mean.len(), v.ncols());
+    let mut a = vec![0.0; m * l];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if Route::Avx512.runs_here() {
+            // SAFETY: `runs_here` found AVX-512F on this CPU.
+            unsafe { avx512::project(cols, mean, v, &mut a) };
+            return a;
+        }
+        if Route::Avx2.runs_here() {
+            // SAFETY: `runs_here` found AVX2 and FMA on this CPU.
+            unsafe { avx2::project(cols, mean, v, &mut a) };
+            return a;
+        }
+    }
+    project_into(cols, mean, v, &mut a);
+    a
+}
+
+/// The body of [`project_centred`]: per chunk, the l sums of each pixel
+/// are kept component-major, so that every update is a contiguous
+/// `y += w·x` the compiler vectorises for the target it is built for.
+#[inline(always)]
+fn project_into(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+    let (m, l) = (mean.len(), v.ncols());
+    let mut centred = [0.0; PROJECTION_CHUNK];
+    let mut sums = vec![0.0; l * PROJECTION_CHUNK];
+    let mut first = 0;
+    while first < m {
+        let n = PROJECTION_CHUNK.min(m - first);
+        sums.fill(0.0);
+        for (j, col) in cols.iter().enumerate() {
+            for ((c, x), mu) in centred
+                .iter_mut()
+                .zip(&col[first..first + n])
+                .zip(&mean[first..])
+            {
+                *c = x - mu;
+            }
+            for (comp, row) in sums.chunks_exact_mut(PROJECTION_CHUNK).enumerate() {
+                let w = v[(j, comp)];
+                for (s, x) in row[..n].iter_mut().zip(&centred[..n]) {
+                    *s += w * x;
+                }
+            }
+        }
+        for (p, out) in a[first * l..(first + n) * l]
+            .chunks_exact_mut(l)
+            .enumerate()
+        {
+            for (comp, o) in out.iter_mut().enumerate() {
+                *o = sums[comp * PROJECTION_CHUNK + p];
+            }
+        }
+        first += n;
+    }
+}
+
 /// Accumulates the upper triangle of `G` into `upper` (row-major k×k),
 /// chunk by chunk of pixels, in blocks of `B` samples (k ≥ B), with `block`
 /// the route's kernel for the B² dot products of two packed blocks.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn gram_blocked<const L: usize, const B: usize>(
-    data: &mut [f64],
+    cols: &[&[f64]],
     mean: &[f64],
-    m: usize,
-    k: usize,
     upper: &mut [f64],
     block: impl Fn(&[[[f64; L]; B]], &[[[f64; L]; B]]) -> [[f64; B]; B],
 ) {
+    let (k, m) = (cols.len(), mean.len());
     let groups = (CHUNK_BYTES / (8 * L * k)).clamp(1, 1 << 12);
     let chunk = groups * L;
     let blocks = k.div_ceil(B);
@@ -169,24 +227,24 @@ fn gram_blocked<const L: usize, const B: usize>(
     while first < m {
         let end = (first + chunk).min(m);
         let used = (end - first).div_ceil(L);
+        let mu = &mean[first..end];
         for b in 0..blocks {
             let dst = &mut packed[b * groups..b * groups + used];
             for a in 0..B {
-                let j = start(b) + a;
-                let col = &mut data[j * m + first..j * m + end];
-                if home(j) == b {
-                    for (v, mu) in col.iter_mut().zip(&mean[first..end]) {
-                        *v -= mu;
-                    }
-                }
+                let col = &cols[start(b) + a][first..end];
                 let (whole, tail) = col.as_chunks::<L>();
-                for (group, pixels) in dst.iter_mut().zip(whole) {
-                    group[a] = *pixels;
+                let (mu_whole, mu_tail) = mu.as_chunks::<L>();
+                for ((group, pixels), means) in dst.iter_mut().zip(whole).zip(mu_whole) {
+                    for ((slot, x), m) in group[a].iter_mut().zip(pixels).zip(means) {
+                        *slot = x - m;
+                    }
                 }
                 if let Some(last) = dst.get_mut(whole.len()) {
                     // Zeros beyond the end add nothing to any sum.
                     last[a] = [0.0; L];
-                    last[a][..tail.len()].copy_from_slice(tail);
+                    for ((slot, x), m) in last[a].iter_mut().zip(tail).zip(mu_tail) {
+                        *slot = x - m;
+                    }
                 }
             }
         }
@@ -212,6 +270,7 @@ fn gram_blocked<const L: usize, const B: usize>(
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use nalgebra::DMatrix;
     use std::arch::x86_64::{
         _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_setzero_pd, _mm256_storeu_pd,
     };
@@ -222,8 +281,13 @@ mod avx2 {
     const B: usize = 3;
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn gram(data: &mut [f64], mean: &[f64], m: usize, k: usize, upper: &mut [f64]) {
-        super::gram_blocked::<L, B>(data, mean, m, k, upper, |rows, cols| block(rows, cols));
+    pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
+        super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+        super::project_into(cols, mean, v, a);
     }
 
     #[target_feature(enable = "avx2,fma")]
@@ -260,6 +324,7 @@ mod avx2 {
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
+    use nalgebra::DMatrix;
     use std::arch::x86_64::{
         _mm512_fmadd_pd, _mm512_loadu_pd, _mm512_reduce_add_pd, _mm512_setzero_pd,
     };
@@ -270,8 +335,13 @@ mod avx512 {
     const B: usize = 4;
 
     #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn gram(data: &mut [f64], mean: &[f64], m: usize, k: usize, upper: &mut [f64]) {
-        super::gram_blocked::<L, B>(data, mean, m, k, upper, |rows, cols| block(rows, cols));
+    pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
+        super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
+    }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+        super::project_into(cols, mean, v, a);
     }
 
     #[target_feature(enable = "avx512f,avx2,fma")]
@@ -334,27 +404,46 @@ mod tests {
         })
     }
 
+    fn means(samples: &[Vec<f64>]) -> Vec<f64> {
+        let k = samples.len() as f64;
+        (0..samples[0].len())
+            .map(|p| samples.iter().map(|s| s[p]).sum::<f64>() / k)
+            .collect()
+    }
+
     proptest! {
         #[test]
         fn every_route_equals_the_naive_product(samples in samples_strategy()) {
-            let (k, m) = (samples.len(), samples[0].len());
-            let mean: Vec<f64> = (0..m)
-                .map(|p| samples.iter().map(|s| s[p]).sum::<f64>() / k as f64)
-                .collect();
+            let m = samples[0].len();
+            let mean = means(&samples);
             let reference = naive(&samples, &mean);
+            let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
             // Each product is below 64 and m of them are summed.
             let tol = 64.0 * 4.0 * f64::EPSILON * m as f64;
             for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
-                let mut data: Vec<f64> = samples.concat();
-                let fast = centre_and_gram_on(route, &mut data, &mean, m, k);
+                let fast = centred_gram_on(route, &cols, &mean);
                 for (a, b) in fast.iter().zip(reference.iter()) {
                     prop_assert!((a - b).abs() <= tol, "{route:?}: {a} vs {b}");
                 }
                 prop_assert_eq!(&fast, &fast.transpose());
-                for (j, col) in data.chunks_exact(m).enumerate() {
-                    for (p, v) in col.iter().enumerate() {
-                        prop_assert_eq!(*v, samples[j][p] - mean[p]);
-                    }
+            }
+        }
+
+        #[test]
+        fn the_projection_equals_the_naive_product(
+            samples in samples_strategy(),
+            l in 1usize..10,
+        ) {
+            let (k, m) = (samples.len(), samples[0].len());
+            let mean = means(&samples);
+            let v = DMatrix::from_fn(k, l, |j, c| ((j * 7 + c * 3) % 11) as f64 / 11.0 - 0.5);
+            let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
+            let fast = project_centred(&cols, &mean, &v);
+            let tol = 4.0 * f64::EPSILON * (4.0 * k as f64);
+            for p in 0..m {
+                for c in 0..l {
+                    let naive: f64 = (0..k).map(|j| (samples[j][p] - mean[p]) * v[(j, c)]).sum();
+                    prop_assert!((fast[p * l + c] - naive).abs() <= tol, "{} vs {naive}", fast[p * l + c]);
                 }
             }
         }
@@ -362,16 +451,16 @@ mod tests {
 
     #[test]
     fn a_long_chunked_product_matches_to_rounding() {
-        // 3 chunks of pixels at k = 9 (an overlapping end block).
+        // Several chunks of pixels at k = 9 (an overlapping end block).
         let (m, k) = (70_001, 9);
         let samples: Vec<Vec<f64>> = (0..k)
             .map(|j| (0..m).map(|p| ((p * (j + 3)) % 17) as f64 / 17.0).collect())
             .collect();
         let mean = vec![0.5; m];
         let reference = naive(&samples, &mean);
+        let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
         for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
-            let mut data = samples.concat();
-            let fast = centre_and_gram_on(route, &mut data, &mean, m, k);
+            let fast = centred_gram_on(route, &cols, &mean);
             let scale = reference.diagonal().max();
             let err = (&fast - &reference).abs().max();
             assert!(err <= 1e-12 * scale, "{route:?}: {err}");

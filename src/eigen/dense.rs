@@ -268,110 +268,79 @@ fn gram_blocked<const L: usize, const B: usize>(
     }
 }
 
+/// One module per instruction set: the route's Gram and projection entry
+/// points under its target features, and its block kernel, `B × B` pairs of
+/// `L`-lane vectors. The kernels differ only in their intrinsics, so one
+/// definition makes both.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use nalgebra::DMatrix;
-    use std::arch::x86_64::{
-        _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_setzero_pd, _mm256_storeu_pd,
-    };
+macro_rules! kernel {
+    (
+        $name:ident, $features:literal, lanes: $l:literal, block: $b:literal,
+        $setzero:ident, $load:ident, $fmadd:ident, $store:ident
+    ) => {
+        mod $name {
+            use nalgebra::DMatrix;
+            use std::arch::x86_64::{$fmadd, $load, $setzero, $store};
 
-    const L: usize = 4;
-    // 9 accumulators, 3 row vectors and 1 column vector: 13 of the 16
-    // registers.
-    const B: usize = 3;
+            const L: usize = $l;
+            const B: usize = $b;
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
-        super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
-        super::project_into(cols, mean, v, a);
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    fn block(rows: &[[[f64; L]; B]], cols: &[[[f64; L]; B]]) -> [[f64; B]; B] {
-        let mut acc = [[_mm256_setzero_pd(); B]; B];
-        for (x, y) in rows.iter().zip(cols) {
-            // SAFETY: each `[f64; L]` is L = 4 readable f64.
-            // A closure (`array::from_fn`) would not inherit the target
-            // features and would be called for every load.
-            let mut xv = [_mm256_setzero_pd(); B];
-            for (v, lanes) in xv.iter_mut().zip(x) {
-                *v = unsafe { _mm256_loadu_pd(lanes.as_ptr()) };
+            #[target_feature(enable = $features)]
+            pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
+                super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
             }
-            for c in 0..B {
-                // SAFETY: as above.
-                let yv = unsafe { _mm256_loadu_pd(y[c].as_ptr()) };
-                for a in 0..B {
-                    acc[a][c] = _mm256_fmadd_pd(xv[a], yv, acc[a][c]);
+
+            #[target_feature(enable = $features)]
+            pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+                super::project_into(cols, mean, v, a);
+            }
+
+            #[target_feature(enable = $features)]
+            fn block(rows: &[[[f64; L]; B]], cols: &[[[f64; L]; B]]) -> [[f64; B]; B] {
+                let mut acc = [[$setzero(); B]; B];
+                for (x, y) in rows.iter().zip(cols) {
+                    // A closure (`array::from_fn`) would not inherit the
+                    // target features and would be called for every load.
+                    let mut xv = [$setzero(); B];
+                    for (v, lanes) in xv.iter_mut().zip(x) {
+                        // SAFETY: each `[f64; L]` is L readable f64.
+                        *v = unsafe { $load(lanes.as_ptr()) };
+                    }
+                    for c in 0..B {
+                        // SAFETY: as above.
+                        let yv = unsafe { $load(y[c].as_ptr()) };
+                        for a in 0..B {
+                            acc[a][c] = $fmadd(xv[a], yv, acc[a][c]);
+                        }
+                    }
                 }
+                let mut sums = [[0.0; B]; B];
+                for (sum_row, acc_row) in sums.iter_mut().zip(&acc) {
+                    for (sum, v) in sum_row.iter_mut().zip(acc_row) {
+                        let mut lanes = [0.0; L];
+                        // SAFETY: `lanes` holds L writable f64.
+                        unsafe { $store(lanes.as_mut_ptr(), *v) };
+                        *sum = lanes.iter().sum();
+                    }
+                }
+                sums
             }
         }
-        let mut sums = [[0.0; B]; B];
-        for (sum_row, acc_row) in sums.iter_mut().zip(&acc) {
-            for (sum, v) in sum_row.iter_mut().zip(acc_row) {
-                let mut lanes = [0.0; L];
-                // SAFETY: `lanes` holds L = 4 writable f64.
-                unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), *v) };
-                *sum = lanes.iter().sum();
-            }
-        }
-        sums
-    }
+    };
 }
 
+// Block sizes fill the vector registers: B² accumulators, B row vectors
+// and one column vector (13 of AVX2's 16, 21 of AVX-512's 32).
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use nalgebra::DMatrix;
-    use std::arch::x86_64::{
-        _mm512_fmadd_pd, _mm512_loadu_pd, _mm512_reduce_add_pd, _mm512_setzero_pd,
-    };
-
-    const L: usize = 8;
-    // 16 accumulators, 4 row vectors and 1 column vector: 21 of the 32
-    // registers.
-    const B: usize = 4;
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
-        super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
-        super::project_into(cols, mean, v, a);
-    }
-
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    fn block(rows: &[[[f64; L]; B]], cols: &[[[f64; L]; B]]) -> [[f64; B]; B] {
-        let mut acc = [[_mm512_setzero_pd(); B]; B];
-        for (x, y) in rows.iter().zip(cols) {
-            // SAFETY: each `[f64; L]` is L = 8 readable f64.
-            // A closure (`array::from_fn`) would not inherit the target
-            // features and would be called for every load.
-            let mut xv = [_mm512_setzero_pd(); B];
-            for (v, lanes) in xv.iter_mut().zip(x) {
-                *v = unsafe { _mm512_loadu_pd(lanes.as_ptr()) };
-            }
-            for c in 0..B {
-                // SAFETY: as above.
-                let yv = unsafe { _mm512_loadu_pd(y[c].as_ptr()) };
-                for a in 0..B {
-                    acc[a][c] = _mm512_fmadd_pd(xv[a], yv, acc[a][c]);
-                }
-            }
-        }
-        let mut sums = [[0.0; B]; B];
-        for (sum_row, acc_row) in sums.iter_mut().zip(&acc) {
-            for (sum, v) in sum_row.iter_mut().zip(acc_row) {
-                *sum = _mm512_reduce_add_pd(*v);
-            }
-        }
-        sums
-    }
-}
+kernel!(
+    avx2, "avx2,fma", lanes: 4, block: 3,
+    _mm256_setzero_pd, _mm256_loadu_pd, _mm256_fmadd_pd, _mm256_storeu_pd
+);
+#[cfg(target_arch = "x86_64")]
+kernel!(
+    avx512, "avx512f,avx2,fma", lanes: 8, block: 4,
+    _mm512_setzero_pd, _mm512_loadu_pd, _mm512_fmadd_pd, _mm512_storeu_pd
+);
 
 #[cfg(test)]
 mod tests {

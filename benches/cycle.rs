@@ -43,7 +43,7 @@ fn cycle(c: &mut Criterion) {
             let image = cell.grab().expect("image");
             let front_end = servo.encoder().front_end().clone();
             let mask = front_end.silhouette(&image).expect("mask");
-            let state = servo.encoder().encode_mask(&mask).expect("state");
+            let state = servo.encoder().encode_view(&image, &mask).expect("state");
             let id = format!("{label}_{w}x{h}");
             group.bench_function(format!("{id}/grab"), |b| {
                 b.iter(|| black_box(cell.grab().expect("image")))
@@ -52,7 +52,7 @@ fn cycle(c: &mut Criterion) {
                 b.iter(|| black_box(front_end.silhouette(&image).expect("mask")))
             });
             group.bench_function(format!("{id}/state_encoding"), |b| {
-                b.iter(|| black_box(servo.encoder().encode_mask(&mask).expect("state")))
+                b.iter(|| black_box(servo.encoder().encode_view(&image, &mask).expect("state")))
             });
             group.bench_function(format!("{id}/controller"), |b| {
                 b.iter(|| black_box(servo.correction(&state).expect("correction")))

@@ -1,20 +1,26 @@
 //! The paper's robustness claim (§9): a supervised servo taught under the
 //! nominal light and a sharp, noise-free camera keeps its accuracy when,
-//! after teaching, the light's intensity, colour or angle changes or
-//! sensor noise is added — for a long slat (moment axis) and a cube
-//! (eigenspace coding); the nut keeps it under noise. The warm light is
-//! met by the encoder's white balance against the goal view's table
-//! colour (`vision::WhiteBalance`; without it: slat 0/4, cube 2/4).
-//! `Truth` only scores.
+//! after teaching, the light's intensity, colour or angle changes, sensor
+//! noise is added or the camera is defocused — for a long slat (moment
+//! axis) and a cube (eigenspace coding) under every one of them, and for
+//! the nut under noise, a dimmer and a warm light. The warm light is met
+//! by the encoder's white balance against the goal view's table colour
+//! (`vision::WhiteBalance`; without it: slat 0/4, cube 2/4); defocus and
+//! the light's intensity by the height cue's sub-pixel outline
+//! (`vision::subpixel_area`: with the thresholded area, defocus of 1–2 px
+//! read as 1–2 mm of height and gave 0/4 for every part, and the nut's
+//! height moved by 0.8–1 mm under intensity ×0.5 and ×1.5). `Truth` only
+//! scores.
 //!
 //! Not yet robust, measured with this file's starts (4 each, 640 × 480):
-//! defocus by 1–2 px grows every silhouette, so its area reads about 1 mm
-//! of height and 0.5 mm of x off (0/4 for every part); the nut's code moves
-//! by about 0.8° when the light's intensity changes by half (0/4). A
-//! half-maximum re-threshold (cutting each silhouette again midway between
-//! the part's and the table's median MaxDiff) was tried against defocus
-//! and broke the nominal case: a shaded part has no single MaxDiff level,
-//! and its darker flanks were cut away.
+//! the nut under a low light angle (1/4), defocus of 1 and 2 px (3/4,
+//! 1/4) and intensity ×1.5 (3/4). Its height holds (within 0.25 mm); its
+//! eigenspace code moves by 0.5–0.9°: the nut is small (about 2,200 px at
+//! the approach height) and its shaded flanks, which the light and the
+//! blur move across the threshold, are a large share of its outline.
+//! Coding the crop from the silhouette grown into its dark flanks fixed
+//! the nut's light (26/28 over the list) but moved the cube's code under
+//! the warm light by 0.5°, so it is not in.
 
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
@@ -158,58 +164,53 @@ fn under_appearances(part: usize, names: &[&str], trials: usize) -> Vec<(&'stati
 }
 
 /// Over the named appearances, at least 95 % of all starts, and no
-/// appearance below all but one of its starts.
-fn assert_robust(part: usize, names: &[&str]) {
+/// appearance below all but one of its starts; every part is measured
+/// before any fails.
+fn assert_robust(parts: &[usize], names: &[&str]) {
     let trials = 4;
-    let rows = under_appearances(part, names, trials);
-    assert_eq!(rows.len(), names.len());
-    let ok: usize = rows.iter().map(|r| r.1).sum();
-    let all = rows.len() * trials;
-    assert!(
-        ok * 100 >= 95 * all && rows.iter().all(|r| r.1 + 1 >= trials),
-        "part {part}: {ok}/{all}: {rows:?}"
-    );
+    let failures: Vec<String> = parts
+        .iter()
+        .filter_map(|&part| {
+            let rows = under_appearances(part, names, trials);
+            assert_eq!(rows.len(), names.len());
+            let ok: usize = rows.iter().map(|r| r.1).sum();
+            let all = rows.len() * trials;
+            let robust = ok * 100 >= 95 * all && rows.iter().all(|r| r.1 + 1 >= trials);
+            (!robust).then(|| format!("part {part}: {ok}/{all}: {rows:?}"))
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
-const LIGHT_AND_NOISE: [&str; 5] = [
+const EVERY_APPEARANCE: [&str; 7] = [
     "intensity ×0.5",
     "intensity ×1.5",
     "warm light",
     "low light angle",
     "sensor noise",
+    "defocus 1 px",
+    "defocus 2 px",
 ];
 
 #[test]
-fn a_slat_keeps_its_accuracy_under_changed_light_and_noise() {
-    assert_robust(6, &LIGHT_AND_NOISE);
+fn a_slat_keeps_its_accuracy_under_every_appearance() {
+    assert_robust(&[6], &EVERY_APPEARANCE);
 }
 
 #[test]
-fn a_cube_keeps_its_accuracy_under_changed_light_and_noise() {
-    assert_robust(0, &LIGHT_AND_NOISE);
+fn a_cube_keeps_its_accuracy_under_every_appearance() {
+    assert_robust(&[0], &EVERY_APPEARANCE);
 }
 
 #[test]
-fn a_nut_keeps_its_accuracy_under_sensor_noise() {
-    assert_robust(18, &["sensor noise"]);
+fn a_nut_keeps_its_accuracy_under_noise_and_a_dimmer_or_warm_light() {
+    assert_robust(&[18], &["intensity ×0.5", "warm light", "sensor noise"]);
 }
 
-/// The whole of the list, defocus and the nut under every light
-/// included: not yet met (see the module docs); run with `--ignored` to
-/// measure progress.
+/// The nut under the whole of the list: not yet met (see the
+/// module docs); run with `--ignored` to measure progress.
 #[test]
-#[ignore = "defocus, and the nut under changed intensity, are not yet handled: see the module docs"]
-fn every_part_keeps_its_accuracy_under_every_appearance() {
-    let all = [
-        "intensity ×0.5",
-        "intensity ×1.5",
-        "warm light",
-        "low light angle",
-        "sensor noise",
-        "defocus 1 px",
-        "defocus 2 px",
-    ];
-    for part in [6, 0, 18] {
-        assert_robust(part, &all);
-    }
+#[ignore = "the nut's eigenspace code is not yet robust to a low light, defocus and intensity ×1.5: see the module docs"]
+fn a_nut_keeps_its_accuracy_under_every_appearance() {
+    assert_robust(&[18], &EVERY_APPEARANCE);
 }

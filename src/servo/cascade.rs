@@ -915,7 +915,7 @@ impl CascadeServo {
     /// elsewhere); `None` without a part, at the border or beyond the
     /// taught range.
     pub fn tilt(&self, image: &RgbImage, mask: &Mask) -> Result<Option<[f64; 2]>, ServoError> {
-        let state = match self.planar.encoder().encode_mask(mask) {
+        let state = match self.planar.encoder().encode_view(image, mask) {
             Ok(s) => s,
             Err(ServoError::OutOfView) => return Ok(None),
             Err(e) => return Err(e),

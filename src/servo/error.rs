@@ -35,6 +35,11 @@ pub enum ServoError {
     /// image centre.
     #[error("the part in the goal view touches the image border")]
     GoalAtBorder,
+    /// A state was asked of a silhouette alone from an encoder whose
+    /// height cue reads the image ([`crate::servo::HeightCue::SubpixelOutline`]):
+    /// use [`crate::servo::StateEncoder::encode_view`].
+    #[error("this encoder's height cue reads the image: encode the view, not the silhouette alone")]
+    ImageNeeded,
     /// An image (or silhouette) of another size than the ones the model was
     /// taught from.
     #[error("image of {found:?} pixels, taught from {expected:?}")]

@@ -4,7 +4,12 @@
 //! From the silhouette of the part in focus, [`StateEncoder`] codes
 //! - the **planar position** by the centre of gravity (eq. 3), in pixels;
 //! - the **height** by the area M₀₀ (§4.2, "Height Perception"): the
-//!   nearer the camera, the larger the part;
+//!   nearer the camera, the larger the part. By default
+//!   ([`HeightCue::SubpixelOutline`]) the area is measured with the
+//!   outline placed at each edge's half contrast in linear light
+//!   ([`crate::vision::subpixel_area`]), so that a defocused camera or a
+//!   changed light, which move a thresholded outline by a pixel, do not
+//!   move the height the servo settles at;
 //! - the **orientation**, by one of two codings chosen automatically at
 //!   teaching time from the goal view:
 //!   - the *moment axis* (eq. 10) for long parts: a silhouette whose
@@ -77,7 +82,9 @@ use super::{
     Arm, HandCamera, NoObserver, Observer, ServoError, TeachEvent, ToolMotion, arm_err, camera_err,
 };
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
-use crate::vision::{Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance};
+use crate::vision::{
+    Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
+};
 use image::RgbImage;
 use nalgebra::{Point2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -89,7 +96,9 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 pub struct State {
     /// Centre of gravity of the silhouette (eq. 3), pixels.
     pub centroid: Point2<f64>,
-    /// Area M₀₀ of the silhouette, pixels: the height cue.
+    /// Area M₀₀ of the silhouette (holes filled where the encoder fills
+    /// them), pixels: the height cue, measured as the encoder's
+    /// [`HeightCue`] says.
     pub area: f64,
     /// Orientation relative to the goal view, radians: for the moment
     /// axis the image-plane angle difference in [−π/2, π/2), for the
@@ -158,6 +167,22 @@ impl std::fmt::Display for OrientationSource {
     }
 }
 
+/// How a [`StateEncoder`] measures the area that codes height.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum HeightCue {
+    /// The pixel count of the thresholded silhouette. What an encoder
+    /// taught from silhouettes alone ([`StateEncoder::from_goal_views`])
+    /// uses, and what encoders saved before the choice existed load with.
+    #[default]
+    SilhouetteArea,
+    /// The silhouette's area with its outline at each edge's half contrast
+    /// in linear light ([`crate::vision::subpixel_area`]): blind to defocus
+    /// and to the light's intensity and angle. It reads the image, so
+    /// states come from [`StateEncoder::encode`], [`StateEncoder::observe`]
+    /// or [`StateEncoder::encode_view`].
+    SubpixelOutline,
+}
+
 /// How a [`StateEncoder`] is taught.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EncoderConfig {
@@ -189,6 +214,9 @@ pub struct EncoderConfig {
     /// grey table until it passes the colourfulness threshold. Default
     /// `true`.
     pub white_balance: bool,
+    /// How [`StateEncoder::teach`] measures the height cue. Default
+    /// [`HeightCue::SubpixelOutline`].
+    pub height_cue: HeightCue,
 }
 
 impl Default for EncoderConfig {
@@ -204,6 +232,7 @@ impl Default for EncoderConfig {
             },
             fill_holes: true,
             white_balance: true,
+            height_cue: HeightCue::SubpixelOutline,
         }
     }
 }
@@ -302,6 +331,7 @@ pub struct StateEncoder {
     front_end: Preprocessor,
     balance: Option<WhiteBalance>,
     fill_holes: bool,
+    height_cue: HeightCue,
     model: OrientationModel,
     goal: State,
     teaching_images: usize,
@@ -314,6 +344,8 @@ struct EncoderData {
     front_end: PreprocessorConfig,
     balance: Option<WhiteBalance>,
     fill_holes: bool,
+    #[serde(default)]
+    height_cue: HeightCue,
     model: OrientationModel,
     goal: State,
     teaching_images: usize,
@@ -327,6 +359,7 @@ impl From<StateEncoder> for EncoderData {
             front_end: *e.front_end.config(),
             balance: e.balance,
             fill_holes: e.fill_holes,
+            height_cue: e.height_cue,
             model: e.model,
             goal: e.goal,
             teaching_images: e.teaching_images,
@@ -370,6 +403,7 @@ impl TryFrom<EncoderData> for StateEncoder {
             front_end: Preprocessor::new(d.front_end)?,
             balance: d.balance,
             fill_holes: d.fill_holes,
+            height_cue: d.height_cue,
             model: d.model,
             goal: d.goal,
             teaching_images: d.teaching_images,
@@ -461,7 +495,9 @@ impl StateEncoder {
         let planned = if axis { 1 } else { 1 + config.rotation_views };
         observer.teaching(&TeachEvent { image: 1, planned });
         if axis {
-            return Ok(Self::from_goal_views(front_end, &goal, &[], config)?.with_balance(balance));
+            return Self::from_goal_views(front_end, &goal, &[], config)?
+                .with_balance(balance)
+                .with_height_cue(config.height_cue, &goal_image);
         }
         let views = config.rotation_views;
         // Angles in [−π, π), visited in increasing order.
@@ -480,7 +516,48 @@ impl StateEncoder {
             });
         }
         robot.move_tool(&turn(-at)).map_err(arm_err)?;
-        Ok(Self::from_goal_views(front_end, &goal, &sweep, config)?.with_balance(balance))
+        Self::from_goal_views(front_end, &goal, &sweep, config)?
+            .with_balance(balance)
+            .with_height_cue(config.height_cue, &goal_image)
+    }
+
+    /// The encoder measuring height by `cue`, its goal area measured so
+    /// from `goal_image`, the goal view it was taught from.
+    fn with_height_cue(self, cue: HeightCue, goal_image: &RgbImage) -> Result<Self, ServoError> {
+        let mut encoder = Self {
+            height_cue: cue,
+            ..self
+        };
+        if cue == HeightCue::SilhouetteArea {
+            return Ok(encoder);
+        }
+        let mask = encoder.front_end.silhouette(goal_image)?;
+        let area = subpixel_area(
+            goal_image,
+            &encoder.prepared(&mask),
+            encoder.front_end.config().radius,
+        )?;
+        // The goal silhouette passed `from_goal_views`, so it has pixels; an
+        // outline with less than one pixel inside it is no part.
+        if area < 1.0 || !area.is_finite() {
+            return Err(ServoError::OutOfView);
+        }
+        encoder.goal.area = area;
+        Ok(encoder)
+    }
+
+    /// The silhouette as coded: holes filled where the encoder fills them.
+    fn prepared<'m>(&self, mask: &'m Mask) -> Cow<'m, Mask> {
+        if self.fill_holes {
+            Cow::Owned(mask.fill_holes())
+        } else {
+            Cow::Borrowed(mask)
+        }
+    }
+
+    /// How the encoder measures the height cue.
+    pub fn height_cue(&self) -> HeightCue {
+        self.height_cue
     }
 
     /// The encoder balancing images to `balance` before the front end
@@ -550,6 +627,7 @@ impl StateEncoder {
                 front_end,
                 balance: None,
                 fill_holes: config.fill_holes,
+                height_cue: HeightCue::SilhouetteArea,
                 model: OrientationModel::Axis { goal_axis },
                 goal,
                 teaching_images: 1,
@@ -598,6 +676,7 @@ impl StateEncoder {
             front_end,
             balance: None,
             fill_holes: config.fill_holes,
+            height_cue: HeightCue::SilhouetteArea,
             model: OrientationModel::Eigen(Box::new(EigenModel {
                 space,
                 coding,
@@ -620,10 +699,9 @@ impl StateEncoder {
     /// The silhouette of `image` and its state (`None` without a part).
     pub fn observe(&self, image: &RgbImage) -> Result<(Mask, Option<State>), ServoError> {
         let balanced = self.balance.and_then(|b| b.apply(image));
-        let mask = self
-            .front_end
-            .silhouette(balanced.as_ref().unwrap_or(image))?;
-        let state = match self.encode_mask(&mask) {
+        let image = balanced.as_ref().unwrap_or(image);
+        let mask = self.front_end.silhouette(image)?;
+        let state = match self.encode_balanced(Some(image), &mask) {
             Ok(s) => Some(s),
             Err(ServoError::OutOfView) => None,
             Err(e) => return Err(e),
@@ -631,9 +709,23 @@ impl StateEncoder {
         Ok((mask, state))
     }
 
-    /// The state of a silhouette (for example one a target selection made);
-    /// [`ServoError::OutOfView`] when it is empty.
+    /// The state of a silhouette of `image` (for example one a target
+    /// selection made); [`ServoError::OutOfView`] when it is empty.
+    pub fn encode_view(&self, image: &RgbImage, mask: &Mask) -> Result<State, ServoError> {
+        let balanced = self.balance.and_then(|b| b.apply(image));
+        self.encode_balanced(Some(balanced.as_ref().unwrap_or(image)), mask)
+    }
+
+    /// The state of a silhouette alone; [`ServoError::OutOfView`] when it
+    /// is empty. Only for an encoder whose height cue is the
+    /// [`HeightCue::SilhouetteArea`]; the sub-pixel outline reads the image
+    /// ([`encode_view`](Self::encode_view)), and without it this is
+    /// [`ServoError::ImageNeeded`].
     pub fn encode_mask(&self, mask: &Mask) -> Result<State, ServoError> {
+        self.encode_balanced(None, mask)
+    }
+
+    fn encode_balanced(&self, image: Option<&RgbImage>, mask: &Mask) -> Result<State, ServoError> {
         let found = (mask.width(), mask.height());
         if found != self.image_size {
             return Err(ServoError::ImageSize {
@@ -641,16 +733,16 @@ impl StateEncoder {
                 found,
             });
         }
-        let filled;
-        let mask = if self.fill_holes {
-            filled = mask.fill_holes();
-            &filled
-        } else {
-            mask
-        };
+        let mask = &*self.prepared(mask);
         let moments = Moments::of(mask);
         let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-        let area = moments.area();
+        let area = match (self.height_cue, image) {
+            (HeightCue::SilhouetteArea, _) => moments.area(),
+            (HeightCue::SubpixelOutline, Some(image)) => {
+                subpixel_area(image, mask, self.front_end.config().radius)?
+            }
+            (HeightCue::SubpixelOutline, None) => return Err(ServoError::ImageNeeded),
+        };
         let orientation = match &self.model {
             OrientationModel::Axis { goal_axis } => {
                 axis_difference(raw_axis(&moments).ok_or(ServoError::OutOfView)? - goal_axis)
@@ -808,5 +900,47 @@ mod tests {
         let json = serde_json::to_string(&enc).unwrap();
         let bad = json.replace("\"touches_border\":false", "\"touches_border\":true");
         assert!(serde_json::from_str::<StateEncoder>(&bad).is_err());
+        // Saved before the height cue was a choice: the silhouette's area.
+        let old = json.replace(",\"height_cue\":\"SilhouetteArea\"", "");
+        assert_ne!(old, json);
+        let loaded: StateEncoder = serde_json::from_str(&old).unwrap();
+        assert_eq!(loaded.height_cue(), HeightCue::SilhouetteArea);
+    }
+
+    #[test]
+    fn the_sub_pixel_height_cue_reads_the_image_and_says_so_without_it() {
+        use image::{Rgb, RgbImage};
+        // A red bar on a grey table: 39 px long, and 7.5 px wide, its long
+        // edges antialiased a quarter pixel into their outer rows.
+        let image = RgbImage::from_fn(80, 60, |x, y| {
+            let across = (4.25 - (y as f64 - 30.0).abs()).clamp(0.0, 1.0);
+            let a = if (x as f64 - 40.0).abs() < 20.0 {
+                across
+            } else {
+                0.0
+            };
+            let mix = |p: f64| (a * p + (1.0 - a) * 120.0) as u8;
+            Rgb([mix(200.0), mix(40.0), mix(40.0)])
+        });
+        let front_end = Preprocessor::default();
+        let mask = front_end.silhouette(&image).unwrap();
+        let encoder =
+            StateEncoder::from_goal_views(front_end, &mask, &[], &EncoderConfig::default())
+                .unwrap()
+                .with_height_cue(HeightCue::SubpixelOutline, &image)
+                .unwrap();
+        assert_eq!(encoder.height_cue(), HeightCue::SubpixelOutline);
+        // 39 × 7.5 px inside the outline, where the cleaned-up silhouette
+        // counts fewer.
+        let goal = encoder.goal().area;
+        assert!((goal - 292.5).abs() < 3.0, "{goal}");
+        assert!(mask.count() as f64 <= goal - 20.0);
+        let state = encoder.encode(&image).unwrap();
+        assert_eq!(state.area, goal);
+        assert_eq!(encoder.encode_view(&image, &mask).unwrap(), state);
+        assert!(matches!(
+            encoder.encode_mask(&mask),
+            Err(ServoError::ImageNeeded)
+        ));
     }
 }

@@ -63,6 +63,7 @@ pub mod mask;
 pub mod moments;
 mod runs;
 pub mod select;
+pub mod subpixel_area;
 pub mod synthetic;
 pub mod threshold;
 
@@ -75,6 +76,7 @@ pub use moments::{DEFAULT_ROUND_TOLERANCE, GeometricFeatures, Moments};
 pub use select::{
     ColourKey, DEFAULT_COLOUR_TOLERANCE, MIN_SATURATION, Target, hue, hue_difference,
 };
+pub use subpixel_area::subpixel_area;
 pub use synthetic::{PartShape, SyntheticPart, SyntheticScene};
 pub use threshold::{Threshold, binarize, histogram, otsu_threshold};
 

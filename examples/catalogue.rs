@@ -34,9 +34,10 @@ fn down() -> UnitQuaternion<f64> {
 }
 
 /// An L-bracket: 44 × 12 mm and 32 × 12 mm arms, 4 mm thick, two Ø 5 mm
-/// holes; asymmetric and non-convex, grasped across its long arm near its
-/// end (nearer the corner a finger can catch on the seams of the
-/// collider's convex prisms and push the part instead of lifting it).
+/// holes; asymmetric and non-convex, grasped across its long arm 8 mm from
+/// its middle, 13 mm from its centre of mass, with the fingers clear of the
+/// short arm. Its collider is two boxes, one per arm (see
+/// `eyeinhand::sim::parts`), so that off-centre grasp holds.
 fn l_bracket() -> Result<PartSpec> {
     let outline = vec![
         [-0.022, -0.006],
@@ -246,8 +247,24 @@ fn main() -> Result<()> {
                 });
             }
             // Descend by the approach height, as taught, and grasp.
-            if cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok() {
-                grasped += usize::from(cell.testbed_mut().grasp().success);
+            match cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)) {
+                Ok(_) => {
+                    let g = cell.testbed_mut().grasp();
+                    grasped += usize::from(g.success);
+                    if !g.success {
+                        bar.suspend(|| {
+                            eprintln!(
+                                "{}: trial {trial}: grasp {:?}, rise {:.2} mm, slip {:.2} mm \
+                                 ({mm:.2} mm, {deg:.2}°)",
+                                part.name,
+                                g.failure,
+                                g.rise * 1e3,
+                                g.slip * 1e3
+                            )
+                        });
+                    }
+                }
+                Err(e) => bar.suspend(|| eprintln!("{}: descent: {e}", part.name)),
             }
             bar.inc(1);
         }

@@ -1,11 +1,11 @@
 //! Physical grasps of every catalogue part, misplaced grasps, parts at rest,
 //! determinism, tool motions and snapshots.
 
-use eyeinhand::nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::servo::{Arm, Dof};
-use eyeinhand::sim::parts::{PartColor, PartSpec, catalogue};
-use eyeinhand::sim::scene::GraspFailure;
-use eyeinhand::sim::{Placement, Scenario, SimError, Testbed, Truth};
+use eyeinhand::sim::parts::{Geometry, PartColor, PartSpec, Shape, catalogue};
+use eyeinhand::sim::scene::{GraspFailure, GraspReport};
+use eyeinhand::sim::{DEFAULT_APPROACH, Placement, Scenario, SimError, Testbed, Truth};
 
 const SEEDS: [u64; 3] = [1, 2, 3];
 
@@ -358,6 +358,96 @@ fn a_grasp_up_to_half_a_millimetre_or_degree_off_still_lifts() {
                         offset.translation.vector.xy().map(|v| v * 1e3),
                         offset.rotation.angle().to_degrees(),
                     ));
+                }
+            }
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "{} of {tried} failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
+}
+
+/// The tool `offset` (in the tool frame) from the approach pose above the
+/// grasp, descended by the approach height and closed, as the catalogue's
+/// loop does after fine-positioning.
+fn grasp_after_descent(part: &PartSpec, offset: &Isometry3<f64>) -> GraspReport {
+    let scenario = Scenario::builder()
+        .parts(vec![part.clone()])
+        .seed(100)
+        .build()
+        .unwrap();
+    let mut tb = Testbed::new(scenario).unwrap();
+    let above = Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH) * offset;
+    Truth::place_tool(&mut tb, &above).unwrap();
+    tb.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).unwrap();
+    tb.grasp()
+}
+
+/// Regression: flat user parts grasped away from their middle, after a
+/// descent from within 0.2 mm and 0.2° of the approach pose. As convex
+/// polyhedra, an L-bracket (grasped 8 mm along its long arm) missed 18 of
+/// 200 such grasps and a 44 × 12 mm plate given as a 5-corner outline 32 of
+/// 200, `NotLifted` with rise 0: a finger's contact came out through the
+/// part's far side (7 of these 96 failed). Their rectangles are now boxes.
+#[test]
+fn flat_user_parts_are_grasped_away_from_their_middle() {
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let plate = |name: &str, outline: Vec<[f64; 2]>, grasp: Isometry3<f64>| {
+        let geometry = Geometry::single(
+            Isometry3::translation(0.0, 0.0, 0.002),
+            Shape::Extrusion {
+                outline,
+                holes: vec![],
+                half_height: 0.002,
+            },
+        );
+        PartSpec::new(name, geometry, [0.1, 0.55, 0.15], grasp, 0.012).unwrap()
+    };
+    let at = |x: f64, z: f64| Isometry3::from_parts(Translation3::new(x, 0.0, z), down);
+    let parts = [
+        plate(
+            "l-bracket",
+            vec![
+                [-0.022, -0.006],
+                [0.022, -0.006],
+                [0.022, 0.006],
+                [-0.010, 0.006],
+                [-0.010, 0.026],
+                [-0.022, 0.026],
+            ],
+            at(0.008, 0.002),
+        ),
+        plate(
+            "plate",
+            vec![
+                [-0.022, -0.006],
+                [0.022, -0.006],
+                [0.022, 0.006],
+                [-0.010, 0.006],
+                [-0.022, 0.006],
+            ],
+            at(0.008, 0.001),
+        ),
+    ];
+    let mut failed = Vec::new();
+    let mut tried = 0;
+    for part in &parts {
+        for r in [0.0, 1e-4, 2e-4] {
+            for k in 0..8 {
+                let a = k as f64 * std::f64::consts::FRAC_PI_4;
+                for (dz, yaw) in [(-1.5e-4, 0.15f64), (1.5e-4, -0.15)] {
+                    let offset = Isometry3::new(
+                        Vector3::new(r * a.cos(), r * a.sin(), dz),
+                        Vector3::z() * yaw.to_radians(),
+                    );
+                    let g = grasp_after_descent(part, &offset);
+                    tried += 1;
+                    if !g.success {
+                        failed.push(format!("{} at {offset:?}: {g:?}", part.name));
+                    }
                 }
             }
         }

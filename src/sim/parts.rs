@@ -26,8 +26,28 @@
 //! at the grasp (2 mm for the cube), and colliders that ignore the holes (a
 //! finger never enters one): an extrusion's collider is the convex hull of
 //! its outline, reduced to its 6 most significant corners (Visvalingam),
-//! when that is convex, else one convex prism per outline triangle. The
-//! reduction cuts only the slats' rounded ends, by up to 3 mm.
+//! when that is convex, else one convex prism per piece of the outline cut
+//! at its reflex corners along the edges ending there (an L into two
+//! rectangles, a cross into rectangles); a rectangular outline or piece is
+//! a box. The reduction cuts only the slats' rounded ends, by up to 3 mm.
+//!
+//! ## Why rectangles are boxes
+//!
+//! A finger box against a box gets its contacts from a separating-axis
+//! test, which is exact. Against a convex polyhedron, rapier's narrow phase
+//! runs GJK (and EPA once they overlap) warm-started from the pair's last
+//! contact normal, and a finger that had just touched a face and then
+//! pressed a fraction of a millimetre into it, away from the prism's
+//! centre, got a contact through the far side: normal reversed, 17.9 mm
+//! deep (the 12 mm arm plus the 6 mm finger), where a fresh query at the
+//! same poses (no warm start) gave the true 0.05 mm. The solver then pulls
+//! the part into that finger, the other finger loses it and the grasp
+//! fails `NotLifted` with rise 0.
+//! An L-bracket grasped 8 mm off its middle missed 18 grasps in 200 (a
+//! plain 44 × 12 mm plate, as a 5-corner outline, 32 in 200) that way; as
+//! boxes, none. Non-rectangular prisms (hexagons, the slats' reduced ends,
+//! other user outlines) still go through the polyhedral path: the catalogue
+//! grasps them at their centre, where this was not seen in 200 grasps each.
 //!
 //! ```
 //! use eyeinhand::sim::parts::{catalogue, Geometry, PartColor, PartSpec, Shape, Solid};
@@ -150,6 +170,18 @@ impl Shape {
                 .collect();
             SharedShape::convex_hull(&points).ok_or_else(|| geom_err("degenerate convex hull"))
         };
+        // A rectangular prism is a box: box-box contacts are exact (a
+        // separating-axis test), while a finger box pressed into a convex
+        // polyhedron away from its centre can get a contact through the far
+        // side (see the module docs).
+        let prism = |pts: Vec<[f64; 2]>, h: f64| match polygon::rectangle(&pts) {
+            Some((c, half, angle)) => {
+                let pose = Isometry3::new(Vector3::new(c[0], c[1], 0.0), Vector3::z() * angle);
+                let cuboid = SharedShape::cuboid(half[0] as f32, half[1] as f32, h as f32);
+                Ok((pose_to_rapier(&pose), cuboid))
+            }
+            None => hull(pts, h).map(|s| (pose_to_rapier(&Isometry3::identity()), s)),
+        };
         // Validate through the mesh constructors: one check for both uses.
         self.mesh()?;
         match self {
@@ -177,25 +209,22 @@ impl Shape {
                 ..
             } => {
                 let outer = polygon::oriented(outline, true)?;
-                if polygon::is_convex(&outer) {
+                let prisms = if polygon::is_convex(&outer) {
                     // Parry's polyhedral contacts lose thin hulls with many
                     // near-coplanar facets (a 4 mm slat fell through
                     // another): a convex outline's collider keeps its 6
                     // most significant corners.
-                    hull(polygon::decimated(&outer, MAX_HULL_CORNERS), *half_height)
+                    vec![prism(
+                        polygon::decimated(&outer, MAX_HULL_CORNERS),
+                        *half_height,
+                    )?]
                 } else {
-                    let tri = polygon::triangulate(&outer, &[])?;
-                    let prisms = tri
-                        .triangles
-                        .chunks_exact(3)
-                        .map(|t| {
-                            let corners = t.iter().map(|&i| tri.vertices[i as usize]).collect();
-                            hull(corners, *half_height)
-                                .map(|s| (pose_to_rapier(&Isometry3::identity()), s))
-                        })
-                        .collect::<Result<Vec<_>, _>>()?;
-                    Ok(SharedShape::compound(prisms))
-                }
+                    polygon::convex_pieces(&outer)?
+                        .into_iter()
+                        .map(|corners| prism(corners, *half_height))
+                        .collect::<Result<Vec<_>, _>>()?
+                };
+                Ok(SharedShape::compound(prisms))
             }
         }
     }
@@ -599,6 +628,57 @@ pub fn catalogue() -> Vec<PartSpec> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rectangular_pieces_are_boxes_and_others_hulls() {
+        use rapier3d::parry::shape::ShapeType;
+        let types = |outline: Vec<[f64; 2]>| {
+            let shape = Shape::Extrusion {
+                outline,
+                holes: vec![],
+                half_height: 0.002,
+            };
+            let collider = shape.collider().unwrap();
+            let compound = collider.as_compound().expect("a compound");
+            compound
+                .shapes()
+                .iter()
+                .map(|(_, s)| s.shape_type())
+                .collect::<Vec<_>>()
+        };
+        let l = vec![
+            [-0.022, -0.006],
+            [0.022, -0.006],
+            [0.022, 0.006],
+            [-0.010, 0.006],
+            [-0.010, 0.026],
+            [-0.022, 0.026],
+        ];
+        assert_eq!(types(l.clone()), [ShapeType::Cuboid; 2]);
+        // The boxes sit where the outline is.
+        let shape = Shape::Extrusion {
+            outline: l,
+            holes: vec![],
+            half_height: 0.002,
+        };
+        let aabb = shape.collider().unwrap().compute_local_aabb();
+        let (lo, hi) = (aabb.mins, aabb.maxs);
+        let expect = ([-0.022, -0.006, -0.002], [0.022, 0.026, 0.002]);
+        for k in 0..3 {
+            assert!((f64::from(lo[k]) - expect.0[k]).abs() < 1e-6, "{aabb:?}");
+            assert!((f64::from(hi[k]) - expect.1[k]).abs() < 1e-6, "{aabb:?}");
+        }
+        // A rectangle given with a corner on one side is still a box.
+        let plate = vec![
+            [0.0, 0.0],
+            [0.04, 0.0],
+            [0.04, 0.01],
+            [0.02, 0.01],
+            [0.0, 0.01],
+        ];
+        assert_eq!(types(plate), [ShapeType::Cuboid]);
+        assert_eq!(types(mesh::hexagon(0.014)), [ShapeType::ConvexPolyhedron]);
+    }
 
     #[test]
     fn catalogue_parts_are_valid_closed_and_rest_on_the_table() {

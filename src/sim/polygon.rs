@@ -1,5 +1,6 @@
-//! Plane polygons: orientation, convexity and ear-clipping triangulation
-//! with holes, for the caps of extruded parts and their colliders.
+//! Plane polygons: orientation, convexity, ear-clipping triangulation
+//! with holes (for the caps of extruded parts), convex pieces and
+//! rectangles (for the colliders of extruded outlines).
 
 use super::SimError;
 
@@ -208,6 +209,128 @@ pub(crate) fn triangulate(
     })
 }
 
+/// The polygon without corners that lie on the line through their
+/// neighbours (or on a neighbour).
+fn without_flat_corners(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut v = p.to_vec();
+    let scale = p
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    let tiny = 1e-12 * scale * scale;
+    let mut i = 0;
+    while v.len() > 3 && i < v.len() {
+        let n = v.len();
+        let (a, b, c) = (v[(i + n - 1) % n], v[i], v[(i + 1) % n]);
+        let back = (a[0] - b[0]) * (c[0] - b[0]) + (a[1] - b[1]) * (c[1] - b[1]);
+        if cross(a, b, c).abs() <= tiny && back <= tiny {
+            v.remove(i);
+            i = i.saturating_sub(1);
+        } else {
+            i += 1;
+        }
+    }
+    v
+}
+
+/// A counter-clockwise simple `outer` polygon split into convex pieces,
+/// each counter-clockwise: while a piece has a reflex corner, it is cut
+/// along the extension of the edge that ends there, up to the nearest
+/// edge it meets. A rectilinear outline (an L, a T, a cross) so splits
+/// into rectangles, and no cut runs along the outline.
+///
+/// Why not the triangles of [`triangulate`]: no triangle is a rectangle,
+/// and a rectangular piece becomes a box for the physics, whose contacts
+/// with a finger box are exact where a convex polyhedron's are not (see
+/// `parts`); ear clipping also leaves slivers along the outline.
+pub(crate) fn convex_pieces(outer: &[[f64; 2]]) -> Result<Vec<Vec<[f64; 2]>>, SimError> {
+    let mut todo = vec![without_flat_corners(outer)];
+    let mut done = Vec::new();
+    while let Some(p) = todo.pop() {
+        // Each cut removes a reflex corner and adds at most one corner to
+        // each side: more pieces than corners means the outline is not simple.
+        if done.len() + todo.len() > outer.len() {
+            return Err(err("outline self-intersects: no convex split"));
+        }
+        let n = p.len();
+        let Some(i) = (0..n).find(|&i| cross(p[(i + n - 1) % n], p[i], p[(i + 1) % n]) < -1e-15)
+        else {
+            done.push(p);
+            continue;
+        };
+        let v = p[i];
+        let prev = p[(i + n - 1) % n];
+        let d = [v[0] - prev[0], v[1] - prev[1]];
+        // The nearest edge crossing of the ray v + t·d, t > 0.
+        let mut hit: Option<(f64, usize, [f64; 2])> = None;
+        for j in (0..n).filter(|&j| j != i && (j + 1) % n != i) {
+            let (a, b) = (p[j], p[(j + 1) % n]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let den = d[0] * e[1] - d[1] * e[0];
+            if den == 0.0 {
+                continue;
+            }
+            let w = [a[0] - v[0], a[1] - v[1]];
+            let t = (w[0] * e[1] - w[1] * e[0]) / den;
+            let s = (w[0] * d[1] - w[1] * d[0]) / den;
+            let on_edge = (-1e-12..=1.0 + 1e-12).contains(&s);
+            if t > 1e-12 && on_edge && hit.is_none_or(|(best, ..)| t < best) {
+                hit = Some((t, j, [v[0] + t * d[0], v[1] + t * d[1]]));
+            }
+        }
+        let (_, j, q) = hit.ok_or_else(|| err("outline self-intersects: no convex split"))?;
+        // v forward to the hit edge's start, then the hit; the hit, the hit
+        // edge's end forward to v.
+        let mut first = Vec::with_capacity(n);
+        let mut k = i;
+        loop {
+            first.push(p[k]);
+            if k == j {
+                break;
+            }
+            k = (k + 1) % n;
+        }
+        first.push(q);
+        let mut second = vec![q];
+        let mut k = (j + 1) % n;
+        loop {
+            second.push(p[k]);
+            if k == i {
+                break;
+            }
+            k = (k + 1) % n;
+        }
+        todo.push(without_flat_corners(&first));
+        todo.push(without_flat_corners(&second));
+    }
+    Ok(done)
+}
+
+/// A convex polygon that is a rectangle: its centre, half side lengths and
+/// the angle of its first side, or `None`.
+pub(crate) fn rectangle(p: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
+    let v = without_flat_corners(p);
+    if v.len() != 4 {
+        return None;
+    }
+    let side = |i: usize| [v[(i + 1) % 4][0] - v[i][0], v[(i + 1) % 4][1] - v[i][1]];
+    let len = |e: [f64; 2]| e[0].hypot(e[1]);
+    let square = (0..4).all(|i| {
+        let (a, b) = (side(i), side((i + 1) % 4));
+        (a[0] * b[0] + a[1] * b[1]).abs() <= 1e-9 * len(a) * len(b)
+    });
+    square.then(|| {
+        let centre = [(v[0][0] + v[2][0]) / 2.0, (v[0][1] + v[2][1]) / 2.0];
+        let (a, b) = (side(0), side(1));
+        (
+            [centre[0], centre[1]],
+            [len(a) / 2.0, len(b) / 2.0],
+            a[1].atan2(a[0]),
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,6 +384,77 @@ mod tests {
     }
 
     #[test]
+    fn an_l_splits_into_two_rectangles() {
+        let l = oriented(
+            &[
+                [-22.0, -6.0],
+                [22.0, -6.0],
+                [22.0, 6.0],
+                [-10.0, 6.0],
+                [-10.0, 26.0],
+                [-22.0, 26.0],
+            ],
+            true,
+        )
+        .unwrap();
+        let pieces = convex_pieces(&l).unwrap();
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert!(pieces.iter().all(|p| rectangle(p).is_some()), "{pieces:?}");
+        let area: f64 = pieces.iter().map(|p| signed_area2(p)).sum();
+        assert!((area - signed_area2(&l)).abs() < 1e-9);
+        // The long arm, where the fingers close, is one piece.
+        assert!(
+            pieces
+                .iter()
+                .any(|p| rectangle(p).is_some_and(|r| r.1 == [22.0, 6.0] || r.1 == [6.0, 22.0])),
+            "{pieces:?}"
+        );
+    }
+
+    #[test]
+    fn a_convex_polygon_is_one_piece() {
+        let hex = oriented(&regular(6, 1.0, [0.0, 0.0], 0.0), true).unwrap();
+        assert_eq!(convex_pieces(&hex).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_cross_splits_into_rectangles() {
+        let (a, b) = (18.0, 5.0);
+        let cross = oriented(
+            &[
+                [b, -b],
+                [a, -b],
+                [a, b],
+                [b, b],
+                [b, a],
+                [-b, a],
+                [-b, b],
+                [-a, b],
+                [-a, -b],
+                [-b, -b],
+                [-b, -a],
+                [b, -a],
+            ],
+            true,
+        )
+        .unwrap();
+        let pieces = convex_pieces(&cross).unwrap();
+        assert!(pieces.len() <= 5, "{pieces:?}");
+        assert!(pieces.iter().all(|p| rectangle(p).is_some()), "{pieces:?}");
+        let area: f64 = pieces.iter().map(|p| signed_area2(p)).sum();
+        assert!((area - signed_area2(&cross)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn only_rectangles_are_rectangles() {
+        let (c, h, angle) =
+            rectangle(&[[1.0, 1.0], [5.0, 1.0], [5.0, 3.0], [3.0, 3.0], [1.0, 3.0]]).unwrap();
+        assert_eq!((c, h, angle), ([3.0, 2.0], [2.0, 1.0], 0.0));
+        assert!(rectangle(&[[0.0, 0.0], [4.0, 0.0], [3.0, 2.0], [0.0, 2.0]]).is_none());
+        assert!(rectangle(&regular(6, 1.0, [0.0, 0.0], 0.0)).is_none());
+    }
+
+    #[test]
     fn degenerate_polygons_are_typed_errors() {
         assert!(oriented(&[[0.0, 0.0], [1.0, 0.0]], true).is_err());
         assert!(oriented(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], true).is_err());
@@ -292,6 +486,26 @@ mod tests {
             let expect = (signed_area2(&outer) + holes.iter().map(|h| signed_area2(h)).sum::<f64>()) / 2.0;
             prop_assert!((area_of(&t) - expect).abs() < 64.0 * f64::EPSILON * 16.0 * n as f64,
                 "{} vs {}", area_of(&t), expect);
+        }
+
+        /// Convex pieces of a star-shaped outline: each convex, together of
+        /// exactly its area (each cut splits a piece in two, so they cannot
+        /// overlap), never more than its triangles.
+        #[test]
+        fn convex_pieces_are_convex_and_tile_the_outline(
+            radii in proptest::collection::vec(1.0f64..2.0, 5..24),
+        ) {
+            let n = radii.len();
+            let outline: Vec<[f64; 2]> = radii.iter().enumerate().map(|(i, r)| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                [r * a.cos(), r * a.sin()]
+            }).collect();
+            let outer = oriented(&outline, true).unwrap();
+            let pieces = convex_pieces(&outer).unwrap();
+            prop_assert!(!pieces.is_empty() && pieces.len() <= n - 2);
+            prop_assert!(pieces.iter().all(|p| is_convex(p)));
+            let area: f64 = pieces.iter().map(|p| signed_area2(p)).sum();
+            prop_assert!((area - signed_area2(&outer)).abs() < 1e-12 * n as f64);
         }
     }
 }

@@ -153,6 +153,12 @@ impl NarrowDivider {
         (((u32::from(sum + self.half) * u32::from(self.multiplier)) >> 16) as u16)
             >> self.extra_shift
     }
+
+    /// The parts of the division, for SIMD kernels: `round(s / n)` is
+    /// `mulhi(s + half, multiplier) >> extra_shift` in 16-bit lanes.
+    pub(super) fn parts(&self) -> (u16, u16, u32) {
+        (self.half, self.multiplier, self.extra_shift)
+    }
 }
 
 /// Streams the (2r+1)² window sums of an interleaved RGB image, one row at a

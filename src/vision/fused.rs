@@ -9,8 +9,13 @@
 //! - The cleanup of row y needs only binary rows y − 1, y, y + 1, so a ring
 //!   of three rows replaces the binary image.
 //!
+//! Windows up to 11×11 take the planar form of this pass
+//! ([`super::planar`], SIMD kernels chosen at run time); this interleaved
+//! form serves the larger ones.
+//!
 //! The step-by-step functions are the reference; `tests/vision_pipeline.rs`
-//! checks that this pass gives bit-identical masks on random images.
+//! and the tests of `super::planar` check that both forms give
+//! bit-identical masks on random images.
 
 use super::filter::{BoxSums, NarrowDivider, RoundingDivider};
 use super::mask::erode_row;
@@ -73,6 +78,25 @@ impl<'a> MaxDiffRows<'a> {
 /// The binary silhouette bytes (0/1, row-major) of an interleaved RGB image
 /// of exactly 3·width·height bytes, and the threshold used.
 pub(super) fn silhouette_bytes(
+    src: &[u8],
+    width: u32,
+    height: u32,
+    radius: u32,
+    threshold: Threshold,
+    cleanup: bool,
+) -> Result<(Vec<u8>, u8), VisionError> {
+    let route = super::planar::Route::detect();
+    if let Some(out) =
+        super::planar::silhouette_bytes_on(route, src, width, height, radius, threshold, cleanup)?
+    {
+        return Ok(out);
+    }
+    interleaved_silhouette_bytes(src, width, height, radius, threshold, cleanup)
+}
+
+/// [`silhouette_bytes`] on interleaved rows: the path for windows too large
+/// for the planar pass's 16-bit lanes, and its reference in the tests.
+pub(super) fn interleaved_silhouette_bytes(
     src: &[u8],
     width: u32,
     height: u32,

@@ -61,6 +61,7 @@ pub(crate) mod holes;
 mod input;
 pub mod mask;
 pub mod moments;
+mod planar;
 mod runs;
 pub mod select;
 pub mod synthetic;

@@ -34,6 +34,19 @@ impl Iterator for Runs<'_> {
 /// every lane of `same` (0 or 1); `None` where there is none.
 fn find(row: &[u8], from: usize, same: u64) -> Option<usize> {
     let mut i = from;
+    // Background (and the inside of a long run) is most of a row: 32-byte
+    // blocks all equal to `same` are passed with one test, one vector
+    // compare once vectorised.
+    while let Some(block) = row.get(i..i + 32) {
+        let differs = block
+            .chunks_exact(8)
+            .map(|w| u64::from_le_bytes(w.try_into().expect("eight bytes")) ^ same)
+            .fold(0, |acc, w| acc | w);
+        if differs != 0 {
+            break;
+        }
+        i += 32;
+    }
     while i + 8 <= row.len() {
         let word = u64::from_le_bytes(row[i..i + 8].try_into().expect("eight bytes")) ^ same;
         if word != 0 {
@@ -74,6 +87,24 @@ mod tests {
                 let row: Vec<u8> = (0..len).map(|k| ((bits >> k) & 1) as u8).collect();
                 assert_eq!(runs(&row).collect::<Vec<_>>(), naive(&row), "{row:?}");
             }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, failure_persistence: None, ..Default::default() })]
+
+        /// Rows of long runs and gaps, so that the 32-byte block skip meets
+        /// every offset of a run's ends within and across blocks.
+        #[test]
+        fn runs_of_long_rows_match_a_byte_by_byte_scan(
+            lengths in proptest::collection::vec(1usize..80, 0..12),
+            first in 0u8..2,
+        ) {
+            let mut row = Vec::new();
+            for (k, &n) in lengths.iter().enumerate() {
+                row.extend(std::iter::repeat_n((first + k as u8) % 2, n));
+            }
+            proptest::prop_assert_eq!(runs(&row).collect::<Vec<_>>(), naive(&row));
         }
     }
 

@@ -128,17 +128,26 @@ type Split = unsafe fn(&[u8], &mut [u8], &mut [u8], &mut [u8]);
 /// planes of vertical sums (`out.len() + 2` each); unsafe as [`Split`].
 type MaxDiff3x3 = unsafe fn(NarrowDivider, [&[u16]; 3], &mut [u8]);
 
+/// How a route adds values to a histogram; unsafe as [`Split`].
+type Histogram = unsafe fn(&[u8], &mut Counts);
+
 /// A route's hand-written kernels.
 #[derive(Clone, Copy)]
 struct Kernels {
     split: Split,
     max_diff_3x3: MaxDiff3x3,
+    histogram: Histogram,
 }
 
 const PORTABLE: Kernels = Kernels {
     split: split_portable,
     max_diff_3x3: max_diff_3x3_portable,
+    histogram: add_portable,
 };
+
+fn add_portable(values: &[u8], counts: &mut Counts) {
+    counts.add(values);
+}
 
 /// Streams the MaxDiff rows of the mean-filtered image from planar rows.
 struct PlanarRows<'a> {
@@ -322,13 +331,15 @@ fn run(
     let (w, h) = (rows.width, rows.height);
     let mut out = Vec::with_capacity(w * h);
     if threshold.needs_histogram() {
-        let mut counts = Counts::default();
         let mut row = vec![0u8; w];
         for _ in 0..h {
             rows.next_row(kernels, &mut row);
-            counts.add(&row);
             out.extend_from_slice(&row);
         }
+        let mut counts = Counts::default();
+        // SAFETY: `run` is only handed the kernels of a route whose
+        // instructions its caller found on this CPU.
+        unsafe { (kernels.histogram)(&out, &mut counts) };
         let t = threshold.resolve(&counts.histogram());
         threshold_in_place(&mut out, w, t, cleanup);
         return (out, t);
@@ -397,29 +408,35 @@ fn binarize_row(max_diff: &[u8], t: u8, out: &mut [u8]) {
     }
 }
 
-/// A histogram in four partial tables, so that runs of equal values (a
-/// grey background) increment different counters instead of waiting on
-/// one another's stores. u32 counts suffice: a mask has at most 2²⁶
-/// pixels.
-struct Counts([[u32; 256]; 4]);
+/// A histogram in `TABLES` partial tables. Neighbouring MaxDiff values
+/// are often equal (a smooth grey background), and increments of one
+/// counter wait on each other's stores; with the values of each eight-byte
+/// word spread over as many tables, an equal neighbour lands in another
+/// table. u32 counts suffice: a mask has at most 2²⁶ pixels.
+struct Counts([[u32; 256]; TABLES]);
+
+const TABLES: usize = 8;
 
 impl Default for Counts {
     fn default() -> Self {
-        Self([[0; 256]; 4])
+        Self([[0; 256]; TABLES])
     }
 }
 
 impl Counts {
     #[inline(always)]
     fn add(&mut self, values: &[u8]) {
-        let mut quads = values.chunks_exact(4);
-        for q in &mut quads {
-            self.0[0][q[0] as usize] += 1;
-            self.0[1][q[1] as usize] += 1;
-            self.0[2][q[2] as usize] += 1;
-            self.0[3][q[3] as usize] += 1;
+        let mut words = values.chunks_exact(8);
+        for word in &mut words {
+            // One load per eight values, not one per value: the loads
+            // compete with the increments' own loads.
+            let mut v = u64::from_le_bytes(word.try_into().expect("eight bytes"));
+            for table in &mut self.0 {
+                table[(v & 0xff) as usize] += 1;
+                v >>= 8;
+            }
         }
-        for &v in quads.remainder() {
+        for &v in words.remainder() {
             self.0[0][v as usize] += 1;
         }
     }
@@ -442,7 +459,8 @@ fn run_portable(rows: &mut PlanarRows, threshold: Threshold, cleanup: bool) -> (
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{
-        Kernels, NarrowDivider, PlanarRows, Threshold, max_diff_of_sums, run, split_portable,
+        Counts, Kernels, NarrowDivider, PlanarRows, Threshold, max_diff_of_sums, run,
+        split_portable,
     };
     use std::arch::x86_64::*;
 
@@ -496,6 +514,53 @@ mod x86 {
         };
     }
 
+    /// Values below this are counted in vector registers.
+    const LOW: usize = 16;
+
+    /// Adds `values` to `counts`, 64 at a time: a block whose values are
+    /// all below [`LOW`] (most of a grey background) is counted with one
+    /// compare and one masked add per value, into byte counters in
+    /// registers; any other block takes the scalar tables. The byte
+    /// counters are flushed before they could wrap.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    pub(super) fn histogram_avx512(values: &[u8], counts: &mut Counts) {
+        let mut acc = [_mm512_setzero_si512(); LOW];
+        let ones = _mm512_set1_epi8(1);
+        let limit = _mm512_set1_epi8(LOW as i8);
+        let mut pending = 0u32;
+        let mut blocks = values.chunks_exact(64);
+        for block in &mut blocks {
+            // SAFETY: `block` is 64 readable bytes.
+            let v = unsafe { _mm512_loadu_si512(block.as_ptr().cast()) };
+            if _mm512_cmpge_epu8_mask(v, limit) != 0 {
+                counts.add(block);
+                continue;
+            }
+            for (b, a) in acc.iter_mut().enumerate() {
+                let hit = _mm512_cmpeq_epi8_mask(v, _mm512_set1_epi8(b as i8));
+                *a = _mm512_mask_add_epi8(*a, hit, *a, ones);
+            }
+            pending += 1;
+            if pending == u32::from(u8::MAX) {
+                flush(&mut acc, counts);
+                pending = 0;
+            }
+        }
+        flush(&mut acc, counts);
+        counts.add(blocks.remainder());
+    }
+
+    /// Moves the byte counters into `counts` and clears them.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    fn flush(acc: &mut [__m512i; LOW], counts: &mut Counts) {
+        for (b, a) in acc.iter_mut().enumerate() {
+            // Sums of eight bytes each, then of the eight sums.
+            let total = _mm512_reduce_add_epi64(_mm512_sad_epu8(*a, _mm512_setzero_si512()));
+            counts.0[0][b] += total as u32;
+            *a = _mm512_setzero_si512();
+        }
+    }
+
     /// Stores the 16 u16 lanes of `q` (each below 256) as 16 bytes.
     #[target_feature(enable = "avx2")]
     unsafe fn store_bytes_avx2(out: *mut u8, q: __m256i) {
@@ -535,6 +600,7 @@ mod x86 {
             Kernels {
                 split: split_avx2,
                 max_diff_3x3: max_diff_avx2,
+                histogram: super::add_portable,
             },
             threshold,
             cleanup,
@@ -552,6 +618,7 @@ mod x86 {
             Kernels {
                 split: split_avx512,
                 max_diff_3x3: max_diff_avx512,
+                histogram: histogram_avx512,
             },
             threshold,
             cleanup,
@@ -795,6 +862,68 @@ mod tests {
                     unsafe { kernel(d, planes, &mut got) };
                     prop_assert_eq!(&got, &expected, "{:?}", route);
                 }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// The vector histogram against the scalar tables, on values mostly
+        /// below its register range with a few above, at any length, and on
+        /// long inputs whose byte counters must be flushed.
+        #[test]
+        fn every_histogram_equals_the_scalar_one(
+            runs in proptest::collection::vec((0u8..16, 1usize..2000), 0..30),
+            spikes in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..6),
+            repeat in 1usize..20,
+        ) {
+            // Runs of one value, as a flat background gives: a lane can
+            // count the same value in more blocks than a byte holds.
+            let low: Vec<u8> = runs.iter().flat_map(|&(v, n)| std::iter::repeat_n(v, n)).collect();
+            let mut values: Vec<u8> = low.iter().copied().cycle().take(low.len() * repeat).collect();
+            for &(at, v) in &spikes {
+                if !values.is_empty() {
+                    let n = values.len();
+                    values[at % n] = v;
+                }
+            }
+            let mut expected = Counts::default();
+            expected.add(&values);
+            let mut naive = [0u64; 256];
+            for &v in &values {
+                naive[v as usize] += 1;
+            }
+            prop_assert_eq!(expected.histogram(), naive);
+            #[cfg(target_arch = "x86_64")]
+            if Route::Avx512.runs_here() {
+                let mut got = Counts::default();
+                // SAFETY: `runs_here` found AVX-512F and BW.
+                unsafe { x86::histogram_avx512(&values, &mut got) };
+                prop_assert_eq!(got.histogram(), naive);
+            }
+        }
+    }
+
+    /// A flat background: every lane counts the same value in more blocks
+    /// than a byte counter holds, so the flush must come in time.
+    #[test]
+    fn a_flat_background_is_counted_exactly() {
+        for len in [64 * 255, 64 * 256 + 7, 64 * 1000 + 63] {
+            let mut values = vec![5u8; len];
+            values[len / 2] = 200;
+            let mut naive = [0u64; 256];
+            naive[5] = len as u64 - 1;
+            naive[200] = 1;
+            let mut counts = Counts::default();
+            counts.add(&values);
+            assert_eq!(counts.histogram(), naive);
+            #[cfg(target_arch = "x86_64")]
+            if Route::Avx512.runs_here() {
+                let mut got = Counts::default();
+                // SAFETY: `runs_here` found AVX-512F and BW.
+                unsafe { x86::histogram_avx512(&values, &mut got) };
+                assert_eq!(got.histogram(), naive, "{len}");
             }
         }
     }

@@ -12,8 +12,11 @@
 //!
 //! The code is written once and compiled three times: for AVX-512, for
 //! AVX2 and for the baseline target ([`Route`]), the widest one this CPU
-//! runs chosen at run time. Only the plane split has hand-written kernels,
-//! because the compiler does not turn a stride-3 byte loop into shuffles.
+//! runs chosen at run time. Three steps have hand-written x86 kernels
+//! ([`Kernels`]), each tested against its portable loop: the plane split
+//! (the compiler does not turn a stride-3 byte loop into shuffles), the
+//! 3×3 MaxDiff (it widens the 16-bit high-half multiply to 32-bit lanes)
+//! and, on AVX-512, the Otsu histogram of a grey background.
 //!
 //! With Otsu's threshold the MaxDiff rows go to the output buffer with
 //! their histogram, and the second pass thresholds and erodes them in
@@ -562,6 +565,7 @@ mod x86 {
     }
 
     /// Stores the 16 u16 lanes of `q` (each below 256) as 16 bytes.
+    /// Safety: `out` must have 16 writable bytes.
     #[target_feature(enable = "avx2")]
     unsafe fn store_bytes_avx2(out: *mut u8, q: __m256i) {
         let packed = _mm_packus_epi16(_mm256_castsi256_si128(q), _mm256_extracti128_si256::<1>(q));
@@ -570,6 +574,7 @@ mod x86 {
     }
 
     /// Stores the 32 u16 lanes of `q` (each below 256) as 32 bytes.
+    /// Safety: `out` must have 32 writable bytes.
     #[target_feature(enable = "avx512f,avx512bw")]
     unsafe fn store_bytes_avx512(out: *mut u8, q: __m512i) {
         // SAFETY: the caller passes 32 writable bytes.

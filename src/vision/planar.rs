@@ -753,14 +753,14 @@ mod tests {
     use proptest::prelude::*;
 
     fn routes() -> Vec<Route> {
-        let mut out = vec![Route::Portable];
-        #[cfg(target_arch = "x86_64")]
-        out.extend(
-            [Route::Avx2, Route::Avx512]
-                .into_iter()
-                .filter(|r| r.runs_here()),
-        );
-        out
+        let all = [
+            Route::Portable,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx512,
+        ];
+        all.into_iter().filter(|r| r.runs_here()).collect()
     }
 
     proptest! {

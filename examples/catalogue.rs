@@ -238,10 +238,14 @@ fn main() -> Result<()> {
             worst_deg = worst_deg.max(deg);
             positioned += usize::from(mm <= 0.5 && deg <= 0.5);
             images.push(report.images);
-            if !report.converged() {
+            if !report.converged() || mm > 0.5 || deg > 0.5 {
+                let (xy, z) = (
+                    e.translation.xy().norm() * 1e3,
+                    (e.translation.z + DEFAULT_APPROACH) * 1e3,
+                );
                 bar.suspend(|| {
                     eprintln!(
-                        "{}: {} after {} images ({mm:.2} mm, {deg:.2}°)",
+                        "{}: {} after {} images ({xy:.2} mm in x/y, {z:+.2} mm in height, {deg:.2}°)",
                         part.name, report.outcome, report.images
                     )
                 });

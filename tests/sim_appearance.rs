@@ -7,7 +7,8 @@
 //! by the encoder's white balance against the goal view's table colour
 //! (`vision::WhiteBalance`; without it: slat 0/4, cube 2/4); defocus and
 //! the light's intensity by the height cue's sub-pixel outline
-//! (`vision::subpixel_area`: with the thresholded area, defocus of 1–2 px
+//! (`HeightCue::SubpixelOutline`, taught here; not yet the default, see
+//! `EncoderConfig::height_cue`. With the thresholded area, defocus of 1–2 px
 //! read as 1–2 mm of height and gave 0/4 for every part, and the nut's
 //! height moved by 0.8–1 mm under intensity ×0.5 and ×1.5). `Truth` only
 //! scores.
@@ -24,7 +25,7 @@
 
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{EncoderConfig, HeightCue, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, SensorNoise};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
@@ -126,12 +127,14 @@ fn under_appearances(part: usize, names: &[&str], trials: usize) -> Vec<(&'stati
         Renderer::new(RenderConfig::default()).unwrap(),
     );
     Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
-    let servo = SupervisedServo::teach(
-        &mut cell,
-        Preprocessor::default(),
-        &SupervisedConfig::default(),
-    )
-    .unwrap();
+    let config = SupervisedConfig {
+        encoder: EncoderConfig {
+            height_cue: HeightCue::SubpixelOutline,
+            ..EncoderConfig::default()
+        },
+        ..SupervisedConfig::default()
+    };
+    let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
     appearances(names)
         .into_iter()

@@ -4,8 +4,8 @@
 //! From the silhouette of the part in focus, [`StateEncoder`] codes
 //! - the **planar position** by the centre of gravity (eq. 3), in pixels;
 //! - the **height** by the area M₀₀ (§4.2, "Height Perception"): the
-//!   nearer the camera, the larger the part. By default
-//!   ([`HeightCue::SubpixelOutline`]) the area is measured with the
+//!   nearer the camera, the larger the part. With
+//!   [`HeightCue::SubpixelOutline`] the area is measured with the
 //!   outline placed at each edge's half contrast in linear light
 //!   ([`crate::vision::subpixel_area`]), so that a defocused camera or a
 //!   changed light, which move a thresholded outline by a pixel, do not
@@ -170,9 +170,10 @@ impl std::fmt::Display for OrientationSource {
 /// How a [`StateEncoder`] measures the area that codes height.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum HeightCue {
-    /// The pixel count of the thresholded silhouette. What an encoder
-    /// taught from silhouettes alone ([`StateEncoder::from_goal_views`])
-    /// uses, and what encoders saved before the choice existed load with.
+    /// The pixel count of the thresholded silhouette: the default, what
+    /// an encoder taught from silhouettes alone
+    /// ([`StateEncoder::from_goal_views`]) uses, and what encoders saved
+    /// before the choice existed load with.
     #[default]
     SilhouetteArea,
     /// The silhouette's area with its outline at each edge's half contrast
@@ -215,7 +216,13 @@ pub struct EncoderConfig {
     /// `true`.
     pub white_balance: bool,
     /// How [`StateEncoder::teach`] measures the height cue. Default
-    /// [`HeightCue::SubpixelOutline`].
+    /// [`HeightCue::SilhouetteArea`]. [`HeightCue::SubpixelOutline`] keeps
+    /// a slat's and a cube's accuracy under defocus and changed light
+    /// (`tests/sim_appearance.rs`), but on the nominal cell it left 2 of
+    /// the catalogue example's 440 runs 0.5 mm off in height (a bolt and
+    /// the cross, both reported at the goal), where the silhouette's area
+    /// left none; until that is understood it is the choice for a camera
+    /// whose focus or light is not the taught one.
     pub height_cue: HeightCue,
 }
 
@@ -232,7 +239,7 @@ impl Default for EncoderConfig {
             },
             fill_holes: true,
             white_balance: true,
-            height_cue: HeightCue::SubpixelOutline,
+            height_cue: HeightCue::SilhouetteArea,
         }
     }
 }

@@ -55,17 +55,17 @@
 //! use eyeinhand::image::{Rgb, RgbImage};
 //! use eyeinhand::vision::{Preprocessor, subpixel_area};
 //!
-//! // A red disc of radius 20 px on a grey table, its edge antialiased.
+//! // A red disc of radius 20 px on a grey table.
 //! let image = RgbImage::from_fn(80, 80, |x, y| {
 //!     let r = ((x as f64 - 40.0).powi(2) + (y as f64 - 40.0).powi(2)).sqrt();
-//!     let a = (20.5 - r).clamp(0.0, 1.0);
-//!     let mix = |p: f64, t: f64| (a * p + (1.0 - a) * t) as u8;
-//!     Rgb([mix(200.0, 120.0), mix(40.0, 120.0), mix(40.0, 120.0)])
+//!     if r < 20.0 { Rgb([200, 40, 40]) } else { Rgb([120, 120, 120]) }
 //! });
 //! let mask = Preprocessor::default().silhouette(&image)?;
 //! let area = subpixel_area(&image, &mask, 1)?;
 //! let disc = std::f64::consts::PI * 20.0 * 20.0;
 //! assert!((area - disc).abs() < 0.01 * disc, "{area} vs {disc}");
+//! // The front end's cleanup has taken a ring off the silhouette.
+//! assert!((mask.count() as f64) < disc - 100.0);
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 

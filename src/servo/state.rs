@@ -7,7 +7,7 @@
 //!   nearer the camera, the larger the part. With
 //!   [`HeightCue::SubpixelOutline`] the area is measured with the
 //!   outline placed at each edge's half contrast in linear light
-//!   ([`crate::vision::subpixel_area`]), so that a defocused camera or a
+//!   ([`crate::vision::subpixel_area()`]), so that a defocused camera or a
 //!   changed light, which move a thresholded outline by a pixel, do not
 //!   move the height the servo settles at;
 //! - the **orientation**, by one of two codings chosen automatically at
@@ -177,7 +177,7 @@ pub enum HeightCue {
     #[default]
     SilhouetteArea,
     /// The silhouette's area with its outline at each edge's half contrast
-    /// in linear light ([`crate::vision::subpixel_area`]): blind to defocus
+    /// in linear light ([`crate::vision::subpixel_area()`]): blind to defocus
     /// and to the light's intensity and angle. It reads the image, so
     /// states come from [`StateEncoder::encode`], [`StateEncoder::observe`]
     /// or [`StateEncoder::encode_view`].

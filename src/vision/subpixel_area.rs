@@ -11,7 +11,7 @@
 //! go. Both move the area M₀₀ that codes height, and with it the pose the
 //! servo settles at.
 //!
-//! [`subpixel_area`] measures the area where the outline physically is:
+//! [`subpixel_area()`] measures the area where the outline physically is:
 //! 1. **The whole colourful region.** The silhouette grows by up to
 //!    [`GROW`] pixels into every neighbour whose MaxDiff (of the
 //!    mean-filtered image, as the front end sees it) lies above

@@ -936,32 +936,18 @@ mod tests {
     #[test]
     fn too_wide_a_window_declines() {
         let img = image(5, 5, 1);
-        assert!(
-            silhouette_bytes_on(
+        for radius in [0, 6] {
+            let out = silhouette_bytes_on(
                 Route::Portable,
                 img.as_raw(),
                 5,
                 5,
-                6,
+                radius,
                 Threshold::Fixed(10),
-                true
-            )
-            .unwrap()
-            .is_none()
-        );
-        assert!(
-            silhouette_bytes_on(
-                Route::Portable,
-                img.as_raw(),
-                5,
-                5,
-                0,
-                Threshold::Fixed(10),
-                true
-            )
-            .unwrap()
-            .is_none()
-        );
+                true,
+            );
+            assert!(out.unwrap().is_none(), "radius {radius}");
+        }
     }
 
     #[test]

@@ -504,7 +504,7 @@ impl StateEncoder {
         if axis {
             return Self::from_goal_views(front_end, &goal, &[], config)?
                 .with_balance(balance)
-                .with_height_cue(config.height_cue, &goal_image);
+                .with_height_cue(config.height_cue, &goal_image, &goal);
         }
         let views = config.rotation_views;
         // Angles in [−π, π), visited in increasing order.
@@ -525,12 +525,18 @@ impl StateEncoder {
         robot.move_tool(&turn(-at)).map_err(arm_err)?;
         Self::from_goal_views(front_end, &goal, &sweep, config)?
             .with_balance(balance)
-            .with_height_cue(config.height_cue, &goal_image)
+            .with_height_cue(config.height_cue, &goal_image, &goal)
     }
 
     /// The encoder measuring height by `cue`, its goal area measured so
-    /// from `goal_image`, the goal view it was taught from.
-    fn with_height_cue(self, cue: HeightCue, goal_image: &RgbImage) -> Result<Self, ServoError> {
+    /// from `goal_image`, the goal view it was taught from, and `goal`, the
+    /// front end's silhouette of it.
+    fn with_height_cue(
+        self,
+        cue: HeightCue,
+        goal_image: &RgbImage,
+        goal: &Mask,
+    ) -> Result<Self, ServoError> {
         let mut encoder = Self {
             height_cue: cue,
             ..self
@@ -538,10 +544,9 @@ impl StateEncoder {
         if cue == HeightCue::SilhouetteArea {
             return Ok(encoder);
         }
-        let mask = encoder.front_end.silhouette(goal_image)?;
         let area = subpixel_area(
             goal_image,
-            &encoder.prepared(&mask),
+            &encoder.prepared(goal),
             encoder.front_end.config().radius,
         )?;
         // The goal silhouette passed `from_goal_views`, so it has pixels; an
@@ -934,7 +939,7 @@ mod tests {
         let encoder =
             StateEncoder::from_goal_views(front_end, &mask, &[], &EncoderConfig::default())
                 .unwrap()
-                .with_height_cue(HeightCue::SubpixelOutline, &image)
+                .with_height_cue(HeightCue::SubpixelOutline, &image, &mask)
                 .unwrap();
         assert_eq!(encoder.height_cue(), HeightCue::SubpixelOutline);
         // 39 × 7.5 px inside the outline, where the cleaned-up silhouette

@@ -298,25 +298,20 @@ fn dilate(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
     out
 }
 
-/// One pixel of a silhouette's 4-connected outline: its half-contrast
-/// edge (offset from the pixel centre along the outward normal, pixels;
-/// `None` without a measurable edge) and the length of outline it stands
-/// for.
-struct OutlinePixel {
-    edge: Option<f64>,
-    length: f64,
-}
-
-/// The outline pixels of `mask` (window-sized, 1 for foreground) with
-/// their half-contrast edges (step 2 of the module docs).
-fn outline(mask: &[u8], win: &Window, levels: &Levels) -> Vec<OutlinePixel> {
+/// The grown silhouette's area with every outline pixel's stretch of
+/// outline moved to its half-contrast edge (step 2 of the module docs).
+fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
     let (w, h) = (win.w as isize, win.h as isize);
     let fg =
-        |x: isize, y: isize| x >= 0 && y >= 0 && x < w && y < h && mask[(y * w + x) as usize] != 0;
-    let mut pixels = Vec::new();
+        |x: isize, y: isize| x >= 0 && y >= 0 && x < w && y < h && grown[(y * w + x) as usize] != 0;
+    let mut area = 0.0;
     for y in 0..h {
         for x in 0..w {
-            if !fg(x, y) || (fg(x - 1, y) && fg(x + 1, y) && fg(x, y - 1) && fg(x, y + 1)) {
+            if !fg(x, y) {
+                continue;
+            }
+            area += 1.0;
+            if fg(x - 1, y) && fg(x + 1, y) && fg(x, y - 1) && fg(x, y + 1) {
                 continue;
             }
             // The outward normal: towards the background of a 5 × 5
@@ -337,24 +332,15 @@ fn outline(mask: &[u8], win: &Window, levels: &Levels) -> Vec<OutlinePixel> {
             let (nx, ny) = (nx / norm, ny / norm);
             let (cx, cy) = (x as f64, y as f64);
             let at = |s: f64| levels.linear_at(win, cx + s * nx, cy + s * ny);
-            pixels.push(OutlinePixel {
-                edge: half_crossing(at),
-                length: 1.0 / (nx.abs() + ny.abs()),
-            });
+            if let Some(edge) = half_crossing(at) {
+                // The pixel's own outline lies half a pixel out; a
+                // 4-connected outline has |nₓ| + |n_y| pixels per unit of
+                // length.
+                area += (edge - 0.5) / (nx.abs() + ny.abs());
+            }
         }
     }
-    pixels
-}
-
-/// The grown silhouette's area with every outline pixel's stretch of
-/// outline moved to its half-contrast edge.
-fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
-    let count = grown.iter().filter(|&&v| v != 0).count() as f64;
-    outline(grown, win, levels)
-        .iter()
-        .filter_map(|p| p.edge.map(|e| (e - 0.5) * p.length))
-        .sum::<f64>()
-        + count
+    area
 }
 
 /// The offset along a profile of colours (`at(s)`, s from −[`PROFILE`]

@@ -37,6 +37,11 @@
 //!   [`GoalTolerance`] in every degree of freedom. The size of the
 //!   commanded correction plays no part.
 //! - Every step is clamped to [`StepLimit`] (by default the taught range).
+//!   A degree of freedom whose remaining motion changes sign without
+//!   halving has been overshot (its coding is steeper near the goal than
+//!   the controller learned over the taught box): its step is halved, down
+//!   to an eighth, until its error keeps its sign from one image to the
+//!   next.
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -573,6 +578,16 @@ impl SupervisedServo {
 
     /// The bounded correction for `state`, or the outcome that forbids one.
     pub fn correction(&self, state: &State) -> Result<Result<ToolMotion, Outcome>, ServoError> {
+        self.damped_correction(state, [1.0; 4])
+    }
+
+    /// [`correction`](Self::correction) with each degree of freedom's
+    /// command scaled by its `damping` factor (before the clamp).
+    fn damped_correction(
+        &self,
+        state: &State,
+        damping: [f64; 4],
+    ) -> Result<Result<ToolMotion, Outcome>, ServoError> {
         if state.touches_border {
             return Ok(Err(Outcome::AtBorder));
         }
@@ -591,7 +606,7 @@ impl SupervisedServo {
         let l = &self.limits.max_step;
         let caps = [l.translation, l.translation, l.height, l.rotation];
         for i in 0..4 {
-            u[i] = (self.limits.gain * (u[i] - self.bias[i])).clamp(-caps[i], caps[i]);
+            u[i] = (damping[i] * self.limits.gain * (u[i] - self.bias[i])).clamp(-caps[i], caps[i]);
         }
         Ok(Ok(motion_of(&u)))
     }
@@ -608,6 +623,7 @@ impl SupervisedServo {
         observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         let mut report = ServoReport::start();
+        let mut damping = Damping::default();
         for index in 0..self.limits.max_images {
             let image = robot.grab().map_err(camera_err)?;
             report.images = index + 1;
@@ -616,7 +632,7 @@ impl SupervisedServo {
             let decision = match &state {
                 None => Err(Outcome::Lost),
                 Some(s) if self.at_goal(s) && !s.touches_border => Err(Outcome::Converged),
-                Some(s) => self.correction(s)?,
+                Some(s) => self.damped_correction(s, damping.after(self.remaining(s)))?,
             };
             // The last image of the budget is only judged, never acted on.
             let decision = match decision {
@@ -656,9 +672,62 @@ impl SupervisedServo {
     }
 }
 
+/// Per degree of freedom, the factor on the controller's command: halved
+/// each time the remaining motion changes sign without shrinking to half
+/// (an overshoot: the coding is steeper near the goal than the controller
+/// learned from the taught box), down to 1/8; back to 1 when the error
+/// keeps its sign.
+#[derive(Debug, Clone, Copy)]
+struct Damping {
+    previous: Option<[f64; 4]>,
+    factor: [f64; 4],
+}
+
+impl Default for Damping {
+    fn default() -> Self {
+        Self {
+            previous: None,
+            factor: [1.0; 4],
+        }
+    }
+}
+
+impl Damping {
+    /// The factors for a cycle whose remaining motion is `remaining`.
+    fn after(&mut self, remaining: [f64; 4]) -> [f64; 4] {
+        if let Some(previous) = self.previous {
+            for i in 0..4 {
+                let (now, before) = (remaining[i], previous[i]);
+                if now * before < 0.0 && now.abs() > 0.5 * before.abs() {
+                    self.factor[i] = (0.5 * self.factor[i]).max(0.125);
+                } else if now * before > 0.0 {
+                    self.factor[i] = 1.0;
+                }
+            }
+        }
+        self.previous = Some(remaining);
+        self.factor
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_overshoot_halves_the_step_and_a_shrinking_error_restores_it() {
+        let mut d = Damping::default();
+        assert_eq!(d.after([1.0, 1.0, 1.0, 1.0]), [1.0; 4]);
+        // x overshoots, y overshoots but halves, z shrinks, θ grows.
+        assert_eq!(d.after([-0.9, -0.4, 0.5, 2.0]), [0.5, 1.0, 1.0, 1.0]);
+        assert_eq!(d.after([0.8, 0.1, 0.2, 1.0]), [0.25, 1.0, 1.0, 1.0]);
+        for _ in 0..5 {
+            let f = d.after([-0.8, 0.1, 0.1, 1.0]);
+            d.after([0.8, 0.1, 0.1, 1.0]);
+            assert!(f[0] >= 0.125);
+        }
+        assert_eq!(d.after([0.7, 0.1, 0.1, 1.0])[0], 1.0);
+    }
 
     #[test]
     fn the_design_fills_the_box_and_is_seeded() {

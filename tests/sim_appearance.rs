@@ -2,30 +2,35 @@
 //! nominal light and a sharp, noise-free camera keeps its accuracy when,
 //! after teaching, the light's intensity, colour or angle changes, sensor
 //! noise is added or the camera is defocused — for a long slat (moment
-//! axis) and a cube (eigenspace coding) under every one of them, and for
-//! the nut under noise, a dimmer and a warm light. The warm light is met
-//! by the encoder's white balance against the goal view's table colour
-//! (`vision::WhiteBalance`; without it: slat 0/4, cube 2/4); defocus and
-//! the light's intensity by the height cue's sub-pixel outline
-//! (`HeightCue::SubpixelOutline`, taught here; not yet the default, see
-//! `EncoderConfig::height_cue`. With the thresholded area, defocus of 1–2 px
-//! read as 1–2 mm of height and gave 0/4 for every part, and the nut's
-//! height moved by 0.8–1 mm under intensity ×0.5 and ×1.5). `Truth` only
-//! scores.
+//! axis), a cube and a nut (eigenspace coding, 4- and 6-fold), under every
+//! one of them. `Truth` only scores.
 //!
-//! Not yet robust, measured with this file's starts (4 each, 640 × 480):
-//! the nut under a low light angle (1/4), defocus of 1 and 2 px (3/4,
-//! 1/4) and intensity ×1.5 (3/4). Its height holds (within 0.25 mm); its
-//! eigenspace code moves by 0.5–0.9°: the nut is small (about 2,200 px at
-//! the approach height) and its shaded flanks, which the light and the
-//! blur move across the threshold, are a large share of its outline.
-//! Coding the crop from the silhouette grown into its dark flanks fixed
-//! the nut's light (26/28 over the list) but moved the cube's code under
-//! the warm light by 0.5°, so it is not in.
+//! What meets each change:
+//! - the warm light: the encoder's white balance against the goal view's
+//!   table colour (`vision::WhiteBalance`; without it: slat 0/4, cube 2/4);
+//! - defocus and the light's intensity, for height: the sub-pixel outline's
+//!   area (`Outline::Subpixel`, taught here; not yet the default, see
+//!   `EncoderConfig::outline`). With the thresholded area, defocus of 1–2 px
+//!   read as 1–2 mm of height and gave 0/4 for every part;
+//! - the same changes, for the nut's orientation: the eigenspace crop read
+//!   from the silhouette's anti-aliased coverage (`vision::subpixel_coverage`)
+//!   rather than its thresholded pixels, which moved the nut's code by
+//!   0.3–0.9° (20/28 over the list);
+//! - a code steeper near the goal than the controller learned (the cube's
+//!   coverage code): the servo halves a degree of freedom's step when it
+//!   overshoots (without it the cube oscillated about the goal, 21/28).
+//!
+//! The camera's pixels integrate the light over their area, as a sensor's
+//! do (4 samples a pixel, `RenderConfig::samples`). With one sample a
+//! pixel the renderer's edges are aliased steps that defocus then blurs,
+//! which no camera makes; the nut then still reached 30 of 30 starts under
+//! the warm and the low light, intensity ×1.5 and defocus of 1 and 2 px,
+//! but at the edge of the tolerance under defocus of 2 px (height
+//! 0.40–0.47 mm, turn 0.30–0.45° off).
 
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{EncoderConfig, HeightCue, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{EncoderConfig, Outline, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, SensorNoise};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
@@ -34,6 +39,15 @@ use rand::{Rng, SeedableRng};
 fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
     Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
         * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
+}
+
+/// The camera: pixels that integrate the light over their area, as a
+/// sensor's do (4 samples a pixel), and otherwise the default rendering.
+fn sensor() -> RenderConfig {
+    RenderConfig {
+        samples: 4,
+        ..RenderConfig::default()
+    }
 }
 
 /// One appearance after teaching: the light and the camera's rendering.
@@ -48,13 +62,14 @@ fn appearances(names: &[&str]) -> Vec<Appearance> {
     let light = |name, lighting| Appearance {
         name,
         lighting,
-        render: RenderConfig::default(),
+        render: sensor(),
     };
     let camera = |name, render| Appearance {
         name,
         lighting: Lighting::default(),
         render,
     };
+    let sensor = sensor();
     vec![
         light(
             "intensity ×0.5",
@@ -88,21 +103,21 @@ fn appearances(names: &[&str]) -> Vec<Appearance> {
             "sensor noise",
             RenderConfig {
                 noise: Some(SensorNoise::default()),
-                ..RenderConfig::default()
+                ..sensor.clone()
             },
         ),
         camera(
             "defocus 1 px",
             RenderConfig {
                 defocus: Some(Defocus { sigma: 1.0 }),
-                ..RenderConfig::default()
+                ..sensor.clone()
             },
         ),
         camera(
             "defocus 2 px",
             RenderConfig {
                 defocus: Some(Defocus { sigma: 2.0 }),
-                ..RenderConfig::default()
+                ..sensor.clone()
             },
         ),
     ]
@@ -124,12 +139,12 @@ fn under_appearances(part: usize, names: &[&str], trials: usize) -> Vec<(&'stati
     };
     let mut cell = Cell::new(
         Testbed::new(scenario(Lighting::default())).unwrap(),
-        Renderer::new(RenderConfig::default()).unwrap(),
+        Renderer::new(sensor()).unwrap(),
     );
     Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
     let config = SupervisedConfig {
         encoder: EncoderConfig {
-            height_cue: HeightCue::SubpixelOutline,
+            outline: Outline::Subpixel,
             ..EncoderConfig::default()
         },
         ..SupervisedConfig::default()
@@ -206,14 +221,6 @@ fn a_cube_keeps_its_accuracy_under_every_appearance() {
 }
 
 #[test]
-fn a_nut_keeps_its_accuracy_under_noise_and_a_dimmer_or_warm_light() {
-    assert_robust(&[18], &["intensity ×0.5", "warm light", "sensor noise"]);
-}
-
-/// The nut under the whole of the list: not yet met (see the
-/// module docs); run with `--ignored` to measure progress.
-#[test]
-#[ignore = "the nut's eigenspace code is not yet robust to a low light, defocus and intensity ×1.5: see the module docs"]
 fn a_nut_keeps_its_accuracy_under_every_appearance() {
     assert_robust(&[18], &EVERY_APPEARANCE);
 }

@@ -36,7 +36,7 @@ pub enum ServoError {
     #[error("the part in the goal view touches the image border")]
     GoalAtBorder,
     /// A state was asked of a silhouette alone from an encoder whose
-    /// height cue reads the image ([`crate::servo::HeightCue::SubpixelOutline`]):
+    /// height cue reads the image ([`crate::servo::Outline::Subpixel`]):
     /// use [`crate::servo::StateEncoder::encode_view`].
     #[error("this encoder's height cue reads the image: encode the view, not the silhouette alone")]
     ImageNeeded,

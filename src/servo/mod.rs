@@ -25,7 +25,7 @@ pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
 pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 pub use report::{Outcome, ServoReport};
-pub use state::{EncoderConfig, HeightCue, OrientationSource, State, StateEncoder};
+pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
     Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
 };

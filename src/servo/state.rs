@@ -4,12 +4,11 @@
 //! From the silhouette of the part in focus, [`StateEncoder`] codes
 //! - the **planar position** by the centre of gravity (eq. 3), in pixels;
 //! - the **height** by the area M₀₀ (§4.2, "Height Perception"): the
-//!   nearer the camera, the larger the part. With
-//!   [`HeightCue::SubpixelOutline`] the area is measured with the
-//!   outline placed at each edge's half contrast in linear light
-//!   ([`crate::vision::subpixel_area()`]), so that a defocused camera or a
-//!   changed light, which move a thresholded outline by a pixel, do not
-//!   move the height the servo settles at;
+//!   nearer the camera, the larger the part. With [`Outline::Subpixel`]
+//!   the area is measured with the outline placed at each edge's half
+//!   contrast in linear light ([`crate::vision::subpixel_area()`]), so
+//!   that a defocused camera or a changed light, which move a thresholded
+//!   outline by a pixel, do not move the height the servo settles at;
 //! - the **orientation**, by one of two codings chosen automatically at
 //!   teaching time from the goal view:
 //!   - the *moment axis* (eq. 10) for long parts: a silhouette whose
@@ -38,7 +37,13 @@
 //!   spacing that covers 1.25 times the goal silhouette's radius and scales
 //!   with √(area / goal area). The sub-pixel centre removes the one-pixel
 //!   jumps of a cut crop, and the scale makes the code blind to height,
-//!   which the area codes already.
+//!   which the area codes already. With [`Outline::Subpixel`] the crop
+//!   reads the silhouette's anti-aliased coverage and is centred on the
+//!   coverage's centre of gravity. A thresholded crop moves in whole
+//!   pixels, and a small part's flanks cross the threshold as light and
+//!   focus change: the nut (about 2,400 px) taught so kept its accuracy in
+//!   20 of 28 starts under the appearances of `tests/sim_appearance.rs`,
+//!   and in 28 of 28 with the coverage.
 //! - **The sweep** visits the angles in [−π, π) in increasing order, so the
 //!   wrist turns at most half a turn either way from the goal.
 //! - **Symmetry and duplicates**: a symmetric part's sweep repeats views, so
@@ -83,7 +88,8 @@ use super::{
 };
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
 use crate::vision::{
-    Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
+    Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
+    subpixel_coverage,
 };
 use image::RgbImage;
 use nalgebra::{Point2, Vector3};
@@ -98,7 +104,7 @@ pub struct State {
     pub centroid: Point2<f64>,
     /// Area M₀₀ of the silhouette (holes filled where the encoder fills
     /// them), pixels: the height cue, measured as the encoder's
-    /// [`HeightCue`] says.
+    /// [`Outline`] says.
     pub area: f64,
     /// Orientation relative to the goal view, radians: for the moment
     /// axis the image-plane angle difference in [−π/2, π/2), for the
@@ -167,21 +173,27 @@ impl std::fmt::Display for OrientationSource {
     }
 }
 
-/// How a [`StateEncoder`] measures the area that codes height.
+/// Where a [`StateEncoder`] takes the silhouette's outline to lie, for the
+/// area that codes height and the crop that the eigenspace codes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum HeightCue {
-    /// The pixel count of the thresholded silhouette: the default, what
-    /// an encoder taught from silhouettes alone
-    /// ([`StateEncoder::from_goal_views`]) uses, and what encoders saved
-    /// before the choice existed load with.
+pub enum Outline {
+    /// At the thresholded silhouette's pixels: the area is their count and
+    /// the crop reads them. The default, what an encoder taught from
+    /// silhouettes alone ([`StateEncoder::from_goal_views`]) uses, and what
+    /// encoders saved before the choice existed load with.
     #[default]
-    SilhouetteArea,
-    /// The silhouette's area with its outline at each edge's half contrast
-    /// in linear light ([`crate::vision::subpixel_area()`]): blind to defocus
-    /// and to the light's intensity and angle. It reads the image, so
-    /// states come from [`StateEncoder::encode`], [`StateEncoder::observe`]
-    /// or [`StateEncoder::encode_view`].
-    SubpixelOutline,
+    Thresholded,
+    /// Placed to a fraction of a pixel, so that focus and light do not move
+    /// it. The area is measured with the outline at each edge's half
+    /// contrast in linear light ([`crate::vision::subpixel_area()`]):
+    /// blind to defocus and to the light's intensity and angle. The
+    /// eigenspace crop reads the silhouette's coverage, the threshold's
+    /// crossing anti-aliased ([`crate::vision::subpixel_coverage`]), so
+    /// the orientation code moves continuously with the part rather than
+    /// in jumps as edges cross pixel centres. It reads the image, so states
+    /// come from [`StateEncoder::encode`], [`StateEncoder::observe`] or
+    /// [`StateEncoder::encode_view`].
+    Subpixel,
 }
 
 /// How a [`StateEncoder`] is taught.
@@ -215,15 +227,16 @@ pub struct EncoderConfig {
     /// grey table until it passes the colourfulness threshold. Default
     /// `true`.
     pub white_balance: bool,
-    /// How [`StateEncoder::teach`] measures the height cue. Default
-    /// [`HeightCue::SilhouetteArea`]. [`HeightCue::SubpixelOutline`] keeps
-    /// a slat's and a cube's accuracy under defocus and changed light
-    /// (`tests/sim_appearance.rs`), but on the nominal cell it left 2 of
-    /// the catalogue example's 440 runs 0.5 mm off in height (a bolt and
+    /// Where [`StateEncoder::teach`] takes the outline to lie. Default
+    /// [`Outline::Thresholded`]. [`Outline::Subpixel`] keeps a slat's, a
+    /// cube's and a nut's accuracy under defocus and changed light
+    /// (`tests/sim_appearance.rs`, with a camera whose pixels integrate
+    /// the light over their area), but on the nominal cell its area left 2
+    /// of the catalogue example's 440 runs 0.5 mm off in height (a bolt and
     /// the cross, both reported at the goal), where the silhouette's area
     /// left none; until that is understood it is the choice for a camera
     /// whose focus or light is not the taught one.
-    pub height_cue: HeightCue,
+    pub outline: Outline,
 }
 
 impl Default for EncoderConfig {
@@ -239,7 +252,7 @@ impl Default for EncoderConfig {
             },
             fill_holes: true,
             white_balance: true,
-            height_cue: HeightCue::SilhouetteArea,
+            outline: Outline::Thresholded,
         }
     }
 }
@@ -282,18 +295,10 @@ struct CropGrid {
 }
 
 impl CropGrid {
-    /// The crop of `mask` centred on `centre`, bilinear, its spacing scaled
-    /// by `scale`.
-    fn sample(&self, mask: &Mask, centre: Point2<f64>, scale: f64) -> Vec<f64> {
-        let (w, h) = (mask.width() as usize, mask.height() as usize);
-        let data = mask.as_slice();
-        let at = |x: i64, y: i64| -> f64 {
-            if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
-                0.0
-            } else {
-                f64::from(data[y as usize * w + x as usize])
-            }
-        };
+    /// The crop of `silhouette` centred on `centre`, bilinear, its spacing
+    /// scaled by `scale`.
+    fn sample(&self, silhouette: &Read<'_>, centre: Point2<f64>, scale: f64) -> Vec<f64> {
+        let at = |x: i64, y: i64| silhouette.at(x, y);
         let n = self.size as usize;
         let half = (n as f64 - 1.0) / 2.0;
         let step = self.spacing * scale;
@@ -338,7 +343,7 @@ pub struct StateEncoder {
     front_end: Preprocessor,
     balance: Option<WhiteBalance>,
     fill_holes: bool,
-    height_cue: HeightCue,
+    outline: Outline,
     model: OrientationModel,
     goal: State,
     teaching_images: usize,
@@ -352,7 +357,7 @@ struct EncoderData {
     balance: Option<WhiteBalance>,
     fill_holes: bool,
     #[serde(default)]
-    height_cue: HeightCue,
+    outline: Outline,
     model: OrientationModel,
     goal: State,
     teaching_images: usize,
@@ -366,7 +371,7 @@ impl From<StateEncoder> for EncoderData {
             front_end: *e.front_end.config(),
             balance: e.balance,
             fill_holes: e.fill_holes,
-            height_cue: e.height_cue,
+            outline: e.outline,
             model: e.model,
             goal: e.goal,
             teaching_images: e.teaching_images,
@@ -410,7 +415,7 @@ impl TryFrom<EncoderData> for StateEncoder {
             front_end: Preprocessor::new(d.front_end)?,
             balance: d.balance,
             fill_holes: d.fill_holes,
-            height_cue: d.height_cue,
+            outline: d.outline,
             model: d.model,
             goal: d.goal,
             teaching_images: d.teaching_images,
@@ -437,6 +442,71 @@ fn raw_axis(moments: &Moments) -> Option<f64> {
     Some(0.5 * b.atan2(a - c))
 }
 
+/// One silhouette read as the encoder codes it.
+struct Read<'m> {
+    mask: Cow<'m, Mask>,
+    moments: Moments,
+    /// The planar position: the silhouette's centre of gravity.
+    centroid: Point2<f64>,
+    /// The height cue's area.
+    area: f64,
+    /// What the eigenspace crop reads, for the sub-pixel outline; the
+    /// thresholded silhouette otherwise.
+    coverage: Option<Coverage>,
+    /// Where the eigenspace crop is centred: the centre of what it reads.
+    crop_centre: Point2<f64>,
+}
+
+/// `mask` (as coded: holes filled where the encoder fills them) of `image`
+/// read with `outline`; [`ServoError::ImageNeeded`] when it needs the image
+/// and there is none, [`ServoError::OutOfView`] for an empty silhouette.
+fn read_view<'m>(
+    outline: Outline,
+    front_end: &PreprocessorConfig,
+    image: Option<&RgbImage>,
+    mask: Cow<'m, Mask>,
+) -> Result<Read<'m>, ServoError> {
+    let moments = Moments::of(&mask);
+    let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
+    let (coverage, area, crop_centre) = match (outline, image) {
+        (Outline::Thresholded, _) => (None, moments.area(), centroid),
+        (Outline::Subpixel, Some(image)) => {
+            let area = subpixel_area(image, &mask, front_end.radius)?;
+            let coverage = subpixel_coverage(image, &mask, front_end.radius, &front_end.threshold)?;
+            let centre = coverage.centroid().ok_or(ServoError::OutOfView)?;
+            (Some(coverage), area, centre)
+        }
+        (Outline::Subpixel, None) => return Err(ServoError::ImageNeeded),
+    };
+    // An outline with less than one pixel inside it is no part.
+    if !(area >= 1.0 && area.is_finite()) {
+        return Err(ServoError::OutOfView);
+    }
+    Ok(Read {
+        mask,
+        moments,
+        centroid,
+        area,
+        coverage,
+        crop_centre,
+    })
+}
+
+impl Read<'_> {
+    /// The value the crop reads at pixel (x, y): 0 outside the image.
+    fn at(&self, x: i64, y: i64) -> f64 {
+        if let Some(c) = &self.coverage {
+            return f64::from(c.at(x, y));
+        }
+        let (w, h) = (i64::from(self.mask.width()), i64::from(self.mask.height()));
+        if x < 0 || y < 0 || x >= w || y >= h {
+            0.0
+        } else {
+            f64::from(self.mask.as_slice()[(y * w + x) as usize])
+        }
+    }
+}
+
 fn touches_border(mask: &Mask) -> bool {
     let (w, h) = (mask.width() as usize, mask.height() as usize);
     let d = mask.as_slice();
@@ -445,7 +515,7 @@ fn touches_border(mask: &Mask) -> bool {
 }
 
 /// Largest distance of a foreground pixel centre from `c`.
-fn radius(mask: &Mask, c: Point2<f64>) -> f64 {
+fn radius_of(mask: &Mask, c: Point2<f64>) -> f64 {
     let w = mask.width() as usize;
     let mut r2: f64 = 0.0;
     for (i, &v) in mask.as_slice().iter().enumerate() {
@@ -501,10 +571,18 @@ impl StateEncoder {
         let axis = Self::wants_axis(&goal, config)?;
         let planned = if axis { 1 } else { 1 + config.rotation_views };
         observer.teaching(&TeachEvent { image: 1, planned });
+        // The sub-pixel outline reads the images as `encode` will: balanced.
+        let subpixel = config.outline == Outline::Subpixel;
+        let balanced = |image: RgbImage| match balance.and_then(|b| b.apply(&image)) {
+            Some(b) => b,
+            None => image,
+        };
+        let goal_image = subpixel.then(|| balanced(goal_image));
         if axis {
-            return Self::from_goal_views(front_end, &goal, &[], config)?
-                .with_balance(balance)
-                .with_height_cue(config.height_cue, &goal_image, &goal);
+            return Ok(
+                Self::from_views(front_end, (&goal, goal_image.as_ref()), &[], config)?
+                    .with_balance(balance),
+            );
         }
         let views = config.rotation_views;
         // Angles in [−π, π), visited in increasing order.
@@ -516,46 +594,23 @@ impl StateEncoder {
         for &a in &angles {
             robot.move_tool(&turn(a - at)).map_err(arm_err)?;
             at = a;
-            sweep.push((front_end.silhouette(&robot.grab().map_err(camera_err)?)?, a));
+            let image = robot.grab().map_err(camera_err)?;
+            let mask = front_end.silhouette(&image)?;
+            sweep.push((mask, subpixel.then(|| balanced(image)), a));
             observer.teaching(&TeachEvent {
                 image: 1 + sweep.len(),
                 planned,
             });
         }
         robot.move_tool(&turn(-at)).map_err(arm_err)?;
-        Self::from_goal_views(front_end, &goal, &sweep, config)?
-            .with_balance(balance)
-            .with_height_cue(config.height_cue, &goal_image, &goal)
-    }
-
-    /// The encoder measuring height by `cue`, its goal area measured so
-    /// from `goal_image`, the goal view it was taught from, and `goal`, the
-    /// front end's silhouette of it.
-    fn with_height_cue(
-        self,
-        cue: HeightCue,
-        goal_image: &RgbImage,
-        goal: &Mask,
-    ) -> Result<Self, ServoError> {
-        let mut encoder = Self {
-            height_cue: cue,
-            ..self
-        };
-        if cue == HeightCue::SilhouetteArea {
-            return Ok(encoder);
-        }
-        let area = subpixel_area(
-            goal_image,
-            &encoder.prepared(goal),
-            encoder.front_end.config().radius,
-        )?;
-        // The goal silhouette passed `from_goal_views`, so it has pixels; an
-        // outline with less than one pixel inside it is no part.
-        if area < 1.0 || !area.is_finite() {
-            return Err(ServoError::OutOfView);
-        }
-        encoder.goal.area = area;
-        Ok(encoder)
+        let sweep: Vec<_> = sweep
+            .iter()
+            .map(|(m, image, a)| ((m, image.as_ref()), *a))
+            .collect();
+        Ok(
+            Self::from_views(front_end, (&goal, goal_image.as_ref()), &sweep, config)?
+                .with_balance(balance),
+        )
     }
 
     /// The silhouette as coded: holes filled where the encoder fills them.
@@ -567,9 +622,9 @@ impl StateEncoder {
         }
     }
 
-    /// How the encoder measures the height cue.
-    pub fn height_cue(&self) -> HeightCue {
-        self.height_cue
+    /// Where the encoder takes the outline to lie.
+    pub fn outline(&self) -> Outline {
+        self.outline
     }
 
     /// The encoder balancing images to `balance` before the front end
@@ -596,50 +651,76 @@ impl StateEncoder {
     /// empty sweep the part must be long enough for the moment axis.
     ///
     /// [`teach`](Self::teach) grabs these views on an arm; this is the same
-    /// step for views obtained otherwise.
+    /// step for views obtained otherwise, with the thresholded outline
+    /// whatever `config.outline` says ([`Outline::Subpixel`] reads the
+    /// images, which `teach` keeps).
     pub fn from_goal_views(
         front_end: Preprocessor,
         goal_view: &Mask,
         sweep: &[(Mask, f64)],
         config: &EncoderConfig,
     ) -> Result<Self, ServoError> {
+        let sweep: Vec<_> = sweep.iter().map(|(m, a)| ((m, None), *a)).collect();
+        Self::from_views(
+            front_end,
+            (goal_view, None),
+            &sweep,
+            &EncoderConfig {
+                outline: Outline::Thresholded,
+                ..config.clone()
+            },
+        )
+    }
+
+    /// [`from_goal_views`](Self::from_goal_views) with each silhouette's
+    /// image where `config` asks for the sub-pixel outline (then every view
+    /// must come with its image).
+    fn from_views<'v>(
+        front_end: Preprocessor,
+        goal_view: (&'v Mask, Option<&RgbImage>),
+        sweep: &[((&'v Mask, Option<&RgbImage>), f64)],
+        config: &EncoderConfig,
+    ) -> Result<Self, ServoError> {
         config.validate()?;
-        fn prepare<'m>(m: &'m Mask, config: &EncoderConfig) -> Cow<'m, Mask> {
+        let outline = config.outline;
+        let front_config = *front_end.config();
+        fn prepared<'m>(mask: &'m Mask, config: &EncoderConfig) -> Cow<'m, Mask> {
             if config.fill_holes {
-                Cow::Owned(m.fill_holes())
+                Cow::Owned(mask.fill_holes())
             } else {
-                Cow::Borrowed(m)
+                Cow::Borrowed(mask)
             }
         }
-        let image_size = (goal_view.width(), goal_view.height());
-        if let Some((m, _)) = sweep
+        let read = |(mask, image): (&'v Mask, Option<&RgbImage>)| {
+            read_view(outline, &front_config, image, prepared(mask, config))
+        };
+        let image_size = (goal_view.0.width(), goal_view.0.height());
+        if let Some(((m, _), _)) = sweep
             .iter()
-            .find(|(m, _)| (m.width(), m.height()) != image_size)
+            .find(|((m, _), _)| (m.width(), m.height()) != image_size)
         {
             return Err(ServoError::ImageSize {
                 expected: image_size,
                 found: (m.width(), m.height()),
             });
         }
-        let goal_view = &*prepare(goal_view, config);
-        let moments = Moments::of(goal_view);
-        let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-        if touches_border(goal_view) {
+        let goal_read = read(goal_view)?;
+        if touches_border(&goal_read.mask) {
             return Err(ServoError::GoalAtBorder);
         }
         let goal = State {
-            centroid,
-            area: moments.area(),
+            centroid: goal_read.centroid,
+            area: goal_read.area,
             orientation: 0.0,
             touches_border: false,
         };
-        if Self::wants_axis(goal_view, config)? {
-            let goal_axis = raw_axis(&moments).ok_or(ServoError::OutOfView)?;
+        if Self::wants_axis(&goal_read.mask, config)? {
+            let goal_axis = raw_axis(&goal_read.moments).ok_or(ServoError::OutOfView)?;
             return Ok(Self {
                 front_end,
                 balance: None,
                 fill_holes: config.fill_holes,
-                height_cue: HeightCue::SilhouetteArea,
+                outline,
                 model: OrientationModel::Axis { goal_axis },
                 goal,
                 teaching_images: 1,
@@ -655,18 +736,17 @@ impl StateEncoder {
         }
         let grid = CropGrid {
             size: config.crop_size,
-            spacing: 2.5 * radius(goal_view, centroid).max(1.0) / f64::from(config.crop_size),
+            spacing: 2.5 * radius_of(&goal_read.mask, goal.centroid).max(1.0)
+                / f64::from(config.crop_size),
         };
         let mut crops = Vec::with_capacity(sweep.len());
         let mut angles = Vec::with_capacity(sweep.len());
-        for (mask, angle) in sweep {
-            let mask = &*prepare(mask, config);
-            if touches_border(mask) {
+        for (view, angle) in sweep {
+            let r = read(*view)?;
+            if touches_border(&r.mask) {
                 return Err(ServoError::GoalAtBorder);
             }
-            let m = Moments::of(mask);
-            let c = m.centroid().ok_or(ServoError::OutOfView)?;
-            crops.push(grid.sample(mask, c, (m.area() / goal.area).sqrt()));
+            crops.push(grid.sample(&r, r.crop_centre, (r.area / goal.area).sqrt()));
             angles.push(*angle);
         }
         let space = Eigenspace::train(
@@ -682,13 +762,13 @@ impl StateEncoder {
             .map(|c| space.project(c))
             .collect::<Result<Vec<_>, _>>()?;
         let coding = OrientationCoding::search(&projections, &angles, &config.coding)?;
-        let goal_crop = grid.sample(goal_view, centroid, 1.0);
+        let goal_crop = grid.sample(&goal_read, goal_read.crop_centre, 1.0);
         let goal_angle = coding.decode(&space.project(&goal_crop)?)?.angle;
         Ok(Self {
             front_end,
             balance: None,
             fill_holes: config.fill_holes,
-            height_cue: HeightCue::SilhouetteArea,
+            outline,
             model: OrientationModel::Eigen(Box::new(EigenModel {
                 space,
                 coding,
@@ -730,7 +810,7 @@ impl StateEncoder {
 
     /// The state of a silhouette alone; [`ServoError::OutOfView`] when it
     /// is empty. Only for an encoder whose height cue is the
-    /// [`HeightCue::SilhouetteArea`]; the sub-pixel outline reads the image
+    /// [`Outline::Thresholded`]; the sub-pixel outline reads the image
     /// ([`encode_view`](Self::encode_view)), and without it this is
     /// [`ServoError::ImageNeeded`].
     pub fn encode_mask(&self, mask: &Mask) -> Result<State, ServoError> {
@@ -745,34 +825,30 @@ impl StateEncoder {
                 found,
             });
         }
-        let mask = &*self.prepared(mask);
-        let moments = Moments::of(mask);
-        let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-        let area = match (self.height_cue, image) {
-            (HeightCue::SilhouetteArea, _) => moments.area(),
-            (HeightCue::SubpixelOutline, Some(image)) => {
-                subpixel_area(image, mask, self.front_end.config().radius)?
-            }
-            (HeightCue::SubpixelOutline, None) => return Err(ServoError::ImageNeeded),
-        };
+        let r = read_view(
+            self.outline,
+            self.front_end.config(),
+            image,
+            self.prepared(mask),
+        )?;
         let orientation = match &self.model {
             OrientationModel::Axis { goal_axis } => {
-                axis_difference(raw_axis(&moments).ok_or(ServoError::OutOfView)? - goal_axis)
+                axis_difference(raw_axis(&r.moments).ok_or(ServoError::OutOfView)? - goal_axis)
             }
             OrientationModel::Eigen(m) => {
                 let crop = m
                     .grid
-                    .sample(mask, centroid, (area / self.goal.area).sqrt());
+                    .sample(&r, r.crop_centre, (r.area / self.goal.area).sqrt());
                 let estimate = m.coding.decode(&m.space.project(&crop)?)?;
                 wrap(estimate.angle - m.goal_angle, estimate.modulo)
             }
             OrientationModel::Uncoded => 0.0,
         };
         Ok(State {
-            centroid,
-            area,
+            centroid: r.centroid,
+            area: r.area,
             orientation,
-            touches_border: touches_border(mask),
+            touches_border: touches_border(&r.mask),
         })
     }
 
@@ -912,15 +988,15 @@ mod tests {
         let json = serde_json::to_string(&enc).unwrap();
         let bad = json.replace("\"touches_border\":false", "\"touches_border\":true");
         assert!(serde_json::from_str::<StateEncoder>(&bad).is_err());
-        // Saved before the height cue was a choice: the silhouette's area.
-        let old = json.replace(",\"height_cue\":\"SilhouetteArea\"", "");
+        // Saved before the outline was a choice: the thresholded one.
+        let old = json.replace(",\"outline\":\"Thresholded\"", "");
         assert_ne!(old, json);
         let loaded: StateEncoder = serde_json::from_str(&old).unwrap();
-        assert_eq!(loaded.height_cue(), HeightCue::SilhouetteArea);
+        assert_eq!(loaded.outline(), Outline::Thresholded);
     }
 
     #[test]
-    fn the_sub_pixel_height_cue_reads_the_image_and_says_so_without_it() {
+    fn the_sub_pixel_outline_reads_the_image_and_says_so_without_it() {
         use image::{Rgb, RgbImage};
         // A red bar on a grey table: 39 px long, and 7.5 px wide, its long
         // edges antialiased a quarter pixel into their outer rows.
@@ -936,12 +1012,17 @@ mod tests {
         });
         let front_end = Preprocessor::default();
         let mask = front_end.silhouette(&image).unwrap();
-        let encoder =
-            StateEncoder::from_goal_views(front_end, &mask, &[], &EncoderConfig::default())
-                .unwrap()
-                .with_height_cue(HeightCue::SubpixelOutline, &image, &mask)
-                .unwrap();
-        assert_eq!(encoder.height_cue(), HeightCue::SubpixelOutline);
+        let encoder = StateEncoder::from_views(
+            front_end,
+            (&mask, Some(&image)),
+            &[],
+            &EncoderConfig {
+                outline: Outline::Subpixel,
+                ..EncoderConfig::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(encoder.outline(), Outline::Subpixel);
         // 39 × 7.5 px inside the outline, where the cleaned-up silhouette
         // counts fewer.
         let goal = encoder.goal().area;

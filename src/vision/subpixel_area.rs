@@ -48,6 +48,12 @@
 //! 1–2 px, intensity ×0.5 and ×1.5, a warm or low light and sensor noise,
 //! where the thresholded area's moved by up to 3.9 mm.
 //!
+//! [`subpixel_coverage`] gives the same silhouette as an image for the
+//! appearance-based orientation code: each pixel's share of the region
+//! above the front end's threshold, its boundary anti-aliased between
+//! pixels, so that the code follows a turn of a fraction of a pixel at the
+//! part's rim.
+//!
 //! The sRGB transfer is assumed for the camera's 8-bit values (as for
 //! nearly every colour camera's output); only the edge placement uses it.
 //!
@@ -70,7 +76,7 @@
 //! ```
 
 use super::input::rgb_bytes;
-use super::{Mask, VisionError};
+use super::{Mask, Threshold, VisionError};
 use image::RgbImage;
 use std::sync::OnceLock;
 
@@ -107,6 +113,168 @@ const PROFILE_STEP: f64 = 0.5;
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
     let src = rgb_bytes(image)?;
     let (w, h) = (image.width() as usize, image.height() as usize);
+    check_size(image, silhouette)?;
+    let Some(bounds) = Window::around(silhouette, w, h) else {
+        return Ok(0.0);
+    };
+    let levels = Levels::of(src, w, h, &bounds, radius as usize);
+    let grown = grow(silhouette, &bounds, &levels);
+    Ok(outline_area(&grown, &bounds, &levels))
+}
+
+/// How far, in pixels, from the silhouette's outline [`subpixel_coverage`]
+/// looks for the threshold's crossing: 2, the outer ring the front end's
+/// cleanup removes and one more.
+const BAND: usize = 2;
+
+/// A silhouette as coverage: each pixel's share, in [0, 1], of the region
+/// inside the front end's threshold, with the boundary placed between
+/// pixels; read over a window of the image (0 outside it). See
+/// [`subpixel_coverage`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+    values: Vec<f32>,
+}
+
+impl Coverage {
+    /// The coverage of image pixel (x, y); 0 outside the window.
+    pub fn at(&self, x: i64, y: i64) -> f32 {
+        let (Ok(x), Ok(y)) = (usize::try_from(x), usize::try_from(y)) else {
+            return 0.0;
+        };
+        match (x.checked_sub(self.x0), y.checked_sub(self.y0)) {
+            (Some(u), Some(v)) if u < self.width && v < self.height => {
+                self.values[v * self.width + u]
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The sum of the coverage, in pixels.
+    pub fn area(&self) -> f64 {
+        self.values.iter().map(|&v| f64::from(v)).sum()
+    }
+
+    /// The coverage's centre of gravity in image pixels; `None` when it is
+    /// empty.
+    pub fn centroid(&self) -> Option<nalgebra::Point2<f64>> {
+        let (mut m, mut mx, mut my) = (0.0, 0.0, 0.0);
+        for (v, row) in self.values.chunks_exact(self.width.max(1)).enumerate() {
+            for (u, &c) in row.iter().enumerate() {
+                let c = f64::from(c);
+                m += c;
+                mx += c * (self.x0 + u) as f64;
+                my += c * (self.y0 + v) as f64;
+            }
+        }
+        (m > 0.0).then(|| nalgebra::Point2::new(mx / m, my / m))
+    }
+}
+
+/// The coverage of `silhouette`, a silhouette of `image` that the front
+/// end cut after a mean filter of `radius` at `threshold`: the region
+/// where the mean-filtered MaxDiff (eq. 1) lies above the threshold, with
+/// its boundary anti-aliased. Each pixel within [`BAND`] pixels of the
+/// silhouette's outline is covered by clamp(½ + (m − t) / |∇m|, 0, 1):
+/// its signed distance to the threshold's crossing, from the MaxDiff m,
+/// the threshold t and the MaxDiff's gradient there. Pixels deeper inside
+/// count 1, farther outside 0, and another part beyond the band stays out.
+///
+/// The threshold is resolved as the front end does (Otsu's over the
+/// MaxDiff histogram for [`Threshold::Otsu`]), but over the window the
+/// silhouette and its surroundings fill, not the whole image.
+///
+/// Why: a thresholded silhouette moves in whole pixels, so a small part's
+/// appearance-based orientation code (§5) jumps by tenths of a degree as
+/// its edges cross pixel centres. The coverage moves continuously, and so
+/// does a code read from it, as far as the image's own pixels integrate
+/// the light over their area (a camera's do; a renderer's need
+/// multisampling).
+///
+/// An empty silhouette gives an empty coverage. Errors as for
+/// [`subpixel_area()`].
+pub fn subpixel_coverage(
+    image: &RgbImage,
+    silhouette: &Mask,
+    radius: u32,
+    threshold: &Threshold,
+) -> Result<Coverage, VisionError> {
+    let src = rgb_bytes(image)?;
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    check_size(image, silhouette)?;
+    let Some(win) = Window::around(silhouette, w, h) else {
+        return Ok(Coverage {
+            x0: 0,
+            y0: 0,
+            width: 0,
+            height: 0,
+            values: Vec::new(),
+        });
+    };
+    let levels = Levels::of(src, w, h, &win, radius as usize);
+    let inside = window_of(silhouette, &win);
+    let mut histogram = [0u64; 256];
+    for &v in &levels.srgb {
+        histogram[v.round().clamp(0.0, 255.0) as usize] += 1;
+    }
+    let level = f32::from(threshold.resolve(&histogram));
+    let near = dilate(&inside, &win, BAND);
+    let core = erode(&inside, &win, BAND);
+    let m = &levels.srgb;
+    let mut values = vec![0.0f32; win.w * win.h];
+    for wy in 1..win.h.saturating_sub(1) {
+        for wx in 1..win.w.saturating_sub(1) {
+            let i = wy * win.w + wx;
+            values[i] = if core[i] != 0 {
+                1.0
+            } else if near[i] == 0 {
+                0.0
+            } else {
+                let gx = 0.5 * (m[i + 1] - m[i - 1]);
+                let gy = 0.5 * (m[i + win.w] - m[i - win.w]);
+                // A flat MaxDiff puts the crossing at infinity: the pixel
+                // is wholly on its side.
+                let g = gx.hypot(gy).max(1e-3);
+                (0.5 + (m[i] - level) / g).clamp(0.0, 1.0)
+            };
+        }
+    }
+    Ok(Coverage {
+        x0: win.x0,
+        y0: win.y0,
+        width: win.w,
+        height: win.h,
+        values,
+    })
+}
+
+/// The window's part of `mask`: 1 for foreground.
+fn window_of(mask: &Mask, win: &Window) -> Vec<u8> {
+    let mw = mask.width() as usize;
+    let data = mask.as_slice();
+    let mut inside = vec![0u8; win.w * win.h];
+    for wy in 0..win.h {
+        let row = &data[(win.y0 + wy) * mw + win.x0..][..win.w];
+        for (o, &v) in inside[wy * win.w..][..win.w].iter_mut().zip(row) {
+            *o = u8::from(v != 0);
+        }
+    }
+    inside
+}
+
+/// `mask` (window-sized, 1 for foreground) eroded by `by` pixels in the
+/// Chebyshev metric.
+fn erode(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
+    let inverse: Vec<u8> = mask.iter().map(|&v| 1 - v).collect();
+    dilate(&inverse, win, by).iter().map(|&v| 1 - v).collect()
+}
+
+/// The silhouette must be the image's size.
+fn check_size(image: &RgbImage, silhouette: &Mask) -> Result<(), VisionError> {
     if (silhouette.width(), silhouette.height()) != (image.width(), image.height()) {
         return Err(VisionError::InvalidParameter {
             name: "silhouette size",
@@ -114,12 +282,7 @@ pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result
             expected: "the image's size",
         });
     }
-    let Some(bounds) = Window::around(silhouette, w, h) else {
-        return Ok(0.0);
-    };
-    let levels = Levels::of(src, w, h, &bounds, radius as usize);
-    let grown = grow(silhouette, &bounds, &levels);
-    Ok(outline_area(&grown, &bounds, &levels))
+    Ok(())
 }
 
 /// The part of the image the measurement reads: the silhouette's bounding
@@ -230,15 +393,7 @@ impl Levels {
 /// The silhouette within the window, grown into part-coloured neighbours
 /// (step 1 of the module docs): 1 for foreground.
 fn grow(mask: &Mask, win: &Window, levels: &Levels) -> Vec<u8> {
-    let mw = mask.width() as usize;
-    let data = mask.as_slice();
-    let mut inside = vec![0u8; win.w * win.h];
-    for wy in 0..win.h {
-        let row = &data[(win.y0 + wy) * mw + win.x0..][..win.w];
-        for (o, &v) in inside[wy * win.w..][..win.w].iter_mut().zip(row) {
-            *o = u8::from(v != 0);
-        }
-    }
+    let mut inside = window_of(mask, win);
     let near = dilate(&inside, win, GROW);
     // The front end's cleanup drops the silhouette's outer ring, so a pixel
     // above the threshold next to it is still the part's own.
@@ -298,20 +453,26 @@ fn dilate(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
     out
 }
 
-/// The grown silhouette's area with every outline pixel's stretch of
-/// outline moved to its half-contrast edge (step 2 of the module docs).
-fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
+/// One outline pixel of the grown silhouette with its edge placed: its
+/// outward unit normal, and the edge's offset along it from the pixel's
+/// centre (0.5: the pixel's own outer side).
+struct Edge {
+    nx: f64,
+    ny: f64,
+    offset: f64,
+}
+
+/// Every 4-connected outline pixel of `grown` with its edge at half
+/// contrast (step 2 of the module docs); a pixel whose profile has no
+/// crossing keeps its own outer side.
+fn edges(grown: &[u8], win: &Window, levels: &Levels) -> Vec<Edge> {
     let (w, h) = (win.w as isize, win.h as isize);
     let fg =
         |x: isize, y: isize| x >= 0 && y >= 0 && x < w && y < h && grown[(y * w + x) as usize] != 0;
-    let mut area = 0.0;
+    let mut out = Vec::new();
     for y in 0..h {
         for x in 0..w {
-            if !fg(x, y) {
-                continue;
-            }
-            area += 1.0;
-            if fg(x - 1, y) && fg(x + 1, y) && fg(x, y - 1) && fg(x, y + 1) {
+            if !fg(x, y) || (fg(x - 1, y) && fg(x + 1, y) && fg(x, y - 1) && fg(x, y + 1)) {
                 continue;
             }
             // The outward normal: towards the background of a 5 × 5
@@ -332,15 +493,24 @@ fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
             let (nx, ny) = (nx / norm, ny / norm);
             let (cx, cy) = (x as f64, y as f64);
             let at = |s: f64| levels.linear_at(win, cx + s * nx, cy + s * ny);
-            if let Some(edge) = half_crossing(at) {
-                // The pixel's own outline lies half a pixel out; a
-                // 4-connected outline has |nₓ| + |n_y| pixels per unit of
-                // length.
-                area += (edge - 0.5) / (nx.abs() + ny.abs());
-            }
+            let offset = half_crossing(at).unwrap_or(0.5);
+            out.push(Edge { nx, ny, offset });
         }
     }
-    area
+    out
+}
+
+/// The grown silhouette's area with every outline pixel's stretch of
+/// outline moved to its half-contrast edge.
+fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
+    let count = grown.iter().filter(|&&v| v != 0).count() as f64;
+    // The pixel's own outline lies half a pixel out; a 4-connected outline
+    // has |nₓ| + |n_y| pixels per unit of length.
+    edges(grown, win, levels)
+        .iter()
+        .map(|e| (e.offset - 0.5) / (e.nx.abs() + e.ny.abs()))
+        .sum::<f64>()
+        + count
 }
 
 /// The offset along a profile of colours (`at(s)`, s from −[`PROFILE`]
@@ -453,10 +623,55 @@ mod tests {
     }
 
     #[test]
+    fn the_coverage_follows_a_sub_pixel_offset_and_keeps_the_area() {
+        let cover = |image: &RgbImage| {
+            let mask = crate::vision::Preprocessor::default()
+                .silhouette(image)
+                .unwrap();
+            subpixel_coverage(image, &mask, 1, &Threshold::default()).unwrap()
+        };
+        let side = 40.0;
+        for blur in [0, 1, 2] {
+            let at_zero = cover(&square(side, 0.0, blur));
+            let c0 = at_zero.centroid().unwrap();
+            for offset in [0.3, 0.7] {
+                let c = cover(&square(side, offset, blur));
+                let moved = c.centroid().unwrap() - c0;
+                assert!(
+                    (moved.x - offset).abs() < 0.05 && (moved.y - offset).abs() < 0.05,
+                    "blur {blur}, offset {offset}: moved {moved:?}"
+                );
+                // The threshold's crossing moves inwards under a blur (the
+                // reason the height cue is `subpixel_area`), so only the
+                // sharp square keeps its area.
+                assert!(
+                    blur > 0 || (c.area() - side * side).abs() < 0.02 * side * side,
+                    "offset {offset}: {}",
+                    c.area()
+                );
+            }
+        }
+    }
+
+    #[test]
     fn empty_and_mis_sized_silhouettes() {
         let image = square(40.0, 0.0, 0);
         let empty = Mask::new(120, 120).unwrap();
         assert_eq!(subpixel_area(&image, &empty, 1), Ok(0.0));
+        let none = subpixel_coverage(&image, &empty, 1, &Threshold::default()).unwrap();
+        assert_eq!(
+            (none.area(), none.centroid(), none.at(60, 60)),
+            (0.0, None, 0.0)
+        );
+        assert!(
+            subpixel_coverage(
+                &image,
+                &Mask::new(10, 10).unwrap(),
+                1,
+                &Threshold::default()
+            )
+            .is_err()
+        );
         let small = Mask::new(10, 10).unwrap();
         assert!(matches!(
             subpixel_area(&image, &small, 1),

@@ -19,7 +19,8 @@
 //! Foxglove (images, silhouettes, states, motions, transforms, truth).
 //!
 //! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
-//! [--episodes E] [--record PATH]` (default N = 20, both variants;
+//! [--part slat3|cube|nut] [--episodes E] [--record PATH]` (default N = 20,
+//! both variants, all three parts;
 //! `--mount SEED` changes the camera mount by up to 10 mm and 0.1 rad per
 //! axis from SEED: the supervised cascade is re-taught on it; the
 //! reinforcement-learning one is taught and learns on the default mount,
@@ -110,7 +111,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Option<Stage>]) -> Result<()> {
+fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Vec<Stage>]) -> Result<()> {
     let root = BitMapBackend::new(path, (900, 480)).into_drawing_area();
     root.fill(&WHITE)?;
     let n = trajectory.len().max(2);
@@ -150,16 +151,16 @@ fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Option<Stage>
             .label(names[k])
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
-    // The active stage of each image, as a marker row at the bottom.
-    chart.draw_series(trace.iter().enumerate().filter_map(|(i, s)| {
-        s.map(|s| {
-            let c = match s {
-                Stage::Perspective => CYAN,
-                Stage::Translation => RED,
-                Stage::Rotation => MAGENTA,
-                Stage::Height => GREEN,
+    // The active stages of each image, as marker rows at the bottom.
+    chart.draw_series(trace.iter().enumerate().flat_map(|(i, stages)| {
+        stages.iter().map(move |s| {
+            let (c, row) = match s {
+                Stage::Perspective => (CYAN, 0.0),
+                Stage::Translation => (RED, 1.0),
+                Stage::Rotation => (MAGENTA, 2.0),
+                Stage::Height => (GREEN, 3.0),
             };
-            Circle::new((i, -0.9 * top), 4, c.filled())
+            Circle::new((i, (-0.9 + 0.06 * row) * top), 4, c.filled())
         })
     }))?;
     chart
@@ -172,20 +173,31 @@ fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Option<Stage>
     Ok(())
 }
 
-/// The active stage of every image of a reinforcement-learning run: the
-/// stage of the action taken on it (none on the last image).
+/// The active stages of every image of a reinforcement-learning run: the
+/// stages of the actions taken on it (none on the last image; several
+/// where the modes of a learner act together).
 #[derive(Default)]
-struct Trace(Vec<Option<Stage>>);
+struct Trace {
+    images: Vec<Vec<Stage>>,
+    acting: Vec<Stage>,
+}
 
 impl Observer for Trace {
     fn learner(&mut self, e: &LearnerEvent) {
-        self.0.push(match e.mode {
-            TILT_X | TILT_Y => Some(Stage::Perspective),
-            TRANSLATION => Some(Stage::Translation),
-            ROTATION => Some(Stage::Rotation),
-            HEIGHT => Some(Stage::Height),
-            _ => None,
-        });
+        let stage = match e.mode {
+            TILT_X | TILT_Y => Stage::Perspective,
+            TRANSLATION => Stage::Translation,
+            ROTATION => Stage::Rotation,
+            HEIGHT => Stage::Height,
+            _ => return,
+        };
+        if !self.acting.contains(&stage) {
+            self.acting.push(stage);
+        }
+    }
+
+    fn cycle(&mut self, _: &eyeinhand::servo::Cycle<'_>) {
+        self.images.push(std::mem::take(&mut self.acting));
     }
 }
 
@@ -215,17 +227,16 @@ impl Servo {
     fn run<R: Arm + HandCamera>(
         &mut self,
         robot: &mut R,
-    ) -> Result<(ServoReport, Vec<Option<Stage>>)> {
+    ) -> Result<(ServoReport, Vec<Vec<Stage>>)> {
         Ok(match self {
             Servo::Supervised(s) => {
                 let r = s.run(robot)?;
-                (r.servo, r.trace)
+                (r.servo, r.trace.into_iter().map(Vec::from_iter).collect())
             }
             Servo::Reinforce(s) => {
                 let mut trace = Trace::default();
                 let r = s.run_observed(robot, &mut trace)?;
-                trace.0.resize(r.images, None);
-                (r, trace.0)
+                (r, trace.images)
             }
         })
     }
@@ -302,6 +313,7 @@ struct Row {
     converged: usize,
     grasped: usize,
     images: f64,
+    max_images: usize,
 }
 
 /// Scores `servo` from `trials` seeded starts (seed 7), grasping from each
@@ -341,8 +353,8 @@ fn score(
         };
         let trajectory = scored.trajectory;
         for (k, stage) in Stage::ALL.into_iter().enumerate() {
-            used[k].push(trace.iter().filter(|s| **s == Some(stage)).count() as f64);
-            let last = trace.iter().rposition(|s| *s == Some(stage));
+            used[k].push(trace.iter().filter(|s| s.contains(&stage)).count() as f64);
+            let last = trace.iter().rposition(|s| s.contains(&stage));
             if let Some(e) = last.and_then(|i| trajectory.get(i + 1)) {
                 after[k].push(match stage {
                     Stage::Perspective => e[4].hypot(e[5]),
@@ -355,11 +367,18 @@ fn score(
         let e = Truth::error(cell.testbed());
         let good = within(cell);
         if !good || report.images > 12 {
-            // The active stage per image: p(erspective), x(/y), θ, h(eight).
-            let stages: String = trace
+            // The active stages per image: p(erspective), x(/y), θ, h(eight).
+            let stages: Vec<String> = trace
                 .iter()
-                .map(|s| s.map_or('-', |s| s.name().chars().next().unwrap_or('?')))
+                .map(|s| {
+                    if s.is_empty() {
+                        "-".to_owned()
+                    } else {
+                        s.iter().filter_map(|s| s.name().chars().next()).collect()
+                    }
+                })
                 .collect();
+            let stages = stages.join(" ");
             println!(
                 "  run {trial}: {} after {} images ({stages}), off by {:.2} mm x/y, {:.2} mm z, {:.2}° θ, {:.2}° tilt",
                 report.outcome,
@@ -418,6 +437,7 @@ fn score(
         ok,
         converged,
         grasped,
+        max_images: images.iter().fold(0.0f64, |a, &b| a.max(b)) as usize,
         images: median(images),
     })
 }
@@ -455,6 +475,14 @@ fn main() -> Result<()> {
         Some(e) => e.parse().context("--episodes E")?,
         None => 60,
     };
+    let names = ["slat3", "cube", "nut"];
+    let only: Vec<usize> = match flag(&mut args, "--part")? {
+        Some(name) => match names.iter().position(|n| *n == name) {
+            Some(k) => vec![[6, 0, 17][k]],
+            None => anyhow::bail!("--part {name}: slat3, cube or nut"),
+        },
+        None => vec![6, 0, 17],
+    };
     let trials: usize = match args.first() {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
@@ -470,7 +498,7 @@ fn main() -> Result<()> {
     let parts = catalogue();
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let mut table = Vec::new();
-    for index in [6, 0, 17] {
+    for index in only {
         let part = parts[index].clone();
         for variant in &variants {
             let taught = std::time::Instant::now();
@@ -534,12 +562,12 @@ fn main() -> Result<()> {
         }
     }
     println!(
-        "\nvariant     part          teach  within 0.5 mm/0.5°/0.5°  converged  grasped  median images"
+        "\nvariant     part          teach  within 0.5 mm/0.5°/0.5°  converged  grasped  median images  max"
     );
     for r in table {
         println!(
-            "{:<11} {:<13} {:>5}  {:>12}/{trials:<11} {:>6}/{trials:<3} {:>4}/{trials:<3} {:>6.0}",
-            r.variant, r.part, r.teach, r.ok, r.converged, r.grasped, r.images
+            "{:<11} {:<13} {:>5}  {:>12}/{trials:<11} {:>6}/{trials:<3} {:>4}/{trials:<3} {:>6.0} {:>12}",
+            r.variant, r.part, r.teach, r.ok, r.converged, r.grasped, r.images, r.max_images
         );
     }
     record_arg::finish(recorder)?;

@@ -141,6 +141,7 @@ fn greedy_policy_equals_value_iteration_in_every_state() {
             selection: schedule.selection(episode).unwrap(),
             learn: true,
             max_rounds: 1,
+            ..RunOptions::default()
         };
         learner
             .run_episode(&mut Grid { at }, &options, &mut rng)

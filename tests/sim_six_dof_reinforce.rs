@@ -134,4 +134,11 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
     eprintln!("{ok}/{trials} positioned, {grasped}/{trials} grasped, images {images:?}");
     assert!(ok >= trials - 1, "{ok}/{trials} positioned");
     assert!(grasped >= trials - 1, "{grasped}/{trials} grasped");
+    // The modes act together on each image (measured here: median 15
+    // after 40 learning episodes).
+    assert!(
+        images[trials / 2] <= 16,
+        "median {} images",
+        images[trials / 2]
+    );
 }

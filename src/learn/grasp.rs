@@ -178,6 +178,27 @@ impl GraspLearnerCascade {
         Ok(report)
     }
 
+    /// Runs every subtask's modes together
+    /// ([`Turns::Together`](super::Turns::Together)): every
+    /// mode of every subtask not at its goal acts on the same observation,
+    /// until one shows them all at their goals or `options.max_rounds`
+    /// joint steps have passed. For re-checks once the cascade has run in
+    /// order: a later subtask that disturbed an earlier one, slightly,
+    /// corrects with it rather than in turn.
+    pub fn run_together<T: Task>(
+        &mut self,
+        task: &mut T,
+        options: &RunOptions,
+        rng: &mut dyn RngCore,
+    ) -> Result<EpisodeReport, T::Error> {
+        let modes = self
+            .stages
+            .iter_mut()
+            .flat_map(|s| s.learner.modes_mut().iter_mut())
+            .collect();
+        super::modes::run_together(modes, task, options, rng)
+    }
+
     /// Writes the cascade (every subtask's tables) as JSON.
     pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
         serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))

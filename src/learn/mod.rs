@@ -108,7 +108,7 @@ pub use effect::{ActionEffects, EFFECT_WEIGHT, MAX_EFFECT_SIZE, Projection};
 pub use error::LearnError;
 pub use grasp::{CascadeReport, GraspLearner, GraspLearnerCascade};
 pub use modes::MAX_STEPS_PER_ACTIVATION;
-pub use modes::{EpisodeReport, Mode, MultiModeLearner, RunOptions};
+pub use modes::{EpisodeReport, Mode, MultiModeLearner, RunOptions, Turns};
 pub use policy::{Boltzmann, Selection, TemperatureSchedule, greedy};
 pub use qlearner::{QLearner, Transition};
 pub use replay::{QLearnerEr, ReplayMemory, RewardShaping, inverse_action};

@@ -13,6 +13,11 @@
 //! once the last `n` activations (for `n` modes) all ended at their goals and
 //! only the first of them moved, so no later one disturbed an earlier goal.
 //!
+//! Where observations cost more than actions (every one is a camera image),
+//! the modes may instead act together ([`Turns::Together`]): each mode not
+//! at its goal takes its own action from the same observation, the task
+//! executes them as one step, and one observation judges them all.
+//!
 //! ```
 //! use eyeinhand::learn::{
 //!     Axis, Discretiser, LearnError, Mode, MultiModeLearner, QTable, QTableConfig, RunOptions,
@@ -211,6 +216,69 @@ impl Mode {
         self.step.size_along(distance, along)
     }
 
+    /// What this mode would do at the task's current observation: `None`
+    /// at its goal, else its coding, the chosen action and its step.
+    fn propose<T: Task>(
+        &self,
+        task: &mut T,
+        selection: Selection,
+        rng: &mut dyn RngCore,
+    ) -> Result<Option<Proposal>, T::Error> {
+        let m = self.task_mode;
+        if task.goal_reached(m)? {
+            return Ok(None);
+        }
+        let goal = task.goal_coding(m)?;
+        let state = task.observe(m)?;
+        let distance = coding_distance(&state, &goal)?;
+        let action = self.table.choose(&state, selection, rng)?;
+        let step = self.step_for(action, &state, &goal)?;
+        Ok(Some(Proposal {
+            goal,
+            state,
+            distance,
+            action,
+            step,
+        }))
+    }
+
+    /// Observes the outcome of the executed proposal `p` and, when
+    /// `learn`, learns from it (`backstep`: it undid this mode's previous
+    /// action); returns the new coding and whether the goal holds.
+    fn judge<T: Task>(
+        &mut self,
+        task: &mut T,
+        p: Proposal,
+        backstep: bool,
+        learn: bool,
+        rng: &mut dyn RngCore,
+    ) -> Result<(Vec<f64>, bool), T::Error> {
+        let m = self.task_mode;
+        let next = task.observe(m)?;
+        let next_distance = coding_distance(&next, &p.goal)?;
+        let done = task.goal_reached(m)?;
+        if learn {
+            self.record_effect(p.action, &p.state, &next, p.step)?;
+            let reward = self.table.shaping().reward(
+                p.distance,
+                next_distance,
+                self.table.discount(),
+                done,
+                backstep,
+            );
+            self.table.experience(Transition::new(
+                p.state,
+                p.action,
+                reward,
+                next.clone(),
+                done,
+            ))?;
+            let replays = self.table.replays_per_step();
+            self.table.replay(replays, rng)?;
+        }
+        Ok((next, done))
+    }
+
     /// Runs this mode until its goal or its step budget; returns whether it
     /// ended at its goal and how many steps it took.
     pub fn run<T: Task>(
@@ -220,50 +288,30 @@ impl Mode {
         learn: bool,
         rng: &mut dyn RngCore,
     ) -> Result<(bool, usize), T::Error> {
-        let m = self.task_mode;
-        if task.goal_reached(m)? {
-            return Ok((true, 0));
-        }
-        let goal = task.goal_coding(m)?;
-        let mut state = task.observe(m)?;
-        let mut distance = coding_distance(&state, &goal)?;
         let mut previous = None;
         for steps in 1..=self.max_steps {
-            let action = self.table.choose(&state, selection, rng)?;
-            let step = self.step_for(action, &state, &goal)?;
-            task.execute(m, action, step)?;
-            let next = task.observe(m)?;
-            let next_distance = coding_distance(&next, &goal)?;
-            let done = task.goal_reached(m)?;
-            if learn {
-                self.record_effect(action, &state, &next, step)?;
-                let backstep = previous == Some(inverse_action(action));
-                let reward = self.table.shaping().reward(
-                    distance,
-                    next_distance,
-                    self.table.discount(),
-                    done,
-                    backstep,
-                );
-                self.table.experience(Transition::new(
-                    state,
-                    action,
-                    reward,
-                    next.clone(),
-                    done,
-                ))?;
-                let replays = self.table.replays_per_step();
-                self.table.replay(replays, rng)?;
-            }
-            if done {
+            let Some(p) = self.propose(task, selection, rng)? else {
+                return Ok((true, steps - 1));
+            };
+            let action = p.action;
+            task.execute(self.task_mode, action, p.step)?;
+            let backstep = previous == Some(inverse_action(action));
+            if self.judge(task, p, backstep, learn, rng)?.1 {
                 return Ok((true, steps));
             }
-            state = next;
-            distance = next_distance;
             previous = Some(action);
         }
         Ok((false, self.max_steps))
     }
+}
+
+/// One mode's decision at one observation, kept until its outcome is seen.
+struct Proposal {
+    goal: Vec<f64>,
+    state: Vec<f64>,
+    distance: f64,
+    action: usize,
+    step: f64,
 }
 
 /// How an episode runs.
@@ -274,8 +322,34 @@ pub struct RunOptions {
     /// Whether the tables learn from the episode. Default `false`.
     pub learn: bool,
     /// Rounds (each mode activated once) before the episode gives up, ≥ 1.
-    /// Default 10.
+    /// Default 10. Under [`Turns::Together`] a round is one joint step.
     pub max_rounds: usize,
+    /// Whether the modes take turns (§6.1) or act together on one
+    /// observation. Default [`Turns::Alternating`].
+    pub turns: Turns,
+}
+
+/// How the modes of a [`MultiModeLearner`] share the observations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Turns {
+    /// Each mode runs until its goal or its step budget, then the next
+    /// (§6.1): every action is judged on an observation of its own.
+    #[default]
+    Alternating,
+    /// Every mode not at its goal chooses its action from the same
+    /// observation, and the actions are executed as one
+    /// ([`Task::execute_together`]); one observation then judges them all,
+    /// each mode by its own coding. For modes whose degrees of freedom are
+    /// disjoint, where observations cost more than actions: each table
+    /// still learns only its own actions, and what another mode's action
+    /// did to its coding in the same step is noise it learns over, as it
+    /// learns over the coding's own. A mode that steps back (the inverse of
+    /// its action in the previous joint step: it overshot its goal) takes
+    /// at most the secant step that overshoot measured
+    /// ([`StepSize::after_backstep`]), so that a coding steeper near the
+    /// goal than its mean measured effect says is closed in on rather than
+    /// jumped across without end.
+    Together,
 }
 
 impl Default for RunOptions {
@@ -284,6 +358,7 @@ impl Default for RunOptions {
             selection: Selection::Greedy,
             learn: false,
             max_rounds: 10,
+            turns: Turns::Alternating,
         }
     }
 }
@@ -293,9 +368,10 @@ impl Default for RunOptions {
 pub struct EpisodeReport {
     /// Whether all modes reported their goals together.
     pub success: bool,
-    /// Actions executed (on the arm: motions made and images grabbed).
+    /// Steps executed (on the arm: motions made and images grabbed); under
+    /// [`Turns::Together`] one step carries every acting mode's action.
     pub steps: usize,
-    /// Mode activations made.
+    /// Mode activations made (under [`Turns::Together`]: mode actions).
     pub activations: usize,
 }
 
@@ -348,8 +424,8 @@ impl MultiModeLearner {
         &mut self.modes
     }
 
-    /// Runs the modes in turn until all report their goals together or
-    /// `options.max_rounds` rounds have passed.
+    /// Runs the modes in turn ([`RunOptions::turns`]) until all report
+    /// their goals together or `options.max_rounds` rounds have passed.
     pub fn run_episode<T: Task>(
         &mut self,
         task: &mut T,
@@ -362,6 +438,9 @@ impl MultiModeLearner {
                 reason: "must be >= 1",
             }
             .into());
+        }
+        if options.turns == Turns::Together {
+            return self.run_together(task, options, rng);
         }
         let n = self.modes.len();
         let mut report = EpisodeReport {
@@ -389,6 +468,15 @@ impl MultiModeLearner {
         Ok(report)
     }
 
+    fn run_together<T: Task>(
+        &mut self,
+        task: &mut T,
+        options: &RunOptions,
+        rng: &mut dyn RngCore,
+    ) -> Result<EpisodeReport, T::Error> {
+        run_together(self.modes.iter_mut().collect(), task, options, rng)
+    }
+
     /// Writes the learner (every table, step size and budget) as JSON.
     pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
         serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))
@@ -398,5 +486,153 @@ impl MultiModeLearner {
     /// inconsistent data give [`LearnError::Corrupt`].
     pub fn load(reader: impl Read) -> Result<Self, LearnError> {
         load_json(reader)
+    }
+}
+
+/// [`Turns::Together`] over `modes` (of one learner, or of several whose
+/// degrees of freedom are disjoint): joint steps until one observation
+/// shows every mode at its goal, at most `options.max_rounds` of them.
+pub(super) fn run_together<T: Task>(
+    mut modes: Vec<&mut Mode>,
+    task: &mut T,
+    options: &RunOptions,
+    rng: &mut dyn RngCore,
+) -> Result<EpisodeReport, T::Error> {
+    let mut report = EpisodeReport {
+        success: false,
+        steps: 0,
+        activations: 0,
+    };
+    // Per mode: its action, step and distance from the goal before it, in
+    // the previous joint step.
+    let mut previous: Vec<Option<(usize, f64, f64)>> = vec![None; modes.len()];
+    for _ in 0..options.max_rounds {
+        let mut proposals = Vec::with_capacity(modes.len());
+        for (k, mode) in modes.iter().enumerate() {
+            if let Some(mut p) = mode.propose(task, options.selection, rng)? {
+                if let Some((a, step, before)) = previous[k]
+                    && p.action == inverse_action(a)
+                {
+                    p.step = mode.step.after_backstep(p.step, step, before, p.distance);
+                }
+                proposals.push((k, p));
+            }
+        }
+        if proposals.is_empty() {
+            report.success = true;
+            return Ok(report);
+        }
+        let actions: Vec<_> = proposals
+            .iter()
+            .map(|(k, p)| (modes[*k].task_mode, p.action, p.step))
+            .collect();
+        task.execute_together(&actions)?;
+        report.steps += 1;
+        report.activations += actions.len();
+        let mut acted = vec![None; modes.len()];
+        for (k, p) in proposals {
+            let (action, step, before) = (p.action, p.step, p.distance);
+            let backstep = previous[k].is_some_and(|(a, ..)| a == inverse_action(action));
+            modes[k].judge(task, p, backstep, options.learn, rng)?;
+            acted[k] = Some((action, step, before));
+        }
+        previous = acted;
+    }
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::{Axis, Discretiser, QTableConfig};
+    use rand::SeedableRng;
+
+    /// Two independent points on lines, one per mode; counts the joint
+    /// steps it was asked to execute.
+    struct Two {
+        x: [f64; 2],
+        joint: Vec<usize>,
+    }
+
+    impl Task for Two {
+        type Error = LearnError;
+        fn observe(&mut self, m: usize) -> Result<Vec<f64>, LearnError> {
+            Ok(vec![self.x[m].tanh()])
+        }
+        fn goal_coding(&mut self, _: usize) -> Result<Vec<f64>, LearnError> {
+            Ok(vec![0.0])
+        }
+        fn execute(&mut self, m: usize, a: usize, step: f64) -> Result<(), LearnError> {
+            self.x[m] += if a == 0 { step } else { -step };
+            Ok(())
+        }
+        fn execute_together(&mut self, actions: &[(usize, usize, f64)]) -> Result<(), LearnError> {
+            self.joint.push(actions.len());
+            for &(m, a, step) in actions {
+                self.execute(m, a, step)?;
+            }
+            Ok(())
+        }
+        fn goal_reached(&mut self, m: usize) -> Result<bool, LearnError> {
+            Ok(self.x[m].abs() <= 0.05)
+        }
+    }
+
+    #[test]
+    fn modes_acting_together_share_the_observations() {
+        let table = || {
+            QTable::new(
+                Discretiser::new(vec![Axis::new(-1.0, 1.0, 21).unwrap()]).unwrap(),
+                2,
+                QTableConfig::default(),
+            )
+            .unwrap()
+        };
+        let mode = |m| {
+            Mode::new(m, table())
+                .with_step(StepSize::Fixed(0.05))
+                .unwrap()
+        };
+        let mut learner = MultiModeLearner::new(vec![mode(0), mode(1)]).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let train = RunOptions {
+            selection: Selection::explore(0.3).unwrap(),
+            learn: true,
+            ..RunOptions::default()
+        };
+        for episode in 0..40 {
+            let x = [0.6 - 0.03 * episode as f64, -0.5 + 0.025 * episode as f64];
+            let mut task = Two { x, joint: vec![] };
+            learner.run_episode(&mut task, &train, &mut rng).unwrap();
+        }
+        let start = [0.3, -0.25];
+        let mut turns = Two {
+            x: start,
+            joint: vec![],
+        };
+        let alternating = learner
+            .run_episode(&mut turns, &RunOptions::default(), &mut rng)
+            .unwrap();
+        let mut joint = Two {
+            x: start,
+            joint: vec![],
+        };
+        let options = RunOptions {
+            turns: Turns::Together,
+            max_rounds: 20,
+            ..RunOptions::default()
+        };
+        let together = learner.run_episode(&mut joint, &options, &mut rng).unwrap();
+        assert!(alternating.success && together.success);
+        assert!(turns.joint.is_empty(), "taking turns executes one by one");
+        assert_eq!(together.steps, joint.joint.len());
+        assert_eq!(together.activations, joint.joint.iter().sum::<usize>());
+        assert_eq!(joint.joint[0], 2, "both modes act on the first observation");
+        assert!(
+            together.steps < alternating.steps,
+            "{} joint steps, {} in turns",
+            together.steps,
+            alternating.steps
+        );
     }
 }

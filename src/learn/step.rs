@@ -142,6 +142,26 @@ impl StepSize {
         }
     }
 
+    /// The step `step` of an action that undoes the previous one, of
+    /// length `previous`, which took the coding from `before` to `after`
+    /// from the goal (it overshot): at most the step that, at the rate the
+    /// previous one measured, lands on the goal, `previous · after /
+    /// (before + after)` (exact for a coding linear along the action), not
+    /// below the minimal step; a fixed step stays fixed.
+    pub fn after_backstep(&self, step: f64, previous: f64, before: f64, after: f64) -> f64 {
+        match *self {
+            StepSize::Fixed(_) => step,
+            StepSize::Variable(v) | StepSize::Projected(v) => {
+                let secant = previous * after / (before + after);
+                if secant.is_finite() {
+                    step.min(secant).max(v.min)
+                } else {
+                    step
+                }
+            }
+        }
+    }
+
     /// Whether a step of this length is long enough to measure the action's
     /// effect: at least a tenth of the maximal step (any fixed step), so
     /// that the coding's noise near the goal does not swamp it.
@@ -198,6 +218,20 @@ mod tests {
         );
         assert!(StepSize::default().size(f64::NAN).is_err());
         assert!(StepSize::default().size(-1.0).is_err());
+    }
+
+    #[test]
+    fn a_step_back_lands_where_the_overshoot_crossed_the_goal() {
+        let v = StepSize::Projected(VariableStep::default());
+        // From 3 before to 1 beyond with 0.012: the goal lay 0.009 along.
+        assert!((v.after_backstep(0.01, 0.012, 3.0, 1.0) - 0.003).abs() < 1e-15);
+        assert_eq!(v.after_backstep(0.002, 0.012, 1.0, 1.0), 0.002);
+        assert_eq!(v.after_backstep(0.01, 0.0012, 3.0, 1.0), 0.001);
+        assert_eq!(v.after_backstep(0.01, 0.012, 0.0, 0.0), 0.01);
+        assert_eq!(
+            StepSize::Fixed(0.01).after_backstep(0.01, 0.01, 3.0, 1.0),
+            0.01
+        );
     }
 
     #[test]

@@ -66,6 +66,19 @@ pub trait Task {
     /// Executes `action` of `mode` with step size `step` (metres or radians).
     fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), Self::Error>;
 
+    /// Executes the actions `(mode, action, step)` of several modes (each
+    /// mode at most once, their degrees of freedom disjoint) as one step,
+    /// for learners whose modes act together on one observation
+    /// ([`Turns::Together`](super::Turns::Together)). By default one after
+    /// the other; a task whose observations are expensive (an arm with a
+    /// camera) makes them one motion.
+    fn execute_together(&mut self, actions: &[(usize, usize, f64)]) -> Result<(), Self::Error> {
+        for &(mode, action, step) in actions {
+            self.execute(mode, action, step)?;
+        }
+        Ok(())
+    }
+
     /// Whether `mode` is at its goal.
     fn goal_reached(&mut self, mode: usize) -> Result<bool, Self::Error>;
 }

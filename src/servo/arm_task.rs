@@ -14,7 +14,7 @@ use super::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
 };
-use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition};
+use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
 use crate::vision::Mask;
 use image::RgbImage;
 use rand::{RngCore, SeedableRng};
@@ -80,8 +80,8 @@ pub(super) struct ArmTask<'a, R, O, C: Coder> {
     pub report: ServoReport,
     /// Why the run stopped early, when it did.
     pub stop: Option<Outcome>,
-    /// Mode, coding and action of the last motion.
-    pub last: Option<LastMotion>,
+    /// Mode, coding and action of every mode that made the last motion.
+    pub last: Vec<LastMotion>,
 }
 
 impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
@@ -105,7 +105,7 @@ impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
             cycles: 0,
             report: ServoReport::start(),
             stop: None,
-            last: None,
+            last: Vec::new(),
         }
     }
 
@@ -151,12 +151,12 @@ impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
 
     /// Ends the episode after the learners returned `result`: the report
     /// with its outcome (converged only when the last image shows every
-    /// mode at its goal), and the last motion when the episode ended lost,
-    /// at the border or out of range (to be punished).
+    /// mode at its goal), and the actions of the last motion when the
+    /// episode ended lost, at the border or out of range (to be punished).
     pub fn finish<T>(
         mut self,
         result: Result<T, ServoError>,
-    ) -> Result<(ServoReport, Option<LastMotion>), ServoError> {
+    ) -> Result<(ServoReport, Vec<LastMotion>), ServoError> {
         if let Err(e) = result
             && self.stop.is_none()
         {
@@ -177,7 +177,8 @@ impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
             outcome,
             Outcome::Lost | Outcome::AtBorder | Outcome::OutOfRange
         );
-        Ok((report, self.last.filter(|_| punish)))
+        let last = if punish { self.last } else { Vec::new() };
+        Ok((report, last))
     }
 }
 
@@ -195,27 +196,42 @@ impl<R: Arm + HandCamera, O: Observer, C: Coder> Task for ArmTask<'_, R, O, C> {
     }
 
     fn execute(&mut self, mode: usize, action: usize, step: f64) -> Result<(), ServoError> {
-        let (motion, bound) = self.coder.motion(mode, action, step)?;
-        if !(step.is_finite() && step > 0.0 && step <= bound && motion.is_finite()) {
-            return Err(ServoError::InvalidConfig {
-                name: "step",
-                value: step,
-                expected: "finite, > 0 and <= the maximal step",
-            });
+        self.execute_together(&[(mode, action, step)])
+    }
+
+    fn execute_together(&mut self, actions: &[(usize, usize, f64)]) -> Result<(), ServoError> {
+        // The modes' degrees of freedom are disjoint, so their motions add
+        // (rotations about different axes only to second order in the
+        // angles, which the next image judges).
+        let mut motion = ToolMotion::default();
+        for &(mode, action, step) in actions {
+            let (m, bound) = self.coder.motion(mode, action, step)?;
+            if !(step.is_finite() && step > 0.0 && step <= bound && m.is_finite()) {
+                return Err(ServoError::InvalidConfig {
+                    name: "step",
+                    value: step,
+                    expected: "finite, > 0 and <= the maximal step",
+                });
+            }
+            motion.translation += m.translation;
+            motion.rotation += m.rotation;
         }
         // One more image must judge the motion.
         if self.report.images >= self.max_images {
             return self.halt(Outcome::NotConverged);
         }
         let c = self.look()?;
-        self.last = Some((mode, self.coder.coding(&c, mode)?, action));
-        self.observer.learner(&LearnerEvent {
-            episode: self.episode,
-            mode,
-            action,
-            step,
-            temperature: self.temperature,
-        });
+        self.last.clear();
+        for &(mode, action, step) in actions {
+            self.last.push((mode, self.coder.coding(&c, mode)?, action));
+            self.observer.learner(&LearnerEvent {
+                episode: self.episode,
+                mode,
+                action,
+                step,
+                temperature: self.temperature,
+            });
+        }
         self.flush(Some(&motion));
         self.robot.move_tool(&motion).map_err(arm_err)?;
         self.report.record_motion(&motion);
@@ -231,11 +247,13 @@ impl<R: Arm + HandCamera, O: Observer, C: Coder> Task for ArmTask<'_, R, O, C> {
 }
 
 /// How an episode of a servo with `config` runs after `episodes` learning
-/// episodes: greedy and without learning when `frozen`, else at the
-/// schedule's temperature; its random stream is stream `episodes` of the
-/// seed, so the same seed and tables give the same episodes.
+/// episodes, its modes sharing the images by `turns`: greedy and without
+/// learning when `frozen`, else at the schedule's temperature; its random
+/// stream is stream `episodes` of the seed, so the same seed and tables
+/// give the same episodes.
 pub(super) fn episode_options(
     config: &ReinforceConfig,
+    turns: Turns,
     episodes: usize,
     frozen: bool,
 ) -> Result<(RunOptions, Option<f64>, ChaCha8Rng), ServoError> {
@@ -250,37 +268,36 @@ pub(super) fn episode_options(
         selection,
         learn,
         max_rounds: config.max_rounds,
+        turns,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     rng.set_stream(episodes as u64);
     Ok((options, temperature, rng))
 }
 
-/// Teaches the mode among `modes` that made the `lost` motion (from
+/// Teaches the modes among `modes` that made the `lost` motion (from
 /// [`ArmTask::finish`]) that it lost the part: a terminal experience from
-/// its coding with reward `−penalty`, then a replay.
+/// each one's coding with reward `−penalty`, then a replay.
 pub(super) fn punish_lost<'a>(
     modes: impl Iterator<Item = &'a mut Mode>,
-    lost: Option<LastMotion>,
+    lost: Vec<LastMotion>,
     penalty: f64,
     rng: &mut dyn RngCore,
 ) -> Result<(), LearnError> {
-    let Some((mode, coding, action)) = lost else {
-        return Ok(());
-    };
-    let mut modes = modes;
-    let Some(m) = modes.find(|m| m.task_mode() == mode) else {
-        return Ok(());
-    };
-    let table = m.table_mut();
-    table.experience(Transition::new(
-        coding.clone(),
-        action,
-        -penalty,
-        coding,
-        true,
-    ))?;
-    let replays = table.replays_per_step();
-    table.replay(replays, rng)?;
+    for m in modes {
+        let mode = m.task_mode();
+        for (_, coding, action) in lost.iter().filter(|l| l.0 == mode) {
+            let table = m.table_mut();
+            table.experience(Transition::new(
+                coding.clone(),
+                *action,
+                -penalty,
+                coding.clone(),
+                true,
+            ))?;
+            let replays = table.replays_per_step();
+            table.replay(replays, rng)?;
+        }
+    }
     Ok(())
 }

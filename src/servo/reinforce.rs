@@ -174,7 +174,7 @@ use super::{
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
-    QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, VariableStep,
+    QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
@@ -779,7 +779,7 @@ impl ReinforceServo {
         observer: &mut O,
     ) -> Result<ServoReport, ServoError> {
         let (options, temperature, mut rng) =
-            episode_options(&self.config, self.episodes, self.frozen)?;
+            episode_options(&self.config, Turns::Alternating, self.episodes, self.frozen)?;
         let coder = PlanarCoder {
             encoder: &self.encoder,
             goal: &self.goal,

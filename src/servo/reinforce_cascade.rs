@@ -19,18 +19,50 @@
 //!    state is the scale change √(area / goal area) − 1 of the silhouette
 //!    (§4.2, "Height Perception").
 //!
-//! The modes of a learner take turns, each until its goal or its step
-//! budget, until all report their goals together (§6.1). Height is a mode
-//! of the second learner rather than a stage of its own because the hand
-//! camera looks obliquely past the fingers: a height error shifts the
-//! centroid and scales the eigenspace crop, so a θ-learner run at the wrong
-//! height can chase its tolerance without end, and only turns that include
-//! the height converge (measured: with height as a fourth stage, the cube
-//! and the nut ended a quarter of their runs cycling in θ or height). A
-//! pass runs the two learners in order; a later one may disturb the
-//! perspective, so passes repeat until one image shows every mode at its
-//! goal without a motion — the only [`Outcome::Converged`] — or the image
-//! budget runs out.
+//! The images are the cost, not the actions, so the modes of a learner act
+//! together ([`Turns::Together`]): on every image each mode not at its goal
+//! takes its own action, from its own table and coding, and the actions go
+//! to the arm as one motion (their degrees of freedom are disjoint); the
+//! next image judges each mode by its own coding, and each table learns
+//! only its own action. Height is a mode of the second learner rather than
+//! a stage of its own because the hand camera looks obliquely past the
+//! fingers: a height error shifts the centroid and scales the eigenspace
+//! crop, so a θ-learner run at the wrong height can chase its tolerance
+//! without end, and only steps that include the height converge
+//! (measured: with height as a fourth stage, the cube and the nut ended a
+//! quarter of their runs cycling in θ or height). The first pass runs the
+//! two learners in the order of Fig. 10, the perspective first, since the
+//! x/y, θ and height codings only mean what they were taught to at the
+//! goal's perspective; a later stage may disturb the perspective, so
+//! passes repeat, and the re-checks after the first pass act on all five
+//! modes at once ([`GraspLearnerCascade::run_together`]), until one image
+//! shows every mode at its goal without a motion — the only
+//! [`Outcome::Converged`] — or the image budget runs out.
+//!
+//! # Where the images went
+//!
+//! With the modes taking turns (§6.1), each mode until its goal or its step
+//! budget, the cascade needed a median of 16 (slat, cube) to 24 (nut)
+//! images, where the supervised cascade needs 5–8. Per stage on the slat:
+//! perspective 4 images (tilt x and tilt y one image each per correction),
+//! x/y 7, θ 1, height 3. The steps were not too short — the projected steps
+//! land near the goal along their own axis — but every action had an image
+//! of its own, and every height step shifted the oblique view so that x/y
+//! ran again, and the fine tilt reading then asked one more tilt step and
+//! x/y once more (`p x p x` at the end of most runs). Acting together cut
+//! the medians to 9–11, and acting on all stages at once in the re-checks
+//! turns most of that tail into one or two images. Per stage on the slat
+//! now (images on which the stage acted; they overlap): perspective 3, x/y
+//! 6, θ 2, height 4. The rest is x/y: its learner has one action per image
+//! (`±x` or `±y`, §6.1), and height steps disturb it.
+//!
+//! Acting together exposed one cycle the turns had hidden behind their
+//! step budgets: the cube's θ code is steeper near the goal than its mean
+//! measured effect, so the projected step jumped across the goal and back
+//! (−0.6° to +0.7° of reading, without end). A mode that steps back takes
+//! at most the secant step its overshoot measured
+//! ([`StepSize::after_backstep`]), which lands near the goal's centre
+//! rather than at the edge of its tolerance.
 //!
 //! # Learning fast: planning from the measured effects
 //!
@@ -83,13 +115,17 @@
 //!
 //! # Choices where the paper is vague
 //!
-//! - **Tolerances**: the perspective stage is at its goal within 0.2° of
+//! - **Tolerances**: the perspective stage is at its goal within 0.15° of
 //!   fine reading per axis (0.8° of coarse reading while another stage is
 //!   not yet at its goal); the height stage within a scale change of 0.003
 //!   (about 0.2 mm at 70 mm); x/y within 0.35 reference pixel (a residual
 //!   tilt within its tolerance already moves the view by about 0.2 mm); θ
-//!   within 0.35° (the nut's eigenspace code resolves about a quarter of a
-//!   degree, and a tighter goal made its θ-learner cycle).
+//!   within 0.25° (the nut's eigenspace code resolves about a quarter of a
+//!   degree; with 0.35° 3 of the nut's 20 runs on a changed mount ended
+//!   0.5–0.7° off, and the secant step after an overshoot keeps the
+//!   tighter goal from cycling). The tilt tolerance was 0.2°: after a mount
+//!   change, the slat's runs ended with up to 0.46° of tilt, which moves the
+//!   tool point 0.5–0.7 mm at the goal view (16 of 20 within).
 //! - **Discount** `γ` = 0.5 for every table. Under the plain distance
 //!   reduction a far state is worth the distance still to be reduced, so
 //!   a step away is paid back by that worth, discounted once; with
@@ -102,37 +138,44 @@
 //!   [`Axis::asinh`]), 12 × 12 for tilt (±12°, 0.2° wide at the goal) and
 //!   16 for height (±0.3).
 //! - **Passes**: at most [`ReinforceCascadeConfig::max_passes`] passes of
-//!   the cascade; within a pass each learner has at most 8 rounds of its
-//!   modes, each mode at most 6 steps per turn (shorter than the planar
-//!   servo's 16, so that a mode disturbed by another hands over soon).
+//!   the cascade; within a pass each learner has at most 8 joint steps
+//!   (`max_rounds`; in the alternating turns of [`Turns::Alternating`],
+//!   8 rounds of its modes, each at most 6 steps per turn), so that a
+//!   learner that does not converge hands over to the re-check of the
+//!   earlier stage soon (measured: without that bound, a nut run whose
+//!   perspective was 1.4° off after a coarse-reading hand-over spent its
+//!   budget in θ).
 //!
 //! # Measured
 //!
 //! `cargo run --release --example six_dof -- 20 --variant reinforce
-//! [--mount 5]` (2-core machine, llvmpipe, the default 640 × 480 camera;
-//! 60 learning episodes from seeded starts, then frozen; 20 seeded starts
-//! off in all six DOFs, ±5 mm x/y, ±15 mm height, ±12° θ, ±8° tilt;
-//! *within* is 0.5 mm in x/y and z, 0.5° in θ and 0.5° of tilt, by
-//! `Truth`). After the mount change the codings were re-taught
+//! [--part slat3|cube|nut] [--mount 5]` (2-core machine, llvmpipe, the
+//! default 640 × 480 camera; 60 learning episodes from seeded starts, then
+//! frozen; 20 seeded starts off in all six DOFs, ±5 mm x/y, ±15 mm height,
+//! ±12° θ, ±8° tilt; *within* is 0.5 mm in x/y and z, 0.5° in θ and 0.5°
+//! of tilt, by `Truth`). After the mount change the codings were re-taught
 //! ([`reteach`](ReinforceCascadeServo::reteach)) and the tables learned
 //! 60 more episodes:
 //!
-//! | mount | part | teaching images | within | converged | grasped | median images |
-//! |---|---|---|---|---|---|---|
-//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 16 |
-//! | default | cube | 198 | 19/20 | 20/20 | 20/20 | 16 |
-//! | default | nut | 198 | 20/20 | 19/20 | 20/20 | 24 |
-//! | seed 5, re-taught | slat3 | 162 + 162 | 19/20 | 19/20 | 19/20 | 21 |
-//! | seed 5, re-taught | cube | 198 + 198 | 19/20 | 20/20 | 20/20 | 16 |
-//! | seed 5, re-taught | nut | 198 + 198 | 19/20 | 20/20 | 20/20 | 18 |
+//! | mount | part | teaching images | within | converged | grasped | median images | most images |
+//! |---|---|---|---|---|---|---|---|
+//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 11 | 14 |
+//! | default | cube | 198 | 19/20 | 20/20 | 20/20 | 10 | 15 |
+//! | default | nut | 198 | 18/20 | 20/20 | 20/20 | 12 | 15 |
+//! | seed 5, re-taught | slat3 | 162 + 162 | 20/20 | 20/20 | 20/20 | 17 | 27 |
+//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 9 | 15 |
+//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 12 | 17 |
 //!
-//! The runs that converged outside the tolerance were at most 1.1 times
-//! it (0.54 mm in height, 0.53° in θ); the one miss that did not converge
-//! ended at the 40-image budget with the height-learner cycling. The
-//! images are the open gap: the target is a median of at most 12, the
-//! supervised cascade needs 5–8. Most go to the re-check turns: a height
-//! step shifts the oblique view, so x/y runs again, and the fine tilt
-//! reading then asks one more tilt step.
+//! With the modes taking turns the same runs had needed a median of 16, 16
+//! and 24 images (slat, cube, nut; 20/20, 19/20, 20/20 within) and 21, 16
+//! and 18 after the mount change (19/20 each). The three misses all
+//! converged, within 1.1 times the tolerance: the cube 0.53 mm off in
+//! height, the nut 0.52° and 0.55° off in θ, each on an image whose
+//! codings all read within their tolerances. The open gaps: 117 of 120 within
+//! where 99 % is asked, and the slat after the mount change, whose tilt
+//! reading there depends on the x/y offset enough that a tilt step and an
+//! x/y step each push the other just out of its tolerance (`p x p x` at
+//! the end of its runs).
 //!
 //! # Example
 //!
@@ -170,7 +213,7 @@ use super::{
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
-    QTable, QTableConfig, RewardShaping, StepSize, Transition, VariableStep,
+    QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
@@ -203,12 +246,13 @@ pub struct ReinforceCascadeConfig {
     /// exploration schedule, per-activation step budget, rounds of a
     /// learner's modes, image budget (here of the whole run), lost
     /// penalty, out-of-range factor and seed. Default
-    /// [`ReinforceConfig::default`] with `tolerance_px` 0.35, `max_images`
+    /// [`ReinforceConfig::default`] with `tolerance_px` 0.35,
+    /// `tolerance_angle` 0.25°, `max_images`
     /// 40, `max_steps` 6, `max_rounds` 8, and the plain distance reduction
     /// as reward (`distance_discount` `Some(1.0)`).
     pub planar: ReinforceConfig,
     /// The perspective goal holds when the fine tilt reading lies within
-    /// this about each tool axis, radians. Default 0.2° (0.00349).
+    /// this about each tool axis, radians. Default 0.15° (0.00262).
     pub tilt_tolerance: f64,
     /// Where only the coarse reading is available, the perspective stage
     /// hands over once it reads within this, radians, unless every other
@@ -247,6 +291,16 @@ pub struct ReinforceCascadeConfig {
     /// the measured action effects ([`Mode::plan`], Dyna-Q), at most
     /// 100,000. Default 500.
     pub planning_sweeps: usize,
+    /// How the modes of each learner share the images: together (every
+    /// mode not at its goal acts on the same image, one motion for all) or
+    /// alternating (§6.1, one image per action). Default
+    /// [`Turns::Together`] (see the module docs).
+    #[serde(default = "together")]
+    pub turns: Turns,
+}
+
+fn together() -> Turns {
+    Turns::Together
 }
 
 impl Default for ReinforceCascadeConfig {
@@ -263,7 +317,7 @@ impl Default for ReinforceCascadeConfig {
         };
         let planar = ReinforceConfig {
             tolerance_px: 0.35,
-            tolerance_angle: 0.35f64.to_radians(),
+            tolerance_angle: 0.25f64.to_radians(),
             max_images: 40,
             max_steps: 6,
             max_rounds: 8,
@@ -280,7 +334,7 @@ impl Default for ReinforceCascadeConfig {
         let table = |distance_gain| table(base.rotation_table, distance_gain);
         Self {
             planar,
-            tilt_tolerance: 0.2f64.to_radians(),
+            tilt_tolerance: 0.15f64.to_radians(),
             coarse_tilt_tolerance: 0.8f64.to_radians(),
             tilt_range: 12f64.to_radians(),
             tilt_bins: 16,
@@ -303,6 +357,7 @@ impl Default for ReinforceCascadeConfig {
             height_table: table(20.0),
             max_passes: 6,
             planning_sweeps: 500,
+            turns: Turns::Together,
         }
     }
 }
@@ -768,7 +823,8 @@ impl ReinforceCascadeServo {
         observer: &mut O,
     ) -> Result<ServoReport, ServoError> {
         let p = &self.config.planar;
-        let (options, temperature, mut rng) = episode_options(p, self.episodes, self.frozen)?;
+        let (options, temperature, mut rng) =
+            episode_options(p, self.config.turns, self.episodes, self.frozen)?;
         let coder = CascadeCoder {
             perspective: &self.perspective,
             goal: &self.goal,
@@ -783,10 +839,21 @@ impl ReinforceCascadeServo {
             p.max_images,
         );
         let mut result = Ok(());
-        for _ in 0..self.config.max_passes {
-            match self.learners.run(&mut task, &options, &mut rng) {
+        for pass in 0..self.config.max_passes {
+            // The first pass runs the stages in order; the re-checks after
+            // it, under `Turns::Together`, act on every stage at once.
+            let run = if pass > 0 && self.config.turns == Turns::Together {
+                self.learners
+                    .run_together(&mut task, &options, &mut rng)
+                    .map(|r| (r.success, r.steps))
+            } else {
+                self.learners
+                    .run(&mut task, &options, &mut rng)
+                    .map(|r| (r.success, r.steps))
+            };
+            match run {
                 // Every stage at its goal on one image, nothing moved.
-                Ok(r) if r.success && r.steps == 0 => break,
+                Ok((true, 0)) => break,
                 Ok(_) => {}
                 Err(e) => {
                     result = Err(e);

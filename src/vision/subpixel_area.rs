@@ -178,7 +178,7 @@ impl Coverage {
 /// The coverage of `silhouette`, a silhouette of `image` that the front
 /// end cut after a mean filter of `radius` at `threshold`: the region
 /// where the mean-filtered MaxDiff (eq. 1) lies above the threshold, with
-/// its boundary anti-aliased. Each pixel within [`BAND`] pixels of the
+/// its boundary anti-aliased. Each pixel within two pixels of the
 /// silhouette's outline is covered by clamp(½ + (m − t) / |∇m|, 0, 1):
 /// its signed distance to the threshold's crossing, from the MaxDiff m,
 /// the threshold t and the MaxDiff's gradient there. Pixels deeper inside

@@ -32,7 +32,7 @@ use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Cycle, LearnerEvent, Observer, ServoReport, SupervisedConfig};
+use eyeinhand::servo::{Cycle, HeightCue, LearnerEvent, Observer, ServoReport, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
@@ -41,12 +41,12 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
 
-/// From the goal down to 1 mm above the grasp pose: a skill taught on a
-/// bare table converges within about 1 mm in height elsewhere, and thin
-/// slats are grasped 1 mm above the table, so the full approach would at
-/// times put a finger into it (measured on 20 tables: 5 of 43 picks
-/// refused as unreachable with the full approach, none with this).
-const DESCEND: f64 = DEFAULT_APPROACH - 0.001;
+/// From the goal to the grasp pose: the full approach. A positioning that
+/// ended low would put a finger into the table, which the arm refuses, and
+/// the pick then descends less (`pick::DESCEND_BACKOFF`); descending 1 mm
+/// less on every pick instead left slats grasped up to 2.4 mm above their
+/// grasp height, where 4 of 43 were not lifted (20 tables).
+const DESCEND: f64 = DEFAULT_APPROACH;
 
 /// Top views taught per part, each alone at a seeded place.
 const VIEWS: u64 = 6;
@@ -60,6 +60,16 @@ fn alone(part: &PartSpec, seed: u64) -> Result<Scenario> {
         .parts(vec![part.clone()])
         .seed(seed)
         .build()?)
+}
+
+/// The skills' teaching: height coded by the sub-pixel outline. The
+/// thresholded area moved with the light on the part (the arm's shadow, a
+/// lit or a shaded flank) and left positionings up to 1.9 mm off in height
+/// on 20 tables, the sub-pixel outline up to 1.2 mm.
+fn skill_config() -> SupervisedConfig {
+    let mut config = SupervisedConfig::default();
+    config.encoder.height_cue = HeightCue::SubpixelOutline;
+    config
 }
 
 /// Whether a part is picked in this run: slats, cubes and nuts (bolts are
@@ -183,7 +193,7 @@ fn main() -> Result<()> {
             &p.name,
             d.centre,
             &jog,
-            &SupervisedConfig::default(),
+            &skill_config(),
             DESCEND,
             p.grasp_width + 0.01,
         )?;

@@ -459,3 +459,45 @@ fn flat_user_parts_are_grasped_away_from_their_middle() {
         failed.join("\n")
     );
 }
+
+/// Regression: slats grasped higher than their grasp pose, as a pick's
+/// fine-positioning leaves them (up to about 1.2 mm in height). As one
+/// hexagonal hull, the 3-hole slat 1.5 mm high and 0.3 mm beside was not
+/// lifted (rise 0) at both seeds, and over 4 seeds each, 1.25–2 mm high,
+/// 2 to 5 grasps of 8 failed; the band between a slat's long sides is now
+/// a box, whose contacts with a finger box are exact.
+#[test]
+fn a_slat_grasped_up_to_one_and_a_half_millimetres_high_still_lifts() {
+    let mut failed = Vec::new();
+    for part in [
+        PartSpec::slat(3, PartColor::Red),
+        PartSpec::slat(5, PartColor::Yellow),
+    ] {
+        for seed in [1, 2] {
+            for (dy, dz, yaw) in [
+                (0.0, -1e-3, 0.0),
+                (3e-4, -1.5e-3, 0.0),
+                (0.0, -1.5e-3, 3.6f64.to_radians()),
+                (3e-4, -1e-3, 3.6f64.to_radians()),
+            ] {
+                let scenario = Scenario::builder()
+                    .parts(vec![part.clone()])
+                    .seed(seed)
+                    .build()
+                    .unwrap();
+                let mut tb = Testbed::new(scenario).unwrap();
+                let offset = Isometry3::new(Vector3::new(0.0, dy, dz), Vector3::z() * yaw);
+                Truth::place_tool(&mut tb, &offset).unwrap();
+                tb.open_gripper(part.grasp_width + 0.01);
+                let r = tb.grasp_here();
+                if !r.success {
+                    failed.push(format!(
+                        "{} seed {seed} ({dy}, {dz}, {yaw:.3}): {r:?}",
+                        part.name
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}

@@ -35,7 +35,8 @@
 //!    clipped, see [`crate::vision::select`]);
 //! 6. **grasp**: when the servo converged (or used up its images within
 //!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
-//!    descend along the approach axis, close, lift.
+//!    descend along the approach axis (less, by [`DESCEND_BACKOFF`] steps,
+//!    where the arm refuses the full descent), close, lift.
 //!
 //! Each stage's result is in the [`PickReport`]; how the pick ended is a
 //! [`PickOutcome`].
@@ -67,6 +68,14 @@ use thiserror::Error;
 /// for the pick still to grasp: 1.5 mm and 2°, well inside the gripper's
 /// 5 mm clearance.
 pub const GRASP_TOLERANCE: (f64, f64) = (1.5e-3, 0.035);
+
+/// How the descent to the grasp is shortened when the arm refuses it
+/// (metres per step, steps): 0.25 mm steps up to 2 mm, the spread of the
+/// height a fine-positioning ends at. The descent goes the taught depth
+/// and only as much less as the table forces: a slat is grasped 1 mm above
+/// its bottom, and some 2 mm higher the fingers, on the top of its 4 mm
+/// side, wedge it onto the table instead of lifting it.
+pub const DESCEND_BACKOFF: (f64, usize) = (0.25e-3, 8);
 
 /// A cell that can run the whole task: an [`Arm`] with a [`HandCamera`],
 /// an overview camera, a survey pose and a gripper.
@@ -377,24 +386,38 @@ impl Picker {
         report.servo = Some(servo);
         report.outcome = match outcome {
             Outcome::NotConverged if !close => PickOutcome::NotPositioned(outcome),
-            Outcome::Converged | Outcome::NotConverged => {
-                let down = ToolMotion {
-                    translation: Vector3::new(0.0, 0.0, skill.descend),
-                    rotation: Vector3::zeros(),
-                };
-                if let Err(e) = cell.move_tool(&down) {
-                    PickOutcome::Unreachable(e.to_string())
-                } else if cell.grasp().map_err(cell_err)? {
-                    PickOutcome::Picked
-                } else {
-                    PickOutcome::GraspFailed
-                }
-            }
+            Outcome::Converged | Outcome::NotConverged => match descend(cell, skill.descend) {
+                Err(e) => PickOutcome::Unreachable(e),
+                Ok(()) if cell.grasp().map_err(cell_err)? => PickOutcome::Picked,
+                Ok(()) => PickOutcome::GraspFailed,
+            },
             Outcome::Lost => PickOutcome::LostFromView,
             other => PickOutcome::NotPositioned(other),
         };
         Ok(report)
     }
+}
+
+/// Descends `depth` along the approach axis to the grasp, or as far as
+/// the arm allows: a positioning that ended low by a fraction of a
+/// millimetre puts the taught depth into the table, which the arm refuses;
+/// the descent is then shortened by [`DESCEND_BACKOFF`] steps (a guarded
+/// descent) rather than grasping higher on every part. The arm's last
+/// refusal, in words, when even the shortest one is refused.
+fn descend<C: Workcell>(cell: &mut C, depth: f64) -> Result<(), String> {
+    let (step, steps) = DESCEND_BACKOFF;
+    let mut refused = String::new();
+    for k in 0..=steps {
+        let down = ToolMotion {
+            translation: Vector3::new(0.0, 0.0, depth - k as f64 * step),
+            rotation: Vector3::zeros(),
+        };
+        match cell.move_tool(&down) {
+            Ok(()) => return Ok(()),
+            Err(e) => refused = e.to_string(),
+        }
+    }
+    Err(refused)
 }
 
 /// Gathers one coarse-map sample and teaches one skill, with the operator

@@ -29,7 +29,10 @@
 //! when that is convex, else one convex prism per piece of the outline cut
 //! at its reflex corners along the edges ending there (an L into two
 //! rectangles, a cross into rectangles); a rectangular outline or piece is
-//! a box. The reduction cuts only the slats' rounded ends, by up to 3 mm.
+//! a box. A convex outline with parallel sides is first cut across their
+//! ends: the band between them is a box, the pieces beyond (a slat's
+//! rounded ends) are reduced. The reduction cuts only those ends, by
+//! under 1 mm.
 //!
 //! ## Why rectangles are boxes
 //!
@@ -210,14 +213,21 @@ impl Shape {
             } => {
                 let outer = polygon::oriented(outline, true)?;
                 let prisms = if polygon::is_convex(&outer) {
-                    // Parry's polyhedral contacts lose thin hulls with many
-                    // near-coplanar facets (a 4 mm slat fell through
-                    // another): a convex outline's collider keeps its 6
-                    // most significant corners.
-                    vec![prism(
-                        polygon::decimated(&outer, MAX_HULL_CORNERS),
-                        *half_height,
-                    )?]
+                    // The band between the longest parallel sides, where
+                    // the fingers close on a slat, is a box (a slat as one
+                    // hexagonal hull lost 2 of 8 grasps 0.5 mm high and
+                    // 3.6° off, as a box none). Parry's polyhedral contacts
+                    // lose thin hulls with many near-coplanar facets (a
+                    // 4 mm slat fell through another), so each piece
+                    // beyond keeps its 6 most significant corners; the
+                    // band is cut first, as decimating the whole outline
+                    // dropped a corner of the 3-hole slat's sides.
+                    polygon::parallel_band(&outer)
+                        .into_iter()
+                        .map(|piece| {
+                            prism(polygon::decimated(&piece, MAX_HULL_CORNERS), *half_height)
+                        })
+                        .collect::<Result<Vec<_>, _>>()?
                 } else {
                     polygon::convex_pieces(&outer)?
                         .into_iter()

@@ -307,6 +307,105 @@ pub(crate) fn convex_pieces(outer: &[[f64; 2]]) -> Result<Vec<Vec<[f64; 2]>>, Si
     Ok(done)
 }
 
+/// A convex counter-clockwise polygon cut across its longest pair of
+/// parallel opposite sides at the ends of their overlap: the band between
+/// them, a rectangle, and the pieces beyond it (a slat's rounded ends);
+/// the polygon alone where no two sides are parallel. The band becomes a
+/// box for the physics, so that fingers closing on those sides get exact
+/// contacts (see `parts`).
+pub(crate) fn parallel_band(p: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
+    let n = p.len();
+    let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    let len = |a: [f64; 2]| a[0].hypot(a[1]);
+    /// Side `i`'s first corner and unit direction, the distance to the
+    /// side opposite, and their overlap along side `i` (from, to).
+    #[derive(Clone, Copy)]
+    struct Band {
+        a: [f64; 2],
+        u: [f64; 2],
+        width: f64,
+        from: f64,
+        to: f64,
+    }
+    // The pair of anti-parallel sides with the longest overlap.
+    let mut best: Option<Band> = None;
+    for i in 0..n {
+        let (a, b) = (p[i], p[(i + 1) % n]);
+        let l = len(sub(b, a));
+        if l <= 0.0 {
+            continue;
+        }
+        let u = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
+        for j in 0..n {
+            let (c, d) = (p[j], p[(j + 1) % n]);
+            let e = sub(d, c);
+            let le = len(e);
+            if j == i || le <= 0.0 || dot(u, e) >= 0.0 {
+                continue;
+            }
+            if (u[0] * e[1] - u[1] * e[0]).abs() > 1e-9 * le {
+                continue;
+            }
+            let (from, to) = (dot(sub(d, a), u).max(0.0), dot(sub(c, a), u).min(l));
+            let width = u[0] * (c[1] - a[1]) - u[1] * (c[0] - a[0]);
+            if to - from > best.map_or(0.0, |b| b.to - b.from) && width > 0.0 {
+                best = Some(Band {
+                    a,
+                    u,
+                    width,
+                    from,
+                    to,
+                });
+            }
+        }
+    }
+    let Some(Band {
+        a,
+        u,
+        width,
+        from,
+        to,
+    }) = best
+    else {
+        return vec![p.to_vec()];
+    };
+    let normal = [-u[1], u[0]];
+    let at = |s: f64, t: f64| {
+        [
+            a[0] + s * u[0] + t * normal[0],
+            a[1] + s * u[1] + t * normal[1],
+        ]
+    };
+    let band = vec![at(from, 0.0), at(to, 0.0), at(to, width), at(from, width)];
+    // The polygon beyond each end of the band (a half-plane clip).
+    let beyond = |limit: f64, sign: f64| {
+        let side = |q: [f64; 2]| sign * (dot(sub(q, a), u) - limit);
+        let mut out = Vec::new();
+        for k in 0..n {
+            let (q, r) = (p[k], p[(k + 1) % n]);
+            let (sq, sr) = (side(q), side(r));
+            if sq >= 0.0 {
+                out.push(q);
+            }
+            if (sq > 0.0) != (sr > 0.0) && sq != sr && (sq < 0.0 || sr < 0.0) {
+                let t = sq / (sq - sr);
+                out.push([q[0] + t * (r[0] - q[0]), q[1] + t * (r[1] - q[1])]);
+            }
+        }
+        out
+    };
+    let scale = width * (to - from);
+    let mut pieces = vec![band];
+    for piece in [beyond(from, -1.0), beyond(to, 1.0)] {
+        let piece = without_flat_corners(&piece);
+        if piece.len() >= 3 && signed_area2(&piece) > 1e-9 * scale {
+            pieces.push(piece);
+        }
+    }
+    pieces
+}
+
 /// A convex polygon that is a rectangle: its centre, half side lengths and
 /// the angle of its first side, or `None`.
 pub(crate) fn rectangle(p: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
@@ -409,6 +508,34 @@ mod tests {
                 .any(|p| rectangle(p).is_some_and(|r| r.1 == [22.0, 6.0] || r.1 == [6.0, 22.0])),
             "{pieces:?}"
         );
+    }
+
+    #[test]
+    fn a_stadium_splits_into_a_band_and_its_two_ends() {
+        // A slat's outline: a 60 × 20 stadium, decimated as its collider is.
+        let mut stadium = Vec::new();
+        for k in 0..=16 {
+            let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 16.0;
+            stadium.push([20.0 + 10.0 * a.cos(), 10.0 * a.sin()]);
+        }
+        for k in 0..=16 {
+            let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 16.0;
+            stadium.push([-20.0 + 10.0 * a.cos(), 10.0 * a.sin()]);
+        }
+        let hull = oriented(&stadium, true).unwrap();
+        let pieces = parallel_band(&hull);
+        assert_eq!(pieces.len(), 3, "{pieces:?}");
+        let band = rectangle(&pieces[0]).expect("the band is a rectangle");
+        assert!(
+            (band.1[0] - 20.0).abs() < 1e-9 && (band.1[1] - 10.0).abs() < 1e-9,
+            "{band:?}"
+        );
+        let area: f64 = pieces.iter().map(|p| signed_area2(p)).sum();
+        assert!((area - signed_area2(&hull)).abs() < 1e-9 * area);
+        assert!(pieces.iter().all(|p| is_convex(p) && signed_area2(p) > 0.0));
+        // No parallel sides: the polygon itself.
+        let triangle = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        assert_eq!(parallel_band(&triangle), vec![triangle.to_vec()]);
     }
 
     #[test]

@@ -29,12 +29,13 @@ mod record_arg;
 use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
-use eyeinhand::pick::{CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
+use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::servo::{Cycle, HeightCue, LearnerEvent, Observer, ServoReport, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
+use eyeinhand::sim::scene::FingerModel;
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
@@ -70,6 +71,26 @@ fn skill_config() -> SupervisedConfig {
     let mut config = SupervisedConfig::default();
     config.encoder.height_cue = HeightCue::SubpixelOutline;
     config
+}
+
+/// What the operator tells a skill about its grasp: the fingers' boxes
+/// (the gripper's own), the part's symmetry, and for a slat the slide
+/// along it that keeps both fingers on its straight sides (at most 30 mm:
+/// further out a long slat's weight turns it in the jaws).
+fn clearance(p: &PartSpec, fingers: &[FingerModel; 2]) -> Result<Clearance> {
+    let h = fingers[0].half_extents;
+    let slide = if p.name.starts_with("slat") {
+        let (lo, hi) = p.geometry.mesh()?.bounds().context("mesh")?;
+        let straight = f64::from(hi[0] - lo[0]) / 2.0 - p.grasp_width / 2.0;
+        (straight - h[0]).clamp(0.0, 0.03)
+    } else {
+        0.0
+    };
+    Ok(Clearance {
+        finger: [2.0 * h[0], 2.0 * h[1]],
+        slide,
+        symmetry: p.symmetry,
+    })
 }
 
 /// Whether a part is picked in this run: slats, cubes and nuts (bolts are
@@ -197,8 +218,9 @@ fn main() -> Result<()> {
             DESCEND,
             p.grasp_width + 0.01,
         )?;
+        let clearance = clearance(p, &c.testbed().puma().fingers())?;
         samples.push(sample);
-        skills.push(skill);
+        skills.push(skill.with_clearance(clearance));
         renderer = Some(c.into_parts().1);
         bar.inc(1);
     }

@@ -5,11 +5,11 @@
 
 use eyeinhand::nalgebra::{Isometry3, Point2, Vector3};
 use eyeinhand::pick::{
-    CoarseMap, CoarseSample, PartSkill, PickError, Picker, Workcell, teach_at_goal,
+    Clearance, CoarseMap, CoarseSample, PartSkill, PickError, Picker, Workcell, teach_at_goal,
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::SupervisedConfig;
+use eyeinhand::servo::{Arm, Dof, SupervisedConfig};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use eyeinhand::vision::Target;
@@ -284,4 +284,70 @@ fn two_parts_are_picked_from_a_cluttered_table_and_a_missing_one_is_an_error() {
         picker.pick(&mut c, &nut.name),
         Err(PickError::NotTaught(_))
     ));
+}
+
+/// Regression (the example's table 0): a nut beside one end of a 3-hole
+/// slat, 27 mm from its axis, where the nominal grasp's finger came down on
+/// it (`FingersCollide`). The hand image at the goal shows the nut in the
+/// finger's footprint; the grasp slides along the slat to where both
+/// footprints are clear, and lifts it.
+#[test]
+fn a_grasp_slides_along_a_slat_clear_of_a_nut_beside_it() {
+    let red3 = PartSpec::slat(3, PartColor::Red);
+    let mut skill = skill(&red3);
+    let (x, y, yaw) = (0.27, 0.0, 0.4f64);
+    let (dx, dy) = (-0.0135, 0.027);
+    let table = || {
+        cell(
+            vec![red3.clone(), PartSpec::nut(PartColor::Orange)],
+            Some(vec![
+                Placement::At { x, y, yaw },
+                Placement::At {
+                    x: x + dx * yaw.cos() - dy * yaw.sin(),
+                    y: y + dx * yaw.sin() + dy * yaw.cos(),
+                    yaw: 0.3,
+                },
+            ]),
+            0,
+            7,
+        )
+    };
+    let at_goal = |c: &mut Cell, open: f64| {
+        Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        c.open_gripper(open).unwrap();
+    };
+    let grasp = |c: &mut Cell| {
+        c.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).unwrap();
+        c.testbed_mut().grasp_here()
+    };
+    // The nominal grasp comes down on the nut.
+    let mut c = table();
+    at_goal(&mut c, skill.open_width);
+    let r = grasp(&mut c);
+    assert_eq!(
+        r.failure,
+        Some(eyeinhand::sim::scene::GraspFailure::FingersCollide),
+        "{r:?}"
+    );
+
+    let h = c.testbed().puma().fingers()[0].half_extents;
+    let clearance = Clearance {
+        finger: [2.0 * h[0], 2.0 * h[1]],
+        slide: 0.01,
+        symmetry: 2,
+    };
+    skill = skill.with_clearance(clearance);
+    let mut c = table();
+    at_goal(&mut c, skill.open_width);
+    let image = c.grab().unwrap();
+    let choice = clearance
+        .free_grasp(&skill.servo, &image, skill.open_width)
+        .unwrap()
+        .expect("a free grasp along the slat");
+    assert!(choice.slide.abs() > 0.0, "{choice:?}");
+    c.move_tool(&Dof::Rz.motion(choice.turn)).unwrap();
+    c.move_tool(&Dof::Tx.motion(choice.slide)).unwrap();
+    let r = grasp(&mut c);
+    assert!(r.success, "{choice:?}: {r:?}");
+    assert_eq!(Truth::held(c.testbed()), Some(0));
 }

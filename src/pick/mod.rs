@@ -35,8 +35,11 @@
 //!    clipped, see [`crate::vision::select`]);
 //! 6. **grasp**: when the servo converged (or used up its images within
 //!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
-//!    descend along the approach axis (less, by [`DESCEND_BACKOFF`] steps,
-//!    where the arm refuses the full descent), close, lift.
+//!    for a skill with a [`Clearance`] turn and slide to a grasp whose
+//!    fingers are clear of the other parts in the hand image
+//!    ([`PickOutcome::Blocked`] where none is), descend along the approach
+//!    axis (less, by [`DESCEND_BACKOFF`] steps, where the arm refuses the
+//!    full descent), close, lift.
 //!
 //! Each stage's result is in the [`PickReport`]; how the pick ended is a
 //! [`PickOutcome`].
@@ -48,8 +51,10 @@
 //! # Ok(()) }
 //! ```
 
+mod clearance;
 mod coarse;
 
+pub use clearance::{CLEARANCE_MARGIN, Clearance, GraspChoice};
 pub use coarse::{CoarseMap, CoarseSample};
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
@@ -152,6 +157,9 @@ pub enum PickOutcome {
     LostFromView,
     /// Fine-positioning ended away from the goal view, for this reason.
     NotPositioned(Outcome),
+    /// Positioned, but every grasp the skill allows would put a finger
+    /// on another part (see [`Clearance`]): not tried.
+    Blocked,
     /// Positioned, but the grasp held nothing.
     GraspFailed,
 }
@@ -173,6 +181,9 @@ pub struct PickReport {
     pub turn: f64,
     /// The fine-positioning run, where it ran.
     pub servo: Option<ServoReport>,
+    /// The grasp chosen clear of the other parts, where the skill has a
+    /// [`Clearance`] and the pick got that far.
+    pub grasp: Option<GraspChoice>,
 }
 
 impl PickReport {
@@ -200,6 +211,10 @@ pub struct PartSkill {
     pub descend: f64,
     /// Gripper opening for the part, metres.
     pub open_width: f64,
+    /// Where the fingers go and which grasps are alike, to grasp clear of
+    /// the other parts; `None` grasps at the goal whatever lies beside.
+    #[serde(default)]
+    pub clearance: Option<Clearance>,
 }
 
 impl PartSkill {
@@ -251,7 +266,16 @@ impl PartSkill {
             approach_height,
             descend,
             open_width,
+            clearance: None,
         })
+    }
+
+    /// The skill, grasping clear of the other parts as `clearance` allows.
+    pub fn with_clearance(self, clearance: Clearance) -> Self {
+        Self {
+            clearance: Some(clearance),
+            ..self
+        }
     }
 }
 
@@ -352,6 +376,7 @@ impl Picker {
             coarse,
             turn: 0.0,
             servo: None,
+            grasp: None,
         };
         cell.open_gripper(skill.open_width).map_err(cell_err)?;
         if let Err(e) = cell.move_tool(&coarse) {
@@ -386,16 +411,51 @@ impl Picker {
         report.servo = Some(servo);
         report.outcome = match outcome {
             Outcome::NotConverged if !close => PickOutcome::NotPositioned(outcome),
-            Outcome::Converged | Outcome::NotConverged => match descend(cell, skill.descend) {
-                Err(e) => PickOutcome::Unreachable(e),
-                Ok(()) if cell.grasp().map_err(cell_err)? => PickOutcome::Picked,
-                Ok(()) => PickOutcome::GraspFailed,
-            },
+            Outcome::Converged | Outcome::NotConverged => {
+                if let Some(clearance) = &skill.clearance {
+                    let image = cell.grab().map_err(cell_err)?;
+                    let Some(choice) =
+                        clearance.free_grasp(&skill.servo, &image, skill.open_width)?
+                    else {
+                        report.outcome = PickOutcome::Blocked;
+                        return Ok(report);
+                    };
+                    report.grasp = Some(choice);
+                    if let Err(e) = move_to_grasp(cell, &choice) {
+                        report.outcome = PickOutcome::Unreachable(e);
+                        return Ok(report);
+                    }
+                }
+                match descend(cell, skill.descend) {
+                    Err(e) => PickOutcome::Unreachable(e),
+                    Ok(()) if cell.grasp().map_err(cell_err)? => PickOutcome::Picked,
+                    Ok(()) => PickOutcome::GraspFailed,
+                }
+            }
             Outcome::Lost => PickOutcome::LostFromView,
             other => PickOutcome::NotPositioned(other),
         };
         Ok(report)
     }
+}
+
+/// Turns and slides the tool from the goal to `choice`'s grasp (nothing
+/// for the nominal one); the arm's refusal in words.
+fn move_to_grasp<C: Workcell>(cell: &mut C, choice: &GraspChoice) -> Result<(), String> {
+    let turn = ToolMotion {
+        translation: Vector3::zeros(),
+        rotation: Vector3::new(0.0, 0.0, choice.turn),
+    };
+    let slide = ToolMotion {
+        translation: Vector3::new(choice.slide, 0.0, 0.0),
+        rotation: Vector3::zeros(),
+    };
+    for m in [turn, slide] {
+        if m.translation.norm() + m.rotation.norm() > 0.0 {
+            cell.move_tool(&m).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
 }
 
 /// Descends `depth` along the approach axis to the grasp, or as far as

@@ -1,0 +1,201 @@
+//! A grasp the fingers can descend to (stage 6 of the [pick](super)):
+//! the hand image at the goal view shows where the other parts lie beside
+//! the target, and the servo's learned image Jacobian says where the
+//! fingers will be in that image — no camera model.
+//!
+//! A finger at the grasp covers a rectangle of the table beside the part
+//! (its width along the tool x axis, its thickness outward from the open
+//! jaw along the closing y axis). Mapped into the goal-view image by the
+//! inverse of the Jacobian's planar block (metres of tool motion per pixel
+//! of centroid offset, measured at the part's depth), the rectangle must
+//! hold no pixel of another part: a silhouette pixel of the image that the
+//! target selection did not keep. Where the nominal grasp is blocked, the
+//! grasps the skill allows are tried nearest first: turned by the part's
+//! symmetry (a cube's other pair of faces) and slid along the tool x axis
+//! (along a slat). None free is [`super::PickOutcome::Blocked`], never a
+//! grasp into a neighbour.
+
+use super::PickError;
+use crate::servo::{ServoError, SupervisedServo};
+use crate::vision::{
+    DEFAULT_COLOUR_TOLERANCE, Mask, Preprocessor, PreprocessorConfig, Target, hue, hue_difference,
+};
+use image::RgbImage;
+use nalgebra::{Matrix2, Rotation2, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Margin around each finger's footprint, metres: the positioning's
+/// spread across (within 0.5 mm) and a neighbour's flank, which the image
+/// shows foreshortened.
+pub const CLEARANCE_MARGIN: f64 = 1e-3;
+
+/// Spacing of the samples of a footprint and of the slides tried, metres.
+const SAMPLE_STEP: f64 = 5e-4;
+
+/// Samples on another part that block a footprint: a patch of about
+/// 1 mm², not a stray pixel of the colour clipping at the target's seam.
+const MIN_HITS: usize = 3;
+
+/// Slides tried along the tool x axis, metres apart.
+const SLIDE_STEP: f64 = 2e-3;
+
+/// Where a skill's fingers go at the grasp, and which other grasps of the
+/// part are as good (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Clearance {
+    /// Each finger's footprint on the table at the grasp, metres: its
+    /// width along the tool x axis and its thickness along the closing
+    /// (tool y) axis, outward from the open jaw.
+    pub finger: [f64; 2],
+    /// How far the grasp may slide along the tool x axis either way,
+    /// metres (0 for a part grasped only at its centre).
+    pub slide: f64,
+    /// The part's rotational symmetry order about the approach axis:
+    /// grasps 360°/n apart are the same grasp.
+    pub symmetry: u32,
+}
+
+/// The grasp chosen: a turn about the tool axis, then a slide along the
+/// turned tool x axis, from the goal pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GraspChoice {
+    /// Turn about the approach axis, radians.
+    pub turn: f64,
+    /// Slide along the (turned) tool x axis, metres.
+    pub slide: f64,
+}
+
+impl Clearance {
+    fn validate(&self) -> Result<(), PickError> {
+        let ok = self.finger.iter().all(|v| v.is_finite() && *v > 0.0)
+            && self.slide.is_finite()
+            && self.slide >= 0.0
+            && self.symmetry >= 1;
+        if ok {
+            Ok(())
+        } else {
+            Err(PickError::Servo(ServoError::InvalidConfig {
+                name: "clearance",
+                value: self.slide,
+                expected: "finger sizes > 0, slide ≥ 0, symmetry ≥ 1",
+            }))
+        }
+    }
+
+    /// The first free grasp, nearest the nominal one first, for `servo`
+    /// at its goal view in `image` with the jaws open to `open_width`;
+    /// `None` when every one allowed is blocked. Errors: an invalid
+    /// clearance, the front end's, and a servo whose Jacobian cannot map
+    /// tool motions into the image.
+    pub fn free_grasp(
+        &self,
+        servo: &SupervisedServo,
+        image: &RgbImage,
+        open_width: f64,
+    ) -> Result<Option<GraspChoice>, PickError> {
+        self.validate()?;
+        let encoder = servo.encoder();
+        let (target, _) = encoder.observe(image)?;
+        let all = Preprocessor::new(PreprocessorConfig {
+            target: Target::default(),
+            largest_component: false,
+            ..*encoder.front_end().config()
+        })
+        .map_err(ServoError::from)?
+        .silhouette(image)
+        .map_err(ServoError::from)?;
+        let column = |i: usize| {
+            let mut d = [0.0; 4];
+            d[i] = 1.0;
+            let r = servo.remaining_relative(d);
+            Vector2::new(r[0], r[1])
+        };
+        let to_pixels = Matrix2::from_columns(&[column(0), column(1)])
+            .try_inverse()
+            .ok_or(PickError::Servo(ServoError::InvalidConfig {
+                name: "image Jacobian",
+                value: 0.0,
+                expected: "an invertible planar block",
+            }))?;
+        let grasp_pixel = encoder.goal().centroid.coords;
+        let blocked = |choice: &GraspChoice| {
+            let turn = Rotation2::new(choice.turn);
+            let [w, t] = self.finger.map(|v| v + 2.0 * CLEARANCE_MARGIN);
+            let inner = open_width / 2.0 - CLEARANCE_MARGIN;
+            let (nx, ny) = (
+                (w / SAMPLE_STEP).ceil() as usize,
+                (t / SAMPLE_STEP).ceil() as usize,
+            );
+            // The hues of the other parts' pixels under each finger.
+            let hues: Vec<Vec<f64>> = [-1.0, 1.0]
+                .iter()
+                .map(|side| {
+                    let mut out = Vec::new();
+                    for i in 0..=nx {
+                        for j in 0..=ny {
+                            let x = choice.slide - w / 2.0 + w * i as f64 / nx as f64;
+                            let y = side * (inner + t * j as f64 / ny as f64);
+                            let p = grasp_pixel + to_pixels * (turn * Vector2::new(x, y));
+                            if let Some(h) = other_part(image, &all, &target, p) {
+                                out.push(h);
+                            }
+                        }
+                    }
+                    out
+                })
+                .collect();
+            // A colour under both fingers is a part passing under the
+            // target, whole in view and so on top: the jaws straddle it.
+            let beneath = |h: f64, other: &[f64]| {
+                other
+                    .iter()
+                    .any(|&g| hue_difference(h, g) <= DEFAULT_COLOUR_TOLERANCE)
+            };
+            let beside = |k: usize| {
+                hues[k]
+                    .iter()
+                    .filter(|&&h| !beneath(h, &hues[1 - k]))
+                    .count()
+            };
+            beside(0) + beside(1) >= MIN_HITS
+        };
+        let n = self.symmetry.max(1);
+        let slides = (self.slide / SLIDE_STEP).floor() as i64;
+        let mut choices: Vec<GraspChoice> = (0..n)
+            .flat_map(|k| {
+                // Turns either way, the smaller first: k·2π/n in (−π, π].
+                let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                let turn = if a > std::f64::consts::PI {
+                    a - std::f64::consts::TAU
+                } else {
+                    a
+                };
+                (-slides..=slides).map(move |s| GraspChoice {
+                    turn,
+                    slide: s as f64 * SLIDE_STEP,
+                })
+            })
+            .collect();
+        // Nearest first: the least slide, then the least turn.
+        choices.sort_by(|a, b| {
+            a.slide
+                .abs()
+                .total_cmp(&b.slide.abs())
+                .then(a.turn.abs().total_cmp(&b.turn.abs()))
+        });
+        Ok(choices.into_iter().find(|c| !blocked(c)))
+    }
+}
+
+/// The hue of pixel `p` of `image` where it is a silhouette pixel of
+/// `all` that the target's silhouette does not hold (an infinite hue for a
+/// grey one); `None` elsewhere and outside the image (unseen, so free).
+fn other_part(image: &RgbImage, all: &Mask, target: &Mask, p: Vector2<f64>) -> Option<f64> {
+    let (x, y) = (p.x.round(), p.y.round());
+    if !(x >= 0.0 && y >= 0.0 && x < f64::from(all.width()) && y < f64::from(all.height())) {
+        return None;
+    }
+    let (x, y) = (x as u32, y as u32);
+    (all.get(x, y) && !target.get(x, y))
+        .then(|| hue(image.get_pixel(x, y).0.map(f64::from)).unwrap_or(f64::INFINITY))
+}

@@ -75,8 +75,11 @@ fn skill_config() -> SupervisedConfig {
 
 /// What the operator tells a skill about its grasp: the fingers' boxes
 /// (the gripper's own), the part's symmetry, and for a slat the slide
-/// along it that keeps both fingers on its straight sides (at most 30 mm:
-/// further out a long slat's weight turns it in the jaws).
+/// along it that keeps both fingers on its straight sides, at most 30 mm:
+/// grasps as far out as the sides allow lifted 5- and 7-hole slats 8 of 8
+/// times, but the footprints, mapped into the image by the Jacobian's
+/// linear part, are not to be trusted that far out (on table 18 a 44 mm
+/// slide judged clear came down on a neighbour).
 fn clearance(p: &PartSpec, fingers: &[FingerModel; 2]) -> Result<Clearance> {
     let h = fingers[0].half_extents;
     let slide = if p.name.starts_with("slat") {

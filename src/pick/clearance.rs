@@ -12,8 +12,18 @@
 //! target selection did not keep. Where the nominal grasp is blocked, the
 //! grasps the skill allows are tried nearest first: turned by the part's
 //! symmetry (a cube's other pair of faces) and slid along the tool x axis
-//! (along a slat). None free is [`super::PickOutcome::Blocked`], never a
-//! grasp into a neighbour.
+//! (along a slat). None free is [`super::PickOutcome::Blocked`], not a
+//! grasp into a neighbour. A colour seen under both fingers is taken for a
+//! part passing under the target (the target is whole in view, so it lies
+//! on top), which the jaws straddle.
+//!
+//! Limits, as measured on the seeded tables of `examples/pick.rs`: one
+//! image says nothing of heights, so a tall neighbour's top, seen in
+//! perspective, can cover a footprint that is clear at the table (a 25 mm
+//! cube beside a nut: blocked, where the nominal grasp had lifted it); and
+//! the Jacobian's planar block is the image's linear part at the goal, so
+//! footprints far from the goal centroid are placed less well (a 44 mm
+//! slide along a 7-hole slat, judged clear, came down on a neighbour).
 
 use super::PickError;
 use crate::servo::{ServoError, SupervisedServo};

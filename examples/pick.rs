@@ -29,24 +29,25 @@ mod record_arg;
 use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
-use eyeinhand::pick::{CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
+use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Cycle, LearnerEvent, Observer, ServoReport, SupervisedConfig};
+use eyeinhand::servo::{Cycle, HeightCue, LearnerEvent, Observer, ServoReport, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
+use eyeinhand::sim::scene::FingerModel;
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
 
-/// From the goal down to 1 mm above the grasp pose: a skill taught on a
-/// bare table converges within about 1 mm in height elsewhere, and thin
-/// slats are grasped 1 mm above the table, so the full approach would at
-/// times put a finger into it (measured on 20 tables: 5 of 43 picks
-/// refused as unreachable with the full approach, none with this).
-const DESCEND: f64 = DEFAULT_APPROACH - 0.001;
+/// From the goal to the grasp pose: the full approach. A positioning that
+/// ended low would put a finger into the table, which the arm refuses, and
+/// the pick then descends less (`pick::DESCEND_BACKOFF`); descending 1 mm
+/// less on every pick instead left slats grasped up to 2.4 mm above their
+/// grasp height, where 4 of 43 were not lifted (20 tables).
+const DESCEND: f64 = DEFAULT_APPROACH;
 
 /// Top views taught per part, each alone at a seeded place.
 const VIEWS: u64 = 6;
@@ -60,6 +61,39 @@ fn alone(part: &PartSpec, seed: u64) -> Result<Scenario> {
         .parts(vec![part.clone()])
         .seed(seed)
         .build()?)
+}
+
+/// The skills' teaching: height coded by the sub-pixel outline. The
+/// thresholded area moved with the light on the part (the arm's shadow, a
+/// lit or a shaded flank) and left positionings up to 1.9 mm off in height
+/// on 20 tables, the sub-pixel outline up to 1.2 mm.
+fn skill_config() -> SupervisedConfig {
+    let mut config = SupervisedConfig::default();
+    config.encoder.height_cue = HeightCue::SubpixelOutline;
+    config
+}
+
+/// What the operator tells a skill about its grasp: the fingers' boxes
+/// (the gripper's own), the part's symmetry, and for a slat the slide
+/// along it that keeps both fingers on its straight sides, at most 30 mm:
+/// grasps as far out as the sides allow lifted 5- and 7-hole slats 8 of 8
+/// times, but the footprints, mapped into the image by the Jacobian's
+/// linear part, are not to be trusted that far out (on table 18 a 44 mm
+/// slide judged clear came down on a neighbour).
+fn clearance(p: &PartSpec, fingers: &[FingerModel; 2]) -> Result<Clearance> {
+    let h = fingers[0].half_extents;
+    let slide = if p.name.starts_with("slat") {
+        let (lo, hi) = p.geometry.mesh()?.bounds().context("mesh")?;
+        let straight = f64::from(hi[0] - lo[0]) / 2.0 - p.grasp_width / 2.0;
+        (straight - h[0]).clamp(0.0, 0.03)
+    } else {
+        0.0
+    };
+    Ok(Clearance {
+        finger: [2.0 * h[0], 2.0 * h[1]],
+        slide,
+        symmetry: p.symmetry,
+    })
 }
 
 /// Whether a part is picked in this run: slats, cubes and nuts (bolts are
@@ -183,12 +217,13 @@ fn main() -> Result<()> {
             &p.name,
             d.centre,
             &jog,
-            &SupervisedConfig::default(),
+            &skill_config(),
             DESCEND,
             p.grasp_width + 0.01,
         )?;
+        let clearance = clearance(p, &c.testbed().puma().fingers())?;
         samples.push(sample);
-        skills.push(skill);
+        skills.push(skill.with_clearance(clearance));
         renderer = Some(c.into_parts().1);
         bar.inc(1);
     }

@@ -1,7 +1,8 @@
 //! One closed-loop cycle of the supervised servo on the simulated cell,
 //! split into its parts: grab (render and read back), front end
 //! (silhouette), state encoding (moments, crop, eigenspace projection and
-//! decoding) and controller (the bounded correction), for a cube (the
+//! decoding; `state_encoding_subpixel` with `Outline::Subpixel`) and
+//! controller (the bounded correction), for a cube (the
 //! eigenspace coding) and a slat (the moment axis), at 320×240 and 640×480.
 //!
 //! `cargo bench --bench cycle`. The `full` case is what a servo waits for
@@ -10,7 +11,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{EncoderConfig, Outline, StateEncoder, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::Intrinsics;
 use eyeinhand::sim::{DEFAULT_APPROACH, parts::catalogue};
 use std::hint::black_box;
@@ -38,6 +39,16 @@ fn cycle(c: &mut Criterion) {
                 &SupervisedConfig::default(),
             )
             .expect("taught");
+            // The sub-pixel outline's encoder, taught at the same goal.
+            let subpixel = StateEncoder::teach(
+                &mut cell,
+                Preprocessor::default(),
+                &EncoderConfig {
+                    outline: Outline::Subpixel,
+                    ..EncoderConfig::default()
+                },
+            )
+            .expect("taught");
             let offset = Isometry3::new(Vector3::new(0.002, -0.001, 0.004), Vector3::z() * 0.05);
             Truth::place_tool(cell.testbed_mut(), &(goal * offset)).expect("start");
             let image = cell.grab().expect("image");
@@ -53,6 +64,9 @@ fn cycle(c: &mut Criterion) {
             });
             group.bench_function(format!("{id}/state_encoding"), |b| {
                 b.iter(|| black_box(servo.encoder().encode_view(&image, &mask).expect("state")))
+            });
+            group.bench_function(format!("{id}/state_encoding_subpixel"), |b| {
+                b.iter(|| black_box(subpixel.encode_view(&image, &mask).expect("state")))
             });
             group.bench_function(format!("{id}/controller"), |b| {
                 b.iter(|| black_box(servo.correction(&state).expect("correction")))

@@ -4,9 +4,9 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
-//! for the user parts). Writes `out/catalogue/table.md` and
+//! for the user parts; `--subpixel` teaches with `Outline::Subpixel`). Writes `out/catalogue/table.md` and
 //! `out/catalogue/goal_views.png` (each goal view beside its silhouette).
 //! With `--record PATH`, the first run of every part goes to an MCAP file
 //! for Foxglove (images, silhouettes, states, motions, transforms, truth).
@@ -20,7 +20,7 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorded;
 use eyeinhand::servo::Observer;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo, TeachEvent};
+use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, mesh};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -138,6 +138,13 @@ impl Observer for Teaching<'_> {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
+    let outline = match args.iter().position(|a| a == "--subpixel") {
+        Some(i) => {
+            args.remove(i);
+            Outline::Subpixel
+        }
+        None => Outline::Thresholded,
+    };
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
     let mut parts: Vec<PartSpec> = catalogue();
@@ -173,7 +180,8 @@ fn main() -> Result<()> {
         let mut cell = Cell::new(Testbed::new(scenario)?, renderer.take().expect("renderer"));
         Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
         let goal_image = cell.grab()?;
-        let config = SupervisedConfig::default();
+        let mut config = SupervisedConfig::default();
+        config.encoder.outline = outline;
         let mut teaching = Teaching {
             bar: &bar,
             name: &part.name,

@@ -32,7 +32,7 @@ use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Cycle, HeightCue, LearnerEvent, Observer, ServoReport, SupervisedConfig};
+use eyeinhand::servo::{Cycle, LearnerEvent, Observer, Outline, ServoReport, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::scene::FingerModel;
@@ -69,7 +69,7 @@ fn alone(part: &PartSpec, seed: u64) -> Result<Scenario> {
 /// on 20 tables, the sub-pixel outline up to 1.2 mm.
 fn skill_config() -> SupervisedConfig {
     let mut config = SupervisedConfig::default();
-    config.encoder.height_cue = HeightCue::SubpixelOutline;
+    config.encoder.outline = Outline::Subpixel;
     config
 }
 

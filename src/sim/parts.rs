@@ -687,7 +687,18 @@ mod tests {
             [0.0, 0.01],
         ];
         assert_eq!(types(plate), [ShapeType::Cuboid]);
-        assert_eq!(types(mesh::hexagon(0.014)), [ShapeType::ConvexPolyhedron]);
+        // A convex outline with parallel sides: the band between them is a
+        // box, the ends hulls; without parallel sides, one hull.
+        assert_eq!(
+            types(mesh::hexagon(0.014)),
+            [
+                ShapeType::Cuboid,
+                ShapeType::ConvexPolyhedron,
+                ShapeType::ConvexPolyhedron
+            ]
+        );
+        let triangle = vec![[0.0, 0.0], [0.03, 0.0], [0.0, 0.02]];
+        assert_eq!(types(triangle), [ShapeType::ConvexPolyhedron]);
     }
 
     #[test]

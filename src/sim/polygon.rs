@@ -314,6 +314,9 @@ pub(crate) fn convex_pieces(outer: &[[f64; 2]]) -> Result<Vec<Vec<[f64; 2]>>, Si
 /// box for the physics, so that fingers closing on those sides get exact
 /// contacts (see `parts`).
 pub(crate) fn parallel_band(p: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
+    // A corner on a straight side would split that side in two, and the
+    // band would cover only the half of it that overlaps most.
+    let p = &without_flat_corners(p);
     let n = p.len();
     let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];

@@ -10,11 +10,7 @@ use eyeinhand::sim::{DEFAULT_APPROACH, Placement, Scenario, SimError, Testbed, T
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// The part alone on the table, the tool placed at `offset` from its grasp.
-fn grasp_with_offset(
-    part: &PartSpec,
-    seed: u64,
-    offset: &Isometry3<f64>,
-) -> eyeinhand::sim::scene::GraspReport {
+fn testbed_at(part: &PartSpec, seed: u64, offset: &Isometry3<f64>) -> Testbed {
     let scenario = Scenario::builder()
         .parts(vec![part.clone()])
         .seed(seed)
@@ -22,7 +18,16 @@ fn grasp_with_offset(
         .unwrap();
     let mut tb = Testbed::new(scenario).unwrap();
     Truth::place_tool(&mut tb, offset).unwrap();
-    tb.grasp()
+    tb
+}
+
+/// The grasp from `offset` (see [`testbed_at`]).
+fn grasp_with_offset(
+    part: &PartSpec,
+    seed: u64,
+    offset: &Isometry3<f64>,
+) -> eyeinhand::sim::scene::GraspReport {
+    testbed_at(part, seed, offset).grasp()
 }
 
 #[test]
@@ -480,14 +485,8 @@ fn a_slat_grasped_up_to_one_and_a_half_millimetres_high_still_lifts() {
                 (0.0, -1.5e-3, 3.6f64.to_radians()),
                 (3e-4, -1e-3, 3.6f64.to_radians()),
             ] {
-                let scenario = Scenario::builder()
-                    .parts(vec![part.clone()])
-                    .seed(seed)
-                    .build()
-                    .unwrap();
-                let mut tb = Testbed::new(scenario).unwrap();
                 let offset = Isometry3::new(Vector3::new(0.0, dy, dz), Vector3::z() * yaw);
-                Truth::place_tool(&mut tb, &offset).unwrap();
+                let mut tb = testbed_at(&part, seed, &offset);
                 tb.open_gripper(part.grasp_width + 0.01);
                 let r = tb.grasp_here();
                 if !r.success {

@@ -51,7 +51,7 @@
 //! # Ok(()) }
 //! ```
 
-mod clearance;
+pub mod clearance;
 mod coarse;
 
 pub use clearance::{CLEARANCE_MARGIN, Clearance, GraspChoice};

@@ -89,7 +89,7 @@ use super::{
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
 use crate::vision::{
     Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
-    subpixel_coverage,
+    subpixel_area_and_coverage,
 };
 use image::RgbImage;
 use nalgebra::{Point2, Vector3};
@@ -458,21 +458,29 @@ struct Read<'m> {
 }
 
 /// `mask` (as coded: holes filled where the encoder fills them) of `image`
-/// read with `outline`; [`ServoError::ImageNeeded`] when it needs the image
-/// and there is none, [`ServoError::OutOfView`] for an empty silhouette.
+/// read with `outline`, with the coverage for an eigenspace crop where
+/// `crop` asks for one; [`ServoError::ImageNeeded`] when it needs the
+/// image and there is none, [`ServoError::OutOfView`] for an empty
+/// silhouette.
 fn read_view<'m>(
     outline: Outline,
     front_end: &PreprocessorConfig,
     image: Option<&RgbImage>,
     mask: Cow<'m, Mask>,
+    crop: bool,
 ) -> Result<Read<'m>, ServoError> {
     let moments = Moments::of(&mask);
     let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
     let (coverage, area, crop_centre) = match (outline, image) {
         (Outline::Thresholded, _) => (None, moments.area(), centroid),
+        (Outline::Subpixel, Some(image)) if !crop => (
+            None,
+            subpixel_area(image, &mask, front_end.radius)?,
+            centroid,
+        ),
         (Outline::Subpixel, Some(image)) => {
-            let area = subpixel_area(image, &mask, front_end.radius)?;
-            let coverage = subpixel_coverage(image, &mask, front_end.radius, &front_end.threshold)?;
+            let (area, coverage) =
+                subpixel_area_and_coverage(image, &mask, front_end.radius, &front_end.threshold)?;
             let centre = coverage.centroid().ok_or(ServoError::OutOfView)?;
             (Some(coverage), area, centre)
         }
@@ -691,8 +699,10 @@ impl StateEncoder {
                 Cow::Borrowed(mask)
             }
         }
+        // Teaching reads the coverage of every view: whether the goal gets
+        // an eigenspace crop is decided from this read.
         let read = |(mask, image): (&'v Mask, Option<&RgbImage>)| {
-            read_view(outline, &front_config, image, prepared(mask, config))
+            read_view(outline, &front_config, image, prepared(mask, config), true)
         };
         let image_size = (goal_view.0.width(), goal_view.0.height());
         if let Some(((m, _), _)) = sweep
@@ -830,6 +840,7 @@ impl StateEncoder {
             self.front_end.config(),
             image,
             self.prepared(mask),
+            matches!(self.model, OrientationModel::Eigen(_)),
         )?;
         let orientation = match &self.model {
             OrientationModel::Axis { goal_axis } => {

@@ -591,6 +591,19 @@ mod tests {
         assert!(oriented(&[[0.0, 0.0], [f64::NAN, 0.0], [2.0, 1.0]], true).is_err());
     }
 
+    /// A star-shaped outline: corner i at radius `radii[i]`, evenly turned.
+    fn star(radii: &[f64]) -> Vec<[f64; 2]> {
+        let n = radii.len();
+        radii
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect()
+    }
+
     proptest! {
         /// Ear clipping against the shoelace formula (the naive reference):
         /// a star-shaped (generally non-convex) outline with a hole near its
@@ -602,10 +615,7 @@ mod tests {
             with_hole in any::<bool>(),
         ) {
             let n = radii.len();
-            let outline: Vec<[f64; 2]> = radii.iter().enumerate().map(|(i, r)| {
-                let a = std::f64::consts::TAU * i as f64 / n as f64;
-                [r * a.cos(), r * a.sin()]
-            }).collect();
+            let outline = star(&radii);
             let outer = oriented(&outline, true).unwrap();
             let holes = if with_hole {
                 vec![oriented(&regular(10, hole_r, [0.05, 0.0], 0.3), false).unwrap()]
@@ -626,10 +636,7 @@ mod tests {
             radii in proptest::collection::vec(1.0f64..2.0, 5..24),
         ) {
             let n = radii.len();
-            let outline: Vec<[f64; 2]> = radii.iter().enumerate().map(|(i, r)| {
-                let a = std::f64::consts::TAU * i as f64 / n as f64;
-                [r * a.cos(), r * a.sin()]
-            }).collect();
+            let outline = star(&radii);
             let outer = oriented(&outline, true).unwrap();
             let pieces = convex_pieces(&outer).unwrap();
             prop_assert!(!pieces.is_empty() && pieces.len() <= n - 2);

@@ -77,7 +77,7 @@ pub use moments::{DEFAULT_ROUND_TOLERANCE, GeometricFeatures, Moments};
 pub use select::{
     ColourKey, DEFAULT_COLOUR_TOLERANCE, MIN_SATURATION, Target, hue, hue_difference,
 };
-pub use subpixel_area::{Coverage, subpixel_area, subpixel_coverage};
+pub use subpixel_area::{Coverage, subpixel_area, subpixel_area_and_coverage, subpixel_coverage};
 pub use synthetic::{PartShape, SyntheticPart, SyntheticScene};
 pub use threshold::{Threshold, binarize, histogram, otsu_threshold};
 

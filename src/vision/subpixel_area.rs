@@ -111,15 +111,86 @@ const PROFILE_STEP: f64 = 0.5;
 /// Errors: a zero-sized image or a buffer of the wrong length, or a
 /// silhouette of another size than the image.
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
-    let src = rgb_bytes(image)?;
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    check_size(image, silhouette)?;
-    let Some(bounds) = Window::around(silhouette, w, h) else {
-        return Ok(0.0);
-    };
-    let levels = Levels::of(src, w, h, &bounds, radius as usize);
-    let grown = grow(silhouette, &bounds, &levels);
-    Ok(outline_area(&grown, &bounds, &levels))
+    Ok(match Read::of(image, silhouette, radius)? {
+        Some(r) => r.area(silhouette),
+        None => 0.0,
+    })
+}
+
+/// [`subpixel_area()`] and [`subpixel_coverage`] of the same silhouette
+/// from one pass over its window: what the state encoder reads per frame.
+pub fn subpixel_area_and_coverage(
+    image: &RgbImage,
+    silhouette: &Mask,
+    radius: u32,
+    threshold: &Threshold,
+) -> Result<(f64, Coverage), VisionError> {
+    Ok(match Read::of(image, silhouette, radius)? {
+        Some(r) => (r.area(silhouette), r.coverage(silhouette, threshold)),
+        None => (0.0, Coverage::empty()),
+    })
+}
+
+/// The window around a silhouette, mean-filtered once for both readings.
+struct Read {
+    win: Window,
+    levels: Levels,
+}
+
+impl Read {
+    /// `None` for an empty silhouette; errors as for [`subpixel_area()`].
+    fn of(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<Option<Read>, VisionError> {
+        let src = rgb_bytes(image)?;
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        check_size(image, silhouette)?;
+        Ok(Window::around(silhouette, w, h).map(|win| Read {
+            levels: Levels::of(src, w, h, &win, radius as usize),
+            win,
+        }))
+    }
+
+    fn area(&self, silhouette: &Mask) -> f64 {
+        let grown = grow(silhouette, &self.win, &self.levels);
+        outline_area(&grown, &self.win, &self.levels)
+    }
+
+    fn coverage(&self, silhouette: &Mask, threshold: &Threshold) -> Coverage {
+        let (win, levels) = (&self.win, &self.levels);
+        let inside = window_of(silhouette, win);
+        let mut histogram = [0u64; 256];
+        for &v in &levels.srgb {
+            histogram[v.round().clamp(0.0, 255.0) as usize] += 1;
+        }
+        let level = f32::from(threshold.resolve(&histogram));
+        let near = dilate(&inside, win, BAND);
+        let core = erode(&inside, win, BAND);
+        let m = &levels.srgb;
+        let mut values = vec![0.0f32; win.w * win.h];
+        for wy in 1..win.h.saturating_sub(1) {
+            for wx in 1..win.w.saturating_sub(1) {
+                let i = wy * win.w + wx;
+                values[i] = if core[i] != 0 {
+                    1.0
+                } else if near[i] == 0 {
+                    0.0
+                } else {
+                    let gx = 0.5 * (m[i + 1] - m[i - 1]);
+                    let gy = 0.5 * (m[i + win.w] - m[i - win.w]);
+                    // A flat MaxDiff puts the crossing at infinity: the
+                    // pixel is wholly on its side.
+                    let g = gx.hypot(gy).max(1e-3);
+                    (0.5 + (m[i] - level) / g).clamp(0.0, 1.0)
+                };
+            }
+        }
+        Coverage {
+            x0: win.x0,
+            y0: win.y0,
+            width: win.w,
+            height: win.h,
+            values,
+        }
+    }
 }
 
 /// How far, in pixels, from the silhouette's outline [`subpixel_coverage`]
@@ -141,6 +212,16 @@ pub struct Coverage {
 }
 
 impl Coverage {
+    fn empty() -> Coverage {
+        Coverage {
+            x0: 0,
+            y0: 0,
+            width: 0,
+            height: 0,
+            values: Vec::new(),
+        }
+    }
+
     /// The coverage of image pixel (x, y); 0 outside the window.
     pub fn at(&self, x: i64, y: i64) -> f32 {
         let (Ok(x), Ok(y)) = (usize::try_from(x), usize::try_from(y)) else {
@@ -203,52 +284,9 @@ pub fn subpixel_coverage(
     radius: u32,
     threshold: &Threshold,
 ) -> Result<Coverage, VisionError> {
-    let src = rgb_bytes(image)?;
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    check_size(image, silhouette)?;
-    let Some(win) = Window::around(silhouette, w, h) else {
-        return Ok(Coverage {
-            x0: 0,
-            y0: 0,
-            width: 0,
-            height: 0,
-            values: Vec::new(),
-        });
-    };
-    let levels = Levels::of(src, w, h, &win, radius as usize);
-    let inside = window_of(silhouette, &win);
-    let mut histogram = [0u64; 256];
-    for &v in &levels.srgb {
-        histogram[v.round().clamp(0.0, 255.0) as usize] += 1;
-    }
-    let level = f32::from(threshold.resolve(&histogram));
-    let near = dilate(&inside, &win, BAND);
-    let core = erode(&inside, &win, BAND);
-    let m = &levels.srgb;
-    let mut values = vec![0.0f32; win.w * win.h];
-    for wy in 1..win.h.saturating_sub(1) {
-        for wx in 1..win.w.saturating_sub(1) {
-            let i = wy * win.w + wx;
-            values[i] = if core[i] != 0 {
-                1.0
-            } else if near[i] == 0 {
-                0.0
-            } else {
-                let gx = 0.5 * (m[i + 1] - m[i - 1]);
-                let gy = 0.5 * (m[i + win.w] - m[i - win.w]);
-                // A flat MaxDiff puts the crossing at infinity: the pixel
-                // is wholly on its side.
-                let g = gx.hypot(gy).max(1e-3);
-                (0.5 + (m[i] - level) / g).clamp(0.0, 1.0)
-            };
-        }
-    }
-    Ok(Coverage {
-        x0: win.x0,
-        y0: win.y0,
-        width: win.w,
-        height: win.h,
-        values,
+    Ok(match Read::of(image, silhouette, radius)? {
+        Some(r) => r.coverage(silhouette, threshold),
+        None => Coverage::empty(),
     })
 }
 

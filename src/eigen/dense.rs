@@ -276,11 +276,11 @@ fn gram_blocked<const L: usize, const B: usize>(
 macro_rules! kernel {
     (
         $name:ident, $features:literal, lanes: $l:literal, block: $b:literal,
-        $setzero:ident, $load:ident, $fmadd:ident, $store:ident
+        $setzero:ident, $load:ident, $fmadd:ident, $sums:path
     ) => {
         mod $name {
             use nalgebra::DMatrix;
-            use std::arch::x86_64::{$fmadd, $load, $setzero, $store};
+            use std::arch::x86_64::{$fmadd, $load, $setzero};
 
             const L: usize = $l;
             const B: usize = $b;
@@ -314,16 +314,7 @@ macro_rules! kernel {
                         }
                     }
                 }
-                let mut sums = [[0.0; B]; B];
-                for (sum_row, acc_row) in sums.iter_mut().zip(&acc) {
-                    for (sum, v) in sum_row.iter_mut().zip(acc_row) {
-                        let mut lanes = [0.0; L];
-                        // SAFETY: `lanes` holds L writable f64.
-                        unsafe { $store(lanes.as_mut_ptr(), *v) };
-                        *sum = lanes.iter().sum();
-                    }
-                }
-                sums
+                $sums(&acc)
             }
         }
     };
@@ -334,13 +325,83 @@ macro_rules! kernel {
 #[cfg(target_arch = "x86_64")]
 kernel!(
     avx2, "avx2,fma", lanes: 4, block: 3,
-    _mm256_setzero_pd, _mm256_loadu_pd, _mm256_fmadd_pd, _mm256_storeu_pd
+    _mm256_setzero_pd, _mm256_loadu_pd, _mm256_fmadd_pd, super::lane_sums::avx2
 );
 #[cfg(target_arch = "x86_64")]
 kernel!(
     avx512, "avx512f,avx2,fma", lanes: 8, block: 4,
-    _mm512_setzero_pd, _mm512_loadu_pd, _mm512_fmadd_pd, _mm512_storeu_pd
+    _mm512_setzero_pd, _mm512_loadu_pd, _mm512_fmadd_pd, super::lane_sums::avx512
 );
+
+/// The lane sums of a block's accumulators, once per pair of blocks and
+/// chunk of pixels. With short chunks (many samples share the cache) this
+/// was a third of the kernel's time when each vector was stored and summed
+/// lane by lane, so the AVX-512 route sums eight vectors at once in
+/// registers.
+#[cfg(target_arch = "x86_64")]
+mod lane_sums {
+    use std::arch::x86_64::{
+        __m256d, __m512d, _mm256_storeu_pd, _mm512_add_pd, _mm512_shuffle_f64x2, _mm512_storeu_pd,
+        _mm512_unpackhi_pd, _mm512_unpacklo_pd,
+    };
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn avx2(acc: &[[__m256d; 3]; 3]) -> [[f64; 3]; 3] {
+        let mut sums = [[0.0; 3]; 3];
+        for (sum_row, acc_row) in sums.iter_mut().zip(acc) {
+            for (sum, v) in sum_row.iter_mut().zip(acc_row) {
+                let mut lanes = [0.0; 4];
+                // SAFETY: `lanes` holds 4 writable f64.
+                unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), *v) };
+                *sum = lanes.iter().sum();
+            }
+        }
+        sums
+    }
+
+    /// Lane j of the result is the sum of the lanes of `v[j]`: pairs of
+    /// lanes, then pairs of 128-bit lanes, then of 256-bit halves, each
+    /// level adding two shuffles of the one before (a transposing sum).
+    /// The levels are functions, not closures, which would not inherit the
+    /// target features.
+    #[target_feature(enable = "avx512f")]
+    fn eight(v: [__m512d; 8]) -> __m512d {
+        let (p0, p1) = (pairs(v[0], v[1]), pairs(v[2], v[3]));
+        let (p2, p3) = (pairs(v[4], v[5]), pairs(v[6], v[7]));
+        halves(halves(p0, p1), halves(p2, p3))
+    }
+
+    /// Per 128-bit lane: the sum of `a`'s two values, then of `b`'s.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn pairs(a: __m512d, b: __m512d) -> __m512d {
+        _mm512_add_pd(_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b))
+    }
+
+    /// 128-bit lanes 0 + 1 and 2 + 3 of `a`, then the same of `b`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn halves(a: __m512d, b: __m512d) -> __m512d {
+        _mm512_add_pd(
+            _mm512_shuffle_f64x2::<0b10_00_10_00>(a, b),
+            _mm512_shuffle_f64x2::<0b11_01_11_01>(a, b),
+        )
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn avx512(acc: &[[__m512d; 4]; 4]) -> [[f64; 4]; 4] {
+        let mut sums = [[0.0; 4]; 4];
+        for (out, rows) in sums.chunks_exact_mut(2).zip(acc.chunks_exact(2)) {
+            let total = eight([
+                rows[0][0], rows[0][1], rows[0][2], rows[0][3], rows[1][0], rows[1][1], rows[1][2],
+                rows[1][3],
+            ]);
+            // SAFETY: two rows of four are eight contiguous writable f64.
+            unsafe { _mm512_storeu_pd(out.as_mut_ptr().cast(), total) };
+        }
+        sums
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -10,15 +10,17 @@
 //! the Gram matrix comes from a kernel written for it:
 //! - only the upper triangle is computed, half the work of a general matrix
 //!   product, as BLAS `syrk` does;
-//! - each block of `B` samples is packed lane group by lane group (L pixels
-//!   of the B samples after one another): in place the samples lie apart
-//!   by m or more, and with m a power of two, as image sizes often are,
-//!   their chunks would all fall into the same cache sets;
-//! - two blocks are multiplied at once with B² vector accumulators, one per
-//!   pair, so each vector loaded feeds B multiply-adds and no sum is
-//!   reordered across lanes. The last block is moved back to end at sample
-//!   k, overlapping the one before it, and each pair is added from one
-//!   block only.
+//! - each chunk of a sample is packed contiguously, an odd number of
+//!   cache lines after the one before: in place the samples lie apart by m
+//!   or more, and with m a power of two, as image sizes often are, their
+//!   chunks would all fall into the same cache sets;
+//! - tiles of R row samples by C column samples are multiplied with R·C
+//!   vector accumulators, one per pair, so each column vector loaded (the
+//!   stream from L2; the rows stay in L1) feeds R multiply-adds and no sum
+//!   is reordered across lanes; the lanes of all R·C accumulators are
+//!   summed together in registers. The last tile of each kind is moved back
+//!   to end at sample k, overlapping the one before it, and each pair is
+//!   added from one tile only.
 //!
 //! Elsewhere the Gram matrix is nalgebra's `gemm` of a centred copy
 //! (matrixmultiply, with kernels of its own per CPU). Every route sums each
@@ -40,10 +42,10 @@ const SMALL: usize = 8;
 pub(crate) enum Route {
     /// Centre, then nalgebra's general matrix product.
     Portable,
-    /// x86-64 AVX2 with FMA: 4 lanes, blocks of 3 samples.
+    /// x86-64 AVX2 with FMA: 4 lanes, tiles of 3 × 3 samples.
     #[cfg(target_arch = "x86_64")]
     Avx2,
-    /// x86-64 AVX-512F: 8 lanes, blocks of 4 samples.
+    /// x86-64 AVX-512F: 8 lanes, tiles of 6 × 4 samples.
     #[cfg(target_arch = "x86_64")]
     Avx512,
 }
@@ -61,6 +63,17 @@ impl Route {
             }
         }
         Self::Portable
+    }
+
+    /// The fewest samples the route's tiles take.
+    fn least_samples(self) -> usize {
+        match self {
+            Self::Portable => 1,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => avx2::SAMPLES,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => avx512::SAMPLES,
+        }
     }
 
     /// Whether this CPU has the route's instructions.
@@ -85,11 +98,11 @@ pub(crate) fn centred_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
 }
 
 /// [`centred_gram`] on a chosen route; one this CPU does not run, or fewer
-/// samples than its block, takes the portable route.
+/// samples than its tiles, takes the portable route.
 pub(crate) fn centred_gram_on(route: Route, cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
     let (k, m) = (cols.len(), mean.len());
     assert!(cols.iter().all(|c| c.len() == m), "one mean per pixel");
-    let route = if route.runs_here() && k >= 4 {
+    let route = if route.runs_here() && k >= route.least_samples() {
         route
     } else {
         Route::Portable
@@ -206,58 +219,65 @@ fn project_into(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) 
 }
 
 /// Accumulates the upper triangle of `G` into `upper` (row-major k×k),
-/// chunk by chunk of pixels, in blocks of `B` samples (k ≥ B), with `block`
-/// the route's kernel for the B² dot products of two packed blocks.
+/// chunk by chunk of pixels, in tiles of `R` row samples by `C` column
+/// samples (k ≥ R, C), with `tile` the route's kernel for the R·C dot
+/// products of a tile. `tile(rows, cols, stride, groups)` reads sample
+/// `a` of the rows at `rows[a · stride..][..groups]`, and likewise the
+/// columns.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn gram_blocked<const L: usize, const B: usize>(
+fn gram_tiled<const L: usize, const R: usize, const C: usize>(
     cols: &[&[f64]],
     mean: &[f64],
     upper: &mut [f64],
-    block: impl Fn(&[[[f64; L]; B]], &[[[f64; L]; B]]) -> [[f64; B]; B],
+    tile: impl Fn(&[[f64; L]], &[[f64; L]], usize, usize) -> [[f64; C]; R],
 ) {
     let (k, m) = (cols.len(), mean.len());
     let groups = (CHUNK_BYTES / (8 * L * k)).clamp(1, 1 << 12);
+    // An odd number of lane groups between samples: a power of two would
+    // put every row and column of a tile into the same cache sets.
+    let stride = groups | 1;
     let chunk = groups * L;
-    let blocks = k.div_ceil(B);
-    let start = |b: usize| (b * B).min(k - B);
-    let home = |j: usize| (j / B).min(blocks - 1);
-    let mut packed = vec![[[0.0f64; L]; B]; blocks * groups];
+    let (row_tiles, col_tiles) = (k.div_ceil(R), k.div_ceil(C));
+    let row_start = |t: usize| (t * R).min(k - R);
+    let col_start = |t: usize| (t * C).min(k - C);
+    let row_home = |i: usize| (i / R).min(row_tiles - 1);
+    let col_home = |j: usize| (j / C).min(col_tiles - 1);
+    let mut packed = vec![[0.0f64; L]; k * stride];
     let mut first = 0;
     while first < m {
         let end = (first + chunk).min(m);
         let used = (end - first).div_ceil(L);
         let mu = &mean[first..end];
-        for b in 0..blocks {
-            let dst = &mut packed[b * groups..b * groups + used];
-            for a in 0..B {
-                let col = &cols[start(b) + a][first..end];
-                let (whole, tail) = col.as_chunks::<L>();
-                let (mu_whole, mu_tail) = mu.as_chunks::<L>();
-                for ((group, pixels), means) in dst.iter_mut().zip(whole).zip(mu_whole) {
-                    for ((slot, x), m) in group[a].iter_mut().zip(pixels).zip(means) {
-                        *slot = x - m;
-                    }
+        for (j, col) in cols.iter().enumerate() {
+            let dst = &mut packed[j * stride..j * stride + used];
+            let (whole, tail) = col[first..end].as_chunks::<L>();
+            let (mu_whole, mu_tail) = mu.as_chunks::<L>();
+            for ((group, pixels), means) in dst.iter_mut().zip(whole).zip(mu_whole) {
+                for ((slot, x), m) in group.iter_mut().zip(pixels).zip(means) {
+                    *slot = x - m;
                 }
-                if let Some(last) = dst.get_mut(whole.len()) {
-                    // Zeros beyond the end add nothing to any sum.
-                    last[a] = [0.0; L];
-                    for ((slot, x), m) in last[a].iter_mut().zip(tail).zip(mu_tail) {
-                        *slot = x - m;
-                    }
+            }
+            if let Some(last) = dst.get_mut(whole.len()) {
+                // Zeros beyond the end add nothing to any sum.
+                *last = [0.0; L];
+                for ((slot, x), m) in last.iter_mut().zip(tail).zip(mu_tail) {
+                    *slot = x - m;
                 }
             }
         }
-        for bi in 0..blocks {
-            for bj in bi..blocks {
-                let sums = block(
-                    &packed[bi * groups..bi * groups + used],
-                    &packed[bj * groups..bj * groups + used],
-                );
+        for rt in 0..row_tiles {
+            let r0 = row_start(rt);
+            // Each row's samples stay in L1 while the columns stream by.
+            for ct in (r0 / C)..col_tiles {
+                let c0 = col_start(ct);
+                let sums = tile(&packed[r0 * stride..], &packed[c0 * stride..], stride, used);
                 for (a, row) in sums.iter().enumerate() {
                     for (c, sum) in row.iter().enumerate() {
-                        let (i, j) = (start(bi) + a, start(bj) + c);
-                        if i <= j && home(i) == bi && home(j) == bj {
+                        let (i, j) = (r0 + a, c0 + c);
+                        // The last tiles overlap the ones before them: a
+                        // pair is added from the tiles whose share it is.
+                        if i <= j && row_home(i) == rt && col_home(j) == ct {
                             upper[i * k + j] += sum;
                         }
                     }
@@ -269,13 +289,13 @@ fn gram_blocked<const L: usize, const B: usize>(
 }
 
 /// One module per instruction set: the route's Gram and projection entry
-/// points under its target features, and its block kernel, `B × B` pairs of
+/// points under its target features, and its tile kernel, `R × C` pairs of
 /// `L`-lane vectors. The kernels differ only in their intrinsics, so one
 /// definition makes both.
 #[cfg(target_arch = "x86_64")]
 macro_rules! kernel {
     (
-        $name:ident, $features:literal, lanes: $l:literal, block: $b:literal,
+        $name:ident, $features:literal, lanes: $l:literal, tile: $r:literal x $c:literal,
         $setzero:ident, $load:ident, $fmadd:ident, $sums:path
     ) => {
         mod $name {
@@ -283,11 +303,17 @@ macro_rules! kernel {
             use std::arch::x86_64::{$fmadd, $load, $setzero};
 
             const L: usize = $l;
-            const B: usize = $b;
+            const R: usize = $r;
+            const C: usize = $c;
+
+            /// The fewest samples the tiles need.
+            pub(super) const SAMPLES: usize = if R > C { R } else { C };
 
             #[target_feature(enable = $features)]
             pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
-                super::gram_blocked::<L, B>(cols, mean, upper, |rows, cols| block(rows, cols));
+                super::gram_tiled::<L, R, C>(cols, mean, upper, |rows, cols, stride, groups| {
+                    tile(rows, cols, stride, groups)
+                });
             }
 
             #[target_feature(enable = $features)]
@@ -296,20 +322,31 @@ macro_rules! kernel {
             }
 
             #[target_feature(enable = $features)]
-            fn block(rows: &[[[f64; L]; B]], cols: &[[[f64; L]; B]]) -> [[f64; B]; B] {
-                let mut acc = [[$setzero(); B]; B];
-                for (x, y) in rows.iter().zip(cols) {
+            fn tile(
+                rows: &[[f64; L]],
+                cols: &[[f64; L]],
+                stride: usize,
+                groups: usize,
+            ) -> [[f64; C]; R] {
+                assert!(
+                    rows.len() >= (R - 1) * stride + groups
+                        && cols.len() >= (C - 1) * stride + groups,
+                    "a tile's samples lie within the packed chunk"
+                );
+                let mut acc = [[$setzero(); C]; R];
+                for g in 0..groups {
                     // A closure (`array::from_fn`) would not inherit the
                     // target features and would be called for every load.
-                    let mut xv = [$setzero(); B];
-                    for (v, lanes) in xv.iter_mut().zip(x) {
-                        // SAFETY: each `[f64; L]` is L readable f64.
-                        *v = unsafe { $load(lanes.as_ptr()) };
+                    let mut xv = [$setzero(); R];
+                    for (a, v) in xv.iter_mut().enumerate() {
+                        // SAFETY: a·stride + g < rows.len() by the assertion,
+                        // and each `[f64; L]` is L readable f64.
+                        *v = unsafe { $load(rows.as_ptr().add(a * stride + g).cast()) };
                     }
-                    for c in 0..B {
-                        // SAFETY: as above.
-                        let yv = unsafe { $load(y[c].as_ptr()) };
-                        for a in 0..B {
+                    for c in 0..C {
+                        // SAFETY: as above, for the columns.
+                        let yv = unsafe { $load(cols.as_ptr().add(c * stride + g).cast()) };
+                        for a in 0..R {
                             acc[a][c] = $fmadd(xv[a], yv, acc[a][c]);
                         }
                     }
@@ -320,24 +357,24 @@ macro_rules! kernel {
     };
 }
 
-// Block sizes fill the vector registers: B² accumulators, B row vectors
-// and one column vector (13 of AVX2's 16, 21 of AVX-512's 32).
+// Tiles fill the vector registers: R·C accumulators, R row vectors and one
+// column vector (13 of AVX2's 16, 31 of AVX-512's 32). Each column vector
+// loaded, the one stream from L2, feeds R multiply-adds.
 #[cfg(target_arch = "x86_64")]
 kernel!(
-    avx2, "avx2,fma", lanes: 4, block: 3,
+    avx2, "avx2,fma", lanes: 4, tile: 3 x 3,
     _mm256_setzero_pd, _mm256_loadu_pd, _mm256_fmadd_pd, super::lane_sums::avx2
 );
 #[cfg(target_arch = "x86_64")]
 kernel!(
-    avx512, "avx512f,avx2,fma", lanes: 8, block: 4,
+    avx512, "avx512f,avx2,fma", lanes: 8, tile: 6 x 4,
     _mm512_setzero_pd, _mm512_loadu_pd, _mm512_fmadd_pd, super::lane_sums::avx512
 );
 
-/// The lane sums of a block's accumulators, once per pair of blocks and
-/// chunk of pixels. With short chunks (many samples share the cache) this
-/// was a third of the kernel's time when each vector was stored and summed
-/// lane by lane, so the AVX-512 route sums eight vectors at once in
-/// registers.
+/// The lane sums of a tile's accumulators, once per tile and chunk of
+/// pixels. With short chunks (many samples share the cache), storing each
+/// vector and summing it lane by lane cost about 5 % of a training at
+/// k = 200, so the AVX-512 route sums eight vectors at once in registers.
 #[cfg(target_arch = "x86_64")]
 mod lane_sums {
     use std::arch::x86_64::{
@@ -389,8 +426,8 @@ mod lane_sums {
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn avx512(acc: &[[__m512d; 4]; 4]) -> [[f64; 4]; 4] {
-        let mut sums = [[0.0; 4]; 4];
+    pub(super) fn avx512(acc: &[[__m512d; 4]; 6]) -> [[f64; 4]; 6] {
+        let mut sums = [[0.0; 4]; 6];
         for (out, rows) in sums.chunks_exact_mut(2).zip(acc.chunks_exact(2)) {
             let total = eight([
                 rows[0][0], rows[0][1], rows[0][2], rows[0][3], rows[1][0], rows[1][1], rows[1][2],
@@ -427,7 +464,7 @@ mod tests {
     }
 
     fn samples_strategy() -> impl Strategy<Value = Vec<Vec<f64>>> {
-        // k from 2 (below every block size) past the blocks' multiples; m
+        // k from 2 (below every tile size) past the tiles' multiples; m
         // past a chunk, so chunk and lane tails are both exercised.
         (1usize..700, 2usize..14).prop_flat_map(|(m, k)| {
             prop::collection::vec(prop::collection::vec(-4.0f64..4.0, m), k)
@@ -481,19 +518,21 @@ mod tests {
 
     #[test]
     fn a_long_chunked_product_matches_to_rounding() {
-        // Several chunks of pixels at k = 9 (an overlapping end block).
-        let (m, k) = (70_001, 9);
-        let samples: Vec<Vec<f64>> = (0..k)
-            .map(|j| (0..m).map(|p| ((p * (j + 3)) % 17) as f64 / 17.0).collect())
-            .collect();
-        let mean = vec![0.5; m];
-        let reference = naive(&samples, &mean);
-        let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
-        for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
-            let fast = centred_gram_on(route, &cols, &mean);
-            let scale = reference.diagonal().max();
-            let err = (&fast - &reference).abs().max();
-            assert!(err <= 1e-12 * scale, "{route:?}: {err}");
+        // Several chunks of pixels, with overlapping end tiles at k = 9 and
+        // several tiles of each kind along the diagonal at k = 23.
+        for (m, k) in [(70_001, 9), (30_011, 23)] {
+            let samples: Vec<Vec<f64>> = (0..k)
+                .map(|j| (0..m).map(|p| ((p * (j + 3)) % 17) as f64 / 17.0).collect())
+                .collect();
+            let mean = vec![0.5; m];
+            let reference = naive(&samples, &mean);
+            let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
+            for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
+                let fast = centred_gram_on(route, &cols, &mean);
+                let scale = reference.diagonal().max();
+                let err = (&fast - &reference).abs().max();
+                assert!(err <= 1e-12 * scale, "{route:?}, k = {k}: {err}");
+            }
         }
     }
 }

@@ -4,17 +4,21 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--threads N] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
-//! for the user parts; `--subpixel` teaches with `Outline::Subpixel`). Writes `out/catalogue/table.md` and
+//! for the user parts; `--subpixel` teaches with `Outline::Subpixel`). The
+//! trials of a part run on `N` threads (`sim::run_batch`, default: the
+//! cores), each on a fresh testbed, so the table is the same for any `N`.
+//! Writes `out/catalogue/table.md` and
 //! `out/catalogue/goal_views.png` (each goal view beside its silhouette).
-//! With `--record PATH`, the first run of every part goes to an MCAP file
-//! for Foxglove (images, silhouettes, states, motions, transforms, truth).
+//! With `--record PATH`, the first trial of every part is run once more,
+//! on the teaching cell, into an MCAP file for Foxglove (images,
+//! silhouettes, states, motions, transforms, truth).
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
@@ -22,7 +26,7 @@ use eyeinhand::record::Recorded;
 use eyeinhand::servo::Observer;
 use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
-use eyeinhand::sim::{DEFAULT_APPROACH, mesh};
+use eyeinhand::sim::{DEFAULT_APPROACH, mesh, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
@@ -107,6 +111,95 @@ fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
         * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
 }
 
+/// The seeded coarse start of trial `trial` of part `k`: its own stream, so
+/// that a trial's start does not depend on which thread runs it.
+fn start(k: usize, trial: usize) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
+    rng.set_stream(trial as u64);
+    approach(
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-15e-3..15e-3),
+        rng.random_range(-12f64..12.0).to_radians(),
+    )
+}
+
+/// What one trial did, and what it has to say.
+struct Trial {
+    images: usize,
+    mm: f64,
+    deg: f64,
+    positioned: bool,
+    grasped: bool,
+    log: Vec<String>,
+}
+
+/// Fine-positions from where the tool is, then descends by the approach
+/// height, as taught, and grasps.
+fn run_trial(
+    servo: &SupervisedServo,
+    cell: &mut Cell,
+    max_images: usize,
+    name: &str,
+    trial: usize,
+) -> Result<Trial> {
+    let mut log = Vec::new();
+    let report = match servo.run(cell) {
+        Ok(r) => r,
+        Err(e) => {
+            // A refused motion (e.g. into the table) fails the trial.
+            log.push(format!("{name}: trial {trial}: {e}"));
+            let (mm, deg, positioned, grasped) = (0.0, 0.0, false, false);
+            return Ok(Trial {
+                images: max_images,
+                mm,
+                deg,
+                positioned,
+                grasped,
+                log,
+            });
+        }
+    };
+    let e = Truth::error(cell.testbed());
+    let (xy, z) = (
+        e.translation.xy().norm() * 1e3,
+        (e.translation.z + DEFAULT_APPROACH) * 1e3,
+    );
+    let mm = xy.max(z.abs());
+    let deg = e.yaw.abs().to_degrees();
+    let positioned = mm <= 0.5 && deg <= 0.5;
+    if !report.converged() || !positioned {
+        log.push(format!(
+            "{name}: trial {trial}: {} after {} images ({xy:.2} mm in x/y, {z:+.2} mm in height, {deg:.2}°)",
+            report.outcome, report.images
+        ));
+    }
+    let mut grasped = false;
+    match cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)) {
+        Ok(_) => {
+            let g = cell.testbed_mut().grasp();
+            grasped = g.success;
+            if !g.success {
+                log.push(format!(
+                    "{name}: trial {trial}: grasp {:?}, rise {:.2} mm, slip {:.2} mm ({mm:.2} mm, {deg:.2}°)",
+                    g.failure,
+                    g.rise * 1e3,
+                    g.slip * 1e3
+                ));
+            }
+        }
+        Err(e) => log.push(format!("{name}: trial {trial}: descent: {e}")),
+    }
+    Ok(Trial {
+        images: report.images,
+        mm,
+        deg,
+        positioned,
+        grasped,
+        log,
+    })
+}
+
 struct Row {
     name: String,
     coding: String,
@@ -145,6 +238,17 @@ fn main() -> Result<()> {
         }
         None => Outline::Thresholded,
     };
+    let threads = match args.iter().position(|a| a == "--threads") {
+        Some(i) => {
+            let n = args
+                .get(i + 1)
+                .context("--threads needs a count")?
+                .parse()?;
+            args.drain(i..i + 2);
+            n
+        }
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
     let mut parts: Vec<PartSpec> = catalogue();
@@ -177,7 +281,10 @@ fn main() -> Result<()> {
             .parts(vec![part.clone()])
             .seed(100 + k as u64)
             .build()?;
-        let mut cell = Cell::new(Testbed::new(scenario)?, renderer.take().expect("renderer"));
+        let mut cell = Cell::new(
+            Testbed::new(scenario.clone())?,
+            renderer.take().expect("renderer"),
+        );
         Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
         let goal_image = cell.grab()?;
         let mut config = SupervisedConfig::default();
@@ -198,87 +305,43 @@ fn main() -> Result<()> {
         ));
         bar.inc(1);
         bar.set_message(part.name.clone());
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
-        let mut images = Vec::new();
-        let (mut positioned, mut grasped, mut worst_mm, mut worst_deg) = (0, 0, 0.0f64, 0.0f64);
-        for trial in 0..trials {
+        // Every trial on a fresh testbed, spread over the worker threads:
+        // the same results for any thread count.
+        let results = run_batch(
+            trials,
+            threads,
+            &RenderConfig::default(),
+            |_| Testbed::new(scenario.clone()),
+            |trial, cell| -> Result<Trial> {
+                Truth::place_tool(cell.testbed_mut(), &start(k, trial))?;
+                let result = run_trial(&servo, cell, config.limits.max_images, &part.name, trial);
+                bar.inc(1);
+                result
+            },
+        )?;
+        if let Some(r) = recorder.as_mut() {
+            // The first trial once more, recorded, on the teaching cell.
             cell.testbed_mut().reset()?;
-            let start = approach(
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-15e-3..15e-3),
-                rng.random_range(-12f64..12.0).to_radians(),
-            );
-            Truth::place_tool(cell.testbed_mut(), &start)?;
-            let run = match recorder.as_mut() {
-                Some(r) if trial == 0 => {
-                    r.robot_description(cell.testbed())?;
-                    let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
-                        .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));
-                    let run = servo.run(&mut seen);
-                    if let Ok(report) = &run {
-                        seen.recorder()
-                            .stage(&format!("{}: trial 0", part.name), report);
-                    }
-                    run
-                }
-                _ => servo.run(&mut cell),
-            };
-            let report = match run {
-                Ok(r) => r,
-                Err(e) => {
-                    // A refused motion (e.g. into the table) fails the trial.
-                    bar.suspend(|| eprintln!("{}: {e}", part.name));
-                    images.push(config.limits.max_images);
-                    bar.inc(1);
-                    continue;
-                }
-            };
-            let e = Truth::error(cell.testbed());
-            let mm = e
-                .translation
-                .xy()
-                .norm()
-                .max((e.translation.z + DEFAULT_APPROACH).abs())
-                * 1e3;
-            let deg = e.yaw.abs().to_degrees();
-            worst_mm = worst_mm.max(mm);
-            worst_deg = worst_deg.max(deg);
-            positioned += usize::from(mm <= 0.5 && deg <= 0.5);
-            images.push(report.images);
-            if !report.converged() || mm > 0.5 || deg > 0.5 {
-                let (xy, z) = (
-                    e.translation.xy().norm() * 1e3,
-                    (e.translation.z + DEFAULT_APPROACH) * 1e3,
-                );
-                bar.suspend(|| {
-                    eprintln!(
-                        "{}: {} after {} images ({xy:.2} mm in x/y, {z:+.2} mm in height, {deg:.2}°)",
-                        part.name, report.outcome, report.images
-                    )
-                });
+            Truth::place_tool(cell.testbed_mut(), &start(k, 0))?;
+            r.robot_description(cell.testbed())?;
+            let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
+                .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));
+            if let Ok(report) = servo.run(&mut seen) {
+                seen.recorder()
+                    .stage(&format!("{}: trial 0", part.name), &report);
             }
-            // Descend by the approach height, as taught, and grasp.
-            match cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)) {
-                Ok(_) => {
-                    let g = cell.testbed_mut().grasp();
-                    grasped += usize::from(g.success);
-                    if !g.success {
-                        bar.suspend(|| {
-                            eprintln!(
-                                "{}: trial {trial}: grasp {:?}, rise {:.2} mm, slip {:.2} mm \
-                                 ({mm:.2} mm, {deg:.2}°)",
-                                part.name,
-                                g.failure,
-                                g.rise * 1e3,
-                                g.slip * 1e3
-                            )
-                        });
-                    }
-                }
-                Err(e) => bar.suspend(|| eprintln!("{}: descent: {e}", part.name)),
+        }
+        let (mut positioned, mut grasped, mut worst_mm, mut worst_deg) = (0, 0, 0.0f64, 0.0f64);
+        let mut images = Vec::new();
+        for t in &results {
+            for line in &t.log {
+                bar.suspend(|| eprintln!("{line}"));
             }
-            bar.inc(1);
+            positioned += usize::from(t.positioned);
+            grasped += usize::from(t.grasped);
+            worst_mm = worst_mm.max(t.mm);
+            worst_deg = worst_deg.max(t.deg);
+            images.push(t.images);
         }
         images.sort_unstable();
         rows.push(Row {

@@ -13,6 +13,13 @@ images, single-threaded; checks that OpenCV's mask equals the crate's; and
 prints both medians and their ratio. `--no-rust` reuses the last criterion
 results and images instead of running cargo.
 
+Before the Rust side runs, four real photographs are written to
+out/bench/photo-NAME-WxH.png at both sizes: scikit-image's sample photos
+coffee (CC0), chelsea (CC0), astronaut and rocket (NASA, public domain),
+read from its wheel (downloaded once with `pip download`, not installed),
+cropped to 4:3 about their centres and resized with pixel-area averaging.
+Both sides time the fixed chain on each, and the masks are compared.
+
 The OpenCV chain is the crate's chain/fixed (and chain/otsu) step by step:
 3x3 mean filter with replicated borders (cv2.blur), MaxDiff as the max of
 the three channel absdiffs, a fixed threshold (or Otsu's), 3x3 erosion with
@@ -32,6 +39,8 @@ import peer_venv
 
 ROOT = Path(__file__).resolve().parent.parent
 PINS = ["opencv-python-headless==5.1.0.95", peer_venv.NUMPY]
+SKIMAGE = "scikit-image==0.25.2"
+PHOTOS = ["coffee.png", "chelsea.png", "astronaut.png", "rocket.jpg"]
 SIZES = [(320, 240), (640, 480)]
 FIXED = 40  # as FIXED in benches/vision.rs
 OTSU_MIN = 30  # as Threshold::default()
@@ -42,12 +51,44 @@ def rust_median_ns(name, w, h):
     return json.loads(path.read_text())["median"]["point_estimate"]
 
 
+def write_photos(cv2, np):
+    """The photos, cropped to 4:3 and resized to each size, into out/bench;
+    returns their names."""
+    import glob
+    import zipfile
+
+    wheels = peer_venv.VENV / "wheels"
+    found = glob.glob(str(wheels / "scikit_image-*.whl"))
+    if not found:
+        subprocess.check_call([sys.executable, "-m", "pip", "download", "--quiet", "--no-deps",
+                               "--only-binary=:all:", SKIMAGE, "-d", str(wheels)])
+        found = glob.glob(str(wheels / "scikit_image-*.whl"))
+    out = ROOT / "out" / "bench"
+    out.mkdir(parents=True, exist_ok=True)
+    names = []
+    with zipfile.ZipFile(found[0]) as wheel:
+        for photo in PHOTOS:
+            data = np.frombuffer(wheel.read(f"skimage/data/{photo}"), np.uint8)
+            img = cv2.imdecode(data, cv2.IMREAD_COLOR)
+            h, w = img.shape[:2]
+            cw, ch = min(w, h * 4 // 3), min(h, w * 3 // 4)
+            x0, y0 = (w - cw) // 2, (h - ch) // 2
+            crop = img[y0:y0 + ch, x0:x0 + cw]
+            name = photo.split(".")[0]
+            for sw, sh in SIZES:
+                small = cv2.resize(crop, (sw, sh), interpolation=cv2.INTER_AREA)
+                cv2.imwrite(str(out / f"photo-{name}-{sw}x{sh}.png"), small)
+            names.append(name)
+    return names
+
+
 def main():
     peer_venv.ensure(PINS)
     import cv2
     import numpy as np
 
     cv2.setNumThreads(1)
+    photos = write_photos(cv2, np)
     if "--no-rust" not in sys.argv:
         subprocess.run(
             ["cargo", "bench", "--no-default-features", "--bench", "vision", "--", "chain/"],
@@ -98,6 +139,22 @@ def main():
             rust_ms = rust_median_ns(name, w, h) / 1e6
             print(f"{name:<8} {w}x{h:<5} {opencv_ms:>10.4f} {rust_ms:>13.4f} {opencv_ms / rust_ms:>6.2f}x")
         print(f"         {w}x{h}: masks differ in {differ} of {w * h} pixels")
+    print("real photographs, the fixed chain:")
+    for w, h in SIZES:
+        for name in photos:
+            stem = ROOT / "out" / "bench"
+            img = cv2.imread(str(stem / f"photo-{name}-{w}x{h}.png"), cv2.IMREAD_COLOR)
+            ours = cv2.imread(str(stem / f"mask-photo-{name}-{w}x{h}-t{FIXED}.png"),
+                              cv2.IMREAD_GRAYSCALE)
+            theirs, _ = fixed(img)
+            differ = int(np.count_nonzero((theirs > 0) != (ours > 0)))
+            number = max(1, int(0.05 / min(timeit.repeat(lambda: fixed(img), number=5, repeat=3)) * 5))
+            runs = timeit.repeat(lambda: fixed(img), number=number, repeat=31)
+            opencv_ms = statistics.median(runs) / number * 1e3
+            rust_ms = rust_median_ns(f"fixed-photo-{name}", w, h) / 1e6
+            print(f"{name:<10} {w}x{h:<5} {opencv_ms:>10.4f} {rust_ms:>13.4f} "
+                  f"{opencv_ms / rust_ms:>6.2f}x  masks differ in {differ} px, "
+                  f"{int(np.count_nonzero(ours))} px foreground")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,12 @@
 //! MaxDiff, fixed threshold, 3×3 erosion, moments; "chain/otsu" and
 //! "chain/default" add Otsu's threshold and the largest component.
 //!
+//! Real photographs are timed as well where the OpenCV side has put them
+//! in `out/bench/photo-NAME-WxH.png` (four of scikit-image's sample
+//! photographs, CC0 or public domain, cropped to 4:3 and resized; it
+//! writes them before it runs this bench): "chain/fixed-photo-NAME", with
+//! the mask beside each for the OpenCV side to check.
+//!
 //! `cargo bench --no-default-features --bench vision` (single-threaded:
 //! nothing here spawns threads).
 
@@ -52,9 +58,50 @@ fn write_inputs() {
     }
 }
 
+/// The photographs in `out/bench` at one size, by name, with their masks
+/// written beside them.
+fn photos(w: u32, h: u32) -> Vec<(String, RgbImage)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("out/bench");
+    let suffix = format!("-{w}x{h}.png");
+    let mut found: Vec<(String, RgbImage)> = std::fs::read_dir(&dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|entry| {
+            let file = entry.file_name().into_string().ok()?;
+            let name = file
+                .strip_prefix("photo-")?
+                .strip_suffix(&suffix)?
+                .to_owned();
+            let img = eyeinhand::image::open(entry.path()).ok()?.to_rgb8();
+            Some((name, img))
+        })
+        .collect();
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    for (name, img) in &found {
+        let mask = fixed_chain().silhouette(img).expect("valid image");
+        mask.to_luma()
+            .save(dir.join(format!("mask-photo-{name}-{w}x{h}-t{FIXED}.png")))
+            .expect("writing the photo's mask");
+    }
+    found
+}
+
 fn chain(c: &mut Criterion) {
     write_inputs();
     let mut group = c.benchmark_group("chain");
+    for (w, h) in SIZES {
+        let pre = fixed_chain();
+        for (name, img) in photos(w, h) {
+            let id = BenchmarkId::new(format!("fixed-photo-{name}"), format!("{w}x{h}"));
+            group.bench_with_input(id, &img, |b, img| {
+                b.iter(|| {
+                    let mask = pre.silhouette(black_box(img)).expect("valid image");
+                    black_box(pre.features(&mask))
+                })
+            });
+        }
+    }
     for (w, h) in SIZES {
         let img = image(w, h);
         let size = format!("{w}x{h}");

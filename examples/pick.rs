@@ -5,7 +5,9 @@
 //!    part alone; for the pickable parts (slats, cubes, nuts) the
 //!    fine-positioning skill at the goal, where the operator jogged the arm
 //!    from the survey pose (through `Truth`, as a person would) — each jog
-//!    is also one sample of the coarse map overview pixel → arm motion.
+//!    is also one sample of the coarse map overview pixel → arm motion;
+//!    a skill whose orientation code does not repeat as the part does
+//!    (`Clearance::fits`) is taught again with the part elsewhere.
 //! 2. Tables: 6–10 catalogue parts, a pair touching side by side, on every
 //!    other table a 3-hole slat lying across a 7-hole slat (Fig. 15), the
 //!    rest at random — distractors of the same colour included.
@@ -51,6 +53,10 @@ const DESCEND: f64 = DEFAULT_APPROACH;
 
 /// Top views taught per part, each alone at a seeded place.
 const VIEWS: u64 = 6;
+
+/// Places a skill is taught at, at most, until its orientation code
+/// repeats as the part does (`Clearance::fits`).
+const TEACHING_PLACES: u64 = 3;
 
 fn approach() -> Isometry3<f64> {
     Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
@@ -199,32 +205,47 @@ fn main() -> Result<()> {
     let (mut samples, mut skills) = (Vec::new(), Vec::new());
     for (k, p) in parts.iter().enumerate().filter(|(_, p)| pickable(p)) {
         bar.set_message(format!("skill {}", p.name));
-        let mut c = Cell::new(
-            Testbed::new(alone(p, 100 + k as u64)?)?,
-            take(&mut renderer)?,
-        );
-        c.survey()?;
-        let entry = recogniser.find(&p.name).context("taught")?;
-        let view = c.overview()?;
-        let seen = recogniser.recognise(&view)?;
-        let d = seen
-            .iter()
-            .find(|d| d.label == Label::Part(entry))
-            .with_context(|| format!("{} not recognised alone", p.name))?;
-        let jog = Truth::jog_to(c.testbed(), 0, &approach()).context("part")?;
-        let (sample, skill) = teach_at_goal(
-            &mut c,
-            &p.name,
-            d.centre,
-            &jog,
-            &skill_config(),
-            DESCEND,
-            p.grasp_width + 0.01,
-        )?;
-        let clearance = clearance(p, &c.testbed().puma().fingers())?;
+        // A skill whose code does not repeat as the part does was taught
+        // where the fixed light shades the part unevenly through the
+        // sweep: taught again elsewhere, as an operator moves the part.
+        let mut taught = None;
+        for place in 0..TEACHING_PLACES {
+            let mut c = Cell::new(
+                Testbed::new(alone(p, 100 + k as u64 + 100 * place)?)?,
+                take(&mut renderer)?,
+            );
+            c.survey()?;
+            let entry = recogniser.find(&p.name).context("taught")?;
+            let view = c.overview()?;
+            let seen = recogniser.recognise(&view)?;
+            let d = seen
+                .iter()
+                .find(|d| d.label == Label::Part(entry))
+                .with_context(|| format!("{} not recognised alone", p.name))?;
+            let jog = Truth::jog_to(c.testbed(), 0, &approach()).context("part")?;
+            let (sample, skill) = teach_at_goal(
+                &mut c,
+                &p.name,
+                d.centre,
+                &jog,
+                &skill_config(),
+                DESCEND,
+                p.grasp_width + 0.01,
+            )?;
+            let clearance = clearance(p, &c.testbed().puma().fingers())?;
+            renderer = Some(c.into_parts().1);
+            match skill.with_clearance(clearance) {
+                Ok(skill) => {
+                    taught = Some((sample, skill));
+                    break;
+                }
+                Err(e) => bar.println(format!("{e}: taught again elsewhere")),
+            }
+        }
+        let (sample, skill) =
+            taught.with_context(|| format!("{}: no teaching place fits", p.name))?;
         samples.push(sample);
-        skills.push(skill.with_clearance(clearance));
-        renderer = Some(c.into_parts().1);
+        skills.push(skill);
         bar.inc(1);
     }
     bar.finish_and_clear();

@@ -336,7 +336,7 @@ fn a_grasp_slides_along_a_slat_clear_of_a_nut_beside_it() {
         slide: 0.01,
         symmetry: 2,
     };
-    skill = skill.with_clearance(clearance);
+    skill = skill.with_clearance(clearance).unwrap();
     let mut c = table();
     at_goal(&mut c, skill.open_width);
     let image = c.grab().unwrap();
@@ -350,4 +350,110 @@ fn a_grasp_slides_along_a_slat_clear_of_a_nut_beside_it() {
     let r = grasp(&mut c);
     assert!(r.success, "{choice:?}: {r:?}");
     assert_eq!(Truth::held(c.testbed()), Some(0));
+}
+
+/// Regression (the example's table 7): a nut 32 mm from a 25 mm cube, a
+/// 3-hole slat and a bolt around it. Seen from the pose the servo ended at
+/// (60° from the taught yaw, alike for a nut), the cube's top leans in
+/// perspective over a finger footprint of every grasp; a grasp is blocked
+/// only where the views from the nut's other alike turns agree, and the
+/// one chosen lifts the nut.
+#[test]
+fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
+    let nut = PartSpec::nut(PartColor::Yellow);
+    let skill = skill(&nut);
+    let at = |x, y, yaw| Placement::At { x, y, yaw };
+    let mut c = cell(
+        vec![
+            nut.clone(),
+            PartSpec::cube(PartColor::Orange),
+            PartSpec::slat(3, PartColor::Red),
+            PartSpec::bolt(0.05, PartColor::Red),
+        ],
+        Some(vec![
+            at(0.20092, -0.04792, 1.39447),
+            at(0.23225, -0.05582, 2.77290),
+            at(0.24142, -0.01483, -0.64227),
+            at(0.20572, -0.09165, -1.66050),
+        ]),
+        0,
+        7,
+    );
+    Truth::place_tool(
+        c.testbed_mut(),
+        &approach(0.0, 0.0, 0.0, 60f64.to_radians()),
+    )
+    .unwrap();
+    c.open_gripper(skill.open_width).unwrap();
+    let h = c.testbed().puma().fingers()[0].half_extents;
+    let clearance = Clearance {
+        finger: [2.0 * h[0], 2.0 * h[1]],
+        slide: 0.0,
+        symmetry: nut.symmetry,
+    };
+    let here = c.grab().unwrap();
+    assert_eq!(
+        clearance
+            .free_grasp(&skill.servo, &here, skill.open_width)
+            .unwrap(),
+        None,
+        "one view: every grasp looks blocked"
+    );
+    let mut turned = Vec::new();
+    for a in clearance.alike_turns() {
+        c.move_tool(&Dof::Rz.motion(a)).unwrap();
+        turned.push((a, c.grab().unwrap()));
+        c.move_tool(&Dof::Rz.motion(-a)).unwrap();
+    }
+    let mut views = vec![(0.0, &here)];
+    views.extend(turned.iter().map(|(a, i)| (*a, i)));
+    let choice = clearance
+        .free_grasp_seen(&skill.servo, &views, skill.open_width)
+        .unwrap()
+        .expect("a grasp clear in some view");
+    c.move_tool(&Dof::Rz.motion(choice.turn)).unwrap();
+    c.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).unwrap();
+    let r = c.testbed_mut().grasp_here();
+    assert!(r.success, "{choice:?}: {r:?}");
+    assert_eq!(Truth::held(c.testbed()), Some(0));
+}
+
+/// A skill whose orientation code does not repeat as the part does is
+/// refused: the orange cube taught alone at seed 104 (the example's first
+/// teaching place for it) shows no 4-fold symmetry in its sweep under the
+/// cell's fixed light, and converged 3.7° off a grasp on a table; taught at
+/// seed 204 it codes the cube's four alike views as one.
+#[test]
+fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
+    let cube = PartSpec::cube(PartColor::Orange);
+    let mut config = SupervisedConfig::default();
+    config.encoder.outline = eyeinhand::servo::Outline::Subpixel;
+    let taught = |seed| {
+        let mut c = cell(vec![cube.clone()], None, 0, seed);
+        Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        let skill = PartSkill::teach(
+            &mut c,
+            &cube.name,
+            &config,
+            0.0,
+            DEFAULT_APPROACH,
+            cube.grasp_width + 0.01,
+        )
+        .unwrap();
+        let h = c.testbed().puma().fingers()[0].half_extents;
+        let clearance = Clearance {
+            finger: [2.0 * h[0], 2.0 * h[1]],
+            slide: 0.0,
+            symmetry: cube.symmetry,
+        };
+        (skill, clearance)
+    };
+    let (skill, clearance) = taught(104);
+    match skill.with_clearance(clearance) {
+        Err(PickError::Symmetry { coded, part, .. }) => assert_eq!((coded, part), (1, 4)),
+        other => panic!("{:?}", other.map(|s| s.servo.encoder().source())),
+    }
+    let (skill, clearance) = taught(204);
+    let skill = skill.with_clearance(clearance).unwrap();
+    assert_eq!(Clearance::coded_symmetry(&skill.servo), Some(4));
 }

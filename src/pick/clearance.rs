@@ -17,16 +17,31 @@
 //! part passing under the target (the target is whole in view, so it lies
 //! on top), which the jaws straddle.
 //!
-//! Limits, as measured on the seeded tables of `examples/pick.rs`: one
-//! image says nothing of heights, so a tall neighbour's top, seen in
-//! perspective, can cover a footprint that is clear at the table (a 25 mm
-//! cube beside a nut: blocked, where the nominal grasp had lifted it); and
-//! the Jacobian's planar block is the image's linear part at the goal, so
-//! footprints far from the goal centroid are placed less well (a 44 mm
-//! slide along a 7-hole slat, judged clear, came down on a neighbour).
+//! One image says nothing of heights: a tall neighbour's top, seen in
+//! perspective, can lean over a footprint that is clear at the table. The
+//! hand camera looks from one side of the tool, so a symmetric part is
+//! looked at again from its other sides — the tool turned by the part's
+//! symmetry, where it shows its goal view again and the same Jacobian maps
+//! the footprints ([`Clearance::free_grasp_seen`]) — and a grasp is
+//! blocked only where every view shows another part under a finger. A
+//! part on the table under a footprint lies there in every view; a
+//! neighbour that only leans over it does not (on table 7 of
+//! `examples/pick.rs` a 25 mm cube beside a nut blocked every grasp seen
+//! from where the servo ended; from the nut's other sides one grasp was
+//! clear, and lifted it).
+//!
+//! Limits, as measured on the seeded tables of `examples/pick.rs`: a part
+//! without symmetry has one view; and the Jacobian's planar block is the
+//! image's linear part at the goal, so footprints far from the goal
+//! centroid are placed less well (a 44 mm slide along a 7-hole slat,
+//! judged clear, came down on a neighbour).
+//!
+//! A skill's orientation code must repeat as the part does
+//! ([`Clearance::fits`]), or its goal view is matched by views turned from
+//! it.
 
 use super::PickError;
-use crate::servo::{ServoError, SupervisedServo};
+use crate::servo::{OrientationSource, ServoError, SupervisedServo};
 use crate::vision::{
     DEFAULT_COLOUR_TOLERANCE, Mask, Preprocessor, PreprocessorConfig, Target, hue, hue_difference,
 };
@@ -92,6 +107,49 @@ impl Clearance {
         }
     }
 
+    /// How many times per turn `servo`'s orientation code repeats: 2 for
+    /// the moment axis, the symmetry order the eigenspace coding found;
+    /// `None` for a coding blind to rotation.
+    pub fn coded_symmetry(servo: &SupervisedServo) -> Option<u32> {
+        match servo.encoder().source() {
+            OrientationSource::Axis => Some(2),
+            OrientationSource::Eigen { symmetry, .. } => Some(symmetry),
+            OrientationSource::Uncoded => None,
+        }
+    }
+
+    /// Whether `servo`'s orientation code repeats as often per turn as the
+    /// part does ([`symmetry`](Self::symmetry)), or ignores rotation. A
+    /// code that repeats less often holds views 2π/n apart that look
+    /// alike yet decode to different angles, so that its goal view is
+    /// matched, within the tolerance, by a view turned from the goal (on
+    /// table 15 of `examples/pick.rs` a cube whose sweep showed no 4-fold
+    /// symmetry — shading under the fixed light — was reported converged
+    /// 3.7° off and not lifted); one that repeats more often converges to
+    /// grasps that are not alike.
+    pub fn fits(&self, servo: &SupervisedServo) -> bool {
+        Self::coded_symmetry(servo).is_none_or(|n| n == self.symmetry)
+    }
+
+    /// The turns about the tool axis from the goal, radians in (−π, π],
+    /// after which the part shows its goal view again: the multiples of
+    /// 2π/[`symmetry`](Self::symmetry) but 0, ascending.
+    pub fn alike_turns(&self) -> Vec<f64> {
+        let n = self.symmetry.max(1);
+        let mut turns: Vec<f64> = (1..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                if a > std::f64::consts::PI {
+                    a - std::f64::consts::TAU
+                } else {
+                    a
+                }
+            })
+            .collect();
+        turns.sort_by(f64::total_cmp);
+        turns
+    }
+
     /// The first free grasp, nearest the nominal one first, for `servo`
     /// at its goal view in `image` with the jaws open to `open_width`;
     /// `None` when every one allowed is blocked. Errors: an invalid
@@ -103,17 +161,45 @@ impl Clearance {
         image: &RgbImage,
         open_width: f64,
     ) -> Result<Option<GraspChoice>, PickError> {
+        self.free_grasp_seen(servo, &[(0.0, image)], open_width)
+    }
+
+    /// [`free_grasp`](Self::free_grasp) judged in several views of the
+    /// part: each `(turn, image)` was grabbed with the tool turned by
+    /// `turn` from the goal (one of the [`alike_turns`](Self::alike_turns),
+    /// or 0), where the part shows its goal view again, so that the same
+    /// Jacobian maps the footprints into it. A grasp is blocked only where
+    /// every view shows another part under a finger: a part on the table
+    /// under a footprint lies there in every view, a tall neighbour's top
+    /// that leans over it in perspective only in some. Errors: as
+    /// `free_grasp`, and no views.
+    pub fn free_grasp_seen(
+        &self,
+        servo: &SupervisedServo,
+        views: &[(f64, &RgbImage)],
+        open_width: f64,
+    ) -> Result<Option<GraspChoice>, PickError> {
         self.validate()?;
+        if views.is_empty() {
+            return Err(PickError::Servo(ServoError::InvalidConfig {
+                name: "clearance views",
+                value: 0.0,
+                expected: "at least one view",
+            }));
+        }
         let encoder = servo.encoder();
-        let (target, _) = encoder.observe(image)?;
-        let all = Preprocessor::new(PreprocessorConfig {
+        let all_parts = Preprocessor::new(PreprocessorConfig {
             target: Target::default(),
             largest_component: false,
             ..*encoder.front_end().config()
         })
-        .map_err(ServoError::from)?
-        .silhouette(image)
         .map_err(ServoError::from)?;
+        let mut seen = Vec::with_capacity(views.len());
+        for &(turn, image) in views {
+            let (target, _) = encoder.observe(image)?;
+            let all = all_parts.silhouette(image).map_err(ServoError::from)?;
+            seen.push((turn, image, all, target));
+        }
         let column = |i: usize| {
             let mut d = [0.0; 4];
             d[i] = 1.0;
@@ -128,8 +214,9 @@ impl Clearance {
                 expected: "an invertible planar block",
             }))?;
         let grasp_pixel = encoder.goal().centroid.coords;
-        let blocked = |choice: &GraspChoice| {
-            let turn = Rotation2::new(choice.turn);
+        let blocked_in = |(view_turn, image, all, target): &(f64, &RgbImage, Mask, Mask),
+                          choice: &GraspChoice| {
+            let turn = Rotation2::new(choice.turn - view_turn);
             let [w, t] = self.finger.map(|v| v + 2.0 * CLEARANCE_MARGIN);
             let inner = open_width / 2.0 - CLEARANCE_MARGIN;
             let (nx, ny) = (
@@ -146,7 +233,7 @@ impl Clearance {
                             let x = choice.slide - w / 2.0 + w * i as f64 / nx as f64;
                             let y = side * (inner + t * j as f64 / ny as f64);
                             let p = grasp_pixel + to_pixels * (turn * Vector2::new(x, y));
-                            if let Some(h) = other_part(image, &all, &target, p) {
+                            if let Some(h) = other_part(image, all, target, p) {
                                 out.push(h);
                             }
                         }
@@ -169,6 +256,7 @@ impl Clearance {
             };
             beside(0) + beside(1) >= MIN_HITS
         };
+        let blocked = |choice: &GraspChoice| seen.iter().all(|v| blocked_in(v, choice));
         let n = self.symmetry.max(1);
         let slides = (self.slide / SLIDE_STEP).floor() as i64;
         let mut choices: Vec<GraspChoice> = (0..n)

@@ -36,7 +36,9 @@
 //! 6. **grasp**: when the servo converged (or used up its images within
 //!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
 //!    for a skill with a [`Clearance`] turn and slide to a grasp whose
-//!    fingers are clear of the other parts in the hand image
+//!    fingers are clear of the other parts in the hand image — for a
+//!    symmetric part blocked in that image, also in the views with the
+//!    tool turned to the part's alike turns, see [`Clearance`]
 //!    ([`PickOutcome::Blocked`] where none is), descend along the approach
 //!    axis (less, by [`DESCEND_BACKOFF`] steps, where the arm refuses the
 //!    full descent), close, lift.
@@ -124,6 +126,17 @@ pub enum PickError {
         name: String,
         /// The catalogue entries it is confused with.
         others: Vec<String>,
+    },
+    /// A skill's orientation code repeats `coded` times per turn where the
+    /// part repeats `part` times (see [`Clearance::fits`]).
+    #[error("{name:?}: the orientation code repeats {coded} times a turn, the part {part} times")]
+    Symmetry {
+        /// The part.
+        name: String,
+        /// How often the code repeats per turn.
+        coded: u32,
+        /// How often the part does.
+        part: u32,
     },
     /// The coarse map cannot be fitted or loaded.
     #[error("coarse map: {0}")]
@@ -271,11 +284,22 @@ impl PartSkill {
     }
 
     /// The skill, grasping clear of the other parts as `clearance` allows.
-    pub fn with_clearance(self, clearance: Clearance) -> Self {
-        Self {
+    /// Errors: [`PickError::Symmetry`] where the servo's orientation code
+    /// does not repeat as the part does ([`Clearance::fits`]): the goal
+    /// view it was taught at does not code the part's turn, and it is to
+    /// be taught again (elsewhere, under another light on the part).
+    pub fn with_clearance(self, clearance: Clearance) -> Result<Self, PickError> {
+        if !clearance.fits(&self.servo) {
+            return Err(PickError::Symmetry {
+                name: self.name,
+                coded: Clearance::coded_symmetry(&self.servo).unwrap_or(0),
+                part: clearance.symmetry,
+            });
+        }
+        Ok(Self {
             clearance: Some(clearance),
             ..self
-        }
+        })
     }
 }
 
@@ -414,9 +438,23 @@ impl Picker {
             Outcome::Converged | Outcome::NotConverged => {
                 if let Some(clearance) = &skill.clearance {
                     let image = cell.grab().map_err(cell_err)?;
-                    let Some(choice) =
-                        clearance.free_grasp(&skill.servo, &image, skill.open_width)?
-                    else {
+                    let mut choice =
+                        clearance.free_grasp(&skill.servo, &image, skill.open_width)?;
+                    if choice.is_none() && clearance.symmetry > 1 {
+                        let turned = match look_around(cell, &clearance.alike_turns()) {
+                            Ok(views) => views,
+                            Err(LookError::Cell(e)) => return Err(e),
+                            Err(LookError::Arm(e)) => {
+                                report.outcome = PickOutcome::Unreachable(e);
+                                return Ok(report);
+                            }
+                        };
+                        let mut views = vec![(0.0, &image)];
+                        views.extend(turned.iter().map(|(t, i)| (*t, i)));
+                        choice =
+                            clearance.free_grasp_seen(&skill.servo, &views, skill.open_width)?;
+                    }
+                    let Some(choice) = choice else {
                         report.outcome = PickOutcome::Blocked;
                         return Ok(report);
                     };
@@ -437,6 +475,44 @@ impl Picker {
         };
         Ok(report)
     }
+}
+
+/// Why [`look_around`] stopped.
+enum LookError {
+    /// The camera failed.
+    Cell(PickError),
+    /// The arm refused a turn, in words (the tool may not be back at the
+    /// goal).
+    Arm(String),
+}
+
+/// The hand-camera views with the tool turned by each of `turns` (radians
+/// from the goal, ascending), and the tool back at the goal: where a
+/// symmetric part shows its goal view again, from other sides. A turn the
+/// arm refuses is left out; a refused return to the goal is an error.
+fn look_around<C: Workcell>(
+    cell: &mut C,
+    turns: &[f64],
+) -> Result<Vec<(f64, RgbImage)>, LookError> {
+    let turn = |a: f64| ToolMotion {
+        translation: Vector3::zeros(),
+        rotation: Vector3::new(0.0, 0.0, a),
+    };
+    let mut views = Vec::with_capacity(turns.len());
+    let mut at = 0.0;
+    for &a in turns {
+        if cell.move_tool(&turn(a - at)).is_err() {
+            continue;
+        }
+        at = a;
+        let image = cell.grab().map_err(|e| LookError::Cell(cell_err(e)))?;
+        views.push((a, image));
+    }
+    if at != 0.0 {
+        cell.move_tool(&turn(-at))
+            .map_err(|e| LookError::Arm(e.to_string()))?;
+    }
+    Ok(views)
 }
 
 /// Turns and slides the tool from the goal to `choice`'s grasp (nothing

@@ -523,7 +523,12 @@ impl Recogniser {
     }
 
     /// The best straight cut of `region` into two sides that both match
-    /// an entry, if any.
+    /// an entry, if any: of those, the one crossing the fewest pixels (the
+    /// waist where two parts touch — a cut through one part crosses its
+    /// whole width), then the one whose worse side matches best. Two slats
+    /// end to end look like one longer slat, cut anywhere between holes
+    /// into the right lengths, but only the cut at their seam passes their
+    /// rounded ends' waist.
     fn split(
         &self,
         g: usize,
@@ -532,13 +537,13 @@ impl Recogniser {
         occluded: bool,
         h: u32,
     ) -> Option<(Region, Region)> {
-        let mut best: Option<(f64, Region, Region)> = None;
+        let mut best: Option<((usize, f64), Region, Region)> = None;
         for (angle, extent) in [
             (region.axis, region.shape.width),
             (region.axis + FRAC_PI_2, region.shape.length),
         ] {
-            for k in -8..=8 {
-                let offset = f64::from(k) / 20.0 * extent;
+            for k in -16..=16 {
+                let offset = f64::from(k) / 40.0 * extent;
                 let (Some(a), Some(b)) = (
                     region.half(angle, offset, true, h),
                     region.half(angle, offset, false, h),
@@ -551,8 +556,13 @@ impl Recogniser {
                 let d = self
                     .best(g, groups, &a, occluded)
                     .max(self.best(g, groups, &b, occluded));
-                if d <= self.config.accept && best.as_ref().is_none_or(|b| d < b.0) {
-                    best = Some((d, a, b));
+                let key = (region.crossed(angle, offset), d);
+                if d <= self.config.accept
+                    && best
+                        .as_ref()
+                        .is_none_or(|b| key.0 < b.0.0 || (key.0 == b.0.0 && key.1 < b.0.1))
+                {
+                    best = Some((key, a, b));
                 }
             }
         }
@@ -756,6 +766,70 @@ mod tests {
         assert!(
             (ys[0] - 34.5).abs() < 2.0 && (ys[1] - 44.5).abs() < 2.0,
             "{ys:?}"
+        );
+    }
+
+    /// Capsules (bars with round ends, as slats have) of colour `c`: from
+    /// (x, y) along +x, `len` pixels long and `wid` wide overall.
+    fn capsules(caps: &[([u8; 3], f64, f64, f64, f64)]) -> RgbImage {
+        RgbImage::from_fn(200, 120, |x, y| {
+            let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            for &(c, cx, cy, len, wid) in caps {
+                let r = wid / 2.0;
+                let along = (x - cx).clamp(r, len - r);
+                if (x - cx - along).hypot(y - cy) <= r {
+                    return Rgb(c);
+                }
+            }
+            Rgb([110, 110, 110])
+        })
+    }
+
+    #[test]
+    fn two_same_coloured_capsules_end_to_end_are_cut_at_their_waist() {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        let (short, long) = (30.0, 70.0);
+        rec.teach(
+            "short",
+            &[
+                capsules(&[(RED, 20.0, 20.0, short, 12.0)]),
+                capsules(&[(RED, 90.0, 70.0, short, 12.0)]),
+            ],
+        )
+        .unwrap();
+        rec.teach(
+            "long",
+            &[
+                capsules(&[(RED, 20.0, 20.0, long, 12.0)]),
+                capsules(&[(RED, 60.0, 80.0, long, 12.0)]),
+            ],
+        )
+        .unwrap();
+        // End to end, touching at the rounded ends, the short one seen
+        // 3 px longer than taught and the long one 3 px shorter (as parts
+        // in light and shadow are): one red region 100 px long. Cut 3 px
+        // short of the seam (or 30 px from its far end) it gives pieces of
+        // exactly the taught lengths, a better match than the true pieces;
+        // only the seam is a waist.
+        let (seen_short, seen_long) = (short + 3.0, long - 3.0);
+        let found = rec
+            .recognise(&capsules(&[
+                (RED, 40.0, 60.0, seen_short, 12.0),
+                (RED, 40.0 + seen_short, 60.0, seen_long, 12.0),
+            ]))
+            .unwrap();
+        let at = |name: &str| {
+            let i = rec.find(name).unwrap();
+            found
+                .iter()
+                .find(|d| d.label == Label::Part(i))
+                .map(|d| d.centre.x)
+        };
+        let (s, l) = (at("short"), at("long"));
+        assert!(
+            s.is_some_and(|x| (x - (40.0 + seen_short / 2.0)).abs() < 1.0)
+                && l.is_some_and(|x| (x - (40.0 + seen_short + seen_long / 2.0)).abs() < 1.0),
+            "{found:?}"
         );
     }
 

@@ -116,6 +116,21 @@ impl Region {
         Region::new(part, self.width, height)
     }
 
+    /// How many of the region's pixels lie within half a pixel of the
+    /// line of [`half`](Self::half): the length of that cut.
+    pub fn crossed(&self, angle: f64, offset: f64) -> usize {
+        let w = self.width as usize;
+        let (nx, ny) = (-angle.sin(), angle.cos());
+        self.pixels
+            .iter()
+            .filter(|&&i| {
+                let (x, y) = ((i as usize % w) as f64, (i as usize / w) as f64);
+                let s = (x - self.centre.x) * nx + (y - self.centre.y) * ny - offset;
+                s.abs() <= 0.5
+            })
+            .count()
+    }
+
     /// The union of two regions of the same image.
     pub fn union(&self, other: &Region, height: u32) -> Option<Region> {
         let mut all = self.pixels.clone();

@@ -74,7 +74,7 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
         let report = servo.run(&mut cell).unwrap();
         let e = Truth::error(cell.testbed());
         if report.converged() {
-            assert!(within(&e, 1.6), "converged with error {e:?}");
+            assert!(within(&e, 1.2), "converged with error {e:?}");
         }
         learned.push(within(&e, 1.0));
         cell.testbed_mut().reset().unwrap();
@@ -82,7 +82,7 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
     assert_eq!(servo.episodes(), 40);
     let last = learned[20..].iter().filter(|&&v| v).count();
     eprintln!("learning: {learned:?}");
-    assert!(last >= 18, "{last}/20 within in episodes 20–39");
+    assert!(last >= 19, "{last}/20 within in episodes 20–39");
 
     // A saved servo loads back as it was; a corrupt one is refused.
     let mut json = Vec::new();
@@ -120,7 +120,7 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
         );
         assert!(report.images <= servo.config().planar.max_images);
         if report.converged() {
-            assert!(within(&e, 1.6), "converged with error {e:?}");
+            assert!(within(&e, 1.2), "converged with error {e:?}");
         }
         ok += usize::from(within(&e, 1.0));
         images.push(report.images);
@@ -134,10 +134,10 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
     eprintln!("{ok}/{trials} positioned, {grasped}/{trials} grasped, images {images:?}");
     assert!(ok >= trials - 1, "{ok}/{trials} positioned");
     assert!(grasped >= trials - 1, "{grasped}/{trials} grasped");
-    // The modes act together on each image (measured here: median 15
-    // after 40 learning episodes).
+    // The modes act together on each image, on decoupled codings
+    // (measured here: median 9 after 40 learning episodes).
     assert!(
-        images[trials / 2] <= 16,
+        images[trials / 2] <= 12,
         "median {} images",
         images[trials / 2]
     );

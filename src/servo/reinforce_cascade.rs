@@ -17,7 +17,8 @@
 //!    `±θ`) with the states of [`ReinforceServo`](super::ReinforceServo),
 //!    and the height-learner ([`HEIGHT`], `±z` along the tool axis) whose
 //!    state is the scale change √(area / goal area) − 1 of the silhouette
-//!    (§4.2, "Height Perception").
+//!    (§4.2, "Height Perception"); each of these decoupled from the others
+//!    by the taught image Jacobian (see "Decoupled codings" below).
 //!
 //! The images are the cost, not the actions, so the modes of a learner act
 //! together ([`Turns::Together`]): on every image each mode not at its goal
@@ -52,9 +53,10 @@
 //! x/y once more (`p x p x` at the end of most runs). Acting together cut
 //! the medians to 9–11, and acting on all stages at once in the re-checks
 //! turns most of that tail into one or two images. Per stage on the slat
-//! now (images on which the stage acted; they overlap): perspective 3, x/y
-//! 6, θ 2, height 4. The rest is x/y: its learner has one action per image
-//! (`±x` or `±y`, §6.1), and height steps disturb it.
+//! then (images on which the stage acted; they overlap): perspective 3,
+//! x/y 6, θ 2, height 4; with the decoupled codings (below) 3, 4, 1 and 1.
+//! The rest is x/y: its learner has one action per image (`±x` or `±y`,
+//! §6.1).
 //!
 //! Acting together exposed one cycle the turns had hidden behind their
 //! step budgets: the cube's θ code is steeper near the goal than its mean
@@ -63,6 +65,35 @@
 //! at most the secant step its overshoot measured
 //! ([`StepSize::after_backstep`]), which lands near the goal's centre
 //! rather than at the edge of its tolerance.
+//!
+//! # Decoupled codings
+//!
+//! The hand camera looks obliquely past the fingers, so no raw image cue
+//! belongs to one degree of freedom: a height error shifts the centroid,
+//! an x offset changes the camera's distance to the part and with it the
+//! silhouette's area. Measured on the taught image Jacobians (640 × 480,
+//! default mount): a reference pixel of x offset reads as 0.16–0.30 mm
+//! of height, and a scale change of 0.001 as 0.11 mm of height and
+//! 0.04–0.05 mm of x. With the raw codings as states, each mode's goal
+//! test let the others' share through: the scale change within its
+//! tolerance of 0.003 (0.33 mm of height) plus an x offset within its
+//! own (0.7 image pixel, up to another 0.1 mm) ended a cube run 0.53 mm
+//! off in height on an image that every coding read as the goal. With the
+//! decoupled codings (and the tolerances below) none of the 120 measured
+//! runs ended outside tolerance.
+//!
+//! So each stage's state is its coding with the other stages' share taken
+//! out, by the taught planar servo's image Jacobian J (motion ≈ J · Δs,
+//! [`SupervisedServo::remaining`](super::SupervisedServo::remaining)),
+//! and expressed in the raw coding's own units, so that the tables, step
+//! gains and tolerances keep their meaning: x/y is J's x/y reading mapped
+//! back through the inverse of J's x/y block (reference pixels), height is
+//! J's height reading over J's height-per-scale entry (a scale change), θ
+//! J's rotation reading over its rotation-per-code entry. A stage is at
+//! its goal when its decoupled coding is within tolerance; the cascade
+//! converges only on an image where all are (with the fine tilt reading).
+//! Tilt is not in J (the planar servo is taught perpendicular); its reading
+//! is already decoupled by its regression over all six degrees of freedom.
 //!
 //! # Learning fast: planning from the measured effects
 //!
@@ -115,17 +146,33 @@
 //!
 //! # Choices where the paper is vague
 //!
-//! - **Tolerances**: the perspective stage is at its goal within 0.15° of
-//!   fine reading per axis (0.8° of coarse reading while another stage is
-//!   not yet at its goal); the height stage within a scale change of 0.003
-//!   (about 0.2 mm at 70 mm); x/y within 0.35 reference pixel (a residual
-//!   tilt within its tolerance already moves the view by about 0.2 mm); θ
-//!   within 0.25° (the nut's eigenspace code resolves about a quarter of a
-//!   degree; with 0.35° 3 of the nut's 20 runs on a changed mount ended
-//!   0.5–0.7° off, and the secant step after an overshoot keeps the
-//!   tighter goal from cycling). The tilt tolerance was 0.2°: after a mount
-//!   change, the slat's runs ended with up to 0.46° of tilt, which moves the
-//!   tool point 0.5–0.7 mm at the goal view (16 of 20 within).
+//! - **Tolerances**, on the decoupled codings: the perspective stage is
+//!   at its goal within 0.15° of fine reading per axis (0.8° of coarse
+//!   reading while another stage is not yet at its goal); the height stage
+//!   within a scale change of 0.003 (about 0.33 mm: J reads 0.11 mm per
+//!   0.001 for the slat, cube and nut); x/y within 0.3 reference pixel
+//!   (about 0.16 mm); θ within 0.15°. Measured (20 runs per part and
+//!   mount, default and seed 5): the cube's runs end up to 0.47 mm off in
+//!   height. With 0.002 of scale they ended nearer (up to 0.38 mm), but
+//!   the changed learning ended 3 of the 60 runs after the mount change
+//!   outside tolerance (the slat 0.55 mm off in x/y, the nut 0.58° and
+//!   0.60° in θ; medians 8, 11, 12 and 15, 8, 12 images): how far 20 runs
+//!   of one learning history say anything about the next. With 0.35 pixel the slat after the mount
+//!   change ended 2 of 20 runs 0.51 mm off: its fine tilt reading barely
+//!   tells a tilt about the tool's x axis from the y offset that keeps the
+//!   part in the same place in the image (its runs there end 0.1–0.35° of
+//!   tilt and 0.1–0.5 mm off along that trade-off, readings all within;
+//!   the supervised cascade ends along the same line, 0.05–0.3° off), and
+//!   the tighter x/y goal holds the ends nearer the goal (0.25 pixel:
+//!   x/y then chased its noise on the slat, 3 of 20 runs unconverged at
+//!   40 images). With 0.25° and 0.2° of θ the nut's eigenspace code ended
+//!   1–3 of 20 runs 0.53–0.66° off in θ, every coding within; 0.15° costs
+//!   the nut a median of one or two images (its code moves in steps of
+//!   about a quarter of a degree, so its last θ steps often change nothing
+//!   in the code) and none of its runs missed. The tilt tolerance was 0.2°:
+//!   after a mount change the slat's runs then ended with up to 0.46° of
+//!   tilt (16 of 20 within); 0.1° ended no nearer (17 of 20), since the
+//!   reading's trade-off above, not its tolerance, sets where they end.
 //! - **Discount** `γ` = 0.5 for every table. Under the plain distance
 //!   reduction a far state is worth the distance still to be reduced, so
 //!   a step away is paid back by that worth, discounted once; with
@@ -159,23 +206,29 @@
 //!
 //! | mount | part | teaching images | within | converged | grasped | median images | most images |
 //! |---|---|---|---|---|---|---|---|
-//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 11 | 14 |
-//! | default | cube | 198 | 19/20 | 20/20 | 20/20 | 10 | 15 |
-//! | default | nut | 198 | 18/20 | 20/20 | 20/20 | 12 | 15 |
-//! | seed 5, re-taught | slat3 | 162 + 162 | 20/20 | 20/20 | 20/20 | 17 | 27 |
-//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 9 | 15 |
-//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 12 | 17 |
+//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 8 | 13 |
+//! | default | cube | 198 | 20/20 | 20/20 | 20/20 | 11 | 30 |
+//! | default | nut | 198 | 20/20 | 20/20 | 20/20 | 13 | 31 |
+//! | seed 5, re-taught | slat3 | 162 + 162 | 20/20 | 20/20 | 20/20 | 12 | 23 |
+//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 8 | 14 |
+//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 13 | 17 |
 //!
-//! With the modes taking turns the same runs had needed a median of 16, 16
-//! and 24 images (slat, cube, nut; 20/20, 19/20, 20/20 within) and 21, 16
-//! and 18 after the mount change (19/20 each). The three misses all
-//! converged, within 1.1 times the tolerance: the cube 0.53 mm off in
-//! height, the nut 0.52° and 0.55° off in θ, each on an image whose
-//! codings all read within their tolerances. The open gaps: 117 of 120 within
-//! where 99 % is asked, and the slat after the mount change, whose tilt
-//! reading there depends on the x/y offset enough that a tilt step and an
-//! x/y step each push the other just out of its tolerance (`p x p x` at
-//! the end of its runs).
+//! With the raw codings (θ within 0.25°, x/y within 0.35 pixel) the same
+//! runs had given 57 of 60 within on the default mount (medians 11, 10,
+//! 12; the three misses converged 0.53 mm off in height and 0.52° and
+//! 0.55° off in θ) and 60 of 60 after the mount change (medians 17, 9,
+//! 12). The decoupled codings alone, with those tolerances, gave 60 of 60
+//! on the default mount (medians 8, 10, 10) and 55 of 60 after the mount
+//! change (the slat 18/20, median 15; the nut 17/20, θ 0.53–0.66° off).
+//! Per stage on the slat (default mount; images on which the stage acted,
+//! they overlap): perspective 3, x/y 4, θ 1, height 1.
+//!
+//! What remains: the nut's θ steps near the goal (its code moves in steps
+//! of about a quarter of a degree; its medians are 13, one over the 12
+//! asked, and its longest runs spend 10–20 images on θ alone), the slat's
+//! tilt–translation trade-off after the mount change (`p x p x` at the end
+//! of its runs, 23 images at most), and the spread between learning
+//! histories (see the tolerances above).
 //!
 //! # Example
 //!
@@ -206,7 +259,9 @@
 
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::cascade::{PerspectiveFeatures, TiltReading};
-use super::reinforce::{ROTATION, TRANSLATION, action_motion, check_goal, codings, reached};
+use super::reinforce::{
+    REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
+};
 use super::{
     Arm, CascadeConfig, CascadeServo, HandCamera, NoObserver, Observer, Outcome, ReinforceConfig,
     ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err, saved_learners,
@@ -217,6 +272,7 @@ use crate::learn::{
 };
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
+use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 
@@ -234,7 +290,7 @@ pub const HEIGHT: usize = 4;
 /// The names of the two subtasks, in the order they run.
 pub const SUBTASKS: [&str; 2] = ["perspective", "x/y/θ/height"];
 
-const FORMAT: &str = "eyeinhand.reinforce-cascade.v1";
+const FORMAT: &str = "eyeinhand.reinforce-cascade.v2";
 
 /// The discount `γ` of the cascade's tables (see the module docs).
 const DISCOUNT: f64 = 0.5;
@@ -246,8 +302,9 @@ pub struct ReinforceCascadeConfig {
     /// exploration schedule, per-activation step budget, rounds of a
     /// learner's modes, image budget (here of the whole run), lost
     /// penalty, out-of-range factor and seed. Default
-    /// [`ReinforceConfig::default`] with `tolerance_px` 0.35,
-    /// `tolerance_angle` 0.25°, `max_images`
+    /// [`ReinforceConfig::default`] with `tolerance_px` 0.3,
+    /// `tolerance_angle` 0.15° (both judged on the decoupled codings, see
+    /// the module docs), `max_images`
     /// 40, `max_steps` 6, `max_rounds` 8, and the plain distance reduction
     /// as reward (`distance_discount` `Some(1.0)`).
     pub planar: ReinforceConfig,
@@ -270,7 +327,8 @@ pub struct ReinforceCascadeConfig {
     /// The perspective table. Default [`QTableConfig::default`] with a
     /// distance gain of 20 per radian and 4 replays per step.
     pub tilt_table: QTableConfig,
-    /// The height goal holds within this scale change. Default 0.003.
+    /// The height goal holds within this scale change (of the decoupled
+    /// height coding). Default 0.003.
     pub height_tolerance: f64,
     /// Range of the height coding, ± scale change. Default 0.3.
     pub height_range: f64,
@@ -316,8 +374,8 @@ impl Default for ReinforceCascadeConfig {
             ..t
         };
         let planar = ReinforceConfig {
-            tolerance_px: 0.35,
-            tolerance_angle: 0.25f64.to_radians(),
+            tolerance_px: 0.3,
+            tolerance_angle: 0.15f64.to_radians(),
             max_images: 40,
             max_steps: 6,
             max_rounds: 8,
@@ -463,7 +521,8 @@ impl ReinforceCascadeConfig {
 }
 
 /// The codings of one image: `[dx, dy, dθ]` of the planar learners, the
-/// scale change, and the tilt reading.
+/// scale change, and the tilt reading; the first four decoupled
+/// ([`Decoupling`]).
 #[derive(Debug, Clone, Copy)]
 struct Codes {
     planar: [f64; 3],
@@ -471,10 +530,79 @@ struct Codes {
     tilt: TiltReading,
 }
 
+/// The taught image Jacobian (the planar servo's, motion ≈ J · Δs over
+/// the codings `[dx, dy, dθ, scale]`, reference pixels) split by stage:
+/// each stage's coding is the one its own degrees of freedom would show
+/// once the other stages' share of the view is taken out (see the module
+/// docs, "Decoupled codings").
+#[derive(Debug, Clone, Copy)]
+struct Decoupling {
+    jacobian: Matrix4<f64>,
+    /// The x/y block's inverse: reference pixels per metre.
+    translation: Matrix2<f64>,
+    /// Radians of tool rotation per radian of orientation code.
+    rotation: f64,
+    /// Metres along the tool axis per unit of scale change.
+    height: f64,
+}
+
+impl Decoupling {
+    fn of(perspective: &CascadeServo) -> Result<Self, ServoError> {
+        let planar = perspective.planar();
+        let pixels = f64::from(planar.encoder().image_size().0) / REFERENCE_WIDTH;
+        // The Jacobian is linear in the goal-relative state: its columns
+        // are its readings of unit offsets (in reference pixels for x, y).
+        let mut jacobian = Matrix4::zeros();
+        for c in 0..4 {
+            let mut unit = [0.0; 4];
+            unit[c] = if c < 2 { pixels } else { 1.0 };
+            jacobian.set_column(c, &Vector4::from(planar.remaining_relative(unit)));
+        }
+        Self::from_jacobian(jacobian)
+    }
+
+    fn from_jacobian(jacobian: Matrix4<f64>) -> Result<Self, ServoError> {
+        let block = Matrix2::new(
+            jacobian[(0, 0)],
+            jacobian[(0, 1)],
+            jacobian[(1, 0)],
+            jacobian[(1, 1)],
+        );
+        let singular = || {
+            ServoError::Corrupt(
+                "the taught image Jacobian does not separate x/y, θ and height".into(),
+            )
+        };
+        let translation = block.try_inverse().ok_or_else(singular)?;
+        let (rotation, height) = (jacobian[(3, 2)], jacobian[(2, 3)]);
+        if !(translation.iter().all(|v| v.is_finite())
+            && rotation.abs() > 1e-9
+            && height.abs() > 1e-12)
+        {
+            return Err(singular());
+        }
+        Ok(Self {
+            jacobian,
+            translation,
+            rotation,
+            height,
+        })
+    }
+
+    /// `[dx, dy, dθ]` and the scale change of a view, each with the other
+    /// stages' share taken out.
+    fn decouple(&self, planar: [f64; 3], height: f64) -> ([f64; 3], f64) {
+        let r = self.jacobian * Vector4::new(planar[0], planar[1], planar[2], height);
+        let t = self.translation * Vector2::new(r[0], r[1]);
+        ([t[0], t[1], r[3] / self.rotation], r[2] / self.height)
+    }
+}
+
 struct CascadeCoder<'a> {
     perspective: &'a CascadeServo,
     goal: &'a State,
     config: &'a ReinforceCascadeConfig,
+    decoupling: Decoupling,
 }
 
 fn tilt_values(t: TiltReading) -> [f64; 2] {
@@ -520,8 +648,10 @@ impl Coder for CascadeCoder<'_> {
             Ok(t) => t,
             Err(o) => return Ok(Err(o)),
         };
-        let planar = codings(state, self.goal, self.encoder());
-        let height = state.relative_to(self.goal)[3];
+        let (planar, height) = self.decoupling.decouple(
+            codings(state, self.goal, self.encoder()),
+            state.relative_to(self.goal)[3],
+        );
         let (p, k) = (&self.config.planar, self.config.planar.out_of_range);
         let t = tilt_values(tilt);
         if planar[0].abs().max(planar[1].abs()) > k * p.translation_range
@@ -705,6 +835,7 @@ impl ReinforceCascadeServo {
         let learners = config.learners()?;
         let goal = *perspective.planar().encoder().goal();
         check_goal(&goal)?;
+        Decoupling::of(&perspective)?;
         Ok(Self {
             perspective,
             goal,
@@ -797,6 +928,7 @@ impl ReinforceCascadeServo {
         let perspective = CascadeServo::teach(robot, front_end, teaching)?;
         let goal = *perspective.planar().encoder().goal();
         check_goal(&goal)?;
+        Decoupling::of(&perspective)?;
         self.perspective = perspective;
         self.goal = goal;
         Ok(())
@@ -829,6 +961,7 @@ impl ReinforceCascadeServo {
             perspective: &self.perspective,
             goal: &self.goal,
             config: &self.config,
+            decoupling: Decoupling::of(&self.perspective)?,
         };
         let mut task = ArmTask::new(
             robot,
@@ -902,6 +1035,34 @@ impl ReinforceCascadeServo {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decoupling_takes_the_other_stages_share_out_of_each_coding() {
+        // An oblique view: a unit of scale change is 0.1 m of height and
+        // also reads as 0.04 m of x; a reference pixel of x is 0.5 mm of x
+        // and 0.3 mm of height; θ is coded one to one.
+        #[rustfmt::skip]
+        let j = Matrix4::new(
+            -0.5e-3, 0.0, 0.0, -0.04,
+            0.0, -0.5e-3, 0.0, 0.0,
+            -0.3e-3, 0.0, 0.0, -0.1,
+            0.0, 0.0, 1.0, 0.0,
+        );
+        let d = Decoupling::from_jacobian(j).unwrap();
+        // A scale change of 0.01 with the centroid 0.8 reference pixel off
+        // in x: the shift is the height's own (J reads no x), and the
+        // height reads 0.76 mm, the scale change 0.0076.
+        let (planar, height) = d.decouple([-0.8, 0.0, 0.0], 0.01);
+        assert!(planar.iter().all(|v| v.abs() < 1e-12), "{planar:?}");
+        assert!((height - 0.0076).abs() < 1e-12, "{height}");
+        // θ keeps its own coding where nothing couples into it.
+        let (planar, _) = d.decouple([0.0, 0.0, 0.01], 0.0);
+        assert!((planar[2] - 0.01).abs() < 1e-12);
+        // A Jacobian that cannot tell x from y is refused.
+        let mut singular = j;
+        singular[(1, 1)] = 0.0;
+        assert!(Decoupling::from_jacobian(singular).is_err());
+    }
 
     #[test]
     fn configs_out_of_range_are_refused() {

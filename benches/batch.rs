@@ -4,9 +4,11 @@
 //! fresh testbed per trial). The results are the same for both; the time is
 //! what the threads buy.
 //!
-//! `cargo bench --bench batch` (2-core machine, llvmpipe GL): 1.20 s on one
-//! thread, 1.03 s on two — llvmpipe already spreads each frame over both
-//! cores; with `LP_NUM_THREADS=1`, 1.57 s and 1.15 s.
+//! `cargo bench --bench batch` (2-core machine, idle): through GL
+//! (llvmpipe, one rasteriser per process that every renderer shares) 1.79 s
+//! on one thread and 1.41 s on two (1.27×); through Vulkan (lavapipe,
+//! `WGPU_BACKEND=vulkan`, a rasteriser per device) 1.98 s and 1.04 s
+//! (1.90×).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::nalgebra::{Isometry3, Vector3};

@@ -12,13 +12,17 @@
 //! the physics' contact caches. The results come back in trial order, equal
 //! for any thread count (`tests/sim_batch.rs` checks it bit for bit).
 //!
-//! On a CPU without a GPU the gain is small, because Mesa's llvmpipe
-//! already rasterises each frame on every core: 100 fine-positionings of
-//! the slat (286 images, 320×240) took 1.20 s on one worker and 1.03 s on
-//! two on a 2-core machine (`cargo bench --bench batch`); with llvmpipe
-//! held to one thread per frame (`LP_NUM_THREADS=1`) 1.57 s and 1.15 s. The
-//! renderer per worker (not one shared behind a lock) keeps the frames,
-//! nearly all of a trial, from queueing behind each other.
+//! On a CPU without a GPU what the threads buy depends on Mesa's backend.
+//! Through GL, llvmpipe keeps one rasteriser per process (per EGL display,
+//! shared by every context behind a lock), and it already spreads each
+//! frame over every core, so the workers' frames queue for it: 100
+//! fine-positionings of the slat (338 images, 320×240) took 1.79 s on one
+//! worker and 1.41 s on two (1.27×) on a 2-core machine (`cargo bench
+//! --bench batch`). Through Vulkan (lavapipe, `mesa-vulkan-drivers`), each
+//! renderer's device has a rasteriser of its own: 1.98 s and 1.04 s
+//! (1.90×), the fastest batch either way. The renderer per worker (not one
+//! shared behind a lock) keeps the frames, nearly all of a trial, from
+//! queueing behind each other where the driver allows it.
 //!
 //! A taught servo is shared by reference: [`SupervisedServo`] is `Sync`,
 //! and its [`run`](crate::servo::SupervisedServo::run) takes `&self`.

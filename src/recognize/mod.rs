@@ -556,12 +556,13 @@ impl Recogniser {
                 let d = self
                     .best(g, groups, &a, occluded)
                     .max(self.best(g, groups, &b, occluded));
+                if d > self.config.accept {
+                    continue;
+                }
+                // Only a cut both of whose sides match is measured; tuples
+                // compare the crossing first, then the match.
                 let key = (region.crossed(angle, offset), d);
-                if d <= self.config.accept
-                    && best
-                        .as_ref()
-                        .is_none_or(|b| key.0 < b.0.0 || (key.0 == b.0.0 && key.1 < b.0.1))
-                {
+                if best.as_ref().is_none_or(|b| key < b.0) {
                     best = Some((key, a, b));
                 }
             }

@@ -12,7 +12,7 @@
 //!   the potential-based form `k (d(s) − γ d(s'))` (Ng, Harada and Russell,
 //!   1999): with the goal at distance 0 this shaping cannot change which
 //!   policy is optimal, only how fast it is found. The paper gives no
-//!   formula; this choice is what lets `tests/learn_gridworld.rs` compare the
+//!   formula; this choice is what lets `tests/algorithms/learn_gridworld.rs` compare the
 //!   learned policy with value iteration on the unshaped task.
 //! - **Backstep punishment** subtracts a penalty when an action undoes the
 //!   one before it (`+x` after `−x`), the typical oscillation of a learner

@@ -66,7 +66,7 @@
 //!
 //! The silhouette carries the tilt far from the goal, the texture near it;
 //! together they read 0.05° near the goal, ten times finer than the 0.5°
-//! asked. `tests/sim_six_dof.rs` sweeps the tilt about each tool axis from
+//! asked. `tests/sim/six_dof.rs` sweeps the tilt about each tool axis from
 //! −8° to 8° at the goal's x, y, θ and height and checks that the reading
 //! falls strictly (measured, tool x: +6.4°, +5.1°, +4.3°, +2.2°, 0,
 //! −1.8°, −3.5°, −6.2°, −8.3° for −8° … 8° in steps of 2°; tool y: +7.0° …

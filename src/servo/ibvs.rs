@@ -87,7 +87,7 @@
 //!   of ViSP's own ∂y<sub>n</sub>/∂v<sub>y</sub>; the finite-difference unit test confirms
 //!   it). Every other entry of the four rows agrees with ViSP's to about
 //!   1e-14, and all of them for A = 0, the plane parallel to the image;
-//!   see `tests/ibvs_visp.rs`.
+//!   see `tests/algorithms/ibvs_visp.rs`.
 //! - **α's error.** α is defined modulo π; ViSP wraps s − s\* into
 //!   [−π, π], this module into [−π/2, π/2), so a half-turn-symmetric part
 //!   (a slat) never turns the long way round. ViSP's variant of α relative

@@ -1122,7 +1122,7 @@ mod tests {
             ok.push(within);
         }
         // The toy's unsmoothed 320 × 240 pixels quantise the centroid more
-        // than the simulated camera does (tests/sim_reinforce.rs holds the
+        // than the simulated camera does (tests/sim/reinforce.rs holds the
         // accuracy figures); here the loop must mostly work, and a
         // converged report must be true.
         let last = ok[20..].iter().filter(|&&v| v).count();

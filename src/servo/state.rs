@@ -42,7 +42,7 @@
 //!   coverage's centre of gravity. A thresholded crop moves in whole
 //!   pixels, and a small part's flanks cross the threshold as light and
 //!   focus change: the nut (about 2,400 px) taught so kept its accuracy in
-//!   20 of 28 starts under the appearances of `tests/sim_appearance.rs`,
+//!   20 of 28 starts under the appearances of `tests/sim/appearance.rs`,
 //!   and in 28 of 28 with the coverage.
 //! - **The sweep** visits the angles in [−π, π) in increasing order, so the
 //!   wrist turns at most half a turn either way from the goal.
@@ -230,7 +230,7 @@ pub struct EncoderConfig {
     /// Where [`StateEncoder::teach`] takes the outline to lie. Default
     /// [`Outline::Thresholded`]. [`Outline::Subpixel`] keeps a slat's, a
     /// cube's and a nut's accuracy under defocus and changed light
-    /// (`tests/sim_appearance.rs`, with a camera whose pixels integrate
+    /// (`tests/sim/appearance.rs`, with a camera whose pixels integrate
     /// the light over their area), but on the nominal cell its area left 2
     /// of the catalogue example's 440 runs 0.5 mm off in height (a bolt and
     /// the cross, both reported at the goal), where the silhouette's area

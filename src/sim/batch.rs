@@ -10,7 +10,7 @@
 //! `testbed(i)`, so no trial sees what an earlier one left behind: the arm's
 //! joints (the inverse kinematics starts from them), parts a grasp moved,
 //! the physics' contact caches. The results come back in trial order, equal
-//! for any thread count (`tests/sim_batch.rs` checks it bit for bit).
+//! for any thread count (`tests/sim/batch.rs` checks it bit for bit).
 //!
 //! On a CPU without a GPU what the threads buy depends on Mesa's backend.
 //! Through GL, llvmpipe keeps one rasteriser per process (per EGL display,

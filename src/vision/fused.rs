@@ -13,7 +13,7 @@
 //! ([`super::planar`], SIMD kernels chosen at run time); this interleaved
 //! form serves the larger ones.
 //!
-//! The step-by-step functions are the reference; `tests/vision_pipeline.rs`
+//! The step-by-step functions are the reference; `tests/algorithms/vision_pipeline.rs`
 //! and the tests of `super::planar` check that both forms give
 //! bit-identical masks on random images.
 

@@ -41,7 +41,7 @@
 //! sampling of a long straight edge adds or drops a whole row of pixels at
 //! once). For elongation ≥ 2 the axis comes within 0.5° of the true one for
 //! bars ≥ 100 px long and ≥ 6 px wide and for ellipses ≥ 60 px long, at any
-//! angle (`tests/vision_moments.rs`); a 640×480 hand-camera part is larger.
+//! angle (`tests/algorithms/vision_moments.rs`); a 640×480 hand-camera part is larger.
 //!
 //! Raw sums up to order two are kept as exact integers, and the central
 //! moments are formed from them exactly (M₀₀·M₂₀ − M₁₀² in integer

@@ -42,7 +42,7 @@
 //! for a 4-connected outline with unit normal n).
 //!
 //! Measured on the simulated cell at the goal pose, 70 mm above the part
-//! (the appearances of `tests/sim_appearance.rs`; the cube, the 3-hole
+//! (the appearances of `tests/sim/appearance.rs`; the cube, the 3-hole
 //! slat and the nut, white-balanced as the state encoder does): the
 //! height this area codes moves by at most 0.24 mm under defocus of
 //! 1–2 px, intensity ×0.5 and ×1.5, a warm or low light and sensor noise,

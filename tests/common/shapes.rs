@@ -1,8 +1,9 @@
 //! Synthetic 2-D part outlines seen from above, rasterised at any rotation
 //! and cropped around their centroid as the paper's Fig. 9 does.
 //!
-//! Shared by the eigen tests, the orientation-coding example and the eigen
-//! bench (`#[path = "../tests/common/shapes.rs"] mod shapes;`).
+//! Shared by the eigen tests (`tests/algorithms/`), the orientation-coding
+//! example and the eigen bench (`#[path = "../tests/common/shapes.rs"]
+//! mod shapes;`).
 #![allow(dead_code)]
 
 use eyeinhand::vision::Mask;

@@ -5,7 +5,7 @@
 use eyeinhand::fuzzy::BSplineBasis;
 use serde_json::Value;
 
-const FIXTURE: &str = include_str!("fixtures/bspline_scipy.json");
+const FIXTURE: &str = include_str!("../fixtures/bspline_scipy.json");
 
 fn numbers(v: &Value) -> Vec<f64> {
     v.as_array()

@@ -10,9 +10,9 @@
 //! or shadow fails it.
 //!
 //! Regenerate the goldens after an intended change of the look with
-//! `EYEINHAND_BLESS=1 cargo test --test render_golden`.
+//! `EYEINHAND_BLESS=1 cargo test --release --test sim render_golden`.
 
-mod render_scene;
+use crate::render_scene;
 
 use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};

@@ -1,4 +1,4 @@
-//! The fuzz harness of `tests/fuzz_public_api.rs`, for the simulated cell:
+//! The fuzz harness of `tests/algorithms/fuzz_public_api.rs`, for the simulated cell:
 //! scenarios, part specs, cameras, lighting, render configurations, tool
 //! motions and snapshots with extreme and non-finite values are typed
 //! errors or work — never a panic, a hang, a non-finite joint or an

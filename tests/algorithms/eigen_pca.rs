@@ -1,7 +1,6 @@
 //! The eigenspace (paper §5.2) against a dense SVD of the centred data.
 
-#[path = "common/shapes.rs"]
-mod shapes;
+use crate::shapes;
 
 use eyeinhand::eigen::{EigenError, Eigenspace, EigenspaceConfig, MAX_SAMPLE_MAGNITUDE};
 use eyeinhand::vision::Mask;

@@ -1,8 +1,7 @@
 //! Orientation coding (paper §5.3–5.5) on synthetic manifolds and on
 //! rotation sequences of rasterised parts.
 
-#[path = "common/shapes.rs"]
-mod shapes;
+use crate::shapes;
 
 use eyeinhand::eigen::{
     Coding, CodingConfig, EigenError, Eigenspace, EigenspaceConfig, OrientationCoding,

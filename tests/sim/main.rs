@@ -1,0 +1,33 @@
+//! The integration tests on the simulated cell: kinematics against the
+//! URDF, the renderer (geometry, golden images, look, errors), grasps,
+//! fine-positioning under every servo (supervised, reinforcement learning,
+//! the six-DOF cascades, the classical image-based servo), appearances,
+//! picks in clutter, batches across threads, recording, and the fuzz
+//! harness of the cell.
+//!
+//! One test binary for all of them: each file is a module, so a fresh
+//! machine compiles and links the renderer, the physics and the shared
+//! code once, not once per file, and the long simulated runs of different
+//! files share the test threads. Run one file with a filter, e.g.
+//! `cargo test --release --test sim six_dof_reinforce`.
+
+#[path = "../render_scene/mod.rs"]
+mod render_scene;
+
+mod appearance;
+mod batch;
+mod fine_positioning;
+mod fuzz;
+mod grasp;
+mod ibvs;
+mod kinematics;
+mod pick;
+#[cfg(feature = "record")]
+mod record_mcap;
+mod reinforce;
+mod render_errors;
+mod render_geometry;
+mod render_golden;
+mod render_look;
+mod six_dof;
+mod six_dof_reinforce;

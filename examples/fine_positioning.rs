@@ -11,10 +11,13 @@
 //! 3. Change the camera mount (the hand-eye transform) and do it again: no
 //!    calibration, only the same automatic teaching.
 //!
-//! `cargo run --release --example fine_positioning [-- TRIALS] [--record PATH]`
-//! (default 20 trials). Writes the first and last hand-camera image of
-//! trial 0 under `out/fine_positioning/`. With `--record PATH`, the whole
-//! run (teaching, every trial, both mounts) goes to one MCAP file for
+//! `cargo run --release --example fine_positioning [-- TRIALS] [--threads N] [--record PATH]`
+//! (default 20 trials). The trials run on `N` threads (`sim::run_batch`,
+//! default: the cores), each on a fresh testbed from its own seeded start,
+//! so the results do not depend on `N`. Writes the first and last
+//! hand-camera image of trial 0, run once more on the teaching cell, under
+//! `out/fine_positioning/`. With `--record PATH`, the teaching and that
+//! run of trial 0 (both mounts) go to one MCAP file for
 //! Foxglove: images, silhouettes, states, motions, the arm's transforms,
 //! the parts' truth, an overview per trial and the URDF of each mount.
 
@@ -23,10 +26,11 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::{Recorded, Recorder};
 use eyeinhand::servo::Observer;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{ServoReport, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount,
+    run_batch,
 };
 use rand::{Rng, SeedableRng};
 
@@ -54,6 +58,67 @@ fn recorded<'a>(
         .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()))
 }
 
+/// Trial `trial`'s coarse start (§2: the coarse positioning that precedes
+/// fine-positioning), from its own stream of one seed, so that it does not
+/// depend on which thread runs it or what ran before.
+fn start(trial: usize) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
+    rng.set_stream(trial as u64);
+    approach(
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-15e-3..15e-3),
+        rng.random_range(-12f64..12.0).to_radians(),
+    )
+}
+
+/// One trial's result, as printed.
+struct Trial {
+    line: String,
+    positioned: bool,
+    grasped: bool,
+    images: usize,
+}
+
+/// Scores where the servo ended (by `Truth`), then descends and grasps.
+fn score(cell: &mut Cell, trial: usize, report: &ServoReport) -> Result<Trial> {
+    let e = Truth::error(cell.testbed());
+    let planar = e.translation.xy().norm();
+    let height = (e.translation.z + APPROACH).abs();
+    let positioned = planar <= 0.5e-3 && height <= 0.5e-3 && e.yaw.abs() <= 0.5f64.to_radians();
+    cell.move_tool(&Dof::Tz.motion(APPROACH))?;
+    let grasp = cell.testbed_mut().grasp();
+    let line = format!(
+        "trial {trial:2}: {:2} images, {}, error {:.3} mm, height {:.3} mm, {:+.3}°, {}, {}",
+        report.images,
+        report.outcome,
+        planar * 1e3,
+        height * 1e3,
+        e.yaw.to_degrees(),
+        if positioned {
+            "positioned"
+        } else {
+            "NOT positioned"
+        },
+        if grasp.success {
+            String::from("grasped")
+        } else {
+            format!(
+                "grasp failed: {:?}, rise {:.1} mm, slip {:.2} mm",
+                grasp.failure,
+                grasp.rise * 1e3,
+                grasp.slip * 1e3
+            )
+        },
+    );
+    Ok(Trial {
+        line,
+        positioned,
+        grasped: grasp.success,
+        images: report.images,
+    })
+}
+
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let record = match args.iter().position(|a| a == "--record") {
@@ -63,6 +128,17 @@ fn main() -> Result<()> {
             Some(path)
         }
         None => None,
+    };
+    let threads = match args.iter().position(|a| a == "--threads") {
+        Some(i) => {
+            let n = args
+                .get(i + 1)
+                .context("--threads needs a count")?
+                .parse()?;
+            args.drain(i..i + 2);
+            n
+        }
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
     let mut recorder = record.as_deref().map(Recorder::create).transpose()?;
@@ -81,7 +157,8 @@ fn main() -> Result<()> {
         if let Some(m) = mount {
             builder = builder.camera_mount(m);
         }
-        let testbed = Testbed::new(builder.build()?)?;
+        let scenario = builder.build()?;
+        let testbed = Testbed::new(scenario.clone())?;
         let mut cell = Cell::new(testbed, renderer.take().context("renderer")?);
         println!("\n== {label} ({}) ==", cell.renderer().adapter());
 
@@ -101,73 +178,53 @@ fn main() -> Result<()> {
             servo.controller().rule_count()
         );
 
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
-        let (mut positioned, mut grasped, mut images) = (0, 0, Vec::new());
-        std::fs::create_dir_all("out/fine_positioning")?;
-        for trial in 0..trials {
-            cell.testbed_mut().reset()?;
-            // The coarse positioning that precedes fine-positioning (§2).
-            let start = approach(
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-5e-3..5e-3),
-                rng.random_range(-15e-3..15e-3),
-                rng.random_range(-12f64..12.0).to_radians(),
-            );
-            Truth::place_tool(cell.testbed_mut(), &start)?;
-            if trial == 0 {
-                cell.grab()?.save("out/fine_positioning/start.png")?;
-            }
-            let report = match recorder.as_mut() {
-                Some(r) => {
-                    // Its own renderer: the cell's frame count (which
-                    // seeds sensor noise) stays as without recording.
-                    let overview = overview_renderer
-                        .get_or_insert(Renderer::new(RenderConfig::default())?)
-                        .render(&cell.testbed().overview_snapshot())?;
-                    r.overview(cell.testbed(), &overview)?;
-                    let report = servo.run(&mut recorded(&mut cell, r))?;
-                    r.stage(&format!("{label}: trial {trial}"), &report);
-                    report
-                }
-                None => servo.run(&mut cell)?,
-            };
-            if trial == 0 {
-                cell.grab()?.save("out/fine_positioning/end.png")?;
-            }
-            let e = Truth::error(cell.testbed());
-            let planar = e.translation.xy().norm();
-            let height = (e.translation.z + APPROACH).abs();
-            let ok = planar <= 0.5e-3 && height <= 0.5e-3 && e.yaw.abs() <= 0.5f64.to_radians();
-            cell.move_tool(&Dof::Tz.motion(APPROACH))?;
-            let grasp = cell.testbed_mut().grasp();
-            println!(
-                "trial {trial:2}: {:2} images, {}, error {:.3} mm, height {:.3} mm, {:+.3}°, {}, {}",
-                report.images,
-                report.outcome,
-                planar * 1e3,
-                height * 1e3,
-                e.yaw.to_degrees(),
-                if ok { "positioned" } else { "NOT positioned" },
-                if grasp.success {
-                    String::from("grasped")
-                } else {
-                    format!(
-                        "grasp failed: {:?}, rise {:.1} mm, slip {:.2} mm",
-                        grasp.failure,
-                        grasp.rise * 1e3,
-                        grasp.slip * 1e3
-                    )
-                },
-            );
-            positioned += usize::from(ok);
-            grasped += usize::from(grasp.success);
-            images.push(report.images);
+        // Every trial on a fresh testbed, spread over the worker threads:
+        // the same lines for any thread count.
+        let lines = run_batch(
+            trials,
+            threads,
+            &RenderConfig::default(),
+            |_| Testbed::new(scenario.clone()),
+            |trial, cell| -> Result<Trial> {
+                Truth::place_tool(cell.testbed_mut(), &start(trial))?;
+                let report = servo.run(cell)?;
+                score(cell, trial, &report)
+            },
+        )?;
+        for t in &lines {
+            println!("{}", t.line);
         }
+        let positioned = lines.iter().filter(|t| t.positioned).count();
+        let grasped = lines.iter().filter(|t| t.grasped).count();
+        let mut images: Vec<usize> = lines.iter().map(|t| t.images).collect();
         images.sort_unstable();
         println!(
             "{positioned}/{trials} within 0.5 mm and 0.5°, median {} images, {grasped}/{trials} grasped",
             images.get(trials / 2).copied().unwrap_or(0),
         );
+
+        // Trial 0 once more on the teaching cell, for its pictures (and
+        // recorded, with an overview, when asked).
+        std::fs::create_dir_all("out/fine_positioning")?;
+        cell.testbed_mut().reset()?;
+        Truth::place_tool(cell.testbed_mut(), &start(0))?;
+        cell.grab()?.save("out/fine_positioning/start.png")?;
+        match recorder.as_mut() {
+            Some(r) => {
+                // Its own renderer: the cell's frame count (which seeds
+                // sensor noise) stays as without recording.
+                let overview = overview_renderer
+                    .get_or_insert(Renderer::new(RenderConfig::default())?)
+                    .render(&cell.testbed().overview_snapshot())?;
+                r.overview(cell.testbed(), &overview)?;
+                let report = servo.run(&mut recorded(&mut cell, r))?;
+                r.stage(&format!("{label}: trial 0"), &report);
+            }
+            None => {
+                servo.run(&mut cell)?;
+            }
+        }
+        cell.grab()?.save("out/fine_positioning/end.png")?;
         renderer = Some(cell.into_parts().1);
     }
     if let (Some(r), Some(path)) = (recorder, record) {

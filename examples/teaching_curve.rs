@@ -13,19 +13,21 @@
 //! about the tool axis). A size that fails to teach is a row naming the
 //! error.
 //!
-//! `cargo run --release --example teaching_curve [-- TRIALS]` (default 20
-//! starts per part and size). Writes `out/teaching_curve/table.md` and
+//! `cargo run --release --example teaching_curve [-- TRIALS] [--threads N]`
+//! (default 20 starts per part and size; the starts run on `N` threads,
+//! `sim::run_batch`, default: the cores, each on a fresh testbed from its
+//! own seeded stream, so the table does not depend on `N`). Writes `out/teaching_curve/table.md` and
 //! `out/teaching_curve/curve.png` (success rate, median final translation
 //! error and median images per run over teaching images, one line per
 //! part). At the default 60 design points the rows repeat `catalogue`'s
 //! for these parts (the same scenario and start seeds).
 
-use anyhow::{Result, ensure};
+use anyhow::{Context, Result, ensure};
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Observer, ServoError, SupervisedConfig, SupervisedServo, TeachEvent};
-use eyeinhand::sim::DEFAULT_APPROACH;
 use eyeinhand::sim::parts::{PartSpec, catalogue};
+use eyeinhand::sim::{DEFAULT_APPROACH, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -89,13 +91,45 @@ impl Observer for Teaching<'_> {
     }
 }
 
-/// Teaches `config` at the goal of `cell` and runs `trials` seeded starts
-/// (the same for every design size: `rng_seed`).
+/// Trial `trial`'s coarse start for catalogue part `k`: the seed and
+/// streams of `catalogue`, so the default design size repeats its row.
+fn start(k: usize, trial: usize) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
+    rng.set_stream(trial as u64);
+    approach(
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-5e-3..5e-3),
+        rng.random_range(-15e-3..15e-3),
+        rng.random_range(-12f64..12.0).to_radians(),
+    )
+}
+
+/// What one trial did: its images, whether it converged, its final
+/// errors, and what it has to say.
+struct Trial {
+    images: usize,
+    converged: bool,
+    mm: f64,
+    deg: f64,
+    log: Option<String>,
+}
+
+/// Where to teach and run: the part's scenario, its catalogue index (for
+/// the starts) and the worker threads of the runs.
+struct Setup<'a> {
+    scenario: &'a Scenario,
+    index: usize,
+    threads: usize,
+}
+
+/// Teaches `config` at the goal of `cell`, then runs `trials` seeded starts
+/// (the same for every design size) on the setup's worker threads, each on
+/// a fresh testbed.
 fn measure(
     cell: &mut Cell,
+    setup: &Setup,
     config: &SupervisedConfig,
     trials: usize,
-    rng_seed: u64,
     bar: &ProgressBar,
     label: &str,
 ) -> Result<Result<Runs, ServoError>> {
@@ -113,54 +147,61 @@ fn measure(
         };
     bar.inc(1);
     bar.set_message(label.to_owned());
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(rng_seed);
-    let (mut images, mut mms, mut degs) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut positioned, mut converged) = (0, 0);
-    for _ in 0..trials {
-        cell.testbed_mut().reset()?;
-        let start = approach(
-            rng.random_range(-5e-3..5e-3),
-            rng.random_range(-5e-3..5e-3),
-            rng.random_range(-15e-3..15e-3),
-            rng.random_range(-12f64..12.0).to_radians(),
-        );
-        Truth::place_tool(cell.testbed_mut(), &start)?;
-        match servo.run(cell) {
-            Ok(report) => {
-                if !report.converged() {
-                    bar.suspend(|| {
-                        eprintln!("{label}: {} after {} images", report.outcome, report.images)
-                    });
-                }
-                images.push(report.images);
-                converged += usize::from(report.converged());
-            }
-            Err(e) => {
+    let results = run_batch(
+        trials,
+        setup.threads,
+        &RenderConfig::default(),
+        |_| Testbed::new(setup.scenario.clone()),
+        |trial, cell| -> Result<Trial> {
+            Truth::place_tool(cell.testbed_mut(), &start(setup.index, trial))?;
+            let (images, converged, log) = match servo.run(cell) {
+                Ok(report) => (
+                    report.images,
+                    report.converged(),
+                    (!report.converged()).then(|| {
+                        format!("{label}: {} after {} images", report.outcome, report.images)
+                    }),
+                ),
                 // A refused motion (e.g. into the table) fails the run; its
                 // error is scored where the arm stopped.
-                bar.suspend(|| eprintln!("{label}: {e}"));
-                images.push(config.limits.max_images);
-            }
-        }
-        let e = Truth::error(cell.testbed());
-        let mm = e
-            .translation
-            .xy()
-            .norm()
-            .max((e.translation.z + DEFAULT_APPROACH).abs())
-            * 1e3;
-        let deg = e.yaw.abs().to_degrees();
-        positioned += usize::from(mm <= 0.5 && deg <= 0.5);
-        mms.push(mm);
-        degs.push(deg);
-        bar.inc(1);
+                Err(e) => (
+                    config.limits.max_images,
+                    false,
+                    Some(format!("{label}: {e}")),
+                ),
+            };
+            let e = Truth::error(cell.testbed());
+            let mm = e
+                .translation
+                .xy()
+                .norm()
+                .max((e.translation.z + DEFAULT_APPROACH).abs())
+                * 1e3;
+            bar.inc(1);
+            Ok(Trial {
+                images,
+                converged,
+                mm,
+                deg: e.yaw.abs().to_degrees(),
+                log,
+            })
+        },
+    )?;
+    for line in results.iter().filter_map(|t| t.log.as_ref()) {
+        bar.suspend(|| eprintln!("{line}"));
     }
+    let mut images: Vec<usize> = results.iter().map(|t| t.images).collect();
+    let mut mms: Vec<f64> = results.iter().map(|t| t.mm).collect();
+    let mut degs: Vec<f64> = results.iter().map(|t| t.deg).collect();
     let worst = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
     Ok(Ok(Runs {
         coding: servo.encoder().source().to_string(),
         teaching: servo.teaching_images(),
-        positioned,
-        converged,
+        positioned: results
+            .iter()
+            .filter(|t| t.mm <= 0.5 && t.deg <= 0.5)
+            .count(),
+        converged: results.iter().filter(|t| t.converged).count(),
         median_images: median(&mut images).unwrap_or(0),
         max_images: images.iter().copied().max().unwrap_or(0),
         worst_mm: worst(&mms),
@@ -171,7 +212,19 @@ fn measure(
 }
 
 fn main() -> Result<()> {
-    let trials: usize = std::env::args().nth(1).map_or(Ok(20), |s| s.parse())?;
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let threads = match args.iter().position(|a| a == "--threads") {
+        Some(i) => {
+            let n = args
+                .get(i + 1)
+                .context("--threads needs a count")?
+                .parse()?;
+            args.drain(i..i + 2);
+            n
+        }
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
     ensure!(trials > 0, "TRIALS must be at least 1");
     let all = catalogue();
     let parts: Vec<(usize, &PartSpec)> = PARTS.iter().map(|&i| (i, &all[i])).collect();
@@ -200,14 +253,12 @@ fn main() -> Result<()> {
                 teach_samples: samples,
                 ..SupervisedConfig::default()
             };
-            let runs = measure(
-                &mut cell,
-                &config,
-                trials,
-                2024 + index as u64,
-                &bar,
-                &label,
-            );
+            let setup = Setup {
+                scenario: &scenario,
+                index,
+                threads,
+            };
+            let runs = measure(&mut cell, &setup, &config, trials, &bar, &label);
             renderer = Some(cell.into_parts().1);
             rows.push(Row {
                 name: part.name.clone(),

@@ -17,8 +17,12 @@
 //! `Truth` places the starts (and the operator's goal) and scores; the servos
 //! see images only.
 //!
-//! `cargo run --release --example reinforce [-- SCRATCH WARM EVAL BUMP] [--record PATH]`
-//! (episodes of each phase; default 120 60 100 100). Writes
+//! `cargo run --release --example reinforce [-- SCRATCH WARM EVAL BUMP] [--threads N] [--record PATH]`
+//! (episodes of each phase; default 120 60 100 100). Learning is one
+//! sequence of episodes on one cell; the runs of servos that do not learn
+//! (frozen, or supervised) spread over `N` threads (`sim::run_batch`,
+//! default: the cores), each on a fresh testbed from its own seeded start,
+//! so their figures do not depend on `N`. Writes
 //! `out/reinforce/learning_<part>.png` and `out/reinforce/recovery.png`;
 //! with `--record`, the first episode from scratch of each part and the
 //! first after each camera bump go to an MCAP file for Foxglove.
@@ -35,6 +39,7 @@ use eyeinhand::servo::{EncoderConfig, Observer, SupervisedConfig, SupervisedServ
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount,
+    run_batch,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
@@ -67,17 +72,57 @@ fn within(cell: &Cell) -> bool {
     e.translation.xy().norm() <= 0.5e-3 && e.yaw.abs() <= 0.5f64.to_radians()
 }
 
-/// A cell for `part` under `mount`, the tool at the goal.
-fn cell(part: usize, mount: Option<Isometry3<f64>>, renderer: Renderer) -> Result<Cell> {
+/// The scenario of `part` under `mount`.
+fn scenario(part: usize, mount: Option<Isometry3<f64>>) -> Result<Scenario> {
     let mut b = Scenario::builder()
         .parts(vec![catalogue()[part].clone()])
         .seed(11);
     if let Some(m) = mount {
         b = b.camera_mount(m);
     }
-    let mut cell = Cell::new(Testbed::new(b.build()?)?, renderer);
+    Ok(b.build()?)
+}
+
+/// A cell for `part` under `mount`, the tool at the goal.
+fn cell(part: usize, mount: Option<Isometry3<f64>>, renderer: Renderer) -> Result<Cell> {
+    let mut cell = Cell::new(Testbed::new(scenario(part, mount)?)?, renderer);
     Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0))?;
     Ok(cell)
+}
+
+/// Start `k` of the measuring runs of `seed`: its own stream, so that it
+/// does not depend on which thread runs it.
+fn measuring_start(seed: u64, k: usize) -> Isometry3<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(k as u64);
+    start(&mut rng)
+}
+
+/// `n` runs of a servo that does not learn, from the measuring starts of
+/// `seed`, spread over `threads` worker threads, each on a fresh testbed
+/// of `scenario`: the same curve for any thread count. `run` fine-positions
+/// one start; a run that fails is a miss.
+fn measure<R>(scenario: &Scenario, seed: u64, n: usize, threads: usize, run: R) -> Result<Curve>
+where
+    R: Fn(&mut Cell) -> Option<usize> + Sync,
+{
+    let runs = run_batch(
+        n,
+        threads,
+        &RenderConfig::default(),
+        |_| Testbed::new(scenario.clone()),
+        |k, cell| -> Result<(bool, usize)> {
+            Truth::place_tool(cell.testbed_mut(), &measuring_start(seed, k))?;
+            Ok(match run(cell) {
+                Some(images) => (within(cell), images),
+                None => (false, 0),
+            })
+        },
+    )?;
+    Ok(Curve {
+        ok: runs.iter().map(|r| r.0).collect(),
+        images: runs.iter().map(|r| r.1).collect(),
+    })
 }
 
 /// Per episode: success (by truth) and images.
@@ -274,6 +319,17 @@ fn draw_recovery(path: &str, rows: &[(u64, Curve, f64)]) -> Result<()> {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
+    let threads = match args.iter().position(|a| a == "--threads") {
+        Some(i) => {
+            let n = args
+                .get(i + 1)
+                .context("--threads needs a count")?
+                .parse()?;
+            args.drain(i..i + 2);
+            n
+        }
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     let arg = |i: usize, default: usize| -> Result<usize> {
         args.get(i - 1)
             .map_or(Ok(default), |s| s.parse().context("episodes"))
@@ -336,17 +392,13 @@ fn main() -> Result<()> {
             "learned (learning)",
             None,
         )?;
+        // Frozen, nothing changes from run to run: the runs spread over
+        // the worker threads, each with its own copy.
         let mut frozen = servo.clone();
         frozen.set_frozen(true);
-        let mut rng = ChaCha8Rng::seed_from_u64(99);
-        let frozen_curve = episodes(
-            &mut frozen,
-            &mut c,
-            &mut rng,
-            eval,
-            "learned (frozen)",
-            None,
-        )?;
+        let frozen_curve = measure(&scenario(part, None)?, 99, eval, threads, |cell| {
+            frozen.clone().run(cell).ok().map(|r| r.images)
+        })?;
 
         let fmt = |v: Option<usize>| v.map_or(String::from("not reached"), |k| k.to_string());
         println!(
@@ -392,31 +444,27 @@ fn main() -> Result<()> {
     println!("\n== camera bumps (3-hole slat) ==");
     for seed in [3u64, 5, 7] {
         let mount = random_camera_mount(seed, 0.01, 0.1);
+        let bumped = scenario(6, Some(mount))?;
         c = cell(6, Some(mount), c.into_parts().1)?;
         // The supervised servo taught before the bump, under the same bump.
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
         let trials = 20;
-        let mut sup_ok = 0;
-        for _ in 0..trials {
-            Truth::place_tool(c.testbed_mut(), &start(&mut rng))?;
-            if supervised.run(&mut c).is_ok() {
-                sup_ok += usize::from(within(&c));
-            }
-        }
+        let sup_ok = measure(&bumped, 7, trials, threads, |cell| {
+            supervised.run(cell).ok().map(|r| r.images)
+        })?
+        .ok
+        .iter()
+        .filter(|&&v| v)
+        .count();
         // RL with the old goal view (nothing shown): frozen, to see it.
         let mut stale = learned.clone();
         stale.set_frozen(true);
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let stale_ok = (0..10)
-            .map(|_| -> Result<bool> {
-                Truth::place_tool(c.testbed_mut(), &start(&mut rng))?;
-                stale.run(&mut c)?;
-                Ok(within(&c))
-            })
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .filter(|&v| v)
-            .count();
+        let stale_ok = measure(&bumped, 7, 10, threads, |cell| {
+            stale.clone().run(cell).ok().map(|r| r.images)
+        })?
+        .ok
+        .iter()
+        .filter(|&&v| v)
+        .count();
         // The operator shows the goal once; the RL servo keeps learning.
         let mut servo = learned.clone();
         Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0))?;

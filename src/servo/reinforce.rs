@@ -116,10 +116,10 @@
 //!
 //! | | 3-hole slat | cube |
 //! |---|---|---|
-//! | episodes to ≥ 95 %, from scratch | 22 | 24 |
+//! | episodes to ≥ 95 %, from scratch | 22 | 26 |
 //! | episodes to ≥ 95 %, warm-started (92 images) | ≤ 20 (from the first window) | ≤ 20 |
-//! | learned, still learning (100 starts) | 99 %, median 6 images | 100 %, median 7 images |
-//! | learned, frozen (100 starts) | 100 %, median 6 images | 100 %, median 6 images |
+//! | learned, still learning (100 starts) | 100 %, median 7 images | 99 %, median 7 images |
+//! | learned, frozen (100 starts, each on a fresh testbed) | 96 %, median 5 images | 100 %, median 6 images |
 //!
 //! With the paper's proportional steps alone (before [`StepSize::Projected`])
 //! the same runs needed a median of 12 images, and 41 (slat) and 28 (cube)

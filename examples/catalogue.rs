@@ -15,10 +15,15 @@
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
 
+#[path = "support/coarse_start.rs"]
+mod coarse_start;
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/threads_arg.rs"]
+mod threads_arg;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use coarse_start::{approach, coarse_start};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
@@ -28,7 +33,6 @@ use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, mesh, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -102,26 +106,6 @@ fn cross() -> Result<PartSpec> {
     );
     let grasp = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.003), down());
     Ok(PartSpec::new("cross-blue", geometry, [0.1, 0.2, 0.7], grasp, 2.0 * a)?.with_symmetry(4)?)
-}
-
-/// The approach pose in the grasp frame, moved by (dx, dy, dz, dθ) in the
-/// tool frame.
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
-
-/// The seeded coarse start of trial `trial` of part `k`: its own stream, so
-/// that a trial's start does not depend on which thread runs it.
-fn start(k: usize, trial: usize) -> Isometry3<f64> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
-    rng.set_stream(trial as u64);
-    approach(
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-15e-3..15e-3),
-        rng.random_range(-12f64..12.0).to_radians(),
-    )
 }
 
 /// What one trial did, and what it has to say.
@@ -238,17 +222,7 @@ fn main() -> Result<()> {
         }
         None => Outline::Thresholded,
     };
-    let threads = match args.iter().position(|a| a == "--threads") {
-        Some(i) => {
-            let n = args
-                .get(i + 1)
-                .context("--threads needs a count")?
-                .parse()?;
-            args.drain(i..i + 2);
-            n
-        }
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = threads_arg::threads(&mut args)?;
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
     let mut parts: Vec<PartSpec> = catalogue();
@@ -313,7 +287,7 @@ fn main() -> Result<()> {
             &RenderConfig::default(),
             |_| Testbed::new(scenario.clone()),
             |trial, cell| -> Result<Trial> {
-                Truth::place_tool(cell.testbed_mut(), &start(k, trial))?;
+                Truth::place_tool(cell.testbed_mut(), &coarse_start(2024 + k as u64, trial))?;
                 let result = run_trial(&servo, cell, config.limits.max_images, &part.name, trial);
                 bar.inc(1);
                 result
@@ -322,7 +296,7 @@ fn main() -> Result<()> {
         if let Some(r) = recorder.as_mut() {
             // The first trial once more, recorded, on the teaching cell.
             cell.testbed_mut().reset()?;
-            Truth::place_tool(cell.testbed_mut(), &start(k, 0))?;
+            Truth::place_tool(cell.testbed_mut(), &coarse_start(2024 + k as u64, 0))?;
             r.robot_description(cell.testbed())?;
             let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
                 .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));

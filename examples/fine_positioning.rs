@@ -21,8 +21,13 @@
 //! Foxglove: images, silhouettes, states, motions, the arm's transforms,
 //! the parts' truth, an overview per trial and the URDF of each mount.
 
+#[path = "support/coarse_start.rs"]
+mod coarse_start;
+#[path = "support/threads_arg.rs"]
+mod threads_arg;
+
 use anyhow::{Context, Result};
-use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use coarse_start::{approach, coarse_start};
 use eyeinhand::prelude::*;
 use eyeinhand::record::{Recorded, Recorder};
 use eyeinhand::servo::Observer;
@@ -32,20 +37,10 @@ use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount,
     run_batch,
 };
-use rand::{Rng, SeedableRng};
 
 /// Height of the fine-positioning pose above the grasp pose, metres (§6.1:
 /// gripper perpendicular to the table).
 const APPROACH: f64 = DEFAULT_APPROACH;
-
-/// The approach pose in the grasp frame, moved by (dx, dy, dz, dθ) in the
-/// tool frame.
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, -APPROACH),
-        UnitQuaternion::identity(),
-    ) * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
 
 /// The cell as a servo sees it, recorded when a recorder is given: every
 /// image with its silhouette, every motion, and the arm's transforms and
@@ -56,20 +51,6 @@ fn recorded<'a>(
 ) -> Recorded<'a, Cell, std::io::BufWriter<std::fs::File>> {
     Recorded::new(cell, recorder, Preprocessor::default())
         .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()))
-}
-
-/// Trial `trial`'s coarse start (§2: the coarse positioning that precedes
-/// fine-positioning), from its own stream of one seed, so that it does not
-/// depend on which thread runs it or what ran before.
-fn start(trial: usize) -> Isometry3<f64> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024);
-    rng.set_stream(trial as u64);
-    approach(
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-15e-3..15e-3),
-        rng.random_range(-12f64..12.0).to_radians(),
-    )
 }
 
 /// One trial's result, as printed.
@@ -129,17 +110,7 @@ fn main() -> Result<()> {
         }
         None => None,
     };
-    let threads = match args.iter().position(|a| a == "--threads") {
-        Some(i) => {
-            let n = args
-                .get(i + 1)
-                .context("--threads needs a count")?
-                .parse()?;
-            args.drain(i..i + 2);
-            n
-        }
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = threads_arg::threads(&mut args)?;
     let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
     let mut recorder = record.as_deref().map(Recorder::create).transpose()?;
     let mut overview_renderer: Option<Renderer> = None;
@@ -186,7 +157,7 @@ fn main() -> Result<()> {
             &RenderConfig::default(),
             |_| Testbed::new(scenario.clone()),
             |trial, cell| -> Result<Trial> {
-                Truth::place_tool(cell.testbed_mut(), &start(trial))?;
+                Truth::place_tool(cell.testbed_mut(), &coarse_start(2024, trial))?;
                 let report = servo.run(cell)?;
                 score(cell, trial, &report)
             },
@@ -207,7 +178,7 @@ fn main() -> Result<()> {
         // recorded, with an overview, when asked).
         std::fs::create_dir_all("out/fine_positioning")?;
         cell.testbed_mut().reset()?;
-        Truth::place_tool(cell.testbed_mut(), &start(0))?;
+        Truth::place_tool(cell.testbed_mut(), &coarse_start(2024, 0))?;
         cell.grab()?.save("out/fine_positioning/start.png")?;
         match recorder.as_mut() {
             Some(r) => {

@@ -29,6 +29,8 @@
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/threads_arg.rs"]
+mod threads_arg;
 
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -319,17 +321,7 @@ fn draw_recovery(path: &str, rows: &[(u64, Curve, f64)]) -> Result<()> {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
-    let threads = match args.iter().position(|a| a == "--threads") {
-        Some(i) => {
-            let n = args
-                .get(i + 1)
-                .context("--threads needs a count")?
-                .parse()?;
-            args.drain(i..i + 2);
-            n
-        }
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = threads_arg::threads(&mut args)?;
     let arg = |i: usize, default: usize| -> Result<usize> {
         args.get(i - 1)
             .map_or(Ok(default), |s| s.parse().context("episodes"))

@@ -22,15 +22,19 @@
 //! part). At the default 60 design points the rows repeat `catalogue`'s
 //! for these parts (the same scenario and start seeds).
 
-use anyhow::{Context, Result, ensure};
-use eyeinhand::nalgebra::{Isometry3, Vector3};
+#[path = "support/coarse_start.rs"]
+mod coarse_start;
+#[path = "support/threads_arg.rs"]
+mod threads_arg;
+
+use anyhow::{Result, ensure};
+use coarse_start::{approach, coarse_start};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Observer, ServoError, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
-use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;
 
 /// The perturbation design sizes taught, per part. 4 is below the least
@@ -39,13 +43,6 @@ const DESIGN_SIZES: [usize; 11] = [4, 8, 10, 12, 16, 20, 24, 32, 45, 60, 80];
 
 /// The catalogue indices of the 3-hole slat, the cube and the nut.
 const PARTS: [usize; 3] = [5, 0, 17];
-
-/// The approach pose in the grasp frame, moved by (dx, dy, dz, dθ) in the
-/// tool frame.
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
 
 /// The middle of `v` once sorted (the upper of the two middle values for
 /// an even count, as `catalogue` reports its median images).
@@ -89,19 +86,6 @@ impl Observer for Teaching<'_> {
             self.label, e.image, e.planned
         ));
     }
-}
-
-/// Trial `trial`'s coarse start for catalogue part `k`: the seed and
-/// streams of `catalogue`, so the default design size repeats its row.
-fn start(k: usize, trial: usize) -> Isometry3<f64> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2024 + k as u64);
-    rng.set_stream(trial as u64);
-    approach(
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-15e-3..15e-3),
-        rng.random_range(-12f64..12.0).to_radians(),
-    )
 }
 
 /// What one trial did: its images, whether it converged, its final
@@ -153,7 +137,10 @@ fn measure(
         &RenderConfig::default(),
         |_| Testbed::new(setup.scenario.clone()),
         |trial, cell| -> Result<Trial> {
-            Truth::place_tool(cell.testbed_mut(), &start(setup.index, trial))?;
+            Truth::place_tool(
+                cell.testbed_mut(),
+                &coarse_start(2024 + setup.index as u64, trial),
+            )?;
             let (images, converged, log) = match servo.run(cell) {
                 Ok(report) => (
                     report.images,
@@ -213,17 +200,7 @@ fn measure(
 
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let threads = match args.iter().position(|a| a == "--threads") {
-        Some(i) => {
-            let n = args
-                .get(i + 1)
-                .context("--threads needs a count")?
-                .parse()?;
-            args.drain(i..i + 2);
-            n
-        }
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let threads = threads_arg::threads(&mut args)?;
     let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
     ensure!(trials > 0, "TRIALS must be at least 1");
     let all = catalogue();

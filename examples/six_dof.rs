@@ -524,7 +524,7 @@ fn main() -> Result<()> {
                 let mut servo = ReinforceCascadeServo::teach(
                     &mut c,
                     Preprocessor::default(),
-                    &CascadeConfig::default(),
+                    &ReinforceCascadeConfig::teaching(),
                     ReinforceCascadeConfig::default(),
                 )?;
                 println!(
@@ -538,7 +538,11 @@ fn main() -> Result<()> {
                 if let Some(m) = mount {
                     c = cell(&part, Some(m), c.into_parts().1)?;
                     let images = servo.teaching_images();
-                    servo.reteach(&mut c, Preprocessor::default(), &CascadeConfig::default())?;
+                    servo.reteach(
+                        &mut c,
+                        Preprocessor::default(),
+                        &ReinforceCascadeConfig::teaching(),
+                    )?;
                     println!(
                         "  camera moved: codings re-taught ({images} images), the tables learning on"
                     );

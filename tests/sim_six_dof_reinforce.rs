@@ -8,7 +8,6 @@
 
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::cascade::CascadeConfig;
 use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 use eyeinhand::servo::{Dof, ServoError};
 use eyeinhand::sim::parts::catalogue;
@@ -61,7 +60,7 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
     let mut servo = ReinforceCascadeServo::teach(
         &mut cell,
         Preprocessor::default(),
-        &CascadeConfig::default(),
+        &ReinforceCascadeConfig::teaching(),
         ReinforceCascadeConfig::default(),
     )
     .unwrap();

@@ -167,12 +167,54 @@
 //!   x/y then chased its noise on the slat, 3 of 20 runs unconverged at
 //!   40 images). With 0.25° and 0.2° of θ the nut's eigenspace code ended
 //!   1–3 of 20 runs 0.53–0.66° off in θ, every coding within; 0.15° costs
-//!   the nut a median of one or two images (its code moves in steps of
-//!   about a quarter of a degree, so its last θ steps often change nothing
-//!   in the code) and none of its runs missed. The tilt tolerance was 0.2°:
+//!   the nut a median of one or two images (see "The nut's θ code" below)
+//!   and none of its runs missed. The tilt tolerance was 0.2°:
 //!   after a mount change the slat's runs then ended with up to 0.46° of
 //!   tilt (16 of 20 within); 0.1° ended no nearer (17 of 20), since the
 //!   reading's trade-off above, not its tolerance, sets where they end.
+//! - **The nut's θ code** near the goal is a staircase with glitches, not
+//!   a line: its eigenspace crop reads a thresholded silhouette, whose
+//!   pixels flip only as the outline crosses their centres. Measured at
+//!   the goal (default mount, θ in steps of 0.03°): the code stands still
+//!   over 0.1–0.3° of turn, then jumps, by up to 0.3° and in places back,
+//!   and a y offset of 0.2 mm moves it by ±0.3°; over 40 views within
+//!   ±0.25 mm, ±0.3 mm of height, ±0.6° of θ and ±0.15° of tilt of the
+//!   goal it strays 0.29° (rms) from 0.8 of the turn (its mean gain),
+//!   0.22° after mount seed 5, 0.41° after seed 3. Two
+//!   settings follow from it:
+//!   - **θ steps** of at least 0.05° (`planar.rotation_step.min`; the
+//!     planar servo's 0.15°). With 0.15° the secant step after a backstep
+//!     ([`StepSize::after_backstep`]) was clamped to the minimum, and where
+//!     one 0.15° turn jumps the code across the goal (+0.22° to −0.27°
+//!     and back, measured) the θ mode stepped to and fro on the same two
+//!     images until its joint-step budget ran out, 6–14 images of the
+//!     nut's longest runs. With 0.05° the secant closes in.
+//!   - **A crop of 96 samples a side** ([`teaching`](ReinforceCascadeConfig::teaching);
+//!     the default 48): the crop spans 2.5 goal radii, so at 48 a nut
+//!     (radius about 28 pixels) is sampled every 1.5 pixels and half the
+//!     pixels its outline crosses go unread; at 96, every 0.7 pixels. The
+//!     code's rms straying above fell to 0.23° (default), 0.23° (seed 5),
+//!     0.34° (seed 3), and from 0.20° to 0.12° after seed 8; 72 a side gave
+//!     about the same. A part with a long axis (the slat) is coded by
+//!     its moment axis and reads no crop.
+//!
+//!   Tried and dropped (nut, 20 runs, default mount / seed 5, seed-0
+//!   learning unless said): the minimal step alone, medians 12 / 12 but
+//!   16 of 20 within after the mount change (runs ended 0.55–0.83° off in
+//!   θ, every coding within); 0.1°, 19/20 (median 12) and 18/20 (14);
+//!   0.05° with θ within 0.1°, 20/20 (14) and 14/20 (12); the outline
+//!   placed to a fraction of a pixel ([`Outline::Subpixel`](super::Outline::Subpixel),
+//!   the crop reading the coverage: rms straying 0.18° on the default
+//!   mount but 0.34° after seed 5) with crop 48, 20/20 (11) and 17/20
+//!   (12), and with crop 96 and the 0.05° step, 20/20 (10) and 20/20 (12)
+//!   but 18 and 19 of 20 after seed 5 with learning seeds 1 and 2, and the
+//!   slat after seed 5 19/20 (13; its area and centroid move with the
+//!   outline); the goal's orientation taken as the consensus of the
+//!   rotation sweep rather than of the goal view alone (it moved the
+//!   goal by only 0.02–0.04°). The learning history matters as much as
+//!   any of these: with the old settings the nut after seed 5 was 19/20
+//!   and 16/20 within with learning seeds 1 and 2 ([`ReinforceConfig::seed`]),
+//!   with the new ones 20/20 and 20/20 (medians 9 and 12).
 //! - **Discount** `γ` = 0.5 for every table. Under the plain distance
 //!   reduction a far state is worth the distance still to be reduced, so
 //!   a step away is paid back by that worth, discounted once; with
@@ -206,12 +248,25 @@
 //!
 //! | mount | part | teaching images | within | converged | grasped | median images | most images |
 //! |---|---|---|---|---|---|---|---|
-//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 8 | 13 |
-//! | default | cube | 198 | 20/20 | 20/20 | 20/20 | 11 | 30 |
-//! | default | nut | 198 | 20/20 | 20/20 | 20/20 | 13 | 31 |
-//! | seed 5, re-taught | slat3 | 162 + 162 | 20/20 | 20/20 | 20/20 | 12 | 23 |
-//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 8 | 14 |
-//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 13 | 17 |
+//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 9 | 11 |
+//! | default | cube | 198 | 20/20 | 20/20 | 20/20 | 10 | 13 |
+//! | default | nut | 198 | 20/20 | 20/20 | 20/20 | 12 | 21 |
+//! | seed 5, re-taught | slat3 | 162 + 162 | 19/20 | 20/20 | 20/20 | 14 | 19 |
+//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 8 | 11 |
+//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 10 | 17 |
+//!
+//! With θ steps of at least 0.15° and the crop 48 a side (before "The
+//! nut's θ code" above) the same runs had given 8, 11 and 13 images
+//! (most 13, 30, 31) on the default mount and 12, 8 and 13 (most 23, 14,
+//! 17) after the mount change, all 120 within; the nut's longest runs
+//! then spent 10–20 images on θ alone, and its θ stage acted on a median
+//! of 8 and 7 images per run, now 5 and 5. The slat's miss after the mount
+//! change is its tilt–translation trade-off (0.58 mm off in x/y with
+//! 0.34° of tilt, every reading within); it reads no crop and takes one
+//! θ step in most runs, so what changed for it is the learning history:
+//! over learning seeds 0, 1 and 2 the slat after seed 5 was 20, 19 and
+//! 16 of 20 within with the old settings and 19, 17 and 20 with the new
+//! ones (medians 12, 12, 12 and 14, 12, 13).
 //!
 //! With the raw codings (θ within 0.25°, x/y within 0.35 pixel) the same
 //! runs had given 57 of 60 within on the default mount (medians 11, 10,
@@ -223,12 +278,12 @@
 //! Per stage on the slat (default mount; images on which the stage acted,
 //! they overlap): perspective 3, x/y 4, θ 1, height 1.
 //!
-//! What remains: the nut's θ steps near the goal (its code moves in steps
-//! of about a quarter of a degree; its medians are 13, one over the 12
-//! asked, and its longest runs spend 10–20 images on θ alone), the slat's
+//! What remains: the nut's θ code, which strays about a quarter of a
+//! degree from the turn near the goal (see "The nut's θ code"), so that
+//! its runs end up to 0.43° off in θ with every coding within; the slat's
 //! tilt–translation trade-off after the mount change (`p x p x` at the end
-//! of its runs, 23 images at most), and the spread between learning
-//! histories (see the tolerances above).
+//! of its runs, 19 images at most, one of 20 runs 0.58 mm off); and the
+//! spread between learning histories (see the tolerances above).
 //!
 //! # Example
 //!
@@ -236,7 +291,6 @@
 #![cfg_attr(not(feature = "sim"), doc = "```ignore")]
 //! use eyeinhand::nalgebra::Isometry3;
 //! use eyeinhand::prelude::*;
-//! use eyeinhand::servo::cascade::CascadeConfig;
 //! use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 //! use eyeinhand::sim::{parts::catalogue, DEFAULT_APPROACH};
 //!
@@ -247,7 +301,7 @@
 //! let mut servo = ReinforceCascadeServo::teach(
 //!     &mut cell,
 //!     Preprocessor::default(),
-//!     &CascadeConfig::default(),
+//!     &ReinforceCascadeConfig::teaching(),
 //!     ReinforceCascadeConfig::default(),
 //! )?;
 //! let tilted = Isometry3::new([0.003, 0.0, 0.01].into(), [0.1, -0.05, 0.1].into());
@@ -305,8 +359,9 @@ pub struct ReinforceCascadeConfig {
     /// [`ReinforceConfig::default`] with `tolerance_px` 0.3,
     /// `tolerance_angle` 0.15° (both judged on the decoupled codings, see
     /// the module docs), `max_images`
-    /// 40, `max_steps` 6, `max_rounds` 8, and the plain distance reduction
-    /// as reward (`distance_discount` `Some(1.0)`).
+    /// 40, `max_steps` 6, `max_rounds` 8, `rotation_step.min` 0.05° (see
+    /// the module docs, "The nut's θ code"), and the plain distance
+    /// reduction as reward (`distance_discount` `Some(1.0)`).
     pub planar: ReinforceConfig,
     /// The perspective goal holds when the fine tilt reading lies within
     /// this about each tool axis, radians. Default 0.15° (0.00262).
@@ -379,6 +434,10 @@ impl Default for ReinforceCascadeConfig {
             max_images: 40,
             max_steps: 6,
             max_rounds: 8,
+            rotation_step: VariableStep {
+                min: 0.05f64.to_radians(),
+                ..base.rotation_step
+            },
             translation_table: table(
                 base.translation_table,
                 base.translation_table.shaping.distance_gain,
@@ -468,6 +527,18 @@ impl ReinforceCascadeConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The teaching of the state codings the figures of the module docs
+    /// were measured with: [`CascadeConfig::default`] with the eigenspace
+    /// crop sampled 96 a side (not 48), about one sample per pixel of a
+    /// nut-sized silhouette, so that the orientation code of a part
+    /// without a long axis reads every pixel its outline crosses rather
+    /// than every other one (see the module docs, "Choices").
+    pub fn teaching() -> CascadeConfig {
+        let mut teaching = CascadeConfig::default();
+        teaching.planar.encoder.crop_size = 96;
+        teaching
     }
 
     /// Whether the coding `c` of `mode` lies within its goal tolerance
@@ -847,8 +918,9 @@ impl ReinforceCascadeServo {
     }
 
     /// Teaches the state codings at the current pose, which must be the
-    /// goal ([`CascadeServo::teach`] with `teaching`), and starts with
-    /// fresh tables.
+    /// goal ([`CascadeServo::teach`] with `teaching`;
+    /// [`ReinforceCascadeConfig::teaching`] is the one the module docs
+    /// measure), and starts with fresh tables.
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         front_end: Preprocessor,

@@ -31,3 +31,4 @@ mod render_golden;
 mod render_look;
 mod six_dof;
 mod six_dof_reinforce;
+mod six_dof_starts;

@@ -5,28 +5,15 @@
 //! tilt, and grasped. `Truth` only places the goal for teaching, places the
 //! starts and scores.
 
-use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use crate::six_dof_starts::{approach, start, within};
+use eyeinhand::nalgebra::Isometry3;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::cascade::{CascadeConfig, CascadeServo, PerspectiveFeatures, Stage};
 use eyeinhand::servo::{Dof, ServoError};
 use eyeinhand::sim::parts::catalogue;
-use eyeinhand::sim::{DEFAULT_APPROACH, PoseError, random_camera_mount};
-use rand::{Rng, SeedableRng};
+use eyeinhand::sim::{DEFAULT_APPROACH, random_camera_mount};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-/// The approach pose in the grasp frame, moved by
-/// `T(dx, dy, dz) · Rz(θ) · R(rx, ry)` in the tool frame.
-fn approach(p: [f64; 6]) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::from_parts(
-            Translation3::new(p[0], p[1], p[2]),
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, p[3])),
-        )
-        * Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_scaled_axis(Vector3::new(p[4], p[5], 0.0)),
-        )
-}
 
 fn cell() -> Cell {
     cell_with(None)
@@ -57,25 +44,6 @@ fn teach(cell: &mut Cell) -> CascadeServo {
         servo.teaching_images()
     );
     servo
-}
-
-fn within(e: &PoseError, slack: f64) -> bool {
-    e.translation.xy().norm() <= 0.5e-3 * slack
-        && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3 * slack
-        && e.yaw.abs() <= (0.5 * slack).to_radians()
-        && e.tilt <= (0.5 * slack).to_radians()
-}
-
-/// A seeded start off in all six degrees of freedom.
-fn start(rng: &mut ChaCha8Rng) -> [f64; 6] {
-    [
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-15e-3..15e-3),
-        rng.random_range(-12f64..12.0).to_radians(),
-        rng.random_range(-8f64..8.0).to_radians(),
-        rng.random_range(-8f64..8.0).to_radians(),
-    ]
 }
 
 #[test]

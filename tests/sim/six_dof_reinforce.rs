@@ -6,44 +6,14 @@
 //! within 0.5 mm, 0.5° and 0.5° of tilt, and grasped. `Truth` only places
 //! the goal for teaching, places the starts and scores.
 
-use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use crate::six_dof_starts::{approach, start, within};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 use eyeinhand::servo::{Dof, ServoError};
+use eyeinhand::sim::DEFAULT_APPROACH;
 use eyeinhand::sim::parts::catalogue;
-use eyeinhand::sim::{DEFAULT_APPROACH, PoseError};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-fn approach(p: [f64; 6]) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::from_parts(
-            Translation3::new(p[0], p[1], p[2]),
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, p[3])),
-        )
-        * Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_scaled_axis(Vector3::new(p[4], p[5], 0.0)),
-        )
-}
-
-fn start(rng: &mut ChaCha8Rng) -> [f64; 6] {
-    [
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-5e-3..5e-3),
-        rng.random_range(-15e-3..15e-3),
-        rng.random_range(-12f64..12.0).to_radians(),
-        rng.random_range(-8f64..8.0).to_radians(),
-        rng.random_range(-8f64..8.0).to_radians(),
-    ]
-}
-
-fn within(e: &PoseError, slack: f64) -> bool {
-    e.translation.xy().norm() <= 0.5e-3 * slack
-        && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3 * slack
-        && e.yaw.abs() <= (0.5 * slack).to_radians()
-        && e.tilt <= (0.5 * slack).to_radians()
-}
 
 #[test]
 fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {

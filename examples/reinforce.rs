@@ -103,7 +103,8 @@ fn measuring_start(seed: u64, k: usize) -> Isometry3<f64> {
 /// `n` runs of a servo that does not learn, from the measuring starts of
 /// `seed`, spread over `threads` worker threads, each on a fresh testbed
 /// of `scenario`: the same curve for any thread count. `run` fine-positions
-/// one start; a run that fails is a miss.
+/// one start and says how many images it took; a run that fails is a miss
+/// and, having no image count, is left out of the median.
 fn measure<R>(scenario: &Scenario, seed: u64, n: usize, threads: usize, run: R) -> Result<Curve>
 where
     R: Fn(&mut Cell) -> Option<usize> + Sync,
@@ -113,17 +114,15 @@ where
         threads,
         &RenderConfig::default(),
         |_| Testbed::new(scenario.clone()),
-        |k, cell| -> Result<(bool, usize)> {
+        |k, cell| -> Result<(bool, Option<usize>)> {
             Truth::place_tool(cell.testbed_mut(), &measuring_start(seed, k))?;
-            Ok(match run(cell) {
-                Some(images) => (within(cell), images),
-                None => (false, 0),
-            })
+            let images = run(cell);
+            Ok((images.is_some() && within(cell), images))
         },
     )?;
     Ok(Curve {
         ok: runs.iter().map(|r| r.0).collect(),
-        images: runs.iter().map(|r| r.1).collect(),
+        images: runs.iter().filter_map(|r| r.1).collect(),
     })
 }
 
@@ -146,8 +145,11 @@ impl Curve {
             .find(|&k| self.rolling(k) >= 0.95)
             .map(|k| k + 1)
     }
+    fn successes(&self) -> usize {
+        self.ok.iter().filter(|&&v| v).count()
+    }
     fn rate(&self) -> f64 {
-        self.ok.iter().filter(|&&v| v).count() as f64 / self.ok.len().max(1) as f64
+        self.successes() as f64 / self.ok.len().max(1) as f64
     }
     fn median_images(&self) -> usize {
         let mut v = self.images.clone();
@@ -443,20 +445,14 @@ fn main() -> Result<()> {
         let sup_ok = measure(&bumped, 7, trials, threads, |cell| {
             supervised.run(cell).ok().map(|r| r.images)
         })?
-        .ok
-        .iter()
-        .filter(|&&v| v)
-        .count();
+        .successes();
         // RL with the old goal view (nothing shown): frozen, to see it.
         let mut stale = learned.clone();
         stale.set_frozen(true);
         let stale_ok = measure(&bumped, 7, 10, threads, |cell| {
             stale.clone().run(cell).ok().map(|r| r.images)
         })?
-        .ok
-        .iter()
-        .filter(|&&v| v)
-        .count();
+        .successes();
         // The operator shows the goal once; the RL servo keeps learning.
         let mut servo = learned.clone();
         Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0))?;

@@ -4,10 +4,15 @@
 //!
 //! The samples are k columns of m pixels, read where they lie (the caller's
 //! own `f64` buffers, or one copy); m is large and k small. Both products
-//! walk the pixels in chunks that fit the L2 cache and subtract the mean
-//! from each chunk as they read it, so no centred copy of the data is ever
-//! made. Where the CPU has AVX2 + FMA or AVX-512F (checked at run time),
-//! the Gram matrix comes from a kernel written for it:
+//! walk the pixels in chunks that fit the L2 cache, packing each chunk of
+//! all k samples centred, so no centred copy of the whole data is ever
+//! made. The data is read from memory twice in all, once per product: the
+//! Gram pass also sums the chunk's mean and checks its values (finite,
+//! within bounds) as it packs the raw chunk, then centres it in cache. The
+//! projection keeps the sums of up to 8 components of a group of pixels in
+//! vector registers over the k samples. Where the CPU has AVX2 + FMA or
+//! AVX-512F (checked at run time), the Gram matrix comes from a kernel
+//! written for it:
 //! - only the upper triangle is computed, half the work of a general matrix
 //!   product, as BLAS `syrk` does;
 //! - each chunk of a sample is packed contiguously, an odd number of
@@ -92,16 +97,25 @@ impl Route {
 }
 
 /// The k×k Gram matrix of the columns `cols` (each of m values) less
-/// `mean`.
-pub(crate) fn centred_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
-    centred_gram_on(Route::detect(), cols, mean)
+/// their mean, and that mean (each pixel summed over the samples in
+/// order); `None` where a value is not finite or exceeds `bound` in
+/// magnitude. The tiled routes sum the mean and check the values chunk by
+/// chunk as they pack the samples, so the data is read from memory once
+/// for all three.
+pub(crate) fn centred_gram(cols: &[&[f64]], bound: f64) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    centred_gram_on(Route::detect(), cols, bound)
 }
 
 /// [`centred_gram`] on a chosen route; one this CPU does not run, or fewer
 /// samples than its tiles, takes the portable route.
-pub(crate) fn centred_gram_on(route: Route, cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
-    let (k, m) = (cols.len(), mean.len());
-    assert!(cols.iter().all(|c| c.len() == m), "one mean per pixel");
+pub(crate) fn centred_gram_on(
+    route: Route,
+    cols: &[&[f64]],
+    bound: f64,
+) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    let k = cols.len();
+    let m = cols.first().map_or(0, |c| c.len());
+    assert!(cols.iter().all(|c| c.len() == m), "samples of one size");
     let route = if route.runs_here() && k >= route.least_samples() {
         route
     } else {
@@ -110,17 +124,40 @@ pub(crate) fn centred_gram_on(route: Route, cols: &[&[f64]], mean: &[f64]) -> DM
     #[cfg(target_arch = "x86_64")]
     {
         let mut upper = vec![0.0; k * k];
-        match route {
+        let mean = match route {
             // SAFETY: `runs_here` found AVX2 and FMA on this CPU.
-            Route::Avx2 => unsafe { avx2::gram(cols, mean, &mut upper) },
+            Route::Avx2 => unsafe { avx2::gram(cols, bound, &mut upper) }?,
             // SAFETY: `runs_here` found AVX-512F on this CPU.
-            Route::Avx512 => unsafe { avx512::gram(cols, mean, &mut upper) },
-            Route::Portable => return portable_gram(cols, mean),
-        }
-        DMatrix::from_fn(k, k, |i, j| upper[i.min(j) * k + i.max(j)])
+            Route::Avx512 => unsafe { avx512::gram(cols, bound, &mut upper) }?,
+            Route::Portable => return portable(cols, bound),
+        };
+        Some((
+            DMatrix::from_fn(k, k, |i, j| upper[i.min(j) * k + i.max(j)]),
+            mean,
+        ))
     }
     #[cfg(not(target_arch = "x86_64"))]
-    portable_gram(cols, mean)
+    portable(cols, bound)
+}
+
+fn portable(cols: &[&[f64]], bound: f64) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    let m = cols.first().map_or(0, |c| c.len());
+    let mut mean = vec![0.0; m];
+    // No early exit, so that the loop vectorises (NaN fails `<=`).
+    let mut sound = true;
+    for col in cols {
+        for (mu, &v) in mean.iter_mut().zip(*col) {
+            *mu += v;
+            sound &= v.abs() <= bound;
+        }
+    }
+    if !sound {
+        return None;
+    }
+    for mu in &mut mean {
+        *mu /= cols.len() as f64;
+    }
+    Some((portable_gram(cols, &mean), mean))
 }
 
 fn portable_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
@@ -153,9 +190,15 @@ fn portable_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
     g
 }
 
-/// Pixels per chunk of the projection: its k×l weights and l·CHUNK sums stay
-/// in L1 beside one chunk of a sample.
+/// Pixels per chunk of the projection: the centred chunk of all k samples
+/// (k · 2 KiB) stays in L2 while each group of pixels sums over it.
 const PROJECTION_CHUNK: usize = 256;
+
+/// f64 between the starts of two samples' chunks in the projection's
+/// packed buffer: one cache line more than the chunk, so that the k
+/// values one pixel group reads fall into different L1 sets (at 2 KiB
+/// apart they would share two).
+const PROJECTION_STRIDE: usize = PROJECTION_CHUNK + 8;
 
 /// `A = Σⱼ (xʲ − μ) vⱼᵀ`, pixel-major (m rows of l), for the columns
 /// `cols` and the k×l eigenvectors `v`.
@@ -175,46 +218,106 @@ pub(crate) fn project_centred(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>) -
             return a;
         }
     }
-    project_into(cols, mean, v, &mut a);
+    project_into::<4>(cols, mean, v, &mut a);
     a
 }
 
-/// The body of [`project_centred`]: per chunk, the l sums of each pixel
-/// are kept component-major, so that every update is a contiguous
-/// `y += w·x` the compiler vectorises for the target it is built for.
+/// The body of [`project_centred`], in groups of `P` pixels: each chunk of
+/// pixels is centred into a packed buffer once, then each group keeps
+/// the sums of up to 8 components in registers while it runs over the k
+/// samples, so that every multiply-add loads one centred vector and one
+/// broadcast weight and stores nothing (summing into memory, a load and a
+/// store per multiply-add bounded the projection at a quarter of the Gram
+/// kernel's rate). Each sum runs over the samples in order, as
+/// `Σⱼ (xʲ − μ) vⱼ` reads, whatever the grouping.
 #[inline(always)]
-fn project_into(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
-    let (m, l) = (mean.len(), v.ncols());
-    let mut centred = [0.0; PROJECTION_CHUNK];
-    let mut sums = vec![0.0; l * PROJECTION_CHUNK];
+fn project_into<const P: usize>(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+    let (k, l) = v.shape();
+    let m = mean.len();
+    // Row-major weights: a sample's l weights lie together.
+    let weights: Vec<f64> = (0..k)
+        .flat_map(|j| (0..l).map(move |c| v[(j, c)]))
+        .collect();
+    let mut packed = vec![0.0; k * PROJECTION_STRIDE];
     let mut first = 0;
     while first < m {
         let n = PROJECTION_CHUNK.min(m - first);
-        sums.fill(0.0);
-        for (j, col) in cols.iter().enumerate() {
-            for ((c, x), mu) in centred
+        for (col, dst) in cols.iter().zip(packed.chunks_exact_mut(PROJECTION_STRIDE)) {
+            for ((c, x), mu) in dst
                 .iter_mut()
                 .zip(&col[first..first + n])
                 .zip(&mean[first..])
             {
                 *c = x - mu;
             }
-            for (comp, row) in sums.chunks_exact_mut(PROJECTION_CHUNK).enumerate() {
-                let w = v[(j, comp)];
-                for (s, x) in row[..n].iter_mut().zip(&centred[..n]) {
-                    *s += w * x;
-                }
-            }
         }
-        for (p, out) in a[first * l..(first + n) * l]
-            .chunks_exact_mut(l)
-            .enumerate()
-        {
-            for (comp, o) in out.iter_mut().enumerate() {
-                *o = sums[comp * PROJECTION_CHUNK + p];
-            }
+        let rows = &mut a[first * l..(first + n) * l];
+        let mut c0 = 0;
+        while c0 < l {
+            c0 += match l - c0 {
+                8.. => project_block::<P, 8>(&packed, &weights, l, c0, n, rows),
+                4.. => project_block::<P, 4>(&packed, &weights, l, c0, n, rows),
+                2.. => project_block::<P, 2>(&packed, &weights, l, c0, n, rows),
+                _ => project_block::<P, 1>(&packed, &weights, l, c0, n, rows),
+            };
         }
         first += n;
+    }
+}
+
+/// Components `c0..c0 + B` of the `n` pixels of one packed chunk into
+/// `rows` (n rows of l); returns B.
+#[inline(always)]
+fn project_block<const P: usize, const B: usize>(
+    packed: &[f64],
+    weights: &[f64],
+    l: usize,
+    c0: usize,
+    n: usize,
+    rows: &mut [f64],
+) -> usize {
+    let whole = n / P * P;
+    for p0 in (0..whole).step_by(P) {
+        project_group::<P, B>(packed, weights, l, c0, p0, P, rows);
+    }
+    if whole < n {
+        // The packed buffer runs a cache line past the chunk, so the last
+        // group reads P values; those past `n` are not stored.
+        project_group::<P, B>(packed, weights, l, c0, whole, n - whole, rows);
+    }
+    B
+}
+
+/// Components `c0..c0 + B` of the `width` ≤ P pixels from `p0` of one
+/// packed chunk. A function, not a closure: a closure would not inherit
+/// the caller's target features.
+#[inline(always)]
+fn project_group<const P: usize, const B: usize>(
+    packed: &[f64],
+    weights: &[f64],
+    l: usize,
+    c0: usize,
+    p0: usize,
+    width: usize,
+    rows: &mut [f64],
+) {
+    let mut acc = [[0.0f64; P]; B];
+    for (sample, w) in packed
+        .chunks_exact(PROJECTION_STRIDE)
+        .zip(weights.chunks_exact(l))
+    {
+        let x = &sample[p0..p0 + P];
+        let w = &w[c0..c0 + B];
+        for (sums, &wc) in acc.iter_mut().zip(w) {
+            for (s, &xi) in sums.iter_mut().zip(x) {
+                *s += wc * xi;
+            }
+        }
+    }
+    for (i, row) in rows[p0 * l..].chunks_exact_mut(l).take(width).enumerate() {
+        for (slot, sums) in row[c0..c0 + B].iter_mut().zip(&acc) {
+            *slot = sums[i];
+        }
     }
 }
 
@@ -228,11 +331,12 @@ fn project_into(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) 
 #[inline(always)]
 fn gram_tiled<const L: usize, const R: usize, const C: usize>(
     cols: &[&[f64]],
-    mean: &[f64],
+    bound: f64,
     upper: &mut [f64],
     tile: impl Fn(&[[f64; L]], &[[f64; L]], usize, usize) -> [[f64; C]; R],
-) {
-    let (k, m) = (cols.len(), mean.len());
+) -> Option<Vec<f64>> {
+    let k = cols.len();
+    let m = cols.first().map_or(0, |c| c.len());
     let groups = (CHUNK_BYTES / (8 * L * k)).clamp(1, 1 << 12);
     // An odd number of lane groups between samples: a power of two would
     // put every row and column of a tile into the same cache sets.
@@ -244,25 +348,54 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
     let row_home = |i: usize| (i / R).min(row_tiles - 1);
     let col_home = |j: usize| (j / C).min(col_tiles - 1);
     let mut packed = vec![[0.0f64; L]; k * stride];
+    let mut mean = vec![0.0; m];
     let mut first = 0;
     while first < m {
         let end = (first + chunk).min(m);
         let used = (end - first).div_ceil(L);
-        let mu = &mean[first..end];
+        let mu = &mut mean[first..end];
+        // The raw chunk first, each pixel summed over the samples in order;
+        // no early exit, so that the loop vectorises (NaN fails `<=`).
+        let mut sound = true;
         for (j, col) in cols.iter().enumerate() {
             let dst = &mut packed[j * stride..j * stride + used];
             let (whole, tail) = col[first..end].as_chunks::<L>();
-            let (mu_whole, mu_tail) = mu.as_chunks::<L>();
-            for ((group, pixels), means) in dst.iter_mut().zip(whole).zip(mu_whole) {
-                for ((slot, x), m) in group.iter_mut().zip(pixels).zip(means) {
-                    *slot = x - m;
+            let (mu_whole, mu_tail) = mu.as_chunks_mut::<L>();
+            for ((group, pixels), sums) in dst.iter_mut().zip(whole).zip(mu_whole) {
+                for ((slot, &x), s) in group.iter_mut().zip(pixels).zip(sums) {
+                    *slot = x;
+                    *s += x;
+                    sound &= x.abs() <= bound;
                 }
             }
             if let Some(last) = dst.get_mut(whole.len()) {
                 // Zeros beyond the end add nothing to any sum.
                 *last = [0.0; L];
-                for ((slot, x), m) in last.iter_mut().zip(tail).zip(mu_tail) {
-                    *slot = x - m;
+                for ((slot, &x), s) in last.iter_mut().zip(tail).zip(mu_tail) {
+                    *slot = x;
+                    *s += x;
+                    sound &= x.abs() <= bound;
+                }
+            }
+        }
+        if !sound {
+            return None;
+        }
+        for s in mu.iter_mut() {
+            *s /= k as f64;
+        }
+        // Then centred where it lies, in L2.
+        let (mu_whole, mu_tail) = mu.as_chunks::<L>();
+        for j in 0..k {
+            let dst = &mut packed[j * stride..j * stride + used];
+            for (group, means) in dst.iter_mut().zip(mu_whole) {
+                for (slot, m) in group.iter_mut().zip(means) {
+                    *slot -= m;
+                }
+            }
+            if let Some(last) = dst.get_mut(mu_whole.len()) {
+                for (slot, m) in last.iter_mut().zip(mu_tail) {
+                    *slot -= m;
                 }
             }
         }
@@ -286,6 +419,7 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
         }
         first = end;
     }
+    Some(mean)
 }
 
 /// One module per instruction set: the route's Gram and projection entry
@@ -310,15 +444,15 @@ macro_rules! kernel {
             pub(super) const SAMPLES: usize = if R > C { R } else { C };
 
             #[target_feature(enable = $features)]
-            pub(super) fn gram(cols: &[&[f64]], mean: &[f64], upper: &mut [f64]) {
-                super::gram_tiled::<L, R, C>(cols, mean, upper, |rows, cols, stride, groups| {
+            pub(super) fn gram(cols: &[&[f64]], bound: f64, upper: &mut [f64]) -> Option<Vec<f64>> {
+                super::gram_tiled::<L, R, C>(cols, bound, upper, |rows, cols, stride, groups| {
                     tile(rows, cols, stride, groups)
-                });
+                })
             }
 
             #[target_feature(enable = $features)]
             pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
-                super::project_into(cols, mean, v, a);
+                super::project_into::<L>(cols, mean, v, a);
             }
 
             #[target_feature(enable = $features)]
@@ -488,7 +622,9 @@ mod tests {
             // Each product is below 64 and m of them are summed.
             let tol = 64.0 * 4.0 * f64::EPSILON * m as f64;
             for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
-                let fast = centred_gram_on(route, &cols, &mean);
+                let (fast, fast_mean) = centred_gram_on(route, &cols, 4.0).expect("sound");
+                // Summed in the same order as the reference's.
+                prop_assert_eq!(&fast_mean, &mean);
                 for (a, b) in fast.iter().zip(reference.iter()) {
                     prop_assert!((a - b).abs() <= tol, "{route:?}: {a} vs {b}");
                 }
@@ -524,14 +660,33 @@ mod tests {
             let samples: Vec<Vec<f64>> = (0..k)
                 .map(|j| (0..m).map(|p| ((p * (j + 3)) % 17) as f64 / 17.0).collect())
                 .collect();
-            let mean = vec![0.5; m];
+            let mean = means(&samples);
             let reference = naive(&samples, &mean);
             let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
             for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
-                let fast = centred_gram_on(route, &cols, &mean);
+                let (fast, fast_mean) = centred_gram_on(route, &cols, 1.0).expect("sound");
+                assert_eq!(fast_mean, mean);
                 let scale = reference.diagonal().max();
                 let err = (&fast - &reference).abs().max();
                 assert!(err <= 1e-12 * scale, "{route:?}, k = {k}: {err}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_route_refuses_a_value_out_of_bounds_anywhere() {
+        let (m, k) = (3001, 13);
+        for (j, p) in [(0, 0), (6, 1500), (12, 3000)] {
+            for bad in [f64::NAN, f64::INFINITY, -2.0] {
+                let mut samples = vec![vec![0.25; m]; k];
+                samples[j][p] = bad;
+                let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
+                for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
+                    assert!(
+                        centred_gram_on(route, &cols, 1.0).is_none(),
+                        "{route:?}: {bad} at sample {j}, pixel {p}"
+                    );
+                }
             }
         }
     }

@@ -298,8 +298,12 @@ impl Eigenspace {
                 (Route::Packed(p), gram, mean)
             }
             None => {
-                let (cols, mean) = checked_columns(samples, m, &mut copy)?;
-                let gram = centred_gram(&cols, &mean);
+                let cols = dense_columns(samples, m, &mut copy)?;
+                let Some((gram, mean)) = centred_gram(&cols, MAX_SAMPLE_MAGNITUDE) else {
+                    return Err(first_fault(&cols).unwrap_or(EigenError::Unresolvable {
+                        reason: "a value the Gram matrix refused passed every check",
+                    }));
+                };
                 (Route::Dense(cols), gram, mean)
             }
         };
@@ -547,54 +551,53 @@ fn check_size<S: Sample>(s: &S, index: usize, m: usize) -> Result<(), EigenError
     }
 }
 
-/// The samples as k columns of m values, where they lie if they hold f64
-/// values ([`Sample::as_f64`]) or else written into `copy`, and their
-/// mean; checked sample by sample (size, then finite values, then
-/// magnitude) as each is read.
-fn checked_columns<'a, S: Sample>(
+/// The samples' values as one slice each, where they lie or copied once
+/// into `copy` (samples that do not hold f64 values), each checked for
+/// its size. Faults are reported in sample order, as one scan per sample
+/// would find them: a size mismatch only where no earlier sample holds a
+/// faulty value.
+fn dense_columns<'a, S: Sample>(
     samples: &'a [S],
     m: usize,
     copy: &'a mut Vec<f64>,
-) -> Result<(Vec<&'a [f64]>, Vec<f64>), EigenError> {
-    let k = samples.len();
-    let mut mean = vec![0.0; m];
-    let mut check = |index: usize, col: &[f64]| {
-        // One scan finds both faults (NaN fails `<=`); only a faulty column
-        // is scanned again to name the first, non-finite values first.
-        if !col.iter().all(|v| v.abs() <= MAX_SAMPLE_MAGNITUDE) {
-            if let Some(position) = col.iter().position(|v| !v.is_finite()) {
-                return Err(EigenError::NonFinite { index, position });
-            }
-            check_magnitude(col, index)?;
-        }
-        for (mu, v) in mean.iter_mut().zip(col) {
-            *mu += v;
-        }
-        Ok(())
+) -> Result<Vec<&'a [f64]>, EigenError> {
+    let mismatch = |cols: &[&[f64]], index: usize| {
+        first_fault(cols).map_or_else(|| check_size(&samples[index], index, m), Err)
     };
     let held: Option<Vec<&[f64]>> = samples.iter().map(|s| s.as_f64()).collect();
-    let cols = match held {
+    match held {
         Some(cols) => {
-            for (index, (col, s)) in cols.iter().zip(samples).enumerate() {
-                check_size(s, index, m)?;
-                check(index, col)?;
+            if let Some(index) = samples.iter().position(|s| s.pixel_count() != m) {
+                mismatch(&cols[..index], index)?;
             }
-            cols
+            Ok(cols)
         }
         None => {
-            copy.resize(m * k, 0.0);
-            for (index, (col, s)) in copy.chunks_exact_mut(m).zip(samples).enumerate() {
-                check_size(s, index, m)?;
+            copy.resize(m * samples.len(), 0.0);
+            for (col, s) in copy.chunks_exact_mut(m).zip(samples) {
+                if s.pixel_count() != m {
+                    break;
+                }
                 s.write_f64(col);
-                check(index, col)?;
             }
-            copy.chunks_exact(m).collect()
+            let cols: Vec<&[f64]> = copy.chunks_exact(m).collect();
+            if let Some(index) = samples.iter().position(|s| s.pixel_count() != m) {
+                mismatch(&cols[..index], index)?;
+            }
+            Ok(cols)
         }
-    };
-    for mu in &mut mean {
-        *mu /= k as f64;
     }
-    Ok((cols, mean))
+}
+
+/// The first non-finite value, or else the first out of range, of the
+/// first faulty sample.
+fn first_fault(cols: &[&[f64]]) -> Option<EigenError> {
+    cols.iter().enumerate().find_map(
+        |(index, col)| match col.iter().position(|v| !v.is_finite()) {
+            Some(position) => Some(EigenError::NonFinite { index, position }),
+            None => check_magnitude(col, index).err(),
+        },
+    )
 }
 
 /// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major, without ever
@@ -625,25 +628,32 @@ fn scatter_components(p: &PackedMasks, v: &DMatrix<f64>, mean: &[f64], m: usize)
 /// Scales each component to unit length and fixes its sign (largest entry
 /// positive).
 fn normalise_columns(basis: &mut [f64], l: usize) -> Result<(), EigenError> {
-    for c in 0..l {
-        let mut norm2 = 0.0;
-        let mut peak = 0.0f64;
-        for row in basis.chunks_exact(l) {
-            norm2 += row[c] * row[c];
-            if row[c].abs() > peak.abs() {
-                peak = row[c];
+    // One pass over the pixel-major rows for all components, each summed
+    // in pixel order as a pass per component would.
+    let mut norm2 = vec![0.0; l];
+    let mut peak = vec![0.0f64; l];
+    for row in basis.chunks_exact(l) {
+        for ((n, p), &v) in norm2.iter_mut().zip(&mut peak).zip(row) {
+            *n += v * v;
+            if v.abs() > p.abs() {
+                *p = v;
             }
         }
-        let norm = norm2.sqrt();
+    }
+    let mut scale = Vec::with_capacity(l);
+    for (c, (n, p)) in norm2.iter().zip(&peak).enumerate() {
+        let norm = n.sqrt();
         if !(norm > 0.0 && norm.is_finite()) {
             return Err(EigenError::RankDeficient {
                 requested: l,
                 rank: c,
             });
         }
-        let scale = peak.signum() / norm;
-        for row in basis.chunks_exact_mut(l) {
-            row[c] *= scale;
+        scale.push(p.signum() / norm);
+    }
+    for row in basis.chunks_exact_mut(l) {
+        for (v, s) in row.iter_mut().zip(&scale) {
+            *v *= s;
         }
     }
     Ok(())

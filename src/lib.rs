@@ -148,6 +148,7 @@
 //! pixels, with the centre of pixel column i at x = i.
 #![deny(missing_docs)]
 
+mod angle;
 pub mod eigen;
 pub mod error;
 pub mod fuzzy;

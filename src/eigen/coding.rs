@@ -68,6 +68,7 @@
 use super::EigenError;
 use super::pca::{MAX_COMPONENTS, MAX_PROJECTION_MAGNITUDE};
 use super::period::period_count;
+use crate::angle::wrap_upper;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -376,7 +377,7 @@ impl OrientationCoding {
                 let mut best = (f64::INFINITY, 0.0, 0.0);
                 for &x in &a {
                     for &y in &b {
-                        let d = wrap_to(x - y, modulo).abs();
+                        let d = wrap_upper(x - y, modulo).abs();
                         if d < best.0 {
                             best = (d, x, y);
                         }
@@ -422,8 +423,8 @@ impl OrientationCoding {
         for v in 0..k {
             let from = self.table[v][c];
             let to = self.table[(v + 1) % k][c];
-            let step = wrap_to(to - from, TAU);
-            let offset = wrap_to(q - from, TAU);
+            let step = wrap_upper(to - from, TAU);
+            let offset = wrap_upper(q - from, TAU);
             let (a0, a1) = self.segment_angles(v);
             if step == 0.0 {
                 if offset == 0.0 {
@@ -441,8 +442,8 @@ impl OrientationCoding {
             // the nearest training view.
             let nearest = (0..k)
                 .min_by(|&x, &y| {
-                    let dx = wrap_to(q - self.table[x][c], TAU).abs();
-                    let dy = wrap_to(q - self.table[y][c], TAU).abs();
+                    let dx = wrap_upper(q - self.table[x][c], TAU).abs();
+                    let dy = wrap_upper(q - self.table[y][c], TAU).abs();
                     dx.total_cmp(&dy)
                 })
                 .unwrap_or(0);
@@ -538,12 +539,6 @@ fn check_angles(angles: &[f64]) -> Result<(), EigenError> {
         });
     }
     Ok(())
-}
-
-/// `x` wrapped into `(−period/2, period/2]`.
-fn wrap_to(x: f64, period: f64) -> f64 {
-    let r = x.rem_euclid(period);
-    if r > period / 2.0 { r - period } else { r }
 }
 
 /// Circular mean of angles modulo 2π/n.

@@ -172,6 +172,7 @@ use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
 };
+use crate::angle::wrap;
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
     QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
@@ -529,11 +530,6 @@ pub(super) fn check_goal(goal: &State) -> Result<(), ServoError> {
         return Err(ServoError::GoalAtBorder);
     }
     Ok(())
-}
-
-/// `x` reduced into [−period/2, period/2).
-pub(super) fn wrap(x: f64, period: f64) -> f64 {
-    (x + period / 2.0).rem_euclid(period) - period / 2.0
 }
 
 /// The motion of `action` of `mode` with `step`.
@@ -1174,7 +1170,6 @@ mod tests {
         assert!(action_motion(TRANSLATION, 4, 0.1).is_err());
         assert!(action_motion(ROTATION, 2, 0.1).is_err());
         assert!(action_motion(2, 0, 0.1).is_err());
-        assert!((wrap(3.0, std::f64::consts::PI) - (3.0 - std::f64::consts::PI)).abs() < 1e-15);
     }
 
     #[test]

@@ -86,6 +86,7 @@
 use super::{
     Arm, HandCamera, NoObserver, Observer, ServoError, TeachEvent, ToolMotion, arm_err, camera_err,
 };
+use crate::angle::wrap;
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
 use crate::vision::{
     Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
@@ -428,11 +429,6 @@ impl TryFrom<EncoderData> for StateEncoder {
 /// direction.
 pub(crate) fn axis_difference(a: f64) -> f64 {
     (a + FRAC_PI_2).rem_euclid(PI) - FRAC_PI_2
-}
-
-/// `x` reduced into [−period/2, period/2).
-fn wrap(x: f64, period: f64) -> f64 {
-    (x + period / 2.0).rem_euclid(period) - period / 2.0
 }
 
 /// The moment axis ½·atan2(b, a − c), defined for every silhouette that is
@@ -979,8 +975,7 @@ mod tests {
     }
 
     #[test]
-    fn wrap_and_axis_difference_reduce_into_half_open_ranges() {
-        assert!((wrap(PI / 4.0 + 0.1, PI / 2.0) - (-PI / 4.0 + 0.1)).abs() < 1e-12);
+    fn axis_difference_reduces_into_a_half_open_range() {
         assert!((axis_difference(PI - 0.1) + 0.1).abs() < 1e-12);
         assert_eq!(axis_difference(FRAC_PI_2), -FRAC_PI_2);
     }

@@ -50,6 +50,7 @@ use super::SimError;
 use super::mesh::TriMesh;
 use super::scene::FingerModel;
 use super::snapshot::{Material, Surface};
+use crate::angle::wrap_upper;
 use nalgebra::{Isometry3, Matrix3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -242,12 +243,6 @@ fn urdf_err(reason: impl Into<String>) -> SimError {
     SimError::Urdf {
         reason: reason.into(),
     }
-}
-
-/// Wraps `x` into (−π, π].
-fn wrap_pi(x: f64) -> f64 {
-    let y = x.rem_euclid(TAU);
-    if y > PI { y - TAU } else { y }
 }
 
 impl Puma {
@@ -753,7 +748,10 @@ impl Puma {
                 }
             }
         }
-        Ok(out.into_iter().map(|q| q.map(wrap_pi)).collect())
+        Ok(out
+            .into_iter()
+            .map(|q| q.map(|a| wrap_upper(a, TAU)))
+            .collect())
     }
 
     /// θ4, θ5, θ6 for the given θ1..θ3 and flange rotation.

@@ -187,6 +187,22 @@ impl Clearance {
                 expected: "at least one view",
             }));
         }
+        let mut seen = Vec::with_capacity(views.len());
+        self.observe(servo, views, &mut seen)?;
+        self.choose(servo, &seen, open_width)
+    }
+
+    /// Adds each `(turn, image)` of `views` to `seen` as
+    /// [`free_grasp_seen`](Self::free_grasp_seen) reads it (the target's
+    /// silhouette and every part's), so that a caller who looks around
+    /// only when the first view blocks every grasp observes that view once.
+    pub(crate) fn observe<'a>(
+        &self,
+        servo: &SupervisedServo,
+        views: &[(f64, &'a RgbImage)],
+        seen: &mut Vec<SeenView<'a>>,
+    ) -> Result<(), PickError> {
+        self.validate()?;
         let encoder = servo.encoder();
         let all_parts = Preprocessor::new(PreprocessorConfig {
             target: Target::default(),
@@ -194,12 +210,29 @@ impl Clearance {
             ..*encoder.front_end().config()
         })
         .map_err(ServoError::from)?;
-        let mut seen = Vec::with_capacity(views.len());
         for &(turn, image) in views {
             let (target, _) = encoder.observe(image)?;
             let all = all_parts.silhouette(image).map_err(ServoError::from)?;
-            seen.push((turn, image, all, target));
+            seen.push(SeenView {
+                turn,
+                image,
+                all,
+                target,
+            });
         }
+        Ok(())
+    }
+
+    /// The first free grasp, nearest the nominal one first, judged in the
+    /// views `seen` (see [`free_grasp_seen`](Self::free_grasp_seen)).
+    pub(crate) fn choose(
+        &self,
+        servo: &SupervisedServo,
+        seen: &[SeenView<'_>],
+        open_width: f64,
+    ) -> Result<Option<GraspChoice>, PickError> {
+        self.validate()?;
+        let encoder = servo.encoder();
         let column = |i: usize| {
             let mut d = [0.0; 4];
             d[i] = 1.0;
@@ -214,9 +247,8 @@ impl Clearance {
                 expected: "an invertible planar block",
             }))?;
         let grasp_pixel = encoder.goal().centroid.coords;
-        let blocked_in = |(view_turn, image, all, target): &(f64, &RgbImage, Mask, Mask),
-                          choice: &GraspChoice| {
-            let turn = Rotation2::new(choice.turn - view_turn);
+        let blocked_in = |view: &SeenView<'_>, choice: &GraspChoice| {
+            let turn = Rotation2::new(choice.turn - view.turn);
             let [w, t] = self.finger.map(|v| v + 2.0 * CLEARANCE_MARGIN);
             let inner = open_width / 2.0 - CLEARANCE_MARGIN;
             let (nx, ny) = (
@@ -233,7 +265,7 @@ impl Clearance {
                             let x = choice.slide - w / 2.0 + w * i as f64 / nx as f64;
                             let y = side * (inner + t * j as f64 / ny as f64);
                             let p = grasp_pixel + to_pixels * (turn * Vector2::new(x, y));
-                            if let Some(h) = other_part(image, all, target, p) {
+                            if let Some(h) = other_part(view.image, &view.all, &view.target, p) {
                                 out.push(h);
                             }
                         }
@@ -283,6 +315,18 @@ impl Clearance {
         });
         Ok(choices.into_iter().find(|c| !blocked(c)))
     }
+}
+
+/// One view of the part as the clearance test reads it.
+#[derive(Debug, Clone)]
+pub(crate) struct SeenView<'a> {
+    /// The tool's turn from the goal when it was grabbed.
+    turn: f64,
+    image: &'a RgbImage,
+    /// Every part's silhouette.
+    all: Mask,
+    /// The target's silhouette.
+    target: Mask,
 }
 
 /// The hue of pixel `p` of `image` where it is a silhouette pixel of

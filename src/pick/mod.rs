@@ -438,10 +438,13 @@ impl Picker {
             Outcome::Converged | Outcome::NotConverged => {
                 if let Some(clearance) = &skill.clearance {
                     let image = cell.grab().map_err(cell_err)?;
-                    let mut choice =
-                        clearance.free_grasp(&skill.servo, &image, skill.open_width)?;
+                    // Declared before `seen`, which borrows its images.
+                    let turned: Vec<(f64, RgbImage)>;
+                    let mut seen = Vec::new();
+                    clearance.observe(&skill.servo, &[(0.0, &image)], &mut seen)?;
+                    let mut choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
                     if choice.is_none() && clearance.symmetry > 1 {
-                        let turned = match look_around(cell, &clearance.alike_turns()) {
+                        turned = match look_around(cell, &clearance.alike_turns()) {
                             Ok(views) => views,
                             Err(LookError::Cell(e)) => return Err(e),
                             Err(LookError::Arm(e)) => {
@@ -449,10 +452,10 @@ impl Picker {
                                 return Ok(report);
                             }
                         };
-                        let mut views = vec![(0.0, &image)];
-                        views.extend(turned.iter().map(|(t, i)| (*t, i)));
-                        choice =
-                            clearance.free_grasp_seen(&skill.servo, &views, skill.open_width)?;
+                        let views: Vec<(f64, &RgbImage)> =
+                            turned.iter().map(|(t, i)| (*t, i)).collect();
+                        clearance.observe(&skill.servo, &views, &mut seen)?;
+                        choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
                     }
                     let Some(choice) = choice else {
                         report.outcome = PickOutcome::Blocked;

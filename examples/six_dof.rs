@@ -19,8 +19,10 @@
 //! Foxglove (images, silhouettes, states, motions, transforms, truth).
 //!
 //! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
-//! [--part slat3|cube|nut] [--episodes E] [--record PATH]` (default N = 20,
-//! both variants, all three parts;
+//! [--part slat3|cube|nut] [--episodes E] [--learn-seed S] [--record PATH]`
+//! (default N = 20, both variants, all three parts; `--learn-seed S` seeds
+//! the reinforcement-learning variant's exploration, `ReinforceConfig::seed`,
+//! default 0;
 //! `--mount SEED` changes the camera mount by up to 10 mm and 0.1 rad per
 //! axis from SEED: the supervised cascade is re-taught on it; the
 //! reinforcement-learning one is taught and learns on the default mount,
@@ -475,6 +477,10 @@ fn main() -> Result<()> {
         Some(e) => e.parse().context("--episodes E")?,
         None => 60,
     };
+    let mut reinforce = ReinforceCascadeConfig::default();
+    if let Some(seed) = flag(&mut args, "--learn-seed")? {
+        reinforce.planar.seed = seed.parse().context("--learn-seed S")?;
+    }
     let names = ["slat3", "cube", "nut"];
     let only: Vec<usize> = match flag(&mut args, "--part")? {
         Some(name) => match names.iter().position(|n| *n == name) {
@@ -525,7 +531,7 @@ fn main() -> Result<()> {
                     &mut c,
                     Preprocessor::default(),
                     &ReinforceCascadeConfig::teaching(),
-                    ReinforceCascadeConfig::default(),
+                    reinforce,
                 )?;
                 println!(
                     "{} reinforce: state codings taught from {} images in {:.1} s",

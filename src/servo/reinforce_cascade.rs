@@ -215,6 +215,35 @@
 //!   any of these: with the old settings the nut after seed 5 was 19/20
 //!   and 16/20 within with learning seeds 1 and 2 ([`ReinforceConfig::seed`]),
 //!   with the new ones 20/20 and 20/20 (medians 9 and 12).
+//! - **The perspective projection's ridge**: 0.01 of the normal
+//!   matrix's mean diagonal ([`teaching`](ReinforceCascadeConfig::teaching);
+//!   the supervised cascade's default 0.001). The fine tilt reading
+//!   projects 22 features fitted on the fine design's 50 views, and a
+//!   tilt about the tool point moves the part in the image as a
+//!   translation would (0.4° about the tool's x axis reads as 0.47 mm of
+//!   y), so a reading that fits its views' noise barely tells a tilt
+//!   from the pivot about the part that keeps the part in place. With
+//!   0.001 the slat after mount seed 5 ended its runs 0.2–0.5° tilted and
+//!   0.3–0.6 mm off along that line, every reading within: 19, 17 and 20
+//!   of 20 within over learning seeds 0, 1, 2 (medians 14, 12, 13). With
+//!   0.01, 20, 19 and 20 (medians 11, 13, 11; seed 1's miss 0.52 mm off
+//!   with 0.29° of tilt), the tilt after the perspective stage's last
+//!   visit a median 0.16–0.19° rather than 0.27°. With 0.02 the slat was
+//!   20, 20 and 20 (medians 11, 12, 12; at most 0.38 mm and 0.26° off)
+//!   and the other rows of "Measured" 20/20 (medians 8, 9, 12 and 8)
+//!   except the nut after the mount change, 18/20 (median 11; two runs
+//!   0.51° off in θ, its θ code, see below); with 0.03 the reading got
+//!   too stiff (slat, seed 1: 17/20, three runs unconverged at 40
+//!   images). Tried and dropped (slat, mount seed 5): unmixing the x/y
+//!   coding and the fine reading by a 4 × 4 map measured with four more
+//!   images at the goal (pure translations and tilts, or tilts and the
+//!   pivots that keep the part in place; no calibration). The measured
+//!   map was well conditioned (a 0.6° pivot read as 0.5–0.8° of tilt)
+//!   where the runs' ends are not, so it did not help: with ridge 0.001
+//!   19 and 20 of 20 (learning seeds 0, 1; medians 12, 15), with 0.01 20
+//!   and 18 of 20 (two runs unconverged at 40 images). The fine design
+//!   at 0.1 of the ranges rather than 0.2: 20/20 but a median of 17
+//!   images (seed 0).
 //! - **Discount** `γ` = 0.5 for every table. Under the plain distance
 //!   reduction a far state is worth the distance still to be reduced, so
 //!   a step away is paid back by that worth, discounted once; with
@@ -248,25 +277,34 @@
 //!
 //! | mount | part | teaching images | within | converged | grasped | median images | most images |
 //! |---|---|---|---|---|---|---|---|
-//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 9 | 11 |
-//! | default | cube | 198 | 20/20 | 20/20 | 20/20 | 10 | 13 |
-//! | default | nut | 198 | 20/20 | 20/20 | 20/20 | 12 | 21 |
-//! | seed 5, re-taught | slat3 | 162 + 162 | 19/20 | 20/20 | 20/20 | 14 | 19 |
-//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 8 | 11 |
-//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 10 | 17 |
+//! | default | slat3 | 162 | 20/20 | 20/20 | 20/20 | 8 | 10 |
+//! | default | cube | 198 | 20/20 | 20/20 | 20/20 | 10 | 17 |
+//! | default | nut | 198 | 20/20 | 20/20 | 20/20 | 11 | 18 |
+//! | seed 5, re-taught | slat3 | 162 + 162 | 20/20 | 20/20 | 20/20 | 11 | 19 |
+//! | seed 5, re-taught | cube | 198 + 198 | 20/20 | 20/20 | 20/20 | 8 | 12 |
+//! | seed 5, re-taught | nut | 198 + 198 | 20/20 | 20/20 | 20/20 | 10 | 20 |
+//!
+//! With the perspective projection's ridge 0.001 (before "The
+//! perspective projection's ridge" above) the same runs had given 9, 10
+//! and 12 images (most 11, 13, 21) on the default mount and 14, 8 and 10
+//! (most 19, 11, 17) after the mount change, 119 of 120 within (the
+//! slat after the mount change 19/20, 0.58 mm off in x/y with 0.34° of
+//! tilt, every reading within). Over learning seeds 0, 1 and 2
+//! (`--learn-seed`, [`ReinforceConfig::seed`]) the slat after the mount
+//! change is now 20, 19 and 20 of 20 within (medians 11, 13, 11; most
+//! 19, 34, 22): seed 1's miss ended 0.52 mm off with 0.29° of tilt, and
+//! one of its runs spent 20 images on x/y alone.
 //!
 //! With θ steps of at least 0.15° and the crop 48 a side (before "The
 //! nut's θ code" above) the same runs had given 8, 11 and 13 images
 //! (most 13, 30, 31) on the default mount and 12, 8 and 13 (most 23, 14,
 //! 17) after the mount change, all 120 within; the nut's longest runs
 //! then spent 10–20 images on θ alone, and its θ stage acted on a median
-//! of 8 and 7 images per run, now 5 and 5. The slat's miss after the mount
-//! change is its tilt–translation trade-off (0.58 mm off in x/y with
-//! 0.34° of tilt, every reading within); it reads no crop and takes one
-//! θ step in most runs, so what changed for it is the learning history:
-//! over learning seeds 0, 1 and 2 the slat after seed 5 was 20, 19 and
-//! 16 of 20 within with the old settings and 19, 17 and 20 with the new
-//! ones (medians 12, 12, 12 and 14, 12, 13).
+//! of 8 and 7 images per run, then 5 and 5. The slat reads no crop and
+//! takes one θ step in most runs, so what changed for it is the learning
+//! history: over learning seeds 0, 1 and 2 the slat after seed 5 was 20,
+//! 19 and 16 of 20 within with the old settings and 19, 17 and 20 with
+//! the new ones (medians 12, 12, 12 and 14, 12, 13).
 //!
 //! With the raw codings (θ within 0.25°, x/y within 0.35 pixel) the same
 //! runs had given 57 of 60 within on the default mount (medians 11, 10,
@@ -282,8 +320,9 @@
 //! degree from the turn near the goal (see "The nut's θ code"), so that
 //! its runs end up to 0.43° off in θ with every coding within; the slat's
 //! tilt–translation trade-off after the mount change (`p x p x` at the end
-//! of its runs, 19 images at most, one of 20 runs 0.58 mm off); and the
-//! spread between learning histories (see the tolerances above).
+//! of its runs; with learning seed 1 one of 20 runs 0.52 mm off and a
+//! median of 13 images, see the ridge above); and the spread between
+//! learning histories (see the tolerances above).
 //!
 //! # Example
 //!
@@ -534,10 +573,14 @@ impl ReinforceCascadeConfig {
     /// crop sampled 96 a side (not 48), about one sample per pixel of a
     /// nut-sized silhouette, so that the orientation code of a part
     /// without a long axis reads every pixel its outline crosses rather
-    /// than every other one (see the module docs, "Choices").
+    /// than every other one, and the perspective projection's ridge 0.01
+    /// (not 0.001), so that the fine tilt reading, fitted on 50 views,
+    /// does not read the tilt–translation trade-off's noise as tilt (see
+    /// the module docs, "Choices").
     pub fn teaching() -> CascadeConfig {
         let mut teaching = CascadeConfig::default();
         teaching.planar.encoder.crop_size = 96;
+        teaching.ridge = 0.01;
         teaching
     }
 

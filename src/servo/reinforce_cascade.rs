@@ -232,9 +232,12 @@
 //!   20, 20 and 20 (medians 11, 12, 12; at most 0.38 mm and 0.26° off)
 //!   and the other rows of "Measured" 20/20 (medians 8, 9, 12 and 8)
 //!   except the nut after the mount change, 18/20 (median 11; two runs
-//!   0.51° off in θ, its θ code, see below); with 0.03 the reading got
-//!   too stiff (slat, seed 1: 17/20, three runs unconverged at 40
-//!   images). Tried and dropped (slat, mount seed 5): unmixing the x/y
+//!   0.51° off in θ, its θ code, see below); with 0.015 the slat with
+//!   seed 1 was 18/20 (two runs unconverged at 40 images, median 14) and
+//!   the nut after the mount change 20/20 (median 10), so between 0.01
+//!   and 0.02 the learning history, not the ridge, decides the last run
+//!   or two; with 0.03 the reading got too stiff (slat, seed 1: 17/20,
+//!   three runs unconverged at 40 images). Tried and dropped (slat, mount seed 5): unmixing the x/y
 //!   coding and the fine reading by a 4 × 4 map measured with four more
 //!   images at the goal (pure translations and tilts, or tilts and the
 //!   pivots that keep the part in place; no calibration). The measured

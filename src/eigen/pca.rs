@@ -561,32 +561,26 @@ fn dense_columns<'a, S: Sample>(
     m: usize,
     copy: &'a mut Vec<f64>,
 ) -> Result<Vec<&'a [f64]>, EigenError> {
-    let mismatch = |cols: &[&[f64]], index: usize| {
-        first_fault(cols).map_or_else(|| check_size(&samples[index], index, m), Err)
-    };
+    let misfit = samples.iter().position(|s| s.pixel_count() != m);
     let held: Option<Vec<&[f64]>> = samples.iter().map(|s| s.as_f64()).collect();
-    match held {
-        Some(cols) => {
-            if let Some(index) = samples.iter().position(|s| s.pixel_count() != m) {
-                mismatch(&cols[..index], index)?;
-            }
-            Ok(cols)
-        }
+    let cols = match held {
+        Some(cols) => cols,
         None => {
             copy.resize(m * samples.len(), 0.0);
-            for (col, s) in copy.chunks_exact_mut(m).zip(samples) {
-                if s.pixel_count() != m {
-                    break;
-                }
+            let sized = misfit.unwrap_or(samples.len());
+            for (col, s) in copy.chunks_exact_mut(m).zip(&samples[..sized]) {
                 s.write_f64(col);
             }
-            let cols: Vec<&[f64]> = copy.chunks_exact(m).collect();
-            if let Some(index) = samples.iter().position(|s| s.pixel_count() != m) {
-                mismatch(&cols[..index], index)?;
-            }
-            Ok(cols)
+            copy.chunks_exact(m).collect()
         }
+    };
+    if let Some(index) = misfit {
+        if let Some(fault) = first_fault(&cols[..index]) {
+            return Err(fault);
+        }
+        check_size(&samples[index], index, m)?;
     }
+    Ok(cols)
 }
 
 /// The first non-finite value, or else the first out of range, of the

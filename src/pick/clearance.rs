@@ -41,6 +41,7 @@
 //! it.
 
 use super::PickError;
+use crate::angle::wrap_upper;
 use crate::servo::{OrientationSource, ServoError, SupervisedServo};
 use crate::vision::{
     DEFAULT_COLOUR_TOLERANCE, Mask, Preprocessor, PreprocessorConfig, Target, hue, hue_difference,
@@ -138,12 +139,10 @@ impl Clearance {
         let n = self.symmetry.max(1);
         let mut turns: Vec<f64> = (1..n)
             .map(|k| {
-                let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
-                if a > std::f64::consts::PI {
-                    a - std::f64::consts::TAU
-                } else {
-                    a
-                }
+                wrap_upper(
+                    std::f64::consts::TAU * f64::from(k) / f64::from(n),
+                    std::f64::consts::TAU,
+                )
             })
             .collect();
         turns.sort_by(f64::total_cmp);
@@ -294,12 +293,10 @@ impl Clearance {
         let mut choices: Vec<GraspChoice> = (0..n)
             .flat_map(|k| {
                 // Turns either way, the smaller first: k·2π/n in (−π, π].
-                let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
-                let turn = if a > std::f64::consts::PI {
-                    a - std::f64::consts::TAU
-                } else {
-                    a
-                };
+                let turn = wrap_upper(
+                    std::f64::consts::TAU * f64::from(k) / f64::from(n),
+                    std::f64::consts::TAU,
+                );
                 (-slides..=slides).map(move |s| GraspChoice {
                     turn,
                     slide: s as f64 * SLIDE_STEP,

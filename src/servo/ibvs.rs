@@ -137,9 +137,10 @@ use super::{
     Arm, Cycle, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     ToolMotion, arm_err, camera_err,
 };
+use crate::angle::wrap;
 use crate::vision::{Mask, Moments, Preprocessor};
 use nalgebra::{Isometry3, Matrix4, Matrix4x6, Matrix6x4, Point2, RowVector6, Vector3, Vector4};
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::PI;
 
 /// Pinhole intrinsics of the hand camera, pixels: a point (X, Y, Z) of the
 /// camera frame (x right, y down, z along the optical axis) lands at
@@ -472,7 +473,7 @@ impl MomentFeatures {
     /// s − s\*, with α's difference wrapped into [−π/2, π/2).
     pub fn error(&self, goal: &MomentFeatures) -> Vector4<f64> {
         let mut e = self.to_vector() - goal.to_vector();
-        e[3] = (e[3] + FRAC_PI_2).rem_euclid(PI) - FRAC_PI_2;
+        e[3] = wrap(e[3], PI);
         e
     }
 }
@@ -992,6 +993,7 @@ fn touches_border(mask: &Mask, margin: u32) -> bool {
 mod tests {
     use super::*;
     use nalgebra::{Point3, Translation3, UnitQuaternion, Vector6};
+    use std::f64::consts::FRAC_PI_2;
 
     /// A 3-D planar object (an L of two rectangles, no symmetry) sampled
     /// on a fine grid and projected by a camera at `camera` (pose in the

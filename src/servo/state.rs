@@ -96,7 +96,7 @@ use image::RgbImage;
 use nalgebra::{Point2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{PI, TAU};
 
 /// The hybrid state of one image.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -428,7 +428,7 @@ impl TryFrom<EncoderData> for StateEncoder {
 /// Axis angle difference reduced to [−π/2, π/2): a moment axis has no
 /// direction.
 pub(crate) fn axis_difference(a: f64) -> f64 {
-    (a + FRAC_PI_2).rem_euclid(PI) - FRAC_PI_2
+    wrap(a, PI)
 }
 
 /// The moment axis ½·atan2(b, a − c), defined for every silhouette that is
@@ -915,6 +915,7 @@ impl StateEncoder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     fn blob(w: u32, h: u32, f: impl Fn(f64, f64) -> bool) -> Mask {
         Mask::from_fn(w, h, |x, y| f(x as f64, y as f64)).unwrap()

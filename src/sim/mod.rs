@@ -966,10 +966,7 @@ impl Truth {
         // Swing-twist: the twist about z is 2·atan2(q_z, q_w).
         let twist = 2.0 * q.k.atan2(q.w);
         let period = 2.0 * PI / n;
-        let mut yaw = twist.rem_euclid(period);
-        if yaw > period / 2.0 {
-            yaw -= period;
-        }
+        let yaw = crate::angle::wrap_upper(twist, period);
         let z = q * Vector3::z();
         PoseError {
             translation: rel.translation.vector,

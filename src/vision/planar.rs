@@ -16,7 +16,7 @@
 //! ([`Kernels`]), each tested against its portable loop: the plane split
 //! (the compiler does not turn a stride-3 byte loop into shuffles), the
 //! 3×3 MaxDiff (it widens the 16-bit high-half multiply to 32-bit lanes)
-//! and, on AVX-512, the Otsu histogram of a grey background.
+//! and the Otsu histogram of a grey background.
 //!
 //! With Otsu's threshold the MaxDiff rows go to the output buffer with
 //! their histogram, and the second pass thresholds and erodes them in
@@ -553,6 +553,58 @@ mod x86 {
         counts.add(blocks.remainder());
     }
 
+    /// Values below this are counted in registers by the AVX2 histogram:
+    /// fewer than [`LOW`], as AVX2 has half as many vector registers and no
+    /// mask registers.
+    const LOW_AVX2: usize = 12;
+
+    /// [`histogram_avx512`] in 32-byte blocks: a block whose values are
+    /// all below [`LOW_AVX2`] is counted with one compare and one subtract
+    /// per value (a match is −1), into byte counters in registers.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn histogram_avx2(values: &[u8], counts: &mut Counts) {
+        let mut acc = [_mm256_setzero_si256(); LOW_AVX2];
+        // v < LOW_AVX2 exactly where max(v, LOW_AVX2 − 1) is LOW_AVX2 − 1.
+        let top = _mm256_set1_epi8((LOW_AVX2 - 1) as i8);
+        let mut pending = 0u32;
+        let mut blocks = values.chunks_exact(32);
+        for block in &mut blocks {
+            // SAFETY: `block` is 32 readable bytes.
+            let v = unsafe { _mm256_loadu_si256(block.as_ptr().cast()) };
+            let low = _mm256_cmpeq_epi8(_mm256_max_epu8(v, top), top);
+            if _mm256_movemask_epi8(low) != -1 {
+                counts.add(block);
+                continue;
+            }
+            for (b, a) in acc.iter_mut().enumerate() {
+                let hit = _mm256_cmpeq_epi8(v, _mm256_set1_epi8(b as i8));
+                *a = _mm256_sub_epi8(*a, hit);
+            }
+            pending += 1;
+            if pending == u32::from(u8::MAX) {
+                flush_avx2(&mut acc, counts);
+                pending = 0;
+            }
+        }
+        flush_avx2(&mut acc, counts);
+        counts.add(blocks.remainder());
+    }
+
+    /// Moves the AVX2 byte counters into `counts` and clears them.
+    #[target_feature(enable = "avx2")]
+    fn flush_avx2(acc: &mut [__m256i; LOW_AVX2], counts: &mut Counts) {
+        for (b, a) in acc.iter_mut().enumerate() {
+            // Sums of eight bytes each, then of the four sums.
+            let s = _mm256_sad_epu8(*a, _mm256_setzero_si256());
+            let total = _mm256_extract_epi64::<0>(s)
+                + _mm256_extract_epi64::<1>(s)
+                + _mm256_extract_epi64::<2>(s)
+                + _mm256_extract_epi64::<3>(s);
+            counts.0[0][b] += total as u32;
+            *a = _mm256_setzero_si256();
+        }
+    }
+
     /// Moves the byte counters into `counts` and clears them.
     #[target_feature(enable = "avx512f,avx512bw")]
     fn flush(acc: &mut [__m512i; LOW], counts: &mut Counts) {
@@ -605,7 +657,7 @@ mod x86 {
             Kernels {
                 split: split_avx2,
                 max_diff_3x3: max_diff_avx2,
-                histogram: super::add_portable,
+                histogram: histogram_avx2,
             },
             threshold,
             cleanup,
@@ -907,6 +959,13 @@ mod tests {
                 unsafe { x86::histogram_avx512(&values, &mut got) };
                 prop_assert_eq!(got.histogram(), naive);
             }
+            #[cfg(target_arch = "x86_64")]
+            if Route::Avx2.runs_here() {
+                let mut got = Counts::default();
+                // SAFETY: `runs_here` found AVX2.
+                unsafe { x86::histogram_avx2(&values, &mut got) };
+                prop_assert_eq!(got.histogram(), naive);
+            }
         }
     }
 
@@ -928,6 +987,13 @@ mod tests {
                 let mut got = Counts::default();
                 // SAFETY: `runs_here` found AVX-512F and BW.
                 unsafe { x86::histogram_avx512(&values, &mut got) };
+                assert_eq!(got.histogram(), naive, "{len}");
+            }
+            #[cfg(target_arch = "x86_64")]
+            if Route::Avx2.runs_here() {
+                let mut got = Counts::default();
+                // SAFETY: `runs_here` found AVX2.
+                unsafe { x86::histogram_avx2(&values, &mut got) };
                 assert_eq!(got.histogram(), naive, "{len}");
             }
         }

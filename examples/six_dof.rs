@@ -18,8 +18,13 @@
 //! With `--record PATH`, run 0 of every part goes to an MCAP file for
 //! Foxglove (images, silhouettes, states, motions, transforms, truth).
 //!
+//! Learning is one sequence of episodes on one cell; the scored runs are
+//! spread over `--threads N` worker threads (`sim::run_batch`, default: the
+//! cores), each on a fresh testbed, so the table is the same for any thread
+//! count.
+//!
 //! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
-//! [--part slat3|cube|nut] [--episodes E] [--learn-seed S] [--record PATH]`
+//! [--part slat3|cube|nut] [--episodes E] [--learn-seed S] [--threads N] [--record PATH]`
 //! (default N = 20, both variants, all three parts; `--learn-seed S` seeds
 //! the reinforcement-learning variant's exploration, `ReinforceConfig::seed`,
 //! default 0;
@@ -32,6 +37,8 @@
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/threads_arg.rs"]
+mod threads_arg;
 
 use anyhow::{Context, Result};
 use eyeinhand::image::RgbImage;
@@ -46,7 +53,7 @@ use eyeinhand::servo::reinforce_cascade::{
 use eyeinhand::servo::{LearnerEvent, Observer, ServoReport};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::RenderError;
-use eyeinhand::sim::{DEFAULT_APPROACH, SimError, random_camera_mount};
+use eyeinhand::sim::{DEFAULT_APPROACH, SimError, random_camera_mount, run_batch};
 use plotters::prelude::*;
 use rand::{Rng, SeedableRng};
 
@@ -225,11 +232,9 @@ impl Servo {
     }
 
     /// One run from the current pose: the report and the active stage per
-    /// image.
-    fn run<R: Arm + HandCamera>(
-        &mut self,
-        robot: &mut R,
-    ) -> Result<(ServoReport, Vec<Vec<Stage>>)> {
+    /// image. The frozen reinforcement-learning servo runs as a copy, so
+    /// that runs on several threads share one.
+    fn run<R: Arm + HandCamera>(&self, robot: &mut R) -> Result<(ServoReport, Vec<Vec<Stage>>)> {
         Ok(match self {
             Servo::Supervised(s) => {
                 let r = s.run(robot)?;
@@ -237,7 +242,7 @@ impl Servo {
             }
             Servo::Reinforce(s) => {
                 let mut trace = Trace::default();
-                let r = s.run_observed(robot, &mut trace)?;
+                let r = s.as_ref().clone().run_observed(robot, &mut trace)?;
                 (r, trace.images)
             }
         })
@@ -256,13 +261,18 @@ fn start(rng: &mut impl Rng) -> [f64; 6] {
     ]
 }
 
-/// The cell for `part` under `mount`, the tool at the goal.
-fn cell(part: &PartSpec, mount: Option<Isometry3<f64>>, renderer: Renderer) -> Result<Cell> {
+/// The scene of `part` under `mount`.
+fn scenario(part: &PartSpec, mount: Option<Isometry3<f64>>) -> Result<Scenario> {
     let mut builder = Scenario::builder().parts(vec![part.clone()]).seed(100);
     if let Some(m) = mount {
         builder = builder.camera_mount(m);
     }
-    let mut cell = Cell::new(Testbed::new(builder.build()?)?, renderer);
+    Ok(builder.build()?)
+}
+
+/// The cell of `scenario`, the tool at the goal.
+fn cell(scenario: &Scenario, renderer: Renderer) -> Result<Cell> {
+    let mut cell = Cell::new(Testbed::new(scenario.clone())?, renderer);
     Truth::place_tool(cell.testbed_mut(), &approach([0.0; 6]))?;
     Ok(cell)
 }
@@ -318,103 +328,137 @@ struct Row {
     max_images: usize,
 }
 
-/// Scores `servo` from `trials` seeded starts (seed 7), grasping from each
-/// end pose; run 0 is drawn and, with a recorder, recorded.
+/// What one scored run gave.
+struct Run {
+    report: ServoReport,
+    /// The active stages per image.
+    trace: Vec<Vec<Stage>>,
+    /// The six true errors at every image.
+    trajectory: Vec<[f64; 6]>,
+    within: bool,
+    grasped: bool,
+    /// The run's line where it missed or took more than 12 images.
+    line: Option<String>,
+}
+
+/// Fine-positions from `start` with the hand camera alone, then descends
+/// and grasps.
+fn run_from(servo: &Servo, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Result<Run> {
+    Truth::place_tool(cell.testbed_mut(), &approach(start))?;
+    let mut scored = Scored {
+        cell: &mut *cell,
+        trajectory: Vec::new(),
+    };
+    let (report, trace) = servo.run(&mut scored)?;
+    let trajectory = scored.trajectory;
+    let e = Truth::error(cell.testbed());
+    let good = within(cell);
+    let line = (!good || report.images > 12).then(|| {
+        // The active stages per image: p(erspective), x(/y), θ, h(eight).
+        let stages: Vec<String> = trace
+            .iter()
+            .map(|s| {
+                if s.is_empty() {
+                    "-".to_owned()
+                } else {
+                    s.iter().filter_map(|s| s.name().chars().next()).collect()
+                }
+            })
+            .collect();
+        format!(
+            "  run {trial}: {} after {} images ({}), off by {:.2} mm x/y, {:.2} mm z, {:.2}° θ, {:.2}° tilt",
+            report.outcome,
+            report.images,
+            stages.join(" "),
+            e.translation.xy().norm() * 1e3,
+            (e.translation.z + DEFAULT_APPROACH) * 1e3,
+            e.yaw.to_degrees(),
+            e.tilt.to_degrees()
+        )
+    });
+    // A descent the table stops is a failed grasp.
+    let grasped = cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok()
+        && cell.testbed_mut().grasp().success;
+    Ok(Run {
+        report,
+        trace,
+        trajectory,
+        within: good,
+        grasped,
+        line,
+    })
+}
+
+/// Scores `servo` from `trials` seeded starts (seed 7) on `threads` worker
+/// threads, each run on a fresh testbed of `scenario`, so the table is the
+/// same for any thread count; run 0 is drawn and, with a recorder, run once
+/// more on `cell` to be recorded.
 fn score(
-    servo: &mut Servo,
+    servo: &Servo,
+    scenario: &Scenario,
     cell: &mut Cell,
-    part: &str,
-    trials: usize,
-    tag: &str,
+    (trials, threads): (usize, usize),
+    (part, tag): (&str, &str),
     recorder: &mut Option<eyeinhand::record::Recorder>,
 ) -> Result<Row> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let (mut ok, mut converged, mut grasped) = (0, 0, 0);
-    let mut images = Vec::new();
-    // Per stage: images used, and the error it corrects after its last visit.
-    let mut used = vec![Vec::new(); 4];
-    let mut after = vec![Vec::new(); 4];
+    let starts: Vec<[f64; 6]> = (0..trials).map(|_| start(&mut rng)).collect();
     let ran = std::time::Instant::now();
-    for trial in 0..trials {
-        Truth::place_tool(cell.testbed_mut(), &approach(start(&mut rng)))?;
-        let mut scored = Scored {
-            cell: &mut *cell,
-            trajectory: Vec::new(),
-        };
-        let (report, trace) = match recorder.as_mut() {
-            Some(r) if trial == 0 => {
-                r.robot_description(scored.cell.testbed())?;
-                let mut seen = Recorded::new(&mut scored, r, Preprocessor::default())
-                    .after_grab(|s: &Scored, r| r.testbed(s.cell.testbed()));
-                let run = servo.run(&mut seen)?;
-                seen.recorder()
-                    .stage(&format!("{} {part}: run 0", servo.name()), &run.0);
-                run
-            }
-            _ => servo.run(&mut scored)?,
-        };
-        let trajectory = scored.trajectory;
-        for (k, stage) in Stage::ALL.into_iter().enumerate() {
-            used[k].push(trace.iter().filter(|s| s.contains(&stage)).count() as f64);
-            let last = trace.iter().rposition(|s| s.contains(&stage));
-            if let Some(e) = last.and_then(|i| trajectory.get(i + 1)) {
-                after[k].push(match stage {
+    let runs = run_batch(
+        trials,
+        threads,
+        &RenderConfig::default(),
+        |_| Testbed::new(scenario.clone()),
+        |trial, cell| run_from(servo, cell, trial, starts[trial]),
+    )?;
+    println!(
+        "  {trials} runs in {:.1} s on {threads} threads",
+        ran.elapsed().as_secs_f64()
+    );
+    for line in runs.iter().filter_map(|r| r.line.as_ref()) {
+        println!("{line}");
+    }
+    if let Some(first) = runs.first() {
+        let path = format!("out/six_dof/{}-{part}{tag}.png", servo.name());
+        plot(
+            &path,
+            &format!(
+                "{} {part}: the six errors over the images of run 0",
+                servo.name()
+            ),
+            &first.trajectory,
+            &first.trace,
+        )?;
+        println!("  run 0 drawn to {path}");
+    }
+    if let (Some(r), Some(&first)) = (recorder.as_mut(), starts.first()) {
+        Truth::place_tool(cell.testbed_mut(), &approach(first))?;
+        r.robot_description(cell.testbed())?;
+        let mut seen = Recorded::new(&mut *cell, r, Preprocessor::default())
+            .after_grab(|c: &Cell, r| r.testbed(c.testbed()));
+        let (report, _) = servo.run(&mut seen)?;
+        seen.recorder()
+            .stage(&format!("{} {part}: run 0", servo.name()), &report);
+    }
+    // Per stage: images used, and the error it corrects after its last visit.
+    for stage in Stage::ALL {
+        let used: Vec<f64> = runs
+            .iter()
+            .map(|r| r.trace.iter().filter(|s| s.contains(&stage)).count() as f64)
+            .collect();
+        let after: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| {
+                let last = r.trace.iter().rposition(|s| s.contains(&stage))?;
+                let e = r.trajectory.get(last + 1)?;
+                Some(match stage {
                     Stage::Perspective => e[4].hypot(e[5]),
                     Stage::Translation => e[0].hypot(e[1]),
                     Stage::Rotation => e[3].abs(),
                     Stage::Height => e[2].abs(),
-                });
-            }
-        }
-        let e = Truth::error(cell.testbed());
-        let good = within(cell);
-        if !good || report.images > 12 {
-            // The active stages per image: p(erspective), x(/y), θ, h(eight).
-            let stages: Vec<String> = trace
-                .iter()
-                .map(|s| {
-                    if s.is_empty() {
-                        "-".to_owned()
-                    } else {
-                        s.iter().filter_map(|s| s.name().chars().next()).collect()
-                    }
                 })
-                .collect();
-            let stages = stages.join(" ");
-            println!(
-                "  run {trial}: {} after {} images ({stages}), off by {:.2} mm x/y, {:.2} mm z, {:.2}° θ, {:.2}° tilt",
-                report.outcome,
-                report.images,
-                e.translation.xy().norm() * 1e3,
-                (e.translation.z + DEFAULT_APPROACH) * 1e3,
-                e.yaw.to_degrees(),
-                e.tilt.to_degrees()
-            );
-        }
-        ok += usize::from(good);
-        converged += usize::from(report.converged());
-        images.push(report.images as f64);
-        if trial == 0 {
-            let path = format!("out/six_dof/{}-{part}{tag}.png", servo.name());
-            plot(
-                &path,
-                &format!(
-                    "{} {part}: the six errors over the images of run 0",
-                    servo.name()
-                ),
-                &trajectory,
-                &trace,
-            )?;
-            println!("  run 0 drawn to {path}");
-        }
-        // A descent the table stops is a failed grasp.
-        if cell.move_tool(&Dof::Tz.motion(DEFAULT_APPROACH)).is_ok() {
-            grasped += usize::from(cell.testbed_mut().grasp().success);
-        }
-        cell.testbed_mut().reset()?;
-    }
-    println!("  {trials} runs in {:.1} s", ran.elapsed().as_secs_f64());
-    for (k, stage) in Stage::ALL.into_iter().enumerate() {
+            })
+            .collect();
         let unit = if matches!(stage, Stage::Translation | Stage::Height) {
             "mm"
         } else {
@@ -423,22 +467,23 @@ fn score(
         println!(
             "  {:<11} median {:.0} images (mean {:.1}); its error after its last visit: {}",
             stage.name(),
-            median(used[k].clone()),
-            used[k].iter().sum::<f64>() / trials.max(1) as f64,
-            if after[k].is_empty() {
+            median(used.clone()),
+            used.iter().sum::<f64>() / trials.max(1) as f64,
+            if after.is_empty() {
                 String::from("never visited")
             } else {
-                format!("median {:.3} {unit}", median(after[k].clone()))
+                format!("median {:.3} {unit}", median(after))
             },
         );
     }
+    let images: Vec<f64> = runs.iter().map(|r| r.report.images as f64).collect();
     Ok(Row {
         variant: servo.name(),
         part: part.to_owned(),
         teach: servo.teaching_images(),
-        ok,
-        converged,
-        grasped,
+        ok: runs.iter().filter(|r| r.within).count(),
+        converged: runs.iter().filter(|r| r.report.converged()).count(),
+        grasped: runs.iter().filter(|r| r.grasped).count(),
         max_images: images.iter().fold(0.0f64, |a, &b| a.max(b)) as usize,
         images: median(images),
     })
@@ -489,6 +534,7 @@ fn main() -> Result<()> {
         },
         None => vec![6, 0, 17],
     };
+    let threads = threads_arg::threads(&mut args)?;
     let trials: usize = match args.first() {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
@@ -506,10 +552,12 @@ fn main() -> Result<()> {
     let mut table = Vec::new();
     for index in only {
         let part = parts[index].clone();
+        let here = scenario(&part, None)?;
+        let scored = scenario(&part, mount)?;
         for variant in &variants {
             let taught = std::time::Instant::now();
-            let mut servo = if variant == "supervised" {
-                let mut c = cell(&part, mount, renderer.take().context("renderer")?)?;
+            let servo = if variant == "supervised" {
+                let mut c = cell(&scored, renderer.take().context("renderer")?)?;
                 let servo = CascadeServo::teach(
                     &mut c,
                     Preprocessor::default(),
@@ -526,7 +574,7 @@ fn main() -> Result<()> {
                 renderer = Some(c.into_parts().1);
                 Servo::Supervised(Box::new(servo))
             } else {
-                let mut c = cell(&part, None, renderer.take().context("renderer")?)?;
+                let mut c = cell(&here, renderer.take().context("renderer")?)?;
                 let mut servo = ReinforceCascadeServo::teach(
                     &mut c,
                     Preprocessor::default(),
@@ -541,8 +589,8 @@ fn main() -> Result<()> {
                 );
                 let learning = std::time::Instant::now();
                 learn(&mut servo, &mut c, episodes, 1000)?;
-                if let Some(m) = mount {
-                    c = cell(&part, Some(m), c.into_parts().1)?;
+                if mount.is_some() {
+                    c = cell(&scored, c.into_parts().1)?;
                     let images = servo.teaching_images();
                     servo.reteach(
                         &mut c,
@@ -559,13 +607,13 @@ fn main() -> Result<()> {
                 renderer = Some(c.into_parts().1);
                 Servo::Reinforce(Box::new(servo))
             };
-            let mut c = cell(&part, mount, renderer.take().context("renderer")?)?;
+            let mut c = cell(&scored, renderer.take().context("renderer")?)?;
             table.push(score(
-                &mut servo,
+                &servo,
+                &scored,
                 &mut c,
-                &part.name,
-                trials,
-                tag,
+                (trials, threads),
+                (&part.name, tag),
                 &mut recorder,
             )?);
             renderer = Some(c.into_parts().1);

@@ -23,6 +23,8 @@
 
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
+#[path = "support/record_arg.rs"]
+mod record_arg;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
@@ -102,17 +104,9 @@ fn score(cell: &mut Cell, trial: usize, report: &ServoReport) -> Result<Trial> {
 
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let record = match args.iter().position(|a| a == "--record") {
-        Some(i) => {
-            let path = args.get(i + 1).context("--record needs a PATH")?.clone();
-            args.drain(i..i + 2);
-            Some(path)
-        }
-        None => None,
-    };
+    let mut recorder = record_arg::recorder(&mut args)?;
     let threads = threads_arg::threads(&mut args)?;
     let trials: usize = args.first().map_or(Ok(20), |s| s.parse())?;
-    let mut recorder = record.as_deref().map(Recorder::create).transpose()?;
     let mut overview_renderer: Option<Renderer> = None;
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let slat = catalogue()[6].clone();
@@ -198,12 +192,6 @@ fn main() -> Result<()> {
         cell.grab()?.save("out/fine_positioning/end.png")?;
         renderer = Some(cell.into_parts().1);
     }
-    if let (Some(r), Some(path)) = (recorder, record) {
-        let summary = r.finish()?;
-        println!(
-            "\nrecorded {} cycles, {} messages to {path}: open it in Foxglove",
-            summary.cycles, summary.messages
-        );
-    }
+    record_arg::finish(recorder)?;
     Ok(())
 }

@@ -28,18 +28,14 @@
 //! but at the edge of the tolerance under defocus of 2 px (height
 //! 0.40–0.47 mm, turn 0.30–0.45° off).
 
-use eyeinhand::nalgebra::{Isometry3, Vector3};
+use crate::coarse_start::approach;
+use eyeinhand::nalgebra::Vector3;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{EncoderConfig, Outline, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, SensorNoise};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
 use rand::{Rng, SeedableRng};
-
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
 
 /// The camera: pixels that integrate the light over their area, as a
 /// sensor's do (4 samples a pixel), and otherwise the default rendering.

@@ -2,17 +2,12 @@
 //! slat give bit-for-bit the same results on one thread and on two, in
 //! trial order; bad thread counts and failing trials are typed errors.
 
-use eyeinhand::nalgebra::{Isometry3, Vector3};
+use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Outcome, ServoError, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
-use eyeinhand::sim::{BatchError, DEFAULT_APPROACH, SimError, run_batch};
+use eyeinhand::sim::{BatchError, SimError, run_batch};
 use rand::{Rng, SeedableRng};
-
-fn approach(dx: f64, dy: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::new(0.0, 0.0, dtheta))
-}
 
 fn scenario() -> Scenario {
     Scenario::builder()
@@ -39,7 +34,7 @@ fn a_batch_gives_the_same_trials_on_one_thread_and_on_two() {
         Testbed::new(scenario()).unwrap(),
         Renderer::new(RenderConfig::default()).unwrap(),
     );
-    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
     let servo = SupervisedServo::teach(
         &mut cell,
         Preprocessor::default(),
@@ -57,6 +52,7 @@ fn a_batch_gives_the_same_trials_on_one_thread_and_on_two() {
                 let start = approach(
                     rng.random_range(-5e-3..5e-3),
                     rng.random_range(-5e-3..5e-3),
+                    0.0,
                     rng.random_range(-12f64..12.0).to_radians(),
                 );
                 Truth::place_tool(cell.testbed_mut(), &start)?;

@@ -5,6 +5,8 @@
 //! the encoder), a user-defined asymmetric L-bracket with holes, and
 //! honestly after a camera-mount change without re-teaching.
 
+use crate::coarse_start::approach;
+use crate::user_parts::l_bracket_outline;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::nalgebra::{Translation3, UnitQuaternion};
 use eyeinhand::prelude::*;
@@ -16,11 +18,6 @@ use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::render::RenderError;
 use eyeinhand::sim::{DEFAULT_APPROACH, SimError, random_camera_mount};
 use rand::{Rng, SeedableRng};
-
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
 
 fn cell(part: PartSpec, mount: Option<Isometry3<f64>>) -> Cell {
     let mut builder = Scenario::builder().parts(vec![part]).seed(100);
@@ -153,14 +150,7 @@ fn a_nut_is_reached_by_its_eigenspace_coding_modulo_a_sixth_turn() {
 /// non-convex, grasped across its long arm near its end (nearer the corner
 /// a finger can catch on the seams of the collider's convex prisms).
 fn l_bracket() -> PartSpec {
-    let outline = vec![
-        [-0.022, -0.006],
-        [0.022, -0.006],
-        [0.022, 0.006],
-        [-0.010, 0.006],
-        [-0.010, 0.026],
-        [-0.022, 0.026],
-    ];
+    let outline = l_bracket_outline();
     let holes = vec![
         mesh::circle([0.012, 0.0], 0.0025, 16),
         mesh::circle([-0.016, 0.016], 0.0025, 16),

@@ -1,6 +1,7 @@
 //! Physical grasps of every catalogue part, misplaced grasps, parts at rest,
 //! determinism, tool motions and snapshots.
 
+use crate::user_parts::l_bracket_outline;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::servo::{Arm, Dof};
 use eyeinhand::sim::parts::{Geometry, PartColor, PartSpec, Shape, catalogue};
@@ -413,18 +414,7 @@ fn flat_user_parts_are_grasped_away_from_their_middle() {
     };
     let at = |x: f64, z: f64| Isometry3::from_parts(Translation3::new(x, 0.0, z), down);
     let parts = [
-        plate(
-            "l-bracket",
-            vec![
-                [-0.022, -0.006],
-                [0.022, -0.006],
-                [0.022, 0.006],
-                [-0.010, 0.006],
-                [-0.010, 0.026],
-                [-0.022, 0.026],
-            ],
-            at(0.008, 0.002),
-        ),
+        plate("l-bracket", l_bracket_outline(), at(0.008, 0.002)),
         plate(
             "plate",
             vec![

@@ -9,7 +9,8 @@
 //! not what the interaction matrices model: the servo reports
 //! `GoalAtBorder`).
 
-use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use crate::coarse_start::approach;
+use eyeinhand::nalgebra::{Point3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
 use eyeinhand::servo::{Arm, Outcome};
@@ -32,13 +33,6 @@ fn cell() -> Cell {
     )
     .unwrap();
     Cell::new(testbed, Renderer::new(RenderConfig::default()).unwrap())
-}
-
-fn approach(dx: f64, dy: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, -APPROACH),
-        UnitQuaternion::identity(),
-    ) * Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::new(0.0, 0.0, dtheta))
 }
 
 /// What a perfect calibration would measure, with the tool at the goal.
@@ -67,7 +61,7 @@ fn true_calibration(testbed: &Testbed) -> Calibration {
 #[test]
 fn true_calibration_reaches_a_slat_within_half_a_millimetre_and_degree() {
     let mut cell = cell();
-    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
     let calibration = true_calibration(cell.testbed());
     assert!(
         (0.03..0.2).contains(&calibration.goal_depth),
@@ -86,6 +80,7 @@ fn true_calibration_reaches_a_slat_within_half_a_millimetre_and_degree() {
         let start = approach(
             rng.random_range(-5e-3..5e-3),
             rng.random_range(-5e-3..5e-3),
+            0.0,
             rng.random_range(-12f64..12.0).to_radians(),
         );
         Truth::place_tool(cell.testbed_mut(), &start).unwrap();
@@ -116,7 +111,7 @@ fn true_calibration_reaches_a_slat_within_half_a_millimetre_and_degree() {
 #[test]
 fn a_part_out_of_view_is_lost_not_converged() {
     let mut cell = cell();
-    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
     let calibration = true_calibration(cell.testbed());
     let servo = IbvsServo::teach(
         &mut cell,
@@ -126,7 +121,7 @@ fn a_part_out_of_view_is_lost_not_converged() {
     )
     .unwrap();
     // 12 cm to the side: the slat is out of the image.
-    Truth::place_tool(cell.testbed_mut(), &approach(0.12, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.12, 0.0, 0.0, 0.0)).unwrap();
     let report = servo.run(&mut cell).unwrap();
     assert_eq!(report.outcome, Outcome::Lost);
     assert_eq!((report.images, report.motions), (1, 0));

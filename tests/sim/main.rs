@@ -16,6 +16,7 @@ mod render_scene;
 
 mod appearance;
 mod batch;
+mod coarse_start;
 mod fine_positioning;
 mod fuzz;
 mod grasp;
@@ -32,3 +33,4 @@ mod render_look;
 mod six_dof;
 mod six_dof_reinforce;
 mod six_dof_starts;
+mod user_parts;

@@ -3,7 +3,8 @@
 //! from the overview camera, and a cluttered table from which two parts are
 //! picked, with the typed errors for a part not on the table.
 
-use eyeinhand::nalgebra::{Isometry3, Point2, Vector3};
+use crate::coarse_start::approach;
+use eyeinhand::nalgebra::Point2;
 use eyeinhand::pick::{
     Clearance, CoarseMap, CoarseSample, PartSkill, PickError, Picker, Workcell, teach_at_goal,
 };
@@ -14,11 +15,6 @@ use eyeinhand::sim::parts::{PartColor, PartSpec};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use eyeinhand::vision::Target;
 use rand::{Rng, SeedableRng};
-
-fn approach(dx: f64, dy: f64, dz: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
-        * Isometry3::new(Vector3::new(dx, dy, dz), Vector3::new(0.0, 0.0, dtheta))
-}
 
 fn cell(
     parts: Vec<PartSpec>,

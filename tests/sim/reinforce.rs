@@ -5,25 +5,15 @@
 //! recovers online. `Truth` only places the starts (and the operator's goal)
 //! and scores.
 
-use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use crate::coarse_start::approach;
+use eyeinhand::nalgebra::Isometry3;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
 use eyeinhand::servo::{EncoderConfig, Outcome, ServoReport};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
-use eyeinhand::sim::{
-    Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount,
-};
+use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, parts::catalogue, random_camera_mount};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-const APPROACH: f64 = DEFAULT_APPROACH;
-
-fn approach(dx: f64, dy: f64, dtheta: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, -APPROACH),
-        UnitQuaternion::identity(),
-    ) * Isometry3::new(Vector3::new(dx, dy, 0.0), Vector3::new(0.0, 0.0, dtheta))
-}
 
 fn scenario(part: usize, mount: Option<Isometry3<f64>>) -> Scenario {
     let mut b = Scenario::builder()
@@ -39,7 +29,7 @@ fn scenario(part: usize, mount: Option<Isometry3<f64>>) -> Scenario {
 fn cell(part: usize, mount: Option<Isometry3<f64>>, renderer: Option<Renderer>) -> Cell {
     let renderer = renderer.unwrap_or_else(|| Renderer::new(RenderConfig::default()).unwrap());
     let mut cell = Cell::new(Testbed::new(scenario(part, mount)).unwrap(), renderer);
-    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
     cell
 }
 
@@ -48,6 +38,7 @@ fn start(rng: &mut ChaCha8Rng) -> Isometry3<f64> {
     approach(
         rng.random_range(-5e-3..5e-3),
         rng.random_range(-5e-3..5e-3),
+        0.0,
         rng.random_range(-12f64..12.0).to_radians(),
     )
 }
@@ -196,7 +187,7 @@ fn a_start_that_loses_the_part_is_a_typed_outcome() {
     let mut cell = cell(6, None, None);
     let mut servo = teach(&mut cell, 1);
     // 12 cm to the side: the slat is out of view.
-    Truth::place_tool(cell.testbed_mut(), &approach(0.12, 0.0, 0.0)).unwrap();
+    Truth::place_tool(cell.testbed_mut(), &approach(0.12, 0.0, 0.0, 0.0)).unwrap();
     let report = servo.run(&mut cell).unwrap();
     assert_eq!(report.outcome, Outcome::Lost);
     assert_eq!(report.motions, 0);

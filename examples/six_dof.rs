@@ -412,7 +412,7 @@ fn score(
         |trial, cell| run_from(servo, cell, trial, starts[trial]),
     )?;
     println!(
-        "  {trials} runs in {:.1} s on {threads} threads",
+        "  {trials} runs in {:.1} s, threads: {threads}",
         ran.elapsed().as_secs_f64()
     );
     for line in runs.iter().filter_map(|r| r.line.as_ref()) {

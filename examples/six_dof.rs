@@ -432,6 +432,8 @@ fn score(
         println!("  run 0 drawn to {path}");
     }
     if let (Some(r), Some(&first)) = (recorder.as_mut(), starts.first()) {
+        // From a fresh testbed, as the batch ran it.
+        cell.testbed_mut().reset()?;
         Truth::place_tool(cell.testbed_mut(), &approach(first))?;
         r.robot_description(cell.testbed())?;
         let mut seen = Recorded::new(&mut *cell, r, Preprocessor::default())

@@ -13,7 +13,9 @@
 //!
 //! Case counts (19,968 in all) are kept small enough for the whole file to
 //! run in seconds in the dev profile; `EYEINHAND_FUZZ_SCALE=N` multiplies
-//! them for a longer run.
+//! them for a longer run. The cases are drawn from the seed
+//! `EYEINHAND_FUZZ_SEED` (default 0), so every run, CI's included, draws
+//! the same ones; another seed explores others.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -32,17 +34,24 @@ use eyeinhand::learn::{
 use eyeinhand::vision::{Mask, Moments, Preprocessor, PreprocessorConfig, Threshold};
 use proptest::prelude::*;
 use proptest::sample::{Index, select};
+use proptest::test_runner::RngSeed;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
-/// `n` cases, times `EYEINHAND_FUZZ_SCALE` where that is set.
+/// `n` cases, times `EYEINHAND_FUZZ_SCALE` where that is set, drawn from
+/// the seed `EYEINHAND_FUZZ_SEED` (default 0), so that a run is repeatable
+/// and CI draws the same cases every time.
 fn cases(n: u32) -> ProptestConfig {
-    let scale = std::env::var("EYEINHAND_FUZZ_SCALE")
-        .ok()
+    let var = |name| std::env::var(name).ok();
+    let scale = var("EYEINHAND_FUZZ_SCALE")
         .and_then(|s| s.parse::<u32>().ok())
         .unwrap_or(1);
-    ProptestConfig::with_cases(n.saturating_mul(scale.max(1)))
+    let seed = var("EYEINHAND_FUZZ_SEED").and_then(|s| s.parse().ok());
+    ProptestConfig {
+        rng_seed: RngSeed::Fixed(seed.unwrap_or(0)),
+        ..ProptestConfig::with_cases(n.saturating_mul(scale.max(1)))
+    }
 }
 
 /// Runs `f`, turning a panic into a test failure with `what` in it.

@@ -3,7 +3,8 @@
 //! motions and snapshots with extreme and non-finite values are typed
 //! errors or work — never a panic, a hang, a non-finite joint or an
 //! allocation beyond the renderer's own size limit. Case counts scale with
-//! `EYEINHAND_FUZZ_SCALE` as in the core harness.
+//! `EYEINHAND_FUZZ_SCALE`, and the cases are drawn from the seed
+//! `EYEINHAND_FUZZ_SEED` (default 0), as in the core harness.
 
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
@@ -11,6 +12,7 @@ use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::render::{Defocus, Intrinsics, SensorNoise};
 use eyeinhand::sim::{Lighting, TableRegion};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 fn cases(n: u32) -> ProptestConfig {
     let scale = std::env::var("EYEINHAND_FUZZ_SCALE")
@@ -19,9 +21,17 @@ fn cases(n: u32) -> ProptestConfig {
         .unwrap_or(1)
         .max(1);
     ProptestConfig {
-        cases: n * scale,
+        cases: n.saturating_mul(scale),
+        rng_seed: fuzz_seed(),
         ..ProptestConfig::default()
     }
+}
+
+/// The seed the cases are drawn from: `EYEINHAND_FUZZ_SEED`, or 0, so that
+/// a run is repeatable and CI draws the same cases every time.
+fn fuzz_seed() -> RngSeed {
+    let seed = std::env::var("EYEINHAND_FUZZ_SEED").ok();
+    RngSeed::Fixed(seed.and_then(|s| s.parse().ok()).unwrap_or(0))
 }
 
 /// Extreme and ordinary values alike.

@@ -392,11 +392,11 @@ fn run_from(servo: &Servo, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Re
 /// Scores `servo` from `trials` seeded starts (seed 7) on `threads` worker
 /// threads, each run on a fresh testbed of `scenario`, so the table is the
 /// same for any thread count; run 0 is drawn and, with a recorder, run once
-/// more on `cell` to be recorded.
+/// more with `renderer` to be recorded.
 fn score(
     servo: &Servo,
     scenario: &Scenario,
-    cell: &mut Cell,
+    renderer: &mut Option<Renderer>,
     (trials, threads): (usize, usize),
     (part, tag): (&str, &str),
     recorder: &mut Option<eyeinhand::record::Recorder>,
@@ -432,15 +432,18 @@ fn score(
         println!("  run 0 drawn to {path}");
     }
     if let (Some(r), Some(&first)) = (recorder.as_mut(), starts.first()) {
-        // From a fresh testbed, as the batch ran it.
-        cell.testbed_mut().reset()?;
+        // On a fresh testbed, as the batch ran it.
+        let testbed = Testbed::new(scenario.clone())?;
+        let mut cell = Cell::new(testbed, renderer.take().context("renderer")?);
         Truth::place_tool(cell.testbed_mut(), &approach(first))?;
         r.robot_description(cell.testbed())?;
-        let mut seen = Recorded::new(&mut *cell, r, Preprocessor::default())
+        let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
             .after_grab(|c: &Cell, r| r.testbed(c.testbed()));
         let (report, _) = servo.run(&mut seen)?;
         seen.recorder()
             .stage(&format!("{} {part}: run 0", servo.name()), &report);
+        drop(seen);
+        *renderer = Some(cell.into_parts().1);
     }
     // Per stage: images used, and the error it corrects after its last visit.
     for stage in Stage::ALL {
@@ -448,6 +451,7 @@ fn score(
             .iter()
             .map(|r| r.trace.iter().filter(|s| s.contains(&stage)).count() as f64)
             .collect();
+        let mean = used.iter().sum::<f64>() / trials.max(1) as f64;
         let after: Vec<f64> = runs
             .iter()
             .filter_map(|r| {
@@ -469,8 +473,8 @@ fn score(
         println!(
             "  {:<11} median {:.0} images (mean {:.1}); its error after its last visit: {}",
             stage.name(),
-            median(used.clone()),
-            used.iter().sum::<f64>() / trials.max(1) as f64,
+            median(used),
+            mean,
             if after.is_empty() {
                 String::from("never visited")
             } else {
@@ -609,16 +613,14 @@ fn main() -> Result<()> {
                 renderer = Some(c.into_parts().1);
                 Servo::Reinforce(Box::new(servo))
             };
-            let mut c = cell(&scored, renderer.take().context("renderer")?)?;
             table.push(score(
                 &servo,
                 &scored,
-                &mut c,
+                &mut renderer,
                 (trials, threads),
                 (&part.name, tag),
                 &mut recorder,
             )?);
-            renderer = Some(c.into_parts().1);
         }
     }
     println!(

@@ -923,10 +923,36 @@ mod tests {
         }
     }
 
+    /// The histogram of `values` by every vector kernel this CPU runs.
+    fn vector_histograms(values: &[u8]) -> Vec<(Route, [u64; 256])> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let kernels: [(Route, Histogram); 2] = [
+                (Route::Avx2, x86::histogram_avx2),
+                (Route::Avx512, x86::histogram_avx512),
+            ];
+            kernels
+                .into_iter()
+                .filter(|(route, _)| route.runs_here())
+                .map(|(route, kernel)| {
+                    let mut got = Counts::default();
+                    // SAFETY: `runs_here` found the kernel's instructions.
+                    unsafe { kernel(values, &mut got) };
+                    (route, got.histogram())
+                })
+                .collect()
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = values;
+            Vec::new()
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
 
-        /// The vector histogram against the scalar tables, on values mostly
+        /// The vector histograms against the scalar tables, on values mostly
         /// below its register range with a few above, at any length, and on
         /// long inputs whose byte counters must be flushed.
         #[test]
@@ -952,19 +978,8 @@ mod tests {
                 naive[v as usize] += 1;
             }
             prop_assert_eq!(expected.histogram(), naive);
-            #[cfg(target_arch = "x86_64")]
-            if Route::Avx512.runs_here() {
-                let mut got = Counts::default();
-                // SAFETY: `runs_here` found AVX-512F and BW.
-                unsafe { x86::histogram_avx512(&values, &mut got) };
-                prop_assert_eq!(got.histogram(), naive);
-            }
-            #[cfg(target_arch = "x86_64")]
-            if Route::Avx2.runs_here() {
-                let mut got = Counts::default();
-                // SAFETY: `runs_here` found AVX2.
-                unsafe { x86::histogram_avx2(&values, &mut got) };
-                prop_assert_eq!(got.histogram(), naive);
+            for (route, got) in vector_histograms(&values) {
+                prop_assert_eq!(got, naive, "{:?}", route);
             }
         }
     }
@@ -982,19 +997,8 @@ mod tests {
             let mut counts = Counts::default();
             counts.add(&values);
             assert_eq!(counts.histogram(), naive);
-            #[cfg(target_arch = "x86_64")]
-            if Route::Avx512.runs_here() {
-                let mut got = Counts::default();
-                // SAFETY: `runs_here` found AVX-512F and BW.
-                unsafe { x86::histogram_avx512(&values, &mut got) };
-                assert_eq!(got.histogram(), naive, "{len}");
-            }
-            #[cfg(target_arch = "x86_64")]
-            if Route::Avx2.runs_here() {
-                let mut got = Counts::default();
-                // SAFETY: `runs_here` found AVX2.
-                unsafe { x86::histogram_avx2(&values, &mut got) };
-                assert_eq!(got.histogram(), naive, "{len}");
+            for (route, got) in vector_histograms(&values) {
+                assert_eq!(got, naive, "{route:?}, {len}");
             }
         }
     }

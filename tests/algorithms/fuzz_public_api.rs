@@ -19,6 +19,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+use crate::fuzz_cases::cases;
 use eyeinhand::eigen::{
     CodingConfig, Eigenspace, EigenspaceConfig, KeyFigures, OrientationCoding, period_count,
 };
@@ -34,25 +35,9 @@ use eyeinhand::learn::{
 use eyeinhand::vision::{Mask, Moments, Preprocessor, PreprocessorConfig, Threshold};
 use proptest::prelude::*;
 use proptest::sample::{Index, select};
-use proptest::test_runner::RngSeed;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
-
-/// `n` cases, times `EYEINHAND_FUZZ_SCALE` where that is set, drawn from
-/// the seed `EYEINHAND_FUZZ_SEED` (default 0), so that a run is repeatable
-/// and CI draws the same cases every time.
-fn cases(n: u32) -> ProptestConfig {
-    let var = |name| std::env::var(name).ok();
-    let scale = var("EYEINHAND_FUZZ_SCALE")
-        .and_then(|s| s.parse::<u32>().ok())
-        .unwrap_or(1);
-    let seed = var("EYEINHAND_FUZZ_SEED").and_then(|s| s.parse().ok());
-    ProptestConfig {
-        rng_seed: RngSeed::Fixed(seed.unwrap_or(0)),
-        ..ProptestConfig::with_cases(n.saturating_mul(scale.max(1)))
-    }
-}
 
 /// Runs `f`, turning a panic into a test failure with `what` in it.
 fn guarded<T>(what: &str, f: impl FnOnce() -> T) -> Result<T, TestCaseError> {

@@ -7,6 +7,8 @@
 //! machine compiles and links the shared code once, not once per file.
 //! Run one file with a filter, e.g. `cargo test --test algorithms eigen_pca`.
 
+#[path = "../common/fuzz_cases.rs"]
+mod fuzz_cases;
 #[path = "../common/shapes.rs"]
 mod shapes;
 

@@ -6,33 +6,13 @@
 //! `EYEINHAND_FUZZ_SCALE`, and the cases are drawn from the seed
 //! `EYEINHAND_FUZZ_SEED` (default 0), as in the core harness.
 
+use crate::fuzz_cases::cases;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::render::{Defocus, Intrinsics, SensorNoise};
 use eyeinhand::sim::{Lighting, TableRegion};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
-
-fn cases(n: u32) -> ProptestConfig {
-    let scale = std::env::var("EYEINHAND_FUZZ_SCALE")
-        .ok()
-        .and_then(|s| s.parse::<u32>().ok())
-        .unwrap_or(1)
-        .max(1);
-    ProptestConfig {
-        cases: n.saturating_mul(scale),
-        rng_seed: fuzz_seed(),
-        ..ProptestConfig::default()
-    }
-}
-
-/// The seed the cases are drawn from: `EYEINHAND_FUZZ_SEED`, or 0, so that
-/// a run is repeatable and CI draws the same cases every time.
-fn fuzz_seed() -> RngSeed {
-    let seed = std::env::var("EYEINHAND_FUZZ_SEED").ok();
-    RngSeed::Fixed(seed.and_then(|s| s.parse().ok()).unwrap_or(0))
-}
 
 /// Extreme and ordinary values alike.
 fn value() -> impl Strategy<Value = f64> {

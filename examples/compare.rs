@@ -28,7 +28,10 @@
 #[path = "support/record_arg.rs"]
 mod record_arg;
 
+#[path = "support/chart.rs"]
+mod chart;
 use anyhow::{Context, Result};
+use chart::save_chart;
 use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorder;
@@ -365,57 +368,58 @@ fn main() -> Result<()> {
     std::fs::write("out/compare/table.md", &md)?;
 
     // The plot: translation error over images for start 0.
-    let root = BitMapBackend::new("out/compare/error.png", (800, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let longest = rows.iter().map(|r| r.2.trace.len()).max().unwrap_or(1);
-    let top = rows
-        .iter()
-        .flat_map(|r| r.2.trace.iter().map(|e| e.0))
-        .fold(1.0, f64::max);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "start 0: translation error to the grasp over images",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0f64..(longest as f64), (0.01f64..top * 1.2).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("image")
-        .y_desc("error, mm (log)")
-        .draw()?;
-    let colours = [
-        BLUE,
-        RED,
-        GREEN,
-        MAGENTA,
-        CYAN,
-        BLACK,
-        RGBColor(255, 140, 0),
-        RGBColor(128, 128, 128),
-    ];
-    for (i, (cond, servo, r)) in rows.iter().filter(|r| !r.2.trace.is_empty()).enumerate() {
-        let colour = colours[i % colours.len()];
-        let points: Vec<(f64, f64)> = r
-            .trace
+    save_chart("out/compare/error.png", (800, 500), |root| {
+        root.fill(&WHITE)?;
+        let longest = rows.iter().map(|r| r.2.trace.len()).max().unwrap_or(1);
+        let top = rows
             .iter()
-            .enumerate()
-            .map(|(k, e)| (k as f64, e.0.max(0.011)))
-            .collect();
+            .flat_map(|r| r.2.trace.iter().map(|e| e.0))
+            .fold(1.0, f64::max);
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                "start 0: translation error to the grasp over images",
+                ("sans-serif", 20),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..(longest as f64), (0.01f64..top * 1.2).log_scale())?;
         chart
-            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
-            .label(format!("{servo}, {cond}"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-        chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
-    }
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()?;
-    root.present()?;
+            .configure_mesh()
+            .x_desc("image")
+            .y_desc("error, mm (log)")
+            .draw()?;
+        let colours = [
+            BLUE,
+            RED,
+            GREEN,
+            MAGENTA,
+            CYAN,
+            BLACK,
+            RGBColor(255, 140, 0),
+            RGBColor(128, 128, 128),
+        ];
+        for (i, (cond, servo, r)) in rows.iter().filter(|r| !r.2.trace.is_empty()).enumerate() {
+            let colour = colours[i % colours.len()];
+            let points: Vec<(f64, f64)> = r
+                .trace
+                .iter()
+                .enumerate()
+                .map(|(k, e)| (k as f64, e.0.max(0.011)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+                .label(format!("{servo}, {cond}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .draw()?;
+        Ok(())
+    })?;
     println!("wrote out/compare/table.md and out/compare/error.png");
     record_arg::finish(rec)?;
     Ok(())

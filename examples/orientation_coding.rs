@@ -15,7 +15,10 @@
 #[path = "../tests/common/shapes.rs"]
 mod shapes;
 
+#[path = "support/chart.rs"]
+mod chart;
 use anyhow::Result;
+use chart::save_chart;
 use eyeinhand::eigen::{
     Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding, PairPeriod,
 };
@@ -120,34 +123,34 @@ fn describe(coding: &Coding) -> String {
 
 /// Fig. 5: the closed manifold of the rotation in PC1–PC2–PC3.
 fn draw_manifold(path: &Path, shape: Shape, projections: &[Vec<f64>]) -> Result<()> {
-    let root = BitMapBackend::new(path, (640, 560)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let extent = projections
-        .iter()
-        .flat_map(|p| p[..3].iter())
-        .fold(0.0f64, |m, v| m.max(v.abs()))
-        * 1.05;
-    let range = -extent..extent;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{}: PC1-PC2-PC3", shape.name()), ("sans-serif", 22))
-        .margin(10)
-        .build_cartesian_3d(range.clone(), range.clone(), range)?;
-    chart.with_projection(|mut pb| {
-        pb.yaw = 0.6;
-        pb.pitch = 0.4;
-        pb.scale = 0.85;
-        pb.into_matrix()
-    });
-    chart.configure_axes().draw()?;
-    let closed = projections.iter().chain(projections.first());
-    chart.draw_series(LineSeries::new(closed.map(|p| (p[0], p[2], p[1])), &BLUE))?;
-    chart.draw_series(
-        projections
+    save_chart(path, (640, 560), |root| {
+        root.fill(&WHITE)?;
+        let extent = projections
             .iter()
-            .map(|p| Circle::new((p[0], p[2], p[1]), 2, BLUE.filled())),
-    )?;
-    root.present()?;
-    Ok(())
+            .flat_map(|p| p[..3].iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            * 1.05;
+        let range = -extent..extent;
+        let mut chart = ChartBuilder::on(root)
+            .caption(format!("{}: PC1-PC2-PC3", shape.name()), ("sans-serif", 22))
+            .margin(10)
+            .build_cartesian_3d(range.clone(), range.clone(), range)?;
+        chart.with_projection(|mut pb| {
+            pb.yaw = 0.6;
+            pb.pitch = 0.4;
+            pb.scale = 0.85;
+            pb.into_matrix()
+        });
+        chart.configure_axes().draw()?;
+        let closed = projections.iter().chain(projections.first());
+        chart.draw_series(LineSeries::new(closed.map(|p| (p[0], p[2], p[1])), &BLUE))?;
+        chart.draw_series(
+            projections
+                .iter()
+                .map(|p| Circle::new((p[0], p[2], p[1]), 2, BLUE.filled())),
+        )?;
+        Ok(())
+    })
 }
 
 /// Fig. 6 and 8: the atan2 graphs of PC1–PC2 and of the coded pairs over
@@ -158,61 +161,61 @@ fn draw_atan2(
     coding: &OrientationCoding,
     projections: &[Vec<f64>],
 ) -> Result<()> {
-    let root = BitMapBackend::new(path, (800, 420)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let pi = std::f64::consts::PI;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: atan2 graphs", shape.name()),
-            ("sans-serif", 22),
-        )
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(45)
-        .build_cartesian_2d(0.0..360.0, -pi..pi)?;
-    chart
-        .configure_mesh()
-        .x_desc("view angle [°]")
-        .y_desc("atan2 [rad]")
-        .draw()?;
-    let mut pairs = vec![PairPeriod {
-        first: 0,
-        second: 1,
-        period: coding.pairs()[0].period,
-    }];
-    match coding.coding() {
-        Coding::SinglePair(p) => pairs.push(*p),
-        Coding::CoprimePairs(a, b) => pairs.extend([*a, *b]),
-        Coding::FirstComponents(_) => {}
-    }
-    pairs.dedup_by_key(|p| (p.first, p.second));
-    let colours = [RGBColor(120, 120, 120), RED, RGBColor(0, 140, 0)];
-    for (pair, colour) in pairs.iter().zip(colours) {
-        let points: Vec<(f64, f64)> = projections
-            .iter()
-            .enumerate()
-            .map(|(v, p)| {
-                (
-                    360.0 * v as f64 / projections.len() as f64,
-                    p[pair.second].atan2(p[pair.first]),
-                )
-            })
-            .collect();
+    save_chart(path, (800, 420), |root| {
+        root.fill(&WHITE)?;
+        let pi = std::f64::consts::PI;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!("{}: atan2 graphs", shape.name()),
+                ("sans-serif", 22),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..360.0, -pi..pi)?;
         chart
-            .draw_series(points.iter().map(|&q| Circle::new(q, 3, colour.filled())))?
-            .label(format!(
-                "PC{}/PC{}: {} period(s)",
-                pair.second + 1,
-                pair.first + 1,
-                pair.period.map_or("no".into(), |n| n.to_string())
-            ))
-            .legend(move |(x, y)| Circle::new((x + 8, y), 3, colour.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+            .configure_mesh()
+            .x_desc("view angle [°]")
+            .y_desc("atan2 [rad]")
+            .draw()?;
+        let mut pairs = vec![PairPeriod {
+            first: 0,
+            second: 1,
+            period: coding.pairs()[0].period,
+        }];
+        match coding.coding() {
+            Coding::SinglePair(p) => pairs.push(*p),
+            Coding::CoprimePairs(a, b) => pairs.extend([*a, *b]),
+            Coding::FirstComponents(_) => {}
+        }
+        pairs.dedup_by_key(|p| (p.first, p.second));
+        let colours = [RGBColor(120, 120, 120), RED, RGBColor(0, 140, 0)];
+        for (pair, colour) in pairs.iter().zip(colours) {
+            let points: Vec<(f64, f64)> = projections
+                .iter()
+                .enumerate()
+                .map(|(v, p)| {
+                    (
+                        360.0 * v as f64 / projections.len() as f64,
+                        p[pair.second].atan2(p[pair.first]),
+                    )
+                })
+                .collect();
+            chart
+                .draw_series(points.iter().map(|&q| Circle::new(q, 3, colour.filled())))?
+                .label(format!(
+                    "PC{}/PC{}: {} period(s)",
+                    pair.second + 1,
+                    pair.first + 1,
+                    pair.period.map_or("no".into(), |n| n.to_string())
+                ))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 3, colour.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }

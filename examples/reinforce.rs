@@ -32,7 +32,10 @@ mod record_arg;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
+#[path = "support/chart.rs"]
+mod chart;
 use anyhow::{Context, Result};
+use chart::save_chart;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::{Recorded, Recorder};
@@ -217,107 +220,107 @@ fn episodes(
 }
 
 fn draw_learning(path: &str, title: &str, curves: &[(&str, &Curve, RGBColor)]) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 640)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let n = curves.iter().map(|c| c.1.ok.len()).max().unwrap_or(1);
-    let (upper, lower) = root.split_vertically(320);
-    let mut top = ChartBuilder::on(&upper)
-        .caption(title, ("sans-serif", 22))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0..n, 0.0..100.0)?;
-    top.configure_mesh()
-        .x_desc("episode")
-        .y_desc(format!("success, last {WINDOW} [%]"))
-        .draw()?;
-    for &(label, curve, colour) in curves {
-        top.draw_series(LineSeries::new(
-            (0..curve.ok.len()).map(|k| (k + 1, 100.0 * curve.rolling(k))),
-            colour.stroke_width(2),
-        ))?
-        .label(label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-    }
-    top.configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    let most = curves
-        .iter()
-        .flat_map(|c| c.1.images.iter().copied())
-        .max()
-        .unwrap_or(1);
-    let mut bottom = ChartBuilder::on(&lower)
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0..n, 0..most + 1)?;
-    bottom
-        .configure_mesh()
-        .x_desc("episode")
-        .y_desc("images per episode")
-        .draw()?;
-    for &(_, curve, colour) in curves {
-        bottom.draw_series(
-            curve
-                .images
-                .iter()
-                .enumerate()
-                .map(|(k, &i)| Circle::new((k + 1, i), 2, colour.filled())),
-        )?;
-    }
-    root.present()?;
-    Ok(())
-}
-
-fn draw_recovery(path: &str, rows: &[(u64, Curve, f64)]) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 420)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let n = rows.iter().map(|r| r.1.ok.len()).max().unwrap_or(1);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "3-hole slat after a camera bump: RL keeps learning (lines) vs supervised (dashes)",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0..n, 0.0..100.0)?;
-    chart
-        .configure_mesh()
-        .x_desc("episodes after the bump")
-        .y_desc(format!("success, last {WINDOW} [%]"))
-        .draw()?;
-    let colours = [RED, BLUE, RGBColor(0, 140, 0), MAGENTA, CYAN];
-    for (i, (seed, curve, supervised)) in rows.iter().enumerate() {
-        let colour = colours[i % colours.len()];
-        chart
-            .draw_series(LineSeries::new(
+    save_chart(path, (900, 640), |root| {
+        root.fill(&WHITE)?;
+        let n = curves.iter().map(|c| c.1.ok.len()).max().unwrap_or(1);
+        let (upper, lower) = root.split_vertically(320);
+        let mut top = ChartBuilder::on(&upper)
+            .caption(title, ("sans-serif", 22))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0..n, 0.0..100.0)?;
+        top.configure_mesh()
+            .x_desc("episode")
+            .y_desc(format!("success, last {WINDOW} [%]"))
+            .draw()?;
+        for &(label, curve, colour) in curves {
+            top.draw_series(LineSeries::new(
                 (0..curve.ok.len()).map(|k| (k + 1, 100.0 * curve.rolling(k))),
                 colour.stroke_width(2),
             ))?
-            .label(format!(
-                "mount {seed}: RL; supervised {:.0} %",
-                100.0 * supervised
-            ))
+            .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-        let y = 100.0 * supervised + i as f64 * 0.8;
-        chart.draw_series(
-            (0..n)
-                .step_by(6)
-                .map(|k| PathElement::new(vec![(k, y), ((k + 3).min(n), y)], colour)),
-        )?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::MiddleRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+        }
+        top.configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        let most = curves
+            .iter()
+            .flat_map(|c| c.1.images.iter().copied())
+            .max()
+            .unwrap_or(1);
+        let mut bottom = ChartBuilder::on(&lower)
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0..n, 0..most + 1)?;
+        bottom
+            .configure_mesh()
+            .x_desc("episode")
+            .y_desc("images per episode")
+            .draw()?;
+        for &(_, curve, colour) in curves {
+            bottom.draw_series(
+                curve
+                    .images
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &i)| Circle::new((k + 1, i), 2, colour.filled())),
+            )?;
+        }
+        Ok(())
+    })
+}
+
+fn draw_recovery(path: &str, rows: &[(u64, Curve, f64)]) -> Result<()> {
+    save_chart(path, (900, 420), |root| {
+        root.fill(&WHITE)?;
+        let n = rows.iter().map(|r| r.1.ok.len()).max().unwrap_or(1);
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                "3-hole slat after a camera bump: RL keeps learning (lines) vs supervised (dashes)",
+                ("sans-serif", 20),
+            )
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0..n, 0.0..100.0)?;
+        chart
+            .configure_mesh()
+            .x_desc("episodes after the bump")
+            .y_desc(format!("success, last {WINDOW} [%]"))
+            .draw()?;
+        let colours = [RED, BLUE, RGBColor(0, 140, 0), MAGENTA, CYAN];
+        for (i, (seed, curve, supervised)) in rows.iter().enumerate() {
+            let colour = colours[i % colours.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    (0..curve.ok.len()).map(|k| (k + 1, 100.0 * curve.rolling(k))),
+                    colour.stroke_width(2),
+                ))?
+                .label(format!(
+                    "mount {seed}: RL; supervised {:.0} %",
+                    100.0 * supervised
+                ))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            let y = 100.0 * supervised + i as f64 * 0.8;
+            chart.draw_series(
+                (0..n)
+                    .step_by(6)
+                    .map(|k| PathElement::new(vec![(k, y), ((k + 3).min(n), y)], colour)),
+            )?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::MiddleRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 fn main() -> Result<()> {

@@ -40,7 +40,10 @@ mod record_arg;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
+#[path = "support/chart.rs"]
+mod chart;
 use anyhow::{Context, Result};
+use chart::save_chart;
 use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
@@ -121,65 +124,65 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Vec<Stage>]) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let n = trajectory.len().max(2);
-    let top = trajectory
-        .iter()
-        .flat_map(|e| e.iter().map(|v| v.abs()))
-        .fold(1.0f64, f64::max);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0..n - 1, -top..top)?;
-    chart
+    save_chart(path, (900, 480), |root| {
+        root.fill(&WHITE)?;
+        let n = trajectory.len().max(2);
+        let top = trajectory
+            .iter()
+            .flat_map(|e| e.iter().map(|v| v.abs()))
+            .fold(1.0f64, f64::max);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0..n - 1, -top..top)?;
+        chart
         .configure_mesh()
         .x_desc(
             "image (dots: the active stage; cyan perspective, red x/y, magenta θ, green height)",
         )
         .y_desc("error [mm, °]")
         .draw()?;
-    let names = [
-        "x [mm]",
-        "y [mm]",
-        "z [mm]",
-        "θ [°]",
-        "tilt x [°]",
-        "tilt y [°]",
-    ];
-    let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
-    for k in 0..6 {
-        let colour = colours[k];
+        let names = [
+            "x [mm]",
+            "y [mm]",
+            "z [mm]",
+            "θ [°]",
+            "tilt x [°]",
+            "tilt y [°]",
+        ];
+        let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK];
+        for k in 0..6 {
+            let colour = colours[k];
+            chart
+                .draw_series(LineSeries::new(
+                    trajectory.iter().enumerate().map(|(i, e)| (i, e[k])),
+                    colour.stroke_width(2),
+                ))?
+                .label(names[k])
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        }
+        // The active stages of each image, as marker rows at the bottom.
+        chart.draw_series(trace.iter().enumerate().flat_map(|(i, stages)| {
+            stages.iter().map(move |s| {
+                let (c, row) = match s {
+                    Stage::Perspective => (CYAN, 0.0),
+                    Stage::Translation => (RED, 1.0),
+                    Stage::Rotation => (MAGENTA, 2.0),
+                    Stage::Height => (GREEN, 3.0),
+                };
+                Circle::new((i, (-0.9 + 0.06 * row) * top), 4, c.filled())
+            })
+        }))?;
         chart
-            .draw_series(LineSeries::new(
-                trajectory.iter().enumerate().map(|(i, e)| (i, e[k])),
-                colour.stroke_width(2),
-            ))?
-            .label(names[k])
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-    }
-    // The active stages of each image, as marker rows at the bottom.
-    chart.draw_series(trace.iter().enumerate().flat_map(|(i, stages)| {
-        stages.iter().map(move |s| {
-            let (c, row) = match s {
-                Stage::Perspective => (CYAN, 0.0),
-                Stage::Translation => (RED, 1.0),
-                Stage::Rotation => (MAGENTA, 2.0),
-                Stage::Height => (GREEN, 3.0),
-            };
-            Circle::new((i, (-0.9 + 0.06 * row) * top), 4, c.filled())
-        })
-    }))?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 /// The active stages of every image of a reinforcement-learning run: the

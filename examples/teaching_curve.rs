@@ -27,7 +27,10 @@ mod coarse_start;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
+#[path = "support/chart.rs"]
+mod chart;
 use anyhow::{Result, ensure};
+use chart::save_chart;
 use coarse_start::{approach, coarse_start};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Observer, ServoError, SupervisedConfig, SupervisedServo, TeachEvent};
@@ -295,93 +298,95 @@ fn table(rows: &[Row]) -> Result<String> {
 /// line per part; sizes that failed to teach are left out. Dashes mark the
 /// 100 images the issue allows.
 fn draw(path: &str, rows: &[Row]) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 960)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(
-        "supervised servo: accuracy over teaching images (dashes: 100 images)",
-        ("sans-serif", 20),
-    )?;
-    let taught: Vec<(&Row, &Runs)> = rows
-        .iter()
-        .filter_map(|r| r.runs.as_ref().ok().map(|u| (r, u)))
-        .collect();
-    let most = taught.iter().map(|(_, u)| u.teaching).max().unwrap_or(0);
-    let x_max = (most.max(100) + 10) as f64;
-    let err_max = taught.iter().map(|(_, u)| u.median_mm).fold(1.0, f64::max) * 1.5;
-    let images_max = taught
-        .iter()
-        .map(|(_, u)| u.median_images)
-        .max()
-        .unwrap_or(0)
-        + 2;
-    let mut names: Vec<&str> = taught.iter().map(|(r, _)| r.name.as_str()).collect();
-    names.dedup();
-    let colours = [RED, BLUE, RGBColor(0, 140, 0), MAGENTA, CYAN];
-    let panels = root.split_evenly((3, 1));
-    let chart = |area, y: std::ops::Range<f64>| {
-        ChartBuilder::on(area)
+    save_chart(path, (900, 960), |root| {
+        root.fill(&WHITE)?;
+        let root = root.titled(
+            "supervised servo: accuracy over teaching images (dashes: 100 images)",
+            ("sans-serif", 20),
+        )?;
+        let taught: Vec<(&Row, &Runs)> = rows
+            .iter()
+            .filter_map(|r| r.runs.as_ref().ok().map(|u| (r, u)))
+            .collect();
+        let most = taught.iter().map(|(_, u)| u.teaching).max().unwrap_or(0);
+        let x_max = (most.max(100) + 10) as f64;
+        let err_max = taught.iter().map(|(_, u)| u.median_mm).fold(1.0, f64::max) * 1.5;
+        let images_max = taught
+            .iter()
+            .map(|(_, u)| u.median_images)
+            .max()
+            .unwrap_or(0)
+            + 2;
+        let mut names: Vec<&str> = taught.iter().map(|(r, _)| r.name.as_str()).collect();
+        names.dedup();
+        let colours = [RED, BLUE, RGBColor(0, 140, 0), MAGENTA, CYAN];
+        let panels = root.split_evenly((3, 1));
+        let chart = |area, y: std::ops::Range<f64>| {
+            ChartBuilder::on(area)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0f64..x_max, y)
+        };
+        let mut rate = chart(&panels[0], 0.0..105.0)?;
+        let mut error = ChartBuilder::on(&panels[1])
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
-            .build_cartesian_2d(0f64..x_max, y)
-    };
-    let mut rate = chart(&panels[0], 0.0..105.0)?;
-    let mut error = ChartBuilder::on(&panels[1])
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0f64..x_max, (0.01f64..err_max).log_scale())?;
-    let mut images = chart(&panels[2], 0.0..images_max as f64)?;
-    let whole = |x: &f64| format!("{x:.0}");
-    rate.configure_mesh()
-        .x_desc("teaching images")
-        .y_desc("within 0.5 mm / 0.5° [%]")
-        .x_label_formatter(&whole)
-        .y_label_formatter(&whole)
-        .draw()?;
-    error
-        .configure_mesh()
-        .x_desc("teaching images")
-        .y_desc("median final error, mm (log)")
-        .x_label_formatter(&whole)
-        .draw()?;
-    images
-        .configure_mesh()
-        .x_desc("teaching images")
-        .y_desc("median images per run")
-        .x_label_formatter(&whole)
-        .y_label_formatter(&whole)
-        .draw()?;
-    for (i, name) in names.iter().enumerate() {
-        let colour = colours[i % colours.len()];
-        let mine: Vec<&(&Row, &Runs)> = taught.iter().filter(|(r, _)| r.name == *name).collect();
-        let at = |f: &dyn Fn(&Row, &Runs) -> f64| -> Vec<(f64, f64)> {
-            mine.iter()
-                .map(|(r, u)| (u.teaching as f64, f(r, u)))
-                .collect()
+            .build_cartesian_2d(0f64..x_max, (0.01f64..err_max).log_scale())?;
+        let mut images = chart(&panels[2], 0.0..images_max as f64)?;
+        let whole = |x: &f64| format!("{x:.0}");
+        rate.configure_mesh()
+            .x_desc("teaching images")
+            .y_desc("within 0.5 mm / 0.5° [%]")
+            .x_label_formatter(&whole)
+            .y_label_formatter(&whole)
+            .draw()?;
+        error
+            .configure_mesh()
+            .x_desc("teaching images")
+            .y_desc("median final error, mm (log)")
+            .x_label_formatter(&whole)
+            .draw()?;
+        images
+            .configure_mesh()
+            .x_desc("teaching images")
+            .y_desc("median images per run")
+            .x_label_formatter(&whole)
+            .y_label_formatter(&whole)
+            .draw()?;
+        for (i, name) in names.iter().enumerate() {
+            let colour = colours[i % colours.len()];
+            let mine: Vec<&(&Row, &Runs)> =
+                taught.iter().filter(|(r, _)| r.name == *name).collect();
+            let at = |f: &dyn Fn(&Row, &Runs) -> f64| -> Vec<(f64, f64)> {
+                mine.iter()
+                    .map(|(r, u)| (u.teaching as f64, f(r, u)))
+                    .collect()
+            };
+            let points = at(&|r, u| 100.0 * u.positioned as f64 / r.trials as f64);
+            rate.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+                .label(format!("{name} ({})", mine[0].1.coding))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            rate.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+            let points = at(&|_, u| u.median_mm.max(0.011));
+            error.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
+            error.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+            let points = at(&|_, u| u.median_images as f64);
+            images.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
+            images.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+        }
+        let dashes = |lo: f64, hi: f64| {
+            DashedLineSeries::new([(100.0, lo), (100.0, hi)], 6, 6, BLACK.into())
         };
-        let points = at(&|r, u| 100.0 * u.positioned as f64 / r.trials as f64);
-        rate.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
-            .label(format!("{name} ({})", mine[0].1.coding))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-        rate.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
-        let points = at(&|_, u| u.median_mm.max(0.011));
-        error.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
-        error.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
-        let points = at(&|_, u| u.median_images as f64);
-        images.draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?;
-        images.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
-    }
-    let dashes =
-        |lo: f64, hi: f64| DashedLineSeries::new([(100.0, lo), (100.0, hi)], 6, 6, BLACK.into());
-    rate.draw_series(dashes(0.0, 105.0))?;
-    error.draw_series(dashes(0.01, err_max))?;
-    images.draw_series(dashes(0.0, images_max as f64))?;
-    rate.configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+        rate.draw_series(dashes(0.0, 105.0))?;
+        error.draw_series(dashes(0.01, err_max))?;
+        images.draw_series(dashes(0.0, images_max as f64))?;
+        rate.configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }

@@ -8,7 +8,9 @@
 //! (llvmpipe, one rasteriser per process that every renderer shares) 1.79 s
 //! on one thread and 1.41 s on two (1.27×); through Vulkan (lavapipe,
 //! `WGPU_BACKEND=vulkan`, a rasteriser per device) 1.98 s and 1.04 s
-//! (1.90×).
+//! (1.90×). On a 2-core AVX2 machine, Vulkan: 2.26 s and 1.67 s by default,
+//! 3.22 s and 1.55 s with `LP_NUM_THREADS=0` (each device rasterises on its
+//! queue thread; `sim::batch`'s docs).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use eyeinhand::nalgebra::{Isometry3, Vector3};

@@ -24,6 +24,20 @@
 //! shared behind a lock) keeps the frames, nearly all of a trial, from
 //! queueing behind each other where the driver allows it.
 //!
+//! Each lavapipe device also spreads its frames over `LP_NUM_THREADS`
+//! rasteriser threads (default: one per core), so two workers on two cores
+//! run four of them besides their own. With `LP_NUM_THREADS=0` each device
+//! rasterises on its own queue thread instead, and the workers' frames no
+//! longer compete: on a 2-core AVX2 machine the batch above took 2.26 s on
+//! one worker and 1.67 s on two with the default, 3.22 s and 1.55 s with
+//! `LP_NUM_THREADS=0` (2.07×, and the fastest batch measured there). GL
+//! does not gain from it, as its one rasteriser queues the frames either
+//! way (2.04 / 1.78 s by default, 2.30 / 2.10 s with it). So on a CPU
+//! without a GPU, a batch on as many workers as cores runs fastest with
+//! `WGPU_BACKEND=vulkan LP_NUM_THREADS=0`, and a single cell with the
+//! defaults. Both are read when the first renderer is created, so they
+//! are set in the environment, not by the crate.
+//!
 //! A taught servo is shared by reference: [`SupervisedServo`] is `Sync`,
 //! and its [`run`](crate::servo::SupervisedServo::run) takes `&self`.
 //!

@@ -25,11 +25,11 @@
 //! Writes `out/compare/table.md` and `out/compare/error.png` (error over
 //! images for start 0).
 
+#[path = "support/chart.rs"]
+mod chart;
 #[path = "support/record_arg.rs"]
 mod record_arg;
 
-#[path = "support/chart.rs"]
-mod chart;
 use anyhow::{Context, Result};
 use chart::save_chart;
 use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};

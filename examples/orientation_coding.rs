@@ -12,11 +12,11 @@
 //! cargo run --release --example orientation_coding --no-default-features
 //! ```
 
+#[path = "support/chart.rs"]
+mod chart;
 #[path = "../tests/common/shapes.rs"]
 mod shapes;
 
-#[path = "support/chart.rs"]
-mod chart;
 use anyhow::Result;
 use chart::save_chart;
 use eyeinhand::eigen::{

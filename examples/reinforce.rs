@@ -27,13 +27,13 @@
 //! with `--record`, the first episode from scratch of each part and the
 //! first after each camera bump go to an MCAP file for Foxglove.
 
+#[path = "support/chart.rs"]
+mod chart;
 #[path = "support/record_arg.rs"]
 mod record_arg;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
-#[path = "support/chart.rs"]
-mod chart;
 use anyhow::{Context, Result};
 use chart::save_chart;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};

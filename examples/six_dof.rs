@@ -35,13 +35,13 @@
 //! learning for `--episodes` more before it is scored — no calibration
 //! either way).
 
+#[path = "support/chart.rs"]
+mod chart;
 #[path = "support/record_arg.rs"]
 mod record_arg;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
-#[path = "support/chart.rs"]
-mod chart;
 use anyhow::{Context, Result};
 use chart::save_chart;
 use eyeinhand::image::RgbImage;

@@ -22,13 +22,13 @@
 //! part). At the default 60 design points the rows repeat `catalogue`'s
 //! for these parts (the same scenario and start seeds).
 
+#[path = "support/chart.rs"]
+mod chart;
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
-#[path = "support/chart.rs"]
-mod chart;
 use anyhow::{Result, ensure};
 use chart::save_chart;
 use coarse_start::{approach, coarse_start};

@@ -11,8 +11,8 @@ use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, IntoDrawingArea};
 use std::path::Path;
 
-/// Draws a chart of `size` (width, height) pixels with `draw` (`draw` fills the
-/// background) and writes it to `path` as PNG.
+/// Draws a chart of `size` (width, height) pixels with `draw`, which also
+/// fills the background, and writes it to `path` as PNG.
 pub fn save_chart(
     path: impl AsRef<Path>,
     size: (u32, u32),

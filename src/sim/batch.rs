@@ -35,8 +35,9 @@
 //! way (2.04 / 1.78 s by default, 2.30 / 2.10 s with it). So on a CPU
 //! without a GPU, a batch on as many workers as cores runs fastest with
 //! `WGPU_BACKEND=vulkan LP_NUM_THREADS=0`, and a single cell with the
-//! defaults. Both are read when the first renderer is created, so they
-//! are set in the environment, not by the crate.
+//! defaults. wgpu and Mesa read both from the environment as a renderer
+//! is created (Mesa's GL once per process), so they are set there, not by
+//! the crate: changing the environment while other threads run is unsound.
 //!
 //! A taught servo is shared by reference: [`SupervisedServo`] is `Sync`,
 //! and its [`run`](crate::servo::SupervisedServo::run) takes `&self`.

@@ -70,6 +70,7 @@ use super::runs::runs;
 use super::{Mask, VisionError};
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
+use std::ops::{Add, Div, Mul, Sub};
 
 /// The default anisotropy below which a silhouette is "too round" for an
 /// orientation (see the [module docs](self)).
@@ -140,21 +141,33 @@ pub struct GeometricFeatures {
 impl Moments {
     /// The moments of the foreground of `mask`.
     pub fn of(mask: &Mask) -> Moments {
+        // A row's sums are at most Σ_{x<w} x³ = (w(w − 1)/2)², which fits
+        // u64 for w ≤ 2¹⁶: then each power sum is one multiply, not u128's
+        // three, and each conversion to f64 one instruction, not a call.
+        if mask.width() <= 1 << 16 {
+            Self::of_rows::<u64>(mask)
+        } else {
+            Self::of_rows::<u128>(mask)
+        }
+    }
+
+    /// [`of`](Self::of) with each row's sums in `S`, wide enough for them.
+    fn of_rows<S: RowSum>(mask: &Mask) -> Moments {
         let w = mask.width() as usize;
         let mut m = Moments::default();
         for (y, row) in mask.as_slice().chunks_exact(w).enumerate() {
             // Per-row sums Σ1, Σx, Σx², Σx³ from the runs' closed forms.
-            let (mut n, mut sx, mut sxx, mut sxxx) = (0u128, 0u128, 0u128, 0u128);
+            let mut sums = [S::ZERO; 4];
             for (start, end) in runs(row) {
-                let (a, b) = (start as u128, end as u128);
-                n += b - a;
-                sx += power_sum_1(b) - power_sum_1(a);
-                sxx += power_sum_2(b) - power_sum_2(a);
-                sxxx += power_sum_3(b) - power_sum_3(a);
+                let (a, b) = (power_sums(S::of(start)), power_sums(S::of(end)));
+                for ((s, b), a) in sums.iter_mut().zip(b).zip(a) {
+                    *s = *s + (b - a);
+                }
             }
-            if n == 0 {
+            if sums[0] == S::ZERO {
                 continue;
             }
+            let [n, sx, sxx, _] = sums.map(Into::<u128>::into);
             let yy = y as u128;
             m.exact[0] += n;
             m.exact[1] += sx;
@@ -162,11 +175,12 @@ impl Moments {
             m.exact[3] += sxx;
             m.exact[4] += sx * yy;
             m.exact[5] += n * yy * yy;
+            let [n, sx, sxx, sxxx] = sums.map(S::to_f64);
             let yf = y as f64;
-            m.third[0] += sxxx as f64;
-            m.third[1] += sxx as f64 * yf;
-            m.third[2] += sx as f64 * yf * yf;
-            m.third[3] += n as f64 * yf * yf * yf;
+            m.third[0] += sxxx;
+            m.third[1] += sxx * yf;
+            m.third[2] += sx * yf * yf;
+            m.third[3] += n * yf * yf * yf;
         }
         m
     }
@@ -291,21 +305,56 @@ pub(super) fn check_round_tolerance(tolerance: f64) -> Result<(), VisionError> {
     Ok(())
 }
 
-/// Σ_{x < n} x.
-fn power_sum_1(n: u128) -> u128 {
-    n * n.saturating_sub(1) / 2
+/// An unsigned integer type for the sums of one mask row.
+trait RowSum:
+    Copy
+    + PartialEq
+    + Into<u128>
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    const ZERO: Self;
+    const ONE: Self;
+    /// A column index or row length.
+    fn of(x: usize) -> Self;
+    /// The nearest `f64`, as `as` rounds.
+    fn to_f64(self) -> f64;
 }
 
-/// Σ_{x < n} x².
-fn power_sum_2(n: u128) -> u128 {
-    let m = n.saturating_sub(1);
-    m * n * (2 * m + 1) / 6
+impl RowSum for u64 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+    fn of(x: usize) -> Self {
+        x as u64
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
 }
 
-/// Σ_{x < n} x³ = (Σ_{x < n} x)².
-fn power_sum_3(n: u128) -> u128 {
-    let s = power_sum_1(n);
-    s * s
+impl RowSum for u128 {
+    const ZERO: Self = 0;
+    const ONE: Self = 1;
+    fn of(x: usize) -> Self {
+        x as u128
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+/// [n, Σ_{x < n} x, Σ_{x < n} x², Σ_{x < n} x³ = (Σ_{x < n} x)²].
+fn power_sums<S: RowSum>(n: S) -> [S; 4] {
+    if n == S::ZERO {
+        return [S::ZERO; 4];
+    }
+    let (one, m) = (S::ONE, n - S::ONE);
+    let two = one + one;
+    let s1 = n * m / two;
+    let s2 = m * n * (two * m + one) / (two + two + two);
+    [n, s1, s2, s1 * s1]
 }
 
 #[cfg(test)]
@@ -315,10 +364,59 @@ mod tests {
     #[test]
     fn power_sums_match_their_loops() {
         for n in 0..200u128 {
-            assert_eq!(power_sum_1(n), (0..n).sum::<u128>());
-            assert_eq!(power_sum_2(n), (0..n).map(|x| x * x).sum::<u128>());
-            assert_eq!(power_sum_3(n), (0..n).map(|x| x * x * x).sum::<u128>());
+            let loops = [
+                n,
+                (0..n).sum::<u128>(),
+                (0..n).map(|x| x * x).sum::<u128>(),
+                (0..n).map(|x| x * x * x).sum::<u128>(),
+            ];
+            assert_eq!(power_sums(n), loops);
+            assert_eq!(power_sums(n as u64).map(u128::from), loops);
         }
+        // The widest row the u64 sums are used for.
+        let w = 1u64 << 16;
+        assert_eq!(power_sums(w).map(u128::from), power_sums(u128::from(w)));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 128, failure_persistence: None, ..Default::default() })]
+
+        /// The u64 row sums against the u128 ones, bit for bit.
+        #[test]
+        fn narrow_row_sums_equal_wide_ones(
+            w in 1u32..400,
+            h in 1u32..8,
+            bits in proptest::collection::vec(proptest::prelude::any::<bool>(), 1..3200),
+        ) {
+            let mask = Mask::from_fn(w, h, |x, y| bits[((y * w + x) as usize) % bits.len()]).unwrap();
+            proptest::prop_assert_eq!(Moments::of_rows::<u64>(&mask), Moments::of_rows::<u128>(&mask));
+        }
+    }
+
+    /// A row too wide for the u64 sums takes the u128 ones, whose values a
+    /// pixel loop gives.
+    #[test]
+    fn a_row_wider_than_u64_sums_is_exact() {
+        let w = (1u32 << 16) + 5;
+        let mask = Mask::from_fn(w, 2, |x, y| y == 1 && (x % 3 == 0 || x > w - 40)).unwrap();
+        let m = Moments::of(&mask);
+        let on = (0..u128::from(w)).filter(|&x| x % 3 == 0 || x > u128::from(w) - 40);
+        let naive = on.fold([0u128; 4], |[n, s1, s2, s3], x| {
+            [n + 1, s1 + x, s2 + x * x, s3 + x * x * x]
+        });
+        assert_eq!(
+            m.exact,
+            [naive[0], naive[1], naive[0], naive[2], naive[1], naive[0]]
+        );
+        assert_eq!(
+            m.third,
+            [
+                naive[3] as f64,
+                naive[2] as f64,
+                naive[1] as f64,
+                naive[0] as f64
+            ]
+        );
     }
 
     #[test]

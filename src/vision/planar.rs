@@ -469,8 +469,9 @@ mod x86 {
 
     /// The 3×3 MaxDiff kernel in `L` lanes of u16: per plane two adds for
     /// the horizontal sum, then max, min, and the rounding division as a
-    /// high-half multiply and a shift. Written out because the compiler
-    /// widens that multiply to 32-bit lanes and narrows it again.
+    /// high-half multiply ([`mulhi_avx2`]) and a shift. Written out because
+    /// the compiler widens that multiply to 32-bit lanes and narrows it
+    /// again.
     macro_rules! max_diff_kernel {
         (
             $name:ident, $features:literal, lanes: $l:literal, $vec:ty,
@@ -616,6 +617,48 @@ mod x86 {
         }
     }
 
+    /// The high halves of the u16 products of `a` and `b` in one
+    /// `vpmulhuw`. `_mm256_mulhi_epu16` is not that: LLVM rewrites it as a
+    /// widening multiply, and inside the kernel's loop, with the multiplier
+    /// widened once before it, it then multiplies 32-bit lanes: two
+    /// multiplies, two widenings and a pack and permute per division
+    /// (seen with `perf annotate` on `max_diff_avx2`).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn mulhi_avx2(a: __m256i, b: __m256i) -> __m256i {
+        let high: __m256i;
+        // SAFETY: the instruction reads and writes these registers only,
+        // and this function's AVX2 feature provides it.
+        unsafe {
+            std::arch::asm!(
+                "vpmulhuw {high}, {a}, {b}",
+                high = lateout(ymm_reg) high,
+                a = in(ymm_reg) a,
+                b = in(ymm_reg) b,
+                options(pure, nomem, nostack, preserves_flags),
+            );
+        }
+        high
+    }
+
+    /// [`mulhi_avx2`] in 32 lanes.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    #[inline]
+    fn mulhi_avx512(a: __m512i, b: __m512i) -> __m512i {
+        let high: __m512i;
+        // SAFETY: as in `mulhi_avx2`, with AVX-512BW's instruction.
+        unsafe {
+            std::arch::asm!(
+                "vpmulhuw {high}, {a}, {b}",
+                high = lateout(zmm_reg) high,
+                a = in(zmm_reg) a,
+                b = in(zmm_reg) b,
+                options(pure, nomem, nostack, preserves_flags),
+            );
+        }
+        high
+    }
+
     /// Stores the 16 u16 lanes of `q` (each below 256) as 16 bytes.
     /// Safety: `out` must have 16 writable bytes.
     #[target_feature(enable = "avx2")]
@@ -636,13 +679,13 @@ mod x86 {
     max_diff_kernel!(
         max_diff_avx2, "avx2", lanes: 16, __m256i,
         _mm256_set1_epi16, _mm256_loadu_si256, _mm256_add_epi16, _mm256_max_epu16,
-        _mm256_min_epu16, _mm256_mulhi_epu16, _mm256_srl_epi16, _mm256_sub_epi16,
+        _mm256_min_epu16, mulhi_avx2, _mm256_srl_epi16, _mm256_sub_epi16,
         store_bytes_avx2
     );
     max_diff_kernel!(
         max_diff_avx512, "avx512f,avx512bw", lanes: 32, __m512i,
         _mm512_set1_epi16, _mm512_loadu_si512, _mm512_add_epi16, _mm512_max_epu16,
-        _mm512_min_epu16, _mm512_mulhi_epu16, _mm512_srl_epi16, _mm512_sub_epi16,
+        _mm512_min_epu16, mulhi_avx512, _mm512_srl_epi16, _mm512_sub_epi16,
         store_bytes_avx512
     );
 

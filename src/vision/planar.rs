@@ -469,9 +469,9 @@ mod x86 {
 
     /// The 3×3 MaxDiff kernel in `L` lanes of u16: per plane two adds for
     /// the horizontal sum, then max, min, and the rounding division as a
-    /// high-half multiply ([`mulhi_avx2`]) and a shift. Written out because
-    /// the compiler widens that multiply to 32-bit lanes and narrows it
-    /// again.
+    /// high-half multiply and a shift. Written out because the compiler,
+    /// from the portable loop, widens that multiply to 32-bit lanes and
+    /// narrows it again; [`mulhi_avx2`] keeps it from doing so here too.
     macro_rules! max_diff_kernel {
         (
             $name:ident, $features:literal, lanes: $l:literal, $vec:ty,

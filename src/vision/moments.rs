@@ -323,27 +323,23 @@ trait RowSum:
     fn to_f64(self) -> f64;
 }
 
-impl RowSum for u64 {
-    const ZERO: Self = 0;
-    const ONE: Self = 1;
-    fn of(x: usize) -> Self {
-        x as u64
-    }
-    fn to_f64(self) -> f64 {
-        self as f64
-    }
+/// The same impl for each width, as `as` converts either.
+macro_rules! row_sum {
+    ($($t:ty),*) => {$(
+        impl RowSum for $t {
+            const ZERO: Self = 0;
+            const ONE: Self = 1;
+            fn of(x: usize) -> Self {
+                x as $t
+            }
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+        }
+    )*};
 }
 
-impl RowSum for u128 {
-    const ZERO: Self = 0;
-    const ONE: Self = 1;
-    fn of(x: usize) -> Self {
-        x as u128
-    }
-    fn to_f64(self) -> f64 {
-        self as f64
-    }
-}
+row_sum!(u64, u128);
 
 /// [n, Σ_{x < n} x, Σ_{x < n} x², Σ_{x < n} x³ = (Σ_{x < n} x)²].
 fn power_sums<S: RowSum>(n: S) -> [S; 4] {

@@ -316,8 +316,7 @@ trait RowSum:
     + Div<Output = Self>
 {
     const ZERO: Self;
-    const ONE: Self;
-    /// A column index or row length.
+    /// A column index, a row length or a small constant.
     fn of(x: usize) -> Self;
     /// The nearest `f64`, as `as` rounds.
     fn to_f64(self) -> f64;
@@ -328,7 +327,6 @@ macro_rules! row_sum {
     ($($t:ty),*) => {$(
         impl RowSum for $t {
             const ZERO: Self = 0;
-            const ONE: Self = 1;
             fn of(x: usize) -> Self {
                 x as $t
             }
@@ -346,10 +344,9 @@ fn power_sums<S: RowSum>(n: S) -> [S; 4] {
     if n == S::ZERO {
         return [S::ZERO; 4];
     }
-    let (one, m) = (S::ONE, n - S::ONE);
-    let two = one + one;
-    let s1 = n * m / two;
-    let s2 = m * n * (two * m + one) / (two + two + two);
+    let m = n - S::of(1);
+    let s1 = n * m / S::of(2);
+    let s2 = m * n * (S::of(2) * m + S::of(1)) / S::of(6);
     [n, s1, s2, s1 * s1]
 }
 

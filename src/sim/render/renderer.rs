@@ -703,6 +703,9 @@ impl Renderer {
         for Placed { instance, pose, .. } in placed {
             let mesh = &self.meshes[&instance.mesh];
             spheres.push((pose * mesh.centre, mesh.radius));
+            if shadow::box_misses(&frustum, &mesh.lo, &mesh.hi, pose) {
+                continue;
+            }
             planes.truncate(frustum.len());
             planes.extend(shadow::oriented_box(&mesh.lo, &mesh.hi, pose));
             receivers.extend(shadow::polytope_vertices(&planes));
@@ -734,13 +737,20 @@ impl Renderer {
             .map_err(gpu_error)?;
         rx.recv().map_err(gpu_error)?.map_err(gpu_error)?;
         let (w, h) = (target.width as usize, target.height as usize);
-        let mut rgb = Vec::with_capacity(w * h * 3);
+        let mut rgb = vec![0; w * h * 3];
         {
             let data = slice.get_mapped_range().map_err(gpu_error)?;
-            for row in data.chunks_exact(target.padded_row as usize) {
-                for px in row[..w * 4].chunks_exact(4) {
-                    rgb.extend_from_slice(&px[..3]);
+            for (src, dst) in data
+                .chunks_exact(target.padded_row as usize)
+                .zip(rgb.chunks_exact_mut(w * 3))
+            {
+                // Each pixel's four bytes in one move; the next pixel
+                // overwrites the alpha byte. The camera is at least 1 px wide.
+                for i in 0..w - 1 {
+                    dst[3 * i..3 * i + 4].copy_from_slice(&src[4 * i..4 * i + 4]);
                 }
+                let last = w - 1;
+                dst[3 * last..].copy_from_slice(&src[4 * last..4 * last + 3]);
             }
         }
         target.readback.unmap();

@@ -102,6 +102,39 @@ pub(crate) fn oriented_box(
     })
 }
 
+/// Whether the box `lo..hi` of a body placed at `pose` lies wholly outside
+/// one of `planes`, by a margin a thousand times the tolerance of
+/// [`polytope_vertices`]: then `planes` with the box's own half-spaces cut
+/// out no vertex, and the box's 220 plane triples need not be solved. The
+/// hand camera sees a few of the cell's bodies, so most are skipped.
+pub(crate) fn box_misses(
+    planes: &[HalfSpace],
+    lo: &Point3<f64>,
+    hi: &Point3<f64>,
+    pose: &Isometry3<f64>,
+) -> bool {
+    let corners: [Point3<f64>; 8] = std::array::from_fn(|corner| {
+        pose * Point3::from(Vector3::from_fn(|k, _| {
+            if corner >> k & 1 == 1 { hi[k] } else { lo[k] }
+        }))
+    });
+    // The scale of polytope_vertices over these planes and the box's. A
+    // vertex it keeps lies within its tolerance of the box, so within
+    // √3·|normal| times that of the corners' side of a plane; this margin
+    // is far beyond both.
+    let scale = planes
+        .iter()
+        .chain(&oriented_box(lo, hi, pose))
+        .map(|h| h.offset.abs())
+        .fold(1e-3, f64::max);
+    planes.iter().any(|h| {
+        let margin = 1e-6 * scale * (1.0 + h.normal.norm());
+        corners
+            .iter()
+            .all(|c| h.normal.dot(&c.coords) > h.offset + margin)
+    })
+}
+
 /// The vertices of the bounded convex polytope that `planes` cut out: each
 /// point where three of the planes meet and which lies in all of them.
 /// Empty where they hold no volume.
@@ -256,6 +289,59 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(nearest < 1e-12, "corner {corner} off by {nearest}");
         }
+    }
+
+    /// A box the test skips has no vertex in the frustum, and the test
+    /// skips most boxes that have none: seeded cameras and boxes over a
+    /// table, half of them out of view.
+    #[test]
+    fn a_box_that_misses_the_frustum_has_no_vertices_in_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        let (mut missed, mut empty, mut seen) = (0, 0, 0);
+        for _ in 0..2000 {
+            let eye = Point3::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(0.05..0.6),
+            );
+            let target = Point3::new(
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+                0.0,
+            );
+            let Some(camera) = look_at(&eye, &target, &Vector3::y(), &Intrinsics::default()) else {
+                continue;
+            };
+            let pose = Isometry3::new(
+                Vector3::new(
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(0.0..0.1),
+                ) - eye.coords,
+                Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)),
+            );
+            let half = Vector3::from_fn(|_, _| rng.random_range(0.002..0.05));
+            let (lo, hi) = (Point3::from(-half), Point3::from(half));
+            let frustum = frustum(&camera, &camera.pose.rotation);
+            let mut planes = frustum.to_vec();
+            planes.extend(oriented_box(&lo, &hi, &pose));
+            let vertices = polytope_vertices(&planes);
+            if box_misses(&frustum, &lo, &hi, &pose) {
+                assert!(vertices.is_empty(), "a skipped box has {vertices:?}");
+                missed += 1;
+            } else if vertices.is_empty() {
+                empty += 1;
+            } else {
+                seen += 1;
+            }
+        }
+        assert!(seen > 200 && missed > 200, "{seen} seen, {missed} skipped");
+        // Boxes beside a corner of the frustum miss it without lying beyond
+        // one plane; the test does not catch those, which costs time only.
+        assert!(
+            empty < missed / 4,
+            "{empty} missed but not skipped, {missed} skipped"
+        );
     }
 
     #[test]

@@ -120,8 +120,8 @@ pub(crate) fn box_misses(
     });
     // The scale of polytope_vertices over these planes and the box's. A
     // vertex it keeps lies within its tolerance of the box, so within
-    // √3·|normal| times that of the corners' side of a plane; this margin
-    // is far beyond both.
+    // √3·|normal| tolerances of the corners' side of a plane, and within
+    // one more of holding the plane; the margin is far beyond the sum.
     let scale = planes
         .iter()
         .chain(&oriented_box(lo, hi, pose))
@@ -291,9 +291,9 @@ mod tests {
         }
     }
 
-    /// A box the test skips has no vertex in the frustum, and the test
+    /// A box that `box_misses` skips has no vertex in the frustum, and it
     /// skips most boxes that have none: seeded cameras and boxes over a
-    /// table, half of them out of view.
+    /// table, about two thirds of them out of view.
     #[test]
     fn a_box_that_misses_the_frustum_has_no_vertices_in_it() {
         let mut rng = ChaCha8Rng::seed_from_u64(18);

@@ -703,11 +703,12 @@ impl Renderer {
         for Placed { instance, pose, .. } in placed {
             let mesh = &self.meshes[&instance.mesh];
             spheres.push((pose * mesh.centre, mesh.radius));
-            if shadow::box_misses(&frustum, &mesh.lo, &mesh.hi, pose) {
+            let body = shadow::oriented_box(&mesh.lo, &mesh.hi, pose);
+            if shadow::box_misses(&frustum, &body, &mesh.lo, &mesh.hi, pose) {
                 continue;
             }
             planes.truncate(frustum.len());
-            planes.extend(shadow::oriented_box(&mesh.lo, &mesh.hi, pose));
+            planes.extend(body);
             receivers.extend(shadow::polytope_vertices(&planes));
         }
         let casters = Bounds::enclosing(&spheres)?;

@@ -102,13 +102,14 @@ pub(crate) fn oriented_box(
     })
 }
 
-/// Whether the box `lo..hi` of a body placed at `pose` lies wholly outside
-/// one of `planes`, by a margin a thousand times the tolerance of
+/// Whether the box `lo..hi` of a body placed at `pose`, whose half-spaces
+/// are `body` (from [`oriented_box`]), lies wholly outside one of `planes`, by a margin a thousand times the tolerance of
 /// [`polytope_vertices`]: then `planes` with the box's own half-spaces cut
 /// out no vertex, and the box's 220 plane triples need not be solved. The
 /// hand camera sees a few of the cell's bodies, so most are skipped.
 pub(crate) fn box_misses(
     planes: &[HalfSpace],
+    body: &[HalfSpace; 6],
     lo: &Point3<f64>,
     hi: &Point3<f64>,
     pose: &Isometry3<f64>,
@@ -124,7 +125,7 @@ pub(crate) fn box_misses(
     // one more of holding the plane; the margin is far beyond the sum.
     let scale = planes
         .iter()
-        .chain(&oriented_box(lo, hi, pose))
+        .chain(body)
         .map(|h| h.offset.abs())
         .fold(1e-3, f64::max);
     planes.iter().any(|h| {
@@ -323,10 +324,11 @@ mod tests {
             let half = Vector3::from_fn(|_, _| rng.random_range(0.002..0.05));
             let (lo, hi) = (Point3::from(-half), Point3::from(half));
             let frustum = frustum(&camera, &camera.pose.rotation);
+            let body = oriented_box(&lo, &hi, &pose);
             let mut planes = frustum.to_vec();
-            planes.extend(oriented_box(&lo, &hi, &pose));
+            planes.extend(body);
             let vertices = polytope_vertices(&planes);
-            if box_misses(&frustum, &lo, &hi, &pose) {
+            if box_misses(&frustum, &body, &lo, &hi, &pose) {
                 assert!(vertices.is_empty(), "a skipped box has {vertices:?}");
                 missed += 1;
             } else if vertices.is_empty() {

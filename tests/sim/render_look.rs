@@ -295,9 +295,10 @@ fn a_caster_out_of_view_still_shadows_what_is_in_view() {
 }
 
 /// Width (metres) over which the slab goes from 10 % to 90 % lit across the
-/// shadow's far edge at x = 37.5 mm, seen from `height` above it.
+/// shadow's far edge at x = 37.5 mm, seen from `height` above it at
+/// 1280 × 960, so that a pixel is at most 0.27 mm across.
 fn penumbra_width(config: RenderConfig, height: f64) -> f64 {
-    let intrinsics = Intrinsics::from_fov(640, 480, 60f64.to_radians());
+    let intrinsics = Intrinsics::from_fov(1280, 960, 60f64.to_radians());
     let camera = overview_camera(&Point3::new(0.0375, 0.0, 0.0), height, &intrinsics);
     let image = Renderer::new(config)
         .unwrap()
@@ -328,8 +329,8 @@ fn penumbra_width(config: RenderConfig, height: f64) -> f64 {
 #[test]
 fn the_penumbra_is_set_in_metres_and_kept_from_every_height() {
     let soft = RenderConfig::default();
-    let near = penumbra_width(soft.clone(), 0.12);
-    let far = penumbra_width(soft, 0.3);
+    let widths = [0.12, 0.2, 0.3].map(|height| penumbra_width(soft.clone(), height));
+    let near = widths[0];
     let hard = penumbra_width(
         RenderConfig::builder()
             .shadows(Some(Shadows::hard()))
@@ -337,12 +338,18 @@ fn the_penumbra_is_set_in_metres_and_kept_from_every_height() {
             .unwrap(),
         0.12,
     );
-    // The default 3 mm edge is 2.2–2.4 mm from 10 % to 90 % from 12 cm and
-    // from 30 cm above (where a pixel is 0.54 mm), on GL and Vulkan.
-    for width in [near, far] {
-        assert!((0.0015..=0.0035).contains(&width), "{near} {far}");
-    }
-    assert!((near - far).abs() < 0.2 * near, "{near} vs {far}");
+    // The default 3 mm edge is 2.1–2.3 mm from 10 % to 90 % from 12, 20
+    // and 30 cm above, on GL and Vulkan. A pixel is 0.1–0.27 mm there; at
+    // 640 × 480 it would be twice that, and the width would step by whole
+    // pixels with where the edge falls (2.1–2.7 mm).
+    let (least, most) = widths
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, m), &w| (l.min(w), m.max(w)));
+    assert!(
+        (0.0015..=0.0035).contains(&least) && (0.0015..=0.0035).contains(&most),
+        "{widths:?}"
+    );
+    assert!(most - least < 0.2 * least, "{widths:?}");
     assert!(hard < 0.5 * near, "hard {hard} vs soft {near}");
 }
 

@@ -16,15 +16,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Shadows {
     /// Side of the square shadow map, texels, in 64..=4096. Of it, a frame
-    /// uses as many texels as make each a third of the penumbra wide (all
-    /// of them for a hard shadow), so the map's size only bounds the cost of
-    /// wide views. Default 512: the hand camera 0.2 m above the table uses
-    /// about 260², the overview camera 0.5 m above all 512².
+    /// uses along each side as many texels as keep each at least a third
+    /// of the penumbra long (all of them for a hard shadow), so the map's
+    /// size only bounds the cost of wide views. Default 512: the hand
+    /// camera 0.2 m above the table uses about 260 along the window's
+    /// longer side, the overview camera 0.5 m above all 512.
     pub map_size: u32,
     /// Width of the soft edge of a shadow, metres, in [0, 0.05], by four
-    /// filtered lookups a pixel; never narrower than two shadow-map texels.
-    /// 0 takes one lookup, an edge one texel wide, and draws about a third
-    /// faster on a CPU rasteriser. Default 0.003 (a lamp of a few degrees'
+    /// bilinear taps a pixel, taken as the nine texels they fall on; never
+    /// narrower than two shadow-map texels. 0 takes one bilinear lookup, an
+    /// edge one texel wide, and draws faster on a CPU rasteriser. Default 0.003 (a lamp of a few degrees'
     /// angular size over parts a few centimetres tall).
     pub penumbra: f32,
 }

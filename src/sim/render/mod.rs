@@ -30,8 +30,10 @@
 //! each frame to what the camera sees (see the `shadow` module), the shadow
 //! lookups are compiled out of the pipeline when shadows are off (a
 //! software rasteriser runs both sides of a branch, so a uniform flag would
-//! not save them), and bodies are drawn near to far so that the table is
-//! not shaded under the parts. `cargo bench --bench render` measures frames
+//! not save them), the soft shadow's four bilinear taps are taken as the
+//! nine texels they fall on (each lookup is a gather on a CPU, the frame's
+//! dearest instruction), and bodies are drawn near to far so that the
+//! table is not shaded under the parts. `cargo bench --bench render` measures frames
 //! per second with readback.
 //!
 //! Choices where the paper is silent: shading is Blinn–Phong in linear

@@ -31,6 +31,7 @@ struct FrameRaw {
     light_dir: [f32; 4],
     light_color: [f32; 4],
     shadow: [f32; 4],
+    window: [f32; 4],
 }
 
 /// One instance as the vertex shader reads it (step mode: instance).
@@ -238,12 +239,20 @@ impl Renderer {
                 view_formats: &[],
             })
             .create_view(&Default::default());
+        // The soft shadow weighs 3 × 3 single texels itself (scene.wgsl);
+        // the hard one takes a single bilinear lookup.
+        let soft = matches!(config.shadows, Some(s) if s.penumbra > 0.0);
+        let filter = if soft {
+            wgpu::FilterMode::Nearest
+        } else {
+            wgpu::FilterMode::Linear
+        };
         let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow sampler"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
             address_mode_v: wgpu::AddressMode::ClampToEdge,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
+            mag_filter: filter,
+            min_filter: filter,
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
@@ -344,10 +353,7 @@ impl Renderer {
                 immediate_size: 0,
             });
         let layouts = vertex_layouts().map(Some);
-        let pcf_taps = match config.shadows {
-            Some(s) if s.penumbra == 0.0 => 1.0,
-            _ => 4.0,
-        };
+        let pcf_taps = if soft { 4.0 } else { 1.0 };
         let scene_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("scene"),
             layout: Some(&scene_pipeline_layout),
@@ -554,29 +560,35 @@ impl Renderer {
             .config
             .shadows
             .and_then(|settings| self.light_view(cam, &placed, &travel, &settings));
-        let (light_from_world, shadow) = match (&light_view, &self.config.shadows) {
+        let (light_from_world, shadow, window) = match (&light_view, &self.config.shadows) {
             (Some((view, texels)), Some(settings)) => {
-                let used = f64::from(*texels);
-                let texel = view.extent.map(|e| e / used);
-                // The window covers the first `texels` of each side.
-                let scale = used / f64::from(settings.map_size);
+                let used = texels.map(f64::from);
+                let texel = [0, 1].map(|k| view.extent[k] / used[k]);
                 // Four bilinear taps at ±a reach a + 1 texel to each side,
-                // so a = penumbra/2 − 1 texel gives the asked-for width.
+                // so a = penumbra/2 − 1 texel gives the asked-for width. The
+                // texels are at least a third of the penumbra long, so a is
+                // at most half a texel; the clamp only absorbs rounding.
                 let offset = [0, 1].map(|k| {
-                    (0.5 * f64::from(settings.penumbra) - texel[k]).max(0.0) / view.extent[k]
-                        * scale
+                    ((0.5 * f64::from(settings.penumbra) - texel[k]) / texel[k]).clamp(0.0, 0.5)
                 });
+                let map = f64::from(settings.map_size);
                 (
                     view.light_from_world,
                     [
                         offset[0] as f32,
                         offset[1] as f32,
                         texel[0].max(texel[1]) as f32,
-                        scale as f32,
+                        0.0,
+                    ],
+                    [
+                        used[0] as f32,
+                        used[1] as f32,
+                        map as f32,
+                        map.recip() as f32,
                     ],
                 )
             }
-            _ => (Matrix4::identity(), [0.0; 4]),
+            _ => (Matrix4::identity(), [0.0; 4], [1.0, 1.0, 1.0, 1.0]),
         };
         let light = scene.lighting.color.map(|c| c * scene.lighting.intensity);
         let frame = FrameRaw {
@@ -590,6 +602,7 @@ impl Renderer {
             ],
             light_color: [light[0], light[1], light[2], scene.lighting.ambient],
             shadow,
+            window,
         };
         self.queue
             .write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(&frame));
@@ -617,8 +630,8 @@ impl Renderer {
                 }),
                 ..Default::default()
             });
-            let side = texels as f32;
-            pass.set_viewport(0.0, 0.0, side, side, 0.0, 1.0);
+            let [across, down] = texels.map(|t| t as f32);
+            pass.set_viewport(0.0, 0.0, across, down, 0.0, 1.0);
             pass.set_pipeline(&self.shadow_pipeline);
             pass.set_bind_group(0, &self.shadow_bind, &[]);
             pass.set_vertex_buffer(1, instance_buffer.slice(..));
@@ -687,15 +700,15 @@ impl Renderer {
     }
 
     /// The shadow map's light view for this frame, fitted to the receivers
-    /// in view (see [`super::shadow`]), and how many texels of each side of
-    /// the map it uses; `None` where nothing is in view.
+    /// in view (see [`super::shadow`]), and how many texels of the map's
+    /// width and height it uses; `None` where nothing is in view.
     fn light_view(
         &self,
         cam: &PinholeCamera,
         placed: &[Placed],
         travel: &Vector3<f64>,
         settings: &Shadows,
-    ) -> Option<(LightView, u32)> {
+    ) -> Option<(LightView, [u32; 2])> {
         let frustum = shadow::frustum(cam, &cam.pose.rotation);
         let mut spheres = Vec::with_capacity(placed.len());
         let mut receivers = Vec::new();
@@ -721,7 +734,9 @@ impl Renderer {
         let texels = shadow::resolution(side(&tight), penumbra, settings.map_size);
         let margin = 0.5 * penumbra + 2.0 * side(&tight) / f64::from(texels);
         let view = shadow::fit(&receivers, &casters, travel, margin)?;
-        let texels = shadow::resolution(side(&view), penumbra, settings.map_size);
+        let texels = view
+            .extent
+            .map(|e| shadow::resolution(e, penumbra, settings.map_size));
         Some((view, texels))
     }
 

@@ -171,17 +171,19 @@ pub(crate) fn polytope_vertices(planes: &[HalfSpace]) -> Vec<Point3<f64>> {
     vertices
 }
 
-/// How many texels along each side of the shadow map a window `extent`
-/// metres wide uses: enough for texels of a third of the penumbra, so that
-/// the four filter taps make the same edge from every distance, but at most
-/// `map_size`; all of them for a hard shadow (no penumbra).
+/// How many texels of the shadow map a side of the window `extent` metres
+/// long uses: as many as keep each texel at least a third of the penumbra
+/// long, so that the filter's four bilinear taps, at most half a texel
+/// from the lookup, fall on 3 × 3 texels (see `lit_fraction` in
+/// scene.wgsl), but at most `map_size`; all of them for a hard shadow (no
+/// penumbra). The window's margin makes it at least a penumbra long, hence
+/// at least three texels.
 pub(crate) fn resolution(extent: f64, penumbra: f64, map_size: u32) -> u32 {
     if penumbra <= 0.0 {
         return map_size;
     }
-    let wanted = (3.0 * extent / penumbra).ceil();
-    // At least 16 texels, so that a window seen edge-on is not one texel.
-    wanted.clamp(16.0, f64::from(map_size)) as u32
+    let wanted = (3.0 * extent / penumbra).floor();
+    wanted.clamp(1.0, f64::from(map_size)) as u32
 }
 
 /// An orthographic light view: world to light clip space, and the world
@@ -462,9 +464,80 @@ mod tests {
     #[test]
     fn the_resolution_keeps_texels_a_third_of_the_penumbra_up_to_the_map() {
         assert_eq!(resolution(0.25, 0.003, 512), 250);
+        assert_eq!(resolution(0.2509, 0.003, 512), 250);
         assert_eq!(resolution(0.25, 0.003, 128), 128);
         assert_eq!(resolution(0.25, 0.0, 512), 512);
-        assert_eq!(resolution(1e-6, 0.003, 512), 16);
+        assert_eq!(resolution(1e-6, 0.003, 512), 1);
+        // Each texel is at least a third of the penumbra long, and one more
+        // texel would make them shorter.
+        for k in 0..2000 {
+            let extent = 1e-3 * (1.0 + f64::from(k) * 0.137);
+            let texels = resolution(extent, 0.003, 4096);
+            assert!(extent / f64::from(texels) >= 0.001 * (1.0 - 1e-12));
+            assert!(extent / f64::from(texels + 1) < 0.001, "{extent}: {texels}");
+        }
+    }
+
+    /// The bilinear lookup of `map` at `x` texels (texel centres at k + ½),
+    /// indices clamped to the map as the sampler's clamp-to-edge does.
+    fn bilinear(map: &[[f32; 8]; 8], x: [f32; 2]) -> f32 {
+        let at = |i: f32, j: f32| map[(j.clamp(0.0, 7.0)) as usize][(i.clamp(0.0, 7.0)) as usize];
+        let (u, v) = (x[0] - 0.5, x[1] - 0.5);
+        let (i, j) = (u.floor(), v.floor());
+        let (f, g) = (u - i, v - j);
+        (1.0 - g) * ((1.0 - f) * at(i, j) + f * at(i + 1.0, j))
+            + g * ((1.0 - f) * at(i, j + 1.0) + f * at(i + 1.0, j + 1.0))
+    }
+
+    /// `lit_fraction` of scene.wgsl, step by step: the nine texels' weights.
+    fn nine_texels(map: &[[f32; 8]; 8], t: [f32; 2], a: [f32; 2]) -> f32 {
+        let at = |i: f32, j: f32| map[(j.clamp(0.0, 7.0)) as usize][(i.clamp(0.0, 7.0)) as usize];
+        let weights = |k: usize| {
+            let below = t[k] - 0.5 - a[k];
+            let above = t[k] - 0.5 + a[k];
+            let base = below.floor();
+            let f = below - base;
+            let g = above - above.floor();
+            let same = above.floor() == base;
+            let w0 = 1.0 - f + if same { 1.0 - g } else { 0.0 };
+            let w1 = f + if same { g } else { 1.0 - g };
+            let w2 = if same { 0.0 } else { g };
+            (base, [w0, w1, w2])
+        };
+        let ((i, wx), (j, wy)) = (weights(0), weights(1));
+        let mut sum = 0.0;
+        for (dj, wy) in wy.iter().enumerate() {
+            for (di, wx) in wx.iter().enumerate() {
+                sum += wy * wx * at(i + di as f32, j + dj as f32);
+            }
+        }
+        0.25 * sum
+    }
+
+    #[test]
+    fn nine_texels_weigh_what_four_bilinear_taps_half_a_texel_apart_do() {
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        let mut worst = 0.0f32;
+        for _ in 0..20_000 {
+            let mut map = [[0.0f32; 8]; 8];
+            for cell in map.iter_mut().flatten() {
+                *cell = f32::from(u8::from(rng.random_bool(0.5)));
+            }
+            // Near the edges too, where the sampler clamps.
+            let t = [
+                rng.random_range(-0.5..8.5f32),
+                rng.random_range(-0.5..8.5f32),
+            ];
+            let a = [
+                rng.random_range(0.0..=0.5f32),
+                rng.random_range(0.0..=0.5f32),
+            ];
+            let taps = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+                .map(|(sx, sy)| bilinear(&map, [t[0] + sx * a[0], t[1] + sy * a[1]]));
+            let reference = 0.25 * taps.iter().sum::<f32>();
+            worst = worst.max((nine_texels(&map, t, a) - reference).abs());
+        }
+        assert!(worst < 1e-5, "{worst}");
     }
 
     #[test]

@@ -9,9 +9,12 @@ struct Frame {
     light_dir: vec4<f32>,
     // rgb: light colour times intensity; w: ambient fraction.
     light_color: vec4<f32>,
-    // xy: offset of the four filter taps, shadow-map uv; z: normal offset,
-    // metres (one texel); w: fraction of the map's side the window uses.
+    // xy: offset of the four filter taps, texels, at most one half; z:
+    // normal offset, metres (one texel); w: unused.
     shadow: vec4<f32>,
+    // xy: texels of the map's width and height the window uses; z: the
+    // map's side, texels; w: its inverse.
+    window: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;

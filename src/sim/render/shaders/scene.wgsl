@@ -87,7 +87,7 @@ fn granular(p: vec3<f32>, grain: f32, seed: vec2<u32>) -> f32 {
 override SHADOWS: bool = true;
 // 4: percentage-closer filtering by four bilinear comparison taps at ±a, a
 // filter 2a + 2 texels wide; 1: one bilinear tap, an edge one texel wide,
-// for a quarter of the lookups.
+// for a fraction of the cost.
 override PCF_TAPS: u32 = 4u;
 
 fn lit_fraction(p: vec3<f32>) -> f32 {
@@ -96,16 +96,37 @@ fn lit_fraction(p: vec3<f32>) -> f32 {
         return 1.0;
     }
     // The window fills only the map's first texels (see renderer.rs).
-    let t = uv * frame.shadow.w;
+    let texels = uv * frame.window.xy;
     if PCF_TAPS == 1u {
-        return textureSampleCompareLevel(shadow_map, shadow_sampler, t, p.z);
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, texels * frame.window.w, p.z);
     }
+    // The four bilinear taps at ±a, each axis apart, computed exactly from
+    // the texels they fall on: with a ≤ ½ texel the two taps of an axis
+    // reach three texels, k, k + 1 and k + 2, so nine single comparisons
+    // (the sampler is nearest) replace the taps' sixteen. On a CPU
+    // rasteriser each lookup is a gather, the frame's dearest instruction.
     let a = frame.shadow.xy;
-    let b = vec2<f32>(a.x, -a.y);
-    let sum = textureSampleCompareLevel(shadow_map, shadow_sampler, t - a, p.z)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, t - b, p.z)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, t + b, p.z)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, t + a, p.z);
+    let below = texels - 0.5 - a;
+    let above = texels - 0.5 + a;
+    let k = floor(below);
+    let f = below - k;
+    let g = above - floor(above);
+    let same = floor(above) == k;
+    // Each axis: the bilinear weights of both taps on its three texels.
+    let w0 = 1.0 - f + select(vec2<f32>(0.0), 1.0 - g, same);
+    let w1 = f + select(1.0 - g, g, same);
+    let w2 = select(g, vec2<f32>(0.0), same);
+    var sum = 0.0;
+    for (var j = 0; j < 3; j++) {
+        let wy = select(select(w2.y, w1.y, j == 1), w0.y, j == 0);
+        var row = 0.0;
+        for (var i = 0; i < 3; i++) {
+            let wx = select(select(w2.x, w1.x, i == 1), w0.x, i == 0);
+            let centre = (k + vec2<f32>(f32(i), f32(j)) + 0.5) * frame.window.w;
+            row += wx * textureSampleCompareLevel(shadow_map, shadow_sampler, centre, p.z);
+        }
+        sum += wy * row;
+    }
     return 0.25 * sum;
 }
 

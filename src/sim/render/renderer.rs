@@ -571,7 +571,6 @@ impl Renderer {
                 let offset = [0, 1].map(|k| {
                     ((0.5 * f64::from(settings.penumbra) - texel[k]) / texel[k]).clamp(0.0, 0.5)
                 });
-                let map = f64::from(settings.map_size);
                 (
                     view.light_from_world,
                     [
@@ -583,12 +582,12 @@ impl Renderer {
                     [
                         used[0] as f32,
                         used[1] as f32,
-                        map as f32,
-                        map.recip() as f32,
+                        f64::from(settings.map_size).recip() as f32,
+                        0.0,
                     ],
                 )
             }
-            _ => (Matrix4::identity(), [0.0; 4], [1.0, 1.0, 1.0, 1.0]),
+            _ => (Matrix4::identity(), [0.0; 4], [1.0, 1.0, 1.0, 0.0]),
         };
         let light = scene.lighting.color.map(|c| c * scene.lighting.intensity);
         let frame = FrameRaw {

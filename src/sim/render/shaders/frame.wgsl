@@ -12,8 +12,8 @@ struct Frame {
     // xy: offset of the four filter taps, texels, at most one half; z:
     // normal offset, metres (one texel); w: unused.
     shadow: vec4<f32>,
-    // xy: texels of the map's width and height the window uses; z: the
-    // map's side, texels; w: its inverse.
+    // xy: texels of the map's width and height the window uses; z: one
+    // over the map's side, texels; w: unused.
     window: vec4<f32>,
 };
 

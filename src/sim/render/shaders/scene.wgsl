@@ -98,10 +98,10 @@ fn lit_fraction(p: vec3<f32>) -> f32 {
     // The window fills only the map's first texels (see renderer.rs).
     let texels = uv * frame.window.xy;
     if PCF_TAPS == 1u {
-        return textureSampleCompareLevel(shadow_map, shadow_sampler, texels * frame.window.w, p.z);
+        return textureSampleCompareLevel(shadow_map, shadow_sampler, texels * frame.window.z, p.z);
     }
-    // The four bilinear taps at ±a, each axis apart, computed exactly from
-    // the texels they fall on: with a ≤ ½ texel the two taps of an axis
+    // The four bilinear taps at ±a, computed exactly from the texels they
+    // fall on, axis by axis: with a ≤ ½ texel the two taps of an axis
     // reach three texels, k, k + 1 and k + 2, so nine single comparisons
     // (the sampler is nearest) replace the taps' sixteen. On a CPU
     // rasteriser each lookup is a gather, the frame's dearest instruction.
@@ -122,7 +122,7 @@ fn lit_fraction(p: vec3<f32>) -> f32 {
         var row = 0.0;
         for (var i = 0; i < 3; i++) {
             let wx = select(select(w2.x, w1.x, i == 1), w0.x, i == 0);
-            let centre = (k + vec2<f32>(f32(i), f32(j)) + 0.5) * frame.window.w;
+            let centre = (k + vec2<f32>(f32(i), f32(j)) + 0.5) * frame.window.z;
             row += wx * textureSampleCompareLevel(shadow_map, shadow_sampler, centre, p.z);
         }
         sum += wy * row;

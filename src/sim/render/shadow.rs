@@ -103,7 +103,8 @@ pub(crate) fn oriented_box(
 }
 
 /// Whether the box `lo..hi` of a body placed at `pose`, whose half-spaces
-/// are `body` (from [`oriented_box`]), lies wholly outside one of `planes`, by a margin a thousand times the tolerance of
+/// are `body` (from [`oriented_box`]), lies wholly outside one of
+/// `planes`, by a margin a thousand times the tolerance of
 /// [`polytope_vertices`]: then `planes` with the box's own half-spaces cut
 /// out no vertex, and the box's 220 plane triples need not be solved. The
 /// hand camera sees a few of the cell's bodies, so most are skipped.
@@ -478,10 +479,15 @@ mod tests {
         }
     }
 
-    /// The bilinear lookup of `map` at `x` texels (texel centres at k + ½),
-    /// indices clamped to the map as the sampler's clamp-to-edge does.
+    /// Texel (i, j) of `map`, the indices clamped to the map as the
+    /// sampler's clamp-to-edge does.
+    fn texel(map: &[[f32; 8]; 8], i: f32, j: f32) -> f32 {
+        map[j.clamp(0.0, 7.0) as usize][i.clamp(0.0, 7.0) as usize]
+    }
+
+    /// The bilinear lookup of `map` at `x` texels (texel centres at k + ½).
     fn bilinear(map: &[[f32; 8]; 8], x: [f32; 2]) -> f32 {
-        let at = |i: f32, j: f32| map[(j.clamp(0.0, 7.0)) as usize][(i.clamp(0.0, 7.0)) as usize];
+        let at = |i, j| texel(map, i, j);
         let (u, v) = (x[0] - 0.5, x[1] - 0.5);
         let (i, j) = (u.floor(), v.floor());
         let (f, g) = (u - i, v - j);
@@ -491,7 +497,6 @@ mod tests {
 
     /// `lit_fraction` of scene.wgsl, step by step: the nine texels' weights.
     fn nine_texels(map: &[[f32; 8]; 8], t: [f32; 2], a: [f32; 2]) -> f32 {
-        let at = |i: f32, j: f32| map[(j.clamp(0.0, 7.0)) as usize][(i.clamp(0.0, 7.0)) as usize];
         let weights = |k: usize| {
             let below = t[k] - 0.5 - a[k];
             let above = t[k] - 0.5 + a[k];
@@ -508,7 +513,7 @@ mod tests {
         let mut sum = 0.0;
         for (dj, wy) in wy.iter().enumerate() {
             for (di, wx) in wx.iter().enumerate() {
-                sum += wy * wx * at(i + di as f32, j + dj as f32);
+                sum += wy * wx * texel(map, i + di as f32, j + dj as f32);
             }
         }
         0.25 * sum

@@ -711,17 +711,22 @@ impl Renderer {
         let frustum = shadow::frustum(cam, &cam.pose.rotation);
         let mut spheres = Vec::with_capacity(placed.len());
         let mut receivers = Vec::new();
-        let mut planes = frustum.to_vec();
+        let frustum_corners = shadow::polytope_vertices(&frustum);
         for Placed { instance, pose, .. } in placed {
             let mesh = &self.meshes[&instance.mesh];
             spheres.push((pose * mesh.centre, mesh.radius));
             let body = shadow::oriented_box(&mesh.lo, &mesh.hi, pose);
-            if shadow::box_misses(&frustum, &body, &mesh.lo, &mesh.hi, pose) {
+            let corners = shadow::box_corners(&mesh.lo, &mesh.hi, pose);
+            if shadow::box_misses(&frustum, &body, &corners) {
                 continue;
             }
-            planes.truncate(frustum.len());
-            planes.extend(body);
-            receivers.extend(shadow::polytope_vertices(&planes));
+            shadow::clipped_box_vertices(
+                &frustum,
+                &frustum_corners,
+                &body,
+                &corners,
+                &mut receivers,
+            );
         }
         let casters = Bounds::enclosing(&spheres)?;
         // Grow the window by what the filter and the normal offset reach

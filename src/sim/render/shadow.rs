@@ -102,24 +102,32 @@ pub(crate) fn oriented_box(
     })
 }
 
-/// Whether the box `lo..hi` of a body placed at `pose`, whose half-spaces
-/// are `body` (from [`oriented_box`]), lies wholly outside one of
-/// `planes`, by a margin a thousand times the tolerance of
-/// [`polytope_vertices`]: then `planes` with the box's own half-spaces cut
-/// out no vertex, and the box's 220 plane triples need not be solved. The
-/// hand camera sees a few of the cell's bodies, so most are skipped.
-pub(crate) fn box_misses(
-    planes: &[HalfSpace],
-    body: &[HalfSpace; 6],
+/// The eight corners of the box `lo..hi` of a body placed at `pose`;
+/// corner `c` takes `hi` along axis `k` where bit `k` of `c` is set.
+pub(crate) fn box_corners(
     lo: &Point3<f64>,
     hi: &Point3<f64>,
     pose: &Isometry3<f64>,
-) -> bool {
-    let corners: [Point3<f64>; 8] = std::array::from_fn(|corner| {
+) -> [Point3<f64>; 8] {
+    std::array::from_fn(|corner| {
         pose * Point3::from(Vector3::from_fn(|k, _| {
             if corner >> k & 1 == 1 { hi[k] } else { lo[k] }
         }))
-    });
+    })
+}
+
+/// Whether the box with `corners` (from [`box_corners`]) and half-spaces
+/// `body` (from [`oriented_box`]) lies wholly outside one of
+/// `planes`, by a margin a thousand times the tolerance of
+/// [`polytope_vertices`]: then `planes` with the box's own half-spaces cut
+/// out no vertex, and the box need not be clipped
+/// ([`clipped_box_vertices`]). The hand camera sees a few of the cell's
+/// bodies, so most are skipped.
+pub(crate) fn box_misses(
+    planes: &[HalfSpace],
+    body: &[HalfSpace; 6],
+    corners: &[Point3<f64>; 8],
+) -> bool {
     // The scale of polytope_vertices over these planes and the box's. A
     // vertex it keeps lies within its tolerance of the box, so within
     // √3·|normal| tolerances of the corners' side of a plane, and within
@@ -170,6 +178,64 @@ pub(crate) fn polytope_vertices(planes: &[HalfSpace]) -> Vec<Point3<f64>> {
         }
     }
     vertices
+}
+
+/// The vertices of (the convex polytope `planes` ∩ the box with `corners`
+/// and half-spaces `body`), pushed onto `out`: the same polytope as
+/// [`polytope_vertices`] of all the planes cuts out, found by clipping.
+/// Each of its vertices lies on a face of the box, so on that face clipped
+/// by `planes` (Sutherland–Hodgman), or is a vertex of `planes` alone,
+/// `planes_vertices`, inside the box. For the view frustum that is 36
+/// clips of a quadrilateral by a plane instead of 220 solves of three
+/// planes (each checked against all twelve), which were most of the time
+/// a frame spent before drawing.
+pub(crate) fn clipped_box_vertices(
+    planes: &[HalfSpace],
+    planes_vertices: &[Point3<f64>],
+    body: &[HalfSpace; 6],
+    corners: &[Point3<f64>; 8],
+    out: &mut Vec<Point3<f64>>,
+) {
+    let mut face = Vec::with_capacity(4 + planes.len());
+    let mut clipped = Vec::with_capacity(4 + planes.len());
+    for axis in 0..3 {
+        let (a, b) = (1 << ((axis + 1) % 3), 1 << ((axis + 2) % 3));
+        for side in [0, 1 << axis] {
+            face.clear();
+            face.extend([side, side | a, side | a | b, side | b].map(|c| corners[c]));
+            for h in planes {
+                clipped.clear();
+                for (i, p) in face.iter().enumerate() {
+                    let q = &face[(i + 1) % face.len()];
+                    let (dp, dq) = (
+                        h.normal.dot(&p.coords) - h.offset,
+                        h.normal.dot(&q.coords) - h.offset,
+                    );
+                    if dp <= 0.0 {
+                        clipped.push(*p);
+                    }
+                    if (dp <= 0.0) != (dq <= 0.0) {
+                        clipped.push(p + (q - p) * (dp / (dp - dq)));
+                    }
+                }
+                std::mem::swap(&mut face, &mut clipped);
+                if face.is_empty() {
+                    break;
+                }
+            }
+            out.extend_from_slice(&face);
+        }
+    }
+    let scale = planes
+        .iter()
+        .chain(body)
+        .map(|h| h.offset.abs())
+        .fold(1e-3, f64::max);
+    out.extend(
+        planes_vertices
+            .iter()
+            .filter(|v| body.iter().all(|h| h.holds(v, 1e-9 * scale))),
+    );
 }
 
 /// How many texels of the shadow map a side of the window `extent` metres
@@ -295,6 +361,45 @@ mod tests {
         }
     }
 
+    /// A camera and a box `lo..hi` placed at `pose`.
+    struct Sighting {
+        camera: PinholeCamera,
+        lo: Point3<f64>,
+        hi: Point3<f64>,
+        pose: Isometry3<f64>,
+    }
+
+    /// A camera over the table looking at it, and a box placed at random
+    /// near it: inside the view, across its edges or beside it.
+    fn camera_and_box(rng: &mut ChaCha8Rng) -> Option<Sighting> {
+        let eye = Point3::new(
+            rng.random_range(-0.3..0.3),
+            rng.random_range(-0.3..0.3),
+            rng.random_range(0.05..0.6),
+        );
+        let target = Point3::new(
+            rng.random_range(-0.2..0.2),
+            rng.random_range(-0.2..0.2),
+            0.0,
+        );
+        let camera = look_at(&eye, &target, &Vector3::y(), &Intrinsics::default())?;
+        let pose = Isometry3::new(
+            Vector3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(0.0..0.1),
+            ) - eye.coords,
+            Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)),
+        );
+        let half = Vector3::from_fn(|_, _| rng.random_range(0.002..0.05));
+        Some(Sighting {
+            camera,
+            lo: Point3::from(-half),
+            hi: Point3::from(half),
+            pose,
+        })
+    }
+
     /// A box that `box_misses` skips has no vertex in the frustum, and it
     /// skips most boxes that have none: seeded cameras and boxes over a
     /// table, about two thirds of them out of view.
@@ -303,35 +408,21 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(18);
         let (mut missed, mut empty, mut seen) = (0, 0, 0);
         for _ in 0..2000 {
-            let eye = Point3::new(
-                rng.random_range(-0.3..0.3),
-                rng.random_range(-0.3..0.3),
-                rng.random_range(0.05..0.6),
-            );
-            let target = Point3::new(
-                rng.random_range(-0.2..0.2),
-                rng.random_range(-0.2..0.2),
-                0.0,
-            );
-            let Some(camera) = look_at(&eye, &target, &Vector3::y(), &Intrinsics::default()) else {
+            let Some(Sighting {
+                camera,
+                lo,
+                hi,
+                pose,
+            }) = camera_and_box(&mut rng)
+            else {
                 continue;
             };
-            let pose = Isometry3::new(
-                Vector3::new(
-                    rng.random_range(-0.5..0.5),
-                    rng.random_range(-0.5..0.5),
-                    rng.random_range(0.0..0.1),
-                ) - eye.coords,
-                Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)),
-            );
-            let half = Vector3::from_fn(|_, _| rng.random_range(0.002..0.05));
-            let (lo, hi) = (Point3::from(-half), Point3::from(half));
             let frustum = frustum(&camera, &camera.pose.rotation);
             let body = oriented_box(&lo, &hi, &pose);
             let mut planes = frustum.to_vec();
             planes.extend(body);
             let vertices = polytope_vertices(&planes);
-            if box_misses(&frustum, &body, &lo, &hi, &pose) {
+            if box_misses(&frustum, &body, &box_corners(&lo, &hi, &pose)) {
                 assert!(vertices.is_empty(), "a skipped box has {vertices:?}");
                 missed += 1;
             } else if vertices.is_empty() {
@@ -346,6 +437,81 @@ mod tests {
         assert!(
             empty < missed / 4,
             "{empty} missed but not skipped, {missed} skipped"
+        );
+    }
+
+    /// The renderer's fast path against the reference it replaced: the
+    /// vertices found by clipping span the polytope that the plane triples
+    /// cut out, along every direction, to rounding.
+    #[test]
+    fn clipping_the_box_cuts_out_the_polytope_the_plane_triples_do() {
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        let directions: Vec<Vector3<f64>> = (0..32)
+            .map(|_| Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)).normalize())
+            .chain([Vector3::x(), Vector3::y(), Vector3::z()])
+            .collect();
+        let support = |points: &[Point3<f64>], d: &Vector3<f64>| {
+            points
+                .iter()
+                .map(|p| d.dot(&p.coords))
+                .fold(f64::MIN, f64::max)
+        };
+        let (mut compared, mut around_the_near_plane) = (0, 0);
+        for trial in 0..2000 {
+            let Some(Sighting {
+                camera,
+                lo,
+                hi,
+                mut pose,
+            }) = camera_and_box(&mut rng)
+            else {
+                continue;
+            };
+            // Every fourth box sits over the camera centre, so that corners
+            // of the frustum (its near face) lie inside it.
+            if trial % 4 == 0 {
+                pose.translation.vector = Vector3::from_fn(|_, _| rng.random_range(-1e-3..1e-3));
+            }
+            let frustum = frustum(&camera, &camera.pose.rotation);
+            let body = oriented_box(&lo, &hi, &pose);
+            let mut planes = frustum.to_vec();
+            planes.extend(body);
+            let solved = polytope_vertices(&planes);
+            let mut clipped = Vec::new();
+            let corners_of_frustum = polytope_vertices(&frustum);
+            let corners_inside = corners_of_frustum
+                .iter()
+                .any(|v| body.iter().all(|h| h.holds(v, 0.0)));
+            clipped_box_vertices(
+                &frustum,
+                &corners_of_frustum,
+                &body,
+                &box_corners(&lo, &hi, &pose),
+                &mut clipped,
+            );
+            // Where one finds nothing, the other may find only a sliver
+            // within tolerance of touching.
+            let extent = |points: &[Point3<f64>]| {
+                directions
+                    .iter()
+                    .map(|d| support(points, d) + support(points, &-d))
+                    .fold(0.0, f64::max)
+            };
+            if solved.is_empty() || clipped.is_empty() {
+                let other = if solved.is_empty() { &clipped } else { &solved };
+                assert!(other.is_empty() || extent(other) < 1e-8, "{other:?}");
+                continue;
+            }
+            for d in &directions {
+                let (a, b) = (support(&solved, d), support(&clipped, d));
+                assert!((a - b).abs() < 1e-9, "along {d}: {a} solved, {b} clipped");
+            }
+            compared += 1;
+            around_the_near_plane += usize::from(corners_inside);
+        }
+        assert!(
+            compared > 200 && around_the_near_plane > 100,
+            "{compared} compared, {around_the_near_plane} around the near plane"
         );
     }
 

@@ -128,29 +128,35 @@ pub(crate) fn box_misses(
     body: &[HalfSpace; 6],
     corners: &[Point3<f64>; 8],
 ) -> bool {
-    // The scale of polytope_vertices over these planes and the box's. A
-    // vertex it keeps lies within its tolerance of the box, so within
-    // √3·|normal| tolerances of the corners' side of a plane, and within
-    // one more of holding the plane; the margin is far beyond the sum.
-    let scale = planes
-        .iter()
-        .chain(body)
-        .map(|h| h.offset.abs())
-        .fold(1e-3, f64::max);
+    // A vertex polytope_vertices keeps over these planes and the box's lies
+    // within its tolerance of the box, so within √3·|normal| tolerances of
+    // the corners' side of a plane, and within one more of holding the
+    // plane; the margin is far beyond the sum.
+    let tolerance = tolerance(planes.iter().chain(body));
     planes.iter().any(|h| {
-        let margin = 1e-6 * scale * (1.0 + h.normal.norm());
+        let margin = 1e3 * tolerance * (1.0 + h.normal.norm());
         corners
             .iter()
             .all(|c| h.normal.dot(&c.coords) > h.offset + margin)
     })
 }
 
+/// How far outside one of `half_spaces` [`polytope_vertices`] still takes
+/// a point to hold it: rounding at the scale of their largest offset (at
+/// least a millimetre).
+fn tolerance<'a>(half_spaces: impl IntoIterator<Item = &'a HalfSpace>) -> f64 {
+    let scale = half_spaces
+        .into_iter()
+        .map(|h| h.offset.abs())
+        .fold(1e-3, f64::max);
+    1e-9 * scale
+}
+
 /// The vertices of the bounded convex polytope that `planes` cut out: each
 /// point where three of the planes meet and which lies in all of them.
 /// Empty where they hold no volume.
 pub(crate) fn polytope_vertices(planes: &[HalfSpace]) -> Vec<Point3<f64>> {
-    let scale = planes.iter().map(|h| h.offset.abs()).fold(1e-3, f64::max);
-    let tolerance = 1e-9 * scale;
+    let tolerance = tolerance(planes);
     let mut vertices = Vec::new();
     for (i, a) in planes.iter().enumerate() {
         for (j, b) in planes.iter().enumerate().skip(i + 1) {
@@ -226,15 +232,11 @@ pub(crate) fn clipped_box_vertices(
             out.extend_from_slice(&face);
         }
     }
-    let scale = planes
-        .iter()
-        .chain(body)
-        .map(|h| h.offset.abs())
-        .fold(1e-3, f64::max);
+    let tolerance = tolerance(planes.iter().chain(body));
     out.extend(
         planes_vertices
             .iter()
-            .filter(|v| body.iter().all(|h| h.holds(v, 1e-9 * scale))),
+            .filter(|v| body.iter().all(|h| h.holds(v, tolerance))),
     );
 }
 

@@ -181,3 +181,8 @@ pub mod prelude {
         GeometricFeatures, Mask, Moments, Preprocessor, PreprocessorConfig, Threshold,
     };
 }
+
+/// The README's examples, compiled as doctests so that the guide stays true.
+#[cfg(all(doctest, feature = "sim"))]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

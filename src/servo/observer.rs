@@ -21,8 +21,17 @@
 //!         self.motions += usize::from(cycle.motion.is_some());
 //!     }
 //! }
-//! let count = Count::default();
-//! assert_eq!(count.cycles, 0);
+//!
+//! // A servo calls it once per cycle; here by hand, with one cycle that
+//! // commanded a motion and a last one that did not.
+//! let image = eyeinhand::image::RgbImage::new(8, 6);
+//! let silhouette = eyeinhand::vision::Mask::new(8, 6).expect("a small mask");
+//! let step = eyeinhand::servo::ToolMotion::default();
+//! let mut count = Count::default();
+//! for (index, motion) in [Some(&step), None].into_iter().enumerate() {
+//!     count.cycle(&Cycle { index, image: &image, silhouette: &silhouette, state: None, motion });
+//! }
+//! assert_eq!((count.cycles, count.motions), (2, 1));
 //! ```
 
 use super::{ServoReport, State, ToolMotion};

@@ -1064,7 +1064,8 @@ mod tests {
     }
 
     #[test]
-    fn routes_are_detected() {
-        assert!(routes().contains(&Route::detect()));
+    fn the_widest_route_that_runs_here_is_detected() {
+        // `routes` lists them from narrowest to widest.
+        assert_eq!(Some(&Route::detect()), routes().last());
     }
 }

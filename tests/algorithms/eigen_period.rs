@@ -165,8 +165,14 @@ proptest! {
     }
 
     #[test]
-    fn arbitrary_input_never_panics(g in prop::collection::vec(-10.0f64..10.0, 0..50)) {
-        let _ = period_count(&g);
+    fn any_input_gives_no_count_or_one_its_passages_can_hold(
+        g in prop::collection::vec(-10.0f64..10.0, 0..50),
+    ) {
+        // Each passage or spring lies between two neighbours, so a graph of
+        // n values holds at most n periods (t + 1 start passages).
+        if let Some(periods) = period_count(&g) {
+            prop_assert!(periods >= 1 && periods as usize <= g.len(), "{periods} of {}", g.len());
+        }
     }
 }
 

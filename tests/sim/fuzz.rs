@@ -184,8 +184,18 @@ proptest! {
             grasp,
             width,
         );
+        // An accepted part is one a cell can hold: built, it lies at a
+        // finite pose with a finite grasp pose; refused, it is a typed error.
         if let Ok(scenario) = spec.and_then(|spec| Scenario::builder().parts(vec![spec]).build()) {
-            let _ = Testbed::new(scenario);
+            let part = &scenario.parts[0];
+            prop_assert!(part.grasp_width.is_finite() && part.grasp_width > 0.0);
+            prop_assert!(part.color.iter().all(|c| (0.0..=1.0).contains(c)));
+            if let Ok(testbed) = Testbed::new(scenario) {
+                let pose = Truth::part_pose(&testbed, 0);
+                prop_assert!(pose.is_some_and(|p| p.translation.vector.iter().all(|v| v.is_finite())));
+                let grasp = Truth::grasp_pose(&testbed);
+                prop_assert!(grasp.translation.vector.iter().chain(grasp.rotation.coords.iter()).all(|v| v.is_finite()));
+            }
         }
     }
 
@@ -203,7 +213,13 @@ proptest! {
             background: [background.0 as f32, background.1 as f32, background.2 as f32],
             ..RenderConfig::default()
         };
-        let _ = config.validate();
+        // The documented ranges, written out as a naive reference.
+        let within = |sigma: Option<f64>, top: f32| sigma.is_none_or(|s| s as f32 > 0.0 && s as f32 <= top);
+        let documented = (samples == 1 || samples == 4)
+            && within(defocus, 20.0)
+            && within(noise, 1.0)
+            && config.background.iter().all(|c| (0.0..=1.0).contains(c));
+        prop_assert_eq!(config.validate().is_ok(), documented, "{:?}", config);
     }
 }
 

@@ -20,6 +20,9 @@ pub enum Error {
     /// A Q-learner rejected a configuration, state or saved table.
     #[error(transparent)]
     Learn(#[from] crate::learn::LearnError),
+    /// A saved model could not be read or written.
+    #[error(transparent)]
+    Persist(#[from] crate::persist::PersistError),
     /// A pick failed before or outside its stages.
     #[error(transparent)]
     Pick(#[from] crate::pick::PickError),

@@ -153,6 +153,7 @@ pub mod eigen;
 pub mod error;
 pub mod fuzzy;
 pub mod learn;
+pub mod persist;
 pub mod pick;
 pub mod recognize;
 #[cfg(feature = "record")]
@@ -172,6 +173,7 @@ pub mod prelude {
     pub use crate::error::{Error, Result};
     pub use crate::fuzzy::{BSplineBasis, FuzzyController, TrainingSet};
     pub use crate::learn::{GraspLearnerCascade, MultiModeLearner, QLearner, QTable, Task};
+    pub use crate::persist::Persist;
     pub use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
     #[cfg(feature = "sim")]
     pub use crate::sim::render::{RenderConfig, Renderer};

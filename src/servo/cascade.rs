@@ -157,11 +157,11 @@ use super::{
     State, SupervisedConfig, SupervisedServo, ToolMotion, arm_err, camera_err,
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
+use crate::persist::{Persist, PersistError};
 use crate::vision::{Mask, Moments, Preprocessor};
 use image::RgbImage;
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// Columns and rows of the texture grid.
 const GRID: (usize, usize) = (4, 3);
@@ -1075,16 +1075,22 @@ impl CascadeServo {
         }
         Ok(report)
     }
+}
 
-    /// Writes the cascade (every stage, limits) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        super::json::save(self, writer)
-    }
+/// Saved with every stage and its limits; version 0 is the bare payload
+/// written before the envelope.
+impl Persist for CascadeServo {
+    const KIND: &'static str = "cascade-servo";
+    const VERSION: u32 = 1;
 
-    /// Reads a cascade written by [`save`](Self::save); malformed or
-    /// inconsistent data are [`ServoError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        super::json::load(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        match version {
+            0 => Self::from_payload(payload),
+            found => Err(PersistError::OldVersion {
+                kind: Self::KIND,
+                found,
+            }),
+        }
     }
 }
 

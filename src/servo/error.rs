@@ -49,8 +49,12 @@ pub enum ServoError {
         /// Width and height of the image given.
         found: (u32, u32),
     },
-    /// A saved model is malformed or inconsistent.
-    #[error("corrupt saved model: {0}")]
+    /// A saved model could not be read or written.
+    #[error(transparent)]
+    Persist(#[from] crate::persist::PersistError),
+    /// A model's data are inconsistent (a saved payload's invariants, or a
+    /// fit that gave no finite model).
+    #[error("inconsistent model: {0}")]
     Corrupt(String),
     /// The part in view is too round for a moment axis; this controller
     /// codes orientation by the axis and needs a long part.

@@ -9,7 +9,6 @@ pub mod cascade;
 mod design;
 mod error;
 pub mod ibvs;
-mod json;
 mod observer;
 pub mod reinforce;
 pub mod reinforce_cascade;

@@ -177,13 +177,13 @@ use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
     QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
 };
+use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// The task mode of the translation-learner (actions `+x`, `−x`, `+y`,
 /// `−y`; state `(dx, dy)` in pixels).
@@ -194,8 +194,6 @@ pub const ROTATION: usize = 1;
 
 /// The name the servo's [`GraspLearner`] carries.
 pub const SUBTASK: &str = "x/y/θ";
-
-const FORMAT: &str = "eyeinhand.reinforce.v1";
 
 /// How the reinforcement-learning servo codes, steps, learns and stops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -467,7 +465,6 @@ pub struct ReinforceServo {
 
 #[derive(Serialize, Deserialize)]
 struct SavedServo {
-    format: String,
     encoder: StateEncoder,
     goal: State,
     learner: GraspLearner,
@@ -483,7 +480,6 @@ impl From<ReinforceServo> for SavedServo {
     fn from(s: ReinforceServo) -> Self {
         SavedServo {
             memories: saved_learners::memories(s.learner.learner().modes().iter()),
-            format: FORMAT.to_owned(),
             encoder: s.encoder,
             goal: s.goal,
             learner: s.learner,
@@ -498,7 +494,7 @@ impl TryFrom<SavedServo> for ReinforceServo {
     type Error = ServoError;
 
     fn try_from(d: SavedServo) -> Result<Self, ServoError> {
-        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
+        saved_learners::check_saved(d.config.validate(), &d.goal)?;
         let expected = d.config.learner()?;
         let mut learner = d.learner;
         saved_learners::restore(
@@ -983,18 +979,25 @@ impl ReinforceServo {
         }
         Ok(report)
     }
+}
 
-    /// Writes the servo (encoder, goal state, tables, configuration and
-    /// episode count) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        super::json::save(self, writer)
-    }
+/// Saved with its encoder, goal state, tables and their replay memories,
+/// configuration and episode count; a configuration that fails its checks
+/// or tables that do not match it are [`PersistError::Invalid`]. Version 0
+/// is the payload written before the envelope, tagged
+/// `"format": "eyeinhand.reinforce.v1"`.
+impl Persist for ReinforceServo {
+    const KIND: &'static str = "reinforce-servo";
+    const VERSION: u32 = 1;
 
-    /// Reads a servo written by [`save`](Self::save); malformed JSON, a
-    /// foreign format, an invalid configuration or tables that do not match
-    /// it give [`ServoError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        super::json::load(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        match version {
+            0 => persist::untagged(payload, "eyeinhand.reinforce.v1"),
+            found => Err(PersistError::OldVersion {
+                kind: Self::KIND,
+                found,
+            }),
+        }
     }
 }
 
@@ -1186,18 +1189,22 @@ mod tests {
             ("\"bins\":16", "\"bins\":15"),
             ("\"actions\":4", "\"actions\":3"),
             ("\"tolerance_px\":0.5", "\"tolerance_px\":-0.5"),
-            ("\"format\":\"eyeinhand", "\"format\":\"other"),
         ] {
             let bad = text.replacen(from, to, 1);
             assert_ne!(bad, text, "{from}");
             assert!(
                 matches!(
                     ReinforceServo::load(bad.as_bytes()),
-                    Err(ServoError::Corrupt(_))
+                    Err(PersistError::Invalid { .. })
                 ),
                 "{to}"
             );
         }
+        let foreign = text.replacen("\"format\":\"eyeinhand", "\"format\":\"other", 1);
+        assert!(matches!(
+            ReinforceServo::load(foreign.as_bytes()),
+            Err(PersistError::Foreign { .. })
+        ));
         assert!(ReinforceServo::load(&text.as_bytes()[..text.len() / 2]).is_err());
     }
 

@@ -366,11 +366,11 @@ use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
 };
+use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
 use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// The task mode of the perspective-learner's first mode (actions `+r_x`,
 /// `−r_x`, a tilt about the tool's x axis; state the remaining tilt about
@@ -385,8 +385,6 @@ pub const HEIGHT: usize = 4;
 
 /// The names of the two subtasks, in the order they run.
 pub const SUBTASKS: [&str; 2] = ["perspective", "x/y/θ/height"];
-
-const FORMAT: &str = "eyeinhand.reinforce-cascade.v2";
 
 /// The discount `γ` of the cascade's tables (see the module docs).
 const DISCOUNT: f64 = 0.5;
@@ -874,7 +872,6 @@ pub struct ReinforceCascadeServo {
 
 #[derive(Serialize, Deserialize)]
 struct SavedCascade {
-    format: String,
     perspective: CascadeServo,
     goal: State,
     learners: GraspLearnerCascade,
@@ -900,7 +897,6 @@ impl From<ReinforceCascadeServo> for SavedCascade {
     fn from(s: ReinforceCascadeServo) -> Self {
         SavedCascade {
             memories: saved_learners::memories(modes(&s.learners)),
-            format: FORMAT.to_owned(),
             perspective: s.perspective,
             goal: s.goal,
             learners: s.learners,
@@ -915,7 +911,7 @@ impl TryFrom<SavedCascade> for ReinforceCascadeServo {
     type Error = ServoError;
 
     fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
-        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
+        saved_learners::check_saved(d.config.validate(), &d.goal)?;
         let expected = d.config.learners()?;
         let mut learners = d.learners;
         let names = |c: &GraspLearnerCascade| -> Vec<String> {
@@ -1135,18 +1131,25 @@ impl ReinforceCascadeServo {
         }
         Ok(report)
     }
+}
 
-    /// Writes the servo (taught readings, goal, tables with their replay
-    /// memories, configuration, episode count) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        super::json::save(self, writer)
-    }
+/// Saved with its taught readings, goal, tables with their replay
+/// memories, configuration and episode count; a configuration that fails
+/// its checks or tables that do not match it are [`PersistError::Invalid`].
+/// Version 0 is the payload written before the envelope, tagged
+/// `"format": "eyeinhand.reinforce-cascade.v2"`.
+impl Persist for ReinforceCascadeServo {
+    const KIND: &'static str = "reinforce-cascade-servo";
+    const VERSION: u32 = 1;
 
-    /// Reads a servo written by [`save`](Self::save); malformed JSON, a
-    /// foreign format, an invalid configuration or tables that do not
-    /// match it give [`ServoError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        super::json::load(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        match version {
+            0 => persist::untagged(payload, "eyeinhand.reinforce-cascade.v2"),
+            found => Err(PersistError::OldVersion {
+                kind: Self::KIND,
+                found,
+            }),
+        }
     }
 }
 

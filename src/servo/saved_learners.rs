@@ -6,20 +6,10 @@ use super::reinforce::check_goal;
 use super::{ServoError, State};
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
 
-/// Checks what every saved servo carries besides its tables: the `format`
-/// string against the `expected` one, the configuration's validation, and
-/// the goal state; each failure is [`ServoError::Corrupt`].
-pub(super) fn check_saved(
-    format: &str,
-    expected: &str,
-    config: Result<(), ServoError>,
-    goal: &State,
-) -> Result<(), ServoError> {
-    if format != expected {
-        return Err(ServoError::Corrupt(format!(
-            "format {format:?}, expected {expected:?}"
-        )));
-    }
+/// Checks what every saved servo carries besides its tables: the
+/// configuration's validation and the goal state; each failure is
+/// [`ServoError::Corrupt`].
+pub(super) fn check_saved(config: Result<(), ServoError>, goal: &State) -> Result<(), ServoError> {
     config.map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
     check_goal(goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))
 }

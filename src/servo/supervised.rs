@@ -57,10 +57,10 @@ use super::{
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, TrainingSet,
 };
+use crate::persist::{Persist, PersistError};
 use crate::vision::{Preprocessor, Target};
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// How close to the goal view counts as arrived, in the units of the motion
 /// it would still take (metres, radians), as estimated by the learned image
@@ -659,16 +659,22 @@ impl SupervisedServo {
         }
         Ok(report)
     }
+}
 
-    /// Writes the servo (encoder, controller, limits) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), ServoError> {
-        super::json::save(self, writer)
-    }
+/// Saved with its encoder, controller, image Jacobian, taught range and
+/// limits; version 0 is the bare payload written before the envelope.
+impl Persist for SupervisedServo {
+    const KIND: &'static str = "supervised-servo";
+    const VERSION: u32 = 1;
 
-    /// Reads a servo written by [`save`](Self::save); malformed or
-    /// inconsistent data are [`ServoError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, ServoError> {
-        super::json::load(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        match version {
+            0 => Self::from_payload(payload),
+            found => Err(PersistError::OldVersion {
+                kind: Self::KIND,
+                found,
+            }),
+        }
     }
 }
 

@@ -9,6 +9,7 @@ use crate::coarse_start::approach;
 use crate::user_parts::l_bracket_outline;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::nalgebra::{Translation3, UnitQuaternion};
+use eyeinhand::persist::PersistError;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{
     Observer, OrientationSource, Outcome, ServoError, SupervisedConfig, SupervisedServo, TeachEvent,
@@ -268,7 +269,7 @@ fn a_taught_servo_saves_and_loads_back_unchanged() {
     let truncated = &json[..json.len() / 2];
     assert!(matches!(
         SupervisedServo::load(truncated),
-        Err(ServoError::Corrupt(_))
+        Err(PersistError::Malformed(_))
     ));
 }
 

@@ -7,6 +7,7 @@
 
 use crate::coarse_start::approach;
 use eyeinhand::nalgebra::Isometry3;
+use eyeinhand::persist::PersistError;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
 use eyeinhand::servo::{EncoderConfig, Outcome, ServoReport};
@@ -166,7 +167,11 @@ fn the_same_seed_gives_the_same_episodes_and_a_saved_servo_continues_alike() {
     // Tampered files are typed errors.
     let text = String::from_utf8(saved).unwrap();
     for (from, to) in [
-        ("eyeinhand.reinforce.v1", "eyeinhand.reinforce.v0"),
+        (
+            "\"kind\":\"reinforce-servo\"",
+            "\"kind\":\"supervised-servo\"",
+        ),
+        ("\"version\":1,", "\"version\":2,"),
         ("\"translation_bins\":16", "\"translation_bins\":17"),
         ("\"max_images\":40", "\"max_images\":0"),
     ] {
@@ -175,7 +180,9 @@ fn the_same_seed_gives_the_same_episodes_and_a_saved_servo_continues_alike() {
         assert!(
             matches!(
                 ReinforceServo::load(bad.as_bytes()),
-                Err(eyeinhand::servo::ServoError::Corrupt(_))
+                Err(PersistError::WrongKind { .. }
+                    | PersistError::FutureVersion { .. }
+                    | PersistError::Invalid { .. })
             ),
             "{to}"
         );

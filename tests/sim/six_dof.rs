@@ -7,9 +7,10 @@
 
 use crate::six_dof_starts::{approach, start, within};
 use eyeinhand::nalgebra::Isometry3;
+use eyeinhand::persist::PersistError;
 use eyeinhand::prelude::*;
+use eyeinhand::servo::Dof;
 use eyeinhand::servo::cascade::{CascadeConfig, CascadeServo, PerspectiveFeatures, Stage};
-use eyeinhand::servo::{Dof, ServoError};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::{DEFAULT_APPROACH, random_camera_mount};
 use rand::SeedableRng;
@@ -153,12 +154,12 @@ fn a_taught_cascade_saves_and_loads_back_and_refuses_corrupt_data() {
     assert_eq!(back, servo);
     assert!(matches!(
         CascadeServo::load(&json[..json.len() / 2]),
-        Err(ServoError::Corrupt(_))
+        Err(PersistError::Malformed(_))
     ));
     let text = String::from_utf8(json).unwrap();
     let bad = text.replacen("\"scale\":[", "\"scale\":[-1.0,", 1);
     assert!(matches!(
         CascadeServo::load(bad.as_bytes()),
-        Err(ServoError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
 }

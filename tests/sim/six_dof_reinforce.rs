@@ -7,9 +7,10 @@
 //! the goal for teaching, places the starts and scores.
 
 use crate::six_dof_starts::{approach, start, within};
+use eyeinhand::persist::PersistError;
 use eyeinhand::prelude::*;
+use eyeinhand::servo::Dof;
 use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
-use eyeinhand::servo::{Dof, ServoError};
 use eyeinhand::sim::DEFAULT_APPROACH;
 use eyeinhand::sim::parts::catalogue;
 use rand::SeedableRng;
@@ -59,14 +60,14 @@ fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
     assert_eq!(ReinforceCascadeServo::load(json.as_slice()).unwrap(), servo);
     assert!(matches!(
         ReinforceCascadeServo::load(&json[..json.len() / 2]),
-        Err(ServoError::Corrupt(_))
+        Err(PersistError::Malformed(_))
     ));
     let text = String::from_utf8(json).unwrap();
     let bad = text.replacen("\"bins\":16", "\"bins\":15", 1);
     assert_ne!(bad, text);
     assert!(matches!(
         ReinforceCascadeServo::load(bad.as_bytes()),
-        Err(ServoError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
 
     // Frozen, from fresh seeded starts: positioned and grasped.

@@ -1,0 +1,78 @@
+//! Every saved servo carries the envelope (format, kind, version); a file
+//! written before the envelope (a committed fixture of each servo) still
+//! loads, saves again in the envelope and loads back equal; a version
+//! newer than this crate reads and a file of another kind are refused,
+//! typed.
+
+use eyeinhand::persist::{Persist, PersistError};
+use eyeinhand::servo::{CascadeServo, ReinforceCascadeServo, ReinforceServo, SupervisedServo};
+use std::fmt::Debug;
+
+fn fixture(name: &str) -> Vec<u8> {
+    let path = format!(
+        "{}/tests/fixtures/legacy/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Loads the legacy fixture `name` as a `T`, then checks the envelope of
+/// its new file and the refusals.
+fn migrates<T: Persist + PartialEq + Debug>(name: &str) {
+    let old = T::load(fixture(name).as_slice()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut file = Vec::new();
+    old.save(&mut file).unwrap();
+    let text = String::from_utf8(file).unwrap();
+    let head = format!(
+        r#"{{"format":"eyeinhand","kind":"{}","version":{},"model":"#,
+        T::KIND,
+        T::VERSION
+    );
+    assert!(text.starts_with(&head), "{name}: {}", &text[..80]);
+    assert_eq!(T::load(text.as_bytes()).unwrap(), old, "{name}");
+
+    let newer = text.replacen(
+        &format!("\"version\":{}", T::VERSION),
+        &format!("\"version\":{}", T::VERSION + 1),
+        1,
+    );
+    assert!(
+        matches!(T::load(newer.as_bytes()), Err(PersistError::FutureVersion { found, supported, .. })
+            if found == u64::from(T::VERSION) + 1 && supported == T::VERSION),
+        "{name}"
+    );
+    let other = text.replacen(T::KIND, "some-other-model", 1);
+    assert!(
+        matches!(
+            T::load(other.as_bytes()),
+            Err(PersistError::WrongKind { .. })
+        ),
+        "{name}"
+    );
+}
+
+#[test]
+fn every_servo_of_before_the_envelope_loads_and_saves_in_it() {
+    migrates::<SupervisedServo>("supervised.json");
+    migrates::<CascadeServo>("cascade.json");
+    migrates::<ReinforceServo>("reinforce.json");
+    migrates::<ReinforceCascadeServo>("reinforce_cascade.json");
+}
+
+#[test]
+fn a_legacy_file_of_one_servo_is_not_read_as_another() {
+    // The tagged formats name their kind: a reinforce file is foreign to
+    // the cascade, and an untagged supervised file fails the RL servo.
+    assert!(matches!(
+        ReinforceCascadeServo::load(fixture("reinforce.json").as_slice()),
+        Err(PersistError::Foreign { found: Some(f) }) if f == "eyeinhand.reinforce.v1"
+    ));
+    assert!(matches!(
+        ReinforceServo::load(fixture("supervised.json").as_slice()),
+        Err(PersistError::Foreign { found: None })
+    ));
+    assert!(matches!(
+        SupervisedServo::load(fixture("cascade.json").as_slice()),
+        Err(PersistError::Invalid { .. })
+    ));
+}

@@ -174,7 +174,10 @@ pub mod prelude {
     pub use crate::fuzzy::{BSplineBasis, FuzzyController, TrainingSet};
     pub use crate::learn::{GraspLearnerCascade, MultiModeLearner, QLearner, QTable, Task};
     pub use crate::persist::Persist;
-    pub use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
+    pub use crate::servo::{
+        Arm, Dof, HandCamera, Outcome, Servo, ServoReport, SupervisedConfig, SupervisedServo,
+        ToolMotion,
+    };
     #[cfg(feature = "sim")]
     pub use crate::sim::render::{RenderConfig, Renderer};
     #[cfg(feature = "sim")]

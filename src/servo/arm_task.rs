@@ -64,10 +64,10 @@ pub(super) trait Coder {
 pub(super) type LastMotion = (usize, Vec<f64>, usize);
 
 /// The arm as a [`Task`], for one episode.
-pub(super) struct ArmTask<'a, R, O, C: Coder> {
+pub(super) struct ArmTask<'a, R, C: Coder> {
     pub robot: &'a mut R,
     pub coder: &'a C,
-    pub observer: &'a mut O,
+    pub observer: &'a mut dyn Observer,
     pub episode: usize,
     pub temperature: Option<f64>,
     pub max_images: usize,
@@ -84,11 +84,11 @@ pub(super) struct ArmTask<'a, R, O, C: Coder> {
     pub last: Vec<LastMotion>,
 }
 
-impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
+impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
     pub fn new(
         robot: &'a mut R,
         coder: &'a C,
-        observer: &'a mut O,
+        observer: &'a mut dyn Observer,
         episode: usize,
         temperature: Option<f64>,
         max_images: usize,
@@ -182,7 +182,7 @@ impl<'a, R: Arm + HandCamera, O: Observer, C: Coder> ArmTask<'a, R, O, C> {
     }
 }
 
-impl<R: Arm + HandCamera, O: Observer, C: Coder> Task for ArmTask<'_, R, O, C> {
+impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
     type Error = ServoError;
 
     fn observe(&mut self, mode: usize) -> Result<Vec<f64>, ServoError> {

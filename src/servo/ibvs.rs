@@ -905,10 +905,10 @@ impl IbvsServo {
     ///
     /// # Errors
     /// As [`run`](Self::run).
-    pub fn run_observed<R: Arm + HandCamera, O: Observer + ?Sized>(
+    pub fn run_observed<R: Arm + HandCamera>(
         &self,
         robot: &mut R,
-        observer: &mut O,
+        observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         let mut report = ServoReport::start();
         for index in 0..self.config.max_images {

@@ -125,6 +125,86 @@ pub trait HandCamera {
     fn grab(&mut self) -> Result<image::RgbImage, Self::Error>;
 }
 
+/// A taught visual servo: from a coarse start, it moves the tool by
+/// hand-camera images alone until the image shows the goal view, and
+/// reports how the run ended ([`ServoReport::outcome`]: [`Outcome::Converged`]
+/// only when the last image's state is the goal view's within the servo's
+/// tolerance).
+///
+/// Every servo of this crate implements it: [`SupervisedServo`],
+/// [`CascadeServo`], [`ReinforceServo`], [`ReinforceCascadeServo`] (both
+/// learning from each run unless frozen) and the calibrated [`IbvsServo`];
+/// code that runs servos (a batch, a scoring loop, a pick) takes any
+/// `S: Servo`. A servo of several stages reports each stage to
+/// [`Observer::stage`], a learner each action to [`Observer::learner`].
+///
+/// ```no_run
+/// use eyeinhand::servo::{Arm, HandCamera, Servo, ServoError, ServoReport};
+///
+/// /// Runs `servo` once from each start that `place` sets up.
+/// fn runs<S: Servo, R: Arm + HandCamera>(
+///     servo: &mut S,
+///     robot: &mut R,
+///     mut place: impl FnMut(&mut R, usize),
+///     starts: usize,
+/// ) -> Result<Vec<ServoReport>, ServoError> {
+///     (0..starts)
+///         .map(|i| {
+///             place(robot, i);
+///             servo.run(robot)
+///         })
+///         .collect()
+/// }
+/// ```
+pub trait Servo {
+    /// One run from the current pose, `observer` watching every cycle.
+    fn run_observed<R: Arm + HandCamera>(
+        &mut self,
+        robot: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<ServoReport, ServoError>;
+
+    /// [`run_observed`](Self::run_observed) with nothing watching.
+    fn run<R: Arm + HandCamera>(&mut self, robot: &mut R) -> Result<ServoReport, ServoError> {
+        self.run_observed(robot, &mut NoObserver)
+    }
+}
+
+/// The servos whose own `run_observed` gives a [`ServoReport`]: the trait
+/// is theirs as it stands.
+macro_rules! servo_by_own_run {
+    ($($servo:ident),*) => {$(
+        impl Servo for $servo {
+            fn run_observed<R: Arm + HandCamera>(
+                &mut self,
+                robot: &mut R,
+                observer: &mut dyn Observer,
+            ) -> Result<ServoReport, ServoError> {
+                $servo::run_observed(self, robot, observer)
+            }
+        }
+    )*};
+}
+
+servo_by_own_run!(
+    SupervisedServo,
+    ReinforceServo,
+    ReinforceCascadeServo,
+    IbvsServo
+);
+
+/// The run as one servo run; the stages go to [`Observer::stage`] (and
+/// [`CascadeServo::run_observed`] also gives the per-image trace).
+impl Servo for CascadeServo {
+    fn run_observed<R: Arm + HandCamera>(
+        &mut self,
+        robot: &mut R,
+        observer: &mut dyn Observer,
+    ) -> Result<ServoReport, ServoError> {
+        CascadeServo::run_observed(self, robot, observer).map(|r| r.servo)
+    }
+}
+
 pub(crate) fn arm_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> ServoError {
     ServoError::Arm(Box::new(e))
 }

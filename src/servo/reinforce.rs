@@ -765,10 +765,10 @@ impl ReinforceServo {
     /// within the tolerances of the goal state; a lost part, a silhouette at
     /// the border and a state beyond the coded range stop the run before
     /// any further motion. `observer` sees every cycle and learner action.
-    pub fn run_observed<R: Arm + HandCamera, O: Observer>(
+    pub fn run_observed<R: Arm + HandCamera>(
         &mut self,
         robot: &mut R,
-        observer: &mut O,
+        observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         let (options, temperature, mut rng) =
             episode_options(&self.config, Turns::Alternating, self.episodes, self.frozen)?;

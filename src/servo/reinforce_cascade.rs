@@ -1063,10 +1063,10 @@ impl ReinforceCascadeServo {
     /// and learner action ([`super::LearnerEvent::mode`] names the
     /// learner: [`TILT_X`], [`TILT_Y`], [`TRANSLATION`], [`ROTATION`],
     /// [`HEIGHT`]).
-    pub fn run_observed<R: Arm + HandCamera, O: Observer>(
+    pub fn run_observed<R: Arm + HandCamera>(
         &mut self,
         robot: &mut R,
-        observer: &mut O,
+        observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         let p = &self.config.planar;
         let (options, temperature, mut rng) =

@@ -57,15 +57,22 @@ mod rapier_math;
 pub mod render;
 pub mod scene;
 pub mod snapshot;
+mod table;
 
 pub use batch::{BatchError, MAX_BATCH_THREADS, run_batch};
 pub use cell::{Cell, CellError, survey_pose};
 pub use error::SimError;
 pub use frames::Frame;
 pub use mesh::TriMesh;
-pub use snapshot::{Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface};
+pub use snapshot::{
+    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TextureId,
+};
+pub use table::{
+    PATTERN_SIDE, TableLook, TableTexture, printed_texture, wood_texture, woven_texture,
+};
 
 use crate::servo::{Arm, ToolMotion};
+use image::RgbImage;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parts::PartSpec;
 use puma::Puma;
@@ -238,8 +245,12 @@ pub struct Scenario {
     /// above the grasp pose (translation (0, 0, −0.03): the tool z points
     /// down).
     pub start: Isometry3<f64>,
-    /// Grey level of the table in [0, 1]. Default 0.45.
+    /// Grey level of the table in [0, 1], where [`Scenario::table`] is
+    /// [`TableLook::Grey`]. Default 0.45.
     pub table_grey: f32,
+    /// How the table top looks beneath its grain. Default
+    /// [`TableLook::Grey`].
+    pub table: TableLook,
     /// Physics. Default [`PhysicsConfig::default`].
     pub physics: PhysicsConfig,
     /// Grasp. Default [`GraspConfig::default`].
@@ -267,6 +278,7 @@ impl Default for Scenario {
             lighting: Lighting::default(),
             start: Isometry3::translation(0.0, 0.0, -0.03),
             table_grey: 0.45,
+            table: TableLook::Grey,
             physics: PhysicsConfig::default(),
             grasp: GraspConfig::default(),
             motion: MotionConfig::default(),
@@ -352,6 +364,14 @@ impl Scenario {
         {
             return bad("camera intrinsics out of range".into());
         }
+        if !(0.0..=1.0).contains(&self.table_grey) {
+            return bad(format!("table grey {} not in [0, 1]", self.table_grey));
+        }
+        if let TableLook::Color(c) = self.table
+            && !c.iter().all(|v| (0.0..=1.0).contains(v))
+        {
+            return bad(format!("table colour {c:?} not in [0, 1]"));
+        }
         self.parts.iter().try_for_each(PartSpec::validate)
     }
 }
@@ -413,6 +433,12 @@ impl ScenarioBuilder {
         self
     }
 
+    /// How the table top looks.
+    pub fn table(mut self, table: TableLook) -> Self {
+        self.inner.table = table;
+        self
+    }
+
     /// The region for random placements.
     pub fn region(mut self, region: TableRegion) -> Self {
         self.inner.region = region;
@@ -447,6 +473,8 @@ impl ScenarioBuilder {
 /// Mesh ids in snapshots: the table, the arm's visuals from this base, the
 /// parts from this base.
 const TABLE_MESH: MeshId = MeshId(1);
+/// Texture id of a [`TableLook::Texture`] in snapshots.
+const TABLE_TEXTURE: TextureId = TextureId(1);
 const ARM_MESH_BASE: u64 = 100;
 const PART_MESH_BASE: u64 = 1000;
 
@@ -759,16 +787,7 @@ impl Testbed {
                 self.scenario.region.centre[1],
                 -0.02,
             ),
-            material: Material {
-                color: [self.scenario.table_grey; 3],
-                specular: 0.05,
-                shininess: 8.0,
-                surface: Surface::Granular {
-                    seed: self.scenario.seed,
-                    grain: 0.002,
-                    contrast: 0.25,
-                },
-            },
+            material: self.table_material(),
         });
         for (i, p) in self.scenario.parts.iter().enumerate() {
             if let Some(pose) = self.scene.part_pose(i) {
@@ -780,6 +799,7 @@ impl Testbed {
                         specular: 0.25,
                         shininess: 32.0,
                         surface: Surface::Smooth,
+                        soiled: true,
                     },
                 });
             }
@@ -807,12 +827,53 @@ impl Testbed {
         out
     }
 
+    /// The table top's look: its colour or image under the grain.
+    fn table_material(&self) -> Material {
+        let (seed, grain, contrast) = (self.scenario.seed, 0.002, 0.25);
+        let granular = Surface::Granular {
+            seed,
+            grain,
+            contrast,
+        };
+        let (color, surface) = match &self.scenario.table {
+            TableLook::Grey => ([self.scenario.table_grey; 3], granular),
+            TableLook::Color(c) => (*c, granular),
+            TableLook::Texture(t) => (
+                [1.0; 3],
+                Surface::Image {
+                    texture: TABLE_TEXTURE,
+                    tile: t.tile(),
+                    rotation: t.rotation(),
+                    seed,
+                    grain,
+                    contrast,
+                },
+            ),
+        };
+        Material {
+            color,
+            specular: 0.05,
+            shininess: 8.0,
+            surface,
+            soiled: true,
+        }
+    }
+
+    /// The images the table's material names.
+    fn textures(&self) -> BTreeMap<TextureId, Arc<RgbImage>> {
+        match &self.scenario.table {
+            TableLook::Texture(t) => [(TABLE_TEXTURE, Arc::clone(t.image()))].into(),
+            _ => BTreeMap::new(),
+        }
+    }
+
     /// What the hand camera sees: the table, the parts, the fingers and the
     /// arm (the camera's own housing left out), from the camera pose =
     /// flange pose × [`Scenario::camera_mount`].
     pub fn hand_snapshot(&self) -> SceneSnapshot {
         SceneSnapshot {
             meshes: self.meshes.clone(),
+            textures: self.textures(),
             instances: self.instances(false),
             camera: self.scenario.camera.at(self.hand_camera_pose()),
             lighting: self.scenario.lighting,
@@ -831,6 +892,7 @@ impl Testbed {
         };
         SceneSnapshot {
             meshes: self.meshes.clone(),
+            textures: self.textures(),
             instances: self.instances(true),
             camera: render::overview_camera(&Point3::new(cx, cy, 0.0), 0.9, &intrinsics),
             lighting: self.scenario.lighting,

@@ -465,6 +465,7 @@ impl Puma {
                         specular: 0.3,
                         shininess: 24.0,
                         surface: Surface::Smooth,
+                        soiled: false,
                     },
                 });
             }

@@ -2,6 +2,7 @@
 //! instant, produced by the testbed and consumed by [`super::render`].
 
 use super::mesh::TriMesh;
+use image::RgbImage;
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -11,6 +12,12 @@ use std::sync::Arc;
 /// an id once and reuses it for every later frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct MeshId(pub u64);
+
+/// Stable identity of a texture image across snapshots: a renderer uploads
+/// the image of an id once and reuses it while the snapshot's image of that
+/// id stays the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct TextureId(pub u64);
 
 /// How a surface looks.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,6 +30,13 @@ pub struct Material {
     pub shininess: f32,
     /// Surface texture.
     pub surface: Surface,
+    /// Whether the renderer's soiling
+    /// ([`RenderConfig::soiling`](super::render::RenderConfig::soiling))
+    /// dirties it: a [`Surface::Smooth`] surface with stains, a textured
+    /// one with dust. The testbed soils the parts and the table, not the
+    /// arm. Absent from a saved material: `false`.
+    #[serde(default)]
+    pub soiled: bool,
 }
 
 /// A procedural surface texture.
@@ -38,6 +52,30 @@ pub enum Surface {
         /// Grain size, metres.
         grain: f32,
         /// Relative brightness variation in [0, 1].
+        contrast: f32,
+    },
+    /// An image of [`SceneSnapshot::textures`] tiled over the surface's
+    /// body-frame x–y plane, multiplying [`Material::color`], with the
+    /// granular noise of [`Surface::Granular`] on top. Texel (0, 0)'s
+    /// corner is at the body origin; the image's rows (its column index
+    /// growing) run along the body x axis turned by `rotation` about z, its
+    /// columns along the turned y axis; one tile spans `tile` metres along
+    /// both. The image is
+    /// filtered trilinearly from its mipmaps, so a far view shows its
+    /// average colour, not aliasing.
+    Image {
+        /// Which image of [`SceneSnapshot::textures`].
+        texture: TextureId,
+        /// Side of one tile, metres, in
+        /// [`MIN_TILE`](super::render::MIN_TILE)`..=`[`MAX_TILE`](super::render::MAX_TILE).
+        tile: f32,
+        /// Turn of the tiling about the body z axis, radians, finite.
+        rotation: f32,
+        /// Seed of the granular noise.
+        seed: u64,
+        /// Grain size of the noise, metres, positive.
+        grain: f32,
+        /// Relative brightness variation of the noise in [0, 1]; 0 for none.
         contrast: f32,
     },
 }
@@ -115,6 +153,10 @@ impl Default for Lighting {
 pub struct SceneSnapshot {
     /// The meshes the instances use, by id.
     pub meshes: BTreeMap<MeshId, Arc<TriMesh>>,
+    /// The images of the instances' [`Surface::Image`] surfaces, by id,
+    /// each at most [`MAX_TEXTURE_SIDE`](super::render::MAX_TEXTURE_SIDE)
+    /// pixels on a side; empty where no surface has one.
+    pub textures: BTreeMap<TextureId, Arc<RgbImage>>,
     /// What is where.
     pub instances: Vec<Instance>,
     /// The camera to draw from.

@@ -46,6 +46,7 @@ pub fn table_material(seed: u64) -> Material {
             grain: 0.0015,
             contrast: 0.3,
         },
+        soiled: true,
     }
 }
 
@@ -55,6 +56,7 @@ pub fn plastic(color: [f32; 3]) -> Material {
         specular: 0.4,
         shininess: 80.0,
         surface: Surface::Smooth,
+        soiled: true,
     }
 }
 
@@ -99,6 +101,7 @@ pub fn cell(seed: u64, camera: PinholeCamera) -> SceneSnapshot {
     }));
     SceneSnapshot {
         meshes: meshes(),
+        textures: Default::default(),
         instances,
         camera,
         lighting: Lighting::default(),

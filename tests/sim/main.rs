@@ -28,6 +28,7 @@ mod pick;
 #[cfg(feature = "record")]
 mod record_mcap;
 mod reinforce;
+mod render_appearance_options;
 mod render_errors;
 mod render_geometry;
 mod render_golden;

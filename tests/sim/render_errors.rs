@@ -20,9 +20,11 @@ fn scene() -> SceneSnapshot {
                 specular: 0.3,
                 shininess: 20.0,
                 surface: Surface::Smooth,
+                soiled: false,
             },
         }],
         camera: overview_camera(&Point3::origin(), 0.2, &Intrinsics::default()),
+        textures: Default::default(),
         lighting: Lighting::default(),
     }
 }

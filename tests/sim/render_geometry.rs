@@ -15,6 +15,7 @@ fn white() -> Material {
         specular: 0.0,
         shininess: 1.0,
         surface: Surface::Smooth,
+        soiled: false,
     }
 }
 
@@ -103,6 +104,7 @@ fn marker_centres_land_where_the_pinhole_model_predicts() {
             .collect(),
         instances,
         camera,
+        textures: Default::default(),
         lighting: flat_light(),
     };
     let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
@@ -145,6 +147,7 @@ fn box_silhouette_from_above_has_its_analytic_area() {
             material: white(),
         }],
         camera,
+        textures: Default::default(),
         lighting: flat_light(),
     };
     let distance = height - 2.0 * half[2] as f64;

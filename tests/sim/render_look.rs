@@ -29,6 +29,7 @@ fn matte(color: [f32; 3]) -> Material {
         specular: 0.0,
         shininess: 1.0,
         surface: Surface::Smooth,
+        soiled: false,
     }
 }
 
@@ -47,6 +48,7 @@ fn block_scene(material: Material, lighting: Lighting, camera: PinholeCamera) ->
             material,
         }],
         camera,
+        textures: Default::default(),
         lighting,
     }
 }
@@ -90,9 +92,11 @@ fn granular_table_matches_its_cpu_reference() {
                     grain: texture.grain,
                     contrast: texture.contrast,
                 },
+                soiled: false,
             },
         }],
         camera,
+        textures: Default::default(),
         lighting: Lighting {
             intensity: 0.0,
             ambient: 1.0,
@@ -186,6 +190,7 @@ fn specular_highlights_follow_blinn_phong() {
         specular: 0.5,
         shininess,
         surface: Surface::Smooth,
+        soiled: false,
     };
     let lighting = Lighting {
         direction: Vector3::new(0.0, 0.0, -1.0),
@@ -248,6 +253,7 @@ fn shadow_scene(camera: PinholeCamera) -> SceneSnapshot {
             },
         ],
         camera,
+        textures: Default::default(),
         lighting: Lighting {
             direction: Vector3::new(1.0, 0.0, -1.0),
             color: [1.0; 3],

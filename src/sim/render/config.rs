@@ -1,6 +1,6 @@
 //! Renderer settings that are not part of the scene: which adapter, how many
-//! samples per pixel, shadows, and the optical and sensor disturbances of
-//! the robustness tests.
+//! samples per pixel, shadows, and the optical, sensor and soiling
+//! disturbances of the robustness tests.
 
 use super::adapter::AdapterPreference;
 use super::error::RenderError;
@@ -85,6 +85,61 @@ impl Default for SensorNoise {
     }
 }
 
+/// Soiling (the paper's §9: "robust even when ... objects are soiled"):
+/// dark and light stains on the parts and dust specks on the table, seeded,
+/// fixed to the bodies so that they move with them.
+///
+/// It dirties only the instances whose [`Material::soiled`] is set: a
+/// [`Surface::Smooth`] surface gets stains, a textured one
+/// ([`Surface::Granular`], [`Surface::Image`]) gets dust. The stains are a
+/// two-octave value noise in the body frame, its lattice turned obliquely
+/// to the body axes so that every flat face cuts it alike; where the noise
+/// is in its lowest `coverage / 2` quantile the face is darkened, in its
+/// highest lightened. They are fixed by the seed and the instance's mesh
+/// id (instances of one mesh share them). Dust lies on a square lattice of
+/// side `speck_size` in the body x–y plane: a `dust` fraction of its cells
+/// holds one round speck, a quarter cell in radius, dark or light alike
+/// often. A dark stain or speck multiplies the diffuse colour by
+/// `1 − contrast` at its core, a light one moves it that fraction of the
+/// way to the light grey of [`SOIL_LIGHT`](super::SOIL_LIGHT).
+///
+/// [`Material::soiled`]: crate::sim::Material::soiled
+/// [`Surface::Smooth`]: crate::sim::Surface::Smooth
+/// [`Surface::Granular`]: crate::sim::Surface::Granular
+/// [`Surface::Image`]: crate::sim::Surface::Image
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Soiling {
+    /// Seed of the stains and the dust. Default 0.
+    pub seed: u64,
+    /// Fraction of a soiled smooth surface under a stain (half of it dark,
+    /// half light), in [0, 1]. Default 0.3.
+    pub coverage: f32,
+    /// Strength of a stain's or speck's core, in (0, 1]. Default 0.3.
+    pub contrast: f32,
+    /// Lattice spacing of the stains' noise, metres, in [0.0005, 0.05]:
+    /// stains are about this wide. Default 0.004.
+    pub stain_size: f32,
+    /// Fraction of the dust lattice's cells that hold a speck, in [0, 1]
+    /// (a speck covers π/16 of its cell). Default 0.2.
+    pub dust: f32,
+    /// Side of a dust lattice cell, metres, in [0.0002, 0.01]: a speck is
+    /// half of it across. Default 0.0015.
+    pub speck_size: f32,
+}
+
+impl Default for Soiling {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            coverage: 0.3,
+            contrast: 0.3,
+            stain_size: 0.004,
+            dust: 0.2,
+            speck_size: 0.0015,
+        }
+    }
+}
+
 /// How the [`super::Renderer`] draws, beyond the scene itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RenderConfig {
@@ -107,6 +162,10 @@ pub struct RenderConfig {
     pub defocus: Option<Defocus>,
     /// Sensor noise, or `None` for a noise-free image. Default `None`.
     pub noise: Option<SensorNoise>,
+    /// Soiling of the parts and the table, or `None` for clean ones.
+    /// Default `None`. Absent from a saved configuration: `None`.
+    #[serde(default)]
+    pub soiling: Option<Soiling>,
     /// Colour where nothing is drawn, linear RGB in [0, 1]. Default black.
     pub background: [f32; 3],
 }
@@ -120,6 +179,7 @@ impl Default for RenderConfig {
             shadows: Some(Shadows::default()),
             defocus: None,
             noise: None,
+            soiling: None,
             background: [0.0; 3],
         }
     }
@@ -156,6 +216,30 @@ impl RenderConfig {
             && !(n.sigma > 0.0 && n.sigma <= 1.0)
         {
             return bad(format!("noise sigma {} not in (0, 1]", n.sigma));
+        }
+        if let Some(s) = &self.soiling {
+            let within = |v: f32, lo: f32, hi: f32| (lo..=hi).contains(&v);
+            if !within(s.coverage, 0.0, 1.0) {
+                return bad(format!("soiling coverage {} not in [0, 1]", s.coverage));
+            }
+            if !(s.contrast > 0.0 && s.contrast <= 1.0) {
+                return bad(format!("soiling contrast {} not in (0, 1]", s.contrast));
+            }
+            if !within(s.stain_size, 0.0005, 0.05) {
+                return bad(format!(
+                    "soiling stain size {} m not in [0.0005, 0.05]",
+                    s.stain_size
+                ));
+            }
+            if !within(s.dust, 0.0, 1.0) {
+                return bad(format!("soiling dust {} not in [0, 1]", s.dust));
+            }
+            if !within(s.speck_size, 0.0002, 0.01) {
+                return bad(format!(
+                    "soiling speck size {} m not in [0.0002, 0.01]",
+                    s.speck_size
+                ));
+            }
         }
         if !self.background.iter().all(|c| (0.0..=1.0).contains(c)) {
             return bad(format!("background {:?} not in [0, 1]", self.background));
@@ -208,6 +292,12 @@ impl RenderConfigBuilder {
         self
     }
 
+    /// Sets [`RenderConfig::soiling`].
+    pub fn soiling(mut self, soiling: Option<Soiling>) -> Self {
+        self.config.soiling = soiling;
+        self
+    }
+
     /// Sets [`RenderConfig::background`].
     pub fn background(mut self, background: [f32; 3]) -> Self {
         self.config.background = background;
@@ -230,6 +320,48 @@ mod tests {
         assert_eq!(RenderConfig::default().validate(), Ok(()));
     }
 
+    /// Each soiling setting is accepted at the ends of its documented
+    /// range and refused just outside them.
+    #[test]
+    fn soiling_ranges_are_the_documented_ones() {
+        type Set = fn(&mut Soiling, f32);
+        let fields: [(Set, f32, f32, bool); 5] = [
+            (|s, v| s.coverage = v, 0.0, 1.0, true),
+            (|s, v| s.contrast = v, 0.0, 1.0, false),
+            (|s, v| s.stain_size = v, 0.0005, 0.05, true),
+            (|s, v| s.dust = v, 0.0, 1.0, true),
+            (|s, v| s.speck_size = v, 0.0002, 0.01, true),
+        ];
+        let check = |set: Set, v: f32| {
+            let mut soiling = Soiling::default();
+            set(&mut soiling, v);
+            RenderConfig::builder()
+                .soiling(Some(soiling))
+                .build()
+                .is_ok()
+        };
+        for (set, lo, hi, closed_below) in fields {
+            assert_eq!(check(set, lo), closed_below, "{lo}");
+            assert!(check(set, hi), "{hi}");
+            assert!(!check(set, hi * 1.001 + 1e-6), "above {hi}");
+            assert!(!check(set, lo * 0.999 - 1e-6), "below {lo}");
+            assert!(!check(set, f32::NAN));
+        }
+        assert_eq!(RenderConfig::default().soiling, None);
+        let d = Soiling::default();
+        assert_eq!(
+            (
+                d.seed,
+                d.coverage,
+                d.contrast,
+                d.stain_size,
+                d.dust,
+                d.speck_size
+            ),
+            (0, 0.3, 0.3, 0.004, 0.2, 0.0015)
+        );
+    }
+
     #[test]
     fn out_of_range_settings_are_typed_errors() {
         let cases = [
@@ -250,6 +382,12 @@ mod tests {
                 }))
                 .build(),
             RenderConfig::builder().background([2.0, 0.0, 0.0]).build(),
+            RenderConfig::builder()
+                .soiling(Some(Soiling {
+                    coverage: f32::NAN,
+                    ..Soiling::default()
+                }))
+                .build(),
         ];
         for case in cases {
             assert!(

@@ -52,6 +52,23 @@ pub enum RenderError {
         /// The missing [`crate::sim::MeshId`] number.
         id: u64,
     },
+    /// An instance names a texture that is neither in the snapshot nor
+    /// uploaded.
+    #[error("instance {instance} uses texture {id}, which the snapshot does not contain")]
+    MissingTexture {
+        /// Index of the instance in [`crate::sim::SceneSnapshot::instances`].
+        instance: usize,
+        /// The missing [`crate::sim::TextureId`] number.
+        id: u64,
+    },
+    /// A texture image that cannot be drawn (empty or too large).
+    #[error("invalid texture {id}: {reason}")]
+    InvalidTexture {
+        /// The texture's [`crate::sim::TextureId`] number.
+        id: u64,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// An instance with a non-finite pose or an out-of-range material.
     #[error("invalid instance {instance}: {reason}")]
     InvalidInstance {

@@ -42,7 +42,7 @@ pub(crate) fn seed_words(seed: u64) -> [u32; 2] {
 /// spatial hash of Teschner et al. (2003, large odd multipliers and xor),
 /// then two PCG rounds with the seed words, which is half the cost of one
 /// PCG round per coordinate with no visible pattern.
-fn lattice(x: i32, y: i32, z: i32, seed: [u32; 2]) -> f32 {
+pub(crate) fn lattice(x: i32, y: i32, z: i32, seed: [u32; 2]) -> f32 {
     let mix = (x as u32).wrapping_mul(0x8da6_b343)
         ^ (y as u32).wrapping_mul(0xd816_3841)
         ^ (z as u32).wrapping_mul(0xcb1a_b31f);
@@ -55,23 +55,27 @@ fn smooth(t: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// The value noise in [0, 1) at `p` on a lattice of spacing `grain`.
+pub(crate) fn value_noise(p: [f32; 3], grain: f32, seed: [u32; 2]) -> f32 {
+    let q = p.map(|c| c / grain);
+    let cell = q.map(f32::floor);
+    let f: [f32; 3] = std::array::from_fn(|i| smooth(q[i] - cell[i]));
+    let c = cell.map(|c| c as i32);
+    let mut value = 0.0;
+    for corner in 0..8 {
+        let d = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
+        let w: f32 = (0..3)
+            .map(|i| if d[i] == 1 { f[i] } else { 1.0 - f[i] })
+            .product();
+        value += w * lattice(c[0] + d[0], c[1] + d[1], c[2] + d[2], seed);
+    }
+    value
+}
+
 impl GranularTexture {
     /// The noise value in [0, 1) at `p`, body frame, metres.
     pub fn value_at(&self, p: [f32; 3]) -> f32 {
-        let seed = seed_words(self.seed);
-        let q = p.map(|c| c / self.grain);
-        let cell = q.map(f32::floor);
-        let f: [f32; 3] = std::array::from_fn(|i| smooth(q[i] - cell[i]));
-        let c = cell.map(|c| c as i32);
-        let mut value = 0.0;
-        for corner in 0..8 {
-            let d = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
-            let w: f32 = (0..3)
-                .map(|i| if d[i] == 1 { f[i] } else { 1.0 - f[i] })
-                .product();
-            value += w * lattice(c[0] + d[0], c[1] + d[1], c[2] + d[2], seed);
-        }
-        value
+        value_noise(p, self.grain, seed_words(self.seed))
     }
 
     /// The factor the diffuse colour is multiplied by at `p`:

@@ -8,8 +8,11 @@
 //! whose highlights are a real disturbance for the MaxDiff colourfulness of
 //! eq. (1). One directional light with adjustable direction, intensity and
 //! colour, an ambient term, and optional soft shadows (a shadow map with
-//! percentage-closer filtering) complete the look. Defocus blur and sensor
-//! noise ([`Defocus`], [`SensorNoise`]) serve the robustness claims of §9.
+//! percentage-closer filtering) complete the look. A surface may instead
+//! carry an image tiled over it ([`Surface::Image`](crate::sim::Surface::Image)),
+//! for tables that are not grey. Defocus blur, sensor noise and soiling
+//! ([`Defocus`], [`SensorNoise`], [`Soiling`]) serve the robustness claims
+//! of §9.
 //!
 //! The renderer is headless: wgpu 30, no window or surface. It picks a real
 //! GPU where there is one, else the CPU fallback (Mesa llvmpipe through
@@ -68,16 +71,19 @@
 //!     specular: 0.05,
 //!     shininess: 8.0,
 //!     surface: Surface::Granular { seed: 7, grain: 0.002, contrast: 0.25 },
+//!     soiled: false,
 //! };
 //! let yellow = Material {
 //!     color: [0.9, 0.7, 0.05],
 //!     specular: 0.5,
 //!     shininess: 40.0,
 //!     surface: Surface::Smooth,
+//!     soiled: false,
 //! };
 //! let camera = overview_camera(&Point3::new(0.0, 0.0, 0.0), 0.4, &Intrinsics::default());
 //! let scene = SceneSnapshot {
 //!     meshes,
+//!     textures: Default::default(),
 //!     instances: vec![
 //!         Instance { mesh: table, pose: Isometry3::translation(0.0, 0.0, -0.01), material: grey },
 //!         Instance { mesh: cube, pose: Isometry3::translation(0.05, 0.02, 0.0125), material: yellow },
@@ -110,11 +116,15 @@ mod error;
 mod granular;
 mod renderer;
 mod shadow;
+mod soiling;
+mod texture;
 
 pub use adapter::{AdapterPreference, AdapterSummary};
 pub use camera::{Intrinsics, hand_camera, look_at, look_at_pose, overview_camera, project};
-pub use config::{Defocus, RenderConfig, RenderConfigBuilder, SensorNoise, Shadows};
+pub use config::{Defocus, RenderConfig, RenderConfigBuilder, SensorNoise, Shadows, Soiling};
 pub use effects::{apply_defocus, apply_noise};
 pub use error::RenderError;
 pub use granular::GranularTexture;
 pub use renderer::Renderer;
+pub use soiling::SOIL_LIGHT;
+pub use texture::{MAX_TEXTURE_SIDE, MAX_TILE, MIN_TILE};

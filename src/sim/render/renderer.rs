@@ -8,9 +8,11 @@ use super::effects;
 use super::error::RenderError;
 use super::granular::seed_words;
 use super::shadow::{self, Bounds, LightView};
+use super::soiling::SOIL_LIGHT;
+use super::texture::{self, MAX_TEXTURE_SIDE, MAX_TILE, MIN_TILE};
 use crate::sim::mesh::TriMesh;
 use crate::sim::snapshot::{
-    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface,
+    Instance, Lighting, Material, MeshId, PinholeCamera, SceneSnapshot, Surface, TextureId,
 };
 use bytemuck::{Pod, Zeroable};
 use image::RgbImage;
@@ -32,6 +34,8 @@ struct FrameRaw {
     light_color: [f32; 4],
     shadow: [f32; 4],
     window: [f32; 4],
+    soil: [f32; 4],
+    dust: [f32; 4],
 }
 
 /// One instance as the vertex shader reads it (step mode: instance).
@@ -42,6 +46,8 @@ struct InstanceRaw {
     albedo: [f32; 4],
     surface: [f32; 4],
     seed: [u32; 2],
+    tiling: [f32; 4],
+    soil_seed: [u32; 2],
 }
 
 /// Position and normal, interleaved.
@@ -64,6 +70,20 @@ struct GpuMesh {
     radius: f64,
 }
 
+/// An uploaded image of [`SceneSnapshot::textures`], bound for
+/// `fs_textured`.
+struct GpuTexture {
+    bind: wgpu::BindGroup,
+}
+
+/// What the textured pipeline is built from, on the first textured draw.
+struct TexturedParts {
+    shader: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    bind_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+}
+
 /// Attachments and readback buffer of one image size.
 struct Target {
     width: u32,
@@ -78,18 +98,23 @@ struct Target {
 
 /// The off-screen renderer of the hand camera and the overview camera.
 ///
-/// Meshes are uploaded the first time their [`MeshId`] is drawn and reused
-/// for every later frame while the snapshot's mesh of that id stays the
-/// same (a renderer handed on to another testbed uploads the meshes that
-/// differ under the same id); image-sized attachments are kept until the image
-/// size changes.
+/// Meshes and texture images are uploaded the first time their
+/// [`MeshId`] or [`TextureId`] is drawn and reused for every later frame
+/// while the snapshot's mesh or image of that id stays the same (a renderer
+/// handed on to another testbed uploads the ones that differ under the
+/// same id); image-sized attachments are kept until the image size changes.
 pub struct Renderer {
     config: RenderConfig,
     adapter: AdapterSummary,
     max_size: u32,
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// Smooth surfaces, and all but images where soiling is off.
     scene_pipeline: wgpu::RenderPipeline,
+    /// Granular surfaces where soiling is on.
+    grain_pipeline: Option<wgpu::RenderPipeline>,
+    textured_parts: TexturedParts,
+    textured_pipeline: Option<wgpu::RenderPipeline>,
     shadow_pipeline: wgpu::RenderPipeline,
     frame_uniform: wgpu::Buffer,
     scene_bind: wgpu::BindGroup,
@@ -98,6 +123,11 @@ pub struct Renderer {
     meshes: HashMap<MeshId, GpuMesh>,
     /// The mesh each uploaded id was made from.
     sources: HashMap<MeshId, Arc<TriMesh>>,
+    textures: HashMap<TextureId, GpuTexture>,
+    /// The image each uploaded texture id was made from.
+    texture_sources: HashMap<TextureId, Arc<RgbImage>>,
+    /// The soiling's `soil` and `dust` uniforms (see frame.wgsl).
+    soil: [[f32; 4]; 2],
     instance_buffer: Option<(wgpu::Buffer, usize)>,
     target: Option<Target>,
     frame: u64,
@@ -118,9 +148,9 @@ impl std::fmt::Debug for Renderer {
 fn vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
     const VERTEX: [wgpu::VertexAttribute; 2] =
         wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-    const INSTANCE: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_array![
+    const INSTANCE: [wgpu::VertexAttribute; 9] = wgpu::vertex_attr_array![
         2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-        6 => Float32x4, 7 => Float32x4, 8 => Uint32x2
+        6 => Float32x4, 7 => Float32x4, 8 => Uint32x2, 9 => Float32x4, 10 => Uint32x2
     ];
     [
         wgpu::VertexBufferLayout {
@@ -152,6 +182,87 @@ fn shadow_vertex_layouts() -> [wgpu::VertexBufferLayout<'static>; 2] {
             attributes: &INSTANCE,
         },
     ]
+}
+
+/// Which dirt of the soiling a scene pipeline draws (`SOIL` in scene.wgsl).
+#[derive(Clone, Copy)]
+enum Dirt {
+    None = 0,
+    Stains = 1,
+    Dust = 2,
+}
+
+/// The scene pipeline of `layout` drawing with the fragment entry point
+/// `entry` of `shader`, and `dirt` where the soiling is on.
+fn build_scene_pipeline(
+    device: &wgpu::Device,
+    config: &RenderConfig,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    entry: &str,
+    dirt: Dirt,
+) -> wgpu::RenderPipeline {
+    let dirt = if config.soiling.is_some() {
+        dirt
+    } else {
+        Dirt::None
+    };
+    let soft = matches!(config.shadows, Some(s) if s.penumbra > 0.0);
+    let pcf_taps = if soft { 4.0 } else { 1.0 };
+    let layouts = vertex_layouts().map(Some);
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &layouts,
+        },
+        primitive: primitive_state(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: config.samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(entry),
+            // Constants, not uniform flags: software rasterisers run both
+            // sides of a branch, so only a shader built without the shadow
+            // lookups or the soiling saves their cost.
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &[
+                    ("SHADOWS", f64::from(u8::from(config.shadows.is_some()))),
+                    ("PCF_TAPS", pcf_taps),
+                    ("SOIL", f64::from(dirt as u8)),
+                ],
+                ..Default::default()
+            },
+            targets: &[Some(wgpu::ColorTargetState {
+                format: COLOR_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+fn primitive_state() -> wgpu::PrimitiveState {
+    wgpu::PrimitiveState {
+        topology: wgpu::PrimitiveTopology::TriangleList,
+        front_face: wgpu::FrontFace::Ccw,
+        cull_mode: Some(wgpu::Face::Back),
+        ..Default::default()
+    }
 }
 
 fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
@@ -340,63 +451,82 @@ impl Renderer {
                 .into(),
             ),
         });
-        let primitive = wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            front_face: wgpu::FrontFace::Ccw,
-            cull_mode: Some(wgpu::Face::Back),
-            ..Default::default()
-        };
+        let primitive = primitive_state();
         let scene_pipeline_layout =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("scene"),
                 bind_group_layouts: &[Some(&scene_layout)],
                 immediate_size: 0,
             });
-        let layouts = vertex_layouts().map(Some);
-        let pcf_taps = if soft { 4.0 } else { 1.0 };
-        let scene_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("scene"),
-            layout: Some(&scene_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &scene_shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &layouts,
-            },
-            primitive,
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: config.samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &scene_shader,
-                entry_point: Some("fs_main"),
-                // A constant, not a uniform flag: software rasterisers run
-                // both sides of a branch, so only a shader built without
-                // the shadow lookups saves their cost.
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[
-                        ("SHADOWS", f64::from(u8::from(config.shadows.is_some()))),
-                        ("PCF_TAPS", pcf_taps),
-                    ],
-                    ..Default::default()
-                },
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let scene_pipeline = build_scene_pipeline(
+            &device,
+            &config,
+            &scene_pipeline_layout,
+            &scene_shader,
+            "fs_main",
+            Dirt::Stains,
+        );
+        // Granular surfaces take the dust; without soiling they share the
+        // one pipeline.
+        let grain_pipeline = config.soiling.map(|_| {
+            build_scene_pipeline(
+                &device,
+                &config,
+                &scene_pipeline_layout,
+                &scene_shader,
+                "fs_main",
+                Dirt::Dust,
+            )
         });
+        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("surface image"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let textured_parts = TexturedParts {
+            layout: device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("scene, textured"),
+                bind_group_layouts: &[Some(&scene_layout), Some(&bind_layout)],
+                immediate_size: 0,
+            }),
+            shader: scene_shader,
+            bind_layout,
+            sampler: device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some("surface image"),
+                address_mode_u: wgpu::AddressMode::Repeat,
+                address_mode_v: wgpu::AddressMode::Repeat,
+                mag_filter: wgpu::FilterMode::Linear,
+                min_filter: wgpu::FilterMode::Linear,
+                mipmap_filter: wgpu::MipmapFilterMode::Linear,
+                ..Default::default()
+            }),
+        };
+        let soil = match &config.soiling {
+            Some(soiling) => {
+                let [dark, light] = soiling.stain_thresholds();
+                [
+                    [dark, light, soiling.stain_size, soiling.contrast],
+                    [soiling.dust, soiling.speck_size, SOIL_LIGHT, 0.0],
+                ]
+            }
+            None => [[0.0; 4]; 2],
+        };
         let shadow_pipeline_layout =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("shadow"),
@@ -439,6 +569,9 @@ impl Renderer {
             device,
             queue,
             scene_pipeline,
+            grain_pipeline,
+            textured_parts,
+            textured_pipeline: None,
             shadow_pipeline,
             frame_uniform,
             scene_bind,
@@ -446,6 +579,9 @@ impl Renderer {
             shadow_map,
             meshes: HashMap::new(),
             sources: HashMap::new(),
+            textures: HashMap::new(),
+            texture_sources: HashMap::new(),
+            soil,
             instance_buffer: None,
             target: None,
             frame: 0,
@@ -527,6 +663,9 @@ impl Renderer {
                 }
                 self.sources.insert(instance.mesh, Arc::clone(mesh));
             }
+            if let Surface::Image { texture: id, .. } = instance.material.surface {
+                self.ensure_texture(i, id, scene)?;
+            }
         }
 
         // Everything is drawn relative to the camera centre (see scene.wgsl).
@@ -550,7 +689,13 @@ impl Renderer {
         placed.sort_by(|a, b| a.far_end.total_cmp(&b.far_end));
         let raw: Vec<InstanceRaw> = placed
             .iter()
-            .map(|p| instance_raw(&p.pose.to_homogeneous(), &p.instance.material))
+            .map(|p| {
+                let soil_seed = self
+                    .config
+                    .soiling
+                    .map_or([0; 2], |s| s.mesh_seed(p.instance.mesh));
+                instance_raw(&p.pose.to_homogeneous(), &p.instance.material, soil_seed)
+            })
             .collect();
         let clip_from_world =
             camera::clip_from_camera(cam) * cam.pose.rotation.inverse().to_homogeneous();
@@ -602,6 +747,8 @@ impl Renderer {
             light_color: [light[0], light[1], light[2], scene.lighting.ambient],
             shadow,
             window,
+            soil: self.soil[0],
+            dust: self.soil[1],
         };
         self.queue
             .write_buffer(&self.frame_uniform, 0, bytemuck::bytes_of(&frame));
@@ -665,10 +812,30 @@ impl Renderer {
                 ..Default::default()
             });
             if let Some(instance_buffer) = instances {
-                pass.set_pipeline(&self.scene_pipeline);
-                pass.set_bind_group(0, &self.scene_bind, &[]);
                 pass.set_vertex_buffer(1, instance_buffer.slice(..));
-                draw_instances(&mut pass, &self.meshes, &placed);
+                let mut current: Option<&wgpu::RenderPipeline> = None;
+                for (i, Placed { instance, .. }) in placed.iter().enumerate() {
+                    let (pipeline, image) = match instance.material.surface {
+                        Surface::Image { texture, .. } => (
+                            self.textured_pipeline.as_ref().expect("made above"),
+                            Some(texture),
+                        ),
+                        Surface::Granular { .. } => (
+                            self.grain_pipeline.as_ref().unwrap_or(&self.scene_pipeline),
+                            None,
+                        ),
+                        Surface::Smooth => (&self.scene_pipeline, None),
+                    };
+                    if !current.is_some_and(|c| std::ptr::eq(c, pipeline)) {
+                        pass.set_pipeline(pipeline);
+                        pass.set_bind_group(0, &self.scene_bind, &[]);
+                        current = Some(pipeline);
+                    }
+                    if let Some(id) = image {
+                        pass.set_bind_group(1, &self.textures[&id].bind, &[]);
+                    }
+                    draw_one(&mut pass, &self.meshes, instance, i);
+                }
             }
         }
         encoder.copy_texture_to_buffer(
@@ -854,6 +1021,106 @@ impl Renderer {
         })
     }
 
+    /// Uploads the image `id` of `scene`, which instance `instance` uses,
+    /// unless the same image is on the GPU, and builds the textured
+    /// pipeline on its first use.
+    fn ensure_texture(
+        &mut self,
+        instance: usize,
+        id: TextureId,
+        scene: &SceneSnapshot,
+    ) -> Result<(), RenderError> {
+        let Some(image) = scene.textures.get(&id) else {
+            if self.textures.contains_key(&id) {
+                return Ok(());
+            }
+            return Err(RenderError::MissingTexture { instance, id: id.0 });
+        };
+        let known = self.texture_sources.get(&id);
+        if !known.is_some_and(|old| Arc::ptr_eq(old, image)) {
+            if !known.is_some_and(|old| **old == **image) {
+                let gpu = self.upload_texture(id, image)?;
+                self.textures.insert(id, gpu);
+            }
+            self.texture_sources.insert(id, Arc::clone(image));
+        }
+        if self.textured_pipeline.is_none() {
+            let parts = &self.textured_parts;
+            self.textured_pipeline = Some(build_scene_pipeline(
+                &self.device,
+                &self.config,
+                &parts.layout,
+                &parts.shader,
+                "fs_textured",
+                Dirt::Dust,
+            ));
+        }
+        Ok(())
+    }
+
+    fn upload_texture(&self, id: TextureId, image: &RgbImage) -> Result<GpuTexture, RenderError> {
+        let (w, h) = image.dimensions();
+        let max = MAX_TEXTURE_SIDE.min(self.max_size);
+        if w == 0 || h == 0 || w > max || h > max {
+            return Err(RenderError::InvalidTexture {
+                id: id.0,
+                reason: format!("{w} x {h} pixels: each side must be in 1..={max}"),
+            });
+        }
+        let levels = texture::mip_chain(image);
+        let gpu = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("surface image"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: levels.len() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for (level, (lw, lh, data)) in levels.iter().enumerate() {
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &gpu,
+                    mip_level: level as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                data,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(lw * 4),
+                    rows_per_image: Some(*lh),
+                },
+                wgpu::Extent3d {
+                    width: *lw,
+                    height: *lh,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        let view = gpu.create_view(&Default::default());
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("surface image"),
+            layout: &self.textured_parts.bind_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&self.textured_parts.sampler),
+                },
+            ],
+        });
+        Ok(GpuTexture { bind })
+    }
+
     fn write_instances(&mut self, raw: &[InstanceRaw]) {
         if raw.is_empty() {
             return;
@@ -965,15 +1232,25 @@ fn draw_instances(
     placed: &[Placed],
 ) {
     for (i, Placed { instance, .. }) in placed.iter().enumerate() {
-        let mesh = &meshes[&instance.mesh];
-        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-        let i = i as u32;
-        pass.draw_indexed(0..mesh.index_count, 0, i..i + 1);
+        draw_one(pass, meshes, instance, i);
     }
 }
 
-fn instance_raw(model: &Matrix4<f64>, material: &Material) -> InstanceRaw {
+/// Draws `instance`, the i-th of the instance buffer.
+fn draw_one(
+    pass: &mut wgpu::RenderPass<'_>,
+    meshes: &HashMap<MeshId, GpuMesh>,
+    instance: &Instance,
+    i: usize,
+) {
+    let mesh = &meshes[&instance.mesh];
+    pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+    pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+    let i = i as u32;
+    pass.draw_indexed(0..mesh.index_count, 0, i..i + 1);
+}
+
+fn instance_raw(model: &Matrix4<f64>, material: &Material, soil_seed: [u32; 2]) -> InstanceRaw {
     let [r, g, b] = material.color;
     let (kind, grain, contrast, seed) = match material.surface {
         Surface::Smooth => (0.0, 1.0, 0.0, 0),
@@ -981,13 +1258,28 @@ fn instance_raw(model: &Matrix4<f64>, material: &Material) -> InstanceRaw {
             seed,
             grain,
             contrast,
+        }
+        | Surface::Image {
+            seed,
+            grain,
+            contrast,
+            ..
         } => (1.0, grain, contrast, seed),
+    };
+    let turn = match material.surface {
+        Surface::Image { tile, rotation, .. } => {
+            let (sin, cos) = rotation.sin_cos();
+            [cos / tile, sin / tile]
+        }
+        _ => [0.0; 2],
     };
     InstanceRaw {
         model: columns(model),
         albedo: [r, g, b, material.specular],
         surface: [material.shininess, grain, contrast, kind],
         seed: seed_words(seed),
+        tiling: [turn[0], turn[1], f32::from(u8::from(material.soiled)), 0.0],
+        soil_seed,
     }
 }
 
@@ -1036,12 +1328,25 @@ fn validate_instance(index: usize, instance: &Instance) -> Result<(), RenderErro
     }
     if let Surface::Granular {
         grain, contrast, ..
+    }
+    | Surface::Image {
+        grain, contrast, ..
     } = m.surface
         && !(grain.is_finite() && grain > 0.0 && unit(contrast))
     {
         return bad(format!(
             "granular grain {grain} must be positive and contrast {contrast} in [0, 1]"
         ));
+    }
+    if let Surface::Image { tile, rotation, .. } = m.surface {
+        if !(MIN_TILE..=MAX_TILE).contains(&tile) {
+            return bad(format!(
+                "image tile {tile} m not in [{MIN_TILE}, {MAX_TILE}]"
+            ));
+        }
+        if !rotation.is_finite() {
+            return bad(format!("image rotation {rotation} is not finite"));
+        }
     }
     Ok(())
 }

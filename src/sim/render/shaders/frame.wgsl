@@ -15,6 +15,12 @@ struct Frame {
     // xy: texels of the map's width and height the window uses; z: one
     // over the map's side, texels; w: unused.
     window: vec4<f32>,
+    // Soiling (soiling.rs): x, y: the stain noise's dark and light
+    // thresholds; z: stain lattice spacing, metres; w: contrast.
+    soil: vec4<f32>,
+    // x: fraction of dust cells with a speck; y: dust cell side, metres;
+    // z: the light grey of light stains; w: unused.
+    dust: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;

@@ -1,12 +1,17 @@
 // The hand-camera look: Blinn–Phong shading of one directional light with
-// an ambient term, a percentage-closer-filtered shadow map, and the
-// procedural granular texture of the table (CPU reference: granular.rs).
+// an ambient term, a percentage-closer-filtered shadow map, the procedural
+// granular texture of the table (CPU reference: granular.rs), a tiled
+// image on textured surfaces (fs_textured) and soiling (CPU reference:
+// soiling.rs).
 // All positions are world coordinates relative to the camera centre, so
 // that f32 keeps sub-millimetre precision far from the world origin.
 
 // `Frame` and `frame` come from frame.wgsl, prepended by renderer.rs.
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
+// Only fs_textured reads these, so only its pipeline binds them.
+@group(1) @binding(0) var surface_image: texture_2d<f32>;
+@group(1) @binding(1) var surface_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -20,6 +25,11 @@ struct VertexIn {
     // x: shininess; y: grain, metres; z: contrast; w: 1 for granular.
     @location(7) surface: vec4<f32>,
     @location(8) seed: vec2<u32>,
+    // xy: cos and sin of the image's turn over its tile, per metre; z: 1
+    // where soiling applies.
+    @location(9) tiling: vec4<f32>,
+    // Seed words of the stains or dust on this mesh.
+    @location(10) soil_seed: vec2<u32>,
 };
 
 struct VertexOut {
@@ -33,6 +43,8 @@ struct VertexOut {
     // Where the shadow map is looked up: the light's view is orthographic,
     // hence affine, so the vertices' values interpolate to each fragment's.
     @location(6) light: vec3<f32>,
+    @location(7) @interpolate(flat) tiling: vec4<f32>,
+    @location(8) @interpolate(flat) soil_seed: vec2<u32>,
 };
 
 @vertex
@@ -51,6 +63,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.albedo = v.albedo;
     out.surface = v.surface;
     out.seed = v.seed;
+    out.tiling = v.tiling;
+    out.soil_seed = v.soil_seed;
     return out;
 }
 
@@ -80,6 +94,51 @@ fn granular(p: vec3<f32>, grain: f32, seed: vec2<u32>) -> f32 {
         value += w.x * w.y * w.z * lattice(c + d, seed);
     }
     return value;
+}
+
+// Set per pipeline, as SHADOWS below, so that soiling off costs nothing
+// and each surface pays only for its own dirt: 0 none, 1 stains (the
+// pipeline of smooth surfaces), 2 dust (that of textured ones).
+override SOIL: u32 = 0u;
+
+fn smooth_edge(lo: f32, hi: f32, x: f32) -> f32 {
+    let t = clamp((x - lo) / (hi - lo), 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+// The stains' two-octave noise on a lattice turned obliquely to the body
+// axes (soiling.rs: stain_noise).
+fn stain_noise(p: vec3<f32>, size: f32, seed: vec2<u32>) -> f32 {
+    let q = vec3<f32>(
+        dot(vec3<f32>(0.573138, -0.609007, 0.548292), p),
+        dot(vec3<f32>(0.740349, 0.671645, -0.027879), p),
+        dot(vec3<f32>(-0.351279, 0.421906, 0.835822), p),
+    );
+    let fine = seed ^ vec2<u32>(0x68e31da4u, 0xb5297a4du);
+    return (granular(q, size, seed) + 0.5 * granular(q, 0.5 * size, fine)) / 1.5;
+}
+
+// Signed strength of the stain at the body point p of a smooth surface:
+// −1 dark core, +1 light core (soiling.rs: stain_at).
+fn stain_amount(p: vec3<f32>, seed: vec2<u32>) -> f32 {
+    let v = stain_noise(p, frame.soil.z, seed);
+    let edge = 0.02;
+    return smooth_edge(frame.soil.y - edge, frame.soil.y + edge, v)
+        - (1.0 - smooth_edge(frame.soil.x - edge, frame.soil.x + edge, v));
+}
+
+// The same for the dust speck at p on a textured surface (soiling.rs:
+// speck_at).
+fn speck_amount(p: vec3<f32>, seed: vec2<u32>) -> f32 {
+    let uv = p.xy / frame.dust.y;
+    let cell = floor(uv);
+    let c = vec2<i32>(cell);
+    if lattice(vec3<i32>(c, 0), seed) >= frame.dust.x {
+        return 0.0;
+    }
+    let centre = 0.3 + 0.4 * vec2<f32>(lattice(vec3<i32>(c, 1), seed), lattice(vec3<i32>(c, 2), seed));
+    let core = 1.0 - smooth_edge(0.2, 0.3, length(uv - cell - centre));
+    return select(core, -core, lattice(vec3<i32>(c, 3), seed) < 0.5);
 }
 
 // Set per pipeline: a uniform flag would not do, as a software rasteriser
@@ -130,12 +189,24 @@ fn lit_fraction(p: vec3<f32>) -> f32 {
     return 0.25 * sum;
 }
 
-@fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    var albedo = in.albedo.rgb;
+// The lit colour of a fragment whose diffuse colour before grain and
+// soiling is `base`.
+fn shade(in: VertexOut, base: vec3<f32>) -> vec4<f32> {
+    var albedo = base;
     if in.surface.w > 0.5 {
         let value = granular(in.body, in.surface.y, in.seed);
         albedo = max(albedo * (1.0 + in.surface.z * (2.0 * value - 1.0)), vec3<f32>(0.0));
+    }
+    if SOIL != 0u && in.tiling.z > 0.5 {
+        var amount: f32;
+        if SOIL == 1u {
+            amount = stain_amount(in.body, in.soil_seed);
+        } else {
+            amount = speck_amount(in.body, in.soil_seed);
+        }
+        let dark = frame.soil.w * max(-amount, 0.0);
+        let light = frame.soil.w * max(amount, 0.0);
+        albedo = albedo * (1.0 - dark) + (vec3<f32>(frame.dust.z) - albedo) * light;
     }
     let n = normalize(in.normal);
     let l = frame.light_dir.xyz;
@@ -150,4 +221,20 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let color = albedo * frame.light_color.w
         + frame.light_color.rgb * lit * (albedo * ndl + vec3<f32>(highlight));
     return vec4<f32>(color, 1.0);
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    return shade(in, in.albedo.rgb);
+}
+
+// Surfaces with an image: its columns along the body x axis turned by the
+// tiling's angle, one repeat per tile (the sampler repeats).
+@fragment
+fn fs_textured(in: VertexOut) -> @location(0) vec4<f32> {
+    let c = in.tiling.x;
+    let s = in.tiling.y;
+    let uv = vec2<f32>(c * in.body.x + s * in.body.y, c * in.body.y - s * in.body.x);
+    let texel = textureSample(surface_image, surface_sampler, uv).rgb;
+    return shade(in, in.albedo.rgb * texel);
 }

@@ -6,8 +6,10 @@
 //!   placement (random position and yaw from a seed, or fixed, on top of or
 //!   beside another), the target part, the camera mount (the hand-eye
 //!   transform, randomisable: the controllers never read it), the camera
-//!   intrinsics and lighting for the renderer, and the start pose of the
-//!   tool relative to the target (the coarse positioning of §2 done).
+//!   intrinsics and lighting for the renderer, the table's look (the
+//!   paper's grey, a colour or a tiled image: [`TableLook`]), and the start
+//!   pose of the tool relative to the target (the coarse positioning of §2
+//!   done).
 //! * A [`Testbed`] runs it: it implements [`crate::servo::Arm`] (tool-frame
 //!   motions through the inverse kinematics of [`puma`], physics running
 //!   while the gripper moves), grasps physically ([`Testbed::grasp`], see
@@ -297,7 +299,8 @@ impl Scenario {
 
     /// Checks the scenario: a typed error for no parts, a placement count
     /// that differs from the part count, a target or placement reference out
-    /// of range, non-finite poses, or an invalid part.
+    /// of range, non-finite poses, a table grey or colour outside [0, 1], or
+    /// an invalid part.
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |what: String| Err(SimError::InvalidInput { what });
         if self.parts.is_empty() {

@@ -10,7 +10,7 @@ use crate::fuzz_cases::cases;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
-use eyeinhand::sim::render::{Defocus, Intrinsics, SensorNoise};
+use eyeinhand::sim::render::{Defocus, Intrinsics, SensorNoise, Soiling};
 use eyeinhand::sim::{Lighting, TableRegion};
 use proptest::prelude::*;
 
@@ -205,12 +205,21 @@ proptest! {
         defocus in proptest::option::of(value()),
         noise in proptest::option::of(value()),
         background in (value(), value(), value()),
+        soiling in proptest::option::of((value(), value(), value(), value(), value())),
     ) {
         let config = RenderConfig {
             samples,
             defocus: defocus.map(|s| Defocus { sigma: s as f32 }),
             noise: noise.map(|s| SensorNoise { sigma: s as f32, seed: 1 }),
             background: [background.0 as f32, background.1 as f32, background.2 as f32],
+            soiling: soiling.map(|(coverage, contrast, stain_size, dust, speck_size)| Soiling {
+                seed: 1,
+                coverage: coverage as f32,
+                contrast: contrast as f32,
+                stain_size: stain_size as f32,
+                dust: dust as f32,
+                speck_size: speck_size as f32,
+            }),
             ..RenderConfig::default()
         };
         // The documented ranges, written out as a naive reference.
@@ -218,7 +227,15 @@ proptest! {
         let documented = (samples == 1 || samples == 4)
             && within(defocus, 20.0)
             && within(noise, 1.0)
-            && config.background.iter().all(|c| (0.0..=1.0).contains(c));
+            && config.background.iter().all(|c| (0.0..=1.0).contains(c))
+            && config.soiling.is_none_or(|s| {
+                (0.0..=1.0).contains(&s.coverage)
+                    && s.contrast > 0.0
+                    && s.contrast <= 1.0
+                    && (0.0005..=0.05).contains(&s.stain_size)
+                    && (0.0..=1.0).contains(&s.dust)
+                    && (0.0002..=0.01).contains(&s.speck_size)
+            });
         prop_assert_eq!(config.validate().is_ok(), documented, "{:?}", config);
     }
 }

@@ -728,7 +728,7 @@ impl IbvsServo {
         calibration.goal_plane()?;
         let moments = Moments::of(goal);
         let goal_centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-        if touches_border(goal, config.border_margin) {
+        if goal.touches_border(config.border_margin) {
             return Err(ServoError::GoalAtBorder);
         }
         let goal_moments = ImageMoments::from_moments(&moments, &calibration.intrinsics)
@@ -931,7 +931,7 @@ impl IbvsServo {
                 return Ok(report);
             };
             let view = self.view_of(&m);
-            let border = touches_border(&mask, self.config.border_margin);
+            let border = mask.touches_border(self.config.border_margin);
             let state = State {
                 centroid: moments.centroid().unwrap_or(self.goal_centroid),
                 area: moments.area(),
@@ -970,23 +970,6 @@ impl IbvsServo {
         }
         Ok(report)
     }
-}
-
-/// Whether a foreground pixel lies within `margin` pixels of the image
-/// edge (margin 0: on the outermost rows and columns).
-fn touches_border(mask: &Mask, margin: u32) -> bool {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let m = margin as usize + 1;
-    if w <= 2 * m || h <= 2 * m {
-        return mask.count() > 0;
-    }
-    mask.as_slice().chunks_exact(w).enumerate().any(|(y, row)| {
-        if y < m || y >= h - m {
-            row.iter().any(|&v| v != 0)
-        } else {
-            row[..m].iter().chain(&row[w - m..]).any(|&v| v != 0)
-        }
-    })
 }
 
 #[cfg(test)]

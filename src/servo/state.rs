@@ -89,8 +89,8 @@ use super::{
 use crate::angle::wrap;
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
 use crate::vision::{
-    Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
-    subpixel_area_and_coverage,
+    Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance,
+    subpixel_outline, subpixel_outline_and_coverage,
 };
 use image::RgbImage;
 use nalgebra::{Point2, Vector3};
@@ -113,8 +113,11 @@ pub struct State {
     /// [−π/n, π/n) for an n-fold symmetric part; 0 where the coding
     /// ignores rotation ([`OrientationSource::Uncoded`]).
     pub orientation: f64,
-    /// Whether the silhouette touches the image border (then its moments
-    /// describe only the part of it in view).
+    /// Whether the part is cut by the image border (then its moments
+    /// describe only the part of it in view): its silhouette reaches the
+    /// front end's [`PreprocessorConfig::border_margin`], or, with
+    /// [`Outline::Subpixel`], the outline its area is measured at reaches
+    /// the image's edge.
     pub touches_border: bool,
 }
 
@@ -451,6 +454,8 @@ struct Read<'m> {
     coverage: Option<Coverage>,
     /// Where the eigenspace crop is centred: the centre of what it reads.
     crop_centre: Point2<f64>,
+    /// Whether the part is cut by the image border ([`State::touches_border`]).
+    at_border: bool,
 }
 
 /// `mask` (as coded: holes filled where the encoder fills them) of `image`
@@ -467,21 +472,25 @@ fn read_view<'m>(
 ) -> Result<Read<'m>, ServoError> {
     let moments = Moments::of(&mask);
     let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-    let (coverage, area, crop_centre) = match (outline, image) {
-        (Outline::Thresholded, _) => (None, moments.area(), centroid),
-        (Outline::Subpixel, Some(image)) if !crop => (
-            None,
-            subpixel_area(image, &mask, front_end.radius)?,
-            centroid,
-        ),
+    let (coverage, area, crop_centre, outline_cut) = match (outline, image) {
+        (Outline::Thresholded, _) => (None, moments.area(), centroid, false),
+        (Outline::Subpixel, Some(image)) if !crop => {
+            let (area, cut) = subpixel_outline(image, &mask, front_end.radius)?;
+            (None, area, centroid, cut)
+        }
         (Outline::Subpixel, Some(image)) => {
-            let (area, coverage) =
-                subpixel_area_and_coverage(image, &mask, front_end.radius, &front_end.threshold)?;
+            let (area, cut, coverage) = subpixel_outline_and_coverage(
+                image,
+                &mask,
+                front_end.radius,
+                &front_end.threshold,
+            )?;
             let centre = coverage.centroid().ok_or(ServoError::OutOfView)?;
-            (Some(coverage), area, centre)
+            (Some(coverage), area, centre, cut)
         }
         (Outline::Subpixel, None) => return Err(ServoError::ImageNeeded),
     };
+    let at_border = outline_cut || mask.touches_border(front_end.border_margin());
     // An outline with less than one pixel inside it is no part.
     if !(area >= 1.0 && area.is_finite()) {
         return Err(ServoError::OutOfView);
@@ -493,6 +502,7 @@ fn read_view<'m>(
         area,
         coverage,
         crop_centre,
+        at_border,
     })
 }
 
@@ -509,13 +519,6 @@ impl Read<'_> {
             f64::from(self.mask.as_slice()[(y * w + x) as usize])
         }
     }
-}
-
-fn touches_border(mask: &Mask) -> bool {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let d = mask.as_slice();
-    d[..w].iter().chain(&d[(h - 1) * w..]).any(|&v| v != 0)
-        || (0..h).any(|y| d[y * w] != 0 || d[y * w + w - 1] != 0)
 }
 
 /// Largest distance of a foreground pixel centre from `c`.
@@ -711,7 +714,7 @@ impl StateEncoder {
             });
         }
         let goal_read = read(goal_view)?;
-        if touches_border(&goal_read.mask) {
+        if goal_read.at_border {
             return Err(ServoError::GoalAtBorder);
         }
         let goal = State {
@@ -749,7 +752,7 @@ impl StateEncoder {
         let mut angles = Vec::with_capacity(sweep.len());
         for (view, angle) in sweep {
             let r = read(*view)?;
-            if touches_border(&r.mask) {
+            if r.at_border {
                 return Err(ServoError::GoalAtBorder);
             }
             crops.push(grid.sample(&r, r.crop_centre, (r.area / goal.area).sqrt()));
@@ -855,7 +858,7 @@ impl StateEncoder {
             centroid: r.centroid,
             area: r.area,
             orientation,
-            touches_border: touches_border(&r.mask),
+            touches_border: r.at_border,
         })
     }
 
@@ -973,6 +976,50 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(err, ServoError::GoalAtBorder), "{err}");
+    }
+
+    /// Regression: the border check looked at the outermost pixel ring,
+    /// which the front end's cleanup always empties, so a part cut by the
+    /// border was coded as if whole.
+    #[test]
+    fn a_part_cut_by_the_border_is_at_the_border_for_either_outline() {
+        use image::{Rgb, RgbImage};
+        // A red bar, 40 × 8 px, centred at (cx, 30) on a grey table.
+        let bar = |cx: f64| {
+            RgbImage::from_fn(80, 60, |x, y| {
+                let on = (x as f64 + 0.5 - cx).abs() < 20.0 && (y as f64 - 29.5).abs() < 4.0;
+                Rgb(if on { [200, 40, 40] } else { [120, 120, 120] })
+            })
+        };
+        let front_end = Preprocessor::default();
+        // Cut by the left edge by 8 px; whole, 2 px from it; centred.
+        let (cut, whole, centred) = (bar(12.0), bar(22.0), bar(40.0));
+        let cut_mask = front_end.silhouette(&cut).unwrap();
+        assert!(!cut_mask.touches_border(0), "the cleanup empties the edge");
+        for outline in [Outline::Thresholded, Outline::Subpixel] {
+            let config = EncoderConfig {
+                outline,
+                ..EncoderConfig::default()
+            };
+            let teach = |image: &RgbImage| {
+                let mask = front_end.silhouette(image).unwrap();
+                StateEncoder::from_views(front_end.clone(), (&mask, Some(image)), &[], &config)
+            };
+            assert!(
+                matches!(teach(&cut), Err(ServoError::GoalAtBorder)),
+                "{outline:?}"
+            );
+            let encoder = teach(&centred).unwrap();
+            assert!(encoder.encode(&cut).unwrap().touches_border, "{outline:?}");
+            assert!(
+                !encoder.encode(&whole).unwrap().touches_border,
+                "{outline:?}"
+            );
+            assert!(
+                !encoder.encode(&centred).unwrap().touches_border,
+                "{outline:?}"
+            );
+        }
     }
 
     #[test]

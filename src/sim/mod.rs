@@ -229,8 +229,7 @@ pub struct Scenario {
     /// Pose of the hand camera in the flange frame. Default
     /// [`default_camera_mount`].
     pub camera_mount: Isometry3<f64>,
-    /// Hand camera intrinsics. Default [`default_hand_camera`] (320 × 240,
-    /// 70° horizontal field of view).
+    /// Hand camera intrinsics. Default [`default_hand_camera`].
     pub camera: Intrinsics,
     /// Lighting for the renderer. Default [`Lighting::default`].
     pub lighting: Lighting,

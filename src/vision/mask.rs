@@ -201,6 +201,25 @@ impl Mask {
         self.data.iter().map(|&v| v as usize).sum()
     }
 
+    /// Whether a foreground pixel lies within `margin` pixels of the
+    /// image's edge: on its `margin + 1` outermost rows or columns (margin
+    /// 0: on the edge itself). A front end's silhouette says its part is
+    /// cut by the border at [`PreprocessorConfig::border_margin`](super::PreprocessorConfig::border_margin).
+    pub fn touches_border(&self, margin: u32) -> bool {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let m = margin as usize + 1;
+        if w <= 2 * m || h <= 2 * m {
+            return self.count() > 0;
+        }
+        self.data.chunks_exact(w).enumerate().any(|(y, row)| {
+            if y < m || y >= h - m {
+                row.iter().any(|&v| v != 0)
+            } else {
+                row[..m].iter().chain(&row[w - m..]).any(|&v| v != 0)
+            }
+        })
+    }
+
     /// A `width`×`height` window whose centre pixel lies at the pixel nearest
     /// to (`cx`, `cy`) in this mask; pixels outside this mask are background.
     ///
@@ -342,6 +361,26 @@ mod tests {
         let crop = mask.crop_centered(2.2, 5.8, 5, 5).unwrap();
         assert!(crop.get(2, 2));
         assert_eq!(crop.count(), 1);
+    }
+
+    #[test]
+    fn the_border_margin_counts_rings_from_the_edge() {
+        // One pixel on the third ring (two pixels in from the left edge).
+        let mask = Mask::from_fn(12, 10, |x, y| (x, y) == (2, 5)).unwrap();
+        assert!(!mask.touches_border(0));
+        assert!(!mask.touches_border(1));
+        assert!(mask.touches_border(2));
+        let right = Mask::from_fn(12, 10, |x, y| (x, y) == (10, 5)).unwrap();
+        assert!(!right.touches_border(0) && right.touches_border(1));
+        let bottom = Mask::from_fn(12, 10, |x, y| (x, y) == (6, 9)).unwrap();
+        assert!(bottom.touches_border(0));
+        // A margin wider than half the mask: any foreground pixel.
+        assert!(
+            Mask::from_fn(4, 4, |x, y| (x, y) == (2, 2))
+                .unwrap()
+                .touches_border(5)
+        );
+        assert!(!Mask::new(4, 4).unwrap().touches_border(5));
     }
 
     #[test]

@@ -78,6 +78,7 @@ pub use select::{
     ColourKey, DEFAULT_COLOUR_TOLERANCE, MIN_SATURATION, Target, hue, hue_difference,
 };
 pub use subpixel_area::{Coverage, subpixel_area, subpixel_area_and_coverage, subpixel_coverage};
+pub(crate) use subpixel_area::{subpixel_outline, subpixel_outline_and_coverage};
 pub use synthetic::{PartShape, SyntheticPart, SyntheticScene};
 pub use threshold::{Threshold, binarize, histogram, otsu_threshold};
 
@@ -118,6 +119,22 @@ impl Default for PreprocessorConfig {
             round_tolerance: DEFAULT_ROUND_TOLERANCE,
             target: Target::default(),
         }
+    }
+}
+
+impl PreprocessorConfig {
+    /// The margin, in pixels, at which a silhouette of this front end
+    /// shows that its part is cut by the image border
+    /// ([`Mask::touches_border`]): the rings next to the edge that the
+    /// front end empties of every part. The 8-neighbour cleanup counts the
+    /// pixels outside the image as background, so it empties the outermost
+    /// ring, and a part that continues beyond the edge ends on the next:
+    /// 1 with the cleanup, 0 without. The mean filter replicates the edge
+    /// pixels ([`filter`]'s borders), so its radius empties no ring: such
+    /// a part's colour stays above the threshold up to the edge, whatever
+    /// the window.
+    pub fn border_margin(&self) -> u32 {
+        u32::from(self.cleanup)
     }
 }
 
@@ -289,5 +306,48 @@ impl PreprocessorBuilder {
     /// The preprocessor; errors as [`Preprocessor::new`].
     pub fn build(self) -> Result<Preprocessor, VisionError> {
         Preprocessor::new(self.config)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    /// A red disc of radius 30 px centred at (`cx`, 60) on a grey 160 × 120
+    /// image, its edge anti-aliased.
+    fn disc(cx: f64) -> RgbImage {
+        RgbImage::from_fn(160, 120, |x, y| {
+            let r = (x as f64 + 0.5 - cx).hypot(y as f64 + 0.5 - 60.0);
+            let a = (30.5 - r).clamp(0.0, 1.0);
+            let mix = |p: f64| (a * p + (1.0 - a) * 120.0).round() as u8;
+            Rgb([mix(200.0), mix(40.0), mix(40.0)])
+        })
+    }
+
+    #[test]
+    fn a_part_cut_by_the_border_reaches_the_border_margin_whatever_the_filter() {
+        // Cut by the left edge by 10 px; whole, with 2 px of table between
+        // its edge and the left edge.
+        let (cut, whole) = (disc(20.0), disc(32.0));
+        for radius in [0, 1, 2, 3] {
+            for cleanup in [true, false] {
+                let config = PreprocessorConfig {
+                    radius,
+                    cleanup,
+                    ..PreprocessorConfig::default()
+                };
+                let front_end = Preprocessor::new(config).unwrap();
+                let margin = config.border_margin();
+                let at = |image: &RgbImage| front_end.silhouette(image).unwrap();
+                let why = format!("radius {radius}, cleanup {cleanup}");
+                assert!(at(&cut).touches_border(margin), "{why}");
+                assert!(!at(&whole).touches_border(margin), "{why}");
+                if cleanup {
+                    // The outermost ring alone never shows a cut part.
+                    assert!(!at(&cut).touches_border(margin - 1), "{why}");
+                }
+            }
+        }
     }
 }

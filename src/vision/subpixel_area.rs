@@ -111,23 +111,53 @@ const PROFILE_STEP: f64 = 0.5;
 /// Errors: a zero-sized image or a buffer of the wrong length, or a
 /// silhouette of another size than the image.
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
-    Ok(match Read::of(image, silhouette, radius)? {
-        Some(r) => r.area(silhouette),
-        None => 0.0,
-    })
+    Ok(subpixel_outline(image, silhouette, radius)?.0)
 }
 
 /// [`subpixel_area()`] and [`subpixel_coverage`] of the same silhouette
-/// from one pass over its window: what the state encoder reads per frame.
+/// from one pass over its window.
 pub fn subpixel_area_and_coverage(
     image: &RgbImage,
     silhouette: &Mask,
     radius: u32,
     threshold: &Threshold,
 ) -> Result<(f64, Coverage), VisionError> {
+    let (area, _, coverage) = subpixel_outline_and_coverage(image, silhouette, radius, threshold)?;
+    Ok((area, coverage))
+}
+
+/// [`subpixel_area()`], and whether the outline it is measured at reaches
+/// the image's outermost ring. The outline lies beyond the silhouette
+/// (step 1 of the module docs takes back the ring the cleanup removed and
+/// the flanks below the threshold), so a part whose colour goes on up to
+/// the edge has an outline cut by the border, and a short area, even
+/// where its thresholded silhouette stops short of
+/// [`PreprocessorConfig::border_margin`](super::PreprocessorConfig::border_margin).
+pub(crate) fn subpixel_outline(
+    image: &RgbImage,
+    silhouette: &Mask,
+    radius: u32,
+) -> Result<(f64, bool), VisionError> {
     Ok(match Read::of(image, silhouette, radius)? {
-        Some(r) => (r.area(silhouette), r.coverage(silhouette, threshold)),
-        None => (0.0, Coverage::empty()),
+        Some(r) => r.area(silhouette),
+        None => (0.0, false),
+    })
+}
+
+/// [`subpixel_outline`] and [`subpixel_coverage`] of the same silhouette
+/// from one pass over its window: what the state encoder reads per frame.
+pub(crate) fn subpixel_outline_and_coverage(
+    image: &RgbImage,
+    silhouette: &Mask,
+    radius: u32,
+    threshold: &Threshold,
+) -> Result<(f64, bool, Coverage), VisionError> {
+    Ok(match Read::of(image, silhouette, radius)? {
+        Some(r) => {
+            let (area, cut) = r.area(silhouette);
+            (area, cut, r.coverage(silhouette, threshold))
+        }
+        None => (0.0, false, Coverage::empty()),
     })
 }
 
@@ -135,6 +165,8 @@ pub fn subpixel_area_and_coverage(
 struct Read {
     win: Window,
     levels: Levels,
+    /// Width and height of the image.
+    image_size: (usize, usize),
 }
 
 impl Read {
@@ -146,12 +178,27 @@ impl Read {
         Ok(Window::around(silhouette, w, h).map(|win| Read {
             levels: Levels::of(src, w, h, &win, radius as usize),
             win,
+            image_size: (w, h),
         }))
     }
 
-    fn area(&self, silhouette: &Mask) -> f64 {
+    /// The area, and whether its outline reaches the image's edge.
+    fn area(&self, silhouette: &Mask) -> (f64, bool) {
         let grown = grow(silhouette, &self.win, &self.levels);
-        outline_area(&grown, &self.win, &self.levels)
+        let area = outline_area(&grown, &self.win, &self.levels);
+        (area, self.on_image_edge(&grown))
+    }
+
+    /// Whether `region` (window-sized, 1 for foreground) has a pixel on
+    /// the image's outermost ring.
+    fn on_image_edge(&self, region: &[u8]) -> bool {
+        let (win, (w, h)) = (&self.win, self.image_size);
+        let row = |wy: usize| region[wy * win.w..][..win.w].iter().any(|&v| v != 0);
+        let column = |wx: usize| (0..win.h).any(|wy| region[wy * win.w + wx] != 0);
+        (win.y0 == 0 && row(0))
+            || (win.y0 + win.h == h && row(win.h - 1))
+            || (win.x0 == 0 && column(0))
+            || (win.x0 + win.w == w && column(win.w - 1))
     }
 
     fn coverage(&self, silhouette: &Mask, threshold: &Threshold) -> Coverage {
@@ -689,6 +736,33 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_outline_is_cut_where_the_part_s_colour_reaches_the_edge() {
+        // (the silhouette within the front end's border margin, the
+        // outline on the image's edge)
+        let at_border = |image: &RgbImage| {
+            let front_end = crate::vision::Preprocessor::default();
+            let mask = front_end.silhouette(image).unwrap();
+            let margin = front_end.config().border_margin();
+            let (_, cut) = subpixel_outline(image, &mask, 1).unwrap();
+            (mask.touches_border(margin), cut)
+        };
+        // Cut by the top and left edges by 2 px, sharp and blurred.
+        for blur in [0, 2] {
+            assert_eq!(
+                at_border(&square(40.0, -32.0, blur)),
+                (true, true),
+                "{blur}"
+            );
+        }
+        // In view: sharp 2 px from the edges, blurred well inside.
+        assert_eq!(at_border(&square(40.0, -28.0, 0)), (false, false));
+        assert_eq!(at_border(&square(40.0, 0.0, 2)), (false, false));
+        // 1 px from the edges and blurred by 2 px: the blur goes on to the
+        // edge, where the thresholded silhouette stops short of it.
+        assert_eq!(at_border(&square(40.0, -29.0, 2)), (false, true));
     }
 
     #[test]

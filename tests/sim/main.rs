@@ -18,6 +18,7 @@ mod render_scene;
 
 mod appearance;
 mod batch;
+mod border;
 mod coarse_start;
 mod fine_positioning;
 mod fuzz;

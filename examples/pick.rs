@@ -18,7 +18,8 @@
 //!
 //! `cargo run --release --example pick [-- TABLES] [--record PATH]` (default
 //! 10; with `--record`, the first table's overview and picks go to an MCAP
-//! file for Foxglove). Writes
+//! file for Foxglove, with the arm's and the parts' transforms at every
+//! hand image). Writes
 //! `out/pick/overview.png` (the first table, detections drawn: a cross at
 //! each centre, a line along each axis, white for named parts, magenta for
 //! ambiguous, black for unknown) and the hand-camera sequence of its first
@@ -34,7 +35,8 @@ use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Cycle, LearnerEvent, Observer, Outline, ServoReport, SupervisedConfig};
+use eyeinhand::record::Recorded;
+use eyeinhand::servo::{Cycle, Observer, Outline, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::scene::FingerModel;
@@ -111,24 +113,6 @@ fn pickable(p: &PartSpec) -> bool {
 /// Saves the hand-camera image and the selected silhouette side by side.
 struct Sequence {
     frames: Vec<RgbImage>,
-}
-
-/// Two observers watching one run.
-struct Both<'a>(&'a mut dyn Observer, &'a mut dyn Observer);
-
-impl Observer for Both<'_> {
-    fn cycle(&mut self, cycle: &Cycle<'_>) {
-        self.0.cycle(cycle);
-        self.1.cycle(cycle);
-    }
-    fn learner(&mut self, event: &LearnerEvent) {
-        self.0.learner(event);
-        self.1.learner(event);
-    }
-    fn stage(&mut self, name: &str, report: &ServoReport) {
-        self.0.stage(name, report);
-        self.1.stage(name, report);
-    }
 }
 
 impl Observer for Sequence {
@@ -372,6 +356,7 @@ fn main() -> Result<()> {
         if let Some(r) = recorder.as_mut().filter(|_| t == 0) {
             r.robot_description(c.testbed())?;
             r.overview(c.testbed(), &view)?;
+            r.testbed(c.testbed())?;
         }
         let found = picker.recogniser.recognise(&view)?;
         let camera = c.testbed().overview_snapshot().camera;
@@ -414,7 +399,21 @@ fn main() -> Result<()> {
             requested += 1;
             let mut seq = Sequence { frames: Vec::new() };
             let result = match recorder.as_mut() {
-                Some(r) if t == 0 => picker.pick_observed(&mut c, &name, &mut Both(&mut seq, r)),
+                Some(r) if t == 0 => {
+                    // Every hand image as the servo selects the target,
+                    // with the arm's transforms and the parts' truth.
+                    let front_end = picker
+                        .skill(&name)
+                        .map(|s| s.servo.encoder().front_end().clone())
+                        .unwrap_or_default();
+                    let mut seen = Recorded::new(&mut c, r, front_end)
+                        .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));
+                    let result = picker.pick_observed(&mut seen, &name, &mut seq);
+                    if let Some(servo) = result.as_ref().ok().and_then(|p| p.servo.as_ref()) {
+                        seen.recorder().stage(&format!("{name}: servo"), servo);
+                    }
+                    result
+                }
                 _ => picker.pick_observed(&mut c, &name, &mut seq),
             };
             if t == 0 && k == 0 {

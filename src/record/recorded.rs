@@ -1,6 +1,7 @@
 //! Recording any run by wrapping the robot: [`Recorded`].
 
 use super::{MOTION, MOTION_KIND, Recorder, SILHOUETTE, motion_msg};
+use crate::pick::Workcell;
 use crate::servo::{Arm, Cycle, HandCamera, Observer, State, ToolMotion};
 use crate::vision::Preprocessor;
 use std::io::{Seek, Write};
@@ -16,9 +17,10 @@ pub type AfterGrab<'a, R, W> =
 /// `front_end` sees it: centroid, area and moment axis), every commanded
 /// motion, and whatever [`Recorded::after_grab`] adds.
 ///
-/// Hand it to a servo in place of the robot: the servo's `run` is
-/// recorded without any change to what it does (the recorder only reads
-/// the images and motions that pass). Recording errors do not reach the
+/// Hand it to a servo in place of the robot, or to a
+/// [`Picker`](crate::pick::Picker) in place of the [`Workcell`]: the run or
+/// the pick is recorded without any change to what it does (the recorder
+/// only reads the images and motions that pass). Recording errors do not reach the
 /// servo; [`Recorder::finish`] returns them. A servo's own view (its state
 /// coding, learner events, stage reports) comes through its
 /// `run_observed` with the [`Recorder`] as the [`Observer`].
@@ -119,16 +121,15 @@ impl<R: HandCamera, W: Write + Seek> HandCamera for Recorded<'_, R, W> {
     fn grab(&mut self) -> Result<image::RgbImage, R::Error> {
         let image = self.robot.grab()?;
         let mask = self.front_end.silhouette(&image);
-        let state = mask
-            .as_ref()
-            .ok()
-            .and_then(|m| self.front_end.features(m))
-            .map(|f| State {
+        let margin = self.front_end.config().border_margin();
+        let state = mask.as_ref().ok().and_then(|m| {
+            self.front_end.features(m).map(|f| State {
                 centroid: f.centroid,
                 area: f.area,
                 orientation: f.orientation.unwrap_or(0.0),
-                touches_border: false,
-            });
+                touches_border: m.touches_border(margin),
+            })
+        });
         match &mask {
             Ok(mask) => self.recorder.cycle(&Cycle {
                 index: self.index,
@@ -166,5 +167,34 @@ impl<R: Arm, W: Write + Seek> Arm for Recorded<'_, R, W> {
 
     fn joint_positions(&self) -> Vec<f64> {
         self.robot.joint_positions()
+    }
+}
+
+/// A recorded [`Workcell`]: a pick ([`crate::pick::Picker::pick`]) through
+/// it is recorded as a servo's run is, every hand-camera image (the first
+/// look after the coarse motion, the servo's cycles, the clearance views)
+/// with [`Recorded::after_grab`]'s additions and every tool motion. The
+/// survey, the overview image and the gripper pass through unrecorded.
+impl<R: Workcell, W: Write + Seek> Workcell for Recorded<'_, R, W> {
+    type CellError = R::CellError;
+
+    fn survey(&mut self) -> Result<(), R::CellError> {
+        self.robot.survey()
+    }
+
+    fn overview(&mut self) -> Result<image::RgbImage, R::CellError> {
+        self.robot.overview()
+    }
+
+    fn open_gripper(&mut self, width: f64) -> Result<(), R::CellError> {
+        self.robot.open_gripper(width)
+    }
+
+    fn grasp(&mut self) -> Result<bool, R::CellError> {
+        self.robot.grasp()
+    }
+
+    fn put_away(&mut self) -> Result<(), R::CellError> {
+        self.robot.put_away()
     }
 }

@@ -503,3 +503,145 @@ fn the_exported_urdf_puts_the_camera_at_the_mount() {
     assert!((got.translation.vector - want.translation.vector).norm() < 1e-12);
     assert!(got.rotation.angle_to(&want.rotation) < 1e-9);
 }
+
+/// A pick from a small seeded table, recorded through [`Recorded`] as the
+/// pick example does, reads back with the whole transform tree at every
+/// hand image: the arm's links, flange, tool, fingers and hand camera, and
+/// the truth of every part on the table; the recording changes nothing
+/// about the pick.
+#[test]
+fn a_recorded_pick_holds_the_arm_and_the_parts() {
+    use crate::coarse_start::approach;
+    use eyeinhand::pick::{CoarseMap, CoarseSample, Picker, Workcell, teach_at_goal};
+    use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+    use eyeinhand::record::Recorded;
+    use eyeinhand::servo::SupervisedConfig;
+    use eyeinhand::sim::DEFAULT_APPROACH;
+    use eyeinhand::sim::parts::{PartColor, PartSpec};
+    use std::collections::BTreeSet;
+
+    let cube = PartSpec::cube(PartColor::Blue);
+    let slat = PartSpec::slat(3, PartColor::Red);
+    let surveyed = |parts: Vec<PartSpec>, seed: u64, renderer: Renderer| {
+        let scenario = Scenario::builder().parts(parts).seed(seed).build().unwrap();
+        let mut c = Cell::new(Testbed::new(scenario).unwrap(), renderer);
+        c.survey().unwrap();
+        let view = c.overview().unwrap();
+        (c, view)
+    };
+    let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
+    // The cube alone at three seeded places: the recogniser's views, and
+    // the operator's jogs from the survey pose as the coarse samples; the
+    // skill taught at the first.
+    let mut views = Vec::new();
+    let mut jogs = Vec::new();
+    let mut cells = Vec::new();
+    for seed in [1, 2, 3] {
+        let (c, view) = surveyed(vec![cube.clone()], seed, renderer);
+        jogs.push(Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap());
+        views.push(view);
+        let testbed;
+        (testbed, renderer) = c.into_parts();
+        cells.push(testbed);
+    }
+    let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+    rec.teach(&cube.name, &views).unwrap();
+    let entry = Label::Part(rec.find(&cube.name).unwrap());
+    let pixels: Vec<_> = views
+        .iter()
+        .map(|v| {
+            let found = rec.recognise(v).unwrap();
+            found.iter().find(|d| d.label == entry).unwrap().centre
+        })
+        .collect();
+    let mut first = Cell::new(cells.swap_remove(0), renderer);
+    let (sample, skill) = teach_at_goal(
+        &mut first,
+        &cube.name,
+        pixels[0],
+        &jogs[0],
+        &SupervisedConfig::default(),
+        DEFAULT_APPROACH,
+        cube.grasp_width + 0.01,
+    )
+    .unwrap();
+    renderer = first.into_parts().1;
+    let mut samples = vec![sample];
+    for (pixel, jog) in pixels.iter().zip(&jogs).skip(1) {
+        samples.push(CoarseSample {
+            pixel: *pixel,
+            motion: jog.translation.xy(),
+        });
+    }
+    let picker = Picker {
+        recogniser: rec,
+        map: CoarseMap::fit(&samples).unwrap(),
+        skills: vec![skill],
+    };
+
+    // The table: the cube and a slat; picked once recorded, once not.
+    let table = vec![cube.clone(), slat];
+    let mut r = Recorder::new(Cursor::new(Vec::new()), RecordConfig::default()).unwrap();
+    let (mut c, _) = surveyed(table.clone(), 7, renderer);
+    r.robot_description(c.testbed()).unwrap();
+    r.testbed(c.testbed()).unwrap();
+    let front_end = picker.skills[0].servo.encoder().front_end().clone();
+    let mut seen = Recorded::new(&mut c, &mut r, front_end)
+        .after_grab(|cell: &Cell, r| r.testbed(cell.testbed()));
+    let report = picker.pick(&mut seen, &cube.name).unwrap();
+    drop(seen);
+    let frames: BTreeSet<String> = c.testbed().frames().into_iter().map(|f| f.child).collect();
+    let truth: BTreeSet<String> = (0..table.len())
+        .map(|i| record::truth_part_frame(c.testbed(), i))
+        .collect();
+    let (tool, held) = (c.testbed().tool_pose(), Truth::held(c.testbed()));
+    let (mut plain, _) = surveyed(table, 7, c.into_parts().1);
+    let unrecorded = picker.pick(&mut plain, &cube.name).unwrap();
+    assert_eq!(unrecorded.outcome, report.outcome);
+    assert_eq!(plain.testbed().tool_pose(), tool);
+    assert_eq!(Truth::held(plain.testbed()), held);
+    let servo = report.servo.as_ref().expect("the servo ran");
+    eprintln!("{:?}: {} servo images", report.outcome, servo.images);
+
+    let (summary, out) = r.finish_into().unwrap();
+    let bytes = out.into_inner();
+    // Per message on /tf and /truth/parts, the frames it holds.
+    let (mut tf, mut parts) = (Vec::new(), Vec::new());
+    let mut images = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let children = || -> BTreeSet<String> {
+            decode_transforms(&m.data)
+                .into_iter()
+                .map(|t| t.1)
+                .collect()
+        };
+        match m.channel.topic.as_str() {
+            record::TF => tf.push(children()),
+            record::TRUTH_PARTS => parts.push(children()),
+            record::HAND_IMAGE => images += 1,
+            _ => {}
+        }
+    }
+    // The first image after the coarse motion, the servo's, the clearance
+    // view: each with the arm's and the parts' frames, and the survey
+    // pose's before them.
+    assert_eq!(images as u64, summary.cycles);
+    assert!(
+        images > servo.images,
+        "{images} images, {} servo",
+        servo.images
+    );
+    assert_eq!(tf.len(), images + 1);
+    assert_eq!(parts.len(), images + 1);
+    for names in &tf {
+        assert_eq!(names, &frames, "the arm's whole tree");
+    }
+    for arm in ["tool", "flange", "hand_camera"] {
+        assert!(frames.contains(arm), "{arm} in {frames:?}");
+    }
+    assert!(frames.iter().filter(|f| f.starts_with("finger")).count() >= 2);
+    for names in &parts {
+        assert_eq!(names, &truth, "every part's truth");
+    }
+}

@@ -161,7 +161,7 @@ fn run_all(
     starts: &[Isometry3<f64>],
     recorder: &mut Option<Recorder>,
     label: &str,
-    mut run: impl FnMut(&mut Scored<'_>, &mut dyn Observer) -> Result<ServoReport, ServoError>,
+    servo: &mut impl Servo,
 ) -> Result<Row> {
     let mut row = Row::default();
     for (i, start) in starts.iter().enumerate() {
@@ -172,13 +172,13 @@ fn run_all(
         };
         let result = match recorder.as_mut() {
             Some(r) if i == 0 => {
-                let result = run(&mut scored, r);
+                let result = servo.run_observed(&mut scored, r);
                 if let Ok(report) = &result {
                     r.stage(label, report);
                 }
                 result
             }
-            _ => run(&mut scored, &mut NoObserver),
+            _ => servo.run(&mut scored),
         };
         let trace = std::mem::take(&mut scored.errors);
         let e = Truth::error(cell.testbed());
@@ -237,15 +237,15 @@ fn main() -> Result<()> {
     println!("renderer: {}", c.renderer().adapter());
     Truth::place_tool(c.testbed_mut(), &goal)?;
     let calibration = true_calibration(c.testbed())?;
-    let learned = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+    let mut learned = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
     Truth::place_tool(c.testbed_mut(), &goal)?;
-    let ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
+    let mut ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
     let row = run_all(
         &mut c,
         &starts,
         &mut rec,
         "true calibration: learned",
-        |r, o| learned.run_observed(r, o),
+        &mut learned,
     )?;
     rows.push(("true calibration", "learned (supervised)", row));
     let row = run_all(
@@ -253,20 +253,20 @@ fn main() -> Result<()> {
         &starts,
         &mut rec,
         "true calibration: IBVS",
-        |r, o| ibvs.run_observed(r, o),
+        &mut ibvs,
     )?;
     rows.push(("true calibration", "IBVS", row));
 
     // 3. Nominal mount, wrong calibration (same cell and goal view).
     Truth::place_tool(c.testbed_mut(), &goal)?;
     let off = wrong(&calibration, 3);
-    let ibvs_wrong = IbvsServo::teach(&mut c, front(), off, IbvsConfig::default())?;
+    let mut ibvs_wrong = IbvsServo::teach(&mut c, front(), off, IbvsConfig::default())?;
     let row_wrong = run_all(
         &mut c,
         &starts,
         &mut rec,
         "wrong calibration: IBVS",
-        |r, o| ibvs_wrong.run_observed(r, o),
+        &mut ibvs_wrong,
     )?;
 
     // 2. Changed mount: the learned servo re-teaches; IBVS keeps its
@@ -274,7 +274,7 @@ fn main() -> Result<()> {
     let (_, renderer) = c.into_parts();
     let mut c = cell(Some(random_camera_mount(5, 0.01, 0.1)), renderer)?;
     Truth::place_tool(c.testbed_mut(), &goal)?;
-    let retaught = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+    let mut retaught = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
     Truth::place_tool(c.testbed_mut(), &goal)?;
     let ibvs_stale = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default());
     let row = run_all(
@@ -282,17 +282,17 @@ fn main() -> Result<()> {
         &starts,
         &mut rec,
         "mount changed: learned, re-taught",
-        |r, o| retaught.run_observed(r, o),
+        &mut retaught,
     )?;
     rows.push(("stale (mount changed)", "learned, re-taught", row));
     match ibvs_stale {
-        Ok(servo) => {
+        Ok(mut servo) => {
             let row = run_all(
                 &mut c,
                 &starts,
                 &mut rec,
                 "mount changed: IBVS, old calibration",
-                |r, o| servo.run_observed(r, o),
+                &mut servo,
             )?;
             rows.push(("stale (mount changed)", "IBVS, old calibration", row));
         }
@@ -305,7 +305,7 @@ fn main() -> Result<()> {
         &starts,
         &mut rec,
         "mount changed: learned, not re-taught",
-        |r, o| learned.run_observed(r, o),
+        &mut learned,
     )?;
     rows.push(("stale (mount changed)", "learned, not re-taught", row));
     let row = run_all(
@@ -313,7 +313,7 @@ fn main() -> Result<()> {
         &starts,
         &mut rec,
         "mount changed: IBVS, old calibration and goal view",
-        |r, o| ibvs.run_observed(r, o),
+        &mut ibvs,
     )?;
     rows.push((
         "stale (mount changed)",

@@ -185,9 +185,12 @@ fn plot(path: &str, title: &str, trajectory: &[[f64; 6]], trace: &[Vec<Stage>]) 
     })
 }
 
-/// The active stages of every image of a reinforcement-learning run: the
-/// stages of the actions taken on it (none on the last image; several
-/// where the modes of a learner act together).
+/// The active stages of every image of a run: the stages of the actions
+/// taken on it (none on the last image). A reinforcement-learning run tells
+/// each action ([`Observer::learner`]: several stages where the modes of a
+/// learner act together); the supervised cascade tells each visit of a
+/// stage when it ends ([`Observer::stage`]: one stage on each of the images
+/// it acted on).
 #[derive(Default)]
 struct Trace {
     images: Vec<Vec<Stage>>,
@@ -208,48 +211,25 @@ impl Observer for Trace {
         }
     }
 
+    fn stage(&mut self, name: &str, visit: &ServoReport) {
+        if let Some(stage) = Stage::ALL.into_iter().find(|s| s.name() == name) {
+            let n = self.images.len();
+            for image in &mut self.images[n.saturating_sub(visit.images)..] {
+                image.push(stage);
+            }
+        }
+    }
+
     fn cycle(&mut self, _: &eyeinhand::servo::Cycle<'_>) {
         self.images.push(std::mem::take(&mut self.acting));
     }
 }
 
-/// Either variant, taught.
-enum Servo {
-    Supervised(Box<CascadeServo>),
-    Reinforce(Box<ReinforceCascadeServo>),
-}
-
-impl Servo {
-    fn name(&self) -> &'static str {
-        match self {
-            Servo::Supervised(_) => "supervised",
-            Servo::Reinforce(_) => "reinforce",
-        }
-    }
-
-    fn teaching_images(&self) -> usize {
-        match self {
-            Servo::Supervised(s) => s.teaching_images(),
-            Servo::Reinforce(s) => s.teaching_images(),
-        }
-    }
-
-    /// One run from the current pose: the report and the active stage per
-    /// image. The frozen reinforcement-learning servo runs as a copy, so
-    /// that runs on several threads share one.
-    fn run<R: Arm + HandCamera>(&self, robot: &mut R) -> Result<(ServoReport, Vec<Vec<Stage>>)> {
-        Ok(match self {
-            Servo::Supervised(s) => {
-                let r = s.run(robot)?;
-                (r.servo, r.trace.into_iter().map(Vec::from_iter).collect())
-            }
-            Servo::Reinforce(s) => {
-                let mut trace = Trace::default();
-                let r = s.as_ref().clone().run_observed(robot, &mut trace)?;
-                (r, trace.images)
-            }
-        })
-    }
+/// A taught variant and what the table says of it.
+struct Taught<'a, S> {
+    servo: &'a S,
+    name: &'static str,
+    teaching_images: usize,
 }
 
 /// A seeded start off in all six degrees of freedom.
@@ -346,13 +326,17 @@ struct Run {
 
 /// Fine-positions from `start` with the hand camera alone, then descends
 /// and grasps.
-fn run_from(servo: &Servo, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Result<Run> {
+/// The servo runs as a copy, so that runs on several threads share one
+/// (the frozen reinforcement-learning servo, too, does not change).
+fn run_from<S: Servo + Clone>(servo: &S, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Result<Run> {
     Truth::place_tool(cell.testbed_mut(), &approach(start))?;
     let mut scored = Scored {
         cell: &mut *cell,
         trajectory: Vec::new(),
     };
-    let (report, trace) = servo.run(&mut scored)?;
+    let mut trace = Trace::default();
+    let report = servo.clone().run_observed(&mut scored, &mut trace)?;
+    let trace = trace.images;
     let trajectory = scored.trajectory;
     let e = Truth::error(cell.testbed());
     let good = within(cell);
@@ -396,14 +380,15 @@ fn run_from(servo: &Servo, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Re
 /// threads, each run on a fresh testbed of `scenario`, so the table is the
 /// same for any thread count; run 0 is drawn and, with a recorder, run once
 /// more with `renderer` to be recorded.
-fn score(
-    servo: &Servo,
+fn score<S: Servo + Clone + Sync>(
+    taught: Taught<'_, S>,
     scenario: &Scenario,
     renderer: &mut Option<Renderer>,
     (trials, threads): (usize, usize),
     (part, tag): (&str, &str),
     recorder: &mut Option<eyeinhand::record::Recorder>,
 ) -> Result<Row> {
+    let servo = taught.servo;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let starts: Vec<[f64; 6]> = (0..trials).map(|_| start(&mut rng)).collect();
     let ran = std::time::Instant::now();
@@ -422,12 +407,12 @@ fn score(
         println!("{line}");
     }
     if let Some(first) = runs.first() {
-        let path = format!("out/six_dof/{}-{part}{tag}.png", servo.name());
+        let path = format!("out/six_dof/{}-{part}{tag}.png", taught.name);
         plot(
             &path,
             &format!(
                 "{} {part}: the six errors over the images of run 0",
-                servo.name()
+                taught.name
             ),
             &first.trajectory,
             &first.trace,
@@ -442,9 +427,9 @@ fn score(
         r.robot_description(cell.testbed())?;
         let mut seen = Recorded::new(&mut cell, r, Preprocessor::default())
             .after_grab(|c: &Cell, r| r.testbed(c.testbed()));
-        let (report, _) = servo.run(&mut seen)?;
+        let report = servo.clone().run(&mut seen)?;
         seen.recorder()
-            .stage(&format!("{} {part}: run 0", servo.name()), &report);
+            .stage(&format!("{} {part}: run 0", taught.name), &report);
         drop(seen);
         *renderer = Some(cell.into_parts().1);
     }
@@ -487,9 +472,9 @@ fn score(
     }
     let images: Vec<f64> = runs.iter().map(|r| r.report.images as f64).collect();
     Ok(Row {
-        variant: servo.name(),
+        variant: taught.name,
         part: part.to_owned(),
-        teach: servo.teaching_images(),
+        teach: taught.teaching_images,
         ok: runs.iter().filter(|r| r.within).count(),
         converged: runs.iter().filter(|r| r.report.converged()).count(),
         grasped: runs.iter().filter(|r| r.grasped).count(),
@@ -565,7 +550,7 @@ fn main() -> Result<()> {
         let scored = scenario(&part, mount)?;
         for variant in &variants {
             let taught = std::time::Instant::now();
-            let servo = if variant == "supervised" {
+            let row = if variant == "supervised" {
                 let mut c = cell(&scored, renderer.take().context("renderer")?)?;
                 let servo = CascadeServo::teach(
                     &mut c,
@@ -581,7 +566,19 @@ fn main() -> Result<()> {
                     taught.elapsed().as_secs_f64()
                 );
                 renderer = Some(c.into_parts().1);
-                Servo::Supervised(Box::new(servo))
+                let teaching_images = servo.teaching_images();
+                score(
+                    Taught {
+                        servo: &servo,
+                        name: "supervised",
+                        teaching_images,
+                    },
+                    &scored,
+                    &mut renderer,
+                    (trials, threads),
+                    (&part.name, tag),
+                    &mut recorder,
+                )?
             } else {
                 let mut c = cell(&here, renderer.take().context("renderer")?)?;
                 let mut servo = ReinforceCascadeServo::teach(
@@ -614,16 +611,21 @@ fn main() -> Result<()> {
                 println!("  learning took {:.1} s", learning.elapsed().as_secs_f64());
                 servo.set_frozen(true);
                 renderer = Some(c.into_parts().1);
-                Servo::Reinforce(Box::new(servo))
+                let teaching_images = servo.teaching_images();
+                score(
+                    Taught {
+                        servo: &servo,
+                        name: "reinforce",
+                        teaching_images,
+                    },
+                    &scored,
+                    &mut renderer,
+                    (trials, threads),
+                    (&part.name, tag),
+                    &mut recorder,
+                )?
             };
-            table.push(score(
-                &servo,
-                &scored,
-                &mut renderer,
-                (trials, threads),
-                (&part.name, tag),
-                &mut recorder,
-            )?);
+            table.push(row);
         }
     }
     println!(

@@ -26,6 +26,9 @@ pub enum Error {
     /// The overview recogniser rejected its input or catalogue.
     #[error(transparent)]
     Recognize(#[from] crate::recognize::RecognizeError),
+    /// The planar test cell refused a configuration, part or motion.
+    #[error(transparent)]
+    PlanarCell(#[from] crate::planar_cell::PlanarCellError),
     /// A closed loop (teaching or servoing) failed.
     #[error(transparent)]
     Servo(#[from] crate::servo::ServoError),

@@ -154,6 +154,7 @@ pub mod error;
 pub mod fuzzy;
 pub mod learn;
 pub mod pick;
+pub mod planar_cell;
 pub mod recognize;
 #[cfg(feature = "record")]
 pub mod record;

@@ -22,6 +22,7 @@ mod fuzzy_scipy;
 mod ibvs_visp;
 mod learn_gridworld;
 mod learn_positioning;
+mod planar_cell;
 mod regression_bad_input;
 mod vision_errors;
 mod vision_moments;

@@ -72,9 +72,6 @@ impl Arm for Scored<'_> {
     fn move_tool(&mut self, motion: &eyeinhand::servo::ToolMotion) -> Result<(), SimError> {
         self.cell.move_tool(motion)
     }
-    fn joint_positions(&self) -> Vec<f64> {
-        self.cell.joint_positions()
-    }
 }
 
 impl HandCamera for Scored<'_> {
@@ -89,11 +86,7 @@ impl HandCamera for Scored<'_> {
 
 /// What a perfect calibration would measure, with the tool at the goal.
 fn true_calibration(testbed: &Testbed) -> Result<Calibration> {
-    let q: [f64; 6] = testbed
-        .joint_positions()
-        .try_into()
-        .ok()
-        .context("six joints")?;
+    let q = testbed.joints();
     let puma = testbed.puma();
     let hand_eye =
         puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;

@@ -70,11 +70,6 @@ impl<C: RobotController, F> Arm for Robot<C, F> {
         self.controller
             .move_relative(motion.translation.into(), motion.rotation.into())
     }
-
-    // No servo reads the joints.
-    fn joint_positions(&self) -> Vec<f64> {
-        Vec::new()
-    }
 }
 
 impl<C, F: FrameSource> HandCamera for Robot<C, F> {

@@ -102,9 +102,6 @@ impl Arm for Scored<'_> {
     fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), SimError> {
         self.cell.move_tool(motion)
     }
-    fn joint_positions(&self) -> Vec<f64> {
-        self.cell.joint_positions()
-    }
 }
 
 impl HandCamera for Scored<'_> {

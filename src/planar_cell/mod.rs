@@ -309,11 +309,6 @@ impl Arm for PlanarCell {
         };
         self.place_tool(pose)
     }
-
-    /// The cell has no joints: empty.
-    fn joint_positions(&self) -> Vec<f64> {
-        Vec::new()
-    }
 }
 
 impl HandCamera for PlanarCell {

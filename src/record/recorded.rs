@@ -34,7 +34,6 @@ pub type AfterGrab<'a, R, W> =
 /// impl Arm for Still {
 ///     type Error = std::convert::Infallible;
 ///     fn move_tool(&mut self, _: &ToolMotion) -> Result<(), Self::Error> { Ok(()) }
-///     fn joint_positions(&self) -> Vec<f64> { vec![0.0; 6] }
 /// }
 /// impl HandCamera for Still {
 ///     type Error = std::convert::Infallible;
@@ -164,7 +163,7 @@ impl<R: Arm, W: Write + Seek> Arm for Recorded<'_, R, W> {
         self.robot.move_tool(motion)
     }
 
-    fn joint_positions(&self) -> Vec<f64> {
+    fn joint_positions(&self) -> Option<Vec<f64>> {
         self.robot.joint_positions()
     }
 }

@@ -113,8 +113,11 @@ pub trait Arm {
     /// the arm has settled.
     fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), Self::Error>;
 
-    /// The current joint positions (radians for revolute joints).
-    fn joint_positions(&self) -> Vec<f64>;
+    /// The current joint positions (radians for revolute joints), where
+    /// the arm reports them; no servo needs them. Default `None`.
+    fn joint_positions(&self) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 /// The camera in the hand.

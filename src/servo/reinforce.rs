@@ -1022,9 +1022,6 @@ mod tests {
             self.pose = [x + c * mx - s * my, y + s * mx + c * my, t + m.rotation.z];
             Ok(())
         }
-        fn joint_positions(&self) -> Vec<f64> {
-            self.pose.to_vec()
-        }
     }
 
     impl HandCamera for Toy {

@@ -85,7 +85,7 @@ impl Arm for Cell {
         self.testbed.move_tool(motion)
     }
 
-    fn joint_positions(&self) -> Vec<f64> {
+    fn joint_positions(&self) -> Option<Vec<f64>> {
         self.testbed.joint_positions()
     }
 }

@@ -659,6 +659,11 @@ impl Testbed {
         &self.puma
     }
 
+    /// The current joint positions, radians.
+    pub fn joints(&self) -> [f64; 6] {
+        self.q
+    }
+
     /// The tool pose from forward kinematics of the current joints (what
     /// the arm itself knows; nothing about the parts).
     pub fn tool_pose(&self) -> Isometry3<f64> {
@@ -896,8 +901,8 @@ impl Arm for Testbed {
         self.move_tool_to(&goal)
     }
 
-    fn joint_positions(&self) -> Vec<f64> {
-        self.q.to_vec()
+    fn joint_positions(&self) -> Option<Vec<f64>> {
+        Some(self.q.to_vec())
     }
 }
 

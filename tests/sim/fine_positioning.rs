@@ -193,9 +193,6 @@ impl Arm for Logged<'_> {
         self.motions.push(*motion);
         self.cell.move_tool(motion)
     }
-    fn joint_positions(&self) -> Vec<f64> {
-        self.cell.joint_positions()
-    }
 }
 
 impl HandCamera for Logged<'_> {

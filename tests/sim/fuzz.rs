@@ -145,7 +145,7 @@ fn scenarios_with_any_camera_light_and_region_are_typed() {
                 let Ok(testbed) = built.and_then(Testbed::new) else {
                     return Ok(());
                 };
-                prop_assert!(testbed.joint_positions().iter().all(|q| q.is_finite()));
+                prop_assert!(testbed.joints().iter().all(|q| q.is_finite()));
                 // A size beyond the adapter's limit is an error, not an
                 // allocation; a drawn image has the camera's size.
                 if let Ok(image) = renderer.borrow_mut().render(&testbed.hand_snapshot()) {
@@ -233,9 +233,9 @@ proptest! {
         let scenario = Scenario::builder().parts(vec![catalogue()[6].clone()]).build().unwrap();
         let mut testbed = Testbed::new(scenario).unwrap();
         for (translation, rotation) in motions {
-            let before = testbed.joint_positions();
+            let before = testbed.joints();
             let moved = testbed.move_tool(&ToolMotion { translation, rotation });
-            let after = testbed.joint_positions();
+            let after = testbed.joints();
             prop_assert!(after.iter().all(|q| q.is_finite()), "{after:?}");
             if moved.is_err() && !(translation.iter().chain(rotation.iter()).all(|v| v.is_finite())) {
                 // A non-finite motion is refused before anything moves.
@@ -243,7 +243,7 @@ proptest! {
             }
             let pose = Isometry3::from_parts(Translation3::from(translation), UnitQuaternion::identity());
             let _ = Truth::place_tool(&mut testbed, &pose);
-            prop_assert!(testbed.joint_positions().iter().all(|q| q.is_finite()));
+            prop_assert!(testbed.joints().iter().all(|q| q.is_finite()));
         }
     }
 }

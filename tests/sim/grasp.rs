@@ -115,7 +115,7 @@ fn the_same_seed_gives_the_same_scene_and_grasp() {
         let poses: Vec<_> = (0..6).map(|i| Truth::part_pose(&tb, i).unwrap()).collect();
         tb.move_tool(&Dof::Tz.motion(0.03)).unwrap();
         tb.move_tool(&Dof::Tx.motion(0.002)).unwrap();
-        (poses, tb.grasp(), tb.joint_positions())
+        (poses, tb.grasp(), tb.joints())
     };
     let (a, b) = (run(5), run(5));
     assert_eq!(a, b);
@@ -236,10 +236,7 @@ fn pose_error_uses_the_part_symmetry() {
 fn snapshots_hold_the_cell_and_the_mounted_camera() {
     let tb = Testbed::new(Scenario::default()).unwrap();
     let hand = tb.hand_snapshot();
-    let expect = tb.puma().flange_pose(&{
-        let q = tb.joint_positions();
-        [q[0], q[1], q[2], q[3], q[4], q[5]]
-    }) * tb.scenario().camera_mount;
+    let expect = tb.puma().flange_pose(&tb.joints()) * tb.scenario().camera_mount;
     assert!((hand.camera.pose.translation.vector - expect.translation.vector).norm() < 1e-12);
     assert!(
         hand.instances

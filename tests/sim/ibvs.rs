@@ -12,8 +12,8 @@
 use crate::coarse_start::approach;
 use eyeinhand::nalgebra::{Point3, Vector3};
 use eyeinhand::prelude::*;
+use eyeinhand::servo::Outcome;
 use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
-use eyeinhand::servo::{Arm, Outcome};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue};
 use rand::{Rng, SeedableRng};
@@ -37,7 +37,7 @@ fn cell() -> Cell {
 
 /// What a perfect calibration would measure, with the tool at the goal.
 fn true_calibration(testbed: &Testbed) -> Calibration {
-    let q: [f64; 6] = testbed.joint_positions().try_into().unwrap();
+    let q = testbed.joints();
     let puma = testbed.puma();
     let hand_eye =
         puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;

@@ -75,18 +75,14 @@ fn episode(recorder: Option<&mut Recorder<Cursor<Vec<u8>>>>) -> Seen {
         });
         let t = cell.testbed();
         let mut poses = HashMap::new();
-        let links = t
-            .puma()
-            .link_poses(&t.joint_positions().try_into().unwrap(), 0.0);
+        let links = t.puma().link_poses(&t.joints(), 0.0);
         for (name, pose) in t.puma().link_names().iter().zip(&links) {
             if !name.starts_with("finger") && name != "hand_camera" {
                 poses.insert(name.clone(), *pose);
             }
         }
         poses.insert("tool".into(), t.tool_pose());
-        let flange = t
-            .puma()
-            .flange_pose(&t.joint_positions().try_into().unwrap());
+        let flange = t.puma().flange_pose(&t.joints());
         poses.insert("hand_camera".into(), flange * t.scenario().camera_mount);
         for i in 0..t.scenario().parts.len() {
             poses.insert(
@@ -492,7 +488,7 @@ fn the_exported_urdf_puts_the_camera_at_the_mount() {
     let testbed = Testbed::new(scenario).unwrap();
     let urdf = testbed.urdf();
     let puma = Puma::from_urdf_str(&urdf, DhTable::PUMA260).unwrap();
-    let q: [f64; 6] = testbed.joint_positions().try_into().unwrap();
+    let q = testbed.joints();
     let cam = puma
         .link_names()
         .iter()

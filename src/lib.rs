@@ -155,6 +155,7 @@ pub mod fuzzy;
 pub mod learn;
 pub mod persist;
 pub mod pick;
+pub mod planar_cell;
 pub mod recognize;
 #[cfg(feature = "record")]
 pub mod record;

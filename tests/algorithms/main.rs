@@ -23,6 +23,7 @@ mod ibvs_visp;
 mod learn_gridworld;
 mod learn_positioning;
 mod persist_legacy;
+mod planar_cell;
 mod regression_bad_input;
 mod vision_errors;
 mod vision_moments;

@@ -9,8 +9,9 @@ use eyeinhand::planar_cell::{
     CameraMount, PartPose, PlanarCell, PlanarCellConfig, PlanarPart, ToolPose,
 };
 use eyeinhand::servo::{
-    Arm, Dof, EncoderConfig, HandCamera, OrientationSource, Outcome, Outline, ReinforceConfig,
-    ReinforceServo, StateEncoder, SupervisedConfig, SupervisedServo, ToolMotion, WarmStartConfig,
+    Arm, Cycle, Dof, EncoderConfig, HandCamera, Observer, OrientationSource, Outcome, Outline,
+    ReinforceConfig, ReinforceServo, Servo, ServoReport, StateEncoder, SupervisedConfig,
+    SupervisedServo, ToolMotion, WarmStartConfig,
 };
 use eyeinhand::vision::Preprocessor;
 use rand::{Rng, SeedableRng};
@@ -290,11 +291,27 @@ fn a_part_out_of_view_is_lost_and_one_far_off_is_out_of_range() {
         ..PartPose::default()
     })
     .unwrap();
-    let report = servo.run(&mut cell).unwrap();
-    assert_eq!(report.outcome, Outcome::Lost);
-    assert_eq!((report.images, report.motions), (1, 0));
-    let report = rl.run(&mut cell).unwrap();
-    assert_eq!(report.outcome, Outcome::Lost);
-    assert_eq!((report.images, report.motions), (1, 0));
+    // Through the one trait, as a caller that takes any servo would.
+    let mut servo = servo;
+    for report in [refusal(&mut servo, &mut cell), refusal(&mut rl, &mut cell)] {
+        assert_eq!(report.outcome, Outcome::Lost);
+        assert_eq!((report.images, report.motions), (1, 0));
+    }
     assert_eq!(cell.tool_pose(), at_goal);
+}
+
+/// One run of any servo through [`Servo`], counting the cycles its
+/// observer was shown: as many as the images.
+fn refusal<S: Servo>(servo: &mut S, cell: &mut PlanarCell) -> ServoReport {
+    #[derive(Default)]
+    struct Cycles(usize);
+    impl Observer for Cycles {
+        fn cycle(&mut self, _: &Cycle<'_>) {
+            self.0 += 1;
+        }
+    }
+    let mut cycles = Cycles::default();
+    let report = servo.run_observed(cell, &mut cycles).unwrap();
+    assert_eq!(cycles.0, report.images);
+    report
 }

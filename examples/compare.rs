@@ -36,10 +36,7 @@ use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vecto
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorder;
 use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
-use eyeinhand::servo::{
-    Arm, HandCamera, NoObserver, Observer, ServoError, ServoReport, SupervisedConfig,
-    SupervisedServo,
-};
+use eyeinhand::servo::{Arm, HandCamera, Observer, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Scenario, SimError, Testbed, Truth, parts::catalogue,

@@ -19,6 +19,7 @@
 
 use anyhow::{Context, Result, bail};
 use eyeinhand::image::RgbImage;
+use eyeinhand::persist::Persist;
 use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, PlanarCellError};
 use eyeinhand::servo::{
     Arm, EncoderConfig, HandCamera, Outcome, Outline, SupervisedConfig, SupervisedServo, ToolMotion,

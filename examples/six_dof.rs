@@ -325,7 +325,12 @@ struct Run {
 /// and grasps.
 /// The servo runs as a copy, so that runs on several threads share one
 /// (the frozen reinforcement-learning servo, too, does not change).
-fn run_from<S: Servo + Clone>(servo: &S, cell: &mut Cell, trial: usize, start: [f64; 6]) -> Result<Run> {
+fn run_from<S: Servo + Clone>(
+    servo: &S,
+    cell: &mut Cell,
+    trial: usize,
+    start: [f64; 6],
+) -> Result<Run> {
     Truth::place_tool(cell.testbed_mut(), &approach(start))?;
     let mut scored = Scored {
         cell: &mut *cell,

@@ -76,9 +76,13 @@
 //! ```
 
 use super::input::rgb_bytes;
+use super::planar::Route;
 use super::{Mask, Threshold, VisionError};
 use image::RgbImage;
 use std::sync::OnceLock;
+
+#[cfg(test)]
+mod reference;
 
 /// MaxDiff (8-bit, of the mean-filtered image) above which a pixel next to
 /// the silhouette is still part-coloured: 30, the front end's default
@@ -111,10 +115,8 @@ const PROFILE_STEP: f64 = 0.5;
 /// Errors: a zero-sized image or a buffer of the wrong length, or a
 /// silhouette of another size than the image.
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
-    Ok(match Read::of(image, silhouette, radius)? {
-        Some(r) => r.area(silhouette),
-        None => 0.0,
-    })
+    let (area, _) = read(Route::detect(), image, silhouette, radius, Want::Area)?;
+    Ok(area.unwrap_or(0.0))
 }
 
 /// [`subpixel_area()`] and [`subpixel_coverage`] of the same silhouette
@@ -125,72 +127,121 @@ pub fn subpixel_area_and_coverage(
     radius: u32,
     threshold: &Threshold,
 ) -> Result<(f64, Coverage), VisionError> {
-    Ok(match Read::of(image, silhouette, radius)? {
-        Some(r) => (r.area(silhouette), r.coverage(silhouette, threshold)),
-        None => (0.0, Coverage::empty()),
+    let want = Want::Both(*threshold);
+    let (area, coverage) = read(Route::detect(), image, silhouette, radius, want)?;
+    Ok((
+        area.unwrap_or(0.0),
+        coverage.unwrap_or_else(Coverage::empty),
+    ))
+}
+
+/// What a reading measures.
+#[derive(Debug, Clone, Copy)]
+enum Want {
+    Area,
+    Coverage(Threshold),
+    Both(Threshold),
+}
+
+impl Want {
+    fn area(self) -> bool {
+        !matches!(self, Want::Coverage(_))
+    }
+
+    fn threshold(self) -> Option<Threshold> {
+        match self {
+            Want::Area => None,
+            Want::Coverage(t) | Want::Both(t) => Some(t),
+        }
+    }
+}
+
+/// The area and the coverage that `want` asks for, of `silhouette` in
+/// `image`, compiled for `route` (the portable one where this CPU lacks
+/// its instructions); `None` for an empty silhouette.
+fn read(
+    route: Route,
+    image: &RgbImage,
+    silhouette: &Mask,
+    radius: u32,
+    want: Want,
+) -> Result<(Option<f64>, Option<Coverage>), VisionError> {
+    let src = rgb_bytes(image)?;
+    check_size(image, silhouette)?;
+    let size = (image.width() as usize, image.height() as usize);
+    let radius = radius as usize;
+    let route = if route.runs_here() {
+        route
+    } else {
+        Route::Portable
+    };
+    Ok(match route {
+        Route::Portable => read_window(src, size, silhouette, radius, want),
+        // SAFETY: `runs_here` found AVX2 on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Route::Avx2 => unsafe { x86::read_avx2(src, size, silhouette, radius, want) },
+        // SAFETY: `runs_here` found AVX-512F and BW on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Route::Avx512 => unsafe { x86::read_avx512(src, size, silhouette, radius, want) },
     })
 }
 
-/// The window around a silhouette, mean-filtered once for both readings.
-struct Read {
-    win: Window,
-    levels: Levels,
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Coverage, Mask, Want, read_window};
+
+    /// [`read_window`] compiled for AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn read_avx2(
+        src: &[u8],
+        size: (usize, usize),
+        silhouette: &Mask,
+        radius: usize,
+        want: Want,
+    ) -> (Option<f64>, Option<Coverage>) {
+        read_window(src, size, silhouette, radius, want)
+    }
+
+    /// [`read_window`] compiled for AVX-512.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    pub(super) fn read_avx512(
+        src: &[u8],
+        size: (usize, usize),
+        silhouette: &Mask,
+        radius: usize,
+        want: Want,
+    ) -> (Option<f64>, Option<Coverage>) {
+        read_window(src, size, silhouette, radius, want)
+    }
 }
 
-impl Read {
-    /// `None` for an empty silhouette; errors as for [`subpixel_area()`].
-    fn of(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<Option<Read>, VisionError> {
-        let src = rgb_bytes(image)?;
-        let (w, h) = (image.width() as usize, image.height() as usize);
-        check_size(image, silhouette)?;
-        Ok(Window::around(silhouette, w, h).map(|win| Read {
-            levels: Levels::of(src, w, h, &win, radius as usize),
-            win,
-        }))
-    }
-
-    fn area(&self, silhouette: &Mask) -> f64 {
-        let grown = grow(silhouette, &self.win, &self.levels);
-        outline_area(&grown, &self.win, &self.levels)
-    }
-
-    fn coverage(&self, silhouette: &Mask, threshold: &Threshold) -> Coverage {
-        let (win, levels) = (&self.win, &self.levels);
-        let inside = window_of(silhouette, win);
-        let mut histogram = [0u64; 256];
-        for &v in &levels.srgb {
-            histogram[v.round().clamp(0.0, 255.0) as usize] += 1;
-        }
-        let level = f32::from(threshold.resolve(&histogram));
-        let near = dilate(&inside, win, BAND);
-        let core = erode(&inside, win, BAND);
-        let m = &levels.srgb;
-        let mut values = vec![0.0f32; win.w * win.h];
-        for wy in 1..win.h.saturating_sub(1) {
-            for wx in 1..win.w.saturating_sub(1) {
-                let i = wy * win.w + wx;
-                values[i] = if core[i] != 0 {
-                    1.0
-                } else if near[i] == 0 {
-                    0.0
-                } else {
-                    let gx = 0.5 * (m[i + 1] - m[i - 1]);
-                    let gy = 0.5 * (m[i + win.w] - m[i - win.w]);
-                    // A flat MaxDiff puts the crossing at infinity: the
-                    // pixel is wholly on its side.
-                    let g = gx.hypot(gy).max(1e-3);
-                    (0.5 + (m[i] - level) / g).clamp(0.0, 1.0)
-                };
-            }
-        }
-        Coverage {
-            x0: win.x0,
-            y0: win.y0,
-            width: win.w,
-            height: win.h,
-            values,
-        }
-    }
+/// The whole reading over the silhouette's window, inlined into each
+/// route's entry point so that its loops are compiled with that route's
+/// features. Every window sum adds its values in the order of the
+/// reference (`reference.rs`), one pixel per lane, so all routes give the
+/// reference's values bit for bit: the compiler never contracts a
+/// multiply and an add into a fused one.
+#[inline(always)]
+fn read_window(
+    src: &[u8],
+    (w, h): (usize, usize),
+    silhouette: &Mask,
+    radius: usize,
+    want: Want,
+) -> (Option<f64>, Option<Coverage>) {
+    let Some(win) = Window::around(silhouette, w, h) else {
+        return (None, None);
+    };
+    let levels = Levels::of(src, w, h, &win, radius, want.area());
+    let inside = window_of(silhouette, &win);
+    let area = want.area().then(|| {
+        let grown = grow(&inside, &win, &levels);
+        outline_area(&grown, &win, &levels)
+    });
+    let coverage = want
+        .threshold()
+        .map(|t| coverage(&inside, &win, &levels, &t));
+    (area, coverage)
 }
 
 /// How far, in pixels, from the silhouette's outline [`subpixel_coverage`]
@@ -198,6 +249,53 @@ impl Read {
 /// cleanup removes and one more.
 const BAND: usize = 2;
 
+/// `v.round().clamp(0.0, 255.0) as usize` for a MaxDiff level (finite,
+/// not negative) without the call to `roundf` that the baseline target
+/// makes of `round`: the truncation and the fraction left are exact for a
+/// value below 2²⁴.
+#[inline(always)]
+fn round_level(v: f32) -> usize {
+    let t = v as u32;
+    let up = v - t as f32 >= 0.5;
+    (t + u32::from(up)).min(255) as usize
+}
+
+/// The coverage of the silhouette `inside` (window-sized, 1 for
+/// foreground) at `threshold` resolved over the window.
+#[inline(always)]
+fn coverage(inside: &[u8], win: &Window, levels: &Levels, threshold: &Threshold) -> Coverage {
+    let m = &levels.srgb;
+    let mut histogram = [0u64; 256];
+    for &v in m {
+        histogram[round_level(v)] += 1;
+    }
+    let level = f32::from(threshold.resolve(&histogram));
+    let near = dilate(inside, win, BAND);
+    let core = erode(inside, win, BAND);
+    let mut values = vec![0.0f32; win.w * win.h];
+    for wy in 1..win.h.saturating_sub(1) {
+        let row = wy * win.w;
+        for i in row + 1..row + win.w - 1 {
+            if core[i] != 0 {
+                values[i] = 1.0;
+            } else if near[i] != 0 {
+                let gx = 0.5 * (m[i + 1] - m[i - 1]);
+                let gy = 0.5 * (m[i + win.w] - m[i - win.w]);
+                // A flat MaxDiff puts the crossing at infinity: the
+                // pixel is wholly on its side.
+                let g = gx.hypot(gy).max(1e-3);
+                values[i] = (0.5 + (m[i] - level) / g).clamp(0.0, 1.0);
+            }
+        }
+    }
+    Coverage {
+        x0: win.x0,
+        y0: win.y0,
+        width: win.w,
+        height: win.h,
+        values,
+    }
+}
 /// A silhouette as coverage: each pixel's share, in [0, 1], of the region
 /// inside the front end's threshold, with the boundary placed between
 /// pixels; read over a window of the image (0 outside it). See
@@ -245,7 +343,8 @@ impl Coverage {
     pub fn centroid(&self) -> Option<nalgebra::Point2<f64>> {
         let (mut m, mut mx, mut my) = (0.0, 0.0, 0.0);
         for (v, row) in self.values.chunks_exact(self.width.max(1)).enumerate() {
-            for (u, &c) in row.iter().enumerate() {
+            // An uncovered pixel adds +0 to sums that are +0 or positive.
+            for (u, &c) in row.iter().enumerate().filter(|(_, c)| **c != 0.0) {
                 let c = f64::from(c);
                 m += c;
                 mx += c * (self.x0 + u) as f64;
@@ -284,31 +383,65 @@ pub fn subpixel_coverage(
     radius: u32,
     threshold: &Threshold,
 ) -> Result<Coverage, VisionError> {
-    Ok(match Read::of(image, silhouette, radius)? {
-        Some(r) => r.coverage(silhouette, threshold),
-        None => Coverage::empty(),
-    })
+    let want = Want::Coverage(*threshold);
+    let (_, coverage) = read(Route::detect(), image, silhouette, radius, want)?;
+    Ok(coverage.unwrap_or_else(Coverage::empty))
 }
 
 /// The window's part of `mask`: 1 for foreground.
+#[inline(always)]
 fn window_of(mask: &Mask, win: &Window) -> Vec<u8> {
     let mw = mask.width() as usize;
     let data = mask.as_slice();
     let mut inside = vec![0u8; win.w * win.h];
-    for wy in 0..win.h {
+    for (wy, out) in inside.chunks_exact_mut(win.w).enumerate() {
         let row = &data[(win.y0 + wy) * mw + win.x0..][..win.w];
-        for (o, &v) in inside[wy * win.w..][..win.w].iter_mut().zip(row) {
+        for (o, &v) in out.iter_mut().zip(row) {
             *o = u8::from(v != 0);
         }
     }
     inside
 }
 
+/// `mask` (window-sized, 1 for foreground) dilated by `by` pixels in the
+/// Chebyshev metric: ORs of shifted rows, first along each row (with `by`
+/// background pixels either side), then across rows.
+#[inline(always)]
+fn dilate(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
+    let ww = win.w;
+    let mut rows = vec![0u8; ww * win.h];
+    let mut padded = vec![0u8; ww + 2 * by];
+    for (o, line) in rows.chunks_exact_mut(ww).zip(mask.chunks_exact(ww)) {
+        padded[by..by + ww].copy_from_slice(line);
+        o.copy_from_slice(&padded[..ww]);
+        for d in 1..=2 * by {
+            for (a, &v) in o.iter_mut().zip(&padded[d..d + ww]) {
+                *a |= v;
+            }
+        }
+    }
+    let mut out = vec![0u8; ww * win.h];
+    for (y, o) in out.chunks_exact_mut(ww).enumerate() {
+        let (a, b) = (y.saturating_sub(by), (y + by).min(win.h - 1));
+        for line in rows[a * ww..(b + 1) * ww].chunks_exact(ww) {
+            for (p, &v) in o.iter_mut().zip(line) {
+                *p |= v;
+            }
+        }
+    }
+    out
+}
+
 /// `mask` (window-sized, 1 for foreground) eroded by `by` pixels in the
-/// Chebyshev metric.
+/// Chebyshev metric; beyond the window counts as foreground.
+#[inline(always)]
 fn erode(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
     let inverse: Vec<u8> = mask.iter().map(|&v| 1 - v).collect();
-    dilate(&inverse, win, by).iter().map(|&v| 1 - v).collect()
+    let mut out = dilate(&inverse, win, by);
+    for v in &mut out {
+        *v = 1 - *v;
+    }
+    out
 }
 
 /// The silhouette must be the image's size.
@@ -333,10 +466,16 @@ struct Window {
 }
 
 impl Window {
+    #[inline(always)]
     fn around(mask: &Mask, w: usize, h: usize) -> Option<Window> {
         let data = mask.as_slice();
         let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
         for (y, row) in data.chunks_exact(w).enumerate() {
+            // An OR over the row, which vectorises, before the scalar
+            // searches that only a row with foreground needs.
+            if row.iter().fold(0, |a, &v| a | v) == 0 {
+                continue;
+            }
             if let (Some(a), Some(b)) = (
                 row.iter().position(|&v| v != 0),
                 row.iter().rposition(|&v| v != 0),
@@ -360,7 +499,8 @@ impl Window {
 }
 
 /// The window, mean-filtered: its MaxDiff in 8-bit sRGB values as the
-/// front end sees it, and its linear-light colour for the edge profiles.
+/// front end sees it, and (for the area) its linear-light colour for the
+/// edge profiles, one plane per channel.
 struct Levels {
     srgb: Vec<f32>,
     linear: Vec<[f32; 3]>,
@@ -383,144 +523,218 @@ fn linear_table() -> &'static [f32; 256] {
 }
 
 impl Levels {
-    fn of(src: &[u8], w: usize, h: usize, win: &Window, radius: usize) -> Levels {
+    /// The window's levels under a mean filter of `radius`, the image's
+    /// edges replicated; the linear-light planes only with `linear`.
+    #[inline(always)]
+    fn of(src: &[u8], w: usize, h: usize, win: &Window, radius: usize, linear: bool) -> Levels {
         let lut = linear_table();
-        let n = win.w * win.h;
-        let (mut srgb, mut linear) = (vec![0.0f32; n], vec![[0.0f32; 3]; n]);
-        let r = radius as isize;
-        let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
-        for wy in 0..win.h {
-            for wx in 0..win.w {
-                let (x, y) = ((win.x0 + wx) as isize, (win.y0 + wy) as isize);
-                let (mut s, mut l) = ([0.0f32; 3], [0.0f32; 3]);
-                for dy in -r..=r {
-                    let row = clamp(y + dy, h) * w;
-                    for dx in -r..=r {
-                        let p = &src[(row + clamp(x + dx, w)) * 3..][..3];
-                        for c in 0..3 {
-                            s[c] += f32::from(p[c]);
-                            l[c] += lut[usize::from(p[c])];
-                        }
-                    }
+        let side = 2 * radius + 1;
+        // The window padded by the radius: a ring of its `side` latest
+        // rows, each six planes (the three 8-bit values, then their linear
+        // light) of `pw` values; padded row py sits in slot py mod side.
+        let pw = win.w + 2 * radius;
+        let planes = if linear { 6 } else { 3 };
+        let columns: Vec<usize> = (0..pw)
+            .map(|px| (win.x0 + px).saturating_sub(radius).min(w - 1))
+            .collect();
+        let mut ring = vec![0.0f32; side * planes * pw];
+        let fill = |py: usize, ring: &mut [f32]| {
+            let y = (win.y0 + py).saturating_sub(radius).min(h - 1);
+            let row = &src[3 * y * w..3 * (y + 1) * w];
+            let slot = &mut ring[(py % side) * planes * pw..][..planes * pw];
+            let (values, light) = slot.split_at_mut(3 * pw);
+            let (vr, rest) = values.split_at_mut(pw);
+            let (vg, vb) = rest.split_at_mut(pw);
+            for (((&x, r), g), b) in columns.iter().zip(vr).zip(vg).zip(vb) {
+                let p = &row[3 * x..3 * x + 3];
+                (*r, *g, *b) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
+            }
+            if linear {
+                let (lr, rest) = light.split_at_mut(pw);
+                let (lg, lb) = rest.split_at_mut(pw);
+                for (((&x, r), g), b) in columns.iter().zip(lr).zip(lg).zip(lb) {
+                    let p = &row[3 * x..3 * x + 3];
+                    let l = |v: u8| lut[usize::from(v)];
+                    (*r, *g, *b) = (l(p[0]), l(p[1]), l(p[2]));
                 }
-                let spread = |v: [f32; 3]| v[0].max(v[1]).max(v[2]) - v[0].min(v[1]).min(v[2]);
-                let count = ((2 * r + 1) * (2 * r + 1)) as f32;
-                srgb[wy * win.w + wx] = spread(s) / count;
-                linear[wy * win.w + wx] = l.map(|v| v / count);
+            }
+        };
+        for py in 0..side - 1 {
+            fill(py, &mut ring);
+        }
+        let count = (side * side) as f32;
+        let n = win.w * win.h;
+        let mut srgb = Vec::with_capacity(n);
+        let mut out = Vec::with_capacity(if linear { n } else { 0 });
+        let mut sums = [
+            vec![0.0f32; win.w],
+            vec![0.0f32; win.w],
+            vec![0.0f32; win.w],
+        ];
+        for wy in 0..win.h {
+            fill(wy + side - 1, &mut ring);
+            let rows = |plane: usize| {
+                (wy..wy + side).map(move |py| (py % side) * planes * pw + plane * pw)
+            };
+            for (c, s) in sums.iter_mut().enumerate() {
+                window_sums(&ring, rows(c), pw, side, s);
+            }
+            let [r, g, b] = &sums;
+            srgb.extend(
+                r.iter()
+                    .zip(g)
+                    .zip(b)
+                    .map(|((&r, &g), &b)| (r.max(g).max(b) - r.min(g).min(b)) / count),
+            );
+            if linear {
+                for (c, s) in sums.iter_mut().enumerate() {
+                    window_sums(&ring, rows(3 + c), pw, side, s);
+                }
+                let [r, g, b] = &sums;
+                out.extend(
+                    r.iter()
+                        .zip(g)
+                        .zip(b)
+                        .map(|((&r, &g), &b)| [r / count, g / count, b / count]),
+                );
             }
         }
-        Levels { srgb, linear }
+        Levels { srgb, linear: out }
     }
 
     /// Bilinear linear-light colour at window coordinates, clamped to the
     /// window.
+    #[inline(always)]
     fn linear_at(&self, win: &Window, x: f64, y: f64) -> [f64; 3] {
         let x = x.clamp(0.0, (win.w - 1) as f64);
         let y = y.clamp(0.0, (win.h - 1) as f64);
         let (xi, yi) = ((x as usize).min(win.w - 1), (y as usize).min(win.h - 1));
         let (x1, y1) = ((xi + 1).min(win.w - 1), (yi + 1).min(win.h - 1));
         let (fx, fy) = (x - xi as f64, y - yi as f64);
-        let at = |x: usize, y: usize, c: usize| f64::from(self.linear[y * win.w + x][c]);
-        std::array::from_fn(|c| {
-            (at(xi, yi, c) * (1.0 - fx) + at(x1, yi, c) * fx) * (1.0 - fy)
-                + (at(xi, y1, c) * (1.0 - fx) + at(x1, y1, c) * fx) * fy
-        })
+        let l = &self.linear;
+        let (a, b) = (l[yi * win.w + xi], l[yi * win.w + x1]);
+        let (c, d) = (l[y1 * win.w + xi], l[y1 * win.w + x1]);
+        let (gx, gy) = (1.0 - fx, 1.0 - fy);
+        let mut out = [0.0; 3];
+        for k in 0..3 {
+            let at = |p: [f32; 3]| f64::from(p[k]);
+            out[k] = (at(a) * gx + at(b) * fx) * gy + (at(c) * gx + at(d) * fx) * fy;
+        }
+        out
     }
 }
 
-/// The silhouette within the window, grown into part-coloured neighbours
-/// (step 1 of the module docs): 1 for foreground.
-fn grow(mask: &Mask, win: &Window, levels: &Levels) -> Vec<u8> {
-    let mut inside = window_of(mask, win);
-    let near = dilate(&inside, win, GROW);
+/// The window sums over `side` padded rows of `ring` (starting at the
+/// offsets `rows`, top to bottom) of `side` values each, added row by row
+/// and left to right from 0, as the reference adds each pixel's.
+#[inline(always)]
+fn window_sums(
+    ring: &[f32],
+    rows: impl Iterator<Item = usize>,
+    pw: usize,
+    side: usize,
+    out: &mut [f32],
+) {
+    out.fill(0.0);
+    let n = out.len();
+    for start in rows {
+        let row = &ring[start..start + pw];
+        for dx in 0..side {
+            for (o, &v) in out.iter_mut().zip(&row[dx..dx + n]) {
+                *o += v;
+            }
+        }
+    }
+}
+
+/// The silhouette `inside` (window-sized, 1 for foreground), grown into
+/// part-coloured neighbours (step 1 of the module docs).
+#[inline(always)]
+fn grow(inside: &[u8], win: &Window, levels: &Levels) -> Vec<u8> {
+    let near = dilate(inside, win, GROW);
     // The front end's cleanup drops the silhouette's outer ring, so a pixel
     // above the threshold next to it is still the part's own.
-    let ring = dilate(&inside, win, 1);
+    let ring = dilate(inside, win, 1);
     let low = f32::from(LOW_THRESHOLD);
-    let high = outline_level(&inside, win, levels);
-    for (i, o) in inside.iter_mut().enumerate() {
+    let high = outline_level(inside, win, levels);
+    let mut grown = inside.to_vec();
+    for (i, o) in grown.iter_mut().enumerate() {
         let s = levels.srgb[i];
         if *o == 0 && near[i] != 0 && s > low && (s <= high || ring[i] != 0) {
             *o = 1;
         }
     }
-    inside
+    grown
 }
 
 /// The weakest sRGB MaxDiff on the outline of `mask` (window-sized, 1 for
 /// foreground): every outline pixel passed the front end's threshold, and
 /// the outline is where the weakest part pixels lie. Holes do not count:
 /// a filled hole's pixels lie inside.
+#[inline(always)]
 fn outline_level(mask: &[u8], win: &Window, levels: &Levels) -> f32 {
     let (w, h) = (win.w, win.h);
-    let mut level = f32::MAX;
+    // The levels are finite and not negative, so their bit patterns order
+    // as they do: a minimum over integers, which vectorises.
+    let mut level = u32::MAX;
     for y in 1..h.saturating_sub(1) {
-        for x in 1..w.saturating_sub(1) {
-            let i = y * w + x;
-            if mask[i] != 0
-                && (mask[i - 1] == 0 || mask[i + 1] == 0 || mask[i - w] == 0 || mask[i + w] == 0)
-            {
-                level = level.min(levels.srgb[i]);
-            }
+        let row = y * w;
+        let range = row + 1..row + w - 1;
+        let up = &mask[range.start - w..range.end - w];
+        let down = &mask[range.start + w..range.end + w];
+        let left = &mask[range.start - 1..range.end - 1];
+        let right = &mask[range.start + 1..range.end + 1];
+        let centre = &mask[range.clone()];
+        let srgb = &levels.srgb[range];
+        for (k, &s) in srgb.iter().enumerate() {
+            let outline = centre[k] & (1 ^ (up[k] & down[k] & left[k] & right[k]));
+            level = level.min(if outline != 0 { s.to_bits() } else { u32::MAX });
         }
     }
-    level
+    if level == u32::MAX {
+        f32::MAX
+    } else {
+        f32::from_bits(level)
+    }
 }
 
-/// `mask` (window-sized, 1 for foreground) dilated by `by` pixels in the
-/// Chebyshev metric: a running max along rows, then along columns.
-fn dilate(mask: &[u8], win: &Window, by: usize) -> Vec<u8> {
-    let dilate_1d = |line: &[u8]| -> Vec<u8> {
-        (0..line.len())
-            .map(|i| {
-                let (a, b) = (i.saturating_sub(by), (i + by).min(line.len() - 1));
-                line[a..=b].iter().copied().max().unwrap_or(0)
-            })
-            .collect()
-    };
-    let mut out = vec![0u8; win.w * win.h];
-    for (o, row) in out.chunks_exact_mut(win.w).zip(mask.chunks_exact(win.w)) {
-        o.copy_from_slice(&dilate_1d(row));
+/// The grown silhouette's area with every 4-connected outline pixel's
+/// stretch of outline moved to its half-contrast edge (step 2 of the
+/// module docs); a pixel whose profile has no crossing keeps its own outer
+/// side.
+#[inline(always)]
+fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
+    let count = grown.iter().filter(|&&v| v != 0).count() as f64;
+    // The grown silhouette with two background pixels around it, so the
+    // 5 × 5 neighbourhoods read no border case.
+    let pw = win.w + 4;
+    let mut padded = vec![0u8; pw * (win.h + 4)];
+    for (o, row) in padded[2 * pw..]
+        .chunks_exact_mut(pw)
+        .zip(grown.chunks_exact(win.w))
+    {
+        o[2..2 + win.w].copy_from_slice(row);
     }
-    for wx in 0..win.w {
-        let column: Vec<u8> = (0..win.h).map(|wy| out[wy * win.w + wx]).collect();
-        for (wy, v) in dilate_1d(&column).into_iter().enumerate() {
-            out[wy * win.w + wx] = v;
+    let mut terms = Vec::new();
+    let mut outline = vec![0u8; win.w];
+    for y in 0..win.h {
+        // The row's outline pixels, in one pass that vectorises: those
+        // with a 4-neighbour in the background.
+        let at = |dx: usize, dy: usize| &padded[(y + dy) * pw + dx..][..win.w];
+        let (centre, left, right, up, down) = (at(2, 2), at(1, 2), at(3, 2), at(2, 1), at(2, 3));
+        for (k, o) in outline.iter_mut().enumerate() {
+            *o = centre[k] & (1 ^ (left[k] & right[k] & up[k] & down[k]));
         }
-    }
-    out
-}
-
-/// One outline pixel of the grown silhouette with its edge placed: its
-/// outward unit normal, and the edge's offset along it from the pixel's
-/// centre (0.5: the pixel's own outer side).
-struct Edge {
-    nx: f64,
-    ny: f64,
-    offset: f64,
-}
-
-/// Every 4-connected outline pixel of `grown` with its edge at half
-/// contrast (step 2 of the module docs); a pixel whose profile has no
-/// crossing keeps its own outer side.
-fn edges(grown: &[u8], win: &Window, levels: &Levels) -> Vec<Edge> {
-    let (w, h) = (win.w as isize, win.h as isize);
-    let fg =
-        |x: isize, y: isize| x >= 0 && y >= 0 && x < w && y < h && grown[(y * w + x) as usize] != 0;
-    let mut out = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
-            if !fg(x, y) || (fg(x - 1, y) && fg(x + 1, y) && fg(x, y - 1) && fg(x, y + 1)) {
-                continue;
-            }
+        for x in (0..win.w).filter(|&x| outline[x] != 0) {
+            let i = (y + 2) * pw + x + 2;
             // The outward normal: towards the background of a 5 × 5
             // neighbourhood.
             let (mut nx, mut ny) = (0.0f64, 0.0f64);
-            for dy in -2..=2 {
-                for dx in -2..=2 {
-                    if !fg(x + dx, y + dy) {
-                        nx += dx as f64;
-                        ny += dy as f64;
+            for (dy, row) in padded[i - 2 * pw - 2..].chunks(pw).take(5).enumerate() {
+                for (dx, &v) in row[..5].iter().enumerate() {
+                    if v == 0 {
+                        nx += dx as f64 - 2.0;
+                        ny += dy as f64 - 2.0;
                     }
                 }
             }
@@ -529,26 +743,36 @@ fn edges(grown: &[u8], win: &Window, levels: &Levels) -> Vec<Edge> {
                 continue;
             }
             let (nx, ny) = (nx / norm, ny / norm);
-            let (cx, cy) = (x as f64, y as f64);
-            let at = |s: f64| levels.linear_at(win, cx + s * nx, cy + s * ny);
-            let offset = half_crossing(at).unwrap_or(0.5);
-            out.push(Edge { nx, ny, offset });
+            let profile = Profile {
+                levels,
+                win,
+                centre: (x as f64, y as f64),
+                normal: (nx, ny),
+            };
+            let offset = half_crossing(&profile).unwrap_or(0.5);
+            // The pixel's own outline lies half a pixel out; a 4-connected
+            // outline has |nₓ| + |n_y| pixels per unit of length.
+            terms.push((offset - 0.5) / (nx.abs() + ny.abs()));
         }
     }
-    out
+    terms.iter().sum::<f64>() + count
 }
 
-/// The grown silhouette's area with every outline pixel's stretch of
-/// outline moved to its half-contrast edge.
-fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
-    let count = grown.iter().filter(|&&v| v != 0).count() as f64;
-    // The pixel's own outline lies half a pixel out; a 4-connected outline
-    // has |nₓ| + |n_y| pixels per unit of length.
-    edges(grown, win, levels)
-        .iter()
-        .map(|e| (e.offset - 0.5) / (e.nx.abs() + e.ny.abs()))
-        .sum::<f64>()
-        + count
+/// The linear-light colours across one outline pixel, along its normal.
+struct Profile<'a> {
+    levels: &'a Levels,
+    win: &'a Window,
+    centre: (f64, f64),
+    normal: (f64, f64),
+}
+
+impl Profile<'_> {
+    /// The colour `s` pixels out from the pixel's centre.
+    #[inline(always)]
+    fn at(&self, s: f64) -> [f64; 3] {
+        let ((cx, cy), (nx, ny)) = (self.centre, self.normal);
+        self.levels.linear_at(self.win, cx + s * nx, cy + s * ny)
+    }
 }
 
 /// The offset along a profile of colours (`at(s)`, s from −[`PROFILE`]
@@ -556,7 +780,9 @@ fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
 /// from the outside colour falls through half its value inside, the crossing
 /// nearest the pixel's outer edge (s = 0.5); `None` for a profile without
 /// contrast or without a crossing.
-fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
+#[inline(always)]
+fn half_crossing(profile: &Profile) -> Option<f64> {
+    let at = |s: f64| profile.at(s);
     let outside = at(PROFILE);
     let distance = |c: [f64; 3]| {
         let d: [f64; 3] = std::array::from_fn(|k| c[k] - outside[k]);
@@ -573,7 +799,8 @@ fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
     let mut prev = inside;
     for k in 1..=steps {
         let s = -PROFILE + k as f64 * PROFILE_STEP;
-        let v = distance(at(s));
+        // The last sample is the outside colour itself, at no distance.
+        let v = if k == steps { 0.0 } else { distance(at(s)) };
         if prev >= half && v < half {
             let c = s - PROFILE_STEP + (prev - half) / (prev - v) * PROFILE_STEP;
             if best.is_none_or(|b| (c - 0.5).abs() < (b - 0.5).abs()) {
@@ -686,6 +913,130 @@ mod tests {
                     blur > 0 || (c.area() - side * side).abs() < 0.02 * side * side,
                     "offset {offset}: {}",
                     c.area()
+                );
+            }
+        }
+    }
+
+    /// Every route this CPU runs.
+    fn routes() -> Vec<Route> {
+        let all = [
+            Route::Portable,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx512,
+        ];
+        all.into_iter().filter(|r| r.runs_here()).collect()
+    }
+
+    /// A part-coloured ellipse on a background, with uniform noise, box
+    /// blurred `blur` times; `width` and `height` at least 1.
+    fn scene(
+        (width, height): (u32, u32),
+        (part, table): ([u8; 3], [u8; 3]),
+        (cx, cy, rx, ry): (f64, f64, f64, f64),
+        noise: &[u8],
+        blur: usize,
+    ) -> RgbImage {
+        let mut image = RgbImage::from_fn(width, height, |x, y| {
+            let (dx, dy) = ((x as f64 - cx) / rx, (y as f64 - cy) / ry);
+            let base = if dx * dx + dy * dy < 1.0 { part } else { table };
+            let k = (y * width + x) as usize;
+            let n = noise.get(k % noise.len().max(1)).copied().unwrap_or(0);
+            Rgb(base.map(|v| v.saturating_add(n / 4).saturating_sub(n % 8)))
+        });
+        for _ in 0..blur {
+            let src = image.clone();
+            let (w, h) = (i64::from(width), i64::from(height));
+            for (x, y, p) in image.enumerate_pixels_mut() {
+                let mut s = [0u32; 3];
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let q = src.get_pixel(
+                            (i64::from(x) + dx).clamp(0, w - 1) as u32,
+                            (i64::from(y) + dy).clamp(0, h - 1) as u32,
+                        );
+                        for c in 0..3 {
+                            s[c] += u32::from(q[c]);
+                        }
+                    }
+                }
+                *p = Rgb(s.map(|v| (v / 9) as u8));
+            }
+        }
+        image
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 96,
+            failure_persistence: None,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+
+        /// The fast reading gives the reference's area and coverage bit for
+        /// bit, on every route, for the front end's own silhouette and for
+        /// arbitrary masks (holes, specks, the image border), whatever is
+        /// asked for.
+        #[test]
+        fn every_route_reads_as_the_reference(
+            size in (1u32..70, 1u32..60),
+            colours in (proptest::prelude::any::<[u8; 3]>(), proptest::prelude::any::<[u8; 3]>()),
+            ellipse in (-10.0f64..80.0, -10.0f64..70.0, 1.0f64..40.0, 1.0f64..40.0),
+            noise in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..64),
+            blur in 0usize..3,
+            radius in 0u32..4,
+            own_mask in proptest::prelude::any::<bool>(),
+            specks in proptest::collection::vec((0u32..70, 0u32..60, 0u32..12, 0u32..12, proptest::prelude::any::<bool>()), 0..6),
+            otsu in proptest::prelude::any::<bool>(),
+            level in 0u8..=255,
+        ) {
+            let image = scene(size, colours, ellipse, &noise, blur);
+            let (w, h) = size;
+            let mut mask = if own_mask {
+                crate::vision::Preprocessor::builder()
+                    .radius(radius)
+                    .build()
+                    .unwrap()
+                    .silhouette(&image)
+                    .unwrap()
+            } else {
+                Mask::new(w, h).unwrap()
+            };
+            let mut data = mask.as_slice().to_vec();
+            for (x0, y0, dx, dy, set) in specks {
+                for y in y0..(y0 + dy).min(h) {
+                    for x in x0..(x0 + dx).min(w) {
+                        data[(y * w + x) as usize] = u8::from(set);
+                    }
+                }
+            }
+            mask = Mask::from_vec(w, h, data).unwrap();
+            let threshold = if otsu {
+                Threshold::Otsu { min: level }
+            } else {
+                Threshold::Fixed(level)
+            };
+            let (area, coverage) =
+                reference::area_and_coverage(&image, &mask, radius, &threshold).unwrap();
+            let bits = |c: &Coverage| {
+                (c.x0, c.y0, c.width, c.height, c.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            };
+            let centroid = reference::centroid(&coverage).map(|c| (c.x.to_bits(), c.y.to_bits()));
+            for route in routes() {
+                let both = read(route, &image, &mask, radius, Want::Both(threshold)).unwrap();
+                let alone = read(route, &image, &mask, radius, Want::Area).unwrap().0;
+                let cover = read(route, &image, &mask, radius, Want::Coverage(threshold)).unwrap().1;
+                let fast = both.1.unwrap_or_else(Coverage::empty);
+                proptest::prop_assert_eq!(both.0.unwrap_or(0.0).to_bits(), area.to_bits(), "{:?}", route);
+                proptest::prop_assert_eq!(alone.unwrap_or(0.0).to_bits(), area.to_bits(), "{:?}", route);
+                proptest::prop_assert_eq!(bits(&fast), bits(&coverage), "{:?}", route);
+                proptest::prop_assert_eq!(bits(&cover.unwrap_or_else(Coverage::empty)), bits(&coverage), "{:?}", route);
+                proptest::prop_assert_eq!(
+                    fast.centroid().map(|c| (c.x.to_bits(), c.y.to_bits())),
+                    centroid,
+                    "{:?}", route
                 );
             }
         }

@@ -249,15 +249,15 @@ fn read_window(
 /// cleanup removes and one more.
 const BAND: usize = 2;
 
-/// `v.round().clamp(0.0, 255.0) as usize` for a MaxDiff level (finite,
+/// `v.round().clamp(0.0, 255.0) as u8` for a MaxDiff level (finite,
 /// not negative) without the call to `roundf` that the baseline target
 /// makes of `round`: the truncation and the fraction left are exact for a
 /// value below 2²⁴.
 #[inline(always)]
-fn round_level(v: f32) -> usize {
+fn round_level(v: f32) -> u8 {
     let t = v as u32;
     let up = v - t as f32 >= 0.5;
-    (t + u32::from(up)).min(255) as usize
+    (t + u32::from(up)).min(255) as u8
 }
 
 /// The coverage of the silhouette `inside` (window-sized, 1 for
@@ -265,9 +265,11 @@ fn round_level(v: f32) -> usize {
 #[inline(always)]
 fn coverage(inside: &[u8], win: &Window, levels: &Levels, threshold: &Threshold) -> Coverage {
     let m = &levels.srgb;
+    // The levels rounded in a pass that vectorises, then counted.
+    let bins: Vec<u8> = m.iter().map(|&v| round_level(v)).collect();
     let mut histogram = [0u64; 256];
-    for &v in m {
-        histogram[round_level(v)] += 1;
+    for &b in &bins {
+        histogram[usize::from(b)] += 1;
     }
     let level = f32::from(threshold.resolve(&histogram));
     let near = dilate(inside, win, BAND);
@@ -534,27 +536,35 @@ impl Levels {
         // light) of `pw` values; padded row py sits in slot py mod side.
         let pw = win.w + 2 * radius;
         let planes = if linear { 6 } else { 3 };
-        let columns: Vec<usize> = (0..pw)
-            .map(|px| (win.x0 + px).saturating_sub(radius).min(w - 1))
-            .collect();
+        // Padded columns [lo, hi) lie in the image, from its column
+        // `first` on; those left and right of them repeat its edge pixels.
+        let lo = radius.saturating_sub(win.x0);
+        let hi = (w + radius - win.x0).min(pw);
+        let first = win.x0 + lo - radius;
+        let mut bytes = vec![0u8; 3 * pw];
         let mut ring = vec![0.0f32; side * planes * pw];
-        let fill = |py: usize, ring: &mut [f32]| {
+        let mut fill = |py: usize, ring: &mut [f32]| {
             let y = (win.y0 + py).saturating_sub(radius).min(h - 1);
             let row = &src[3 * y * w..3 * (y + 1) * w];
+            bytes[3 * lo..3 * hi].copy_from_slice(&row[3 * first..3 * (first + hi - lo)]);
+            for p in bytes[..3 * lo].chunks_exact_mut(3) {
+                p.copy_from_slice(&row[..3]);
+            }
+            for p in bytes[3 * hi..].chunks_exact_mut(3) {
+                p.copy_from_slice(&row[3 * (w - 1)..]);
+            }
             let slot = &mut ring[(py % side) * planes * pw..][..planes * pw];
             let (values, light) = slot.split_at_mut(3 * pw);
             let (vr, rest) = values.split_at_mut(pw);
             let (vg, vb) = rest.split_at_mut(pw);
-            for (((&x, r), g), b) in columns.iter().zip(vr).zip(vg).zip(vb) {
-                let p = &row[3 * x..3 * x + 3];
+            for (((p, r), g), b) in bytes.chunks_exact(3).zip(vr).zip(vg).zip(vb) {
                 (*r, *g, *b) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
             }
             if linear {
                 let (lr, rest) = light.split_at_mut(pw);
                 let (lg, lb) = rest.split_at_mut(pw);
-                for (((&x, r), g), b) in columns.iter().zip(lr).zip(lg).zip(lb) {
-                    let p = &row[3 * x..3 * x + 3];
-                    let l = |v: u8| lut[usize::from(v)];
+                let l = |v: u8| lut[usize::from(v)];
+                for (((p, r), g), b) in bytes.chunks_exact(3).zip(lr).zip(lg).zip(lb) {
                     (*r, *g, *b) = (l(p[0]), l(p[1]), l(p[2]));
                 }
             }
@@ -608,9 +618,13 @@ impl Levels {
     fn linear_at(&self, win: &Window, x: f64, y: f64) -> [f64; 3] {
         let x = x.clamp(0.0, (win.w - 1) as f64);
         let y = y.clamp(0.0, (win.h - 1) as f64);
-        let (xi, yi) = ((x as usize).min(win.w - 1), (y as usize).min(win.h - 1));
+        // In 32-bit integers, which convert to and from f64 in one
+        // instruction (a mask's side fits them); the values are those of
+        // usize.
+        let (xi, yi) = (x as i32, y as i32);
+        let (fx, fy) = (x - f64::from(xi), y - f64::from(yi));
+        let (xi, yi) = ((xi as usize).min(win.w - 1), (yi as usize).min(win.h - 1));
         let (x1, y1) = ((xi + 1).min(win.w - 1), (yi + 1).min(win.h - 1));
-        let (fx, fy) = (x - xi as f64, y - yi as f64);
         let l = &self.linear;
         let (a, b) = (l[yi * win.w + xi], l[yi * win.w + x1]);
         let (c, d) = (l[y1 * win.w + xi], l[y1 * win.w + x1]);
@@ -635,8 +649,23 @@ fn window_sums(
     side: usize,
     out: &mut [f32],
 ) {
-    out.fill(0.0);
     let n = out.len();
+    if side == 3 {
+        // The default radius: the nine values of each sum in registers,
+        // one store.
+        let mut rows = rows.map(|start| &ring[start..start + pw]);
+        let (Some(a), Some(b), Some(c)) = (rows.next(), rows.next(), rows.next()) else {
+            return;
+        };
+        let ([a0, a1, a2], [b0, b1, b2], [c0, c1, c2]) =
+            (shifted(a, n), shifted(b, n), shifted(c, n));
+        for (i, o) in out.iter_mut().enumerate() {
+            let s = 0.0 + a0[i] + a1[i] + a2[i] + b0[i] + b1[i] + b2[i];
+            *o = s + c0[i] + c1[i] + c2[i];
+        }
+        return;
+    }
+    out.fill(0.0);
     for start in rows {
         let row = &ring[start..start + pw];
         for dx in 0..side {
@@ -645,6 +674,12 @@ fn window_sums(
             }
         }
     }
+}
+
+/// A padded row at horizontal offsets 0, 1 and 2, `n` values each.
+#[inline(always)]
+fn shifted(row: &[f32], n: usize) -> [&[f32]; 3] {
+    [&row[..n], &row[1..n + 1], &row[2..n + 2]]
 }
 
 /// The silhouette `inside` (window-sized, 1 for foreground), grown into
@@ -794,11 +829,11 @@ fn half_crossing(profile: &Profile) -> Option<f64> {
         return None;
     }
     let half = 0.5 * inside;
-    let steps = (2.0 * PROFILE / PROFILE_STEP).round() as usize;
+    let steps = (2.0 * PROFILE / PROFILE_STEP).round() as u32;
     let mut best: Option<f64> = None;
     let mut prev = inside;
     for k in 1..=steps {
-        let s = -PROFILE + k as f64 * PROFILE_STEP;
+        let s = -PROFILE + f64::from(k) * PROFILE_STEP;
         // The last sample is the outside colour itself, at no distance.
         let v = if k == steps { 0.0 } else { distance(at(s)) };
         if prev >= half && v < half {

@@ -472,15 +472,21 @@ impl Window {
     fn around(mask: &Mask, w: usize, h: usize) -> Option<Window> {
         let data = mask.as_slice();
         let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+        // ORs over blocks of a row, which vectorise, before the scalar
+        // search within the first and the last block with foreground.
+        const BLOCK: usize = 32;
+        let any = |block: &[u8]| block.iter().fold(0, |a, &v| a | v) != 0;
         for (y, row) in data.chunks_exact(w).enumerate() {
-            // An OR over the row, which vectorises, before the scalar
-            // searches that only a row with foreground needs.
-            if row.iter().fold(0, |a, &v| a | v) == 0 {
+            let Some(first) = row.chunks(BLOCK).position(any) else {
                 continue;
-            }
+            };
+            // The last block counted from the row's end, as `rchunks` cuts.
+            let last = row.rchunks(BLOCK).position(any).unwrap_or(0);
+            let end = row.len() - last * BLOCK;
+            let (a, b) = (first * BLOCK, end.saturating_sub(BLOCK));
             if let (Some(a), Some(b)) = (
-                row.iter().position(|&v| v != 0),
-                row.iter().rposition(|&v| v != 0),
+                row[a..].iter().position(|&v| v != 0).map(|i| a + i),
+                row[b..end].iter().rposition(|&v| v != 0).map(|i| b + i),
             ) {
                 (x0, x1, y0, y1) = (x0.min(a), x1.max(b), y0.min(y), y);
             }

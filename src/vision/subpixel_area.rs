@@ -112,8 +112,10 @@ const PROFILE_STEP: f64 = 0.5;
 /// The front end's threshold is read off the silhouette itself: the
 /// weakest MaxDiff on its outline, which passed it.
 ///
-/// Errors: a zero-sized image or a buffer of the wrong length, or a
-/// silhouette of another size than the image.
+/// Errors: a zero-sized image or a buffer of the wrong length, a
+/// silhouette of another size than the image, or a radius above
+/// [`MAX_MEAN_RADIUS`](super::MAX_MEAN_RADIUS), which the front
+/// end refuses too.
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
     let (area, _) = read(Route::detect(), image, silhouette, radius, Want::Area)?;
     Ok(area.unwrap_or(0.0))
@@ -168,6 +170,7 @@ fn read(
 ) -> Result<(Option<f64>, Option<Coverage>), VisionError> {
     let src = rgb_bytes(image)?;
     check_size(image, silhouette)?;
+    super::filter::check_radius(radius)?;
     let size = (image.width() as usize, image.height() as usize);
     let radius = radius as usize;
     let route = if route.runs_here() {
@@ -1106,6 +1109,13 @@ mod tests {
         assert!(matches!(
             subpixel_area(&image, &small, 1),
             Err(VisionError::InvalidParameter { .. })
+        ));
+        let mask = crate::vision::Preprocessor::default()
+            .silhouette(&image)
+            .unwrap();
+        assert!(matches!(
+            subpixel_area(&image, &mask, 128),
+            Err(VisionError::InvalidParameter { name: "radius", .. })
         ));
     }
 }

@@ -2,9 +2,15 @@
 //!
 //! Data: rotation sequences of the L part (tests/common/shapes.rs), k views
 //! over one turn, as binary masks and as grey coverage crops, m = 64² and
-//! 128², k = 50, 100, 200, l = 8 components. Each data set is also written
-//! to `target/eigen-bench-data/` (raw little-endian f64, k×m row-major,
-//! with the trained eigenspace as JSON beside it) for the scikit-learn peer:
+//! 128², k = 50, 100, 200, l = 8 components; and, at 128² and k = 100,
+//! data that is not mostly zero, seeded: random binary masks
+//! (`mask_random`), the same as grey values (`grey_binary`), uniform random
+//! grey (`grey_random`) and a rendered grey rotation sequence
+//! (`grey_rendered`: the L part's coverage on a granular table under a
+//! light gradient, with sensor noise). Each data set is also written to
+//! `target/eigen-bench-data/` (raw little-endian f64, k×m row-major, with
+//! the trained eigenspace as JSON beside it) for the numpy and
+//! scikit-learn peer:
 //!
 //! ```text
 //! cargo bench --bench eigen && python3 benches/sklearn_pca.py
@@ -13,9 +19,11 @@
 #[path = "../tests/common/shapes.rs"]
 mod shapes;
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use eyeinhand::eigen::{Eigenspace, EigenspaceConfig};
+use criterion::{BenchmarkGroup, BenchmarkId, Criterion, criterion_group, criterion_main};
+use eyeinhand::eigen::{Eigenspace, EigenspaceConfig, Sample};
 use eyeinhand::vision::Mask;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use shapes::{Camera, Shape};
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -42,6 +50,59 @@ fn write_set(name: &str, rows: &[Vec<f64>], space: &Eigenspace) {
     .expect("bench eigenspace");
 }
 
+/// Trains on `samples` once to write the set for the peer, then times it.
+fn bench_set<S: Sample>(
+    group: &mut BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    config: &EigenspaceConfig,
+    (name, size, k): (&str, u32, usize),
+    samples: &[S],
+    rows: &[Vec<f64>],
+) {
+    write_set(
+        &format!("{name}_{size}_{k}"),
+        rows,
+        &Eigenspace::train(samples, config).expect("train"),
+    );
+    let id = format!("{size}x{size}/k{k}");
+    group.bench_with_input(BenchmarkId::new(name, &id), samples, |b, s| {
+        b.iter(|| Eigenspace::train(black_box(s), config).expect("train"))
+    });
+}
+
+/// The rendered grey sequence: the L part (grey 0.8) turned over a table
+/// of grey 0.45 with a granular texture (±0.1, fixed in the crop), lit
+/// with a gradient across the crop, and sensor noise (±0.03, uniform) on
+/// every pixel of every view.
+fn rendered(camera: &Camera, angles: &[f64], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let size = camera.size as usize;
+    let texture: Vec<f64> = (0..size * size)
+        .map(|_| rng.random_range(-0.1..0.1))
+        .collect();
+    angles
+        .iter()
+        .map(|&a| {
+            let cover = camera.grey(Shape::L, a);
+            cover
+                .iter()
+                .zip(&texture)
+                .enumerate()
+                .map(|(p, (&c, &t))| {
+                    let light = 0.8 + 0.4 * (p % size) as f64 / size as f64;
+                    let surface = 0.8 * c + (0.45 + t) * (1.0 - c);
+                    light * surface + rng.random_range(-0.03..0.03)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn as_rows(masks: &[Mask]) -> Vec<Vec<f64>> {
+    masks
+        .iter()
+        .map(|m| m.as_slice().iter().map(|&v| f64::from(v)).collect())
+        .collect()
+}
+
 fn training(c: &mut Criterion) {
     let config = EigenspaceConfig {
         components: COMPONENTS,
@@ -55,29 +116,34 @@ fn training(c: &mut Criterion) {
             let angles = shapes::turn(k);
             let masks: Vec<Mask> = angles.iter().map(|&a| camera.mask(Shape::L, a)).collect();
             let grey: Vec<Vec<f64>> = angles.iter().map(|&a| camera.grey(Shape::L, a)).collect();
-            let mask_rows: Vec<Vec<f64>> = masks
-                .iter()
-                .map(|m| m.as_slice().iter().map(|&v| f64::from(v)).collect())
-                .collect();
-            let id = format!("{size}x{size}/k{k}");
-            write_set(
-                &format!("mask_{size}_{k}"),
-                &mask_rows,
-                &Eigenspace::train(&masks, &config).expect("train masks"),
-            );
-            write_set(
-                &format!("grey_{size}_{k}"),
-                &grey,
-                &Eigenspace::train(&grey, &config).expect("train grey"),
-            );
-            group.bench_with_input(BenchmarkId::new("mask", &id), &masks, |b, s| {
-                b.iter(|| Eigenspace::train(black_box(s), &config).expect("train"))
-            });
-            group.bench_with_input(BenchmarkId::new("grey", &id), &grey, |b, s| {
-                b.iter(|| Eigenspace::train(black_box(s), &config).expect("train"))
-            });
+            let mask_rows = as_rows(&masks);
+            bench_set(&mut group, &config, ("mask", size, k), &masks, &mask_rows);
+            bench_set(&mut group, &config, ("grey", size, k), &grey, &grey);
         }
     }
+    // Data that is not mostly zero, where every pixel varies.
+    let (size, k) = (128u32, 100usize);
+    let m = (size * size) as usize;
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let masks: Vec<Mask> = (0..k)
+        .map(|_| Mask::from_fn(size, size, |_, _| rng.random_bool(0.5)).expect("mask"))
+        .collect();
+    let binary = as_rows(&masks);
+    let random: Vec<Vec<f64>> = (0..k)
+        .map(|_| (0..m).map(|_| rng.random_range(0.0..1.0)).collect())
+        .collect();
+    let sequence = rendered(&Camera::new(size), &shapes::turn(k), &mut rng);
+    let set = |name| (name, size, k);
+    bench_set(&mut group, &config, set("mask_random"), &masks, &binary);
+    bench_set(&mut group, &config, set("grey_binary"), &binary, &binary);
+    bench_set(&mut group, &config, set("grey_random"), &random, &random);
+    bench_set(
+        &mut group,
+        &config,
+        set("grey_rendered"),
+        &sequence,
+        &sequence,
+    );
     group.finish();
 }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""scikit-learn's PCA on the data sets of `benches/eigen.rs`, as the peer of
-`Eigenspace::train`.
+"""numpy's snapshot PCA and scikit-learn's PCA on the data sets of
+`benches/eigen.rs`, as the peers of `Eigenspace::train`.
 
 One command, from the repository root (the Rust bench writes the data):
 
@@ -11,16 +11,19 @@ them (`mask_128`, `grey`, ...).
 
 The script re-runs itself in `benches/.venv` (see `peer_venv.py`), installing
 its pinned packages from PyPI where they are missing. For every data set
-(masks / grey crops, 64x64 and 128x128, k = 50, 100, 200, l = 8) it times
-`PCA(n_components=8).fit` with the 'full' (LAPACK SVD) and 'randomized'
-solvers, with BLAS on all cores and on one thread, checks that sklearn's
-subspace matches the Rust eigenspace written beside the data, and prints the
-ratio to criterion's median for the Rust side.
+(masks / grey crops, 64x64 and 128x128, k = 50, 100, 200, l = 8, and the
+sets that are not mostly zero) it times the numpy snapshot (one BLAS
+thread) and `PCA(n_components=8).fit` with the 'full' (LAPACK SVD) and
+'randomized' solvers, with BLAS on all cores and on one thread, checks that
+numpy's and sklearn's eigenvalues and subspaces match the Rust eigenspace
+written beside the data, and prints the ratios to criterion's figures for
+the Rust side. OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE, which some machines
+set for old OpenBLAS builds, are dropped before numpy loads, so that
+OpenBLAS picks its kernel for this CPU (printed first).
 """
 
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -34,22 +37,37 @@ PACKAGES = [peer_venv.NUMPY, "scikit-learn==1.7.2", "threadpoolctl==3.6.0"]
 REPEATS = 10
 
 
-def median_seconds(fn):
+KINDS = ["mask", "grey", "mask_random", "grey_binary", "grey_random", "grey_rendered"]
+
+
+def seconds(fn):
+    """The median and the fastest of REPEATS runs."""
     times = []
     for _ in range(REPEATS):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
     times.sort()
-    return times[len(times) // 2]
+    return times[len(times) // 2], times[0]
 
 
-def rust_median(kind, size, k):
+def rust_seconds(kind, size, k):
+    """criterion's median and its fastest sample (time per iteration)."""
     # criterion writes the parameter "64x64/k50" as the folder "64x64_k50".
-    path = CRITERION / kind / f"{size}x{size}_k{k}" / "new" / "estimates.json"
-    if not path.exists():
-        return None
-    return json.loads(path.read_text())["median"]["point_estimate"] / 1e9
+    folder = CRITERION / kind / f"{size}x{size}_k{k}" / "new"
+    if not (folder / "estimates.json").exists():
+        return None, None
+    median = json.loads((folder / "estimates.json").read_text())["median"]["point_estimate"]
+    sample = json.loads((folder / "sample.json").read_text())
+    fastest = min(t / n for t, n in zip(sample["times"], sample["iters"]))
+    return median / 1e9, fastest / 1e9
+
+
+def agreement(np, ours, values, theirs, lam):
+    """Largest principal angle's sine between the spans, and the largest
+    relative eigenvalue difference."""
+    sine = np.linalg.norm(ours - theirs @ (theirs.T @ ours), 2)
+    return sine, np.max(np.abs(values - lam) / lam)
 
 
 def snapshot(np, x, l):
@@ -64,22 +82,29 @@ def snapshot(np, x, l):
 
 def main():
     peer_venv.ensure(PACKAGES)
+    for name in ["OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE"]:
+        os.environ.pop(name, None)
     import numpy as np
     from sklearn.decomposition import PCA
-    from threadpoolctl import threadpool_limits
+    from threadpoolctl import threadpool_info, threadpool_limits
 
     only = sys.argv[1:]
     if not DATA.exists():
         sys.exit(f"no data in {DATA}: run `cargo bench --bench eigen` first")
-    print(f"numpy {np.__version__}, cores {os.cpu_count()}, median of {REPEATS}")
-    print(f"{'set':<16}{'rust ms':>9}{'full ms':>9}{'full1 ms':>9}{'rand ms':>9}"
-          f"{'rand1 ms':>9}{'snap1 ms':>9}{'ratio':>7}{'ratio1':>7}{'snap1':>7}"
-          f"{'sin θ':>10}{'Δλ rel':>10}")
-    for kind in ["mask", "grey"]:
+    blas = ", ".join(f"{i['internal_api']} {i.get('version')} {i.get('architecture')}"
+                     for i in threadpool_info() if i["user_api"] == "blas")
+    print(f"numpy {np.__version__} ({blas}), cores {os.cpu_count()}, "
+          f"median and fastest of {REPEATS}")
+    print(f"{'set':<24}{'rust ms':>8}{'min':>7}{'snap1':>7}{'min':>7}{'full':>7}"
+          f"{'full1':>7}{'rand':>7}{'rand1':>7}{'np/rs':>7}{'min':>6}{'full/rs':>8}"
+          f"{'rand/rs':>8}{'sin np':>9}{'dλ np':>9}{'sin sk':>9}{'dλ sk':>9}")
+    for kind in KINDS:
         for size in [64, 128]:
             for k in [50, 100, 200]:
                 name = f"{kind}_{size}_{k}"
                 if only and not any(name.startswith(o) for o in only):
+                    continue
+                if not (DATA / f"{name}.f64").exists():
                     continue
                 m = size * size
                 x = np.fromfile(DATA / f"{name}.f64", dtype="<f8").reshape(k, m)
@@ -89,33 +114,39 @@ def main():
                 def fit(solver):
                     return PCA(n_components=l, svd_solver=solver, random_state=0).fit(x)
 
-                full = median_seconds(lambda: fit("full"))
-                rand = median_seconds(lambda: fit("randomized"))
+                full, _ = seconds(lambda: fit("full"))
+                rand, _ = seconds(lambda: fit("randomized"))
                 with threadpool_limits(limits=1):
-                    full1 = median_seconds(lambda: fit("full"))
-                    rand1 = median_seconds(lambda: fit("randomized"))
-                    snap1 = median_seconds(lambda: snapshot(np, x, l))
-                # Same subspace: largest principal angle between the spans.
-                pca = fit("full")
+                    full1, _ = seconds(lambda: fit("full"))
+                    rand1, _ = seconds(lambda: fit("randomized"))
+                    snap1, snap1_min = seconds(lambda: snapshot(np, x, l))
                 ours = np.asarray(rust["basis"]).reshape(m, l)
-                theirs = pca.components_.T
-                sine = np.linalg.norm(ours - theirs @ (theirs.T @ ours), 2)
+                values = np.asarray(rust["eigenvalues"])
+                # The numpy snapshot's Gram eigenvalues are k times the
+                # covariance's, as the Rust side's (1/k) are.
+                w, u = snapshot(np, x, l)
+                sine_np, dlam_np = agreement(np, ours, values, u[:, ::-1], w[::-1] / k)
                 # sklearn divides by k - 1, the paper (and the Rust side) by k.
+                pca = fit("full")
                 lam = pca.explained_variance_ * (k - 1) / k
-                dlam = np.max(np.abs(np.asarray(rust["eigenvalues"]) - lam) / lam)
-                r = rust_median(kind, size, k)
-                best, best1 = min(full, rand), min(full1, rand1)
-                ratio = f"{best / r:7.1f}" if r else "      -"
-                ratio1 = f"{best1 / r:7.1f}" if r else "      -"
-                ratio_snap = f"{snap1 / r:7.2f}" if r else "      -"
-                rust_ms = f"{r * 1e3:9.2f}" if r else "        -"
-                print(f"{name:<16}{rust_ms}{full * 1e3:9.2f}{full1 * 1e3:9.2f}"
-                      f"{rand * 1e3:9.2f}{rand1 * 1e3:9.2f}{snap1 * 1e3:9.2f}"
-                      f"{ratio}{ratio1}{ratio_snap}"
-                      f"{sine:10.1e}{dlam:10.1e}")
-    print("ratio: fastest sklearn solver / Rust median (>1: Rust faster); "
-          "ratio1: sklearn on one BLAS thread; snap1: the numpy snapshot on "
-          "one BLAS thread / Rust median")
+                sine_sk, dlam_sk = agreement(np, ours, values, pca.components_.T, lam)
+                r, r_min = rust_seconds(kind, size, k)
+
+                def ratio(a, b, width, digits=2):
+                    return f"{a / b:{width}.{digits}f}" if b else " " * (width - 1) + "-"
+
+                rust_ms = f"{r * 1e3:8.2f}{r_min * 1e3:7.2f}" if r else f"{'-':>8}{'-':>7}"
+                print(f"{name:<24}{rust_ms}{snap1 * 1e3:7.2f}{snap1_min * 1e3:7.2f}"
+                      f"{full * 1e3:7.1f}{full1 * 1e3:7.1f}{rand * 1e3:7.1f}{rand1 * 1e3:7.1f}"
+                      f"{ratio(snap1, r, 7)}{ratio(snap1_min, r_min, 6)}"
+                      f"{ratio(full, r, 8, 1)}{ratio(rand, r, 8, 1)}"
+                      f"{sine_np:9.1e}{dlam_np:9.1e}{sine_sk:9.1e}{dlam_sk:9.1e}")
+    print("ms: medians (min: fastest); snap1: the numpy snapshot on one BLAS thread; "
+          "full, rand: sklearn's solvers on all cores (full1, rand1: one thread); "
+          "np/rs: snap1 / Rust median (min: fastest / fastest); full/rs, rand/rs: "
+          "sklearn on all cores / Rust median (>1: Rust faster); sin, dλ: largest "
+          "principal angle and relative eigenvalue difference against numpy (np) "
+          "and sklearn full (sk)")
 
 
 if __name__ == "__main__":

@@ -190,7 +190,7 @@ fn portable_gram(cols: &[&[f64]], mean: &[f64]) -> DMatrix<f64> {
     g
 }
 
-/// Pixels per chunk of the projection: the centred chunk of all k samples
+/// Pixels per chunk of the projection: the chunk of all k samples
 /// (k · 2 KiB) stays in L2 while each group of pixels sums over it.
 const PROJECTION_CHUNK: usize = 256;
 
@@ -200,125 +200,156 @@ const PROJECTION_CHUNK: usize = 256;
 /// apart they would share two).
 const PROJECTION_STRIDE: usize = PROJECTION_CHUNK + 8;
 
-/// `A = Σⱼ (xʲ − μ) vⱼᵀ`, pixel-major (m rows of l), for the columns
-/// `cols` and the k×l eigenvectors `v`.
-pub(crate) fn project_centred(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>) -> Vec<f64> {
-    let (m, l) = (mean.len(), v.ncols());
-    let mut a = vec![0.0; m * l];
-    #[cfg(target_arch = "x86_64")]
-    {
-        if Route::Avx512.runs_here() {
-            // SAFETY: `runs_here` found AVX-512F on this CPU.
-            unsafe { avx512::project(cols, mean, v, &mut a) };
-            return a;
-        }
-        if Route::Avx2.runs_here() {
-            // SAFETY: `runs_here` found AVX2 and FMA on this CPU.
-            unsafe { avx2::project(cols, mean, v, &mut a) };
-            return a;
+/// Components a block of the projection sums at once, one register of
+/// pixels each.
+const BLOCK: usize = 8;
+
+/// The k samples a projection multiplies, read a chunk of pixels at a
+/// time.
+pub(crate) trait Samples {
+    /// Number k of samples.
+    fn count(&self) -> usize;
+    /// Number m of pixels of each.
+    fn pixels(&self) -> usize;
+    /// Writes pixels `first..first + dst.len()` of sample `j` into `dst`.
+    fn fill(&self, j: usize, first: usize, dst: &mut [f64]);
+}
+
+/// Grey samples less their mean: `xʲ − μ`.
+pub(crate) struct Centred<'a> {
+    /// The samples' values, one slice each.
+    pub(crate) cols: &'a [&'a [f64]],
+    /// Their mean, m values.
+    pub(crate) mean: &'a [f64],
+}
+
+impl Samples for Centred<'_> {
+    fn count(&self) -> usize {
+        self.cols.len()
+    }
+
+    fn pixels(&self) -> usize {
+        self.mean.len()
+    }
+
+    #[inline(always)]
+    fn fill(&self, j: usize, first: usize, dst: &mut [f64]) {
+        let n = dst.len();
+        let col = &self.cols[j][first..first + n];
+        for ((c, x), mu) in dst.iter_mut().zip(col).zip(&self.mean[first..first + n]) {
+            *c = x - mu;
         }
     }
-    project_into::<4>(cols, mean, v, &mut a);
+}
+
+/// `A = Σⱼ sʲ vⱼᵀ`, pixel-major (m rows of l), for the samples `s` and the
+/// k×l eigenvectors `v`: with [`Centred`] samples, the components
+/// `(X − μ)ᵀ V`. Each sum runs over the samples in order, as written,
+/// with each product rounded before it is added, so every route gives the
+/// same bits.
+pub(crate) fn project<S: Samples>(s: &S, v: &DMatrix<f64>) -> Vec<f64> {
+    project_on(Route::detect(), s, v)
+}
+
+/// [`project`] on a chosen route; one this CPU does not run takes the
+/// portable route.
+pub(crate) fn project_on<S: Samples>(route: Route, s: &S, v: &DMatrix<f64>) -> Vec<f64> {
+    let (m, l) = (s.pixels(), v.ncols());
+    assert_eq!(s.count(), v.nrows(), "one weight row per sample");
+    let mut a = vec![0.0; m * l];
+    let route = if route.runs_here() {
+        route
+    } else {
+        Route::Portable
+    };
+    match route {
+        // SAFETY: `runs_here` found AVX-512F on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Route::Avx512 => unsafe { avx512::project(s, v, &mut a) },
+        // SAFETY: `runs_here` found AVX2 and FMA on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Route::Avx2 => unsafe { avx2::project(s, v, &mut a) },
+        Route::Portable => project_tiled::<S, 4, 1>(s, v, &mut a, portable_block),
+    }
     a
 }
 
-/// The body of [`project_centred`], in groups of `P` pixels: each chunk of
-/// pixels is centred into a packed buffer once, then each group keeps
-/// the sums of up to 8 components in registers while it runs over the k
-/// samples, so that every multiply-add loads one centred vector and one
-/// broadcast weight and stores nothing (summing into memory, a load and a
-/// store per multiply-add bounded the projection at a quarter of the Gram
-/// kernel's rate). Each sum runs over the samples in order, as
-/// `Σⱼ (xʲ − μ) vⱼ` reads, whatever the grouping.
+/// The body of [`project_on`]: each chunk of pixels of all k samples is
+/// packed once, then each group of `V·L` pixels keeps the sums of `BLOCK`
+/// components in registers while it runs over the k samples, so that
+/// every multiply-add loads one packed vector and one broadcast weight
+/// and stores nothing (summing into memory, a load and a store per
+/// multiply-add bounded the projection at a quarter of the Gram kernel's
+/// rate). `block(packed, weights, lp, c0, p0, k)` is the route's kernel
+/// for the sums of components `c0..c0 + BLOCK` of the `V·L` pixels from
+/// `p0` of the packed chunk, the weights row-major, `lp` to a sample.
 #[inline(always)]
-fn project_into<const P: usize>(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
+fn project_tiled<S: Samples, const L: usize, const V: usize>(
+    s: &S,
+    v: &DMatrix<f64>,
+    a: &mut [f64],
+    block: impl Fn(&[f64], &[f64], usize, usize, usize, usize) -> [[[f64; L]; V]; BLOCK],
+) {
     let (k, l) = v.shape();
-    let m = mean.len();
-    // Row-major weights: a sample's l weights lie together.
-    let weights: Vec<f64> = (0..k)
-        .flat_map(|j| (0..l).map(move |c| v[(j, c)]))
-        .collect();
+    let m = s.pixels();
+    let group = L * V;
+    // Row-major weights, padded with zeros to whole blocks: a sample's
+    // weights lie together.
+    let lp = l.div_ceil(BLOCK) * BLOCK;
+    let mut weights = vec![0.0; k * lp];
+    for (j, row) in weights.chunks_exact_mut(lp).enumerate() {
+        for (c, w) in row[..l].iter_mut().enumerate() {
+            *w = v[(j, c)];
+        }
+    }
     let mut packed = vec![0.0; k * PROJECTION_STRIDE];
     let mut first = 0;
     while first < m {
         let n = PROJECTION_CHUNK.min(m - first);
-        for (col, dst) in cols.iter().zip(packed.chunks_exact_mut(PROJECTION_STRIDE)) {
-            for ((c, x), mu) in dst
-                .iter_mut()
-                .zip(&col[first..first + n])
-                .zip(&mean[first..])
-            {
-                *c = x - mu;
-            }
+        for (j, dst) in packed.chunks_exact_mut(PROJECTION_STRIDE).enumerate() {
+            s.fill(j, first, &mut dst[..n]);
         }
-        let rows = &mut a[first * l..(first + n) * l];
-        let mut c0 = 0;
-        while c0 < l {
-            c0 += match l - c0 {
-                8.. => project_block::<P, 8>(&packed, &weights, l, c0, n, rows),
-                4.. => project_block::<P, 4>(&packed, &weights, l, c0, n, rows),
-                2.. => project_block::<P, 2>(&packed, &weights, l, c0, n, rows),
-                _ => project_block::<P, 1>(&packed, &weights, l, c0, n, rows),
-            };
+        for c0 in (0..l).step_by(BLOCK) {
+            let comps = BLOCK.min(l - c0);
+            // The last group may read past `n` (the stride leaves room);
+            // those pixels are not stored.
+            for p0 in (0..n).step_by(group) {
+                let sums = block(&packed, &weights, lp, c0, p0, k);
+                let rows = &mut a[(first + p0) * l..];
+                for (i, row) in rows.chunks_exact_mut(l).take(group.min(n - p0)).enumerate() {
+                    for (slot, sum) in row[c0..c0 + comps].iter_mut().zip(&sums) {
+                        *slot = sum[i / L][i % L];
+                    }
+                }
+            }
         }
         first += n;
     }
 }
 
-/// Components `c0..c0 + B` of the `n` pixels of one packed chunk into
-/// `rows` (n rows of l); returns B.
-#[inline(always)]
-fn project_block<const P: usize, const B: usize>(
+/// The portable kernel of [`project_tiled`], 4 pixels.
+fn portable_block(
     packed: &[f64],
     weights: &[f64],
-    l: usize,
-    c0: usize,
-    n: usize,
-    rows: &mut [f64],
-) -> usize {
-    let whole = n / P * P;
-    for p0 in (0..whole).step_by(P) {
-        project_group::<P, B>(packed, weights, l, c0, p0, P, rows);
-    }
-    if whole < n {
-        // The packed buffer runs a cache line past the chunk, so the last
-        // group reads P values; those past `n` are not stored.
-        project_group::<P, B>(packed, weights, l, c0, whole, n - whole, rows);
-    }
-    B
-}
-
-/// Components `c0..c0 + B` of the `width` ≤ P pixels from `p0` of one
-/// packed chunk. A function, not a closure: a closure would not inherit
-/// the caller's target features.
-#[inline(always)]
-fn project_group<const P: usize, const B: usize>(
-    packed: &[f64],
-    weights: &[f64],
-    l: usize,
+    lp: usize,
     c0: usize,
     p0: usize,
-    width: usize,
-    rows: &mut [f64],
-) {
-    let mut acc = [[0.0f64; P]; B];
+    k: usize,
+) -> [[[f64; 4]; 1]; BLOCK] {
+    let mut acc = [[[0.0f64; 4]; 1]; BLOCK];
     for (sample, w) in packed
         .chunks_exact(PROJECTION_STRIDE)
-        .zip(weights.chunks_exact(l))
+        .zip(weights.chunks_exact(lp))
+        .take(k)
     {
-        let x = &sample[p0..p0 + P];
-        let w = &w[c0..c0 + B];
-        for (sums, &wc) in acc.iter_mut().zip(w) {
-            for (s, &xi) in sums.iter_mut().zip(x) {
+        let x = &sample[p0..p0 + 4];
+        for (sums, &wc) in acc.iter_mut().zip(&w[c0..c0 + BLOCK]) {
+            for (s, &xi) in sums[0].iter_mut().zip(x) {
                 *s += wc * xi;
             }
         }
     }
-    for (i, row) in rows[p0 * l..].chunks_exact_mut(l).take(width).enumerate() {
-        for (slot, sums) in row[c0..c0 + B].iter_mut().zip(&acc) {
-            *slot = sums[i];
-        }
-    }
+    acc
 }
 
 /// Accumulates the upper triangle of `G` into `upper` (row-major k×k),
@@ -430,15 +461,19 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
 macro_rules! kernel {
     (
         $name:ident, $features:literal, lanes: $l:literal, tile: $r:literal x $c:literal,
-        $setzero:ident, $load:ident, $fmadd:ident, $sums:path
+        projection: $v:literal, $setzero:ident, $set1:ident, $load:ident, $store:ident,
+        $fmadd:ident, $mul:ident, $add:ident, $sums:path
     ) => {
         mod $name {
+            use super::{BLOCK, PROJECTION_STRIDE, Samples};
             use nalgebra::DMatrix;
-            use std::arch::x86_64::{$fmadd, $load, $setzero};
+            use std::arch::x86_64::{$add, $fmadd, $load, $mul, $set1, $setzero, $store};
 
             const L: usize = $l;
             const R: usize = $r;
             const C: usize = $c;
+            /// Vectors of pixels a projection block sums at once.
+            const V: usize = $v;
 
             /// The fewest samples the tiles need.
             pub(super) const SAMPLES: usize = if R > C { R } else { C };
@@ -451,8 +486,55 @@ macro_rules! kernel {
             }
 
             #[target_feature(enable = $features)]
-            pub(super) fn project(cols: &[&[f64]], mean: &[f64], v: &DMatrix<f64>, a: &mut [f64]) {
-                super::project_into::<L>(cols, mean, v, a);
+            pub(super) fn project<S: Samples>(s: &S, v: &DMatrix<f64>, a: &mut [f64]) {
+                super::project_tiled::<S, L, V>(s, v, a, |packed, weights, lp, c0, p0, k| {
+                    block(packed, weights, lp, c0, p0, k)
+                });
+            }
+
+            /// The projection's kernel: `BLOCK` components of `V` vectors
+            /// of pixels, each product rounded before it is added (no
+            /// fused multiply-add), as the portable kernel sums.
+            #[target_feature(enable = $features)]
+            fn block(
+                packed: &[f64],
+                weights: &[f64],
+                lp: usize,
+                c0: usize,
+                p0: usize,
+                k: usize,
+            ) -> [[[f64; L]; V]; BLOCK] {
+                assert!(
+                    k == 0
+                        || (packed.len() >= (k - 1) * PROJECTION_STRIDE + p0 + V * L
+                            && weights.len() >= (k - 1) * lp + c0 + BLOCK),
+                    "a block's pixels and weights lie within the buffers"
+                );
+                let mut acc = [[$setzero(); V]; BLOCK];
+                for j in 0..k {
+                    let mut x = [$setzero(); V];
+                    for (t, xv) in x.iter_mut().enumerate() {
+                        // SAFETY: within `packed` by the assertion.
+                        *xv = unsafe {
+                            $load(packed.as_ptr().add(j * PROJECTION_STRIDE + p0 + t * L))
+                        };
+                    }
+                    for (c, sums) in acc.iter_mut().enumerate() {
+                        // SAFETY: within `weights` by the assertion.
+                        let w = $set1(unsafe { *weights.get_unchecked(j * lp + c0 + c) });
+                        for (sum, &xv) in sums.iter_mut().zip(&x) {
+                            *sum = $add(*sum, $mul(w, xv));
+                        }
+                    }
+                }
+                let mut out = [[[0.0; L]; V]; BLOCK];
+                for (o, a) in out.iter_mut().zip(&acc) {
+                    for (lanes, &sum) in o.iter_mut().zip(a) {
+                        // SAFETY: `lanes` holds L writable f64.
+                        unsafe { $store(lanes.as_mut_ptr(), sum) };
+                    }
+                }
+                out
             }
 
             #[target_feature(enable = $features)]
@@ -493,16 +575,20 @@ macro_rules! kernel {
 
 // Tiles fill the vector registers: R·C accumulators, R row vectors and one
 // column vector (13 of AVX2's 16, 31 of AVX-512's 32). Each column vector
-// loaded, the one stream from L2, feeds R multiply-adds.
+// loaded, the one stream from L2, feeds R multiply-adds. A projection block
+// takes BLOCK·V accumulators, V pixel vectors and one weight (10 of 16, 19
+// of 32), so that each broadcast weight feeds V products.
 #[cfg(target_arch = "x86_64")]
 kernel!(
-    avx2, "avx2,fma", lanes: 4, tile: 3 x 3,
-    _mm256_setzero_pd, _mm256_loadu_pd, _mm256_fmadd_pd, super::lane_sums::avx2
+    avx2, "avx2,fma", lanes: 4, tile: 3 x 3, projection: 1,
+    _mm256_setzero_pd, _mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd,
+    _mm256_fmadd_pd, _mm256_mul_pd, _mm256_add_pd, super::lane_sums::avx2
 );
 #[cfg(target_arch = "x86_64")]
 kernel!(
-    avx512, "avx512f,avx2,fma", lanes: 8, tile: 6 x 4,
-    _mm512_setzero_pd, _mm512_loadu_pd, _mm512_fmadd_pd, super::lane_sums::avx512
+    avx512, "avx512f,avx2,fma", lanes: 8, tile: 6 x 4, projection: 2,
+    _mm512_setzero_pd, _mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd,
+    _mm512_fmadd_pd, _mm512_mul_pd, _mm512_add_pd, super::lane_sums::avx512
 );
 
 /// The lane sums of a tile's accumulators, once per tile and chunk of
@@ -633,21 +719,25 @@ mod tests {
         }
 
         #[test]
-        fn the_projection_equals_the_naive_product(
+        fn every_projection_route_equals_the_naive_product(
             samples in samples_strategy(),
-            l in 1usize..10,
+            l in 1usize..20,
         ) {
             let (k, m) = (samples.len(), samples[0].len());
             let mean = means(&samples);
             let v = DMatrix::from_fn(k, l, |j, c| ((j * 7 + c * 3) % 11) as f64 / 11.0 - 0.5);
             let cols: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
-            let fast = project_centred(&cols, &mean, &v);
-            let tol = 4.0 * f64::EPSILON * (4.0 * k as f64);
+            let centred = Centred { cols: &cols, mean: &mean };
+            let portable = project_on(Route::Portable, &centred, &v);
+            // The naive sum in the same order, each product rounded: equal.
             for p in 0..m {
                 for c in 0..l {
-                    let naive: f64 = (0..k).map(|j| (samples[j][p] - mean[p]) * v[(j, c)]).sum();
-                    prop_assert!((fast[p * l + c] - naive).abs() <= tol, "{} vs {naive}", fast[p * l + c]);
+                    let naive = (0..k).fold(0.0, |s, j| s + (samples[j][p] - mean[p]) * v[(j, c)]);
+                    prop_assert_eq!(portable[p * l + c], naive);
                 }
+            }
+            for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
+                prop_assert_eq!(&project_on(route, &centred, &v), &portable, "{:?}", route);
             }
         }
     }

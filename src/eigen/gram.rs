@@ -8,35 +8,50 @@
 //!   products `xⁱ·xʲ` are exact integer popcounts of `xⁱ AND xʲ`, and the
 //!   centring is applied afterwards as `G = J R J` with `J = I − 11ᵀ/k`.
 //!   The packed route reads 1/64 of the memory of the f64 route and its raw
-//!   products carry no rounding error at all.
+//!   products carry no rounding error at all. The popcount is AVX-512
+//!   VPOPCNTDQ or POPCNT where the CPU has them (checked at run time), and
+//!   no step looks at a bit's value, so the cost does not depend on the
+//!   pattern of the masks.
 
+use super::dense::Samples;
 use nalgebra::DMatrix;
 
-/// Binary samples packed 64 pixels to a `u64`, sample after sample.
+/// Binary samples packed 64 pixels to a `u64`, sample after sample, with
+/// the foreground count of each pixel.
 #[derive(Debug, Clone)]
 pub(crate) struct PackedMasks {
+    pixels: usize,
     words: usize,
     count: usize,
     bits: Vec<u64>,
+    counts: Vec<u32>,
 }
 
 impl PackedMasks {
-    /// Packs samples given as bytes that are each 0 or 1 (non-zero is 1).
+    /// Packs samples of `m` bytes, each 0 or 1 (non-zero is 1), and counts
+    /// each pixel's foreground over them: one pass over the bytes, whose
+    /// cost does not depend on their values.
     pub(crate) fn pack<'a>(samples: impl ExactSizeIterator<Item = &'a [u8]>, m: usize) -> Self {
         let words = m.div_ceil(64);
         let count = samples.len();
         let mut bits = vec![0u64; words * count];
-        for (j, s) in samples.enumerate() {
-            let row = &mut bits[j * words..(j + 1) * words];
+        let mut counts = vec![0u32; m];
+        for (row, s) in bits.chunks_exact_mut(words.max(1)).zip(samples) {
+            let s = &s[..m];
             for (w, chunk) in row.iter_mut().zip(s.chunks(64)) {
-                let mut word = 0u64;
-                for (b, &v) in chunk.iter().enumerate() {
-                    word |= u64::from(v != 0) << b;
-                }
-                *w = word;
+                *w = word_of(chunk);
+            }
+            for (c, &v) in counts.iter_mut().zip(s) {
+                *c += u32::from(v != 0);
             }
         }
-        Self { words, count, bits }
+        Self {
+            pixels: m,
+            words,
+            count,
+            bits,
+            counts,
+        }
     }
 
     /// The packed words of sample `j`.
@@ -45,43 +60,207 @@ impl PackedMasks {
     }
 
     /// Foreground count per pixel over all samples.
-    pub(crate) fn pixel_counts(&self, m: usize) -> Vec<u32> {
-        let mut counts = vec![0u32; m];
-        for j in 0..self.count {
-            for_each_set_bit(self.sample(j), |p| counts[p] += 1);
-        }
-        counts
+    pub(crate) fn pixel_counts(&self) -> &[u32] {
+        &self.counts
     }
 
-    /// Raw (uncentred) inner products `xⁱ·xʲ`, exact.
+    /// Raw (uncentred) inner products `xⁱ·xʲ`, exact, by the fastest
+    /// popcount this CPU has.
     pub(crate) fn raw_gram(&self) -> Vec<u64> {
+        self.raw_gram_on(Popcount::detect())
+    }
+
+    /// [`raw_gram`](Self::raw_gram) by a chosen popcount; one this CPU
+    /// does not have takes the portable one. Every route counts exactly,
+    /// so all give the same matrix.
+    pub(crate) fn raw_gram_on(&self, route: Popcount) -> Vec<u64> {
+        let route = if route.runs_here() {
+            route
+        } else {
+            Popcount::Portable
+        };
+        match route {
+            // SAFETY: `runs_here` found POPCNT on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            Popcount::Scalar => unsafe { popcount::scalar(self) },
+            // SAFETY: `runs_here` found AVX-512F and VPOPCNTDQ on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            Popcount::Avx512 => unsafe { popcount::avx512(self) },
+            Popcount::Portable => self.raw_gram_by(|a, b| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| u64::from((x & y).count_ones()))
+                    .sum()
+            }),
+        }
+    }
+
+    /// The raw Gram matrix with `dot` the popcount of the AND of two
+    /// packed samples.
+    #[inline(always)]
+    fn raw_gram_by(&self, dot: impl Fn(&[u64], &[u64]) -> u64) -> Vec<u64> {
         let k = self.count;
         let mut r = vec![0u64; k * k];
         for i in 0..k {
             let a = self.sample(i);
             for j in i..k {
-                let b = self.sample(j);
-                let dot: u64 = a
-                    .iter()
-                    .zip(b)
-                    .map(|(x, y)| u64::from((x & y).count_ones()))
-                    .sum();
-                r[i * k + j] = dot;
-                r[j * k + i] = dot;
+                let d = dot(a, self.sample(j));
+                r[i * k + j] = d;
+                r[j * k + i] = d;
             }
         }
         r
     }
 }
 
-/// Calls `f(p)` for every set bit p of a packed sample, in increasing order.
-pub(crate) fn for_each_set_bit(words: &[u64], mut f: impl FnMut(usize)) {
-    for (w, &word) in words.iter().enumerate() {
-        let mut bits = word;
-        while bits != 0 {
-            f(w * 64 + bits.trailing_zeros() as usize);
-            bits &= bits - 1;
+/// The word of up to 64 bytes, bit b set where byte b is not zero.
+fn word_of(chunk: &[u8]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Ok(whole) = <&[u8; 64]>::try_from(chunk) {
+        use std::arch::x86_64::{
+            __m128i, _mm_cmpeq_epi8, _mm_loadu_si128, _mm_movemask_epi8, _mm_setzero_si128,
+        };
+        // 16 bytes to a compare and a mask.
+        let mut zeros = 0u64;
+        for (q, sixteen) in whole.chunks_exact(16).enumerate() {
+            // SAFETY: SSE2 is part of x86-64; `sixteen` is 16 readable
+            // bytes, and the load is unaligned.
+            let mask = unsafe {
+                let v = _mm_loadu_si128(sixteen.as_ptr().cast::<__m128i>());
+                _mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_setzero_si128()))
+            };
+            zeros |= u64::from(mask as u16) << (16 * q);
         }
+        return !zeros;
+    }
+    chunk
+        .iter()
+        .enumerate()
+        .fold(0, |word, (b, &v)| word | (u64::from(v != 0) << b))
+}
+
+impl Samples for PackedMasks {
+    fn count(&self) -> usize {
+        self.count
+    }
+
+    fn pixels(&self) -> usize {
+        self.pixels
+    }
+
+    /// The pixels as 0.0 and 1.0; `first` is a multiple of 64, as every
+    /// projection chunk starts.
+    #[inline(always)]
+    fn fill(&self, j: usize, first: usize, dst: &mut [f64]) {
+        assert!(first % 64 == 0, "chunks start at a word");
+        let words = &self.sample(j)[first / 64..];
+        for (&word, pixels) in words.iter().zip(dst.chunks_mut(64)) {
+            for (b, d) in pixels.iter_mut().enumerate() {
+                *d = f64::from(((word >> b) & 1) as u32);
+            }
+        }
+    }
+}
+
+/// A popcount for the raw Gram matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Popcount {
+    /// `u64::count_ones` as the target's baseline compiles it.
+    Portable,
+    /// x86-64 POPCNT, one word at a time.
+    #[cfg(target_arch = "x86_64")]
+    Scalar,
+    /// x86-64 AVX-512 VPOPCNTDQ, eight words at a time.
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Popcount {
+    /// The fastest popcount this CPU has.
+    pub(crate) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if Self::Avx512.runs_here() {
+                return Self::Avx512;
+            }
+            if Self::Scalar.runs_here() {
+                return Self::Scalar;
+            }
+        }
+        Self::Portable
+    }
+
+    /// Whether this CPU has the route's instructions.
+    pub(crate) fn runs_here(self) -> bool {
+        match self {
+            Self::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Scalar => std::arch::is_x86_feature_detected!("popcnt"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+                    && std::arch::is_x86_feature_detected!("popcnt")
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod popcount {
+    use super::PackedMasks;
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_popcnt_epi64,
+        _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+
+    /// Four words at a time into four counts, so that the POPCNTs do not
+    /// wait on one sum.
+    #[target_feature(enable = "popcnt")]
+    pub(super) fn scalar(p: &PackedMasks) -> Vec<u64> {
+        p.raw_gram_by(|a, b| {
+            let mut sums = [0u64; 4];
+            let ((xs, x_tail), (ys, y_tail)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
+            for (x, y) in xs.iter().zip(ys) {
+                for ((s, u), v) in sums.iter_mut().zip(x).zip(y) {
+                    *s += u64::from((u & v).count_ones());
+                }
+            }
+            let rest: u64 = x_tail
+                .iter()
+                .zip(y_tail)
+                .map(|(u, v)| u64::from((u & v).count_ones()))
+                .sum();
+            sums.iter().sum::<u64>() + rest
+        })
+    }
+
+    #[target_feature(enable = "avx512f,avx512vpopcntdq,popcnt")]
+    pub(super) fn avx512(p: &PackedMasks) -> Vec<u64> {
+        p.raw_gram_by(|a, b| dot(a, b))
+    }
+
+    #[target_feature(enable = "avx512f,avx512vpopcntdq,popcnt")]
+    fn dot(a: &[u64], b: &[u64]) -> u64 {
+        let (xs, x_tail) = a.as_chunks::<8>();
+        let (ys, y_tail) = b.as_chunks::<8>();
+        let mut acc = _mm512_setzero_si512();
+        for (x, y) in xs.iter().zip(ys) {
+            // SAFETY: each chunk is 8 readable u64; the loads are unaligned.
+            let (x, y) = unsafe {
+                (
+                    _mm512_loadu_si512(x.as_ptr().cast::<__m512i>()),
+                    _mm512_loadu_si512(y.as_ptr().cast::<__m512i>()),
+                )
+            };
+            acc = _mm512_add_epi64(acc, _mm512_popcnt_epi64(_mm512_and_si512(x, y)));
+        }
+        let rest: u64 = x_tail
+            .iter()
+            .zip(y_tail)
+            .map(|(u, v)| u64::from((u & v).count_ones()))
+            .sum();
+        _mm512_reduce_add_epi64(acc) as u64 + rest
     }
 }
 
@@ -124,13 +303,19 @@ mod tests {
     }
 
     fn samples_strategy() -> impl Strategy<Value = (usize, Vec<Vec<u8>>)> {
-        (1usize..200, 2usize..12).prop_flat_map(|(m, k)| {
+        // m past 8 words, so that the vector popcount and its tail both run.
+        (1usize..1200, 2usize..12).prop_flat_map(|(m, k)| {
             (
                 Just(m),
                 prop::collection::vec(prop::collection::vec(0u8..2, m), k),
             )
         })
     }
+
+    #[cfg(target_arch = "x86_64")]
+    const ROUTES: [Popcount; 3] = [Popcount::Portable, Popcount::Scalar, Popcount::Avx512];
+    #[cfg(not(target_arch = "x86_64"))]
+    const ROUTES: [Popcount; 1] = [Popcount::Portable];
 
     proptest! {
         #[test]
@@ -146,12 +331,31 @@ mod tests {
         }
 
         #[test]
-        fn set_bits_are_the_foreground(bytes in prop::collection::vec(0u8..2, 1..300)) {
-            let packed = PackedMasks::pack(std::iter::once(bytes.as_slice()), bytes.len());
-            let mut seen = Vec::new();
-            for_each_set_bit(packed.sample(0), |p| seen.push(p));
-            let expected: Vec<usize> = (0..bytes.len()).filter(|&p| bytes[p] == 1).collect();
-            prop_assert_eq!(seen, expected);
+        fn every_popcount_gives_the_naive_counts((m, samples) in samples_strategy()) {
+            let k = samples.len();
+            let packed = PackedMasks::pack(samples.iter().map(|s| s.as_slice()), m);
+            let naive: Vec<u64> = (0..k * k)
+                .map(|ij| {
+                    let (i, j) = (ij / k, ij % k);
+                    (0..m).map(|p| u64::from(samples[i][p] & samples[j][p])).sum()
+                })
+                .collect();
+            for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
+                prop_assert_eq!(&packed.raw_gram_on(route), &naive, "{:?}", route);
+            }
+        }
+
+        #[test]
+        fn packing_keeps_every_pixel(bytes in prop::collection::vec(0u8..4, 1..300)) {
+            // Any non-zero byte is foreground.
+            let m = bytes.len();
+            let packed = PackedMasks::pack([bytes.as_slice(), bytes.as_slice()].into_iter(), m);
+            let counts: Vec<u32> = bytes.iter().map(|&b| 2 * u32::from(b != 0)).collect();
+            prop_assert_eq!(packed.pixel_counts(), counts.as_slice());
+            let mut values = vec![0.0; m];
+            packed.fill(1, 0, &mut values);
+            let expected: Vec<f64> = bytes.iter().map(|&b| f64::from(u8::from(b != 0))).collect();
+            prop_assert_eq!(values, expected);
         }
     }
 }

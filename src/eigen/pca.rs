@@ -8,10 +8,11 @@
 //! `G vᵢ = γᵢ vᵢ` then `aᵢ = Xᵀvᵢ / ‖Xᵀvᵢ‖` satisfies `λᵢ aᵢ = Q aᵢ` with
 //! `λᵢ = γᵢ / k`. So this module forms `G` in f64 (exactly by popcounts for
 //! masks, by a vectorised upper-triangle kernel for grey samples), finds its
-//! l largest eigenpairs by subspace iteration where that pays (k ≥ 4(2l+8)),
-//! and otherwise, or where the iteration does not reach rounding, by
-//! nalgebra's full `try_symmetric_eigen` under an iteration budget (plain
-//! `symmetric_eigen` may never return on some inputs). The projection is the paper's `p = A(x − μ)`, with
+//! l largest eigenpairs through its tridiagonal form (bisection and inverse
+//! iteration) where that pays (k ≥ 4(2l+8)), and otherwise, or where a
+//! residual is not at rounding level, by nalgebra's full
+//! `try_symmetric_eigen` under an iteration budget (plain `symmetric_eigen`
+//! may never return on some inputs). The projection is the paper's `p = A(x − μ)`, with
 //! `A = (a₁ … a_l)ᵀ`; §5.2 writes `A·x`, which differs only by the constant
 //! `A μ`, and centring keeps the manifold of Fig. 5 around the origin,
 //! which §5.3's atan2 relies on.
@@ -73,8 +74,8 @@
 //! ```
 
 use super::EigenError;
-use super::dense::{centred_gram, project_centred};
-use super::gram::{PackedMasks, double_centre, for_each_set_bit};
+use super::dense::{Centred, centred_gram, project};
+use super::gram::{PackedMasks, double_centre};
 use super::leading::leading_eigenpairs;
 use super::sample::Sample;
 use nalgebra::{DMatrix, DMatrixView};
@@ -292,8 +293,11 @@ impl Eigenspace {
                     check_size(s, index, m)?;
                 }
                 let p = PackedMasks::pack(bytes.into_iter(), m);
-                let counts = p.pixel_counts(m);
-                let mean = counts.iter().map(|&c| f64::from(c) / k as f64).collect();
+                let mean = p
+                    .pixel_counts()
+                    .iter()
+                    .map(|&c| f64::from(c) / k as f64)
+                    .collect();
                 let gram = double_centre(&p.raw_gram(), k);
                 (Route::Packed(p), gram, mean)
             }
@@ -346,8 +350,8 @@ impl Eigenspace {
         }
 
         let mut basis = match &route {
-            Route::Dense(cols) => project_centred(cols, &mean, &v),
-            Route::Packed(p) => scatter_components(p, &v, &mean, m),
+            Route::Dense(cols) => project(&Centred { cols, mean: &mean }, &v),
+            Route::Packed(p) => mask_components(p, &v, &mean),
         };
         normalise_columns(&mut basis, l)?;
 
@@ -594,22 +598,14 @@ fn first_fault(cols: &[&[f64]]) -> Option<EigenError> {
     )
 }
 
-/// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major, without ever
-/// expanding the masks: each foreground pixel adds its sample's row of V.
-fn scatter_components(p: &PackedMasks, v: &DMatrix<f64>, mean: &[f64], m: usize) -> Vec<f64> {
-    let (k, l) = v.shape();
-    let mut a = vec![0.0; m * l];
-    let mut vrow = vec![0.0; l];
-    for j in 0..k {
-        for (c, slot) in vrow.iter_mut().enumerate() {
-            *slot = v[(j, c)];
-        }
-        for_each_set_bit(p.sample(j), |px| {
-            for (t, w) in a[px * l..(px + 1) * l].iter_mut().zip(&vrow) {
-                *t += w;
-            }
-        });
-    }
+/// `A = Σⱼ (xʲ − μ) vⱼᵀ` for binary samples, pixel-major: the raw
+/// `Σⱼ xʲ vⱼᵀ` by the projection kernel, which reads each mask's bits as
+/// 0 and 1 whatever their pattern (adding a weight times 1 or 0 gives the
+/// same sums as adding the weights of the foreground samples alone), then
+/// less `μ (Σⱼ vⱼ)ᵀ`.
+fn mask_components(p: &PackedMasks, v: &DMatrix<f64>, mean: &[f64]) -> Vec<f64> {
+    let l = v.ncols();
+    let mut a = project(p, v);
     let col_sums: Vec<f64> = (0..l).map(|c| v.column(c).sum()).collect();
     for (row, mu) in a.chunks_exact_mut(l).zip(mean) {
         for (t, s) in row.iter_mut().zip(&col_sums) {

@@ -15,6 +15,11 @@
 //! ```text
 //! cargo bench --bench eigen && python3 benches/sklearn_pca.py
 //! ```
+//!
+//! Training is timed in the thread's CPU time (Linux
+//! `CLOCK_THREAD_CPUTIME_ID`, elsewhere the wall clock), as the peer times
+//! its one-thread runs, so that the other work of a shared machine does not
+//! count; it still shares the caches with it.
 
 #[path = "../tests/common/shapes.rs"]
 mod shapes;
@@ -27,8 +32,38 @@ use rand_chacha::ChaCha8Rng;
 use shapes::{Camera, Shape};
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::time::Duration;
 
 const COMPONENTS: usize = 8;
+
+/// The CPU time this thread has run.
+#[cfg(target_os = "linux")]
+fn thread_time() -> Duration {
+    #[repr(C)]
+    struct Timespec {
+        seconds: i64,
+        nanoseconds: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec {
+        seconds: 0,
+        nanoseconds: 0,
+    };
+    // SAFETY: `t` is a writable timespec; the clock exists on Linux.
+    let status = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(status, 0, "clock_gettime");
+    Duration::new(t.seconds as u64, t.nanoseconds as u32)
+}
+
+/// The wall clock since the first call, where no thread clock is read.
+#[cfg(not(target_os = "linux"))]
+fn thread_time() -> Duration {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START.get_or_init(std::time::Instant::now).elapsed()
+}
 
 fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/eigen-bench-data")
@@ -65,7 +100,13 @@ fn bench_set<S: Sample>(
     );
     let id = format!("{size}x{size}/k{k}");
     group.bench_with_input(BenchmarkId::new(name, &id), samples, |b, s| {
-        b.iter(|| Eigenspace::train(black_box(s), config).expect("train"))
+        b.iter_custom(|iters| {
+            let start = thread_time();
+            for _ in 0..iters {
+                black_box(Eigenspace::train(black_box(s), config).expect("train"));
+            }
+            thread_time() - start
+        })
     });
 }
 

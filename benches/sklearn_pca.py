@@ -7,7 +7,9 @@ One command, from the repository root (the Rust bench writes the data):
     cargo bench --bench eigen && python3 benches/sklearn_pca.py
 
 Arguments, if any, restrict the run to the data sets whose names start with
-them (`mask_128`, `grey`, ...).
+them (`mask_128`, `grey`, ...); `--one-thread` leaves out the runs with BLAS
+on all cores, which on a machine busy with other work mostly time the BLAS
+threads waiting for each other.
 
 The script re-runs itself in `benches/.venv` (see `peer_venv.py`), installing
 its pinned packages from PyPI where they are missing. For every data set
@@ -40,13 +42,13 @@ REPEATS = 10
 KINDS = ["mask", "grey", "mask_random", "grey_binary", "grey_random", "grey_rendered"]
 
 
-def seconds(fn):
-    """The median and the fastest of REPEATS runs."""
+def seconds(fn, clock=time.perf_counter):
+    """The median and the fastest of REPEATS runs by `clock`."""
     times = []
     for _ in range(REPEATS):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     times.sort()
     return times[len(times) // 2], times[0]
 
@@ -88,7 +90,8 @@ def main():
     from sklearn.decomposition import PCA
     from threadpoolctl import threadpool_info, threadpool_limits
 
-    only = sys.argv[1:]
+    one_thread = "--one-thread" in sys.argv[1:]
+    only = [a for a in sys.argv[1:] if a != "--one-thread"]
     if not DATA.exists():
         sys.exit(f"no data in {DATA}: run `cargo bench --bench eigen` first")
     blas = ", ".join(f"{i['internal_api']} {i.get('version')} {i.get('architecture')}"
@@ -96,8 +99,8 @@ def main():
     print(f"numpy {np.__version__} ({blas}), cores {os.cpu_count()}, "
           f"median and fastest of {REPEATS}")
     print(f"{'set':<24}{'rust ms':>8}{'min':>7}{'snap1':>7}{'min':>7}{'full':>7}"
-          f"{'full1':>7}{'rand':>7}{'rand1':>7}{'np/rs':>7}{'min':>6}{'full/rs':>8}"
-          f"{'rand/rs':>8}{'sin np':>9}{'dλ np':>9}{'sin sk':>9}{'dλ sk':>9}")
+          f"{'full1':>7}{'rand':>7}{'rand1':>7}{'np/rs':>7}{'min':>6}{'full1/rs':>9}"
+          f"{'full/rs':>8}{'sin np':>9}{'dλ np':>9}{'sin sk':>9}{'dλ sk':>9}")
     for kind in KINDS:
         for size in [64, 128]:
             for k in [50, 100, 200]:
@@ -114,12 +117,16 @@ def main():
                 def fit(solver):
                     return PCA(n_components=l, svd_solver=solver, random_state=0).fit(x)
 
-                full, _ = seconds(lambda: fit("full"))
-                rand, _ = seconds(lambda: fit("randomized"))
+                full = rand = None
+                if not one_thread:
+                    full, _ = seconds(lambda: fit("full"))
+                    rand, _ = seconds(lambda: fit("randomized"))
+                # One BLAS thread computes in this one: its CPU time, as the
+                # Rust bench measures.
                 with threadpool_limits(limits=1):
-                    full1, _ = seconds(lambda: fit("full"))
-                    rand1, _ = seconds(lambda: fit("randomized"))
-                    snap1, snap1_min = seconds(lambda: snapshot(np, x, l))
+                    full1, _ = seconds(lambda: fit("full"), time.thread_time)
+                    rand1, _ = seconds(lambda: fit("randomized"), time.thread_time)
+                    snap1, snap1_min = seconds(lambda: snapshot(np, x, l), time.thread_time)
                 ours = np.asarray(rust["basis"]).reshape(m, l)
                 values = np.asarray(rust["eigenvalues"])
                 # The numpy snapshot's Gram eigenvalues are k times the
@@ -133,18 +140,23 @@ def main():
                 r, r_min = rust_seconds(kind, size, k)
 
                 def ratio(a, b, width, digits=2):
-                    return f"{a / b:{width}.{digits}f}" if b else " " * (width - 1) + "-"
+                    return f"{a / b:{width}.{digits}f}" if a and b else " " * (width - 1) + "-"
+
+                def ms(t, width):
+                    return f"{t * 1e3:{width}.1f}" if t else " " * (width - 1) + "-"
 
                 rust_ms = f"{r * 1e3:8.2f}{r_min * 1e3:7.2f}" if r else f"{'-':>8}{'-':>7}"
                 print(f"{name:<24}{rust_ms}{snap1 * 1e3:7.2f}{snap1_min * 1e3:7.2f}"
-                      f"{full * 1e3:7.1f}{full1 * 1e3:7.1f}{rand * 1e3:7.1f}{rand1 * 1e3:7.1f}"
+                      f"{ms(full, 7)}{ms(full1, 7)}{ms(rand, 7)}{ms(rand1, 7)}"
                       f"{ratio(snap1, r, 7)}{ratio(snap1_min, r_min, 6)}"
-                      f"{ratio(full, r, 8, 1)}{ratio(rand, r, 8, 1)}"
+                      f"{ratio(full1, r, 9, 1)}{ratio(full, r, 8, 1)}"
                       f"{sine_np:9.1e}{dlam_np:9.1e}{sine_sk:9.1e}{dlam_sk:9.1e}")
     print("ms: medians (min: fastest); snap1: the numpy snapshot on one BLAS thread; "
-          "full, rand: sklearn's solvers on all cores (full1, rand1: one thread); "
-          "np/rs: snap1 / Rust median (min: fastest / fastest); full/rs, rand/rs: "
-          "sklearn on all cores / Rust median (>1: Rust faster); sin, dλ: largest "
+          "full, rand: sklearn's solvers on all cores, wall clock (full1, rand1: one "
+          "thread); one-thread runs and Rust in the thread's CPU time; "
+          "np/rs: snap1 / Rust median (min: fastest / fastest); full1/rs, full/rs: "
+          "sklearn full on one thread, on all cores / Rust median (>1: Rust faster); "
+          "sin, dλ: largest "
           "principal angle and relative eigenvalue difference against numpy (np) "
           "and sklearn full (sk)")
 

@@ -386,19 +386,25 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
         let used = (end - first).div_ceil(L);
         let mu = &mut mean[first..end];
         // The raw chunk first, each pixel summed over the samples in order;
-        // no early exit, so that the loop vectorises (NaN fails `<=`).
+        // no early exit, so that the check vectorises (NaN fails `<=`).
         let mut sound = true;
         for (j, col) in cols.iter().enumerate() {
             let dst = &mut packed[j * stride..j * stride + used];
             let (whole, tail) = col[first..end].as_chunks::<L>();
-            let (mu_whole, mu_tail) = mu.as_chunks_mut::<L>();
-            for ((group, pixels), sums) in dst.iter_mut().zip(whole).zip(mu_whole) {
-                for ((slot, &x), s) in group.iter_mut().zip(pixels).zip(sums) {
-                    *slot = x;
-                    *s += x;
-                    sound &= x.abs() <= bound;
-                }
+            // Three plain loops over the sample's chunk (in L1 after the
+            // first), each of which vectorises: one loop doing all three
+            // took longer than the tiles' multiply-adds.
+            let src = whole.as_flattened();
+            dst[..whole.len()].as_flattened_mut().copy_from_slice(src);
+            for (s, &x) in mu.iter_mut().zip(src) {
+                *s += x;
             }
+            let mut faults = 0u8;
+            for &x in src {
+                faults |= u8::from(!(x.abs() <= bound));
+            }
+            sound &= faults == 0;
+            let (_, mu_tail) = mu.as_chunks_mut::<L>();
             if let Some(last) = dst.get_mut(whole.len()) {
                 // Zeros beyond the end add nothing to any sum.
                 *last = [0.0; L];
@@ -416,18 +422,11 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
             *s /= k as f64;
         }
         // Then centred where it lies, in L2.
-        let (mu_whole, mu_tail) = mu.as_chunks::<L>();
         for j in 0..k {
-            let dst = &mut packed[j * stride..j * stride + used];
-            for (group, means) in dst.iter_mut().zip(mu_whole) {
-                for (slot, m) in group.iter_mut().zip(means) {
-                    *slot -= m;
-                }
-            }
-            if let Some(last) = dst.get_mut(mu_whole.len()) {
-                for (slot, m) in last.iter_mut().zip(mu_tail) {
-                    *slot -= m;
-                }
+            let dst = packed[j * stride..j * stride + used].as_flattened_mut();
+            // Lanes past the end stay zero.
+            for (slot, m) in dst.iter_mut().zip(mu.iter()) {
+                *slot -= m;
             }
         }
         for rt in 0..row_tiles {

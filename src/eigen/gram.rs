@@ -11,7 +11,8 @@
 //!   products carry no rounding error at all. The popcount is AVX-512
 //!   VPOPCNTDQ or POPCNT where the CPU has them (checked at run time), and
 //!   no step looks at a bit's value, so the cost does not depend on the
-//!   pattern of the masks.
+//!   pattern of the masks; nor does the components' projection, which
+//!   reads the bits as 0 and 1 ([`Samples`] for [`PackedMasks`]).
 
 use super::dense::Samples;
 use nalgebra::DMatrix;
@@ -342,6 +343,33 @@ mod tests {
                 .collect();
             for route in ROUTES.into_iter().filter(|r| r.runs_here()) {
                 prop_assert_eq!(&packed.raw_gram_on(route), &naive, "{:?}", route);
+            }
+        }
+
+        #[test]
+        fn mask_projection_on_every_route_equals_the_foreground_sums(
+            (m, samples) in samples_strategy(),
+            l in 1usize..12,
+        ) {
+            use crate::eigen::dense::{Route, project_on};
+            let k = samples.len();
+            let packed = PackedMasks::pack(samples.iter().map(|s| s.as_slice()), m);
+            let v = DMatrix::from_fn(k, l, |j, c| ((j * 5 + c * 7) % 13) as f64 / 13.0 - 0.4);
+            // The weights of the foreground samples alone, added in order.
+            let mut naive = vec![0.0; m * l];
+            for (j, s) in samples.iter().enumerate() {
+                for (p, _) in s.iter().enumerate().filter(|(_, b)| **b != 0) {
+                    for c in 0..l {
+                        naive[p * l + c] += v[(j, c)];
+                    }
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            let routes = [Route::Portable, Route::Avx2, Route::Avx512];
+            #[cfg(not(target_arch = "x86_64"))]
+            let routes = [Route::Portable];
+            for route in routes.into_iter().filter(|r| r.runs_here()) {
+                prop_assert_eq!(&project_on(route, &packed, &v), &naive, "{:?}", route);
             }
         }
 

@@ -21,18 +21,19 @@ use nalgebra::DMatrix;
 /// eigenvalue (rounding in G·u is about √k·ε of it).
 const RESIDUAL: f64 = 1e-12;
 
-/// Inverse-iteration steps per eigenvector: from a start vector with a
-/// component of order 1/√k along the eigenvector, each solve multiplies the
-/// ratio of that component to the rest by the gap over the bisection's
-/// error, about 10¹⁰ and more; three solves reach rounding with margin.
+/// Inverse-iteration solves per eigenvector: each shrinks the share of
+/// every other eigenvector by the bisection's error (a few ε‖T‖) over that
+/// eigenvector's distance from λ, so a gap of 10⁻⁶‖T‖ is passed at 10⁻⁹ a
+/// solve; closer eigenvalues form a cluster (below), and the residual
+/// check catches what is left.
 const SOLVES: usize = 3;
 
 /// Eigenvalues closer than this times ‖T‖₁ count as one cluster, whose
 /// vectors are orthogonalised against each other (`dstein`'s threshold).
 const CLUSTER: f64 = 1e-3;
 
-/// Below this many samples per kept component and a few (k < 4(2l + 8)),
-/// the caller's full decomposition costs little more than this one.
+/// Whether k samples are enough for this route: below 4(2l + 8) the full
+/// decomposition costs about as much, and the caller takes it.
 fn worth_it(k: usize, l: usize) -> bool {
     k >= 4 * (2 * l + 8)
 }

@@ -12,10 +12,10 @@
 //! iteration) where that pays (k ≥ 4(2l+8)), and otherwise, or where a
 //! residual is not at rounding level, by nalgebra's full
 //! `try_symmetric_eigen` under an iteration budget (plain `symmetric_eigen`
-//! may never return on some inputs). The projection is the paper's `p = A(x − μ)`, with
-//! `A = (a₁ … a_l)ᵀ`; §5.2 writes `A·x`, which differs only by the constant
-//! `A μ`, and centring keeps the manifold of Fig. 5 around the origin,
-//! which §5.3's atan2 relies on.
+//! may never return on some inputs). The projection is the paper's
+//! `p = A(x − μ)`, with `A = (a₁ … a_l)ᵀ`; §5.2 writes `A·x`, which differs
+//! only by the constant `A μ`, and centring keeps the manifold of Fig. 5
+//! around the origin, which §5.3's atan2 relies on.
 //!
 //! Choices where the paper is silent:
 //! - eigenvalues are those of `Q` with the paper's `1/k` (scikit-learn's

@@ -399,11 +399,11 @@ fn gram_tiled<const L: usize, const R: usize, const C: usize>(
             for (s, &x) in mu.iter_mut().zip(src) {
                 *s += x;
             }
-            let mut faults = 0u8;
+            let mut within = 1u8;
             for &x in src {
-                faults |= u8::from(!(x.abs() <= bound));
+                within &= u8::from(x.abs() <= bound);
             }
-            sound &= faults == 0;
+            sound &= within == 1;
             let (_, mu_tail) = mu.as_chunks_mut::<L>();
             if let Some(last) = dst.get_mut(whole.len()) {
                 // Zeros beyond the end add nothing to any sum.

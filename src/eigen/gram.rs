@@ -153,7 +153,7 @@ impl Samples for PackedMasks {
     /// projection chunk starts.
     #[inline(always)]
     fn fill(&self, j: usize, first: usize, dst: &mut [f64]) {
-        assert!(first % 64 == 0, "chunks start at a word");
+        assert!(first.is_multiple_of(64), "chunks start at a word");
         let words = &self.sample(j)[first / 64..];
         for (&word, pixels) in words.iter().zip(dst.chunks_mut(64)) {
             for (b, d) in pixels.iter_mut().enumerate() {

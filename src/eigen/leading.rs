@@ -441,7 +441,7 @@ mod tests {
     #[test]
     fn the_leading_pairs_equal_the_full_decomposition() {
         // Pairs falling off geometrically, as a rotation sequence gives.
-        let values: Vec<f64> = (0..150).map(|i| 0.7f64.powi((i / 2) as i32)).collect();
+        let values: Vec<f64> = (0..150).map(|i| 0.7f64.powi(i / 2)).collect();
         assert_matches(&with_spectrum(&values, 3), 8, 1e-13, 1e-10);
     }
 

@@ -162,6 +162,11 @@ pub(crate) fn subpixel_outline_and_coverage(
     Ok((area, cut, coverage.unwrap_or_else(Coverage::empty)))
 }
 
+/// What a reading gives: the area with whether its outline reaches the
+/// image's edge, and the coverage; each `None` where it was not asked for
+/// or the silhouette is empty.
+type Reading = (Option<(f64, bool)>, Option<Coverage>);
+
 /// What a reading measures.
 #[derive(Debug, Clone, Copy)]
 enum Want {
@@ -193,7 +198,7 @@ fn read(
     silhouette: &Mask,
     radius: u32,
     want: Want,
-) -> Result<(Option<(f64, bool)>, Option<Coverage>), VisionError> {
+) -> Result<Reading, VisionError> {
     let src = rgb_bytes(image)?;
     check_size(image, silhouette)?;
     super::filter::check_radius(radius)?;
@@ -217,7 +222,7 @@ fn read(
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Coverage, Mask, Want, read_window};
+    use super::{Mask, Reading, Want, read_window};
 
     /// [`read_window`] compiled for AVX2.
     #[target_feature(enable = "avx2")]
@@ -227,7 +232,7 @@ mod x86 {
         silhouette: &Mask,
         radius: usize,
         want: Want,
-    ) -> (Option<(f64, bool)>, Option<Coverage>) {
+    ) -> Reading {
         read_window(src, size, silhouette, radius, want)
     }
 
@@ -239,7 +244,7 @@ mod x86 {
         silhouette: &Mask,
         radius: usize,
         want: Want,
-    ) -> (Option<(f64, bool)>, Option<Coverage>) {
+    ) -> Reading {
         read_window(src, size, silhouette, radius, want)
     }
 }
@@ -257,7 +262,7 @@ fn read_window(
     silhouette: &Mask,
     radius: usize,
     want: Want,
-) -> (Option<(f64, bool)>, Option<Coverage>) {
+) -> Reading {
     let Some(win) = Window::around(silhouette, w, h) else {
         return (None, None);
     };

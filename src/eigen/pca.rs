@@ -309,7 +309,17 @@ impl Eigenspace {
         };
 
         let trace: f64 = gram.diagonal().iter().sum();
-        if trace <= 0.0 {
+        // Centring dense values leaves each off by up to about k·ε of its
+        // size: a variance below that noise is none (the packed route's
+        // is exact).
+        let noise = match &route {
+            Route::Dense(cols) => {
+                let energy: f64 = cols.iter().flat_map(|c| c.iter()).map(|v| v * v).sum();
+                (k as f64 * f64::EPSILON).powi(2) * energy
+            }
+            Route::Packed(_) => 0.0,
+        };
+        if trace <= noise {
             return Err(EigenError::ZeroVariance);
         }
         if !config.allow_duplicates

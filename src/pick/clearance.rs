@@ -65,20 +65,60 @@ const MIN_HITS: usize = 3;
 /// Slides tried along the tool x axis, metres apart.
 const SLIDE_STEP: f64 = 2e-3;
 
+/// Largest [`Clearance::finger`] size, metres: 50 mm, a finger's footprint
+/// many times the gripper's own.
+pub const MAX_FINGER: f64 = 0.05;
+
+/// Largest [`Clearance::slide`], metres: 50 mm either way.
+pub const MAX_SLIDE: f64 = 0.05;
+
+/// Largest [`Clearance::symmetry`]: 12, the eigenspace coding's default
+/// largest symmetry order.
+///
+/// With [`MAX_FINGER`] and [`MAX_SLIDE`] it bounds the work of one
+/// [`Clearance::free_grasp_seen`]: at most 12 × 51 grasps, each judged
+/// from at most 2 × 105² samples of its footprints in each view.
+pub const MAX_SYMMETRY: u32 = 12;
+
+/// Largest gripper opening [`Clearance::free_grasp`] takes, metres: 0.2.
+pub const MAX_OPEN_WIDTH: f64 = 0.2;
+
 /// Where a skill's fingers go at the grasp, and which other grasps of the
 /// part are as good (see the [module docs](self)).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Clearance {
     /// Each finger's footprint on the table at the grasp, metres: its
     /// width along the tool x axis and its thickness along the closing
-    /// (tool y) axis, outward from the open jaw.
+    /// (tool y) axis, outward from the open jaw; each in
+    /// (0, [`MAX_FINGER`]].
     pub finger: [f64; 2],
     /// How far the grasp may slide along the tool x axis either way,
-    /// metres (0 for a part grasped only at its centre).
+    /// metres (0 for a part grasped only at its centre), at most
+    /// [`MAX_SLIDE`].
     pub slide: f64,
     /// The part's rotational symmetry order about the approach axis:
-    /// grasps 360°/n apart are the same grasp.
+    /// grasps 360°/n apart are the same grasp. In [1, [`MAX_SYMMETRY`]].
     pub symmetry: u32,
+}
+
+#[derive(Deserialize)]
+struct ClearanceData {
+    finger: [f64; 2],
+    slide: f64,
+    symmetry: u32,
+}
+
+impl<'de> Deserialize<'de> for Clearance {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let d = ClearanceData::deserialize(deserializer)?;
+        let c = Clearance {
+            finger: d.finger,
+            slide: d.slide,
+            symmetry: d.symmetry,
+        };
+        c.validate().map_err(serde::de::Error::custom)?;
+        Ok(c)
+    }
 }
 
 /// The grasp chosen: a turn about the tool axis, then a slide along the
@@ -92,20 +132,33 @@ pub struct GraspChoice {
 }
 
 impl Clearance {
-    fn validate(&self) -> Result<(), PickError> {
-        let ok = self.finger.iter().all(|v| v.is_finite() && *v > 0.0)
-            && self.slide.is_finite()
-            && self.slide >= 0.0
-            && self.symmetry >= 1;
-        if ok {
-            Ok(())
-        } else {
+    /// Checks every field against its stated range (what
+    /// [`PartSkill::with_clearance`](super::PartSkill::with_clearance),
+    /// deserialising and every grasp choice check).
+    pub fn validate(&self) -> Result<(), PickError> {
+        let invalid = |name, value, expected| {
             Err(PickError::Servo(ServoError::InvalidConfig {
-                name: "clearance",
-                value: self.slide,
-                expected: "finger sizes > 0, slide ≥ 0, symmetry ≥ 1",
+                name,
+                value,
+                expected,
             }))
+        };
+        for v in self.finger {
+            if !(v > 0.0 && v <= MAX_FINGER) {
+                return invalid("clearance.finger", v, "in (0, MAX_FINGER]");
+            }
         }
+        if !(self.slide >= 0.0 && self.slide <= MAX_SLIDE) {
+            return invalid("clearance.slide", self.slide, "in [0, MAX_SLIDE]");
+        }
+        if !(1..=MAX_SYMMETRY).contains(&self.symmetry) {
+            return invalid(
+                "clearance.symmetry",
+                f64::from(self.symmetry),
+                "in [1, MAX_SYMMETRY]",
+            );
+        }
+        Ok(())
     }
 
     /// How many times per turn `servo`'s orientation code repeats: 2 for
@@ -134,9 +187,13 @@ impl Clearance {
 
     /// The turns about the tool axis from the goal, radians in (−π, π],
     /// after which the part shows its goal view again: the multiples of
-    /// 2π/[`symmetry`](Self::symmetry) but 0, ascending.
+    /// 2π/[`symmetry`](Self::symmetry) but 0, ascending (none for a
+    /// symmetry out of its range).
     pub fn alike_turns(&self) -> Vec<f64> {
-        let n = self.symmetry.max(1);
+        if !(1..=MAX_SYMMETRY).contains(&self.symmetry) {
+            return Vec::new();
+        }
+        let n = self.symmetry;
         let mut turns: Vec<f64> = (1..n)
             .map(|k| {
                 wrap_upper(
@@ -150,10 +207,11 @@ impl Clearance {
     }
 
     /// The first free grasp, nearest the nominal one first, for `servo`
-    /// at its goal view in `image` with the jaws open to `open_width`;
-    /// `None` when every one allowed is blocked. Errors: an invalid
-    /// clearance, the front end's, and a servo whose Jacobian cannot map
-    /// tool motions into the image.
+    /// at its goal view in `image` with the jaws open to `open_width`
+    /// metres, in (0, [`MAX_OPEN_WIDTH`]]; `None` when every one allowed
+    /// is blocked. Errors: an invalid clearance or opening, the front
+    /// end's, and a servo whose Jacobian cannot map tool motions into the
+    /// image.
     pub fn free_grasp(
         &self,
         servo: &SupervisedServo,
@@ -231,6 +289,13 @@ impl Clearance {
         open_width: f64,
     ) -> Result<Option<GraspChoice>, PickError> {
         self.validate()?;
+        if !(open_width > 0.0 && open_width <= MAX_OPEN_WIDTH) {
+            return Err(PickError::Servo(ServoError::InvalidConfig {
+                name: "open_width",
+                value: open_width,
+                expected: "in (0, MAX_OPEN_WIDTH]",
+            }));
+        }
         let encoder = servo.encoder();
         let column = |i: usize| {
             let mut d = [0.0; 4];
@@ -288,7 +353,7 @@ impl Clearance {
             beside(0) + beside(1) >= MIN_HITS
         };
         let blocked = |choice: &GraspChoice| seen.iter().all(|v| blocked_in(v, choice));
-        let n = self.symmetry.max(1);
+        let n = self.symmetry;
         let slides = (self.slide / SLIDE_STEP).floor() as i64;
         let mut choices: Vec<GraspChoice> = (0..n)
             .flat_map(|k| {

@@ -6,6 +6,18 @@ use nalgebra::{DMatrix, Point2, Vector2};
 use serde::{Deserialize, Serialize};
 use std::io::{Read, Write};
 
+/// Largest overview pixel coordinate a [`CoarseMap`] takes, either sign:
+/// 10⁶ pixels, beyond any camera's image.
+pub const MAX_COARSE_PIXEL: f64 = 1e6;
+
+/// Largest tool translation of a [`CoarseSample`], metres, either sign:
+/// 10 m, beyond any arm's reach.
+pub const MAX_COARSE_MOTION: f64 = 10.0;
+
+/// Most samples a [`CoarseMap`] is fitted to: 10,000 (its fit is a
+/// singular value decomposition of a samples × 3 matrix).
+pub const MAX_COARSE_SAMPLES: usize = 10_000;
+
 /// One observation: a part seen at `pixel` in the overview image, and the
 /// tool translation (x, y in the survey pose's tool frame, metres) that
 /// brought the tool above it.
@@ -51,20 +63,22 @@ impl TryFrom<MapData> for CoarseMap {
 
 impl CoarseMap {
     /// Fits the map to `samples`: at least three, not all on one line,
-    /// all finite. Errors: [`PickError::CoarseMap`] otherwise.
+    /// pixels within ±[`MAX_COARSE_PIXEL`] and motions within
+    /// ±[`MAX_COARSE_MOTION`]. Errors: [`PickError::CoarseMap`] otherwise.
     pub fn fit(samples: &[CoarseSample]) -> Result<Self, PickError> {
         let bad = |why: &str| Err(PickError::CoarseMap(why.to_owned()));
         if samples.len() < 3 {
             return bad("at least three samples are needed");
         }
-        let finite = samples.iter().all(|s| {
-            s.pixel.x.is_finite()
-                && s.pixel.y.is_finite()
-                && s.motion.x.is_finite()
-                && s.motion.y.is_finite()
+        if samples.len() > MAX_COARSE_SAMPLES {
+            return bad("more than MAX_COARSE_SAMPLES samples");
+        }
+        let bounded = samples.iter().all(|s| {
+            s.pixel.iter().all(|v| v.abs() <= MAX_COARSE_PIXEL)
+                && s.motion.iter().all(|v| v.abs() <= MAX_COARSE_MOTION)
         });
-        if !finite {
-            return bad("a sample is not finite");
+        if !bounded {
+            return bad("a sample is not finite or beyond MAX_COARSE_PIXEL or MAX_COARSE_MOTION");
         }
         let n = samples.len();
         let a = DMatrix::from_fn(n, 3, |r, c| match c {
@@ -100,15 +114,16 @@ impl CoarseMap {
     }
 
     /// The tool translation (survey tool frame, metres) above the part
-    /// seen at `pixel`; `None` for a non-finite pixel.
+    /// seen at `pixel`; `None` for a pixel beyond ±[`MAX_COARSE_PIXEL`]
+    /// (or not finite) and where the translation would not be finite.
     pub fn motion(&self, pixel: Point2<f64>) -> Option<Vector2<f64>> {
-        if !(pixel.x.is_finite() && pixel.y.is_finite()) {
+        if !pixel.iter().all(|v| v.abs() <= MAX_COARSE_PIXEL) {
             return None;
         }
         let r = |k: usize| {
             self.affine[k][0] * pixel.x + self.affine[k][1] * pixel.y + self.affine[k][2]
         };
-        Some(Vector2::new(r(0), r(1)))
+        Some(Vector2::new(r(0), r(1))).filter(|m| m.iter().all(|v| v.is_finite()))
     }
 
     /// The samples it was fitted to.

@@ -56,8 +56,12 @@
 pub mod clearance;
 mod coarse;
 
-pub use clearance::{CLEARANCE_MARGIN, Clearance, GraspChoice};
-pub use coarse::{CoarseMap, CoarseSample};
+pub use clearance::{
+    CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
+};
+pub use coarse::{
+    CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
+};
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{
@@ -141,6 +145,9 @@ pub enum PickError {
     /// The coarse map cannot be fitted or loaded.
     #[error("coarse map: {0}")]
     CoarseMap(String),
+    /// A saved [`Picker`] that does not load.
+    #[error("corrupt picker: {0}")]
+    Corrupt(String),
     /// The overview recogniser failed.
     #[error(transparent)]
     Recognize(#[from] RecognizeError),
@@ -207,7 +214,7 @@ impl PickReport {
 }
 
 /// What the arm learned about one catalogue part to pick it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PartSkill {
     /// The recogniser's name of the part.
     pub name: String,
@@ -217,17 +224,77 @@ pub struct PartSkill {
     /// The part's colour in the hand camera, learned from the goal view.
     pub colour: ColourKey,
     /// Tool translation along the survey pose's approach axis to the goal
-    /// pose, metres (the coarse move's height).
+    /// pose, metres (the coarse move's height), at most
+    /// [`MAX_SKILL_DISTANCE`] either way.
     pub approach_height: f64,
     /// Motion along the approach axis from the goal to the grasp pose,
-    /// metres.
+    /// metres, at most [`MAX_SKILL_DISTANCE`] either way.
     pub descend: f64,
-    /// Gripper opening for the part, metres.
+    /// Gripper opening for the part, metres, in (0, [`MAX_OPEN_WIDTH`]].
     pub open_width: f64,
     /// Where the fingers go and which grasps are alike, to grasp clear of
     /// the other parts; `None` grasps at the goal whatever lies beside.
-    #[serde(default)]
     pub clearance: Option<Clearance>,
+}
+
+/// Largest approach height and descent of a [`PartSkill`], metres: 2 m,
+/// beyond any arm's reach.
+pub const MAX_SKILL_DISTANCE: f64 = 2.0;
+
+/// The approach height, descent and opening of a skill against their
+/// stated ranges.
+fn check_grasp(approach_height: f64, descend: f64, open_width: f64) -> Result<(), PickError> {
+    let invalid = |name, value, expected| {
+        Err(PickError::Servo(ServoError::InvalidConfig {
+            name,
+            value,
+            expected,
+        }))
+    };
+    for (name, v) in [("approach height", approach_height), ("descend", descend)] {
+        if !(v.is_finite() && v.abs() <= MAX_SKILL_DISTANCE) {
+            return invalid(name, v, "in [−MAX_SKILL_DISTANCE, MAX_SKILL_DISTANCE]");
+        }
+    }
+    if !(open_width > 0.0 && open_width <= MAX_OPEN_WIDTH) {
+        return invalid("open width", open_width, "in (0, MAX_OPEN_WIDTH]");
+    }
+    Ok(())
+}
+
+#[derive(Deserialize)]
+struct SkillData {
+    name: String,
+    servo: SupervisedServo,
+    colour: ColourKey,
+    approach_height: f64,
+    descend: f64,
+    open_width: f64,
+    #[serde(default)]
+    clearance: Option<Clearance>,
+}
+
+impl<'de> Deserialize<'de> for PartSkill {
+    /// Checks what [`PartSkill::teach`] and [`PartSkill::with_clearance`]
+    /// check.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let d = SkillData::deserialize(deserializer)?;
+        check_grasp(d.approach_height, d.descend, d.open_width)
+            .map_err(serde::de::Error::custom)?;
+        let skill = PartSkill {
+            name: d.name,
+            servo: d.servo,
+            colour: d.colour,
+            approach_height: d.approach_height,
+            descend: d.descend,
+            open_width: d.open_width,
+            clearance: None,
+        };
+        match d.clearance {
+            Some(c) => skill.with_clearance(c).map_err(serde::de::Error::custom),
+            None => Ok(skill),
+        }
+    }
 }
 
 impl PartSkill {
@@ -237,7 +304,8 @@ impl PartSkill {
     /// the hand-camera colour of the part (the goal view's largest
     /// component), then the servo (see [`SupervisedServo::teach`]).
     /// `descend` and `open_width` are what the operator knows of the
-    /// grasp. Errors: the servo's, and a goal view without a part.
+    /// grasp. Errors: the servo's, a goal view without a part, and an
+    /// approach height, descent or opening out of its range.
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         name: &str,
@@ -246,19 +314,7 @@ impl PartSkill {
         descend: f64,
         open_width: f64,
     ) -> Result<Self, PickError> {
-        for (what, v) in [
-            ("approach height", approach_height),
-            ("descend", descend),
-            ("open width", open_width),
-        ] {
-            if !v.is_finite() {
-                return Err(PickError::Servo(ServoError::InvalidConfig {
-                    name: what,
-                    value: v,
-                    expected: "finite",
-                }));
-            }
-        }
+        check_grasp(approach_height, descend, open_width)?;
         let front_end = Preprocessor::default();
         let image = robot
             .grab()
@@ -284,11 +340,13 @@ impl PartSkill {
     }
 
     /// The skill, grasping clear of the other parts as `clearance` allows.
-    /// Errors: [`PickError::Symmetry`] where the servo's orientation code
+    /// Errors: a clearance out of its ranges ([`Clearance::validate`]), and
+    /// [`PickError::Symmetry`] where the servo's orientation code
     /// does not repeat as the part does ([`Clearance::fits`]): the goal
     /// view it was taught at does not code the part's turn, and it is to
     /// be taught again (elsewhere, under another light on the part).
     pub fn with_clearance(self, clearance: Clearance) -> Result<Self, PickError> {
+        clearance.validate()?;
         if !clearance.fits(&self.servo) {
             return Err(PickError::Symmetry {
                 name: self.name,
@@ -316,6 +374,20 @@ pub struct Picker {
 }
 
 impl Picker {
+    /// Writes the picker (recogniser, coarse map and skills) as JSON.
+    pub fn save(&self, writer: impl std::io::Write) -> Result<(), PickError> {
+        serde_json::to_writer(writer, self).map_err(|e| PickError::Corrupt(e.to_string()))
+    }
+
+    /// Reads a picker written by [`save`](Self::save), checking each part
+    /// as its own load does ([`Recogniser::load`], [`CoarseMap::load`],
+    /// and for each skill what [`PartSkill::teach`] and
+    /// [`PartSkill::with_clearance`] check); malformed data are
+    /// [`PickError::Corrupt`].
+    pub fn load(reader: impl std::io::Read) -> Result<Self, PickError> {
+        serde_json::from_reader(reader).map_err(|e| PickError::Corrupt(e.to_string()))
+    }
+
     /// The skill for `name`.
     pub fn skill(&self, name: &str) -> Option<&PartSkill> {
         self.skills.iter().find(|s| s.name == name)
@@ -412,8 +484,10 @@ impl Picker {
         let Ok(state) = encoder.encode(&image) else {
             return Ok(report);
         };
-        let turn = skill.servo.remaining(&state)[3];
-        if turn.is_finite() && turn.abs() > skill.servo.limits().tolerance.rotation {
+        let Ok([.., turn]) = skill.servo.remaining(&state) else {
+            return Ok(report);
+        };
+        if turn.abs() > skill.servo.limits().tolerance.rotation {
             let m = ToolMotion {
                 translation: Vector3::zeros(),
                 rotation: Vector3::new(0.0, 0.0, turn),
@@ -429,8 +503,9 @@ impl Picker {
         // A run that used up its images may still have ended close enough
         // to grasp: judged from its last image by the learned Jacobian.
         let close = servo.last_state.is_some_and(|s| {
-            let r = skill.servo.remaining(&s);
-            r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
+            skill.servo.remaining(&s).is_ok_and(|r| {
+                r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
+            })
         });
         report.servo = Some(servo);
         report.outcome = match outcome {

@@ -252,14 +252,74 @@ pub struct Detection {
     pub touching: bool,
 }
 
+/// Most entries a [`Recogniser`] holds: 256, ten times the simulated
+/// cell's catalogue. It bounds the work of one
+/// [`recognise`](Recogniser::recognise) (which compares every region and
+/// every cut of one with every entry of its colour) and of loading.
+pub const MAX_ENTRIES: usize = 256;
+
 /// The overview recogniser: a taught catalogue and the method of the
 /// [module docs](self).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RecogniserData", into = "RecogniserData")]
 pub struct Recogniser {
     config: RecogniserConfig,
-    #[serde(skip, default = "overview_front_end")]
     front_end: Preprocessor,
     entries: Vec<Entry>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RecogniserData {
+    config: RecogniserConfig,
+    entries: Vec<Entry>,
+}
+
+impl From<Recogniser> for RecogniserData {
+    fn from(r: Recogniser) -> Self {
+        RecogniserData {
+            config: r.config,
+            entries: r.entries,
+        }
+    }
+}
+
+impl TryFrom<RecogniserData> for Recogniser {
+    type Error = RecognizeError;
+
+    /// Checks what [`Recogniser::new`] and [`Recogniser::teach`] check.
+    fn try_from(d: RecogniserData) -> Result<Self, RecognizeError> {
+        d.config
+            .validate()
+            .map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
+        if d.entries.len() > MAX_ENTRIES {
+            return Err(RecognizeError::Corrupt(format!(
+                "{} entries, more than {MAX_ENTRIES}",
+                d.entries.len()
+            )));
+        }
+        for (i, e) in d.entries.iter().enumerate() {
+            let features_ok = e
+                .mean
+                .to_array()
+                .iter()
+                .chain(e.spread.to_array().iter())
+                .all(|v| v.is_finite() && *v >= 0.0);
+            if !features_ok || e.views == 0 {
+                return Err(RecognizeError::Corrupt(format!(
+                    "entry {i} has no views or features out of range"
+                )));
+            }
+            if d.entries[..i].iter().any(|f| f.name == e.name) {
+                return Err(RecognizeError::Corrupt(format!(
+                    "entry {:?} is taught twice",
+                    e.name
+                )));
+            }
+        }
+        let mut r = Recogniser::new(d.config)?;
+        r.entries = d.entries;
+        Ok(r)
+    }
 }
 
 /// The front end of step 1: every component kept, and a fixed MaxDiff
@@ -312,8 +372,9 @@ impl Recogniser {
 
     /// Teaches entry `name` from top views showing that part alone (its
     /// largest colourful region is taken in each): its colour and the mean
-    /// and spread of its shape. Errors: no views, a name already taught, a
-    /// view without a part, and the front end's errors.
+    /// and spread of its shape. Errors: no views, a name already taught,
+    /// [`MAX_ENTRIES`] taught already, a view without a part, and the
+    /// front end's errors.
     pub fn teach(&mut self, name: &str, views: &[RgbImage]) -> Result<(), RecognizeError> {
         let bad = |why| RecognizeError::BadTeaching {
             name: name.to_owned(),
@@ -321,6 +382,9 @@ impl Recogniser {
         };
         if views.is_empty() {
             return Err(bad("no views"));
+        }
+        if self.entries.len() >= MAX_ENTRIES {
+            return Err(bad("MAX_ENTRIES entries are taught already"));
         }
         if self.find(name).is_some() {
             return Err(bad("the name is taught already"));
@@ -640,28 +704,11 @@ impl Recogniser {
         serde_json::to_writer(writer, self).map_err(|e| RecognizeError::Corrupt(e.to_string()))
     }
 
-    /// Reads a recogniser written by [`save`](Self::save); malformed data
-    /// are [`RecognizeError::Corrupt`].
+    /// Reads a recogniser written by [`save`](Self::save); malformed data,
+    /// more than [`MAX_ENTRIES`] entries, a configuration out of range
+    /// and entries no teaching makes are [`RecognizeError::Corrupt`].
     pub fn load(reader: impl Read) -> Result<Self, RecognizeError> {
-        let r: Self =
-            serde_json::from_reader(reader).map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
-        r.config
-            .validate()
-            .map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
-        let finite = r.entries.iter().all(|e| {
-            e.mean
-                .to_array()
-                .iter()
-                .chain(e.spread.to_array().iter())
-                .all(|v| v.is_finite())
-                && e.colour.hue.is_finite()
-                && e.colour.tolerance > 0.0
-                && e.colour.tolerance <= std::f64::consts::PI
-        });
-        if !finite {
-            return Err(RecognizeError::Corrupt("entry not finite".into()));
-        }
-        Ok(r)
+        serde_json::from_reader(reader).map_err(|e| RecognizeError::Corrupt(e.to_string()))
     }
 }
 

@@ -338,7 +338,8 @@ pub struct CascadeLimits {
     /// fraction of its width, a view may lie before the run stops with
     /// [`Outcome::OutOfRange`]. Default 0.5.
     pub range_margin: f64,
-    /// Most images per run, all stages together. Default 30.
+    /// Most images per run, all stages together, at most
+    /// [`MAX_RUN_IMAGES`](super::MAX_RUN_IMAGES). Default 30.
     pub max_images: usize,
 }
 
@@ -376,11 +377,11 @@ impl CascadeLimits {
                 expected: "finite and >= 0",
             });
         }
-        if !(2..=10_000).contains(&self.max_images) {
+        if !(2..=super::MAX_RUN_IMAGES).contains(&self.max_images) {
             return Err(ServoError::InvalidConfig {
                 name: "max_images",
                 value: self.max_images as f64,
-                expected: "in [2, 10000]",
+                expected: "in [2, MAX_RUN_IMAGES]",
             });
         }
         Ok(())
@@ -985,7 +986,7 @@ impl CascadeServo {
                 beyond(t, self.limits.coarse_tilt_tolerance) || self.planar.at_goal(s),
             ),
         };
-        let r = self.planar.remaining(s);
+        let r = self.planar.remaining(s)?;
         if due {
             let c = self.limits.max_tilt_step;
             let step = tilt([reading[0].clamp(-c, c), reading[1].clamp(-c, c)]);

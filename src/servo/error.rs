@@ -61,10 +61,11 @@ pub enum ServoError {
     /// not finite.
     #[error("the IBVS interaction matrix is singular")]
     SingularInteraction,
-    /// A configuration value out of its range.
+    /// A configuration value, or a value given to a call, out of its
+    /// range.
     #[error("invalid {name}: {value} (expected {expected})")]
     InvalidConfig {
-        /// The field.
+        /// The field or argument.
         name: &'static str,
         /// Its value.
         value: f64,

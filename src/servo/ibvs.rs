@@ -167,10 +167,16 @@ pub struct Calibration {
     /// The camera pose in the tool frame (the hand-eye transform).
     pub hand_eye: Isometry3<f64>,
     /// Depth of the object plane at the goal, metres: the Z of the plane's
-    /// point on the optical axis (ViSP's Z\*). The plane is taken
-    /// perpendicular to the tool axis, as it is in fine-positioning.
+    /// point on the optical axis (ViSP's Z\*), in [`GOAL_DEPTH_RANGE`].
+    /// The plane is taken perpendicular to the tool axis, as it is in
+    /// fine-positioning.
     pub goal_depth: f64,
 }
+
+/// The goal depths a [`Calibration`] takes, metres: 1 mm to 100 m. Outside
+/// them the interaction matrix's entries (which go with 1/Z) leave the
+/// range where its pseudo-inverse is computed reliably.
+pub const GOAL_DEPTH_RANGE: (f64, f64) = (1e-3, 100.0);
 
 impl Calibration {
     /// The object plane's unit normal in the camera frame (the tool axis)
@@ -187,8 +193,13 @@ impl Calibration {
                 return Err(invalid(name, v, "finite"));
             }
         }
-        if !(self.goal_depth.is_finite() && self.goal_depth > 0.0) {
-            return Err(invalid("goal_depth", self.goal_depth, "finite and > 0"));
+        let (near, far) = GOAL_DEPTH_RANGE;
+        if !(self.goal_depth >= near && self.goal_depth <= far) {
+            return Err(invalid(
+                "goal_depth",
+                self.goal_depth,
+                "in GOAL_DEPTH_RANGE",
+            ));
         }
         let he = &self.hand_eye;
         if !(he.translation.vector.iter().all(|v| v.is_finite())
@@ -608,7 +619,8 @@ pub struct IbvsConfig {
     /// Tolerance on |α − α\*| for convergence, radians. Default 0.15°
     /// (0.00262).
     pub angle_tolerance: f64,
-    /// Most images per run, the last one included. Default 20.
+    /// Most images per run, the last one included, at most
+    /// [`MAX_RUN_IMAGES`](super::MAX_RUN_IMAGES). Default 20.
     pub max_images: usize,
     /// A silhouette whose area is below this fraction of the goal view's
     /// is not taken for the part ([`Outcome::Lost`]): a speck of table
@@ -661,8 +673,12 @@ impl IbvsConfig {
         if !(self.min_area_ratio.is_finite() && (0.0..1.0).contains(&self.min_area_ratio)) {
             return Err(invalid("min_area_ratio", self.min_area_ratio, "in [0, 1)"));
         }
-        if self.max_images == 0 {
-            return Err(invalid("max_images", 0.0, "at least 1"));
+        if !(1..=super::MAX_RUN_IMAGES).contains(&self.max_images) {
+            return Err(invalid(
+                "max_images",
+                self.max_images as f64,
+                "in [1, MAX_RUN_IMAGES]",
+            ));
         }
         Ok(())
     }
@@ -870,6 +886,10 @@ impl IbvsServo {
             s.set_column(col, &camera_twist(&self.calibration.hand_eye, &tool));
         }
         let j: Matrix4<f64> = l * s;
+        // An SVD of a matrix holding NaN or infinity need not return.
+        if !j.iter().chain(view.error.iter()).all(|v| v.is_finite()) {
+            return Err(ServoError::SingularInteraction);
+        }
         let pinv = j
             .pseudo_inverse(1e-12)
             .map_err(|_| ServoError::SingularInteraction)?;

@@ -33,6 +33,19 @@ pub use supervised::{
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// Most images one run of any servo may grab, and so most motions it may
+/// command: 1,000, some hundred times what a run needs. Every servo's
+/// `max_images` (and the Q-learners' `max_rounds` and `max_steps`, which
+/// spend those images) is checked against it where it is configured and
+/// where it is loaded, so that no configuration or saved model makes a run
+/// that does not end.
+pub const MAX_RUN_IMAGES: usize = 1_000;
+
+/// Learning episodes a Q-learning servo may have counted (its exploration
+/// schedule's clock), as saved: 2³⁰, far beyond any training; a loaded
+/// count above it is refused, and the count stops there.
+pub const MAX_EPISODES: usize = 1 << 30;
+
 /// One degree of freedom of the tool, in the tool frame (paper §3:
 /// t<sub>x</sub>, t<sub>y</sub>, t<sub>z</sub>, r<sub>x</sub>, r<sub>y</sub>, r<sub>z</sub>).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

@@ -169,8 +169,8 @@
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::saved_learners;
 use super::{
-    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
-    StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
+    Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
+    ServoError, ServoReport, State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
 };
 use crate::angle::wrap;
 use crate::learn::{
@@ -201,10 +201,11 @@ const FORMAT: &str = "eyeinhand.reinforce.v1";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     /// The translation goal holds when the centroid lies within this many
-    /// pixels (Euclidean) of the goal view's. Default 0.5.
+    /// pixels (Euclidean) of the goal view's, at least
+    /// [`MIN_TOLERANCE_PX`]. Default 0.5.
     pub tolerance_px: f64,
     /// The rotation goal holds within this angle of the goal view's,
-    /// radians. Default 0.25° (0.00436).
+    /// radians, at least [`MIN_TOLERANCE_ANGLE`]. Default 0.25° (0.00436).
     pub tolerance_angle: f64,
     /// Range of the translation coding, ± pixels per axis; beyond it the
     /// edge bins. Default 48.
@@ -240,12 +241,15 @@ pub struct ReinforceConfig {
     /// Exploration temperature over the learning episodes. Default initial
     /// 0.3, decay 0.95, minimum 0.01.
     pub schedule: TemperatureSchedule,
-    /// Rounds of the two learners per run, ≥ 1. Default 4.
+    /// Rounds of the two learners per run, in [1,
+    /// [`MAX_RUN_IMAGES`]]. Default 4.
     pub max_rounds: usize,
-    /// Steps one activation of a learner may take, ≥ 1. Default 16.
+    /// Steps one activation of a learner may take, in [1,
+    /// [`MAX_RUN_IMAGES`]]. Default 16.
     pub max_steps: usize,
-    /// Images one run may grab, ≥ 2 (the first image included); a run
-    /// that needs more ends [`Outcome::NotConverged`]. Default 40.
+    /// Images one run may grab, in [2, [`MAX_RUN_IMAGES`]] (the first
+    /// image included); a run that needs more ends
+    /// [`Outcome::NotConverged`]. Default 40.
     pub max_images: usize,
     /// The penalty (a negative reward) of a step after which the part is
     /// lost, touches the border or leaves the coded range, ≥ 0. Default 1.
@@ -304,6 +308,14 @@ impl Default for ReinforceConfig {
     }
 }
 
+/// Least [`ReinforceConfig::tolerance_px`]: 0.001 px, a hundredth of the
+/// centroid's noise on a still image; a tighter goal is never reached.
+pub const MIN_TOLERANCE_PX: f64 = 1e-3;
+
+/// Least [`ReinforceConfig::tolerance_angle`], radians: 10⁻⁵ (about
+/// 0.0006°), for the same reason.
+pub const MIN_TOLERANCE_ANGLE: f64 = 1e-5;
+
 fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
     ServoError::InvalidConfig {
         name,
@@ -325,6 +337,20 @@ impl ReinforceConfig {
     pub fn validate(&self) -> Result<(), ServoError> {
         positive("tolerance_px", self.tolerance_px)?;
         positive("tolerance_angle", self.tolerance_angle)?;
+        if self.tolerance_px < MIN_TOLERANCE_PX {
+            return Err(invalid(
+                "tolerance_px",
+                self.tolerance_px,
+                ">= MIN_TOLERANCE_PX",
+            ));
+        }
+        if self.tolerance_angle < MIN_TOLERANCE_ANGLE {
+            return Err(invalid(
+                "tolerance_angle",
+                self.tolerance_angle,
+                ">= MIN_TOLERANCE_ANGLE",
+            ));
+        }
         positive("translation_range", self.translation_range)?;
         positive("translation_scale", self.translation_scale)?;
         positive("rotation_range", self.rotation_range)?;
@@ -354,8 +380,12 @@ impl ReinforceConfig {
             ("max_steps", self.max_steps, 1),
             ("max_images", self.max_images, 2),
         ] {
-            if v < least {
-                return Err(invalid(name, v as f64, "at least 1 (max_images: 2)"));
+            if !(least..=MAX_RUN_IMAGES).contains(&v) {
+                return Err(invalid(
+                    name,
+                    v as f64,
+                    "in [1, MAX_RUN_IMAGES] (max_images: from 2)",
+                ));
             }
         }
         if !(self.lost_penalty.is_finite() && self.lost_penalty >= 0.0) {
@@ -397,18 +427,27 @@ impl ReinforceConfig {
     }
 }
 
+/// Most offsets of each of [`WarmStartConfig`]'s grids: 16, a grid of
+/// 33 × 33 images and a line of 33.
+pub const MAX_WARM_START_OFFSETS: usize = 16;
+
+/// Most [`WarmStartConfig::sweeps`]: 1,000.
+pub const MAX_WARM_START_SWEEPS: usize = 1_000;
+
 /// The perturbation design of [`ReinforceServo::warm_start`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WarmStartConfig {
     /// Offsets of the x/y grid from the goal, metres, positive and
-    /// increasing; the grid is `{0} ∪ ±offsets` in each axis. Default
-    /// 0.3, 1, 2.5, 5.5 mm (a 9 × 9 grid, 81 images).
+    /// increasing, at most [`MAX_WARM_START_OFFSETS`]; the grid is
+    /// `{0} ∪ ±offsets` in each axis. Default 0.3, 1, 2.5, 5.5 mm (a
+    /// 9 × 9 grid, 81 images).
     pub translations: Vec<f64>,
     /// Offsets of the θ line from the goal, radians, positive and
-    /// increasing. Default 0.4°, 1.5°, 4°, 8°, 14° (11 images).
+    /// increasing, at most [`MAX_WARM_START_OFFSETS`]. Default 0.4°, 1.5°,
+    /// 4°, 8°, 14° (11 images).
     pub rotations: Vec<f64>,
-    /// Experiences replayed after the grid, per recorded experience.
-    /// Default 20.
+    /// Experiences replayed after the grid, per recorded experience, at
+    /// most [`MAX_WARM_START_SWEEPS`]. Default 20.
     pub sweeps: usize,
 }
 
@@ -426,7 +465,28 @@ impl Default for WarmStartConfig {
 }
 
 impl WarmStartConfig {
+    /// Checks every field against its stated range.
+    pub fn validate(&self) -> Result<(), ServoError> {
+        Self::grid(&self.translations, "translations")?;
+        Self::grid(&self.rotations, "rotations")?;
+        if self.sweeps > MAX_WARM_START_SWEEPS {
+            return Err(invalid(
+                "sweeps",
+                self.sweeps as f64,
+                "at most MAX_WARM_START_SWEEPS",
+            ));
+        }
+        Ok(())
+    }
+
     fn grid(offsets: &[f64], name: &'static str) -> Result<Vec<f64>, ServoError> {
+        if offsets.len() > MAX_WARM_START_OFFSETS {
+            return Err(invalid(
+                name,
+                offsets.len() as f64,
+                "at most MAX_WARM_START_OFFSETS offsets",
+            ));
+        }
         let mut last = 0.0;
         for &o in offsets {
             if !(o.is_finite() && o > last) {
@@ -498,7 +558,7 @@ impl TryFrom<SavedServo> for ReinforceServo {
     type Error = ServoError;
 
     fn try_from(d: SavedServo) -> Result<Self, ServoError> {
-        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
+        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), d.episodes, &d.goal)?;
         let expected = d.config.learner()?;
         let mut learner = d.learner;
         saved_learners::restore(
@@ -798,7 +858,7 @@ impl ReinforceServo {
                 self.config.lost_penalty,
                 &mut rng,
             )?;
-            self.episodes += 1;
+            self.episodes = (self.episodes + 1).min(MAX_EPISODES);
         }
         Ok(report)
     }
@@ -824,6 +884,7 @@ impl ReinforceServo {
         design: &WarmStartConfig,
         observer: &mut dyn Observer,
     ) -> Result<WarmStartReport, ServoError> {
+        design.validate()?;
         let xs = WarmStartConfig::grid(&design.translations, "translations")?;
         let thetas = WarmStartConfig::grid(&design.rotations, "rotations")?;
         let mut report = WarmStartReport {

@@ -359,8 +359,9 @@ use super::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
 };
 use super::{
-    Arm, CascadeConfig, CascadeServo, HandCamera, NoObserver, Observer, Outcome, ReinforceConfig,
-    ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err, saved_learners,
+    Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
+    ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
+    saved_learners,
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
@@ -915,7 +916,7 @@ impl TryFrom<SavedCascade> for ReinforceCascadeServo {
     type Error = ServoError;
 
     fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
-        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), &d.goal)?;
+        saved_learners::check_saved(&d.format, FORMAT, d.config.validate(), d.episodes, &d.goal)?;
         let expected = d.config.learners()?;
         let mut learners = d.learners;
         let names = |c: &GraspLearnerCascade| -> Vec<String> {
@@ -1131,7 +1132,7 @@ impl ReinforceCascadeServo {
                     &mut rng,
                 )?;
             }
-            self.episodes += 1;
+            self.episodes = (self.episodes + 1).min(MAX_EPISODES);
         }
         Ok(report)
     }

@@ -3,21 +3,28 @@
 //! replay memories (saved beside the tables) must fit them.
 
 use super::reinforce::check_goal;
-use super::{ServoError, State};
+use super::{MAX_EPISODES, ServoError, State};
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
 
 /// Checks what every saved servo carries besides its tables: the `format`
-/// string against the `expected` one, the configuration's validation, and
-/// the goal state; each failure is [`ServoError::Corrupt`].
+/// string against the `expected` one, the configuration's validation, the
+/// episode count (at most [`MAX_EPISODES`]) and the goal state; each
+/// failure is [`ServoError::Corrupt`].
 pub(super) fn check_saved(
     format: &str,
     expected: &str,
     config: Result<(), ServoError>,
+    episodes: usize,
     goal: &State,
 ) -> Result<(), ServoError> {
     if format != expected {
         return Err(ServoError::Corrupt(format!(
             "format {format:?}, expected {expected:?}"
+        )));
+    }
+    if episodes > MAX_EPISODES {
+        return Err(ServoError::Corrupt(format!(
+            "{episodes} episodes, more than {MAX_EPISODES}"
         )));
     }
     config.map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;

@@ -89,8 +89,8 @@ use super::{
 use crate::angle::wrap;
 use crate::eigen::{Coding, CodingConfig, Eigenspace, EigenspaceConfig, OrientationCoding};
 use crate::vision::{
-    Coverage, Mask, Moments, Preprocessor, PreprocessorConfig, Target, WhiteBalance, subpixel_area,
-    subpixel_area_and_coverage,
+    Coverage, MAX_MASK_PIXELS, Mask, Moments, Preprocessor, PreprocessorConfig, Target,
+    WhiteBalance, subpixel_area, subpixel_area_and_coverage,
 };
 use image::RgbImage;
 use nalgebra::{Point2, Vector3};
@@ -392,14 +392,19 @@ impl TryFrom<EncoderData> for StateEncoder {
         if !finite_goal || g.area < 1.0 || g.orientation != 0.0 || g.touches_border {
             return corrupt("goal state invalid");
         }
+        let (w, h) = d.image_size;
         let model_ok = match &d.model {
             OrientationModel::Axis { goal_axis } => goal_axis.is_finite(),
             OrientationModel::Eigen(m) => {
+                // Teaching spaces the samples 2.5 part radii over the crop,
+                // well under a pixel per sample of the image's side; a
+                // spacing beyond the side samples nothing but overflows
+                // the sample coordinates.
                 m.space.components() >= m.coding.components()
                     && m.space.dim() == (m.grid.size as usize).pow(2)
                     && (8..=256).contains(&m.grid.size)
-                    && m.grid.spacing.is_finite()
                     && m.grid.spacing > 0.0
+                    && m.grid.spacing <= f64::from(w.max(h))
                     && m.goal_angle.is_finite()
             }
             OrientationModel::Uncoded => true,
@@ -407,9 +412,9 @@ impl TryFrom<EncoderData> for StateEncoder {
         if !model_ok {
             return corrupt("orientation model inconsistent");
         }
-        let (w, h) = d.image_size;
         let inside = g.centroid.x < f64::from(w) && g.centroid.y < f64::from(h);
-        if w == 0 || h == 0 || !inside || g.area > f64::from(w) * f64::from(h) {
+        let pixels = u64::from(w) * u64::from(h);
+        if pixels == 0 || pixels > MAX_MASK_PIXELS || !inside || g.area > pixels as f64 {
             return corrupt("image size inconsistent with the goal state");
         }
         Ok(StateEncoder {

@@ -55,7 +55,8 @@ use super::{
     State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
 };
 use crate::fuzzy::{
-    BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, TrainingSet,
+    BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
+    TrainingSet,
 };
 use crate::vision::{Preprocessor, Target};
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
@@ -110,7 +111,8 @@ pub struct ServoLimits {
     /// [`Outcome::OutOfRange`]; inside the margin inputs are clamped to the
     /// range. Default 0.5.
     pub range_margin: f64,
-    /// Most images per run. Default 15.
+    /// Most images per run, at most
+    /// [`MAX_RUN_IMAGES`](super::MAX_RUN_IMAGES). Default 15.
     pub max_images: usize,
     /// Gain on the controller's correction, in (0, 1]. Default 1.
     pub gain: f64,
@@ -166,11 +168,11 @@ impl ServoLimits {
                 expected: "in (0, 1]",
             });
         }
-        if !(1..=10_000).contains(&self.max_images) {
+        if !(1..=super::MAX_RUN_IMAGES).contains(&self.max_images) {
             return Err(ServoError::InvalidConfig {
                 name: "max_images",
                 value: self.max_images as f64,
-                expected: "in [1, 10000]",
+                expected: "in [1, MAX_RUN_IMAGES]",
             });
         }
         Ok(())
@@ -362,13 +364,13 @@ impl TryFrom<ServoData> for SupervisedServo {
             .bias
             .iter()
             .chain(d.jacobian.iter())
-            .all(|v| v.is_finite())
+            .all(|v| v.abs() <= MAX_MAGNITUDE)
             || !d
                 .range
                 .iter()
                 .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi)
         {
-            return corrupt("bias, Jacobian or ranges not finite and ordered");
+            return corrupt("bias, Jacobian or ranges not finite, bounded and ordered");
         }
         Ok(SupervisedServo {
             encoder: d.encoder,
@@ -504,8 +506,10 @@ impl SupervisedServo {
             .solve(&m, 1e-12)
             .map_err(|e| ServoError::Corrupt(format!("image Jacobian: {e}")))?;
         let jacobian = Matrix4::from_fn(|r, c| jt[(c, r)]);
-        if !jacobian.iter().all(|v| v.is_finite()) {
-            return Err(ServoError::Corrupt("image Jacobian not finite".into()));
+        if !jacobian.iter().all(|v| v.abs() <= MAX_MAGNITUDE) {
+            return Err(ServoError::Corrupt(
+                "image Jacobian beyond MAX_MAGNITUDE".into(),
+            ));
         }
         Ok(Self {
             encoder,
@@ -556,19 +560,34 @@ impl SupervisedServo {
     /// The motion still needed to reach the goal view from `state`, by the
     /// learned image Jacobian (t<sub>x</sub>, t<sub>y</sub>,
     /// t<sub>z</sub>, r<sub>z</sub>): exactly zero at the goal view.
-    pub fn remaining(&self, state: &State) -> [f64; 4] {
-        self.remaining_relative(state.relative_to(self.encoder.goal()))
+    /// Errors: [`ServoError::InvalidConfig`] for a state whose motion is
+    /// not finite (a state holding NaN, infinity or a value so large that
+    /// the motion overflows).
+    pub fn remaining(&self, state: &State) -> Result<[f64; 4], ServoError> {
+        let r = self.remaining_relative(state.relative_to(self.encoder.goal()));
+        match r.iter().find(|v| !v.is_finite()) {
+            Some(&v) => Err(ServoError::InvalidConfig {
+                name: "state",
+                value: v,
+                expected: "a state whose remaining motion is finite",
+            }),
+            None => Ok(r),
+        }
     }
 
     /// [`remaining`](Self::remaining) of a state already relative to a
-    /// goal view ([`State::relative_to`]).
+    /// goal view ([`State::relative_to`]), unchecked.
     pub(crate) fn remaining_relative(&self, relative: [f64; 4]) -> [f64; 4] {
         (self.jacobian * Vector4::from(relative)).into()
     }
 
-    /// Whether `state` is the goal view's within [`GoalTolerance`].
+    /// Whether `state` is the goal view's within [`GoalTolerance`] (never
+    /// for a state whose [`remaining`](Self::remaining) motion is not
+    /// finite).
     pub fn at_goal(&self, state: &State) -> bool {
-        let r = self.remaining(state);
+        let Ok(r) = self.remaining(state) else {
+            return false;
+        };
         let t = &self.limits.tolerance;
         r[0].abs() <= t.translation
             && r[1].abs() <= t.translation
@@ -632,7 +651,7 @@ impl SupervisedServo {
             let decision = match &state {
                 None => Err(Outcome::Lost),
                 Some(s) if self.at_goal(s) && !s.touches_border => Err(Outcome::Converged),
-                Some(s) => self.damped_correction(s, damping.after(self.remaining(s)))?,
+                Some(s) => self.damped_correction(s, damping.after(self.remaining(s)?))?,
             };
             // The last image of the budget is only judged, never acted on.
             let decision = match decision {

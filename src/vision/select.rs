@@ -70,13 +70,31 @@ pub const MIN_SATURATION: f64 = 0.04;
 /// together and a specular highlight mixes in white, and neither turns
 /// that direction, so one part keeps its hue from its lit top to its
 /// shaded flank, where red and orange stay about 30° apart.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ColourKey {
     /// Hue, radians in (−π, π].
     pub hue: f64,
     /// Largest hue difference of a pixel that still counts as this colour,
     /// radians in (0, π]. Default [`DEFAULT_COLOUR_TOLERANCE`].
     pub tolerance: f64,
+}
+
+#[derive(Deserialize)]
+struct ColourKeyData {
+    hue: f64,
+    tolerance: f64,
+}
+
+impl<'de> Deserialize<'de> for ColourKey {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let d = ColourKeyData::deserialize(deserializer)?;
+        let key = ColourKey {
+            hue: d.hue,
+            tolerance: d.tolerance,
+        };
+        key.validate().map_err(serde::de::Error::custom)?;
+        Ok(key)
+    }
 }
 
 /// Chromaticity of an RGB triple, `None` for black.
@@ -177,7 +195,10 @@ impl ColourKey {
         hue(rgb).map_or(f64::INFINITY, |h| hue_difference(h, self.hue))
     }
 
-    pub(super) fn validate(&self) -> Result<(), VisionError> {
+    /// Checks the key against its stated ranges (hue in [−π, π], the
+    /// rounding of (−π, π], tolerance in (0, π]), as deserialising and
+    /// [`Preprocessor::new`](super::Preprocessor::new) do.
+    pub fn validate(&self) -> Result<(), VisionError> {
         let ok = self.hue.is_finite()
             && self.hue.abs() <= std::f64::consts::PI
             && self.tolerance > 0.0

@@ -108,8 +108,9 @@ const PROFILE_STEP: f64 = 0.5;
 /// The front end's threshold is read off the silhouette itself: the
 /// weakest MaxDiff on its outline, which passed it.
 ///
-/// Errors: a zero-sized image or a buffer of the wrong length, or a
-/// silhouette of another size than the image.
+/// Errors: a zero-sized image or a buffer of the wrong length, a
+/// silhouette of another size than the image, or a radius above
+/// [`MAX_MEAN_RADIUS`](super::MAX_MEAN_RADIUS).
 pub fn subpixel_area(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<f64, VisionError> {
     Ok(match Read::of(image, silhouette, radius)? {
         Some(r) => r.area(silhouette),
@@ -140,6 +141,7 @@ struct Read {
 impl Read {
     /// `None` for an empty silhouette; errors as for [`subpixel_area()`].
     fn of(image: &RgbImage, silhouette: &Mask, radius: u32) -> Result<Option<Read>, VisionError> {
+        super::filter::check_radius(radius)?;
         let src = rgb_bytes(image)?;
         let (w, h) = (image.width() as usize, image.height() as usize);
         check_size(image, silhouette)?;

@@ -650,3 +650,729 @@ fn orientation_search_with_u32_max_symmetry_returns_promptly() {
     assert_eq!(coding.symmetry(), 1);
     assert!(start.elapsed().as_secs() < 5, "{:?}", start.elapsed());
 }
+
+// ---------------------------------------------------------------------------
+// Issue 41: the saved models and entry points of servo, recognize and pick.
+
+mod issue_41 {
+    use super::{MIB, peak_bytes};
+    use eyeinhand::eigen::{EigenError, Eigenspace, EigenspaceConfig};
+    use eyeinhand::image::{Rgb, RgbImage};
+    use eyeinhand::nalgebra::{Isometry3, Point2, Vector2};
+    use eyeinhand::pick::{
+        Clearance, CoarseMap, CoarseSample, MAX_COARSE_PIXEL, MAX_FINGER, MAX_OPEN_WIDTH,
+        MAX_SLIDE, MAX_SYMMETRY, PartSkill, PickError, Picker,
+    };
+    use eyeinhand::recognize::{MAX_ENTRIES, Recogniser, RecogniserConfig, RecognizeError};
+    use eyeinhand::servo::ibvs::GOAL_DEPTH_RANGE;
+    use eyeinhand::servo::reinforce::{
+        MAX_WARM_START_OFFSETS, MAX_WARM_START_SWEEPS, MIN_TOLERANCE_ANGLE, MIN_TOLERANCE_PX,
+    };
+    use eyeinhand::servo::{
+        Arm, Calibration, CameraIntrinsics, EncoderConfig, HandCamera, IbvsConfig, IbvsServo,
+        MAX_EPISODES, MAX_RUN_IMAGES, ReinforceConfig, ReinforceServo, ServoError, ServoLimits,
+        State, StateEncoder, SupervisedConfig, SupervisedServo, ToolMotion, WarmStartConfig,
+    };
+    use eyeinhand::vision::{Mask, Preprocessor, VisionError, subpixel_area};
+    use serde_json::{Value, json};
+    use std::convert::Infallible;
+    use std::time::{Duration, Instant};
+
+    /// A toy cell: the tool's offset (x, y, height, θ) from the goal, and
+    /// a camera that draws a red L (a bar with a stub at one end, so that
+    /// no turn but a whole one repeats it) where an unknown mapping puts
+    /// it, smaller as the tool rises.
+    struct Toy {
+        pose: [f64; 4],
+    }
+
+    impl Toy {
+        fn new() -> Self {
+            Self { pose: [0.0; 4] }
+        }
+    }
+
+    impl Arm for Toy {
+        type Error = Infallible;
+        fn move_tool(&mut self, m: &ToolMotion) -> Result<(), Infallible> {
+            let [x, y, z, t] = self.pose;
+            let (s, c) = t.sin_cos();
+            let (mx, my) = (m.translation.x, m.translation.y);
+            self.pose = [
+                x + c * mx - s * my,
+                y + s * mx + c * my,
+                z + m.translation.z,
+                t + m.rotation.z,
+            ];
+            Ok(())
+        }
+        fn joint_positions(&self) -> Vec<f64> {
+            self.pose.to_vec()
+        }
+    }
+
+    impl HandCamera for Toy {
+        type Error = Infallible;
+        fn grab(&mut self) -> Result<RgbImage, Infallible> {
+            let [x, y, z, t] = self.pose;
+            let scale = 0.07 / (0.07 + z).max(0.02);
+            let (u0, v0, a) = (160.0 + 1600.0 * y, 120.0 - 1200.0 * x, 0.37 - t);
+            let (s, c) = a.sin_cos();
+            Ok(RgbImage::from_fn(320, 240, |px, py| {
+                let (du, dv) = (f64::from(px) - u0, f64::from(py) - v0);
+                let (along, across) = ((c * du + s * dv) / scale, (-s * du + c * dv) / scale);
+                let bar = along.abs() < 22.0 && across.abs() < 5.0;
+                let stub = (12.0..22.0).contains(&along) && (5.0..12.0).contains(&across);
+                if bar || stub {
+                    Rgb([200, 30, 30])
+                } else {
+                    Rgb([110, 110, 110])
+                }
+            }))
+        }
+    }
+
+    fn supervised() -> (SupervisedServo, Toy) {
+        let mut toy = Toy::new();
+        let servo = SupervisedServo::teach(
+            &mut toy,
+            Preprocessor::default(),
+            &SupervisedConfig::default(),
+        )
+        .unwrap();
+        (servo, toy)
+    }
+
+    fn to_json<T: serde::Serialize>(value: &T) -> Value {
+        serde_json::to_value(value).unwrap()
+    }
+
+    /// Runs `f`, failing if it takes more than `seconds`.
+    fn within<T>(seconds: u64, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = f();
+        let took = start.elapsed();
+        assert!(took < Duration::from_secs(seconds), "took {took:?}");
+        out
+    }
+
+    fn invalid(e: &PickError) -> bool {
+        matches!(e, PickError::Servo(ServoError::InvalidConfig { .. }))
+    }
+
+    #[test]
+    fn clearance_beyond_its_limits_is_refused_before_any_work() {
+        // A finger of 1e300 (or 1 km) passed validation and free_grasp never
+        // returned; a slide of 1e300 panicked ("capacity overflow"); a
+        // symmetry of u32::MAX asked for about 32 GiB.
+        let (servo, mut toy) = supervised();
+        let image = toy.grab().unwrap();
+        let good = Clearance {
+            finger: [0.004, 0.002],
+            slide: 0.01,
+            symmetry: 2,
+        };
+        assert!(good.free_grasp(&servo, &image, 0.03).unwrap().is_some());
+        let bad = [
+            Clearance {
+                finger: [1e300, 0.002],
+                ..good
+            },
+            Clearance {
+                finger: [1e3, 0.002],
+                ..good
+            },
+            Clearance {
+                finger: [0.004, MAX_FINGER * 1.01],
+                ..good
+            },
+            Clearance {
+                slide: 1e300,
+                ..good
+            },
+            Clearance {
+                slide: MAX_SLIDE * 1.01,
+                ..good
+            },
+            Clearance {
+                symmetry: u32::MAX,
+                ..good
+            },
+            Clearance {
+                symmetry: MAX_SYMMETRY + 1,
+                ..good
+            },
+            Clearance {
+                symmetry: 0,
+                ..good
+            },
+        ];
+        for c in bad {
+            let (result, peak) = peak_bytes(|| within(2, || c.free_grasp(&servo, &image, 0.03)));
+            assert!(result.as_ref().is_err_and(invalid), "{c:?}: {result:?}");
+            assert!(peak < MIB, "{c:?}: {peak} bytes");
+            assert!(c.validate().is_err());
+            assert!(serde_json::from_value::<Clearance>(to_json(&c)).is_err());
+        }
+        // At every limit at once the choice is bounded in time.
+        let widest = Clearance {
+            finger: [MAX_FINGER; 2],
+            slide: MAX_SLIDE,
+            symmetry: MAX_SYMMETRY,
+        };
+        within(10, || widest.free_grasp(&servo, &image, MAX_OPEN_WIDTH)).unwrap();
+        assert_eq!(
+            serde_json::from_value::<Clearance>(to_json(&good)).unwrap(),
+            good
+        );
+    }
+
+    #[test]
+    fn free_grasp_with_an_opening_out_of_range_is_refused() {
+        // `open_width: NaN` was accepted.
+        let (servo, mut toy) = supervised();
+        let image = toy.grab().unwrap();
+        let c = Clearance {
+            finger: [0.004, 0.002],
+            slide: 0.0,
+            symmetry: 2,
+        };
+        for w in [
+            f64::NAN,
+            f64::INFINITY,
+            0.0,
+            -0.03,
+            MAX_OPEN_WIDTH * 1.01,
+            1e300,
+        ] {
+            let result = c.free_grasp(&servo, &image, w);
+            assert!(result.as_ref().is_err_and(invalid), "{w}: {result:?}");
+        }
+    }
+
+    #[test]
+    fn remaining_of_a_non_finite_state_is_an_error() {
+        // Returned NaN for a State holding NaN.
+        let (servo, _) = supervised();
+        let goal = *servo.encoder().goal();
+        assert_eq!(servo.remaining(&goal).unwrap(), [0.0; 4]);
+        for (x, area, orientation) in [
+            (f64::NAN, goal.area, 0.0),
+            (goal.centroid.x, f64::NAN, 0.0),
+            (goal.centroid.x, goal.area, f64::INFINITY),
+            (f64::NEG_INFINITY, goal.area, 0.0),
+        ] {
+            let state = State {
+                centroid: Point2::new(x, goal.centroid.y),
+                area,
+                orientation,
+                ..goal
+            };
+            assert!(
+                matches!(
+                    servo.remaining(&state),
+                    Err(ServoError::InvalidConfig { .. })
+                ),
+                "{state:?}"
+            );
+            assert!(!servo.at_goal(&state));
+        }
+    }
+
+    #[test]
+    fn supervised_servo_json_with_a_jacobian_entry_of_1e308_is_refused() {
+        // Loaded, and then yielded ±inf.
+        let (servo, _) = supervised();
+        let mut saved = Vec::new();
+        servo.save(&mut saved).unwrap();
+        let v: Value = serde_json::from_slice(&saved).unwrap();
+        assert_eq!(
+            SupervisedServo::load(v.to_string().as_bytes()).unwrap(),
+            servo
+        );
+        for (field, value) in [("jacobian", 1e308), ("jacobian", -1e308), ("bias", 1e308)] {
+            let mut v = v.clone();
+            v[field][0] = json!(value);
+            assert!(
+                matches!(
+                    SupervisedServo::load(v.to_string().as_bytes()),
+                    Err(ServoError::Corrupt(_))
+                ),
+                "{field} {value}"
+            );
+        }
+        let mut v = v.clone();
+        v["limits"]["max_images"] = json!(MAX_RUN_IMAGES + 1);
+        assert!(SupervisedServo::load(v.to_string().as_bytes()).is_err());
+        let limits = ServoLimits {
+            max_images: MAX_RUN_IMAGES + 1,
+            ..*servo.limits()
+        };
+        assert!(servo.clone().set_limits(limits).is_err());
+    }
+
+    #[test]
+    fn eigen_coded_encoder_json_with_a_grid_spacing_of_1e308_is_refused() {
+        // Loaded, and then `encode` overflowed (dev).
+        let mut toy = Toy::new();
+        let config = EncoderConfig {
+            axis_anisotropy: 1.0,
+            ..EncoderConfig::default()
+        };
+        let encoder = StateEncoder::teach(&mut toy, Preprocessor::default(), &config).unwrap();
+        let v = to_json(&encoder);
+        assert!(v["model"].get("Eigen").is_some(), "not eigen-coded");
+        assert_eq!(
+            serde_json::from_value::<StateEncoder>(v.clone()).unwrap(),
+            encoder
+        );
+        for spacing in [1e308, 1e30, f64::from(u32::MAX), 321.0, 0.0, -1.0] {
+            let mut v = v.clone();
+            v["model"]["Eigen"]["grid"]["spacing"] = json!(spacing);
+            assert!(
+                serde_json::from_value::<StateEncoder>(v).is_err(),
+                "{spacing}"
+            );
+        }
+        let mut v = v.clone();
+        v["image_size"] = json!([1u32 << 16, 1u32 << 16]);
+        assert!(serde_json::from_value::<StateEncoder>(v).is_err());
+    }
+
+    fn reinforce() -> (ReinforceServo, Toy) {
+        let mut toy = Toy::new();
+        let servo = ReinforceServo::teach(
+            &mut toy,
+            Preprocessor::default(),
+            &EncoderConfig::default(),
+            ReinforceConfig::default(),
+        )
+        .unwrap();
+        (servo, toy)
+    }
+
+    #[test]
+    fn warm_start_with_usize_max_sweeps_is_refused() {
+        // Hung (dev: multiply overflow).
+        let (mut servo, mut toy) = reinforce();
+        let bad = [
+            WarmStartConfig {
+                sweeps: usize::MAX,
+                ..WarmStartConfig::default()
+            },
+            WarmStartConfig {
+                sweeps: MAX_WARM_START_SWEEPS + 1,
+                ..WarmStartConfig::default()
+            },
+            WarmStartConfig {
+                translations: (1..=MAX_WARM_START_OFFSETS + 1)
+                    .map(|i| 1e-4 * i as f64)
+                    .collect(),
+                ..WarmStartConfig::default()
+            },
+        ];
+        for design in bad {
+            assert!(design.validate().is_err());
+            let result = within(2, || servo.warm_start(&mut toy, &design));
+            assert!(
+                matches!(result, Err(ServoError::InvalidConfig { .. })),
+                "{result:?}"
+            );
+        }
+        assert_eq!(toy.pose, [0.0; 4], "nothing moved");
+        assert!(WarmStartConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn reinforce_servo_json_with_absurd_tolerances_and_budgets_is_refused() {
+        // Tolerances of 1e-300 and u64::MAX image and round budgets
+        // loaded, and `run` was still going after 3,000 motions;
+        // `episodes: u64::MAX` overflowed (dev).
+        let (servo, _) = reinforce();
+        let mut saved = Vec::new();
+        servo.save(&mut saved).unwrap();
+        let v: Value = serde_json::from_slice(&saved).unwrap();
+        assert!(ReinforceServo::load(v.to_string().as_bytes()).is_ok());
+        let edits: [(&str, Value); 9] = [
+            ("tolerance_px", json!(1e-300)),
+            ("tolerance_px", json!(MIN_TOLERANCE_PX / 2.0)),
+            ("tolerance_angle", json!(1e-300)),
+            ("tolerance_angle", json!(MIN_TOLERANCE_ANGLE / 2.0)),
+            ("max_images", json!(u64::MAX)),
+            ("max_images", json!(MAX_RUN_IMAGES + 1)),
+            ("max_rounds", json!(u64::MAX)),
+            ("max_steps", json!(u64::MAX)),
+            ("max_steps", json!(MAX_RUN_IMAGES + 1)),
+        ];
+        for (field, value) in edits {
+            let mut v = v.clone();
+            v["config"][field] = value.clone();
+            assert!(
+                matches!(
+                    ReinforceServo::load(v.to_string().as_bytes()),
+                    Err(ServoError::Corrupt(_))
+                ),
+                "{field} = {value}"
+            );
+        }
+        for episodes in [json!(u64::MAX), json!(MAX_EPISODES + 1)] {
+            let mut v = v.clone();
+            v["episodes"] = episodes;
+            assert!(ReinforceServo::load(v.to_string().as_bytes()).is_err());
+        }
+        let mut v = v.clone();
+        v["episodes"] = json!(MAX_EPISODES);
+        assert!(ReinforceServo::load(v.to_string().as_bytes()).is_ok());
+    }
+
+    #[test]
+    fn subpixel_area_refuses_a_radius_beyond_the_mean_filter_limit() {
+        let image = RgbImage::from_fn(16, 16, |x, y| {
+            if (4..12).contains(&x) && (4..12).contains(&y) {
+                Rgb([200, 30, 30])
+            } else {
+                Rgb([110, 110, 110])
+            }
+        });
+        let mask =
+            Mask::from_fn(16, 16, |x, y| (5..11).contains(&x) && (5..11).contains(&y)).unwrap();
+        assert!(subpixel_area(&image, &mask, 1).unwrap() > 30.0);
+        for radius in [u32::MAX, eyeinhand::vision::MAX_MEAN_RADIUS + 1] {
+            assert!(matches!(
+                subpixel_area(&image, &mask, radius),
+                Err(VisionError::InvalidParameter { name: "radius", .. })
+            ));
+        }
+    }
+
+    #[test]
+    fn ibvs_with_a_goal_depth_outside_its_range_is_refused() {
+        // `goal_depth: 1e-300` was accepted, and `run` never returned (the
+        // pseudo-inverse of a non-finite matrix).
+        let mask = Mask::from_fn(64, 48, |x, y| {
+            (20..40).contains(&x) && (20..28).contains(&y)
+        })
+        .unwrap();
+        let calibration = |goal_depth| Calibration {
+            intrinsics: CameraIntrinsics {
+                fx: 80.0,
+                fy: 80.0,
+                cx: 31.5,
+                cy: 23.5,
+            },
+            hand_eye: Isometry3::identity(),
+            goal_depth,
+        };
+        let make = |depth| {
+            IbvsServo::from_goal_mask(
+                Preprocessor::default(),
+                calibration(depth),
+                IbvsConfig::default(),
+                &mask,
+            )
+        };
+        assert!(make(0.07).is_ok());
+        assert!(make(GOAL_DEPTH_RANGE.0).is_ok() && make(GOAL_DEPTH_RANGE.1).is_ok());
+        for depth in [
+            1e-300,
+            1e300,
+            GOAL_DEPTH_RANGE.0 / 2.0,
+            GOAL_DEPTH_RANGE.1 * 2.0,
+        ] {
+            assert!(
+                matches!(make(depth), Err(ServoError::InvalidConfig { .. })),
+                "{depth}"
+            );
+        }
+        let config = IbvsConfig {
+            max_images: MAX_RUN_IMAGES + 1,
+            ..IbvsConfig::default()
+        };
+        assert!(
+            IbvsServo::from_goal_mask(Preprocessor::default(), calibration(0.07), config, &mask)
+                .is_err()
+        );
+    }
+
+    /// A top view: bars of given colour and size at (x, y) on grey.
+    fn view(bars: &[([u8; 3], u32, u32, u32, u32)]) -> RgbImage {
+        RgbImage::from_fn(160, 120, |x, y| {
+            for &(c, bx, by, len, wid) in bars {
+                if (bx..bx + len).contains(&x) && (by..by + wid).contains(&y) {
+                    return Rgb(c);
+                }
+            }
+            Rgb([110, 110, 110])
+        })
+    }
+
+    const RED: [u8; 3] = [190, 25, 20];
+
+    fn recogniser() -> Recogniser {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        rec.teach(
+            "bar",
+            &[
+                view(&[(RED, 20, 20, 40, 10)]),
+                view(&[(RED, 60, 70, 40, 10)]),
+            ],
+        )
+        .unwrap();
+        rec
+    }
+
+    fn recogniser_json() -> Value {
+        let mut saved = Vec::new();
+        recogniser().save(&mut saved).unwrap();
+        serde_json::from_slice(&saved).unwrap()
+    }
+
+    /// The saved recogniser with `n` entries, all of one colour.
+    fn with_entries(n: usize) -> Value {
+        let mut v = recogniser_json();
+        let entry = v["entries"][0].clone();
+        v["entries"] = (0..n)
+            .map(|i| {
+                let mut e = entry.clone();
+                e["name"] = json!(format!("bar {i}"));
+                e["mean"]["length"] = json!(10.0 + i as f64 * 0.25);
+                e
+            })
+            .collect();
+        v
+    }
+
+    #[test]
+    fn recogniser_json_with_6000_entries_of_one_colour_is_refused() {
+        // Loaded (1.5 MB), then each `recognise` took over 10 s.
+        let json = with_entries(6000).to_string();
+        let result = within(2, || Recogniser::load(json.as_bytes()));
+        assert!(
+            matches!(result, Err(RecognizeError::Corrupt(_))),
+            "{result:?}"
+        );
+        assert!(serde_json::from_str::<Recogniser>(&json).is_err());
+        // At the limit, one recognise of a busy table is bounded in time.
+        let json = with_entries(MAX_ENTRIES).to_string();
+        let rec = Recogniser::load(json.as_bytes()).unwrap();
+        let table = view(&[
+            (RED, 10, 10, 60, 10),
+            (RED, 10, 20, 60, 10),
+            (RED, 80, 40, 50, 12),
+            (RED, 30, 80, 40, 10),
+        ]);
+        within(10, || rec.recognise(&table)).unwrap();
+        // Teaching stops there too.
+        let mut rec = rec;
+        assert!(matches!(
+            rec.teach("one more", &[view(&[(RED, 20, 20, 40, 10)])]),
+            Err(RecognizeError::BadTeaching { .. })
+        ));
+    }
+
+    #[test]
+    fn deserialising_a_recogniser_checks_what_load_checks() {
+        // serde skipped the checks of `Recogniser::load`: `ratio_floor: 0`
+        // gave NaN confidences.
+        let v = recogniser_json();
+        assert_eq!(
+            serde_json::from_value::<Recogniser>(v.clone()).unwrap(),
+            recogniser()
+        );
+        let edits: [(&[&str], Value); 6] = [
+            (&["config", "ratio_floor"], json!(0.0)),
+            (&["config", "accept"], json!(-1.0)),
+            (&["entries", "0", "colour", "tolerance"], json!(0.0)),
+            (&["entries", "0", "mean", "length"], json!(-3.0)),
+            (&["entries", "0", "spread", "fill"], json!(-0.5)),
+            (&["entries", "0", "views"], json!(0)),
+        ];
+        for (path, value) in edits {
+            let mut v = v.clone();
+            let mut at = &mut v;
+            for key in path {
+                at = match key.parse::<usize>() {
+                    Ok(i) => &mut at[i],
+                    Err(_) => &mut at[*key],
+                };
+            }
+            *at = value;
+            assert!(
+                serde_json::from_value::<Recogniser>(v.clone()).is_err(),
+                "{path:?}"
+            );
+            assert!(Recogniser::load(v.to_string().as_bytes()).is_err());
+        }
+        let mut v = v.clone();
+        let entry = v["entries"][0].clone();
+        v["entries"] = json!([entry.clone(), entry]);
+        assert!(
+            serde_json::from_value::<Recogniser>(v).is_err(),
+            "a name twice"
+        );
+    }
+
+    fn samples() -> Vec<CoarseSample> {
+        [(10.0, 20.0), (300.0, 40.0), (150.0, 400.0)]
+            .iter()
+            .map(|&(u, v)| CoarseSample {
+                pixel: Point2::new(u, v),
+                motion: Vector2::new(0.001 * v, -0.001 * u),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn coarse_map_samples_of_1e308_are_refused_and_far_pixels_map_to_none() {
+        // A sample of 1e308 loaded and then yielded ±inf.
+        let good = samples();
+        let map = CoarseMap::fit(&good).unwrap();
+        for (pixel, motion) in [
+            (Point2::new(1e308, 20.0), Vector2::new(0.02, -0.01)),
+            (Point2::new(10.0, -1e308), Vector2::new(0.02, -0.01)),
+            (Point2::new(10.0, 20.0), Vector2::new(1e308, 0.0)),
+            (Point2::new(MAX_COARSE_PIXEL * 2.0, 20.0), Vector2::zeros()),
+        ] {
+            let mut s = good.clone();
+            s[0] = CoarseSample { pixel, motion };
+            assert!(matches!(CoarseMap::fit(&s), Err(PickError::CoarseMap(_))));
+            let mut v = to_json(&map);
+            v["samples"] = to_json(&s);
+            assert!(CoarseMap::load(v.to_string().as_bytes()).is_err());
+        }
+        for p in [1e300, -1e308, MAX_COARSE_PIXEL * 1.5, f64::NAN] {
+            assert_eq!(map.motion(Point2::new(p, 0.0)), None, "{p}");
+        }
+        let far = map
+            .motion(Point2::new(MAX_COARSE_PIXEL, -MAX_COARSE_PIXEL))
+            .unwrap();
+        assert!(far.iter().all(|v| v.is_finite()));
+    }
+
+    fn skill() -> PartSkill {
+        let mut toy = Toy::new();
+        PartSkill::teach(
+            &mut toy,
+            "bar",
+            &SupervisedConfig::default(),
+            0.05,
+            0.02,
+            0.03,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn part_skill_and_picker_json_check_what_teach_and_with_clearance_check() {
+        // `PartSkill`'s deserialisation skipped the checks `teach` makes, a
+        // `PartSkill` or `Picker` file carrying a 1e300 finger loaded and
+        // then `pick` never returned; `Picker` had no load of its own.
+        let skill = skill();
+        let clearance = Clearance {
+            finger: [0.004, 0.002],
+            slide: 0.0,
+            symmetry: 2,
+        };
+        let skill = skill.with_clearance(clearance).unwrap();
+        let picker = Picker {
+            recogniser: recogniser(),
+            map: CoarseMap::fit(&samples()).unwrap(),
+            skills: vec![skill.clone()],
+        };
+        let mut saved = Vec::new();
+        picker.save(&mut saved).unwrap();
+        assert_eq!(Picker::load(saved.as_slice()).unwrap(), picker);
+        let v: Value = serde_json::from_slice(&saved).unwrap();
+        let edits: [(&str, Value); 9] = [
+            ("open_width", json!(f64::NAN)),
+            ("open_width", json!(0.0)),
+            ("open_width", json!(MAX_OPEN_WIDTH * 2.0)),
+            ("descend", json!(1e300)),
+            ("approach_height", json!(-1e300)),
+            (
+                "clearance",
+                json!({ "finger": [1e300, 0.002], "slide": 0.0, "symmetry": 2 }),
+            ),
+            (
+                "clearance",
+                json!({ "finger": [0.004, 0.002], "slide": 1e300, "symmetry": 2 }),
+            ),
+            (
+                "clearance",
+                json!({ "finger": [0.004, 0.002], "slide": 0.0, "symmetry": u32::MAX }),
+            ),
+            // The axis coding repeats twice a turn, not four times.
+            (
+                "clearance",
+                json!({ "finger": [0.004, 0.002], "slide": 0.0, "symmetry": 4 }),
+            ),
+        ];
+        for (field, value) in edits {
+            let mut v = v.clone();
+            v["skills"][0][field] = value.clone();
+            assert!(
+                matches!(
+                    Picker::load(v.to_string().as_bytes()),
+                    Err(PickError::Corrupt(_))
+                ),
+                "{field} = {value}"
+            );
+            assert!(
+                serde_json::from_value::<PartSkill>(v["skills"][0].clone()).is_err(),
+                "{field} = {value}"
+            );
+        }
+        let mut v = v.clone();
+        v["recogniser"]["config"]["ratio_floor"] = json!(0.0);
+        assert!(Picker::load(v.to_string().as_bytes()).is_err());
+        let mut toy = Toy::new();
+        for (approach, descend, open) in [
+            (f64::NAN, 0.02, 0.03),
+            (0.05, 1e300, 0.03),
+            (0.05, 0.02, f64::NAN),
+            (0.05, 0.02, -0.03),
+        ] {
+            let taught = PartSkill::teach(
+                &mut toy,
+                "bar",
+                &SupervisedConfig::default(),
+                approach,
+                descend,
+                open,
+            );
+            assert!(taught.as_ref().is_err_and(invalid), "{taught:?}");
+        }
+    }
+
+    #[test]
+    fn nine_identical_dense_samples_have_zero_variance_as_masks_do() {
+        // With `allow_duplicates` they trained to an eigenvalue of 3.9e-31
+        // (rounding noise), where the same samples as masks were refused.
+        let sample: Vec<f64> = (0..25).map(|j| 0.1 * j as f64 + 0.7 / 3.0).collect();
+        let config = EigenspaceConfig {
+            components: 2,
+            allow_duplicates: true,
+            ..EigenspaceConfig::default()
+        };
+        let dense = vec![sample.clone(); 9];
+        assert!(matches!(
+            Eigenspace::train(&dense, &config),
+            Err(EigenError::ZeroVariance)
+        ));
+        let mask = Mask::from_fn(5, 5, |x, y| (x + 2 * y) % 3 == 0).unwrap();
+        assert!(matches!(
+            Eigenspace::train(&vec![mask; 9], &config),
+            Err(EigenError::ZeroVariance)
+        ));
+        // A real variance far below the samples' size still trains.
+        let varied: Vec<Vec<f64>> = (0..9)
+            .map(|i| {
+                let mut s = sample.clone();
+                s[i] += 1e-6;
+                s[(i + 3) % 25] -= 1e-6 * i as f64;
+                s
+            })
+            .collect();
+        assert!(Eigenspace::train(&varied, &config).is_ok());
+    }
+}

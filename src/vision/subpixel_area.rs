@@ -384,33 +384,27 @@ fn linear_table() -> &'static [f32; 256] {
     })
 }
 
+/// Radius up to which each window pixel's mean is summed tap by tap, in
+/// the order every taught model was read with; above it (to
+/// [`MAX_MEAN_RADIUS`](super::MAX_MEAN_RADIUS)) running sums make the work
+/// two passes over the window whatever the radius, instead of (2r + 1)²
+/// taps a pixel.
+const TAPS_UP_TO: usize = 4;
+
 impl Levels {
     fn of(src: &[u8], w: usize, h: usize, win: &Window, radius: usize) -> Levels {
         let lut = linear_table();
-        let n = win.w * win.h;
-        let (mut srgb, mut linear) = (vec![0.0f32; n], vec![[0.0f32; 3]; n]);
-        let r = radius as isize;
-        let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
-        for wy in 0..win.h {
-            for wx in 0..win.w {
-                let (x, y) = ((win.x0 + wx) as isize, (win.y0 + wy) as isize);
-                let (mut s, mut l) = ([0.0f32; 3], [0.0f32; 3]);
-                for dy in -r..=r {
-                    let row = clamp(y + dy, h) * w;
-                    for dx in -r..=r {
-                        let p = &src[(row + clamp(x + dx, w)) * 3..][..3];
-                        for c in 0..3 {
-                            s[c] += f32::from(p[c]);
-                            l[c] += lut[usize::from(p[c])];
-                        }
-                    }
-                }
-                let spread = |v: [f32; 3]| v[0].max(v[1]).max(v[2]) - v[0].min(v[1]).min(v[2]);
-                let count = ((2 * r + 1) * (2 * r + 1)) as f32;
-                srgb[wy * win.w + wx] = spread(s) / count;
-                linear[wy * win.w + wx] = l.map(|v| v / count);
-            }
-        }
+        let sums = if radius <= TAPS_UP_TO {
+            tap_sums(src, w, h, win, radius, lut)
+        } else {
+            running_sums(src, w, h, win, radius, lut)
+        };
+        let count = ((2 * radius + 1) * (2 * radius + 1)) as f32;
+        let spread = |v: [f32; 3]| v[0].max(v[1]).max(v[2]) - v[0].min(v[1]).min(v[2]);
+        let (srgb, linear) = sums
+            .into_iter()
+            .map(|(s, l)| (spread(s) / count, l.map(|v| v / count)))
+            .unzip();
         Levels { srgb, linear }
     }
 
@@ -428,6 +422,89 @@ impl Levels {
                 + (at(xi, y1, c) * (1.0 - fx) + at(x1, y1, c) * fx) * fy
         })
     }
+}
+
+/// Per window pixel, the sums of the sRGB values and of their linear light
+/// over the (2r + 1)² box around it (edges clamped), tap by tap.
+fn tap_sums(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    win: &Window,
+    radius: usize,
+    lut: &[f32; 256],
+) -> Vec<([f32; 3], [f32; 3])> {
+    let r = radius as isize;
+    let clamp = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
+    let mut out = Vec::with_capacity(win.w * win.h);
+    for wy in 0..win.h {
+        for wx in 0..win.w {
+            let (x, y) = ((win.x0 + wx) as isize, (win.y0 + wy) as isize);
+            let (mut s, mut l) = ([0.0f32; 3], [0.0f32; 3]);
+            for dy in -r..=r {
+                let row = clamp(y + dy, h) * w;
+                for dx in -r..=r {
+                    let p = &src[(row + clamp(x + dx, w)) * 3..][..3];
+                    for c in 0..3 {
+                        s[c] += f32::from(p[c]);
+                        l[c] += lut[usize::from(p[c])];
+                    }
+                }
+            }
+            out.push((s, l));
+        }
+    }
+    out
+}
+
+/// [`tap_sums`] by running sums along the rows, then down the columns
+/// (the same sums, rounded otherwise).
+fn running_sums(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    win: &Window,
+    radius: usize,
+    lut: &[f32; 256],
+) -> Vec<([f32; 3], [f32; 3])> {
+    let side = 2 * radius + 1;
+    let clamp = |v: usize, n: usize| (v.saturating_sub(radius)).min(n - 1);
+    // Row sums of the window's columns for every row the boxes reach:
+    // six channels (sRGB, then linear light).
+    let rows = win.h + 2 * radius;
+    let mut across = vec![[0.0f64; 6]; rows * win.w];
+    let mut prefix = vec![[0.0f64; 6]; win.w + 2 * radius + 1];
+    for j in 0..rows {
+        let row = clamp(win.y0 + j, h) * w;
+        for k in 0..win.w + 2 * radius {
+            let p = &src[(row + clamp(win.x0 + k, w)) * 3..][..3];
+            let mut next = prefix[k];
+            for c in 0..3 {
+                next[c] += f64::from(p[c]);
+                next[3 + c] += f64::from(lut[usize::from(p[c])]);
+            }
+            prefix[k + 1] = next;
+        }
+        for wx in 0..win.w {
+            across[j * win.w + wx] = std::array::from_fn(|c| prefix[wx + side][c] - prefix[wx][c]);
+        }
+    }
+    let mut out = vec![([0.0f32; 3], [0.0f32; 3]); win.w * win.h];
+    let mut down = vec![[0.0f64; 6]; rows + 1];
+    for wx in 0..win.w {
+        for j in 0..rows {
+            let v = across[j * win.w + wx];
+            down[j + 1] = std::array::from_fn(|c| down[j][c] + v[c]);
+        }
+        for wy in 0..win.h {
+            let sum: [f64; 6] = std::array::from_fn(|c| down[wy + side][c] - down[wy][c]);
+            out[wy * win.w + wx] = (
+                std::array::from_fn(|c| sum[c] as f32),
+                std::array::from_fn(|c| sum[3 + c] as f32),
+            );
+        }
+    }
+    out
 }
 
 /// The silhouette within the window, grown into part-coloured neighbours
@@ -591,6 +668,45 @@ fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
 mod tests {
     use super::*;
     use image::Rgb;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        #[test]
+        fn running_sums_are_the_tap_sums(
+            (w, h) in (1usize..24, 1usize..24),
+            window in (0usize..24, 0usize..24, 1usize..24, 1usize..24),
+            radius in 0usize..12,
+            seed in any::<u64>(),
+        ) {
+            let mut state = seed | 1;
+            let src: Vec<u8> = (0..w * h * 3)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    state as u8
+                })
+                .collect();
+            let (x0, y0) = (window.0 % w, window.1 % h);
+            let win = Window {
+                x0,
+                y0,
+                w: window.2.min(w - x0),
+                h: window.3.min(h - y0),
+            };
+            let lut = linear_table();
+            let taps = tap_sums(&src, w, h, &win, radius, lut);
+            let running = running_sums(&src, w, h, &win, radius, lut);
+            for ((s, l), (rs, rl)) in taps.iter().zip(&running) {
+                prop_assert_eq!(s, rs);
+                for c in 0..3 {
+                    prop_assert!((l[c] - rl[c]).abs() <= 1e-5 * l[c].max(1.0), "{l:?} {rl:?}");
+                }
+            }
+        }
+    }
 
     /// A coloured square of side `side` at sub-pixel offset, on grey,
     /// optionally blurred (in linear light) by a box of `blur` pixels.

@@ -11,11 +11,14 @@
 mod fuzz_cases;
 #[path = "../common/shapes.rs"]
 mod shapes;
+#[path = "../common/toy_cell.rs"]
+mod toy_cell;
 
 mod eigen_coding;
 mod eigen_pca;
 mod eigen_period;
 mod fuzz_public_api;
+mod fuzz_saved_models;
 mod fuzzy_fit;
 mod fuzzy_positioning;
 mod fuzzy_scipy;

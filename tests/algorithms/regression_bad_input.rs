@@ -68,7 +68,7 @@ static ALLOCATOR: Counting = Counting;
 
 /// The result of `f` and the most bytes it held at once beyond what was
 /// live when it started.
-fn peak_bytes<T>(f: impl FnOnce() -> T) -> (T, usize) {
+pub(crate) fn peak_bytes<T>(f: impl FnOnce() -> T) -> (T, usize) {
     let start = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(start));
     let out = f();
@@ -656,6 +656,7 @@ fn orientation_search_with_u32_max_symmetry_returns_promptly() {
 
 mod issue_41 {
     use super::{MIB, peak_bytes};
+    use crate::toy_cell::{RED, Toy, coarse_samples, view};
     use eyeinhand::eigen::{EigenError, Eigenspace, EigenspaceConfig};
     use eyeinhand::image::{Rgb, RgbImage};
     use eyeinhand::nalgebra::{Isometry3, Point2, Vector2};
@@ -669,68 +670,13 @@ mod issue_41 {
         MAX_WARM_START_OFFSETS, MAX_WARM_START_SWEEPS, MIN_TOLERANCE_ANGLE, MIN_TOLERANCE_PX,
     };
     use eyeinhand::servo::{
-        Arm, Calibration, CameraIntrinsics, EncoderConfig, HandCamera, IbvsConfig, IbvsServo,
+        Calibration, CameraIntrinsics, EncoderConfig, HandCamera, IbvsConfig, IbvsServo,
         MAX_EPISODES, MAX_RUN_IMAGES, ReinforceConfig, ReinforceServo, ServoError, ServoLimits,
-        State, StateEncoder, SupervisedConfig, SupervisedServo, ToolMotion, WarmStartConfig,
+        State, StateEncoder, SupervisedConfig, SupervisedServo, WarmStartConfig,
     };
-    use eyeinhand::vision::{Mask, Preprocessor, VisionError, subpixel_area};
+    use eyeinhand::vision::{MAX_MEAN_RADIUS, Mask, Preprocessor, VisionError, subpixel_area};
     use serde_json::{Value, json};
-    use std::convert::Infallible;
     use std::time::{Duration, Instant};
-
-    /// A toy cell: the tool's offset (x, y, height, θ) from the goal, and
-    /// a camera that draws a red L (a bar with a stub at one end, so that
-    /// no turn but a whole one repeats it) where an unknown mapping puts
-    /// it, smaller as the tool rises.
-    struct Toy {
-        pose: [f64; 4],
-    }
-
-    impl Toy {
-        fn new() -> Self {
-            Self { pose: [0.0; 4] }
-        }
-    }
-
-    impl Arm for Toy {
-        type Error = Infallible;
-        fn move_tool(&mut self, m: &ToolMotion) -> Result<(), Infallible> {
-            let [x, y, z, t] = self.pose;
-            let (s, c) = t.sin_cos();
-            let (mx, my) = (m.translation.x, m.translation.y);
-            self.pose = [
-                x + c * mx - s * my,
-                y + s * mx + c * my,
-                z + m.translation.z,
-                t + m.rotation.z,
-            ];
-            Ok(())
-        }
-        fn joint_positions(&self) -> Vec<f64> {
-            self.pose.to_vec()
-        }
-    }
-
-    impl HandCamera for Toy {
-        type Error = Infallible;
-        fn grab(&mut self) -> Result<RgbImage, Infallible> {
-            let [x, y, z, t] = self.pose;
-            let scale = 0.07 / (0.07 + z).max(0.02);
-            let (u0, v0, a) = (160.0 + 1600.0 * y, 120.0 - 1200.0 * x, 0.37 - t);
-            let (s, c) = a.sin_cos();
-            Ok(RgbImage::from_fn(320, 240, |px, py| {
-                let (du, dv) = (f64::from(px) - u0, f64::from(py) - v0);
-                let (along, across) = ((c * du + s * dv) / scale, (-s * du + c * dv) / scale);
-                let bar = along.abs() < 22.0 && across.abs() < 5.0;
-                let stub = (12.0..22.0).contains(&along) && (5.0..12.0).contains(&across);
-                if bar || stub {
-                    Rgb([200, 30, 30])
-                } else {
-                    Rgb([110, 110, 110])
-                }
-            }))
-        }
-    }
 
     fn supervised() -> (SupervisedServo, Toy) {
         let mut toy = Toy::new();
@@ -1037,12 +983,27 @@ mod issue_41 {
         let mask =
             Mask::from_fn(16, 16, |x, y| (5..11).contains(&x) && (5..11).contains(&y)).unwrap();
         assert!(subpixel_area(&image, &mask, 1).unwrap() > 30.0);
-        for radius in [u32::MAX, eyeinhand::vision::MAX_MEAN_RADIUS + 1] {
+        for radius in [u32::MAX, MAX_MEAN_RADIUS + 1] {
             assert!(matches!(
                 subpixel_area(&image, &mask, radius),
                 Err(VisionError::InvalidParameter { name: "radius", .. })
             ));
         }
+        // At the limit the work is two passes over the silhouette's window,
+        // not (2r + 1)² taps a pixel (about 10¹⁰ here).
+        let image = RgbImage::from_fn(640, 480, |x, y| {
+            if (40..600).contains(&x) && (40..440).contains(&y) {
+                Rgb([200, 30, 30])
+            } else {
+                Rgb([110, 110, 110])
+            }
+        });
+        let mask = Mask::from_fn(640, 480, |x, y| {
+            (42..598).contains(&x) && (42..438).contains(&y)
+        })
+        .unwrap();
+        let area = within(5, || subpixel_area(&image, &mask, MAX_MEAN_RADIUS)).unwrap();
+        assert!(area.is_finite() && area > 0.0, "{area}");
     }
 
     #[test]
@@ -1093,20 +1054,6 @@ mod issue_41 {
                 .is_err()
         );
     }
-
-    /// A top view: bars of given colour and size at (x, y) on grey.
-    fn view(bars: &[([u8; 3], u32, u32, u32, u32)]) -> RgbImage {
-        RgbImage::from_fn(160, 120, |x, y| {
-            for &(c, bx, by, len, wid) in bars {
-                if (bx..bx + len).contains(&x) && (by..by + wid).contains(&y) {
-                    return Rgb(c);
-                }
-            }
-            Rgb([110, 110, 110])
-        })
-    }
-
-    const RED: [u8; 3] = [190, 25, 20];
 
     fn recogniser() -> Recogniser {
         let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
@@ -1212,20 +1159,10 @@ mod issue_41 {
         );
     }
 
-    fn samples() -> Vec<CoarseSample> {
-        [(10.0, 20.0), (300.0, 40.0), (150.0, 400.0)]
-            .iter()
-            .map(|&(u, v)| CoarseSample {
-                pixel: Point2::new(u, v),
-                motion: Vector2::new(0.001 * v, -0.001 * u),
-            })
-            .collect()
-    }
-
     #[test]
     fn coarse_map_samples_of_1e308_are_refused_and_far_pixels_map_to_none() {
         // A sample of 1e308 loaded and then yielded ±inf.
-        let good = samples();
+        let good = coarse_samples();
         let map = CoarseMap::fit(&good).unwrap();
         for (pixel, motion) in [
             (Point2::new(1e308, 20.0), Vector2::new(0.02, -0.01)),
@@ -1276,7 +1213,7 @@ mod issue_41 {
         let skill = skill.with_clearance(clearance).unwrap();
         let picker = Picker {
             recogniser: recogniser(),
-            map: CoarseMap::fit(&samples()).unwrap(),
+            map: CoarseMap::fit(&coarse_samples()).unwrap(),
             skills: vec![skill.clone()],
         };
         let mut saved = Vec::new();

@@ -22,7 +22,7 @@
 //! that case alone. Case counts scale with `EYEINHAND_FUZZ_SCALE` and are
 //! drawn from `EYEINHAND_FUZZ_SEED` (default 0), as in the other harnesses.
 
-use std::io::{BufRead, BufReader, Cursor};
+use std::io::{BufRead, BufReader};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
@@ -724,6 +724,7 @@ fn direct_case(base: &Base, rng: &mut ChaCha8Rng) -> Outcome {
 #[cfg(feature = "record")]
 fn record_case(base: &Base, rng: &mut ChaCha8Rng) -> Outcome {
     use eyeinhand::record::{RecordConfig, Recorded, Recorder};
+    use std::io::Cursor;
     let config = RecordConfig {
         cycle_period: size(rng, 0.1),
         compress: rng.random_bool(0.5),

@@ -3,13 +3,23 @@
 //! replay memories (saved beside the tables) must fit them.
 
 use super::reinforce::check_goal;
-use super::{ServoError, State};
+use super::{MAX_EPISODES, ServoError, State};
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
 
 /// Checks what every saved servo carries besides its tables: the
-/// configuration's validation and the goal state; each failure is
+/// configuration's validation, the episode count (at most
+/// [`MAX_EPISODES`]) and the goal state; each failure is
 /// [`ServoError::Corrupt`].
-pub(super) fn check_saved(config: Result<(), ServoError>, goal: &State) -> Result<(), ServoError> {
+pub(super) fn check_saved(
+    config: Result<(), ServoError>,
+    episodes: usize,
+    goal: &State,
+) -> Result<(), ServoError> {
+    if episodes > MAX_EPISODES {
+        return Err(ServoError::Corrupt(format!(
+            "{episodes} episodes, more than {MAX_EPISODES}"
+        )));
+    }
     config.map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
     check_goal(goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))
 }

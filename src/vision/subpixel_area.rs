@@ -546,6 +546,11 @@ impl Window {
 /// The window, mean-filtered: its MaxDiff in 8-bit sRGB values as the
 /// front end sees it, and (for the area) its linear-light colour for the
 /// edge profiles, one plane per channel.
+/// Radius up to which each window pixel's mean is summed tap by tap, in
+/// the order every taught model was read with (the front end's default is
+/// 1); above it, [`Levels::by_running_sums`].
+const TAPS_UP_TO: usize = 4;
+
 struct Levels {
     srgb: Vec<f32>,
     linear: Vec<[f32; 3]>,
@@ -572,6 +577,9 @@ impl Levels {
     /// edges replicated; the linear-light planes only with `linear`.
     #[inline(always)]
     fn of(src: &[u8], w: usize, h: usize, win: &Window, radius: usize, linear: bool) -> Levels {
+        if radius > TAPS_UP_TO {
+            return Self::by_running_sums(src, w, h, win, radius, linear);
+        }
         let lut = linear_table();
         let side = 2 * radius + 1;
         // The window padded by the radius: a ring of its `side` latest
@@ -653,6 +661,81 @@ impl Levels {
             }
         }
         Levels { srgb, linear: out }
+    }
+
+    /// [`of`](Self::of) for a radius above [`TAPS_UP_TO`]: each box sum by
+    /// running sums along the padded rows, then down the columns, so the
+    /// work is a few passes over the window whatever the radius, instead of
+    /// (2r + 1)² taps a pixel (the sums, in f64, are rounded otherwise than
+    /// the taps').
+    fn by_running_sums(
+        src: &[u8],
+        w: usize,
+        h: usize,
+        win: &Window,
+        radius: usize,
+        linear: bool,
+    ) -> Levels {
+        let lut = linear_table();
+        let side = 2 * radius + 1;
+        let planes = if linear { 6 } else { 3 };
+        let ph = win.h + 2 * radius;
+        let clamp = |v: usize, n: usize| v.saturating_sub(radius).min(n - 1);
+        // Per padded row and plane, the sums over `side` columns centred
+        // on each window column.
+        let mut across = vec![0.0f64; planes * ph * win.w];
+        let mut line = vec![0.0f64; win.w + 2 * radius];
+        for py in 0..ph {
+            let y = clamp(win.y0 + py, h);
+            for plane in 0..planes {
+                for (px, v) in line.iter_mut().enumerate() {
+                    let x = clamp(win.x0 + px, w);
+                    let byte = src[3 * (y * w + x) + plane % 3];
+                    *v = if plane < 3 {
+                        f64::from(byte)
+                    } else {
+                        f64::from(lut[usize::from(byte)])
+                    };
+                }
+                let out = &mut across[(plane * ph + py) * win.w..][..win.w];
+                let mut sum: f64 = line[..side].iter().sum();
+                out[0] = sum;
+                for wx in 1..win.w {
+                    sum += line[wx + side - 1] - line[wx - 1];
+                    out[wx] = sum;
+                }
+            }
+        }
+        let count = (side * side) as f64;
+        let n = win.w * win.h;
+        let mut boxes = vec![0.0f64; planes * n];
+        for plane in 0..planes {
+            let rows = &across[plane * ph * win.w..][..ph * win.w];
+            let out = &mut boxes[plane * n..][..n];
+            for wx in 0..win.w {
+                let mut sum: f64 = (0..side).map(|py| rows[py * win.w + wx]).sum();
+                out[wx] = sum;
+                for wy in 1..win.h {
+                    sum += rows[(wy + side - 1) * win.w + wx] - rows[(wy - 1) * win.w + wx];
+                    out[wy * win.w + wx] = sum;
+                }
+            }
+        }
+        let mean = |plane: usize, i: usize| (boxes[plane * n + i] / count) as f32;
+        let srgb = (0..n)
+            .map(|i| {
+                let (r, g, b) = (mean(0, i), mean(1, i), mean(2, i));
+                r.max(g).max(b) - r.min(g).min(b)
+            })
+            .collect();
+        let linear = if linear {
+            (0..n)
+                .map(|i| [mean(3, i), mean(4, i), mean(5, i)])
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Levels { srgb, linear }
     }
 
     /// Bilinear linear-light colour at window coordinates, clamped to the
@@ -1130,6 +1213,34 @@ mod tests {
                     "{:?}", route
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_wide_mean_filter_reads_by_running_sums_as_the_taps_do() {
+        // Above TAPS_UP_TO the sums are rounded otherwise, not otherwise
+        // made: the same area and coverage as the reference's taps.
+        let image = square(40.0, 0.0, 2);
+        let front_end = crate::vision::Preprocessor::default();
+        let mask = front_end.silhouette(&image).unwrap();
+        let threshold = Threshold::Otsu { min: 30 };
+        for radius in [TAPS_UP_TO as u32 + 1, 7] {
+            let (area, coverage) =
+                subpixel_area_and_coverage(&image, &mask, radius, &threshold).unwrap();
+            let (want, reference) =
+                reference::area_and_coverage(&image, &mask, radius, &threshold).unwrap();
+            assert!(
+                (area - want).abs() <= 1e-4 * want,
+                "{radius}: {area} {want}"
+            );
+            assert_eq!(coverage.values.len(), reference.values.len());
+            let worst = coverage
+                .values
+                .iter()
+                .zip(&reference.values)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            assert!(worst <= 1e-3, "{radius}: {worst}");
         }
     }
 

@@ -8,7 +8,7 @@
 //!
 //! where `kind` names the type ([`Persist::KIND`]), `version` the layout
 //! of `model` ([`Persist::VERSION`]), and `model` is the type's own serde
-//! form, whose `Deserialize` checks what its constructor checks. [`load`]
+//! form, whose `Deserialize` checks what its constructor checks. [`Persist::load`]
 //! reads the envelope first, so a file of another kind, of a newer
 //! version than this crate reads, or not of this crate at all is refused
 //! with its own [`PersistError`] before the payload is looked at; a file
@@ -56,7 +56,7 @@ use thiserror::Error;
 /// The `format` every envelope carries.
 pub const FORMAT: &str = "eyeinhand";
 
-/// The largest file [`load`] reads, bytes (256 MiB): a longer one is
+/// The largest file [`Persist::load`] reads, bytes (256 MiB): a longer one is
 /// refused before it is parsed.
 pub const MAX_FILE_BYTES: u64 = 1 << 28;
 

@@ -163,10 +163,30 @@ pub fn invalid<T: Persist>(reason: impl Into<String>) -> PersistError {
     }
 }
 
-/// The model of a file written before the envelope by a kind that tagged
-/// its payload with `"format": tag` (for [`Persist::migrate`] of version
-/// 0): the tag checked and dropped, the rest read as the payload.
-pub fn untagged<T: Persist>(document: &str, tag: &str) -> Result<T, PersistError> {
+/// The [`Persist::migrate`] of a kind whose payload is unchanged since
+/// before the envelope: version 0, the bare payload, reads as the current
+/// one; there is no other older version.
+pub fn bare_before_envelope<T: Persist>(version: u64, payload: &str) -> Result<T, PersistError> {
+    match version {
+        0 => T::from_payload(payload),
+        found => Err(PersistError::OldVersion {
+            kind: T::KIND,
+            found,
+        }),
+    }
+}
+
+/// [`bare_before_envelope`] of a kind that tagged its payload with
+/// `"format": tag` before the envelope: the tag checked and dropped, the
+/// rest read as the payload.
+pub fn tagged_before_envelope<T: Persist>(
+    version: u64,
+    document: &str,
+    tag: &str,
+) -> Result<T, PersistError> {
+    if version != 0 {
+        return bare_before_envelope(version, document);
+    }
     let mut value: serde_json::Value =
         serde_json::from_str(document).map_err(|e| invalid::<T>(e.to_string()))?;
     match value.as_object_mut().and_then(|o| o.remove("format")) {
@@ -394,15 +414,15 @@ mod tests {
             const VERSION: u32 = 1;
         }
         assert_eq!(
-            untagged::<Twice>(old, "positive.v0").unwrap(),
+            tagged_before_envelope::<Twice>(0, old, "positive.v0").unwrap(),
             Twice { twice: 1.0 }
         );
         assert!(matches!(
-            untagged::<Twice>(old, "positive.v1"),
+            tagged_before_envelope::<Twice>(0, old, "positive.v1"),
             Err(PersistError::Foreign { found: Some(f) }) if f == "positive.v0"
         ));
         assert!(matches!(
-            untagged::<Twice>(r#"{"twice":1.0}"#, "positive.v0"),
+            tagged_before_envelope::<Twice>(0, r#"{"twice":1.0}"#, "positive.v0"),
             Err(PersistError::Foreign { found: None })
         ));
     }

@@ -157,7 +157,7 @@ use super::{
     State, SupervisedConfig, SupervisedServo, ToolMotion, arm_err, camera_err,
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
-use crate::persist::{Persist, PersistError};
+use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Mask, Moments, Preprocessor};
 use image::RgbImage;
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -1085,13 +1085,7 @@ impl Persist for CascadeServo {
     const VERSION: u32 = 1;
 
     fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
-        match version {
-            0 => Self::from_payload(payload),
-            found => Err(PersistError::OldVersion {
-                kind: Self::KIND,
-                found,
-            }),
-        }
+        persist::bare_before_envelope(version, payload)
     }
 }
 

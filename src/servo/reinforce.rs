@@ -1052,13 +1052,7 @@ impl Persist for ReinforceServo {
     const VERSION: u32 = 1;
 
     fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
-        match version {
-            0 => persist::untagged(payload, "eyeinhand.reinforce.v1"),
-            found => Err(PersistError::OldVersion {
-                kind: Self::KIND,
-                found,
-            }),
-        }
+        persist::tagged_before_envelope(version, payload, "eyeinhand.reinforce.v1")
     }
 }
 

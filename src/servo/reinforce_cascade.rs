@@ -1144,13 +1144,7 @@ impl Persist for ReinforceCascadeServo {
     const VERSION: u32 = 1;
 
     fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
-        match version {
-            0 => persist::untagged(payload, "eyeinhand.reinforce-cascade.v2"),
-            found => Err(PersistError::OldVersion {
-                kind: Self::KIND,
-                found,
-            }),
-        }
+        persist::tagged_before_envelope(version, payload, "eyeinhand.reinforce-cascade.v2")
     }
 }
 

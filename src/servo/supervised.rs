@@ -58,7 +58,7 @@ use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
     TrainingSet,
 };
-use crate::persist::{Persist, PersistError};
+use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Preprocessor, Target};
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -687,13 +687,7 @@ impl Persist for SupervisedServo {
     const VERSION: u32 = 1;
 
     fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
-        match version {
-            0 => Self::from_payload(payload),
-            found => Err(PersistError::OldVersion {
-                kind: Self::KIND,
-                found,
-            }),
-        }
+        persist::bare_before_envelope(version, payload)
     }
 }
 

@@ -42,6 +42,20 @@ pub(super) enum Route {
 }
 
 impl Route {
+    /// Every route this CPU runs, from the narrowest to the widest: what
+    /// the tests of each fast path compare with their naive references.
+    #[cfg(test)]
+    pub(super) fn runnable() -> Vec<Route> {
+        let all = [
+            Route::Portable,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Route::Avx512,
+        ];
+        all.into_iter().filter(|r| r.runs_here()).collect()
+    }
+
     /// The fastest route this CPU runs.
     pub(super) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
@@ -848,14 +862,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn routes() -> Vec<Route> {
-        let all = [
-            Route::Portable,
-            #[cfg(target_arch = "x86_64")]
-            Route::Avx2,
-            #[cfg(target_arch = "x86_64")]
-            Route::Avx512,
-        ];
-        all.into_iter().filter(|r| r.runs_here()).collect()
+        Route::runnable()
     }
 
     proptest! {

@@ -1092,14 +1092,7 @@ mod tests {
 
     /// Every route this CPU runs.
     fn routes() -> Vec<Route> {
-        let all = [
-            Route::Portable,
-            #[cfg(target_arch = "x86_64")]
-            Route::Avx2,
-            #[cfg(target_arch = "x86_64")]
-            Route::Avx512,
-        ];
-        all.into_iter().filter(|r| r.runs_here()).collect()
+        Route::runnable()
     }
 
     /// A part-coloured ellipse on a background, with uniform noise, box

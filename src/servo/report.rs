@@ -30,6 +30,18 @@ pub enum Outcome {
     /// The part's silhouette touches the image border: its moments no
     /// longer describe the whole part, so no correction was made.
     AtBorder,
+    /// The servo's own judgement was [`Outcome::Converged`], but a check of
+    /// the reading itself (its consistency with what was taught) says the
+    /// state cannot be trusted there: the tool may be off the goal although
+    /// the state matches, so no success is claimed.
+    Untrusted,
+    /// The hand camera's mount has moved since teaching (the gripper's
+    /// fingers, fixed to the flange, are no longer where the taught view
+    /// has them): the taught goal view no longer marks the grasp pose.
+    MountChanged,
+    /// The next motion would take the tool out of the safety envelope around
+    /// the run's start (the taught range plus a margin); it was not made.
+    OutsideEnvelope,
 }
 
 impl std::fmt::Display for Outcome {
@@ -40,6 +52,9 @@ impl std::fmt::Display for Outcome {
             Outcome::OutOfRange => "out of the taught range",
             Outcome::Lost => "part lost from view",
             Outcome::AtBorder => "part touches the image border",
+            Outcome::Untrusted => "at the goal view, but the reading is not trusted",
+            Outcome::MountChanged => "the camera mount has changed",
+            Outcome::OutsideEnvelope => "refused: the motion leaves the safety envelope",
         })
     }
 }

@@ -8,8 +8,15 @@
 //! only after the arm moved, so every mode judges the same image until the
 //! next motion, and it stops the episode (with the [`Outcome`] the coder
 //! names) before any motion from a view that forbids one.
+//!
+//! The learners drive the cycles, so the run loop is not the engine's
+//! [`engine::run`](super::engine), but every cycle goes through the same
+//! pieces: the servo's guards may end the episode on each new image before
+//! anything is decided on it, and the engine's [`judge`] bounds every
+//! motion, applies the image budget and confirms a convergence.
 
 use super::ReinforceConfig;
+use super::engine::{Decision, GuardInput, Guards, judge};
 use super::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
@@ -17,6 +24,7 @@ use super::{
 use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
 use crate::vision::Mask;
 use image::RgbImage;
+use nalgebra::Isometry3;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -71,6 +79,10 @@ pub(super) struct ArmTask<'a, R, C: Coder> {
     pub episode: usize,
     pub temperature: Option<f64>,
     pub max_images: usize,
+    /// The servo's guards, a fresh copy for the episode.
+    guards: Guards,
+    /// The tool's motion since the episode's start.
+    travelled: Isometry3<f64>,
     /// The codings of the current pose's image, once grabbed.
     current: Option<Result<C::Codes, Outcome>>,
     /// The last image, its silhouette and state, until the motion after it
@@ -92,6 +104,7 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
         episode: usize,
         temperature: Option<f64>,
         max_images: usize,
+        guards: &Guards,
     ) -> Self {
         Self {
             robot,
@@ -100,6 +113,8 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
             episode,
             temperature,
             max_images,
+            guards: guards.clone(),
+            travelled: Isometry3::identity(),
             current: None,
             pending: None,
             cycles: 0,
@@ -113,6 +128,29 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
         self.stop = Some(outcome);
         // Only a marker: `finish` reads `stop` and reports the outcome.
         Err(ServoError::OutOfView)
+    }
+
+    /// The engine's judgement ([`judge`]) of `decision` on the current
+    /// image (the one pending; `decision` as it is when none is, which a
+    /// successful [`look`](Self::look) rules out).
+    fn judged(&mut self, decision: Decision) -> Decision {
+        let Some((image, mask, state)) = &self.pending else {
+            return decision;
+        };
+        let input = GuardInput {
+            index: self.cycles,
+            image,
+            silhouette: mask,
+            state: state.as_ref(),
+            travelled: &self.travelled,
+        };
+        judge(
+            &mut self.guards,
+            &input,
+            decision,
+            self.report.images,
+            self.max_images,
+        )
     }
 
     fn flush(&mut self, motion: Option<&ToolMotion>) {
@@ -136,7 +174,17 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
                 let image = self.robot.grab().map_err(camera_err)?;
                 self.report.images += 1;
                 let (mask, state) = self.coder.encoder().observe(&image)?;
-                let codes = self.coder.code(&image, &mask, state.as_ref())?;
+                let input = GuardInput {
+                    index: self.cycles,
+                    image: &image,
+                    silhouette: &mask,
+                    state: state.as_ref(),
+                    travelled: &self.travelled,
+                };
+                let codes = match self.guards.before_decision(&input) {
+                    Some(outcome) => Err(outcome),
+                    None => self.coder.code(&image, &mask, state.as_ref())?,
+                };
                 self.pending = Some((image, mask, state));
                 self.current = Some(codes.clone());
                 self.report.last_state = state;
@@ -165,7 +213,10 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
         let outcome = match self.stop {
             Some(o) => o,
             None => match self.look() {
-                Ok(c) if self.coder.converged(&c) => Outcome::Converged,
+                Ok(c) if self.coder.converged(&c) => self
+                    .judged(Err(Outcome::Converged))
+                    .err()
+                    .unwrap_or(Outcome::Converged),
                 Ok(_) => Outcome::NotConverged,
                 Err(_) => self.stop.unwrap_or(Outcome::NotConverged),
             },
@@ -216,11 +267,13 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
             motion.translation += m.translation;
             motion.rotation += m.rotation;
         }
-        // One more image must judge the motion.
-        if self.report.images >= self.max_images {
-            return self.halt(Outcome::NotConverged);
-        }
+        // Every mode observed the current image before acting, so this
+        // grabs nothing: the motion is judged on that image.
         let c = self.look()?;
+        let motion = match self.judged(Ok(motion)) {
+            Ok(m) => m,
+            Err(outcome) => return self.halt(outcome),
+        };
         self.last.clear();
         for &(mode, action, step) in actions {
             self.last.push((mode, self.coder.coding(&c, mode)?, action));
@@ -235,6 +288,7 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
         self.flush(Some(&motion));
         self.robot.move_tool(&motion).map_err(arm_err)?;
         self.report.record_motion(&motion);
+        self.travelled *= motion.to_isometry();
         self.current = None;
         Ok(())
     }

@@ -152,9 +152,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use super::engine::sweep::Sweep;
+use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::{
-    Arm, Cycle, GoalTolerance, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport,
-    State, SupervisedConfig, SupervisedServo, ToolMotion, arm_err, camera_err,
+    Arm, GoalTolerance, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
+    SupervisedConfig, SupervisedServo, ToolMotion, camera_err,
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
 use crate::persist::{self, Persist, PersistError};
@@ -506,13 +508,6 @@ fn perturbation(p: &[f64; 6]) -> Isometry3<f64> {
     )
 }
 
-fn motion_of(i: &Isometry3<f64>) -> ToolMotion {
-    ToolMotion {
-        translation: i.translation.vector,
-        rotation: i.rotation.scaled_axis(),
-    }
-}
-
 /// A pure tilt about the tool's x and y axes.
 fn tilt(r: [f64; 2]) -> ToolMotion {
     ToolMotion {
@@ -756,6 +751,8 @@ pub struct CascadeServo {
     planar: SupervisedServo,
     limits: CascadeLimits,
     teaching_images: usize,
+    /// The checks of every run.
+    pub(super) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -766,6 +763,8 @@ struct CascadeData {
     planar: SupervisedServo,
     limits: CascadeLimits,
     teaching_images: usize,
+    #[serde(default, skip_serializing_if = "Guards::is_empty")]
+    guards: Guards,
 }
 
 impl From<CascadeServo> for CascadeData {
@@ -777,6 +776,7 @@ impl From<CascadeServo> for CascadeData {
             planar: s.planar,
             limits: s.limits,
             teaching_images: s.teaching_images,
+            guards: s.guards,
         }
     }
 }
@@ -798,6 +798,7 @@ impl TryFrom<CascadeData> for CascadeServo {
             planar: d.planar,
             limits: d.limits,
             teaching_images: d.teaching_images,
+            guards: d.guards,
         })
     }
 }
@@ -844,16 +845,14 @@ impl CascadeServo {
                     std::array::from_fn(|k| p[k] * ranges[k] * config.fine_scale),
                 )
             }));
+        let designed = config.teach_samples + config.fine_samples;
+        let before = planar.teaching_images() + 1;
         let (mut all, mut fine) = (Vec::new(), Vec::new());
-        let mut at = Isometry3::identity();
+        let mut quiet = NoObserver;
+        let mut sweep = Sweep::new(robot, &mut quiet, before, before + designed);
         for (is_fine, p) in points {
             let p: [f64; 6] = p;
-            let out = perturbation(&p);
-            robot
-                .move_tool(&motion_of(&(at.inverse() * out)))
-                .map_err(arm_err)?;
-            at = out;
-            let image = robot.grab().map_err(camera_err)?;
+            let image = sweep.visit(perturbation(&p))?;
             let (mask, state) = encoder.observe(&image)?;
             // A clipped silhouette's moments describe only part of it.
             if state.is_some_and(|s| !s.touches_border)
@@ -866,10 +865,7 @@ impl CascadeServo {
                 all.push(row);
             }
         }
-        robot
-            .move_tool(&motion_of(&at.inverse()))
-            .map_err(arm_err)?;
-        let designed = config.teach_samples + config.fine_samples;
+        sweep.finish()?;
         if all.len() * 4 < designed * 3 || fine.len() * 4 < config.fine_samples * 3 {
             return Err(ServoError::GoalAtBorder);
         }
@@ -877,14 +873,14 @@ impl CascadeServo {
         let fine = Perspective::fit(goal, &fine, config)?;
         let s = config.fine_scale;
         let near = [ranges[0] * s, ranges[1] * s, ranges[2] * s, ranges[3] * s];
-        let teaching_images = planar.teaching_images() + 1 + designed;
         Ok(Self {
             coarse,
             fine,
             near,
             planar,
             limits: config.limits,
-            teaching_images,
+            teaching_images: before + designed,
+            guards: Guards::default(),
         })
     }
 
@@ -1019,62 +1015,83 @@ impl CascadeServo {
         robot: &mut R,
         observer: &mut dyn Observer,
     ) -> Result<CascadeReport, ServoError> {
-        let mut report = CascadeReport {
-            servo: ServoReport::start(),
+        let mut policy = CascadePolicy {
+            servo: self,
+            proposed: None,
             trace: Vec::new(),
             last_tilt: None,
+            visit: None,
         };
-        // The visit of the current stage, as a servo report of its own.
-        let mut visit: Option<(Stage, ServoReport)> = None;
-        let encoder = self.planar.encoder();
-        for index in 0..self.limits.max_images {
-            let image = robot.grab().map_err(camera_err)?;
-            report.servo.images = index + 1;
-            let (mask, state) = encoder.observe(&image)?;
-            report.servo.last_state = state;
-            let (reading, decision) = self.assess(&image, &mask, state.as_ref())?;
-            report.last_tilt = reading;
-            // The last image of the budget is only judged, never acted on.
-            let decision = match decision {
-                Ok(_) if index + 1 == self.limits.max_images => Err(Outcome::NotConverged),
-                d => d,
-            };
-            let stage = decision.as_ref().ok().map(|(s, _)| *s);
-            report.trace.push(stage);
-            if let Some((current, mut r)) = visit.take() {
-                if stage == Some(current) {
-                    visit = Some((current, r));
-                } else {
-                    r.outcome = match decision {
-                        Err(o) => o,
-                        Ok(_) => Outcome::Converged,
-                    };
-                    r.last_state = state;
-                    observer.stage(current.name(), &r);
-                }
-            }
-            observer.cycle(&Cycle {
-                index,
-                image: &image,
-                silhouette: &mask,
-                state: state.as_ref(),
-                motion: decision.as_ref().ok().map(|(_, m)| m),
-            });
-            match decision {
-                Ok((stage, step)) => {
-                    let (_, r) = visit.get_or_insert_with(|| (stage, ServoReport::start()));
-                    r.images += 1;
-                    r.record_motion(&step);
-                    robot.move_tool(&step).map_err(arm_err)?;
-                    report.servo.record_motion(&step);
-                }
-                Err(outcome) => {
-                    report.servo.outcome = outcome;
-                    return Ok(report);
-                }
+        let servo = engine::run(
+            robot,
+            &mut policy,
+            &self.guards,
+            self.limits.max_images,
+            observer,
+        )?;
+        Ok(CascadeReport {
+            servo,
+            trace: policy.trace,
+            last_tilt: policy.last_tilt,
+        })
+    }
+}
+
+/// The cascade's part of the run loop: the active stage of each image, its
+/// motion, and the report of every visit of a stage.
+struct CascadePolicy<'a> {
+    servo: &'a CascadeServo,
+    /// The stage of the motion this cycle's decision proposed.
+    proposed: Option<Stage>,
+    trace: Vec<Option<Stage>>,
+    last_tilt: Option<[f64; 2]>,
+    /// The visit of the current stage, as a servo report of its own.
+    visit: Option<(Stage, ServoReport)>,
+}
+
+impl Policy for CascadePolicy<'_> {
+    type Reading = ();
+
+    fn observe(&mut self, image: &RgbImage) -> Result<Observation<()>, ServoError> {
+        Observation::encoded(self.servo.planar.encoder(), image)
+    }
+
+    fn decide(
+        &mut self,
+        image: &RgbImage,
+        seen: &Observation<()>,
+        _last: bool,
+    ) -> Result<Decision, ServoError> {
+        let (reading, decision) =
+            self.servo
+                .assess(image, &seen.silhouette, seen.state.as_ref())?;
+        self.last_tilt = reading;
+        self.proposed = decision.as_ref().ok().map(|(s, _)| *s);
+        Ok(decision.map(|(_, m)| m))
+    }
+
+    fn judged(&mut self, decision: &Decision, state: Option<&State>, observer: &mut dyn Observer) {
+        let stage = self.proposed.filter(|_| decision.is_ok());
+        self.trace.push(stage);
+        if let Some((current, mut r)) = self.visit.take() {
+            if stage == Some(current) {
+                self.visit = Some((current, r));
+            } else {
+                r.outcome = match decision {
+                    Err(o) => *o,
+                    Ok(_) => Outcome::Converged,
+                };
+                r.last_state = state.copied();
+                observer.stage(current.name(), &r);
             }
         }
-        Ok(report)
+        if let (Ok(step), Some(stage)) = (decision, stage) {
+            let (_, r) = self
+                .visit
+                .get_or_insert_with(|| (stage, ServoReport::start()));
+            r.images += 1;
+            r.record_motion(step);
+        }
     }
 }
 

@@ -133,9 +133,10 @@
 //! # Ok::<(), eyeinhand::servo::ServoError>(())
 //! ```
 
+use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::{
-    Arm, Cycle, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
-    ToolMotion, arm_err, camera_err,
+    Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State, ToolMotion,
+    camera_err,
 };
 use crate::angle::wrap;
 use crate::vision::{Mask, Moments, Preprocessor};
@@ -708,6 +709,8 @@ pub struct IbvsServo {
     goal_centroid: Point2<f64>,
     normal: Vector3<f64>,
     goal_distance: f64,
+    /// The checks of every run.
+    pub(super) guards: Guards,
 }
 
 impl IbvsServo {
@@ -791,6 +794,7 @@ impl IbvsServo {
             goal_centroid,
             normal,
             goal_distance,
+            guards: Guards::default(),
         })
     }
 
@@ -930,65 +934,73 @@ impl IbvsServo {
         robot: &mut R,
         observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
-        let mut report = ServoReport::start();
-        for index in 0..self.config.max_images {
-            report.images = index + 1;
-            let image = robot.grab().map_err(camera_err)?;
-            let mask = self.preprocessor.silhouette(&image)?;
-            let moments = Moments::of(&mask);
-            let seen = ImageMoments::from_moments(&moments, &self.calibration.intrinsics)
-                .filter(|m| m.area >= self.config.min_area_ratio * self.norm.goal_area);
-            let Some(m) = seen else {
-                report.outcome = Outcome::Lost;
-                report.last_state = None;
-                observer.cycle(&Cycle {
-                    index,
-                    image: &image,
-                    silhouette: &mask,
-                    state: None,
-                    motion: None,
-                });
-                return Ok(report);
-            };
-            let view = self.view_of(&m);
-            let border = mask.touches_border(self.config.border_margin);
-            let state = State {
-                centroid: moments.centroid().unwrap_or(self.goal_centroid),
-                area: moments.area(),
-                orientation: view.error[3],
-                touches_border: border,
-            };
-            report.last_state = Some(state);
-            let end = if border {
-                Some(Outcome::AtBorder)
-            } else if view.at_goal {
-                Some(Outcome::Converged)
-            } else if index + 1 == self.config.max_images {
-                Some(Outcome::NotConverged)
-            } else {
-                None
-            };
-            let motion = match end {
-                Some(_) => None,
-                None => Some(self.step(&m, &view)?),
-            };
-            observer.cycle(&Cycle {
-                index,
-                image: &image,
-                silhouette: &mask,
-                state: Some(&state),
-                motion: motion.as_ref(),
+        engine::run(
+            robot,
+            &mut IbvsPolicy(self),
+            &self.guards,
+            self.config.max_images,
+            observer,
+        )
+    }
+}
+
+/// The calibrated law's part of the run loop: moments, features, the
+/// law's step.
+struct IbvsPolicy<'a>(&'a IbvsServo);
+
+impl Policy for IbvsPolicy<'_> {
+    /// The image moments and what the law makes of them; `None` without a
+    /// part large enough.
+    type Reading = Option<(ImageMoments, IbvsView)>;
+
+    fn observe(
+        &mut self,
+        image: &image::RgbImage,
+    ) -> Result<Observation<Self::Reading>, ServoError> {
+        let servo = self.0;
+        let silhouette = servo.preprocessor.silhouette(image)?;
+        let moments = Moments::of(&silhouette);
+        let seen = ImageMoments::from_moments(&moments, &servo.calibration.intrinsics)
+            .filter(|m| m.area >= servo.config.min_area_ratio * servo.norm.goal_area);
+        let Some(m) = seen else {
+            return Ok(Observation {
+                silhouette,
+                state: None,
+                reading: None,
             });
-            if let Some(outcome) = end {
-                report.outcome = outcome;
-                return Ok(report);
-            }
-            if let Some(step) = motion {
-                robot.move_tool(&step).map_err(arm_err)?;
-                report.record_motion(&step);
-            }
-        }
-        Ok(report)
+        };
+        let view = servo.view_of(&m);
+        let state = State {
+            centroid: moments.centroid().unwrap_or(servo.goal_centroid),
+            area: moments.area(),
+            orientation: view.error[3],
+            touches_border: silhouette.touches_border(servo.config.border_margin),
+        };
+        Ok(Observation {
+            silhouette,
+            state: Some(state),
+            reading: Some((m, view)),
+        })
+    }
+
+    fn decide(
+        &mut self,
+        _image: &image::RgbImage,
+        seen: &Observation<Self::Reading>,
+        last: bool,
+    ) -> Result<Decision, ServoError> {
+        let (Some((m, view)), Some(state)) = (&seen.reading, &seen.state) else {
+            return Ok(Err(Outcome::Lost));
+        };
+        Ok(if state.touches_border {
+            Err(Outcome::AtBorder)
+        } else if view.at_goal {
+            Err(Outcome::Converged)
+        } else if last {
+            Err(Outcome::NotConverged)
+        } else {
+            Ok(self.0.step(m, view)?)
+        })
     }
 }
 

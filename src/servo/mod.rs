@@ -7,6 +7,7 @@
 mod arm_task;
 pub mod cascade;
 mod design;
+pub mod engine;
 mod error;
 pub mod ibvs;
 mod observer;
@@ -18,6 +19,7 @@ mod state;
 pub mod supervised;
 
 pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
+pub use engine::{Guard, GuardInput, GuardKind, Guards, StepCap};
 pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
 pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
@@ -104,6 +106,16 @@ impl ToolMotion {
         )
     }
 
+    /// The motion of the rigid transform `i` in the tool frame (its
+    /// rotation as a rotation vector): the inverse of
+    /// [`to_isometry`](Self::to_isometry).
+    pub fn from_isometry(i: &Isometry3<f64>) -> Self {
+        Self {
+            translation: i.translation.vector,
+            rotation: i.rotation.scaled_axis(),
+        }
+    }
+
     /// Whether every component is finite (no NaN, no infinity).
     pub fn is_finite(&self) -> bool {
         self.translation
@@ -184,6 +196,13 @@ pub trait Servo {
     fn run<R: Arm + HandCamera>(&mut self, robot: &mut R) -> Result<ServoReport, ServoError> {
         self.run_observed(robot, &mut NoObserver)
     }
+
+    /// The checks every run of this servo makes ([`Guards`], saved with
+    /// the model): none by default.
+    fn guards(&self) -> &Guards;
+
+    /// The guards, to add one.
+    fn guards_mut(&mut self) -> &mut Guards;
 }
 
 /// The servos whose own `run_observed` gives a [`ServoReport`]: the trait
@@ -197,6 +216,14 @@ macro_rules! servo_by_own_run {
                 observer: &mut dyn Observer,
             ) -> Result<ServoReport, ServoError> {
                 $servo::run_observed(self, robot, observer)
+            }
+
+            fn guards(&self) -> &Guards {
+                &self.guards
+            }
+
+            fn guards_mut(&mut self) -> &mut Guards {
+                &mut self.guards
             }
         }
     )*};
@@ -218,6 +245,14 @@ impl Servo for CascadeServo {
         observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         CascadeServo::run_observed(self, robot, observer).map(|r| r.servo)
+    }
+
+    fn guards(&self) -> &Guards {
+        &self.guards
+    }
+
+    fn guards_mut(&mut self) -> &mut Guards {
+        &mut self.guards
     }
 }
 

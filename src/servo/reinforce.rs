@@ -167,10 +167,12 @@
 //! ```
 
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
+use super::engine::Guards;
+use super::engine::sweep::Sweep;
 use super::saved_learners;
 use super::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
-    ServoError, ServoReport, State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
+    ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
 };
 use crate::angle::wrap;
 use crate::learn::{
@@ -521,6 +523,8 @@ pub struct ReinforceServo {
     config: ReinforceConfig,
     episodes: usize,
     frozen: bool,
+    /// The checks of every episode.
+    pub(super) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -531,6 +535,8 @@ struct SavedServo {
     config: ReinforceConfig,
     episodes: usize,
     frozen: bool,
+    #[serde(default, skip_serializing_if = "Guards::is_empty")]
+    guards: Guards,
     /// Each mode's replay memory, oldest first (a table saves without it).
     #[serde(default)]
     memories: Vec<Vec<Transition>>,
@@ -546,6 +552,7 @@ impl From<ReinforceServo> for SavedServo {
             config: s.config,
             episodes: s.episodes,
             frozen: s.frozen,
+            guards: s.guards,
         }
     }
 }
@@ -569,6 +576,7 @@ impl TryFrom<SavedServo> for ReinforceServo {
             config: d.config,
             episodes: d.episodes,
             frozen: d.frozen,
+            guards: d.guards,
         })
     }
 }
@@ -745,6 +753,7 @@ impl ReinforceServo {
             config,
             episodes: 0,
             frozen: false,
+            guards: Guards::default(),
         })
     }
 
@@ -844,6 +853,7 @@ impl ReinforceServo {
             self.episodes,
             temperature,
             self.config.max_images,
+            &self.guards,
         );
         let result = self.learner.run(&mut task, &options, &mut rng);
         let (report, lost) = task.finish(result)?;
@@ -889,47 +899,30 @@ impl ReinforceServo {
             skipped: 0,
         };
         let planned = xs.len() * xs.len() + thetas.len();
-        let mut view = |robot: &mut R, motion: ToolMotion| -> Result<Option<State>, ServoError> {
-            robot.move_tool(&motion).map_err(arm_err)?;
-            let image = robot.grab().map_err(camera_err)?;
+        let mut sweep = Sweep::new(robot, observer, 0, planned);
+        let mut view = |motion: ToolMotion| -> Result<Option<State>, ServoError> {
+            let image = sweep.out_and_back(&motion)?;
             report.images += 1;
-            observer.teaching(&TeachEvent {
-                image: report.images,
-                planned,
-            });
             let state = self.encoder.observe(&image)?.1;
-            let back = motion.to_isometry().inverse();
-            robot
-                .move_tool(&ToolMotion {
-                    translation: back.translation.vector,
-                    rotation: back.rotation.scaled_axis(),
-                })
-                .map_err(arm_err)?;
             Ok(state.filter(|s| !s.touches_border))
         };
         // Codings on the grid: [i][j] at (xs[i], xs[j]); θ line at thetas[k].
         let mut plane = vec![vec![None; xs.len()]; xs.len()];
         for (i, &x) in xs.iter().enumerate() {
             for (j, &y) in xs.iter().enumerate() {
-                let s = view(
-                    robot,
-                    ToolMotion {
-                        translation: Vector3::new(x, y, 0.0),
-                        rotation: Vector3::zeros(),
-                    },
-                )?;
+                let s = view(ToolMotion {
+                    translation: Vector3::new(x, y, 0.0),
+                    rotation: Vector3::zeros(),
+                })?;
                 plane[i][j] = s.map(|s| codings(&s, &self.goal, &self.encoder));
             }
         }
         let mut line = Vec::with_capacity(thetas.len());
         for &t in &thetas {
-            let s = view(
-                robot,
-                ToolMotion {
-                    translation: Vector3::zeros(),
-                    rotation: Vector3::new(0.0, 0.0, t),
-                },
-            )?;
+            let s = view(ToolMotion {
+                translation: Vector3::zeros(),
+                rotation: Vector3::new(0.0, 0.0, t),
+            })?;
             line.push(s.map(|s| codings(&s, &self.goal, &self.encoder)));
         }
         report.skipped = plane.iter().flatten().filter(|s| s.is_none()).count()

@@ -355,6 +355,7 @@
 
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::cascade::{PerspectiveFeatures, TiltReading};
+use super::engine::Guards;
 use super::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
 };
@@ -869,6 +870,8 @@ pub struct ReinforceCascadeServo {
     config: ReinforceCascadeConfig,
     episodes: usize,
     frozen: bool,
+    /// The checks of every episode.
+    pub(super) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -879,6 +882,8 @@ struct SavedCascade {
     config: ReinforceCascadeConfig,
     episodes: usize,
     frozen: bool,
+    #[serde(default, skip_serializing_if = "Guards::is_empty")]
+    guards: Guards,
     /// Every mode's replay memory, in stage and mode order.
     #[serde(default)]
     memories: Vec<Vec<Transition>>,
@@ -904,6 +909,7 @@ impl From<ReinforceCascadeServo> for SavedCascade {
             config: s.config,
             episodes: s.episodes,
             frozen: s.frozen,
+            guards: s.guards,
         }
     }
 }
@@ -935,6 +941,7 @@ impl TryFrom<SavedCascade> for ReinforceCascadeServo {
             config: d.config,
             episodes: d.episodes,
             frozen: d.frozen,
+            guards: d.guards,
         })
     }
 }
@@ -957,6 +964,7 @@ impl ReinforceCascadeServo {
             config,
             episodes: 0,
             frozen: false,
+            guards: Guards::default(),
         })
     }
 
@@ -1085,6 +1093,7 @@ impl ReinforceCascadeServo {
             self.episodes,
             temperature,
             p.max_images,
+            &self.guards,
         );
         let mut result = Ok(());
         for pass in 0..self.config.max_passes {

@@ -49,10 +49,12 @@
 //! The whole loop runs on anything that is an [`Arm`] and a [`HandCamera`]:
 //! the simulated cell (`sim::Cell`) or a real robot.
 
+use super::engine::sweep::Sweep;
+use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::observer::TeachOffset;
 use super::{
-    Arm, Cycle, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport,
-    State, StateEncoder, TeachEvent, ToolMotion, arm_err, camera_err,
+    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
+    StateEncoder, ToolMotion,
 };
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
@@ -60,6 +62,7 @@ use crate::fuzzy::{
 };
 use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Preprocessor, Target};
+use image::RgbImage;
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -293,14 +296,7 @@ fn perturbation(dx: f64, dy: f64, dz: f64, dtheta: f64) -> ToolMotion {
 
 /// The motion that undoes `m`, in the tool frame after it.
 fn inverse(m: &ToolMotion) -> ToolMotion {
-    from_isometry(&m.to_isometry().inverse())
-}
-
-fn from_isometry(i: &nalgebra::Isometry3<f64>) -> ToolMotion {
-    ToolMotion {
-        translation: i.translation.vector,
-        rotation: i.rotation.scaled_axis(),
-    }
+    ToolMotion::from_isometry(&m.to_isometry().inverse())
 }
 
 /// The four controller outputs (t<sub>x</sub>, t<sub>y</sub>,
@@ -324,6 +320,8 @@ pub struct SupervisedServo {
     range: [(f64, f64); 4],
     limits: ServoLimits,
     teaching_images: usize,
+    /// The checks of every run.
+    pub(super) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -335,6 +333,8 @@ struct ServoData {
     range: [(f64, f64); 4],
     limits: ServoLimits,
     teaching_images: usize,
+    #[serde(default, skip_serializing_if = "Guards::is_empty")]
+    guards: Guards,
 }
 
 impl From<SupervisedServo> for ServoData {
@@ -347,6 +347,7 @@ impl From<SupervisedServo> for ServoData {
             range: s.range,
             limits: s.limits,
             teaching_images: s.teaching_images,
+            guards: s.guards,
         }
     }
 }
@@ -380,6 +381,7 @@ impl TryFrom<ServoData> for SupervisedServo {
             range: d.range,
             limits: d.limits,
             teaching_images: d.teaching_images,
+            guards: d.guards,
         })
     }
 }
@@ -424,7 +426,7 @@ impl SupervisedServo {
         let goal = *encoder.goal();
         let mut set = TrainingSet::new(4, 4)?;
         let mut rows = Vec::with_capacity(config.teach_samples);
-        let mut at = ToolMotion::default();
+        let mut sweep = Sweep::new(robot, observer, encoder.teaching_images(), planned);
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -432,11 +434,7 @@ impl SupervisedServo {
                 p[2] * config.teach_height,
                 p[3] * config.teach_rotation,
             );
-            // From the last perturbation straight to the next one.
-            let step = from_isometry(&(at.to_isometry().inverse() * out.to_isometry()));
-            robot.move_tool(&step).map_err(arm_err)?;
-            at = out;
-            let state = encoder.encode(&robot.grab().map_err(camera_err)?)?;
+            let state = encoder.encode(&sweep.visit(out.to_isometry())?)?;
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -447,12 +445,8 @@ impl SupervisedServo {
             ];
             set.push(&x, &y)?;
             rows.push((x, y));
-            observer.teaching(&TeachEvent {
-                image: encoder.teaching_images() + rows.len(),
-                planned,
-            });
         }
-        robot.move_tool(&inverse(&at)).map_err(arm_err)?;
+        sweep.finish()?;
         let images = encoder.teaching_images() + config.teach_samples;
         Self::fit(encoder, &set, &rows, config, images)
     }
@@ -519,6 +513,7 @@ impl SupervisedServo {
             range,
             limits: config.limits,
             teaching_images,
+            guards: Guards::default(),
         })
     }
 
@@ -641,42 +636,46 @@ impl SupervisedServo {
         robot: &mut R,
         observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
-        let mut report = ServoReport::start();
-        let mut damping = Damping::default();
-        for index in 0..self.limits.max_images {
-            let image = robot.grab().map_err(camera_err)?;
-            report.images = index + 1;
-            let (mask, state) = self.encoder.observe(&image)?;
-            report.last_state = state;
-            let decision = match &state {
-                None => Err(Outcome::Lost),
-                Some(s) if self.at_goal(s) && !s.touches_border => Err(Outcome::Converged),
-                Some(s) => self.damped_correction(s, damping.after(self.remaining(s)?))?,
-            };
-            // The last image of the budget is only judged, never acted on.
-            let decision = match decision {
-                Ok(_) if index + 1 == self.limits.max_images => Err(Outcome::NotConverged),
-                d => d,
-            };
-            observer.cycle(&Cycle {
-                index,
-                image: &image,
-                silhouette: &mask,
-                state: state.as_ref(),
-                motion: decision.as_ref().ok(),
-            });
-            match decision {
-                Ok(step) => {
-                    robot.move_tool(&step).map_err(arm_err)?;
-                    report.record_motion(&step);
-                }
-                Err(outcome) => {
-                    report.outcome = outcome;
-                    return Ok(report);
-                }
-            }
-        }
-        Ok(report)
+        let mut policy = SupervisedPolicy {
+            servo: self,
+            damping: Damping::default(),
+        };
+        engine::run(
+            robot,
+            &mut policy,
+            &self.guards,
+            self.limits.max_images,
+            observer,
+        )
+    }
+}
+
+/// The supervised servo's part of the run loop: its encoder, its judgement
+/// of arrival, its damped correction.
+struct SupervisedPolicy<'a> {
+    servo: &'a SupervisedServo,
+    damping: Damping,
+}
+
+impl Policy for SupervisedPolicy<'_> {
+    type Reading = ();
+
+    fn observe(&mut self, image: &RgbImage) -> Result<Observation<()>, ServoError> {
+        Observation::encoded(&self.servo.encoder, image)
+    }
+
+    fn decide(
+        &mut self,
+        _image: &RgbImage,
+        seen: &Observation<()>,
+        _last: bool,
+    ) -> Result<Decision, ServoError> {
+        let servo = self.servo;
+        Ok(match &seen.state {
+            None => Err(Outcome::Lost),
+            Some(s) if servo.at_goal(s) && !s.touches_border => Err(Outcome::Converged),
+            Some(s) => servo.damped_correction(s, self.damping.after(servo.remaining(s)?))?,
+        })
     }
 }
 

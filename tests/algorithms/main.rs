@@ -17,6 +17,7 @@ mod toy_cell;
 mod eigen_coding;
 mod eigen_pca;
 mod eigen_period;
+mod engine_guards;
 mod fuzz_public_api;
 mod fuzz_saved_models;
 mod fuzzy_fit;

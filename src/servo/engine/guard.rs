@@ -1,0 +1,151 @@
+//! Guards: the checks that must hold in every servo, written once and
+//! called by the run loop ([`super`]) of every servo at the same three
+//! points of a cycle.
+//!
+//! A guard sees each cycle's image, silhouette and state and the tool's
+//! motion since the run's start ([`GuardInput`]). Before the servo decides
+//! it may end the run ([`Guard::before_decision`], e.g. the camera mount
+//! moved); it may refuse or shorten the motion the servo proposes
+//! ([`Guard::bound`], e.g. a safety envelope); and it may overrule the
+//! servo's own [`Outcome::Converged`] ([`Guard::confirm`], e.g. a reading
+//! that is not to be trusted there), so that no check of another servo's
+//! making is skipped because a servo's loop forgot it.
+//!
+//! A servo holds its [`Guards`], saved with its model (an empty set, the
+//! default, is not written, so files saved before guards existed load and
+//! files without guards are as before). Each run works on a fresh copy, so
+//! what a guard keeps during a run starts anew with every run.
+
+use super::StepCap;
+use crate::servo::{Outcome, State, ToolMotion};
+use crate::vision::Mask;
+use image::RgbImage;
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+
+/// What a guard sees each cycle.
+#[derive(Debug, Clone, Copy)]
+pub struct GuardInput<'a> {
+    /// The image's number in this run, from 0.
+    pub index: usize,
+    /// The hand camera's frame.
+    pub image: &'a RgbImage,
+    /// The silhouette the front end made of it.
+    pub silhouette: &'a Mask,
+    /// The encoded state, where a part was seen.
+    pub state: Option<&'a State>,
+    /// The tool's motion since the run's start, in the tool frame at the
+    /// start (the product of the motions made so far).
+    pub travelled: &'a Isometry3<f64>,
+}
+
+/// A check every servo's run loop makes (see the [module docs](self)).
+/// Every method has a default that lets the cycle go on unchanged.
+pub trait Guard {
+    /// Before the loop acts on a cycle: `Some(outcome)` ends the run with
+    /// it, no motion made.
+    fn before_decision(&mut self, _input: &GuardInput<'_>) -> Option<Outcome> {
+        None
+    }
+
+    /// The proposed motion: `Err(outcome)` refuses it and ends the run;
+    /// `Ok(motion)` may shorten it.
+    fn bound(
+        &mut self,
+        _input: &GuardInput<'_>,
+        motion: ToolMotion,
+    ) -> Result<ToolMotion, Outcome> {
+        Ok(motion)
+    }
+
+    /// When the servo's own judgement is [`Outcome::Converged`]:
+    /// `Some(outcome)` replaces it (honesty checks).
+    fn confirm(&mut self, _input: &GuardInput<'_>) -> Option<Outcome> {
+        None
+    }
+}
+
+/// Declares the guards a servo can hold and save: one variant per guard
+/// type, its `From` and its dispatch. A new guard is one more line here.
+macro_rules! guard_kinds {
+    ($($(#[$doc:meta])* $variant:ident($guard:ty),)*) => {
+        /// One guard of a [`Guards`] set, as saved with a servo's model.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[non_exhaustive]
+        pub enum GuardKind {
+            $($(#[$doc])* $variant($guard),)*
+        }
+
+        impl GuardKind {
+            fn guard(&mut self) -> &mut dyn Guard {
+                match *self {
+                    $(GuardKind::$variant(ref mut g) => g,)*
+                }
+            }
+        }
+
+        $(impl From<$guard> for GuardKind {
+            fn from(g: $guard) -> Self {
+                GuardKind::$variant(g)
+            }
+        })*
+    };
+}
+
+guard_kinds! {
+    /// A cap on every motion's size ([`StepCap`]).
+    StepCap(StepCap),
+}
+
+/// The guards a servo holds, called in the order they were added: the
+/// first to end the run or refuse a motion decides. Empty by default.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Guards {
+    list: Vec<GuardKind>,
+}
+
+impl Guards {
+    /// No guards: the default.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `guard` after those already held.
+    pub fn push(&mut self, guard: impl Into<GuardKind>) {
+        self.list.push(guard.into());
+    }
+
+    /// Whether no guard is held.
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// The guards held, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &GuardKind> {
+        self.list.iter()
+    }
+
+    /// The first guard's ending of the run before the decision, if any.
+    pub(crate) fn before_decision(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
+        self.list
+            .iter_mut()
+            .find_map(|g| g.guard().before_decision(input))
+    }
+
+    /// `motion` bounded by every guard in turn, or the first refusal.
+    pub(crate) fn bound(
+        &mut self,
+        input: &GuardInput<'_>,
+        motion: ToolMotion,
+    ) -> Result<ToolMotion, Outcome> {
+        self.list
+            .iter_mut()
+            .try_fold(motion, |m, g| g.guard().bound(input, m))
+    }
+
+    /// The first guard's replacement of a [`Outcome::Converged`], if any.
+    pub(crate) fn confirm(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
+        self.list.iter_mut().find_map(|g| g.guard().confirm(input))
+    }
+}

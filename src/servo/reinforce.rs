@@ -1052,7 +1052,7 @@ impl Persist for ReinforceServo {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::servo::{Cycle, LearnerEvent};
+    use crate::servo::{Cycle, LearnerEvent, TeachEvent};
     use image::Rgb;
     use rand::Rng;
     use std::convert::Infallible;

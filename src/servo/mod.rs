@@ -4,28 +4,23 @@
 //! Nothing here knows where the camera is: a controller sees images and
 //! commands [`ToolMotion`]s, which is what makes the method calibration-free.
 
-mod arm_task;
 pub mod cascade;
-mod design;
 pub mod engine;
 mod error;
 pub mod ibvs;
-mod observer;
-pub mod reinforce;
-pub mod reinforce_cascade;
-mod report;
-mod saved_learners;
+mod rl;
 mod state;
 pub mod supervised;
 
 pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
+pub use engine::observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
+pub use engine::report::{Outcome, ServoReport};
 pub use engine::{Guard, GuardInput, GuardKind, Guards, StepCap};
 pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
-pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
 pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
-pub use report::{Outcome, ServoReport};
+pub use rl::{reinforce, reinforce_cascade};
 pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
     Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,

@@ -15,8 +15,11 @@
 //! judgement from their task (`arm_task`). The servos that teach by
 //! perturbation visit their designs with the one [`sweep`].
 
+pub(crate) mod design;
 mod guard;
 mod judgement;
+pub(crate) mod observer;
+pub(crate) mod report;
 mod step_cap;
 pub(crate) mod sweep;
 

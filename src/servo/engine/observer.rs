@@ -34,7 +34,7 @@
 //! assert_eq!((count.cycles, count.motions), (2, 1));
 //! ```
 
-use super::{ServoReport, State, ToolMotion};
+use crate::servo::{ServoReport, State, ToolMotion};
 use crate::vision::Mask;
 use image::RgbImage;
 

@@ -8,7 +8,7 @@
 //! border and a state outside what was taught are outcomes of their own,
 //! so a caller can re-teach, keep learning or give up.
 
-use super::State;
+use crate::servo::State;
 use serde::{Deserialize, Serialize};
 
 /// How a servo run ended.
@@ -95,7 +95,7 @@ impl ServoReport {
     }
 
     /// Counts one commanded motion.
-    pub(crate) fn record_motion(&mut self, motion: &super::ToolMotion) {
+    pub(crate) fn record_motion(&mut self, motion: &crate::servo::ToolMotion) {
         self.motions += 1;
         self.largest_translation = self.largest_translation.max(motion.translation.norm());
         self.largest_rotation = self.largest_rotation.max(motion.rotation.norm());

@@ -160,7 +160,7 @@ use super::{
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
 use crate::persist::{self, Persist, PersistError};
-use crate::vision::{Mask, Moments, Preprocessor};
+use crate::vision::{Mask, Moments, Preprocessor, Target};
 use image::RgbImage;
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -493,7 +493,7 @@ impl CascadeConfig {
 
 /// `n` points of a 6-D Halton design in [−1, 1]⁶, shifted by `seed`.
 fn design(n: usize, seed: u64) -> Vec<[f64; 6]> {
-    super::design::halton(n, seed, 0xD1B5_4A32_D192_ED03)
+    super::engine::design::halton(n, seed, 0xD1B5_4A32_D192_ED03)
 }
 
 /// The pose of a perturbation in the goal's tool frame:
@@ -752,7 +752,7 @@ pub struct CascadeServo {
     limits: CascadeLimits,
     teaching_images: usize,
     /// The checks of every run.
-    pub(super) guards: Guards,
+    pub(crate) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -887,6 +887,12 @@ impl CascadeServo {
     /// The planar servo of the x/y, θ and height stages.
     pub fn planar(&self) -> &SupervisedServo {
         &self.planar
+    }
+
+    /// Selects the target silhouette by `target` from now on, for every
+    /// stage (see [`StateEncoder::set_target`](super::StateEncoder::set_target)).
+    pub fn set_target(&mut self, target: Target) -> Result<(), ServoError> {
+        self.planar.set_target(target)
     }
 
     /// Images grabbed to teach it, all stages.

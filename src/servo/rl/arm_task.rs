@@ -1,8 +1,8 @@
 //! The arm as a [`Task`] of the learners: one episode of a
 //! reinforcement-learning servo on the hand camera's images.
 //!
-//! Shared by [`super::ReinforceServo`] (x/y and θ) and
-//! [`super::ReinforceCascadeServo`] (perspective, x/y, θ and height): they
+//! Shared by [`crate::servo::ReinforceServo`] (x/y and θ) and
+//! [`crate::servo::ReinforceCascadeServo`] (perspective, x/y, θ and height): they
 //! differ only in what an image codes to, when a mode is at its goal and
 //! what an action moves, which a [`Coder`] says. The task grabs an image
 //! only after the arm moved, so every mode judges the same image until the
@@ -10,18 +10,18 @@
 //! names) before any motion from a view that forbids one.
 //!
 //! The learners drive the cycles, so the run loop is not the engine's
-//! [`engine::run`](super::engine), but every cycle goes through the same
+//! [`engine::run`](crate::servo::engine), but every cycle goes through the same
 //! pieces: the servo's guards may end the episode on each new image before
 //! anything is decided on it, and the engine's [`judge`] bounds every
 //! motion, applies the image budget and confirms a convergence.
 
-use super::ReinforceConfig;
-use super::engine::{Decision, GuardInput, Guards, judge};
-use super::{
+use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
+use crate::servo::ReinforceConfig;
+use crate::servo::engine::{Decision, GuardInput, Guards, judge};
+use crate::servo::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
 };
-use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
 use crate::vision::Mask;
 use image::RgbImage;
 use nalgebra::Isometry3;

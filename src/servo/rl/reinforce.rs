@@ -1,7 +1,7 @@
 //! Fine-positioning by reinforcement learning, online on the arm (paper
 //! §6.1, §7.3, §7.4, Fig. 13).
 //!
-//! The supervised servo of [`super::supervised`] learns its mapping once,
+//! The supervised servo of [`crate::servo::supervised`] learns its mapping once,
 //! from perturbation motions, and then only applies it: if the hand-eye
 //! configuration changes, it "will not react to the changes by itself"
 //! (§7.3). The [`ReinforceServo`] makes no such separation. Every
@@ -167,19 +167,19 @@
 //! ```
 
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
-use super::engine::Guards;
-use super::engine::sweep::Sweep;
 use super::saved_learners;
-use super::{
-    Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
-    ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
-};
 use crate::angle::wrap;
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
     QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
 };
 use crate::persist::{self, Persist, PersistError};
+use crate::servo::engine::Guards;
+use crate::servo::engine::sweep::Sweep;
+use crate::servo::{
+    Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
+    ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
+};
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
 use nalgebra::Vector3;
@@ -524,7 +524,7 @@ pub struct ReinforceServo {
     episodes: usize,
     frozen: bool,
     /// The checks of every episode.
-    pub(super) guards: Guards,
+    pub(crate) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]

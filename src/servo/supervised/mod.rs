@@ -49,9 +49,9 @@
 //! The whole loop runs on anything that is an [`Arm`] and a [`HandCamera`]:
 //! the simulated cell (`sim::Cell`) or a real robot.
 
+use super::engine::observer::TeachOffset;
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
-use super::observer::TeachOffset;
 use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion,
@@ -283,7 +283,7 @@ impl SupervisedConfig {
 /// `n` points of a 4-D Halton design in [−1, 1]⁴, shifted by `seed` (the
 /// same seed gives the same design).
 fn design(n: usize, seed: u64) -> Vec<[f64; 4]> {
-    super::design::halton(n, seed, 0x9E37_79B9_7F4A_7C15)
+    super::engine::design::halton(n, seed, 0x9E37_79B9_7F4A_7C15)
 }
 
 /// The motion of a perturbation (dx, dy, dz, dθ) in the goal's tool frame.
@@ -321,7 +321,7 @@ pub struct SupervisedServo {
     limits: ServoLimits,
     teaching_images: usize,
     /// The checks of every run.
-    pub(super) guards: Guards,
+    pub(crate) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]

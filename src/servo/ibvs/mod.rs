@@ -710,7 +710,7 @@ pub struct IbvsServo {
     normal: Vector3<f64>,
     goal_distance: f64,
     /// The checks of every run.
-    pub(super) guards: Guards,
+    pub(crate) guards: Guards,
 }
 
 impl IbvsServo {

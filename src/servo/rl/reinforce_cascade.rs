@@ -1,7 +1,7 @@
 //! Six degrees of freedom by reinforcement learning: the cascade of
 //! Fig. 10 as a `graspLearnerCascade` of Q-learners (paper §6.2, §7.4).
 //!
-//! The [`CascadeServo`](super::CascadeServo) applies one taught B-spline
+//! The [`CascadeServo`](crate::servo::CascadeServo) applies one taught B-spline
 //! fuzzy controller per stage. The [`ReinforceCascadeServo`] runs the same
 //! four stages, in the same order, as a [`GraspLearnerCascade`] whose
 //! policies are learned on the arm, episode after episode, from rewards
@@ -14,7 +14,7 @@
 //!    taught perspective reading gives (radians, 0 at the goal view);
 //! 2. **x/y, θ, height** ([`SUBTASKS`]`[1]`): the translation-learner
 //!    ([`TRANSLATION`], `±x`, `±y`) and the rotation-learner ([`ROTATION`],
-//!    `±θ`) with the states of [`ReinforceServo`](super::ReinforceServo),
+//!    `±θ`) with the states of [`ReinforceServo`](crate::servo::ReinforceServo),
 //!    and the height-learner ([`HEIGHT`], `±z` along the tool axis) whose
 //!    state is the scale change √(area / goal area) − 1 of the silhouette
 //!    (§4.2, "Height Perception"); each of these decoupled from the others
@@ -84,7 +84,7 @@
 //!
 //! So each stage's state is its coding with the other stages' share taken
 //! out, by the taught planar servo's image Jacobian J (motion ≈ J · Δs,
-//! [`SupervisedServo::remaining`](super::SupervisedServo::remaining)),
+//! [`SupervisedServo::remaining`](crate::servo::SupervisedServo::remaining)),
 //! and expressed in the raw coding's own units, so that the tables, step
 //! gains and tolerances keep their meaning: x/y is J's x/y reading mapped
 //! back through the inverse of J's x/y block (reference pixels), height is
@@ -116,10 +116,10 @@
 //! [`StateEncoder`], and a reading of the tilt. Tilt has no simple image
 //! cue (a tilt and a translation move the part's image alike), so the
 //! perspective state is the reading of a taught
-//! [`CascadeServo`](super::CascadeServo) (its normalised silhouette moments
+//! [`CascadeServo`](crate::servo::CascadeServo) (its normalised silhouette moments
 //! and table-texture gradient, projected by a regression taught from the
 //! arm's own tilt perturbations, coarse-to-fine; see
-//! [`super::cascade`]). [`teach`](ReinforceCascadeServo::teach) teaches it
+//! [`crate::servo::cascade`]). [`teach`](ReinforceCascadeServo::teach) teaches it
 //! (at most 200 images per part, all stages); its controllers are not used
 //! to move the arm — which action to take, and how far, is only learned:
 //! from fresh, optimistic tables, by Boltzmann exploration on a temperature
@@ -203,7 +203,7 @@
 //!   16 of 20 within after the mount change (runs ended 0.55–0.83° off in
 //!   θ, every coding within); 0.1°, 19/20 (median 12) and 18/20 (14);
 //!   0.05° with θ within 0.1°, 20/20 (14) and 14/20 (12); the outline
-//!   placed to a fraction of a pixel ([`Outline::Subpixel`](super::Outline::Subpixel),
+//!   placed to a fraction of a pixel ([`Outline::Subpixel`](crate::servo::Outline::Subpixel),
 //!   the crop reading the coverage: rms straying 0.18° on the default
 //!   mount but 0.34° after seed 5) with crop 48, 20/20 (11) and 17/20
 //!   (12), and with crop 96 and the 0.05° step, 20/20 (10) and 20/20 (12)
@@ -354,21 +354,20 @@
 //! ```
 
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
-use super::cascade::{PerspectiveFeatures, TiltReading};
-use super::engine::Guards;
 use super::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
-};
-use super::{
-    Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
-    ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
-    saved_learners,
 };
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
 };
 use crate::persist::{self, Persist, PersistError};
+use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
+use crate::servo::engine::Guards;
+use crate::servo::{
+    Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
+    ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
+};
 use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
 use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
@@ -871,7 +870,7 @@ pub struct ReinforceCascadeServo {
     episodes: usize,
     frozen: bool,
     /// The checks of every episode.
-    pub(super) guards: Guards,
+    pub(crate) guards: Guards,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -1069,7 +1068,7 @@ impl ReinforceCascadeServo {
     /// are all within their tolerances (with the fine tilt reading); a lost
     /// part, a silhouette at the border and a view beyond the coded ranges
     /// stop the run before any further motion. `observer` sees every cycle
-    /// and learner action ([`super::LearnerEvent::mode`] names the
+    /// and learner action ([`crate::servo::LearnerEvent::mode`] names the
     /// learner: [`TILT_X`], [`TILT_Y`], [`TRANSLATION`], [`ROTATION`],
     /// [`HEIGHT`]).
     pub fn run_observed<R: Arm + HandCamera>(

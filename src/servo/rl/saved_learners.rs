@@ -3,8 +3,8 @@
 //! replay memories (saved beside the tables) must fit them.
 
 use super::reinforce::check_goal;
-use super::{MAX_EPISODES, ServoError, State};
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
+use crate::servo::{MAX_EPISODES, ServoError, State};
 
 /// Checks what every saved servo carries besides its tables: the
 /// configuration's validation, the episode count (at most

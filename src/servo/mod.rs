@@ -29,6 +29,12 @@ pub use supervised::{
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+mod motion;
+mod robot;
+
+pub use motion::*;
+pub use robot::*;
+
 /// Most images one run of any servo may grab, and so most motions it may
 /// command: 1,000, some hundred times what a run needs. Every servo's
 /// `max_images` (and the Q-learners' `max_rounds` and `max_steps`, which
@@ -41,112 +47,6 @@ pub const MAX_RUN_IMAGES: usize = 1_000;
 /// schedule's clock), as saved: 2³⁰, far beyond any training; a loaded
 /// count above it is refused, and the count stops there.
 pub const MAX_EPISODES: usize = 1 << 30;
-
-/// One degree of freedom of the tool, in the tool frame (paper §3:
-/// t<sub>x</sub>, t<sub>y</sub>, t<sub>z</sub>, r<sub>x</sub>, r<sub>y</sub>, r<sub>z</sub>).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Dof {
-    /// Translation along the tool's x axis.
-    Tx,
-    /// Translation along the tool's y axis.
-    Ty,
-    /// Translation along the tool's z axis (the approach direction).
-    Tz,
-    /// Rotation about the tool's x axis.
-    Rx,
-    /// Rotation about the tool's y axis.
-    Ry,
-    /// Rotation about the tool's z axis.
-    Rz,
-}
-
-impl Dof {
-    /// All six, in the paper's order.
-    pub const ALL: [Dof; 6] = [Dof::Tx, Dof::Ty, Dof::Tz, Dof::Rx, Dof::Ry, Dof::Rz];
-
-    /// The motion of `amount` (metres or radians) along this degree of freedom.
-    pub fn motion(self, amount: f64) -> ToolMotion {
-        let mut m = ToolMotion::default();
-        match self {
-            Dof::Tx => m.translation.x = amount,
-            Dof::Ty => m.translation.y = amount,
-            Dof::Tz => m.translation.z = amount,
-            Dof::Rx => m.rotation.x = amount,
-            Dof::Ry => m.rotation.y = amount,
-            Dof::Rz => m.rotation.z = amount,
-        }
-        m
-    }
-}
-
-/// A relative motion of the tool, expressed in the current tool frame.
-///
-/// `translation` is in metres; `rotation` is a rotation vector (axis times
-/// angle, radians). The motion is applied as one rigid transform: the new
-/// tool pose is `current * Isometry3(translation, exp(rotation))`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct ToolMotion {
-    /// Translation in the tool frame, metres. Default zero.
-    pub translation: Vector3<f64>,
-    /// Rotation vector in the tool frame, radians. Default zero.
-    pub rotation: Vector3<f64>,
-}
-
-impl ToolMotion {
-    /// The motion as a rigid transform in the tool frame.
-    pub fn to_isometry(&self) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::from(self.translation),
-            UnitQuaternion::from_scaled_axis(self.rotation),
-        )
-    }
-
-    /// The motion of the rigid transform `i` in the tool frame (its
-    /// rotation as a rotation vector): the inverse of
-    /// [`to_isometry`](Self::to_isometry).
-    pub fn from_isometry(i: &Isometry3<f64>) -> Self {
-        Self {
-            translation: i.translation.vector,
-            rotation: i.rotation.scaled_axis(),
-        }
-    }
-
-    /// Whether every component is finite (no NaN, no infinity).
-    pub fn is_finite(&self) -> bool {
-        self.translation
-            .iter()
-            .chain(self.rotation.iter())
-            .all(|v| v.is_finite())
-    }
-}
-
-/// A robot arm that can move its tool relative to the current tool frame.
-///
-/// The real PUMA 260 and the simulated testbed both implement it; the
-/// controllers need nothing else of the arm.
-pub trait Arm {
-    /// Why a motion failed (unreachable, joint limit, hardware fault, …).
-    type Error: std::error::Error + Send + Sync + 'static;
-
-    /// Moves the tool by `motion`, in the current tool frame, and waits until
-    /// the arm has settled.
-    fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), Self::Error>;
-
-    /// The current joint positions (radians for revolute joints), where
-    /// the arm reports them; no servo needs them. Default `None`.
-    fn joint_positions(&self) -> Option<Vec<f64>> {
-        None
-    }
-}
-
-/// The camera in the hand.
-pub trait HandCamera {
-    /// Why a frame could not be grabbed.
-    type Error: std::error::Error + Send + Sync + 'static;
-
-    /// Grabs one RGB frame.
-    fn grab(&mut self) -> Result<image::RgbImage, Self::Error>;
-}
 
 /// A taught visual servo: from a coarse start, it moves the tool by
 /// hand-camera images alone until the image shows the goal view, and

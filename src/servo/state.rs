@@ -134,6 +134,24 @@ impl State {
             (self.area / goal.area).sqrt() - 1.0,
         ]
     }
+
+    /// Checks that this state can be a goal view's: finite, with an area
+    /// of at least one pixel ([`ServoError::Corrupt`] otherwise), and clear
+    /// of the image border ([`ServoError::GoalAtBorder`]).
+    pub(crate) fn check_goal(&self) -> Result<(), ServoError> {
+        let finite = self.centroid.x.is_finite()
+            && self.centroid.y.is_finite()
+            && self.orientation.is_finite()
+            && self.area.is_finite()
+            && self.area >= 1.0;
+        if !finite {
+            return Err(ServoError::Corrupt("goal state not finite".into()));
+        }
+        if self.touches_border {
+            return Err(ServoError::GoalAtBorder);
+        }
+        Ok(())
+    }
 }
 
 /// How the orientation is coded, as chosen at teaching time.

@@ -15,8 +15,7 @@
 //! anything is decided on it, and the engine's [`judge`] bounds every
 //! motion, applies the image budget and confirms a convergence.
 
-use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
-use crate::servo::ReinforceConfig;
+use crate::learn::{LearnError, Mode, QLearnerEr, Task, Transition};
 use crate::servo::engine::{Decision, GuardInput, Guards, judge};
 use crate::servo::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
@@ -25,8 +24,7 @@ use crate::servo::{
 use crate::vision::Mask;
 use image::RgbImage;
 use nalgebra::Isometry3;
-use rand::{RngCore, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngCore;
 
 /// What the images of one servo code to, and what its actions do.
 pub(super) trait Coder {
@@ -298,35 +296,6 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
         self.coder.coding(&c, mode)?;
         Ok(self.coder.reached(&c, mode))
     }
-}
-
-/// How an episode of a servo with `config` runs after `episodes` learning
-/// episodes, its modes sharing the images by `turns`: greedy and without
-/// learning when `frozen`, else at the schedule's temperature; its random
-/// stream is stream `episodes` of the seed, so the same seed and tables
-/// give the same episodes.
-pub(super) fn episode_options(
-    config: &ReinforceConfig,
-    turns: Turns,
-    episodes: usize,
-    frozen: bool,
-) -> Result<(RunOptions, Option<f64>, ChaCha8Rng), ServoError> {
-    let learn = !frozen;
-    let (selection, temperature) = if learn {
-        let t = config.schedule.temperature(episodes)?;
-        (Selection::explore(t)?, Some(t))
-    } else {
-        (Selection::Greedy, None)
-    };
-    let options = RunOptions {
-        selection,
-        learn,
-        max_rounds: config.max_rounds,
-        turns,
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    rng.set_stream(episodes as u64);
-    Ok((options, temperature, rng))
 }
 
 /// Teaches the modes among `modes` that made the `lost` motion (from

@@ -2,7 +2,6 @@
 //! the tables must match the configuration they are loaded with, and the
 //! replay memories (saved beside the tables) must fit them.
 
-use super::reinforce::check_goal;
 use crate::learn::{Axis, Mode, QLearner, QLearnerEr, Transition};
 use crate::servo::{MAX_EPISODES, ServoError, State};
 
@@ -21,7 +20,8 @@ pub(super) fn check_saved(
         )));
     }
     config.map_err(|e| ServoError::Corrupt(format!("config: {e}")))?;
-    check_goal(goal).map_err(|e| ServoError::Corrupt(format!("goal: {e}")))
+    goal.check_goal()
+        .map_err(|e| ServoError::Corrupt(format!("goal: {e}")))
 }
 
 /// Each mode's replay memory, oldest first.

@@ -353,10 +353,6 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
-use super::reinforce::{
-    REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
-};
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
@@ -364,6 +360,11 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;
+use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
+use crate::servo::rl::reinforce::{
+    REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, codings, reached,
+};
+use crate::servo::rl::saved_learners;
 use crate::servo::{
     Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
     ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -372,6 +373,12 @@ use crate::vision::{Mask, Preprocessor};
 use image::RgbImage;
 use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 use serde::{Deserialize, Serialize};
+
+mod coder;
+mod config;
+
+use coder::*;
+pub use config::*;
 
 /// The task mode of the perspective-learner's first mode (actions `+r_x`,
 /// `−r_x`, a tilt about the tool's x axis; state the remaining tilt about
@@ -389,474 +396,6 @@ pub const SUBTASKS: [&str; 2] = ["perspective", "x/y/θ/height"];
 
 /// The discount `γ` of the cascade's tables (see the module docs).
 const DISCOUNT: f64 = 0.5;
-
-/// How the reinforcement-learning cascade codes, steps, learns and stops.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ReinforceCascadeConfig {
-    /// The x/y and θ learners, and what the whole cascade shares: the
-    /// exploration schedule, per-activation step budget, rounds of a
-    /// learner's modes, image budget (here of the whole run), lost
-    /// penalty, out-of-range factor and seed. Default
-    /// [`ReinforceConfig::default`] with `tolerance_px` 0.3,
-    /// `tolerance_angle` 0.15° (both judged on the decoupled codings, see
-    /// the module docs), `max_images`
-    /// 40, `max_steps` 6, `max_rounds` 8, `rotation_step.min` 0.05° (see
-    /// the module docs, "The nut's θ code"), and the plain distance
-    /// reduction as reward (`distance_discount` `Some(1.0)`).
-    pub planar: ReinforceConfig,
-    /// The perspective goal holds when the fine tilt reading lies within
-    /// this about each tool axis, radians. Default 0.15° (0.00262).
-    pub tilt_tolerance: f64,
-    /// Where only the coarse reading is available, the perspective stage
-    /// hands over once it reads within this, radians, unless every other
-    /// stage is at its goal. Default 0.8°.
-    pub coarse_tilt_tolerance: f64,
-    /// Range of the tilt coding, ± radians per axis. Default 12°.
-    pub tilt_range: f64,
-    /// Tilt bins per axis (asinh-spaced). Default 16.
-    pub tilt_bins: usize,
-    /// Scale of the tilt bins' asinh warp, radians. Default 0.2°.
-    pub tilt_scale: f64,
-    /// Tilt step: radians per radian of reading, clamped (projected).
-    /// Default gain 0.8, min 0.05°, max 9°.
-    pub tilt_step: VariableStep,
-    /// The perspective table. Default [`QTableConfig::default`] with a
-    /// distance gain of 20 per radian and 4 replays per step.
-    pub tilt_table: QTableConfig,
-    /// The height goal holds within this scale change (of the decoupled
-    /// height coding). Default 0.003.
-    pub height_tolerance: f64,
-    /// Range of the height coding, ± scale change. Default 0.3.
-    pub height_range: f64,
-    /// Height bins (asinh-spaced). Default 16.
-    pub height_bins: usize,
-    /// Scale of the height bins' asinh warp. Default 0.002.
-    pub height_scale: f64,
-    /// Height step: metres per unit of scale change, clamped (projected).
-    /// Default gain 56 mm (about 0.8 of the distance at 70 mm), min
-    /// 0.05 mm, max 8 mm.
-    pub height_step: VariableStep,
-    /// The height table. Default [`QTableConfig::default`] with a distance
-    /// gain of 20 per unit and 4 replays per step.
-    pub height_table: QTableConfig,
-    /// Passes of the whole cascade per run, ≥ 1. Default 6.
-    pub max_passes: usize,
-    /// Imagined states per mode planned after every learning episode from
-    /// the measured action effects ([`Mode::plan`], Dyna-Q), at most
-    /// 100,000. Default 500.
-    pub planning_sweeps: usize,
-    /// How the modes of each learner share the images: together (every
-    /// mode not at its goal acts on the same image, one motion for all) or
-    /// alternating (§6.1, one image per action). Default
-    /// [`Turns::Together`] (see the module docs).
-    #[serde(default = "together")]
-    pub turns: Turns,
-}
-
-fn together() -> Turns {
-    Turns::Together
-}
-
-impl Default for ReinforceCascadeConfig {
-    fn default() -> Self {
-        let base = ReinforceConfig::default();
-        let table = |t: QTableConfig, distance_gain| QTableConfig {
-            shaping: RewardShaping {
-                distance_gain,
-                distance_discount: Some(1.0),
-                ..t.shaping
-            },
-            discount: DISCOUNT,
-            ..t
-        };
-        let planar = ReinforceConfig {
-            tolerance_px: 0.3,
-            tolerance_angle: 0.15f64.to_radians(),
-            max_images: 40,
-            max_steps: 6,
-            max_rounds: 8,
-            rotation_step: VariableStep {
-                min: 0.05f64.to_radians(),
-                ..base.rotation_step
-            },
-            translation_table: table(
-                base.translation_table,
-                base.translation_table.shaping.distance_gain,
-            ),
-            rotation_table: table(
-                base.rotation_table,
-                base.rotation_table.shaping.distance_gain,
-            ),
-            ..base
-        };
-        let table = |distance_gain| table(base.rotation_table, distance_gain);
-        Self {
-            planar,
-            tilt_tolerance: 0.15f64.to_radians(),
-            coarse_tilt_tolerance: 0.8f64.to_radians(),
-            tilt_range: 12f64.to_radians(),
-            tilt_bins: 16,
-            tilt_scale: 0.2f64.to_radians(),
-            tilt_step: VariableStep {
-                min: 0.05f64.to_radians(),
-                max: 9f64.to_radians(),
-                gain: 0.8,
-            },
-            tilt_table: table(20.0),
-            height_tolerance: 0.003,
-            height_range: 0.3,
-            height_bins: 16,
-            height_scale: 0.002,
-            height_step: VariableStep {
-                min: 0.05e-3,
-                max: 8e-3,
-                gain: 56e-3,
-            },
-            height_table: table(20.0),
-            max_passes: 6,
-            planning_sweeps: 500,
-            turns: Turns::Together,
-        }
-    }
-}
-
-fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
-    ServoError::InvalidConfig {
-        name,
-        value,
-        expected,
-    }
-}
-
-impl ReinforceCascadeConfig {
-    /// Checks every field against its stated range.
-    pub fn validate(&self) -> Result<(), ServoError> {
-        self.planar.validate()?;
-        for (name, v) in [
-            ("tilt_tolerance", self.tilt_tolerance),
-            ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
-            ("tilt_range", self.tilt_range),
-            ("tilt_scale", self.tilt_scale),
-            ("height_tolerance", self.height_tolerance),
-            ("height_range", self.height_range),
-            ("height_scale", self.height_scale),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(name, v, "finite and > 0"));
-            }
-        }
-        for (name, bins) in [
-            ("tilt_bins", self.tilt_bins),
-            ("height_bins", self.height_bins),
-        ] {
-            if !(2..=256).contains(&bins) {
-                return Err(invalid(name, bins as f64, "in [2, 256]"));
-            }
-        }
-        StepSize::Variable(self.tilt_step).validate()?;
-        StepSize::Variable(self.height_step).validate()?;
-        self.tilt_table.validate()?;
-        self.height_table.validate()?;
-        if !(1..=100).contains(&self.max_passes) {
-            return Err(invalid("max_passes", self.max_passes as f64, "in [1, 100]"));
-        }
-        if self.planning_sweeps > 100_000 {
-            return Err(invalid(
-                "planning_sweeps",
-                self.planning_sweeps as f64,
-                "at most 100000",
-            ));
-        }
-        Ok(())
-    }
-
-    /// The teaching of the state codings the figures of the module docs
-    /// were measured with: [`CascadeConfig::default`] with the eigenspace
-    /// crop sampled 96 a side (not 48), about one sample per pixel of a
-    /// nut-sized silhouette, so that the orientation code of a part
-    /// without a long axis reads every pixel its outline crosses rather
-    /// than every other one, and the perspective projection's ridge 0.01
-    /// (not 0.001), so that the fine tilt reading, fitted on 50 views,
-    /// does not read the tilt–translation trade-off's noise as tilt (see
-    /// the module docs, "Choices").
-    pub fn teaching() -> CascadeConfig {
-        let mut teaching = CascadeConfig::default();
-        teaching.planar.encoder.crop_size = 96;
-        teaching.ridge = 0.01;
-        teaching
-    }
-
-    /// Whether the coding `c` of `mode` lies within its goal tolerance
-    /// (the fine tilt tolerance for the tilt modes).
-    fn within(&self, mode: usize, c: &[f64]) -> bool {
-        match mode {
-            TRANSLATION => c[0].hypot(c[1]) <= self.planar.tolerance_px,
-            ROTATION => c[0].abs() <= self.planar.tolerance_angle,
-            TILT_X | TILT_Y => c[0].abs() <= self.tilt_tolerance,
-            _ => c[0].abs() <= self.height_tolerance,
-        }
-    }
-
-    /// The cascade of two learners with fresh tables: perspective (tilt x,
-    /// tilt y) and x/y/θ/height (the two modes of
-    /// [`ReinforceConfig::learner`] and height).
-    pub fn learners(&self) -> Result<GraspLearnerCascade, ServoError> {
-        self.validate()?;
-        let t = Axis::asinh(
-            -self.tilt_range,
-            self.tilt_range,
-            self.tilt_bins,
-            self.tilt_scale,
-        )?;
-        let h = Axis::asinh(
-            -self.height_range,
-            self.height_range,
-            self.height_bins,
-            self.height_scale,
-        )?;
-        let tilt_mode = |mode| -> Result<Mode, ServoError> {
-            let table = QTable::new(Discretiser::new(vec![t])?, 2, self.tilt_table)?;
-            Ok(Mode::new(mode, table)
-                .with_step(StepSize::Projected(self.tilt_step))?
-                .with_max_steps(self.planar.max_steps)?)
-        };
-        let perspective = GraspLearner::new(
-            SUBTASKS[0],
-            MultiModeLearner::new(vec![tilt_mode(TILT_X)?, tilt_mode(TILT_Y)?])?,
-        );
-        let height = QTable::new(Discretiser::new(vec![h])?, 2, self.height_table)?;
-        let mut modes = self.planar.learner()?.learner().modes().to_vec();
-        modes.push(
-            Mode::new(HEIGHT, height)
-                .with_step(StepSize::Projected(self.height_step))?
-                .with_max_steps(self.planar.max_steps)?,
-        );
-        let planar = GraspLearner::new(SUBTASKS[1], MultiModeLearner::new(modes)?);
-        Ok(GraspLearnerCascade::new(vec![perspective, planar])?)
-    }
-}
-
-/// The codings of one image: `[dx, dy, dθ]` of the planar learners, the
-/// scale change, and the tilt reading; the first four decoupled
-/// ([`Decoupling`]).
-#[derive(Debug, Clone, Copy)]
-struct Codes {
-    planar: [f64; 3],
-    height: f64,
-    tilt: TiltReading,
-}
-
-/// The taught image Jacobian (the planar servo's, motion ≈ J · Δs over
-/// the codings `[dx, dy, dθ, scale]`, reference pixels) split by stage:
-/// each stage's coding is the one its own degrees of freedom would show
-/// once the other stages' share of the view is taken out (see the module
-/// docs, "Decoupled codings").
-#[derive(Debug, Clone, Copy)]
-struct Decoupling {
-    jacobian: Matrix4<f64>,
-    /// The x/y block's inverse: reference pixels per metre.
-    translation: Matrix2<f64>,
-    /// Radians of tool rotation per radian of orientation code.
-    rotation: f64,
-    /// Metres along the tool axis per unit of scale change.
-    height: f64,
-}
-
-impl Decoupling {
-    fn of(perspective: &CascadeServo) -> Result<Self, ServoError> {
-        let planar = perspective.planar();
-        let pixels = f64::from(planar.encoder().image_size().0) / REFERENCE_WIDTH;
-        // The Jacobian is linear in the goal-relative state: its columns
-        // are its readings of unit offsets (in reference pixels for x, y).
-        let mut jacobian = Matrix4::zeros();
-        for c in 0..4 {
-            let mut unit = [0.0; 4];
-            unit[c] = if c < 2 { pixels } else { 1.0 };
-            jacobian.set_column(c, &Vector4::from(planar.remaining_relative(unit)));
-        }
-        Self::from_jacobian(jacobian)
-    }
-
-    fn from_jacobian(jacobian: Matrix4<f64>) -> Result<Self, ServoError> {
-        let block = Matrix2::new(
-            jacobian[(0, 0)],
-            jacobian[(0, 1)],
-            jacobian[(1, 0)],
-            jacobian[(1, 1)],
-        );
-        let singular = || {
-            ServoError::Corrupt(
-                "the taught image Jacobian does not separate x/y, θ and height".into(),
-            )
-        };
-        let translation = block.try_inverse().ok_or_else(singular)?;
-        let (rotation, height) = (jacobian[(3, 2)], jacobian[(2, 3)]);
-        if !(translation.iter().all(|v| v.is_finite())
-            && rotation.abs() > 1e-9
-            && height.abs() > 1e-12)
-        {
-            return Err(singular());
-        }
-        Ok(Self {
-            jacobian,
-            translation,
-            rotation,
-            height,
-        })
-    }
-
-    /// `[dx, dy, dθ]` and the scale change of a view, each with the other
-    /// stages' share taken out.
-    fn decouple(&self, planar: [f64; 3], height: f64) -> ([f64; 3], f64) {
-        let r = self.jacobian * Vector4::new(planar[0], planar[1], planar[2], height);
-        let t = self.translation * Vector2::new(r[0], r[1]);
-        ([t[0], t[1], r[3] / self.rotation], r[2] / self.height)
-    }
-}
-
-struct CascadeCoder<'a> {
-    perspective: &'a CascadeServo,
-    goal: &'a State,
-    config: &'a ReinforceCascadeConfig,
-    decoupling: Decoupling,
-}
-
-fn tilt_values(t: TiltReading) -> [f64; 2] {
-    match t {
-        TiltReading::Fine(v) | TiltReading::Coarse(v) => v,
-    }
-}
-
-impl CascadeCoder<'_> {
-    fn others_reached(&self, c: &Codes) -> bool {
-        [TRANSLATION, ROTATION, HEIGHT]
-            .iter()
-            .all(|&m| self.reached(c, m))
-    }
-}
-
-impl Coder for CascadeCoder<'_> {
-    type Codes = Codes;
-
-    fn encoder(&self) -> &StateEncoder {
-        self.perspective.planar().encoder()
-    }
-
-    fn code(
-        &self,
-        image: &RgbImage,
-        mask: &Mask,
-        state: Option<&State>,
-    ) -> Result<Result<Codes, Outcome>, ServoError> {
-        let Some(state) = state else {
-            return Ok(Err(Outcome::Lost));
-        };
-        if state.touches_border {
-            return Ok(Err(Outcome::AtBorder));
-        }
-        let Some(f) = PerspectiveFeatures::of(image, mask) else {
-            return Ok(Err(Outcome::Lost));
-        };
-        let tilt = match self
-            .perspective
-            .read_tilt(&f, state.relative_to(self.goal))?
-        {
-            Ok(t) => t,
-            Err(o) => return Ok(Err(o)),
-        };
-        let (planar, height) = self.decoupling.decouple(
-            codings(state, self.goal, self.encoder()),
-            state.relative_to(self.goal)[3],
-        );
-        let (p, k) = (&self.config.planar, self.config.planar.out_of_range);
-        let t = tilt_values(tilt);
-        if planar[0].abs().max(planar[1].abs()) > k * p.translation_range
-            || planar[2].abs() > k * p.rotation_range
-            || height.abs() > k * self.config.height_range
-            || t[0].abs().max(t[1].abs()) > k * self.config.tilt_range
-        {
-            return Ok(Err(Outcome::OutOfRange));
-        }
-        Ok(Ok(Codes {
-            planar,
-            height,
-            tilt,
-        }))
-    }
-
-    fn coding(&self, c: &Codes, mode: usize) -> Result<Vec<f64>, LearnError> {
-        match mode {
-            TRANSLATION => Ok(vec![c.planar[0], c.planar[1]]),
-            ROTATION => Ok(vec![c.planar[2]]),
-            TILT_X | TILT_Y => Ok(vec![tilt_values(c.tilt)[mode - TILT_X]]),
-            HEIGHT => Ok(vec![c.height]),
-            _ => Err(LearnError::Config {
-                field: "mode",
-                reason: "the cascade has modes 0 (x/y), 1 (θ), 2 and 3 (tilt x, y) and 4 (height)",
-            }),
-        }
-    }
-
-    fn reached(&self, c: &Codes, mode: usize) -> bool {
-        match mode {
-            TILT_X | TILT_Y => match c.tilt {
-                TiltReading::Fine(t) => t[mode - TILT_X].abs() <= self.config.tilt_tolerance,
-                TiltReading::Coarse(t) => {
-                    t[mode - TILT_X].abs() <= self.config.coarse_tilt_tolerance
-                        && !self.others_reached(c)
-                }
-            },
-            HEIGHT => c.height.abs() <= self.config.height_tolerance,
-            _ => reached(&self.config.planar, &c.planar, mode),
-        }
-    }
-
-    fn converged(&self, c: &Codes) -> bool {
-        matches!(c.tilt, TiltReading::Fine(_))
-            && [TILT_X, TILT_Y, TRANSLATION, ROTATION, HEIGHT]
-                .iter()
-                .all(|&m| self.reached(c, m))
-    }
-
-    fn motion(
-        &self,
-        mode: usize,
-        action: usize,
-        step: f64,
-    ) -> Result<(ToolMotion, f64), LearnError> {
-        let out_of_range = |actions| LearnError::ActionOutOfRange { action, actions };
-        let mut m = ToolMotion::default();
-        let sign = if action.is_multiple_of(2) {
-            step
-        } else {
-            -step
-        };
-        match mode {
-            TILT_X | TILT_Y | HEIGHT if action > 1 => Err(out_of_range(2)),
-            TILT_X => {
-                m.rotation.x = sign;
-                Ok((m, self.config.tilt_step.max))
-            }
-            TILT_Y => {
-                m.rotation.y = sign;
-                Ok((m, self.config.tilt_step.max))
-            }
-            HEIGHT => {
-                m.translation.z = sign;
-                Ok((m, self.config.height_step.max))
-            }
-            _ => {
-                let p = &self.config.planar;
-                let bound = if mode == TRANSLATION {
-                    p.translation_step.max
-                } else {
-                    p.rotation_step.max
-                };
-                Ok((action_motion(mode, action, step)?, bound))
-            }
-        }
-    }
-}
 
 /// The reinforcement-learning six-DOF cascade (see the [module
 /// docs](self)).
@@ -954,7 +493,7 @@ impl ReinforceCascadeServo {
     ) -> Result<Self, ServoError> {
         let learners = config.learners()?;
         let goal = *perspective.planar().encoder().goal();
-        check_goal(&goal)?;
+        goal.check_goal()?;
         Decoupling::of(&perspective)?;
         Ok(Self {
             perspective,
@@ -1028,7 +567,7 @@ impl ReinforceCascadeServo {
         let image = camera.grab().map_err(camera_err)?;
         let (mask, state) = self.perspective.planar().encoder().observe(&image)?;
         let state = state.ok_or(ServoError::OutOfView)?;
-        check_goal(&state)?;
+        state.check_goal()?;
         let features = PerspectiveFeatures::of(&image, &mask).ok_or(ServoError::OutOfView)?;
         self.perspective.set_goal_features(&features);
         self.goal = state;
@@ -1049,7 +588,7 @@ impl ReinforceCascadeServo {
     ) -> Result<(), ServoError> {
         let perspective = CascadeServo::teach(robot, front_end, teaching)?;
         let goal = *perspective.planar().encoder().goal();
-        check_goal(&goal)?;
+        goal.check_goal()?;
         Decoupling::of(&perspective)?;
         self.perspective = perspective;
         self.goal = goal;
@@ -1078,7 +617,7 @@ impl ReinforceCascadeServo {
     ) -> Result<ServoReport, ServoError> {
         let p = &self.config.planar;
         let (options, temperature, mut rng) =
-            episode_options(p, self.config.turns, self.episodes, self.frozen)?;
+            p.episode(self.config.turns, self.episodes, self.frozen)?;
         let coder = CascadeCoder {
             perspective: &self.perspective,
             goal: &self.goal,

@@ -166,8 +166,6 @@
 //! # }
 //! ```
 
-use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
-use super::saved_learners;
 use crate::angle::wrap;
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
@@ -176,6 +174,8 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
+use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
+use crate::servo::rl::saved_learners;
 use crate::servo::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
     ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -187,6 +187,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+mod coding;
+mod config;
+mod warm_start;
+
+pub use coding::*;
+pub use config::*;
+pub use warm_start::*;
+
 /// The task mode of the translation-learner (actions `+x`, `−x`, `+y`,
 /// `−y`; state `(dx, dy)` in pixels).
 pub const TRANSLATION: usize = 0;
@@ -196,322 +204,6 @@ pub const ROTATION: usize = 1;
 
 /// The name the servo's [`GraspLearner`] carries.
 pub const SUBTASK: &str = "x/y/θ";
-
-/// How the reinforcement-learning servo codes, steps, learns and stops.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ReinforceConfig {
-    /// The translation goal holds when the centroid lies within this many
-    /// pixels (Euclidean) of the goal view's, at least
-    /// [`MIN_TOLERANCE_PX`]. Default 0.5.
-    pub tolerance_px: f64,
-    /// The rotation goal holds within this angle of the goal view's,
-    /// radians, at least [`MIN_TOLERANCE_ANGLE`]. Default 0.25° (0.00436).
-    pub tolerance_angle: f64,
-    /// Range of the translation coding, ± pixels per axis; beyond it the
-    /// edge bins. Default 48.
-    pub translation_range: f64,
-    /// Translation bins per axis (asinh-spaced, see the module docs).
-    /// Default 16.
-    pub translation_bins: usize,
-    /// Scale of the translation bins' asinh warp, pixels (about the width
-    /// of the bins next to the goal). Default 0.5.
-    pub translation_scale: f64,
-    /// Range of the rotation coding, ± radians. Default 30° (0.5236).
-    pub rotation_range: f64,
-    /// Rotation bins (asinh-spaced). Default 16.
-    pub rotation_bins: usize,
-    /// Scale of the rotation bins' asinh warp, radians. Default 0.5°
-    /// (0.00873).
-    pub rotation_scale: f64,
-    /// Translation step: metres per reference pixel of coding distance,
-    /// clamped; the projected step ([`StepSize::Projected`]) keeps the
-    /// bounds and takes the gain only until an action's effect is measured
-    /// or where the action does not point at the goal. Default gain 0.5 mm (about 0.8 of the distance on
-    /// the simulated cell at 70 mm), min 0.05 mm, max 4 mm.
-    pub translation_step: VariableStep,
-    /// Rotation step: radians per radian of coding distance, clamped (and
-    /// projected, as the translation step). Default gain 0.6, min 0.15°, max 15°.
-    pub rotation_step: VariableStep,
-    /// The translation table. Default [`QTableConfig::default`] with a
-    /// distance gain of 0.1 per pixel and 4 replays per step.
-    pub translation_table: QTableConfig,
-    /// The rotation table. Default [`QTableConfig::default`] with a
-    /// distance gain of 5 per radian and 4 replays per step.
-    pub rotation_table: QTableConfig,
-    /// Exploration temperature over the learning episodes. Default initial
-    /// 0.3, decay 0.95, minimum 0.01.
-    pub schedule: TemperatureSchedule,
-    /// Rounds of the two learners per run, in [1,
-    /// [`MAX_RUN_IMAGES`]]. Default 4.
-    pub max_rounds: usize,
-    /// Steps one activation of a learner may take, in [1,
-    /// [`MAX_RUN_IMAGES`]]. Default 16.
-    pub max_steps: usize,
-    /// Images one run may grab, in [2, [`MAX_RUN_IMAGES`]] (the first
-    /// image included); a run that needs more ends
-    /// [`Outcome::NotConverged`]. Default 40.
-    pub max_images: usize,
-    /// The penalty (a negative reward) of a step after which the part is
-    /// lost, touches the border or leaves the coded range, ≥ 0. Default 1.
-    pub lost_penalty: f64,
-    /// A state beyond this multiple of a coding's range ends the run
-    /// [`Outcome::OutOfRange`] before any motion, ≥ 1. Default 1.5.
-    pub out_of_range: f64,
-    /// Seed of every random choice. Default 0.
-    pub seed: u64,
-}
-
-impl Default for ReinforceConfig {
-    fn default() -> Self {
-        let table = |distance_gain| QTableConfig {
-            shaping: RewardShaping {
-                distance_gain,
-                ..RewardShaping::default()
-            },
-            replays_per_step: 4,
-            initial_q: 0.0,
-            ..QTableConfig::default()
-        };
-        Self {
-            tolerance_px: 0.5,
-            tolerance_angle: 0.25f64.to_radians(),
-            translation_range: 48.0,
-            translation_bins: 16,
-            translation_scale: 0.5,
-            rotation_range: 30f64.to_radians(),
-            rotation_bins: 16,
-            rotation_scale: 0.5f64.to_radians(),
-            translation_step: VariableStep {
-                min: 0.05e-3,
-                max: 4e-3,
-                gain: 0.5e-3,
-            },
-            rotation_step: VariableStep {
-                min: 0.15f64.to_radians(),
-                max: 15f64.to_radians(),
-                gain: 0.6,
-            },
-            translation_table: table(0.1),
-            rotation_table: table(5.0),
-            schedule: TemperatureSchedule {
-                initial: 0.1,
-                decay: 0.9,
-                minimum: 0.005,
-            },
-            max_rounds: 4,
-            max_steps: 16,
-            max_images: 40,
-            lost_penalty: 1.0,
-            out_of_range: 1.5,
-            seed: 0,
-        }
-    }
-}
-
-/// Least [`ReinforceConfig::tolerance_px`]: 0.001 px, a hundredth of the
-/// centroid's noise on a still image; a tighter goal is never reached.
-pub const MIN_TOLERANCE_PX: f64 = 1e-3;
-
-/// Least [`ReinforceConfig::tolerance_angle`], radians: 10⁻⁵ (about
-/// 0.0006°), for the same reason.
-pub const MIN_TOLERANCE_ANGLE: f64 = 1e-5;
-
-fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
-    ServoError::InvalidConfig {
-        name,
-        value,
-        expected,
-    }
-}
-
-fn positive(name: &'static str, value: f64) -> Result<(), ServoError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(name, value, "finite and > 0"))
-    }
-}
-
-impl ReinforceConfig {
-    /// Checks every field against its stated range.
-    pub fn validate(&self) -> Result<(), ServoError> {
-        positive("tolerance_px", self.tolerance_px)?;
-        positive("tolerance_angle", self.tolerance_angle)?;
-        if self.tolerance_px < MIN_TOLERANCE_PX {
-            return Err(invalid(
-                "tolerance_px",
-                self.tolerance_px,
-                ">= MIN_TOLERANCE_PX",
-            ));
-        }
-        if self.tolerance_angle < MIN_TOLERANCE_ANGLE {
-            return Err(invalid(
-                "tolerance_angle",
-                self.tolerance_angle,
-                ">= MIN_TOLERANCE_ANGLE",
-            ));
-        }
-        positive("translation_range", self.translation_range)?;
-        positive("translation_scale", self.translation_scale)?;
-        positive("rotation_range", self.rotation_range)?;
-        positive("rotation_scale", self.rotation_scale)?;
-        for (name, bins) in [
-            ("translation_bins", self.translation_bins),
-            ("rotation_bins", self.rotation_bins),
-        ] {
-            if !(2..=256).contains(&bins) {
-                return Err(invalid(name, bins as f64, "in [2, 256]"));
-            }
-        }
-        StepSize::Variable(self.translation_step).validate()?;
-        StepSize::Variable(self.rotation_step).validate()?;
-        if self.rotation_step.min >= 2.0 * self.tolerance_angle {
-            return Err(invalid(
-                "rotation_step.min",
-                self.rotation_step.min,
-                "< 2 × tolerance_angle (else no step lands in the goal)",
-            ));
-        }
-        self.translation_table.validate()?;
-        self.rotation_table.validate()?;
-        self.schedule.validate()?;
-        for (name, v, least) in [
-            ("max_rounds", self.max_rounds, 1),
-            ("max_steps", self.max_steps, 1),
-            ("max_images", self.max_images, 2),
-        ] {
-            if !(least..=MAX_RUN_IMAGES).contains(&v) {
-                return Err(invalid(
-                    name,
-                    v as f64,
-                    "in [1, MAX_RUN_IMAGES] (max_images: from 2)",
-                ));
-            }
-        }
-        if !(self.lost_penalty.is_finite() && self.lost_penalty >= 0.0) {
-            return Err(invalid(
-                "lost_penalty",
-                self.lost_penalty,
-                "finite and >= 0",
-            ));
-        }
-        if !(self.out_of_range.is_finite() && self.out_of_range >= 1.0) {
-            return Err(invalid(
-                "out_of_range",
-                self.out_of_range,
-                "finite and >= 1",
-            ));
-        }
-        Ok(())
-    }
-
-    /// The two-mode learner with fresh tables: translation (mode 0) then
-    /// rotation (mode 1).
-    pub fn learner(&self) -> Result<GraspLearner, ServoError> {
-        self.validate()?;
-        let r = self.translation_range;
-        let t = Axis::asinh(-r, r, self.translation_bins, self.translation_scale)?;
-        let translation = QTable::new(Discretiser::new(vec![t, t])?, 4, self.translation_table)?;
-        let a = self.rotation_range;
-        let rot = Axis::asinh(-a, a, self.rotation_bins, self.rotation_scale)?;
-        let rotation = QTable::new(Discretiser::new(vec![rot])?, 2, self.rotation_table)?;
-        let modes = MultiModeLearner::new(vec![
-            Mode::new(TRANSLATION, translation)
-                .with_step(StepSize::Projected(self.translation_step))?
-                .with_max_steps(self.max_steps)?,
-            Mode::new(ROTATION, rotation)
-                .with_step(StepSize::Projected(self.rotation_step))?
-                .with_max_steps(self.max_steps)?,
-        ])?;
-        Ok(GraspLearner::new(SUBTASK, modes))
-    }
-}
-
-/// Most offsets of each of [`WarmStartConfig`]'s grids: 16, a grid of
-/// 33 × 33 images and a line of 33.
-pub const MAX_WARM_START_OFFSETS: usize = 16;
-
-/// Most [`WarmStartConfig::sweeps`]: 1,000.
-pub const MAX_WARM_START_SWEEPS: usize = 1_000;
-
-/// The perturbation design of [`ReinforceServo::warm_start`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct WarmStartConfig {
-    /// Offsets of the x/y grid from the goal, metres, positive and
-    /// increasing, at most [`MAX_WARM_START_OFFSETS`]; the grid is
-    /// `{0} ∪ ±offsets` in each axis. Default 0.3, 1, 2.5, 5.5 mm (a
-    /// 9 × 9 grid, 81 images).
-    pub translations: Vec<f64>,
-    /// Offsets of the θ line from the goal, radians, positive and
-    /// increasing, at most [`MAX_WARM_START_OFFSETS`]. Default 0.4°, 1.5°,
-    /// 4°, 8°, 14° (11 images).
-    pub rotations: Vec<f64>,
-    /// Experiences replayed after the grid, per recorded experience, at
-    /// most [`MAX_WARM_START_SWEEPS`]. Default 20.
-    pub sweeps: usize,
-}
-
-impl Default for WarmStartConfig {
-    fn default() -> Self {
-        Self {
-            translations: vec![0.3e-3, 1e-3, 2.5e-3, 5.5e-3],
-            rotations: [0.4f64, 1.5, 4.0, 8.0, 14.0]
-                .iter()
-                .map(|d| d.to_radians())
-                .collect(),
-            sweeps: 20,
-        }
-    }
-}
-
-impl WarmStartConfig {
-    /// Checks every field against its stated range.
-    pub fn validate(&self) -> Result<(), ServoError> {
-        Self::grid(&self.translations, "translations")?;
-        Self::grid(&self.rotations, "rotations")?;
-        if self.sweeps > MAX_WARM_START_SWEEPS {
-            return Err(invalid(
-                "sweeps",
-                self.sweeps as f64,
-                "at most MAX_WARM_START_SWEEPS",
-            ));
-        }
-        Ok(())
-    }
-
-    fn grid(offsets: &[f64], name: &'static str) -> Result<Vec<f64>, ServoError> {
-        if offsets.len() > MAX_WARM_START_OFFSETS {
-            return Err(invalid(
-                name,
-                offsets.len() as f64,
-                "at most MAX_WARM_START_OFFSETS offsets",
-            ));
-        }
-        let mut last = 0.0;
-        for &o in offsets {
-            if !(o.is_finite() && o > last) {
-                return Err(invalid(name, o, "finite, > 0 and increasing"));
-            }
-            last = o;
-        }
-        let mut grid: Vec<f64> = offsets.iter().rev().map(|o| -o).collect();
-        grid.push(0.0);
-        grid.extend_from_slice(offsets);
-        Ok(grid)
-    }
-}
-
-/// What a warm start did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct WarmStartReport {
-    /// Images grabbed (one per grid point).
-    pub images: usize,
-    /// Experiences made from them (translation and rotation).
-    pub experiences: usize,
-    /// Grid points skipped because the part was lost or touched the border
-    /// there.
-    pub skipped: usize,
-}
 
 /// The Q-learning fine-positioning servo (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -581,171 +273,13 @@ impl TryFrom<SavedServo> for ReinforceServo {
     }
 }
 
-pub(super) fn check_goal(goal: &State) -> Result<(), ServoError> {
-    let finite = goal.centroid.x.is_finite()
-        && goal.centroid.y.is_finite()
-        && goal.orientation.is_finite()
-        && goal.area.is_finite()
-        && goal.area >= 1.0;
-    if !finite {
-        return Err(ServoError::Corrupt("goal state not finite".into()));
-    }
-    if goal.touches_border {
-        return Err(ServoError::GoalAtBorder);
-    }
-    Ok(())
-}
-
-/// The motion of `action` of `mode` with `step`.
-pub(super) fn action_motion(
-    mode: usize,
-    action: usize,
-    step: f64,
-) -> Result<ToolMotion, LearnError> {
-    let mut m = ToolMotion::default();
-    match (mode, action) {
-        (TRANSLATION, 0) => m.translation.x = step,
-        (TRANSLATION, 1) => m.translation.x = -step,
-        (TRANSLATION, 2) => m.translation.y = step,
-        (TRANSLATION, 3) => m.translation.y = -step,
-        (ROTATION, 0) => m.rotation.z = step,
-        (ROTATION, 1) => m.rotation.z = -step,
-        (TRANSLATION | ROTATION, _) => {
-            return Err(LearnError::ActionOutOfRange {
-                action,
-                actions: if mode == TRANSLATION { 4 } else { 2 },
-            });
-        }
-        _ => {
-            return Err(LearnError::Config {
-                field: "mode",
-                reason: "the arm task has modes 0 (translation) and 1 (rotation)",
-            });
-        }
-    }
-    Ok(m)
-}
-
-/// The image width the translation coding is measured in: pixels of the
-/// image scaled to 320 wide ("reference pixels"), so that the tolerances,
-/// bins and step gains of [`ReinforceConfig`] mean the same at any camera
-/// resolution.
-pub const REFERENCE_WIDTH: f64 = 320.0;
-
-/// The codings of `state` relative to `goal`: `[dx, dy]` in reference
-/// pixels ([`REFERENCE_WIDTH`]) and `[dθ]` radians (wrapped into the
-/// orientation's period).
-pub(super) fn codings(state: &State, goal: &State, encoder: &StateEncoder) -> [f64; 3] {
-    let r = state.relative_to(goal);
-    let scale = REFERENCE_WIDTH / f64::from(encoder.image_size().0);
-    [
-        r[0] * scale,
-        r[1] * scale,
-        wrap(r[2], encoder.orientation_period()),
-    ]
-}
-
-/// What the servo's images code to and its actions do (see
-/// [`Coder`]).
-struct PlanarCoder<'a> {
-    encoder: &'a StateEncoder,
-    goal: &'a State,
-    config: &'a ReinforceConfig,
-}
-
-impl Coder for PlanarCoder<'_> {
-    type Codes = [f64; 3];
-
-    fn encoder(&self) -> &StateEncoder {
-        self.encoder
-    }
-
-    fn code(
-        &self,
-        _image: &RgbImage,
-        _mask: &Mask,
-        state: Option<&State>,
-    ) -> Result<Result<[f64; 3], Outcome>, ServoError> {
-        let Some(state) = state else {
-            return Ok(Err(Outcome::Lost));
-        };
-        if state.touches_border {
-            return Ok(Err(Outcome::AtBorder));
-        }
-        let c = codings(state, self.goal, self.encoder);
-        let k = self.config.out_of_range;
-        if c[0].abs().max(c[1].abs()) > k * self.config.translation_range
-            || c[2].abs() > k * self.config.rotation_range
-        {
-            return Ok(Err(Outcome::OutOfRange));
-        }
-        Ok(Ok(c))
-    }
-
-    fn coding(&self, c: &[f64; 3], mode: usize) -> Result<Vec<f64>, LearnError> {
-        check_mode(mode)?;
-        Ok(mode_coding(c, mode))
-    }
-
-    fn reached(&self, c: &[f64; 3], mode: usize) -> bool {
-        reached(self.config, c, mode)
-    }
-
-    fn converged(&self, c: &[f64; 3]) -> bool {
-        self.reached(c, TRANSLATION) && self.reached(c, ROTATION)
-    }
-
-    fn motion(
-        &self,
-        mode: usize,
-        action: usize,
-        step: f64,
-    ) -> Result<(ToolMotion, f64), LearnError> {
-        let bound = if mode == TRANSLATION {
-            self.config.translation_step.max
-        } else {
-            self.config.rotation_step.max
-        };
-        Ok((action_motion(mode, action, step)?, bound))
-    }
-}
-
-/// Whether the translation (mode 0) or rotation (mode 1) goal holds in the
-/// codings `c` (`[dx, dy, dθ]`).
-pub(super) fn reached(config: &ReinforceConfig, c: &[f64; 3], mode: usize) -> bool {
-    if mode == TRANSLATION {
-        c[0].hypot(c[1]) <= config.tolerance_px
-    } else {
-        c[2].abs() <= config.tolerance_angle
-    }
-}
-
-fn mode_coding(c: &[f64; 3], mode: usize) -> Vec<f64> {
-    if mode == TRANSLATION {
-        vec![c[0], c[1]]
-    } else {
-        vec![c[2]]
-    }
-}
-
-fn check_mode(mode: usize) -> Result<(), LearnError> {
-    if mode == TRANSLATION || mode == ROTATION {
-        Ok(())
-    } else {
-        Err(LearnError::Config {
-            field: "mode",
-            reason: "the arm task has modes 0 (translation) and 1 (rotation)",
-        })
-    }
-}
-
 impl ReinforceServo {
     /// A servo over a taught `encoder` (its goal view is the goal state)
     /// with fresh tables.
     pub fn new(encoder: StateEncoder, config: ReinforceConfig) -> Result<Self, ServoError> {
         let learner = config.learner()?;
         let goal = *encoder.goal();
-        check_goal(&goal)?;
+        goal.check_goal()?;
         Ok(Self {
             encoder,
             goal,
@@ -817,7 +351,7 @@ impl ReinforceServo {
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let state = self.encoder.encode(&image)?;
-        check_goal(&state)?;
+        state.check_goal()?;
         self.goal = state;
         Ok(state)
     }
@@ -840,7 +374,8 @@ impl ReinforceServo {
         observer: &mut dyn Observer,
     ) -> Result<ServoReport, ServoError> {
         let (options, temperature, mut rng) =
-            episode_options(&self.config, Turns::Alternating, self.episodes, self.frozen)?;
+            self.config
+                .episode(Turns::Alternating, self.episodes, self.frozen)?;
         let coder = PlanarCoder {
             encoder: &self.encoder,
             goal: &self.goal,

@@ -55,6 +55,7 @@
 
 pub mod clearance;
 mod coarse;
+mod skill_servo;
 
 pub use clearance::{
     CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
@@ -62,6 +63,7 @@ pub use clearance::{
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
+pub use skill_servo::SkillServo;
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{
@@ -213,14 +215,16 @@ impl PickReport {
     }
 }
 
-/// What the arm learned about one catalogue part to pick it.
+/// What the arm learned about one catalogue part to pick it, with the
+/// servo `S` that fine-positions it (by default the supervised servo; any
+/// [`SkillServo`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PartSkill {
+pub struct PartSkill<S = SupervisedServo> {
     /// The recogniser's name of the part.
     pub name: String,
     /// The fine-positioning servo, taught at the goal (approach) pose,
     /// selecting the target by colour and the goal view's centroid.
-    pub servo: SupervisedServo,
+    pub servo: S,
     /// The part's colour in the hand camera, learned from the goal view.
     pub colour: ColourKey,
     /// Tool translation along the survey pose's approach axis to the goal
@@ -263,9 +267,9 @@ fn check_grasp(approach_height: f64, descend: f64, open_width: f64) -> Result<()
 }
 
 #[derive(Deserialize)]
-struct SkillData {
+struct SkillData<S> {
     name: String,
-    servo: SupervisedServo,
+    servo: S,
     colour: ColourKey,
     approach_height: f64,
     descend: f64,
@@ -274,11 +278,11 @@ struct SkillData {
     clearance: Option<Clearance>,
 }
 
-impl<'de> Deserialize<'de> for PartSkill {
+impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
     /// Checks what [`PartSkill::teach`] and [`PartSkill::with_clearance`]
     /// check.
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let d = SkillData::deserialize(deserializer)?;
+        let d = SkillData::<S>::deserialize(deserializer)?;
         check_grasp(d.approach_height, d.descend, d.open_width)
             .map_err(serde::de::Error::custom)?;
         let skill = PartSkill {
@@ -298,14 +302,8 @@ impl<'de> Deserialize<'de> for PartSkill {
 }
 
 impl PartSkill {
-    /// Teaches the skill at the current pose, which must be the part's
-    /// goal (approach) pose, reached from the survey pose by a motion
-    /// whose translation along the approach axis is `approach_height`:
-    /// the hand-camera colour of the part (the goal view's largest
-    /// component), then the servo (see [`SupervisedServo::teach`]).
-    /// `descend` and `open_width` are what the operator knows of the
-    /// grasp. Errors: the servo's, a goal view without a part, and an
-    /// approach height, descent or opening out of its range.
+    /// Teaches the skill with a [`SupervisedServo`] taught by `config`
+    /// ([`teach_with`](Self::teach_with)).
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         name: &str,
@@ -313,6 +311,30 @@ impl PartSkill {
         approach_height: f64,
         descend: f64,
         open_width: f64,
+    ) -> Result<Self, PickError> {
+        Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
+            SupervisedServo::teach(r, f, config)
+        })
+    }
+}
+
+impl<S: SkillServo> PartSkill<S> {
+    /// Teaches the skill at the current pose, which must be the part's
+    /// goal (approach) pose, reached from the survey pose by a motion
+    /// whose translation along the approach axis is `approach_height`:
+    /// the hand-camera colour of the part (the goal view's largest
+    /// component), then the servo, by `teach` from the front end that
+    /// selects that colour (e.g. [`SupervisedServo::teach`]).
+    /// `descend` and `open_width` are what the operator knows of the
+    /// grasp. Errors: the servo's, a goal view without a part, and an
+    /// approach height, descent or opening out of its range.
+    pub fn teach_with<R: Arm + HandCamera>(
+        robot: &mut R,
+        name: &str,
+        approach_height: f64,
+        descend: f64,
+        open_width: f64,
+        teach: impl FnOnce(&mut R, Preprocessor) -> Result<S, ServoError>,
     ) -> Result<Self, PickError> {
         check_grasp(approach_height, descend, open_width)?;
         let front_end = Preprocessor::default();
@@ -326,8 +348,9 @@ impl PartSkill {
         let front_end = front_end
             .with_target(Target::colour(colour))
             .map_err(ServoError::from)?;
-        let mut servo = SupervisedServo::teach(robot, front_end, config)?;
-        servo.set_target(Target::colour(colour).near(servo.encoder().goal().centroid))?;
+        let mut servo = teach(robot, front_end)?;
+        let centre = servo.planar().encoder().goal().centroid;
+        servo.set_target(Target::colour(colour).near(centre))?;
         Ok(Self {
             name: name.to_owned(),
             servo,
@@ -347,10 +370,10 @@ impl PartSkill {
     /// be taught again (elsewhere, under another light on the part).
     pub fn with_clearance(self, clearance: Clearance) -> Result<Self, PickError> {
         clearance.validate()?;
-        if !clearance.fits(&self.servo) {
+        if !clearance.fits(self.servo.planar()) {
             return Err(PickError::Symmetry {
                 name: self.name,
-                coded: Clearance::coded_symmetry(&self.servo).unwrap_or(0),
+                coded: Clearance::coded_symmetry(self.servo.planar()).unwrap_or(0),
                 part: clearance.symmetry,
             });
         }
@@ -362,24 +385,21 @@ impl PartSkill {
 }
 
 /// The recogniser, the coarse map and the skills: everything needed to
-/// pick taught parts (see the [module docs](self)).
+/// pick taught parts (see the [module docs](self)), its skills running
+/// servos `S`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Picker {
+#[serde(bound(deserialize = "S: SkillServo + Deserialize<'de>"))]
+pub struct Picker<S = SupervisedServo> {
     /// The overview recogniser.
     pub recogniser: Recogniser,
     /// The overview → motion map.
     pub map: CoarseMap,
     /// The taught parts.
-    pub skills: Vec<PartSkill>,
+    pub skills: Vec<PartSkill<S>>,
 }
 
 impl Picker {
-    /// Writes the picker (recogniser, coarse map and skills) as JSON.
-    pub fn save(&self, writer: impl std::io::Write) -> Result<(), PickError> {
-        serde_json::to_writer(writer, self).map_err(|e| PickError::Corrupt(e.to_string()))
-    }
-
-    /// Reads a picker written by [`save`](Self::save), checking each part
+    /// Reads a picker of supervised skills written by [`save`](Self::save), checking each part
     /// as its own load does ([`Recogniser::load`], [`CoarseMap::load`],
     /// and for each skill what [`PartSkill::teach`] and
     /// [`PartSkill::with_clearance`] check); malformed data are
@@ -387,9 +407,16 @@ impl Picker {
     pub fn load(reader: impl std::io::Read) -> Result<Self, PickError> {
         serde_json::from_reader(reader).map_err(|e| PickError::Corrupt(e.to_string()))
     }
+}
+
+impl<S: SkillServo + Serialize> Picker<S> {
+    /// Writes the picker (recogniser, coarse map and skills) as JSON.
+    pub fn save(&self, writer: impl std::io::Write) -> Result<(), PickError> {
+        serde_json::to_writer(writer, self).map_err(|e| PickError::Corrupt(e.to_string()))
+    }
 
     /// The skill for `name`.
-    pub fn skill(&self, name: &str) -> Option<&PartSkill> {
+    pub fn skill(&self, name: &str) -> Option<&PartSkill<S>> {
         self.skills.iter().find(|s| s.name == name)
     }
 
@@ -479,15 +506,16 @@ impl Picker {
             report.outcome = PickOutcome::Unreachable(e.to_string());
             return Ok(report);
         }
-        let encoder = skill.servo.encoder();
+        let planar = skill.servo.planar();
+        let encoder = planar.encoder();
         let image = cell.grab().map_err(cell_err)?;
         let Ok(state) = encoder.encode(&image) else {
             return Ok(report);
         };
-        let Ok([.., turn]) = skill.servo.remaining(&state) else {
+        let Ok([.., turn]) = planar.remaining(&state) else {
             return Ok(report);
         };
-        if turn.abs() > skill.servo.limits().tolerance.rotation {
+        if turn.abs() > planar.limits().tolerance.rotation {
             let m = ToolMotion {
                 translation: Vector3::zeros(),
                 rotation: Vector3::new(0.0, 0.0, turn),
@@ -498,12 +526,12 @@ impl Picker {
             }
             report.turn = turn;
         }
-        let servo = skill.servo.run_observed(cell, observer)?;
+        let servo = skill.servo.position(cell, observer)?;
         let outcome = servo.outcome;
         // A run that used up its images may still have ended close enough
         // to grasp: judged from its last image by the learned Jacobian.
         let close = servo.last_state.is_some_and(|s| {
-            skill.servo.remaining(&s).is_ok_and(|r| {
+            planar.remaining(&s).is_ok_and(|r| {
                 r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
             })
         });
@@ -516,8 +544,8 @@ impl Picker {
                     // Declared before `seen`, which borrows its images.
                     let turned: Vec<(f64, RgbImage)>;
                     let mut seen = Vec::new();
-                    clearance.observe(&skill.servo, &[(0.0, &image)], &mut seen)?;
-                    let mut choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
+                    clearance.observe(planar, &[(0.0, &image)], &mut seen)?;
+                    let mut choice = clearance.choose(planar, &seen, skill.open_width)?;
                     if choice.is_none() && clearance.symmetry > 1 {
                         turned = match look_around(cell, &clearance.alike_turns()) {
                             Ok(views) => views,
@@ -529,8 +557,8 @@ impl Picker {
                         };
                         let views: Vec<(f64, &RgbImage)> =
                             turned.iter().map(|(t, i)| (*t, i)).collect();
-                        clearance.observe(&skill.servo, &views, &mut seen)?;
-                        choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
+                        clearance.observe(planar, &views, &mut seen)?;
+                        choice = clearance.choose(planar, &seen, skill.open_width)?;
                     }
                     let Some(choice) = choice else {
                         report.outcome = PickOutcome::Blocked;

@@ -10,7 +10,7 @@ use eyeinhand::pick::{
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Arm, Dof, SupervisedConfig};
+use eyeinhand::servo::{Arm, CascadeConfig, CascadeServo, Dof, SupervisedConfig};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use eyeinhand::vision::Target;
@@ -452,4 +452,65 @@ fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
     let (skill, clearance) = taught(204);
     let skill = skill.with_clearance(clearance).unwrap();
     assert_eq!(Clearance::coded_symmetry(&skill.servo), Some(4));
+}
+
+/// A skill runs any servo that reads x, y, θ and height as the supervised
+/// one does (`SkillServo`): here the six-DOF cascade, taught at the goal of
+/// the 3-hole slat alone, picks it from another place on the table, after
+/// the coarse move of a map fitted from three jogs.
+#[test]
+fn a_skill_with_the_cascade_servo_picks_a_part() {
+    let red3 = PartSpec::slat(3, PartColor::Red);
+    let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
+    let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+    let mut views = Vec::new();
+    for seed in [1, 2, 3] {
+        let (c, view) = surveyed(alone(&red3, seed), renderer);
+        renderer = c.into_parts().1;
+        views.push(view);
+    }
+    rec.teach(&red3.name, &views).unwrap();
+    let (mut samples, mut skills) = (Vec::new(), Vec::new());
+    for seed in [100, 102, 103] {
+        let (mut c, view) = surveyed(alone(&red3, seed), renderer);
+        let pixel = pixel_of(&rec, &view, &red3.name);
+        let jog = Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        samples.push(CoarseSample {
+            pixel,
+            motion: jog.translation.xy(),
+        });
+        if skills.is_empty() {
+            c.move_tool(&jog).unwrap();
+            let skill = PartSkill::teach_with(
+                &mut c,
+                &red3.name,
+                jog.translation.z,
+                DEFAULT_APPROACH,
+                red3.grasp_width + 0.01,
+                |r, f| CascadeServo::teach(r, f, &CascadeConfig::default()),
+            )
+            .unwrap();
+            skills.push(skill);
+        }
+        renderer = c.into_parts().1;
+    }
+    let picker = Picker {
+        recogniser: rec,
+        map: CoarseMap::fit(&samples).unwrap(),
+        skills,
+    };
+    let mut c = Cell::new(Testbed::new(alone(&red3, 104)).unwrap(), renderer);
+    let report = picker.pick(&mut c, &red3.name).unwrap();
+    eprintln!(
+        "cascade skill: {:?}, servo {:?}",
+        report.outcome,
+        report.servo.as_ref().map(|s| (s.outcome, s.images))
+    );
+    assert!(
+        report.picked(),
+        "{:?}, error at the end {:?}",
+        report.outcome,
+        Truth::error(c.testbed())
+    );
+    assert_eq!(Truth::held(c.testbed()), Some(0));
 }

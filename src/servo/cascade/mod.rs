@@ -204,7 +204,7 @@ fn tilt(r: [f64; 2]) -> ToolMotion {
 
 /// The taught six-DOF cascade (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "CascadeData", into = "CascadeData")]
+#[serde(try_from = "CascadeData")]
 pub struct CascadeServo {
     coarse: Perspective,
     fine: Perspective,
@@ -215,10 +215,12 @@ pub struct CascadeServo {
     limits: CascadeLimits,
     teaching_images: usize,
     /// The checks of every run.
+    #[serde(skip_serializing_if = "Guards::is_empty")]
     pub(crate) guards: Guards,
 }
 
-#[derive(Serialize, Deserialize)]
+/// The saved form, checked before it becomes a servo.
+#[derive(Deserialize)]
 struct CascadeData {
     coarse: Perspective,
     fine: Perspective,
@@ -228,20 +230,6 @@ struct CascadeData {
     teaching_images: usize,
     #[serde(default, skip_serializing_if = "Guards::is_empty")]
     guards: Guards,
-}
-
-impl From<CascadeServo> for CascadeData {
-    fn from(s: CascadeServo) -> Self {
-        CascadeData {
-            coarse: s.coarse,
-            fine: s.fine,
-            near: s.near,
-            planar: s.planar,
-            limits: s.limits,
-            teaching_images: s.teaching_images,
-            guards: s.guards,
-        }
-    }
 }
 
 impl TryFrom<CascadeData> for CascadeServo {

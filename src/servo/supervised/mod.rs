@@ -99,7 +99,7 @@ fn motion_of(u: &[f64; 4]) -> ToolMotion {
 
 /// The taught four-DOF (x, y, θ, height) fine-positioning servo.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "ServoData", into = "ServoData")]
+#[serde(try_from = "ServoData")]
 pub struct SupervisedServo {
     encoder: StateEncoder,
     controller: FuzzyController,
@@ -113,10 +113,12 @@ pub struct SupervisedServo {
     limits: ServoLimits,
     teaching_images: usize,
     /// The checks of every run.
+    #[serde(skip_serializing_if = "Guards::is_empty")]
     pub(crate) guards: Guards,
 }
 
-#[derive(Serialize, Deserialize)]
+/// The saved form, checked before it becomes a servo.
+#[derive(Deserialize)]
 struct ServoData {
     encoder: StateEncoder,
     controller: FuzzyController,
@@ -127,21 +129,6 @@ struct ServoData {
     teaching_images: usize,
     #[serde(default, skip_serializing_if = "Guards::is_empty")]
     guards: Guards,
-}
-
-impl From<SupervisedServo> for ServoData {
-    fn from(s: SupervisedServo) -> Self {
-        ServoData {
-            encoder: s.encoder,
-            controller: s.controller,
-            bias: s.bias,
-            jacobian: s.jacobian,
-            range: s.range,
-            limits: s.limits,
-            teaching_images: s.teaching_images,
-            guards: s.guards,
-        }
-    }
 }
 
 impl TryFrom<ServoData> for SupervisedServo {

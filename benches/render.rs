@@ -1,8 +1,8 @@
 //! Frames per second of the hand-camera view of the cell (table and ten
 //! parts, readback included), at 320×240 and 640×480, on whatever adapter
-//! the renderer picks: the default look (1 sample per pixel, soft shadows
-//! from a fitted map), hard shadows (one lookup), no shadows, 4 samples
-//! per pixel with soft shadows, soiling (stains on the parts, dust on the
+//! the renderer picks: the default look (4 samples per pixel, soft shadows
+//! from a fitted map), hard shadows (one lookup), no shadows, 1 sample
+//! per pixel with soft shadows (the former default), soiling (stains on the parts, dust on the
 //! table), and the default look on a table with a tiled image instead of
 //! the grey (`table_texture`; a table colour costs nothing, being only the
 //! grey's albedo changed).
@@ -46,8 +46,8 @@ fn frames(c: &mut Criterion) {
             RenderConfig::builder().shadows(None).build().unwrap(),
         ),
         (
-            "samples_4",
-            RenderConfig::builder().samples(4).build().unwrap(),
+            "samples_1",
+            RenderConfig::builder().samples(1).build().unwrap(),
         ),
         (
             "soiling",

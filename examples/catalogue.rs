@@ -4,17 +4,26 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--threads N] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--thresholded] [--threads N] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
-//! for the user parts; `--subpixel` teaches with `Outline::Subpixel`). The
+//! for the user parts; `--thresholded` teaches with `Outline::Thresholded`
+//! instead of the default outline). The
 //! trials of a part run on `N` threads (`sim::run_batch`, default: the
 //! cores), each on a fresh testbed, so the table is the same for any `N`.
 //! Writes `out/catalogue/table.md` and
 //! `out/catalogue/goal_views.png` (each goal view beside its silhouette).
+//! With `--appearance`, each part is taught on the nominal cell and its
+//! trials run under each appearance of `support/appearances.rs` instead
+//! (the light's intensity, colour and angle, noise, defocus, soiling and a
+//! combination), into `out/catalogue/appearance.md`: per part and
+//! appearance, the runs within tolerance, the false successes (reported
+//! converged, outside tolerance) and the grasps.
 //! With `--record PATH`, the first trial of every part is run once more,
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
 
+#[path = "support/appearances.rs"]
+mod appearances;
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
 #[path = "support/record_arg.rs"]
@@ -23,6 +32,7 @@ mod record_arg;
 mod threads_arg;
 
 use anyhow::Result;
+use appearances::{Appearance, appearances};
 use coarse_start::{approach, coarse_start};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -31,7 +41,7 @@ use eyeinhand::record::Recorded;
 use eyeinhand::servo::Observer;
 use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
-use eyeinhand::sim::{DEFAULT_APPROACH, mesh, run_batch};
+use eyeinhand::sim::{DEFAULT_APPROACH, Lighting, mesh, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -111,6 +121,8 @@ fn cross() -> Result<PartSpec> {
 /// What one trial did, and what it has to say.
 struct Trial {
     images: usize,
+    /// The servo reported it converged.
+    converged: bool,
     mm: f64,
     deg: f64,
     positioned: bool,
@@ -136,6 +148,7 @@ fn run_trial(
             let (mm, deg, positioned, grasped) = (0.0, 0.0, false, false);
             return Ok(Trial {
                 images: max_images,
+                converged: false,
                 mm,
                 deg,
                 positioned,
@@ -176,6 +189,7 @@ fn run_trial(
     }
     Ok(Trial {
         images: report.images,
+        converged: report.converged(),
         mm,
         deg,
         positioned,
@@ -189,6 +203,7 @@ struct Row {
     coding: String,
     teaching: usize,
     positioned: usize,
+    false_successes: usize,
     grasped: usize,
     trials: usize,
     median_images: usize,
@@ -215,13 +230,16 @@ impl Observer for Teaching<'_> {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
-    let outline = match args.iter().position(|a| a == "--subpixel") {
-        Some(i) => {
-            args.remove(i);
-            Outline::Subpixel
-        }
-        None => Outline::Thresholded,
+    let mut flag = |name: &str| {
+        let i = args.iter().position(|a| a == name);
+        i.map(|i| args.remove(i)).is_some()
     };
+    let outline = if flag("--thresholded") {
+        Outline::Thresholded
+    } else {
+        Outline::default()
+    };
+    let appearance = flag("--appearance");
     let threads = threads_arg::threads(&mut args)?;
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
@@ -242,7 +260,18 @@ fn main() -> Result<()> {
             .collect::<Result<_>>()?
     };
     std::fs::create_dir_all("out/catalogue")?;
-    let bar = ProgressBar::new((picked.len() * (trials + 1)) as u64);
+    // The nominal cell, then (with `--appearance`) each appearance.
+    let mut conditions = vec![Appearance {
+        name: "nominal",
+        lighting: Lighting::default(),
+        render: RenderConfig::default(),
+    }];
+    if appearance {
+        conditions.extend(appearances());
+    }
+    let mut appearance_rows = Vec::new();
+    let mut nominal_results = Vec::new();
+    let bar = ProgressBar::new((picked.len() * (trials * conditions.len() + 1)) as u64);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} {msg} [{elapsed_precise}]",
     )?);
@@ -280,19 +309,40 @@ fn main() -> Result<()> {
         bar.inc(1);
         bar.set_message(part.name.clone());
         // Every trial on a fresh testbed, spread over the worker threads:
-        // the same results for any thread count.
-        let results = run_batch(
-            trials,
-            threads,
-            &RenderConfig::default(),
-            |_| Testbed::new(scenario.clone()),
-            |trial, cell| -> Result<Trial> {
-                Truth::place_tool(cell.testbed_mut(), &coarse_start(2024 + k as u64, trial))?;
-                let result = run_trial(&servo, cell, config.limits.max_images, &part.name, trial);
-                bar.inc(1);
-                result
-            },
-        )?;
+        // the same results for any thread count; under each condition the
+        // same starts, the part where it was taught.
+        let mut by_condition = Vec::new();
+        for c in &conditions {
+            let seen = Scenario::builder()
+                .parts(vec![part.clone()])
+                .lighting(c.lighting)
+                .seed(100 + k as u64)
+                .build()?;
+            let results = run_batch(
+                trials,
+                threads,
+                &c.render,
+                |_| Testbed::new(seen.clone()),
+                |trial, cell| -> Result<Trial> {
+                    Truth::place_tool(cell.testbed_mut(), &coarse_start(2024 + k as u64, trial))?;
+                    let name = format!("{} ({})", part.name, c.name);
+                    let result = run_trial(&servo, cell, config.limits.max_images, &name, trial);
+                    bar.inc(1);
+                    result
+                },
+            )?;
+            for t in &results {
+                for line in &t.log {
+                    bar.suspend(|| eprintln!("{line}"));
+                }
+            }
+            by_condition.push(Tally::of(&results));
+            if by_condition.len() == 1 {
+                nominal_results = results;
+            }
+        }
+        appearance_rows.push((part.name.clone(), by_condition));
+        let results = std::mem::take(&mut nominal_results);
         if let Some(r) = recorder.as_mut() {
             // The first trial once more, recorded, on the teaching cell.
             cell.testbed_mut().reset()?;
@@ -305,12 +355,10 @@ fn main() -> Result<()> {
                     .stage(&format!("{}: trial 0", part.name), &report);
             }
         }
+        let false_successes = Tally::of(&results).false_successes;
         let (mut positioned, mut grasped, mut worst_mm, mut worst_deg) = (0, 0, 0.0f64, 0.0f64);
         let mut images = Vec::new();
         for t in &results {
-            for line in &t.log {
-                bar.suspend(|| eprintln!("{line}"));
-            }
             positioned += usize::from(t.positioned);
             grasped += usize::from(t.grasped);
             worst_mm = worst_mm.max(t.mm);
@@ -323,6 +371,7 @@ fn main() -> Result<()> {
             coding: servo.encoder().source().to_string(),
             teaching: servo.teaching_images(),
             positioned,
+            false_successes,
             grasped,
             trials,
             median_images: images.get(trials / 2).copied().unwrap_or(0),
@@ -335,17 +384,18 @@ fn main() -> Result<()> {
     bar.finish_and_clear();
 
     let mut table = String::from(
-        "| part | orientation coding | teaching images | within 0.5 mm / 0.5° | median images | max images | worst error | grasped |\n|---|---|---|---|---|---|---|---|\n",
+        "| part | orientation coding | teaching images | within 0.5 mm / 0.5° | false successes | median images | max images | worst error | grasped |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in &rows {
         writeln!(
             table,
-            "| {} | {} | {} | {}/{} | {} | {} | {:.2} mm, {:.2}° | {}/{} |",
+            "| {} | {} | {} | {}/{} | {} | {} | {} | {:.2} mm, {:.2}° | {}/{} |",
             r.name,
             r.coding,
             r.teaching,
             r.positioned,
             r.trials,
+            r.false_successes,
             r.median_images,
             r.max_images,
             r.worst_mm,
@@ -356,9 +406,95 @@ fn main() -> Result<()> {
     }
     print!("{table}");
     std::fs::write("out/catalogue/table.md", &table)?;
+    if appearance {
+        let table = appearance_table(&conditions, &appearance_rows, trials)?;
+        print!("\n{table}");
+        std::fs::write("out/catalogue/appearance.md", &table)?;
+    }
     montage(&views)?.save("out/catalogue/goal_views.png")?;
     record_arg::finish(recorder)?;
     Ok(())
+}
+
+/// What the runs of one part under one condition gave.
+#[derive(Clone, Copy, Default)]
+struct Tally {
+    positioned: usize,
+    false_successes: usize,
+    grasped: usize,
+    worst_mm: f64,
+    worst_deg: f64,
+}
+
+impl Tally {
+    fn of(trials: &[Trial]) -> Self {
+        trials.iter().fold(Tally::default(), |t, r| Tally {
+            positioned: t.positioned + usize::from(r.positioned),
+            false_successes: t.false_successes + usize::from(r.converged && !r.positioned),
+            grasped: t.grasped + usize::from(r.grasped),
+            worst_mm: t.worst_mm.max(r.mm),
+            worst_deg: t.worst_deg.max(r.deg),
+        })
+    }
+
+    fn add(self, o: Tally) -> Tally {
+        Tally {
+            positioned: self.positioned + o.positioned,
+            false_successes: self.false_successes + o.false_successes,
+            grasped: self.grasped + o.grasped,
+            worst_mm: self.worst_mm.max(o.worst_mm),
+            worst_deg: self.worst_deg.max(o.worst_deg),
+        }
+    }
+}
+
+/// Parts down, conditions across; each cell "within · false successes ·
+/// grasped" of `trials` starts, then the totals and worst errors per
+/// condition.
+fn appearance_table(
+    conditions: &[Appearance],
+    rows: &[(String, Vec<Tally>)],
+    trials: usize,
+) -> Result<String> {
+    let mut t = String::new();
+    writeln!(
+        t,
+        "Each cell: within 0.5 mm / 0.5° · false successes · grasped, of {trials} starts.\n"
+    )?;
+    write!(t, "| part |")?;
+    for c in conditions {
+        write!(t, " {} |", c.name)?;
+    }
+    writeln!(t, "\n|---|{}", "---|".repeat(conditions.len()))?;
+    let mut totals = vec![Tally::default(); conditions.len()];
+    for (name, tallies) in rows {
+        write!(t, "| {name} |")?;
+        for (i, c) in tallies.iter().enumerate() {
+            let mark = if c.false_successes > 0 { "**" } else { "" };
+            write!(
+                t,
+                " {} · {mark}{}{mark} · {} |",
+                c.positioned, c.false_successes, c.grasped
+            )?;
+            totals[i] = totals[i].add(*c);
+        }
+        writeln!(t)?;
+    }
+    let all = rows.len() * trials;
+    write!(t, "| **all ({all})** |")?;
+    for c in &totals {
+        write!(
+            t,
+            " {} · {} · {} |",
+            c.positioned, c.false_successes, c.grasped
+        )?;
+    }
+    write!(t, "\n| worst error |")?;
+    for c in &totals {
+        write!(t, " {:.2} mm, {:.2}° |", c.worst_mm, c.worst_deg)?;
+    }
+    writeln!(t)?;
+    Ok(t)
 }
 
 /// Goal views at half size, each beside its silhouette, four pairs a row.

@@ -182,14 +182,15 @@ impl std::fmt::Display for OrientationSource {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Outline {
     /// At the thresholded silhouette's pixels: the area is their count and
-    /// the crop reads them. The default, what an encoder taught from
-    /// silhouettes alone ([`StateEncoder::from_goal_views`]) uses, and what
-    /// encoders saved before the choice existed load with.
-    #[default]
+    /// the crop reads them. What an encoder taught from silhouettes alone
+    /// ([`StateEncoder::from_goal_views`]) uses, and what encoders saved
+    /// before the choice existed load with. Defocus and a changed light
+    /// move this outline by a pixel, which reads as a millimetre or two of
+    /// height.
     Thresholded,
     /// Placed to a fraction of a pixel, so that focus and light do not move
-    /// it. The area is measured with the outline at each edge's half
-    /// contrast in linear light ([`crate::vision::subpixel_area()`]):
+    /// it: the default. The area is measured with the outline at each
+    /// edge's half contrast in linear light ([`crate::vision::subpixel_area()`]):
     /// blind to defocus and to the light's intensity and angle. The
     /// eigenspace crop reads the silhouette's coverage, the threshold's
     /// crossing anti-aliased ([`crate::vision::subpixel_coverage`]), so
@@ -197,7 +198,15 @@ pub enum Outline {
     /// in jumps as edges cross pixel centres. It reads the image, so states
     /// come from [`StateEncoder::encode`], [`StateEncoder::observe`] or
     /// [`StateEncoder::encode_view`].
+    #[default]
     Subpixel,
+}
+
+impl Outline {
+    /// What an encoder saved before the choice existed was taught with.
+    fn saved_before_the_choice() -> Self {
+        Outline::Thresholded
+    }
 }
 
 /// How a [`StateEncoder`] is taught.
@@ -232,14 +241,10 @@ pub struct EncoderConfig {
     /// `true`.
     pub white_balance: bool,
     /// Where [`StateEncoder::teach`] takes the outline to lie. Default
-    /// [`Outline::Thresholded`]. [`Outline::Subpixel`] keeps a slat's, a
-    /// cube's and a nut's accuracy under defocus and changed light
-    /// (`tests/sim/appearance.rs`, with a camera whose pixels integrate
-    /// the light over their area), but on the nominal cell its area left 2
-    /// of the catalogue example's 440 runs 0.5 mm off in height (a bolt and
-    /// the cross, both reported at the goal), where the silhouette's area
-    /// left none; until that is understood it is the choice for a camera
-    /// whose focus or light is not the taught one.
+    /// [`Outline::Subpixel`]: it keeps the accuracy of every catalogue
+    /// part under defocus, sensor noise, soiling and changed light
+    /// (`tests/sim/appearance.rs`); [`Outline::Thresholded`] reads a
+    /// defocus of 2 px as 1–2 mm of height.
     pub outline: Outline,
 }
 
@@ -256,7 +261,7 @@ impl Default for EncoderConfig {
             },
             fill_holes: true,
             white_balance: true,
-            outline: Outline::Thresholded,
+            outline: Outline::default(),
         }
     }
 }
@@ -360,7 +365,7 @@ struct EncoderData {
     front_end: PreprocessorConfig,
     balance: Option<WhiteBalance>,
     fill_holes: bool,
-    #[serde(default)]
+    #[serde(default = "Outline::saved_before_the_choice")]
     outline: Outline,
     model: OrientationModel,
     goal: State,

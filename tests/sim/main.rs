@@ -11,6 +11,8 @@
 //! files share the test threads. Run one file with a filter, e.g.
 //! `cargo test --release --test sim six_dof_reinforce`.
 
+#[path = "../../examples/support/appearances.rs"]
+mod appearances;
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
 #[path = "../render_scene/mod.rs"]

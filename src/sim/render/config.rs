@@ -150,11 +150,12 @@ pub struct RenderConfig {
     /// Use only an adapter whose name contains this (case-insensitive).
     /// Default `None` (any).
     pub adapter_name: Option<String>,
-    /// Multisamples per pixel, 1 or 4. Default 1. With 4 a pixel integrates
-    /// the light over its area as a sensor pixel does; that costs about
-    /// twice the time on a CPU rasteriser and, after the front end's
-    /// threshold, does not change the servo's result: the main job
-    /// positions within 0.07 mm on average with either (40 trials each).
+    /// Multisamples per pixel, 1 or 4. Default 4: a pixel integrates the
+    /// light over its area, as a sensor's pixel does, so an edge that
+    /// crosses it gives a level between the two sides rather than an
+    /// aliased step, which defocus would then blur as no camera does. 1
+    /// draws faster on a CPU rasteriser (`benches/render.rs`,
+    /// `docs/results/benchmarks.md`).
     pub samples: u32,
     /// Soft shadows, or `None` for none. Default `Some(Shadows::default())`.
     pub shadows: Option<Shadows>,
@@ -175,7 +176,7 @@ impl Default for RenderConfig {
         Self {
             adapter: AdapterPreference::Auto,
             adapter_name: None,
-            samples: 1,
+            samples: 4,
             shadows: Some(Shadows::default()),
             defocus: None,
             noise: None,

@@ -1,7 +1,8 @@
 //! One closed-loop cycle of the supervised servo on the simulated cell,
 //! split into its parts: grab (render and read back), front end
 //! (silhouette), state encoding (moments, crop, eigenspace projection and
-//! decoding; `state_encoding_subpixel` with `Outline::Subpixel`) and
+//! decoding, with the default outline, `Outline::Subpixel`;
+//! `state_encoding_thresholded` with `Outline::Thresholded`) and
 //! controller (the bounded correction), for a cube (the
 //! eigenspace coding) and a slat (the moment axis), at 320×240 and 640×480.
 //!
@@ -39,12 +40,12 @@ fn cycle(c: &mut Criterion) {
                 &SupervisedConfig::default(),
             )
             .expect("taught");
-            // The sub-pixel outline's encoder, taught at the same goal.
-            let subpixel = StateEncoder::teach(
+            // The thresholded outline's encoder, taught at the same goal.
+            let thresholded = StateEncoder::teach(
                 &mut cell,
                 Preprocessor::default(),
                 &EncoderConfig {
-                    outline: Outline::Subpixel,
+                    outline: Outline::Thresholded,
                     ..EncoderConfig::default()
                 },
             )
@@ -65,8 +66,8 @@ fn cycle(c: &mut Criterion) {
             group.bench_function(format!("{id}/state_encoding"), |b| {
                 b.iter(|| black_box(servo.encoder().encode_view(&image, &mask).expect("state")))
             });
-            group.bench_function(format!("{id}/state_encoding_subpixel"), |b| {
-                b.iter(|| black_box(subpixel.encode_view(&image, &mask).expect("state")))
+            group.bench_function(format!("{id}/state_encoding_thresholded"), |b| {
+                b.iter(|| black_box(thresholded.encode_view(&image, &mask).expect("state")))
             });
             group.bench_function(format!("{id}/controller"), |b| {
                 b.iter(|| black_box(servo.correction(&state).expect("correction")))

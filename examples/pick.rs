@@ -36,7 +36,7 @@ use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
-use eyeinhand::servo::{Cycle, Observer, Outline, SupervisedConfig};
+use eyeinhand::servo::{Cycle, Observer, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::scene::FingerModel;
@@ -69,16 +69,6 @@ fn alone(part: &PartSpec, seed: u64) -> Result<Scenario> {
         .parts(vec![part.clone()])
         .seed(seed)
         .build()?)
-}
-
-/// The skills' teaching: height coded by the sub-pixel outline. The
-/// thresholded area moved with the light on the part (the arm's shadow, a
-/// lit or a shaded flank) and left positionings up to 1.9 mm off in height
-/// on 20 tables, the sub-pixel outline up to 1.2 mm.
-fn skill_config() -> SupervisedConfig {
-    let mut config = SupervisedConfig::default();
-    config.encoder.outline = Outline::Subpixel;
-    config
 }
 
 /// What the operator tells a skill about its grasp: the fingers' boxes
@@ -212,7 +202,7 @@ fn main() -> Result<()> {
                 &p.name,
                 d.centre,
                 &jog,
-                &skill_config(),
+                &SupervisedConfig::default(),
                 DESCEND,
                 p.grasp_width + 0.01,
             )?;

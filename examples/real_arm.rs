@@ -22,7 +22,7 @@ use eyeinhand::image::RgbImage;
 use eyeinhand::persist::Persist;
 use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, PlanarCellError};
 use eyeinhand::servo::{
-    Arm, EncoderConfig, HandCamera, Outcome, Outline, SupervisedConfig, SupervisedServo, ToolMotion,
+    Arm, HandCamera, Outcome, SupervisedConfig, SupervisedServo, ToolMotion,
 };
 use eyeinhand::vision::Preprocessor;
 use std::cell::RefCell;
@@ -128,17 +128,12 @@ fn main() -> Result<()> {
     println!("operator: the tool is at the goal, teaching");
 
     // 2. Teach at the goal: the arm visits perturbations around it and
-    //    comes back. The outline is placed to a fraction of a pixel, so
-    //    that the silhouette's area reads the height without the
-    //    threshold's bias.
-    let config = SupervisedConfig {
-        encoder: EncoderConfig {
-            outline: Outline::Subpixel,
-            ..EncoderConfig::default()
-        },
-        ..SupervisedConfig::default()
-    };
-    let servo = SupervisedServo::teach(&mut robot, Preprocessor::default(), &config)?;
+    //    comes back.
+    let servo = SupervisedServo::teach(
+        &mut robot,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    )?;
     println!(
         "taught from {} images, orientation by {}",
         servo.teaching_images(),

@@ -26,20 +26,16 @@
 //!
 //! Teach the supervised servo at the goal (where the cell starts), move
 //! off, servo back, and check the truth. The height is read from the
-//! sub-pixel outline: at this resolution the thresholded silhouette's area
-//! reads it up to 1.5 mm off (`docs/results/planar_cell.md`).
+//! default, sub-pixel outline: at this resolution the thresholded
+//! silhouette's area reads it up to 1.5 mm off (`docs/results/planar_cell.md`).
 //!
 //! ```
 //! use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, ToolPose};
-//! use eyeinhand::servo::{EncoderConfig, Outline, SupervisedConfig, SupervisedServo};
+//! use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
 //! use eyeinhand::vision::Preprocessor;
 //!
 //! let mut cell = PlanarCell::new(PlanarCellConfig::default())?;
-//! let config = SupervisedConfig {
-//!     encoder: EncoderConfig { outline: Outline::Subpixel, ..EncoderConfig::default() },
-//!     ..SupervisedConfig::default()
-//! };
-//! let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config)?;
+//! let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &SupervisedConfig::default())?;
 //!
 //! let goal = cell.goal_pose();
 //! cell.place_tool(ToolPose { x: goal.x + 0.004, y: goal.y - 0.003, height: goal.height + 0.01, angle: 0.2 })?;

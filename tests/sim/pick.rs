@@ -422,8 +422,7 @@ fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
 #[test]
 fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
     let cube = PartSpec::cube(PartColor::Orange);
-    let mut config = SupervisedConfig::default();
-    config.encoder.outline = eyeinhand::servo::Outline::Subpixel;
+    let config = SupervisedConfig::default();
     let taught = |seed| {
         let mut c = cell(vec![cube.clone()], None, 0, seed);
         Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();

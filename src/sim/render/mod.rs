@@ -20,11 +20,11 @@
 //! is installed), honours `WGPU_BACKEND`, `WGPU_ADAPTER_NAME` and
 //! `WGPU_POWER_PREF`, and says which adapter it uses
 //! ([`Renderer::adapter`]). Geometry follows the ideal pinhole model of
-//! [`PinholeCamera`](crate::sim::PinholeCamera) exactly (see [`project`]). One sample per
-//! pixel by default; 4 ([`RenderConfig::samples`]) make the image a
-//! pixel-area integral, as on a real sensor, at twice the cost on a CPU
-//! rasteriser and with no measurable gain for the servo, whose front end
-//! thresholds the image anyway.
+//! [`PinholeCamera`](crate::sim::PinholeCamera) exactly (see [`project`]). Each pixel
+//! integrates the light over its area, as a sensor's does, by multisampling
+//! ([`RenderConfig::samples`]), so that an edge crossing it gives a level
+//! between the two sides; defocus and the sub-pixel outline of
+//! [`crate::servo::Outline::Subpixel`] then see the edges a camera sees.
 //!
 //! # Speed on a CPU
 //!

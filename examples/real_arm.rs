@@ -21,9 +21,7 @@ use anyhow::{Context, Result, bail};
 use eyeinhand::image::RgbImage;
 use eyeinhand::persist::Persist;
 use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, PlanarCellError};
-use eyeinhand::servo::{
-    Arm, HandCamera, Outcome, SupervisedConfig, SupervisedServo, ToolMotion,
-};
+use eyeinhand::servo::{Arm, HandCamera, Outcome, SupervisedConfig, SupervisedServo, ToolMotion};
 use eyeinhand::vision::Preprocessor;
 use std::cell::RefCell;
 use std::convert::Infallible;

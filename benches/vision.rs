@@ -15,14 +15,19 @@
 //! writes them before it runs this bench): "chain/fixed-photo-NAME", with
 //! the mask beside each for the OpenCV side to check.
 //!
+//! "chain/learned-table" is the default chain on the same scene tinted to a
+//! beige table, with that table learned (`Preprocessor::learn_table`, one
+//! chromaticity); "chain/learned-table-4" the same with four
+//! chromaticities, the most a learned table holds.
+//!
 //! `cargo bench --no-default-features --bench vision` (single-threaded:
 //! nothing here spawns threads).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use eyeinhand::image::RgbImage;
 use eyeinhand::vision::{
-    Moments, Preprocessor, SyntheticScene, Threshold, binarize, histogram, max_diff_image,
-    mean_filter, otsu_threshold,
+    Background, Moments, Preprocessor, SyntheticScene, TableColours, Threshold, binarize,
+    histogram, max_diff_image, mean_filter, otsu_threshold,
 };
 use std::hint::black_box;
 use std::path::Path;
@@ -34,6 +39,17 @@ const SIZES: [(u32, u32); 2] = [(320, 240), (640, 480)];
 
 fn image(w: u32, h: u32) -> RgbImage {
     SyntheticScene::hand_camera(w, h, 7).render()
+}
+
+/// The bench scene under a beige tint: table and parts alike.
+fn beige(w: u32, h: u32) -> RgbImage {
+    let mut img = image(w, h);
+    for p in img.pixels_mut() {
+        for (c, f) in p.0.iter_mut().zip([1.25, 1.0, 0.7]) {
+            *c = (f64::from(*c) * f).min(255.0) as u8;
+        }
+    }
+    img
 }
 
 fn fixed_chain() -> Preprocessor {
@@ -118,6 +134,31 @@ fn chain(c: &mut Criterion) {
         ];
         for (name, pre) in chains {
             group.bench_with_input(BenchmarkId::new(name, &size), &img, |b, img| {
+                b.iter(|| {
+                    let mask = pre.silhouette(black_box(img)).expect("valid image");
+                    black_box(pre.features(&mask))
+                })
+            });
+        }
+        let tinted = beige(w, h);
+        let learned = Preprocessor::default()
+            .learn_table(&tinted)
+            .expect("the parts stand out from the beige table");
+        let four = TableColours::new(&[
+            [1.25, 1.0, 0.7],
+            [1.3, 1.0, 0.6],
+            [1.0, 1.0, 1.0],
+            [0.8, 1.2, 1.0],
+        ])
+        .expect("valid chromaticities");
+        let learned_four = learned
+            .with_background(Background::Table(four))
+            .expect("valid configuration");
+        for (name, pre) in [
+            ("learned-table", learned),
+            ("learned-table-4", learned_four),
+        ] {
+            group.bench_with_input(BenchmarkId::new(name, &size), &tinted, |b, img| {
                 b.iter(|| {
                     let mask = pre.silhouette(black_box(img)).expect("valid image");
                     black_box(pre.features(&mask))

@@ -4,7 +4,7 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--threads N] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--subpixel] [--threads N] [--record PATH] [--tables]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
 //! for the user parts; `--subpixel` teaches with `Outline::Subpixel`). The
 //! trials of a part run on `N` threads (`sim::run_batch`, default: the
@@ -14,11 +14,20 @@
 //! With `--record PATH`, the first trial of every part is run once more,
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
+//! With `--tables`, every part on seven tables instead (three colours,
+//! three textures, and the green of a catalogue part; the front end learns
+//! each at teaching), into
+//! `out/catalogue/tables.md`: a part the front end cannot tell from a
+//! table is refused at teaching, with its typed error.
 
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/table_looks.rs"]
+mod table_looks;
+#[path = "support/tables.rs"]
+mod tables;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
@@ -110,6 +119,8 @@ fn cross() -> Result<PartSpec> {
 
 /// What one trial did, and what it has to say.
 struct Trial {
+    /// The servo said `Converged` (a false success where not `positioned`).
+    converged: bool,
     images: usize,
     mm: f64,
     deg: f64,
@@ -135,6 +146,7 @@ fn run_trial(
             log.push(format!("{name}: trial {trial}: {e}"));
             let (mm, deg, positioned, grasped) = (0.0, 0.0, false, false);
             return Ok(Trial {
+                converged: false,
                 images: max_images,
                 mm,
                 deg,
@@ -175,6 +187,7 @@ fn run_trial(
         Err(e) => log.push(format!("{name}: trial {trial}: descent: {e}")),
     }
     Ok(Trial {
+        converged: report.converged(),
         images: report.images,
         mm,
         deg,
@@ -223,6 +236,10 @@ fn main() -> Result<()> {
         None => Outline::Thresholded,
     };
     let threads = threads_arg::threads(&mut args)?;
+    let on_tables = args
+        .iter()
+        .position(|a| a == "--tables")
+        .map(|i| args.remove(i));
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
     let mut parts: Vec<PartSpec> = catalogue();
@@ -242,6 +259,9 @@ fn main() -> Result<()> {
             .collect::<Result<_>>()?
     };
     std::fs::create_dir_all("out/catalogue")?;
+    if on_tables.is_some() {
+        return tables::run(&picked, trials, threads, outline);
+    }
     let bar = ProgressBar::new((picked.len() * (trials + 1)) as u64);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} {msg} [{elapsed_precise}]",

@@ -16,8 +16,10 @@
 //!    parts picked one after another — the top slat of a stack, one of the
 //!    touching pair, one more — and put away. `Truth` only scores.
 //!
-//! `cargo run --release --example pick [-- TABLES] [--record PATH]` (default
-//! 10; with `--record`, the first table's overview and picks go to an MCAP
+//! `cargo run --release --example pick [-- TABLES] [--record PATH] [--table NAME]`
+//! (default 10; `--table` puts teaching and every table on one of
+//! `support/table_looks.rs`'s tables, e.g. `beige` or `wood`, where the
+//! front end learns it; with `--record`, the first table's overview and picks go to an MCAP
 //! file for Foxglove, with the arm's and the parts' transforms at every
 //! hand image). Writes
 //! `out/pick/overview.png` (the first table, detections drawn: a cross at
@@ -28,6 +30,8 @@
 
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/table_looks.rs"]
+mod table_looks;
 
 use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
@@ -64,8 +68,16 @@ fn approach() -> Isometry3<f64> {
     Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH)
 }
 
+/// The table of `--table` (the grey one without it), for every scenario.
+static TABLE: std::sync::OnceLock<eyeinhand::sim::TableLook> = std::sync::OnceLock::new();
+
+fn table_look() -> eyeinhand::sim::TableLook {
+    TABLE.get().cloned().unwrap_or_default()
+}
+
 fn alone(part: &PartSpec, seed: u64) -> Result<Scenario> {
     Ok(Scenario::builder()
+        .table(table_look())
         .parts(vec![part.clone()])
         .seed(seed)
         .build()?)
@@ -161,6 +173,15 @@ fn draw(image: &RgbImage, detections: &[Detection]) -> RgbImage {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
+    if let Some(i) = args.iter().position(|a| a == "--table") {
+        let name = args.get(i + 1).context("--table needs a name")?.clone();
+        args.drain(i..i + 2);
+        let (_, look) = table_looks::tables()?
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .with_context(|| format!("no table {name:?}"))?;
+        TABLE.set(look).ok();
+    }
     let tables: u64 = args.first().map_or(Ok(10), |s| s.parse())?;
     std::fs::create_dir_all("out/pick")?;
     let parts = catalogue();
@@ -340,6 +361,7 @@ fn main() -> Result<()> {
             .map(|i| i < 2 || (stack.is_some() && (i == 2 || i == 3)))
             .collect();
         let scenario = Scenario::builder()
+            .table(table_look())
             .parts(chosen.clone())
             .placements(placements)
             .seed(2000 + t)

@@ -393,7 +393,12 @@ impl Recogniser {
         let mut hues = Vec::with_capacity(views.len());
         let mut tolerance: f64 = 0.0;
         for (view, image) in views.iter().enumerate() {
-            let mask = self.front_end.silhouette(image)?.largest_component();
+            // Each view's table learned (the grey one stays eq. 1).
+            let mask = self
+                .front_end
+                .learn_table(image)?
+                .silhouette(image)?
+                .largest_component();
             if mask.count() < self.config.min_area {
                 return Err(RecognizeError::EmptyView {
                     name: name.to_owned(),
@@ -484,7 +489,8 @@ impl Recogniser {
     /// end's (a zero-sized image).
     pub fn recognise(&self, image: &RgbImage) -> Result<Vec<Detection>, RecognizeError> {
         let (w, h) = (image.width(), image.height());
-        let silhouette = self.front_end.silhouette(image)?;
+        // The table under the parts learned from this view.
+        let silhouette = self.front_end.learn_table(image)?.silhouette(image)?;
         if self.entries.is_empty() {
             return Ok(Vec::new());
         }

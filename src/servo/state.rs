@@ -575,6 +575,8 @@ impl StateEncoder {
     ) -> Result<Self, ServoError> {
         config.validate()?;
         let goal_image = robot.grab().map_err(camera_err)?;
+        // The table around the goal's part: grey stays the paper's eq. 1.
+        let front_end = front_end.learn_table(&goal_image)?;
         let balance = config
             .white_balance
             .then(|| WhiteBalance::from_image(&goal_image))

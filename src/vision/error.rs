@@ -58,4 +58,16 @@ pub enum VisionError {
         /// The accepted range, in words.
         expected: &'static str,
     },
+    /// A part the front end cannot tell from its learned table (a green
+    /// part on a green mat): its silhouette is missing, faint, or most of
+    /// the view. Teaching refuses rather than servo on noise.
+    #[error(
+        "the part cannot be told from the table: contrast {contrast}, at least {needed} needed"
+    )]
+    Indistinguishable {
+        /// The median score over the part's silhouette (0 without one).
+        contrast: u8,
+        /// The least contrast taught on ([`MIN_CONTRAST`](super::MIN_CONTRAST)).
+        needed: u8,
+    },
 }

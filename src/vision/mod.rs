@@ -51,6 +51,7 @@
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 
+pub mod background;
 pub mod balance;
 pub mod colorfulness;
 mod components;
@@ -68,6 +69,9 @@ pub mod subpixel_area;
 pub mod synthetic;
 pub mod threshold;
 
+pub use background::{
+    Background, GREY_TABLE_MAX_DIFF, MAX_TABLE_COLOURS, MIN_CONTRAST, TableColours,
+};
 pub use balance::{LEVEL_STRIDE, TINT_TOLERANCE, WhiteBalance, channel_levels};
 pub use colorfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
@@ -107,6 +111,11 @@ pub struct PreprocessorConfig {
     /// `largest_component` off), as before there was a choice.
     #[serde(default)]
     pub target: Target,
+    /// The table the part lies on ([`background`]). Default
+    /// [`Background::Learn`]: the paper's grey table until teaching learns
+    /// the table it sees.
+    #[serde(default)]
+    pub background: Background,
 }
 
 impl Default for PreprocessorConfig {
@@ -118,6 +127,7 @@ impl Default for PreprocessorConfig {
             largest_component: true,
             round_tolerance: DEFAULT_ROUND_TOLERANCE,
             target: Target::default(),
+            background: Background::default(),
         }
     }
 }
@@ -142,7 +152,8 @@ impl PreprocessorConfig {
 /// Fig. 4.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stages {
-    /// The mean-filtered image.
+    /// The mean-filtered image, as the [`Background`] model sees it
+    /// ([`Background::neutralise`]; the image itself on the grey table).
     pub filtered: RgbImage,
     /// MaxDiff (eq. 1) of the filtered image.
     pub max_diff: GrayImage,
@@ -207,7 +218,8 @@ impl Preprocessor {
     /// Like [`silhouette`](Self::silhouette), with the threshold it used.
     pub fn silhouette_and_threshold(&self, image: &RgbImage) -> Result<(Mask, u8), VisionError> {
         let c = &self.config;
-        let src = input::rgb_bytes(image)?;
+        let neutral = c.background.neutralise(image);
+        let src = input::rgb_bytes(&neutral)?;
         let (bytes, t) = fused::silhouette_bytes(
             src,
             image.width(),
@@ -226,7 +238,7 @@ impl Preprocessor {
     /// Errors: a zero-sized image or a buffer of the wrong length.
     pub fn stages(&self, image: &RgbImage) -> Result<Stages, VisionError> {
         let c = &self.config;
-        let filtered = mean_filter(image, c.radius)?;
+        let filtered = mean_filter(&c.background.neutralise(image), c.radius)?;
         let max_diff = max_diff_image(&filtered)?;
         let threshold = c.threshold.resolve(&histogram(&max_diff)?);
         let binary = binarize(&max_diff, threshold)?;

@@ -37,4 +37,5 @@ mod render_look;
 mod six_dof;
 mod six_dof_reinforce;
 mod six_dof_starts;
+mod tables;
 mod user_parts;

@@ -1,0 +1,149 @@
+//! `--tables` of the catalogue example (issue 43): every part on three
+//! coloured and three textured tables, the front end learning each table at
+//! teaching; a part it cannot tell from a table is refused there with
+//! `VisionError::Indistinguishable`, never run.
+
+use super::coarse_start::{approach, coarse_start};
+use super::table_looks::tables;
+use super::{Trial, run_trial};
+use anyhow::Result;
+use eyeinhand::prelude::*;
+use eyeinhand::servo::{Outline, ServoError, SupervisedConfig, SupervisedServo};
+use eyeinhand::sim::parts::PartSpec;
+use eyeinhand::sim::run_batch;
+use eyeinhand::vision::VisionError;
+use std::fmt::Write as _;
+
+/// Per table: parts taught, refused, and the trials' tallies.
+#[derive(Default)]
+struct Tally {
+    taught: usize,
+    refused: Vec<String>,
+    failed: Vec<String>,
+    trials: usize,
+    positioned: usize,
+    false_successes: usize,
+    grasped: usize,
+}
+
+/// Runs `trials` seeded coarse starts of every part on every table and
+/// writes `out/catalogue/tables.md`.
+pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) -> Result<()> {
+    let mut renderer = Some(Renderer::new(RenderConfig::default())?);
+    let mut detail = String::from(
+        "| table | part | teaching | within 0.5 mm / 0.5° | false successes | grasped |\n|---|---|---|---|---|---|\n",
+    );
+    let mut summary = Vec::new();
+    for (name, look) in tables()? {
+        let mut tally = Tally::default();
+        for (k, part) in parts.iter().enumerate() {
+            let scenario = Scenario::builder()
+                .parts(vec![part.clone()])
+                .seed(100 + k as u64)
+                .table(look.clone())
+                .build()?;
+            let mut cell = Cell::new(
+                Testbed::new(scenario.clone())?,
+                renderer.take().expect("renderer"),
+            );
+            Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+            let mut config = SupervisedConfig::default();
+            config.encoder.outline = outline;
+            let taught = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config);
+            renderer = Some(cell.into_parts().1);
+            let servo = match taught {
+                Ok(servo) => servo,
+                Err(e @ ServoError::Vision(VisionError::Indistinguishable { .. })) => {
+                    eprintln!("{name}: {}: refused at teaching: {e}", part.name);
+                    writeln!(
+                        detail,
+                        "| {name} | {} | refused: {e} | — | — | — |",
+                        part.name
+                    )?;
+                    tally.refused.push(part.name.clone());
+                    continue;
+                }
+                Err(e) => {
+                    eprintln!("{name}: {}: teaching failed: {e}", part.name);
+                    writeln!(
+                        detail,
+                        "| {name} | {} | failed: {e} | — | — | — |",
+                        part.name
+                    )?;
+                    tally.failed.push(part.name.clone());
+                    continue;
+                }
+            };
+            tally.taught += 1;
+            let results: Vec<Trial> = run_batch(
+                trials,
+                threads,
+                &RenderConfig::default(),
+                |_| Testbed::new(scenario.clone()),
+                |trial, cell| -> Result<Trial> {
+                    Truth::place_tool(cell.testbed_mut(), &coarse_start(2024 + k as u64, trial))?;
+                    run_trial(&servo, cell, config.limits.max_images, &part.name, trial)
+                },
+            )?;
+            let mut row = (0, 0, 0);
+            for t in &results {
+                for line in &t.log {
+                    eprintln!("{name}: {line}");
+                }
+                row.0 += usize::from(t.positioned);
+                row.1 += usize::from(t.converged && !t.positioned);
+                row.2 += usize::from(t.grasped);
+            }
+            writeln!(
+                detail,
+                "| {name} | {} | {} images | {}/{trials} | {} | {}/{trials} |",
+                part.name,
+                servo.teaching_images(),
+                row.0,
+                row.1,
+                row.2
+            )?;
+            eprintln!(
+                "{name}: {}: {}/{trials} positioned, {} false, {}/{trials} grasped",
+                part.name, row.0, row.1, row.2
+            );
+            tally.trials += trials;
+            tally.positioned += row.0;
+            tally.false_successes += row.1;
+            tally.grasped += row.2;
+        }
+        summary.push((name, tally));
+    }
+    let mut table = String::from(
+        "| table | parts taught | refused at teaching | other teaching failures | within 0.5 mm / 0.5° | false successes | grasped |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (name, t) in &summary {
+        let pct = |n: usize| 100.0 * n as f64 / t.trials.max(1) as f64;
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "0".to_string()
+            } else {
+                format!("{} ({})", v.len(), v.join(", "))
+            }
+        };
+        writeln!(
+            table,
+            "| {name} | {}/{} | {} | {} | {}/{} ({:.1} %) | {} | {}/{} ({:.1} %) |",
+            t.taught,
+            parts.len(),
+            list(&t.refused),
+            list(&t.failed),
+            t.positioned,
+            t.trials,
+            pct(t.positioned),
+            t.false_successes,
+            t.grasped,
+            t.trials,
+            pct(t.grasped)
+        )?;
+    }
+    let out = format!("{table}\n{detail}");
+    print!("{out}");
+    std::fs::write("out/catalogue/tables.md", &out)?;
+    Ok(())
+}

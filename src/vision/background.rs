@@ -1,0 +1,704 @@
+//! The table the front end works on, learned at teaching: a generalisation
+//! of the paper's MaxDiff (§4.1, eq. 1) from a grey table to any table.
+//!
+//! MaxDiff(c) is how far a colour lies from the grey axis: the colourfulness
+//! of c against a grey background of any brightness, since
+//! MaxDiff(c − k·(1, 1, 1)) = MaxDiff(c) for every k. A table of albedo
+//! colour β (its **chromaticity**, scaled to mean 1; grey is (1, 1, 1)) is
+//! seen, by the dichromatic reflection model, as a·β + k·(1, 1, 1): its
+//! diffuse colour at some brightness a, plus a white highlight or sheen
+//! k ≥ 0. MaxDiff ignores the k, so the learned score of a pixel is
+//!
+//! ```text
+//! score(c) = min_j  min_{0 ≤ a ≤ min_k c_k/β_jk}  MaxDiff(c − a·β_j)
+//! ```
+//!
+//! over the table's few chromaticities β_j (a wood's light and dark grain,
+//! the two threads of a mat, the inks of a print on white paper, whose
+//! mixtures with the paper are inks under a white "sheen"). The bound on a
+//! is the highlight's k ≥ 0: without it every colour of the table's hue,
+//! an orange part on a beige table, would score 0. With the one
+//! chromaticity (1, 1, 1) the score is eq. 1 exactly. The sub-pixel outline
+//! ([`subpixel_area`](super::subpixel_area)) already measures
+//! MaxDiff(c − c_out) against the local background, so it needs no change.
+//!
+//! **Why a handful of chromaticities**, not a per-pixel model or a texture
+//! model: the camera rides on the hand, so the table moves through the image
+//! from one view to the next and a per-pixel background learned at the goal
+//! is wrong everywhere else; a texture model needs a window larger than the
+//! part's edges to tell grain from outline. Chromaticity is what a table
+//! keeps wherever the camera looks and however bright the light or the
+//! shadow of the arm is, and its score is the paper's in form, threshold
+//! and Otsu histogram unchanged. What it cannot do is tell a part from a
+//! table of the part's own hue: teaching then refuses with
+//! [`VisionError::Indistinguishable`] rather than servo on noise.
+//!
+//! The score is computed as a per-pixel transform before the front end's
+//! unchanged pass ([`Background::neutralise`]): each pixel is moved to
+//! c − a·β_j for its nearest chromaticity and best a, which puts the table
+//! on the grey axis and keeps the score as the new pixel's MaxDiff; the
+//! mean filter, threshold (fixed or Otsu's), cleanup and selection then
+//! run as on the grey table.
+//!
+//! [`Background::Learn`], the default, behaves as the grey table until
+//! teaching learns the table ([`Preprocessor::learn_table`](super::Preprocessor::learn_table)):
+//! a table the grey front end already separates is kept as
+//! [`Background::Grey`], so on the paper's grey table every silhouette is
+//! bit-identical to the front end's before there was a choice.
+//!
+//! ```
+//! use eyeinhand::image::{Rgb, RgbImage};
+//! use eyeinhand::vision::{Background, Preprocessor, max_diff};
+//!
+//! // A blue disc on a beige table, the table's grain light and dark.
+//! let image = RgbImage::from_fn(120, 90, |x, y| {
+//!     let (dx, dy) = (x as f64 - 60.0, y as f64 - 45.0);
+//!     if dx.hypot(dy) < 15.0 {
+//!         Rgb([40, 70, 170])
+//!     } else if (x / 4 + y / 7) % 2 == 0 {
+//!         Rgb([196, 150, 104])
+//!     } else {
+//!         Rgb([150, 110, 75])
+//!     }
+//! });
+//! // The paper's front end sees the whole table as colourful ...
+//! let grey = Preprocessor::default();
+//! assert!(grey.silhouette(&image)?.count() > 8000);
+//! // ... the learned one the disc alone.
+//! let learned = grey.learn_table(&image)?;
+//! assert!(matches!(learned.config().background, Background::Table(_)));
+//! let disc = learned.silhouette(&image)?;
+//! assert!((disc.count() as f64 - std::f64::consts::PI * 225.0).abs() < 80.0);
+//! # Ok::<(), eyeinhand::vision::VisionError>(())
+//! ```
+
+use super::{Mask, Preprocessor, PreprocessorConfig, Target, VisionError, max_diff, mean_filter};
+use image::RgbImage;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+
+/// The most chromaticities a [`TableColours`] holds.
+pub const MAX_TABLE_COLOURS: usize = 4;
+
+/// A table whose filtered MaxDiff stays at or below this at the 95th
+/// percentile is grey to the paper's front end, which then stays as it is.
+pub const GREY_TABLE_MAX_DIFF: u8 = 20;
+
+/// The least median score a part's silhouette must reach on a learned
+/// table for teaching to go on (against the default threshold floor of
+/// 30: a part this far from the table keeps its outline under the
+/// threshold's changes from view to view).
+pub const MIN_CONTRAST: u8 = 45;
+
+/// Pixels darker than this mean brightness (of 255) carry no
+/// chromaticity worth learning: noise and shadow dominate their hue.
+const MIN_BRIGHTNESS: u32 = 24;
+
+/// The least share of the table's samples a chromaticity must explain to
+/// be kept: fewer are a part's sliver or a highlight, not the table.
+const MIN_SHARE: f64 = 0.03;
+
+/// At most this many samples go into the clustering.
+const MAX_SAMPLES: usize = 8192;
+
+/// How far from a silhouette, in pixels, the table's samples begin: its
+/// anti-aliased edge and its shadow belong to neither.
+const MARGIN: usize = 4;
+
+/// What the front end takes the table to look like.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum Background {
+    /// Not yet learned: the grey table of the paper until teaching learns
+    /// the table it sees ([`Preprocessor::learn_table`]).
+    #[default]
+    Learn,
+    /// The paper's grey table: eq. 1 as it stands.
+    Grey,
+    /// A learned table of one or more chromaticities.
+    Table(TableColours),
+}
+
+/// A table's chromaticities β_j: the colours its surface takes at unit
+/// mean brightness (each three finite numbers in [0, 3] with mean 1),
+/// between 1 and [`MAX_TABLE_COLOURS`] of them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "TableColoursData", into = "TableColoursData")]
+pub struct TableColours {
+    chroma: [[f32; 3]; MAX_TABLE_COLOURS],
+    count: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TableColoursData {
+    chroma: Vec<[f32; 3]>,
+}
+
+impl TryFrom<TableColoursData> for TableColours {
+    type Error = VisionError;
+    fn try_from(d: TableColoursData) -> Result<Self, VisionError> {
+        TableColours::new(&d.chroma)
+    }
+}
+
+impl From<TableColours> for TableColoursData {
+    fn from(t: TableColours) -> Self {
+        Self {
+            chroma: t.chroma().to_vec(),
+        }
+    }
+}
+
+impl TableColours {
+    /// The table of these chromaticities; each is scaled to mean 1. Errors:
+    /// none or more than [`MAX_TABLE_COLOURS`], or one with a negative or
+    /// non-finite channel or a mean of zero.
+    pub fn new(chroma: &[[f32; 3]]) -> Result<Self, VisionError> {
+        let invalid = |value: String, expected| VisionError::InvalidParameter {
+            name: "table chromaticities",
+            value,
+            expected,
+        };
+        if chroma.is_empty() || chroma.len() > MAX_TABLE_COLOURS {
+            return Err(invalid(
+                format!("{} colours", chroma.len()),
+                "1 to MAX_TABLE_COLOURS colours",
+            ));
+        }
+        let mut out = [[1.0f32; 3]; MAX_TABLE_COLOURS];
+        for (j, c) in chroma.iter().enumerate() {
+            let mean = (c[0] + c[1] + c[2]) / 3.0;
+            if !c.iter().all(|v| v.is_finite() && *v >= 0.0) || mean <= 0.0 || !mean.is_finite() {
+                return Err(invalid(
+                    format!("{c:?}"),
+                    "finite, non-negative channels with a positive mean",
+                ));
+            }
+            out[j] = c.map(|v| v / mean);
+        }
+        Ok(Self {
+            chroma: out,
+            count: chroma.len(),
+        })
+    }
+
+    /// The chromaticities, each with mean 1.
+    pub fn chroma(&self) -> &[[f32; 3]] {
+        &self.chroma[..self.count]
+    }
+
+    /// The pixel moved onto the grey axis by its nearest chromaticity: c −
+    /// a·β_j with the best `a` of [`score`], whose MaxDiff is the score.
+    #[inline(always)]
+    fn neutral(&self, p: [u8; 3]) -> [u8; 3] {
+        let c = p.map(f32::from);
+        let mut best = (f32::INFINITY, 0.0f32, 0usize);
+        for (j, beta) in self.chroma().iter().enumerate() {
+            let (score, a) = score(c, beta);
+            if score < best.0 {
+                best = (score, a, j);
+            }
+        }
+        let beta = &self.chroma[best.2];
+        [0, 1, 2].map(|k| (c[k] - best.1 * beta[k]).round().clamp(0.0, 255.0) as u8)
+    }
+}
+
+/// The score of colour `c` against chromaticity `beta` and the amount `a`
+/// of the table's colour that attains it: the least MaxDiff(c − a·β) over
+/// a in [0, min_k c_k/β_k], the dichromatic model's diffuse table colour
+/// a·β under a white highlight or sheen c − a·β ≥ 0 (see the [module
+/// docs](self)). MaxDiff(c − a·β) is convex in a and piecewise linear,
+/// its kinks where two channels cross, so its least value on the interval
+/// is at a crossing or an end.
+#[inline(always)]
+fn score<T: Real>(c: [T; 3], beta: &[T; 3]) -> (T, T) {
+    let mut top = T::INFINITY;
+    for k in 0..3 {
+        if beta[k] > T::ZERO {
+            top = top.min(c[k] / beta[k]);
+        }
+    }
+    if !top.is_finite() {
+        top = T::ZERO;
+    }
+    let f = |a: T| {
+        let d = [c[0] - a * beta[0], c[1] - a * beta[1], c[2] - a * beta[2]];
+        d[0].max(d[1]).max(d[2]) - d[0].min(d[1]).min(d[2])
+    };
+    let mut best = (f(top), top);
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        let slope = beta[i] - beta[j];
+        if slope.abs() > T::EPSILON {
+            let a = ((c[i] - c[j]) / slope).max(T::ZERO).min(top);
+            let v = f(a);
+            if v < best.0 {
+                best = (v, a);
+            }
+        }
+    }
+    best
+}
+
+/// The arithmetic [`score`] needs, for the pixels' `f32` and the learning's
+/// `f64`.
+trait Real:
+    Copy
+    + PartialOrd
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+{
+    const ZERO: Self;
+    const INFINITY: Self;
+    const EPSILON: Self;
+    fn min(self, other: Self) -> Self;
+    fn max(self, other: Self) -> Self;
+    fn abs(self) -> Self;
+    fn is_finite(self) -> bool;
+}
+
+macro_rules! real {
+    ($t:ty) => {
+        impl Real for $t {
+            const ZERO: Self = 0.0;
+            const INFINITY: Self = <$t>::INFINITY;
+            const EPSILON: Self = 1e-6;
+            fn min(self, other: Self) -> Self {
+                <$t>::min(self, other)
+            }
+            fn max(self, other: Self) -> Self {
+                <$t>::max(self, other)
+            }
+            fn abs(self) -> Self {
+                <$t>::abs(self)
+            }
+            fn is_finite(self) -> bool {
+                <$t>::is_finite(self)
+            }
+        }
+    };
+}
+real!(f32);
+real!(f64);
+
+impl Background {
+    /// The image as the front end's MaxDiff pass sees it on this table:
+    /// unchanged for the grey table (and before learning), else every
+    /// pixel moved onto the grey axis by its nearest chromaticity (see the
+    /// [module docs](self)).
+    pub fn neutralise<'i>(&self, image: &'i RgbImage) -> Cow<'i, RgbImage> {
+        match self {
+            Background::Learn | Background::Grey => Cow::Borrowed(image),
+            Background::Table(t) => {
+                let mut out = image.clone();
+                for p in out.as_mut().chunks_exact_mut(3) {
+                    let q = t.neutral([p[0], p[1], p[2]]);
+                    p.copy_from_slice(&q);
+                }
+                Cow::Owned(out)
+            }
+        }
+    }
+}
+
+impl Preprocessor {
+    /// This front end with the table of `view` learned (see the [module
+    /// docs](self)); `view` is the goal view at teaching, or a view of the
+    /// empty table. A front end whose background is not
+    /// [`Background::Learn`] is returned as it is. The table is sampled
+    /// away from every silhouette (or, where silhouettes cover most of the
+    /// view, from its border), its chromaticities clustered, and sampled
+    /// once more away from the silhouettes the learned table gives.
+    ///
+    /// Errors: the errors of [`silhouette`](Self::silhouette), and
+    /// [`VisionError::Indistinguishable`] on a learned table where the
+    /// view's part is missing, reaches less than [`MIN_CONTRAST`], or
+    /// covers more than half the view (the table not told apart).
+    pub fn learn_table(&self, view: &RgbImage) -> Result<Preprocessor, VisionError> {
+        if self.config().background != Background::Learn {
+            return Ok(self.clone());
+        }
+        let grey = self.with_background(Background::Grey)?;
+        let (w, h) = (view.width() as usize, view.height() as usize);
+        let filtered = mean_filter(view, self.config().radius)?;
+        let pixels = filtered.as_raw();
+        let away = away_from(&grey.all_parts()?.silhouette(view)?, w, h);
+        let share = away.iter().filter(|&&a| a).count() as f64 / (w * h) as f64;
+        if share >= 0.25 {
+            let mut values: Vec<u8> = pixels
+                .chunks_exact(3)
+                .zip(&away)
+                .filter(|(_, a)| **a)
+                .map(|(p, _)| max_diff(p[0], p[1], p[2]))
+                .collect();
+            let at = values.len() * 95 / 100;
+            if *values.select_nth_unstable(at).1 <= GREY_TABLE_MAX_DIFF {
+                return Ok(grey);
+            }
+        }
+        let first = match cluster(&samples(pixels, &border_band(w, h))) {
+            Some(t) => t,
+            None => return Ok(grey),
+        };
+        let first = self.with_background(Background::Table(first))?;
+        let away = away_from(&first.all_parts()?.silhouette(view)?, w, h);
+        let share = away.iter().filter(|&&a| a).count() as f64 / (w * h) as f64;
+        let sampled = if share >= 0.25 {
+            away
+        } else {
+            border_band(w, h)
+        };
+        let table = match cluster(&samples(pixels, &sampled)) {
+            Some(t) => t,
+            None => return Ok(grey),
+        };
+        let learned = self.with_background(Background::Table(table))?;
+        learned.check_contrast(view)?;
+        Ok(learned)
+    }
+
+    /// The same front end on `background` (errors as [`new`](Self::new)).
+    pub fn with_background(&self, background: Background) -> Result<Self, VisionError> {
+        Self::new(PreprocessorConfig {
+            background,
+            ..*self.config()
+        })
+    }
+
+    /// This front end keeping every component, as the table's sampling
+    /// needs: the table is what no part covers.
+    fn all_parts(&self) -> Result<Self, VisionError> {
+        Self::new(PreprocessorConfig {
+            largest_component: false,
+            target: Target::default(),
+            ..*self.config()
+        })
+    }
+
+    /// [`VisionError::Indistinguishable`] unless the part in `view` stands
+    /// out from the learned table (see [`learn_table`](Self::learn_table)).
+    fn check_contrast(&self, view: &RgbImage) -> Result<(), VisionError> {
+        let c = self.config();
+        let part = self.silhouette(view)?;
+        let neutral = c.background.neutralise(view);
+        let filtered = mean_filter(&neutral, c.radius)?;
+        let mut scores: Vec<u8> = filtered
+            .as_raw()
+            .chunks_exact(3)
+            .zip(part.as_slice())
+            .filter(|(_, m)| **m == 1)
+            .map(|(p, _)| max_diff(p[0], p[1], p[2]))
+            .collect();
+        let contrast = if scores.is_empty() {
+            0
+        } else {
+            let at = scores.len() / 2;
+            *scores.select_nth_unstable(at).1
+        };
+        let pixels = part.width() as usize * part.height() as usize;
+        if contrast < MIN_CONTRAST || 2 * part.count() > pixels {
+            return Err(VisionError::Indistinguishable {
+                contrast,
+                needed: MIN_CONTRAST,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Whether each pixel lies more than [`MARGIN`] pixels (in the chessboard
+/// metric) from every pixel of `mask`.
+fn away_from(mask: &Mask, w: usize, h: usize) -> Vec<bool> {
+    let m = mask.as_slice();
+    // Rows first, then columns: a separable square dilation.
+    let mut rows = vec![false; w * h];
+    for y in 0..h {
+        let row = &m[y * w..(y + 1) * w];
+        let mut last: Option<usize> = None;
+        let mut next = row.iter().position(|&v| v == 1);
+        for x in 0..w {
+            if row[x] == 1 {
+                last = Some(x);
+                next = row[x + 1..].iter().position(|&v| v == 1).map(|d| x + 1 + d);
+            }
+            let near_last = last.is_some_and(|l| x - l <= MARGIN);
+            let near_next = next.is_some_and(|n| n - x <= MARGIN);
+            rows[y * w + x] = near_last || near_next;
+        }
+    }
+    let mut away = vec![true; w * h];
+    for x in 0..w {
+        for y in 0..h {
+            let lo = y.saturating_sub(MARGIN);
+            let hi = (y + MARGIN).min(h - 1);
+            if (lo..=hi).any(|yy| rows[yy * w + x]) {
+                away[y * w + x] = false;
+            }
+        }
+    }
+    away
+}
+
+/// The pixels within a tenth of the smaller side of the image's border: a
+/// goal view's part is away from it.
+fn border_band(w: usize, h: usize) -> Vec<bool> {
+    let band = (w.min(h) / 10).max(2);
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            x < band || y < band || x + band >= w || y + band >= h
+        })
+        .collect()
+}
+
+/// The brightness and chromaticity of the chosen pixels of a filtered
+/// image bright enough to have one, at most [`MAX_SAMPLES`] of them, evenly
+/// strided.
+fn samples(pixels: &[u8], chosen: &[bool]) -> Vec<(f64, [f64; 3])> {
+    let all: Vec<(f64, [f64; 3])> = pixels
+        .chunks_exact(3)
+        .zip(chosen)
+        .filter(|(_, c)| **c)
+        .filter_map(|(p, _)| {
+            let s = u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2]);
+            (s >= 3 * MIN_BRIGHTNESS).then(|| {
+                let m = f64::from(s) / 3.0;
+                (m, [0, 1, 2].map(|k| f64::from(p[k]) / m))
+            })
+        })
+        .collect();
+    let stride = all.len().div_ceil(MAX_SAMPLES).max(1);
+    all.into_iter().step_by(stride).collect()
+}
+
+/// The score of a sample against a chromaticity.
+fn distance((m, b): &(f64, [f64; 3]), c: &[f64; 3]) -> f64 {
+    score(b.map(|v| m * v), c).0
+}
+
+/// The fewest chromaticities (up to [`MAX_TABLE_COLOURS`]) that bring the
+/// 95th percentile of the samples' distance to their nearest down to
+/// [`GREY_TABLE_MAX_DIFF`], each explaining at least [`MIN_SHARE`] of
+/// them: farthest-point seeds refined by Lloyd's iterations, deterministic.
+/// `None` without samples or where grey alone does that (the grey table).
+fn cluster(samples: &[(f64, [f64; 3])]) -> Option<TableColours> {
+    if samples.is_empty() {
+        return None;
+    }
+    let nearest = |centres: &[[f64; 3]], s: &(f64, [f64; 3])| -> (usize, f64) {
+        centres
+            .iter()
+            .enumerate()
+            .map(|(j, c)| (j, distance(s, c)))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+    };
+    let lloyd = |centres: &mut Vec<[f64; 3]>| {
+        for _ in 0..8 {
+            let mut sums = vec![([0.0f64; 3], 0usize); centres.len()];
+            for s in samples {
+                let (j, _) = nearest(centres, s);
+                for k in 0..3 {
+                    sums[j].0[k] += s.1[k];
+                }
+                sums[j].1 += 1;
+            }
+            let min = (MIN_SHARE * samples.len() as f64).ceil() as usize;
+            *centres = sums
+                .iter()
+                .filter(|(_, n)| *n >= min.max(1))
+                .map(|(sum, n)| sum.map(|v| v / *n as f64))
+                .collect();
+        }
+    };
+    let spread = |centres: &[[f64; 3]]| -> (f64, usize) {
+        let mut d: Vec<(f64, usize)> = samples
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (nearest(centres, s).1, i))
+            .collect();
+        let at = d.len() * 95 / 100;
+        let p95 = d.select_nth_unstable_by(at, |a, b| a.0.total_cmp(&b.0)).1.0;
+        let far = d
+            .iter()
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { *b } else { a });
+        (p95, far.1)
+    };
+    if spread(&[[1.0; 3]]).0 <= f64::from(GREY_TABLE_MAX_DIFF) {
+        // The grey axis explains the table: the paper's front end stays.
+        return None;
+    }
+    let mut centres = vec![{
+        let mut mean = [0.0; 3];
+        for s in samples {
+            for k in 0..3 {
+                mean[k] += s.1[k] / samples.len() as f64;
+            }
+        }
+        mean
+    }];
+    lloyd(&mut centres);
+    loop {
+        let (p95, far) = spread(&centres);
+        if p95 <= f64::from(GREY_TABLE_MAX_DIFF) || centres.len() >= MAX_TABLE_COLOURS {
+            break;
+        }
+        let before = centres.len();
+        centres.push(samples[far].1);
+        lloyd(&mut centres);
+        if centres.len() <= before {
+            // The farthest sample was an outlier the share test dropped.
+            break;
+        }
+    }
+    let chroma: Vec<[f32; 3]> = centres.iter().map(|c| c.map(|v| v as f32)).collect();
+    TableColours::new(&chroma).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+    use proptest::prelude::*;
+
+    /// The naive score: the least MaxDiff(c − a·β) on a fine grid of a
+    /// over the admissible interval, for the nearest chromaticity.
+    fn naive_score(t: &TableColours, p: [u8; 3]) -> f64 {
+        let c = p.map(f64::from);
+        t.chroma()
+            .iter()
+            .map(|b| {
+                let b = b.map(f64::from);
+                let top = (0..3)
+                    .filter(|&k| b[k] > 0.0)
+                    .map(|k| c[k] / b[k])
+                    .fold(f64::INFINITY, f64::min);
+                (0..=4000)
+                    .map(|i| {
+                        let a = top * f64::from(i) / 4000.0;
+                        let d = [0, 1, 2].map(|k| c[k] - a * b[k]);
+                        d[0].max(d[1]).max(d[2]) - d[0].min(d[1]).min(d[2])
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    proptest! {
+        /// The fast score (kinks and ends only) is the fine grid's least
+        /// value within the grid's step and the rounding to bytes.
+        #[test]
+        fn neutralised_max_diff_is_the_score(
+            chroma in prop::collection::vec(prop::array::uniform3(0.0f32..2.0), 1..=MAX_TABLE_COLOURS),
+            p in prop::array::uniform3(any::<u8>()),
+        ) {
+            prop_assume!(chroma.iter().all(|c| c.iter().sum::<f32>() > 0.01));
+            let t = TableColours::new(&chroma).unwrap();
+            let q = t.neutral(p);
+            let fast = f64::from(max_diff(q[0], q[1], q[2]));
+            let naive = naive_score(&t, p);
+            prop_assert!(fast <= naive + 1.5 && fast >= naive - 2.0, "fast {fast}, naive {naive}");
+        }
+    }
+
+    #[test]
+    fn the_grey_chromaticity_is_eq_1() {
+        let t = TableColours::new(&[[1.0, 1.0, 1.0]]).unwrap();
+        for p in [[200u8, 40, 90], [120, 118, 121], [0, 255, 3], [7, 7, 7]] {
+            let q = t.neutral(p);
+            assert_eq!(max_diff(q[0], q[1], q[2]), max_diff(p[0], p[1], p[2]));
+        }
+    }
+
+    #[test]
+    fn a_white_highlight_on_the_table_is_table_and_a_saturated_part_of_its_hue_is_not() {
+        let beige = TableColours::new(&[[1.3, 1.0, 0.7]]).unwrap();
+        let score = |p: [u8; 3]| {
+            let q = beige.neutral(p);
+            max_diff(q[0], q[1], q[2])
+        };
+        assert!(score([130, 100, 70]) <= 1);
+        assert!(score([230, 200, 170]) <= 1, "the table under a white sheen");
+        assert!(score([230, 120, 10]) > 100, "an orange part");
+        assert!(score([40, 70, 170]) > 100, "a blue part");
+    }
+
+    #[test]
+    fn bad_chromaticities_are_typed_errors() {
+        let bad = [
+            vec![],
+            vec![[1.0, 1.0, 1.0]; MAX_TABLE_COLOURS + 1],
+            vec![[f32::NAN, 1.0, 1.0]],
+            vec![[-0.1, 1.0, 1.0]],
+            vec![[0.0, 0.0, 0.0]],
+            vec![[f32::INFINITY, 1.0, 1.0]],
+        ];
+        for chroma in bad {
+            assert!(
+                matches!(
+                    TableColours::new(&chroma),
+                    Err(VisionError::InvalidParameter { .. })
+                ),
+                "{chroma:?}"
+            );
+        }
+        let json = r#"{"chroma":[[1.0,-1.0,1.0]]}"#;
+        assert!(serde_json::from_str::<TableColours>(json).is_err());
+        let t = TableColours::new(&[[1.3, 1.0, 0.7], [0.6, 1.5, 0.9]]).unwrap();
+        let back: TableColours = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_eq!(back, t);
+    }
+
+    /// A part of `part` colour, a disc of radius 14 px, on a table of
+    /// `table` colour with a ±12 % grain.
+    fn scene(part: [u8; 3], table: [u8; 3]) -> RgbImage {
+        RgbImage::from_fn(100, 80, |x, y| {
+            let (dx, dy) = (x as f64 - 50.0, y as f64 - 40.0);
+            if dx.hypot(dy) < 14.0 {
+                return Rgb(part);
+            }
+            let grain = 1.0 + 0.12 * (((x * 7 + y * 13) % 5) as f64 - 2.0) / 2.0;
+            Rgb(table.map(|c| (f64::from(c) * grain).round().min(255.0) as u8))
+        })
+    }
+
+    #[test]
+    fn a_grey_table_stays_the_paper_s() {
+        let image = scene([200, 40, 40], [110, 110, 112]);
+        let front_end = Preprocessor::default();
+        let learned = front_end.learn_table(&image).unwrap();
+        assert_eq!(learned.config().background, Background::Grey);
+        assert_eq!(
+            learned.silhouette(&image).unwrap(),
+            front_end.silhouette(&image).unwrap()
+        );
+    }
+
+    #[test]
+    fn a_part_of_the_table_s_hue_is_refused() {
+        let image = scene([40, 120, 60], [40, 110, 55]);
+        let refused = Preprocessor::default().learn_table(&image);
+        assert!(
+            matches!(refused, Err(VisionError::Indistinguishable { .. })),
+            "{refused:?}"
+        );
+        // Another hue on the same table is found as on the grey table.
+        let image = scene([200, 60, 50], [40, 110, 55]);
+        let learned = Preprocessor::default().learn_table(&image).unwrap();
+        let disc = learned.silhouette(&image).unwrap().count() as f64;
+        let grey = scene([200, 60, 50], [110, 110, 112]);
+        let on_grey = Preprocessor::default().silhouette(&grey).unwrap().count() as f64;
+        assert!(
+            (disc - on_grey).abs() <= 0.03 * on_grey,
+            "{disc} vs {on_grey}"
+        );
+    }
+
+    #[test]
+    fn an_explicit_background_is_kept() {
+        let image = scene([200, 60, 50], [40, 110, 55]);
+        let grey = Preprocessor::default()
+            .with_background(Background::Grey)
+            .unwrap();
+        assert_eq!(grey.learn_table(&image).unwrap(), grey);
+    }
+}

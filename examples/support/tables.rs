@@ -1,11 +1,12 @@
 //! `--tables` of the catalogue example (issue 43): every part on three
 //! coloured and three textured tables, the front end learning each table at
 //! teaching; a part it cannot tell from a table is refused there with
-//! `VisionError::Indistinguishable`, never run.
+//! `VisionError::Indistinguishable`, never run. Writes each table's goal
+//! views beside their learned silhouettes to `out/catalogue/tables-NAME.png`.
 
 use super::coarse_start::{approach, coarse_start};
 use super::table_looks::tables;
-use super::{Trial, run_trial};
+use super::{Trial, montage, run_trial};
 use anyhow::Result;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Outline, ServoError, SupervisedConfig, SupervisedServo};
@@ -36,6 +37,7 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
     let mut summary = Vec::new();
     for (name, look) in tables()? {
         let mut tally = Tally::default();
+        let mut views = Vec::new();
         for (k, part) in parts.iter().enumerate() {
             let scenario = Scenario::builder()
                 .parts(vec![part.clone()])
@@ -47,6 +49,7 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
                 renderer.take().expect("renderer"),
             );
             Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+            let goal = cell.grab()?;
             let mut config = SupervisedConfig::default();
             config.encoder.outline = outline;
             let taught = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config);
@@ -75,6 +78,9 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
                 }
             };
             tally.taught += 1;
+            let front_end = servo.encoder().front_end();
+            let contrast = front_end.part_contrast(&goal)?;
+            views.push((goal.clone(), front_end.silhouette(&goal)?));
             let results: Vec<Trial> = run_batch(
                 trials,
                 threads,
@@ -96,7 +102,7 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
             }
             writeln!(
                 detail,
-                "| {name} | {} | {} images | {}/{trials} | {} | {}/{trials} |",
+                "| {name} | {} | {} images, contrast {contrast} | {}/{trials} | {} | {}/{trials} |",
                 part.name,
                 servo.teaching_images(),
                 row.0,
@@ -104,13 +110,17 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
                 row.2
             )?;
             eprintln!(
-                "{name}: {}: {}/{trials} positioned, {} false, {}/{trials} grasped",
+                "{name}: {}: contrast {contrast}, {}/{trials} positioned, {} false, {}/{trials} grasped",
                 part.name, row.0, row.1, row.2
             );
             tally.trials += trials;
             tally.positioned += row.0;
             tally.false_successes += row.1;
             tally.grasped += row.2;
+        }
+        if !views.is_empty() {
+            // Each taught part's goal view beside its learned silhouette.
+            montage(&views)?.save(format!("out/catalogue/tables-{name}.png"))?;
         }
         summary.push((name, tally));
     }

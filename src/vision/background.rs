@@ -213,9 +213,9 @@ impl TableColours {
 #[inline(always)]
 fn score<T: Real>(c: [T; 3], beta: &[T; 3]) -> (T, T) {
     let mut top = T::INFINITY;
-    for k in 0..3 {
-        if beta[k] > T::ZERO {
-            top = top.min(c[k] / beta[k]);
+    for (&c, &b) in c.iter().zip(beta) {
+        if b > T::ZERO {
+            top = top.min(c / b);
         }
     }
     if !top.is_finite() {
@@ -378,6 +378,27 @@ impl Preprocessor {
     /// [`VisionError::Indistinguishable`] unless the part in `view` stands
     /// out from the learned table (see [`learn_table`](Self::learn_table)).
     fn check_contrast(&self, view: &RgbImage) -> Result<(), VisionError> {
+        let (contrast, part) = self.contrast_and_part(view)?;
+        let pixels = part.width() as usize * part.height() as usize;
+        if contrast < MIN_CONTRAST || 2 * part.count() > pixels {
+            return Err(VisionError::Indistinguishable {
+                contrast,
+                needed: MIN_CONTRAST,
+            });
+        }
+        Ok(())
+    }
+
+    /// How far the part in `view` stands out from this front end's table:
+    /// the median score (eq. 1 on the grey table) over its silhouette, 0
+    /// without one; teaching on a learned table needs [`MIN_CONTRAST`].
+    ///
+    /// Errors: those of [`silhouette`](Self::silhouette).
+    pub fn part_contrast(&self, view: &RgbImage) -> Result<u8, VisionError> {
+        Ok(self.contrast_and_part(view)?.0)
+    }
+
+    fn contrast_and_part(&self, view: &RgbImage) -> Result<(u8, Mask), VisionError> {
         let c = self.config();
         let part = self.silhouette(view)?;
         let neutral = c.background.neutralise(view);
@@ -395,14 +416,7 @@ impl Preprocessor {
             let at = scores.len() / 2;
             *scores.select_nth_unstable(at).1
         };
-        let pixels = part.width() as usize * part.height() as usize;
-        if contrast < MIN_CONTRAST || 2 * part.count() > pixels {
-            return Err(VisionError::Indistinguishable {
-                contrast,
-                needed: MIN_CONTRAST,
-            });
-        }
-        Ok(())
+        Ok((contrast, part))
     }
 }
 
@@ -497,8 +511,8 @@ fn cluster(samples: &[(f64, [f64; 3])]) -> Option<TableColours> {
             let mut sums = vec![([0.0f64; 3], 0usize); centres.len()];
             for s in samples {
                 let (j, _) = nearest(centres, s);
-                for k in 0..3 {
-                    sums[j].0[k] += s.1[k];
+                for (sum, v) in sums[j].0.iter_mut().zip(s.1) {
+                    *sum += v;
                 }
                 sums[j].1 += 1;
             }
@@ -530,8 +544,8 @@ fn cluster(samples: &[(f64, [f64; 3])]) -> Option<TableColours> {
     let mut centres = vec![{
         let mut mean = [0.0; 3];
         for s in samples {
-            for k in 0..3 {
-                mean[k] += s.1[k] / samples.len() as f64;
+            for (m, v) in mean.iter_mut().zip(s.1) {
+                *m += v / samples.len() as f64;
             }
         }
         mean

@@ -48,27 +48,33 @@
 //!
 //! ```
 //! use eyeinhand::image::{Rgb, RgbImage};
-//! use eyeinhand::vision::{Background, Preprocessor, max_diff};
+//! use eyeinhand::vision::{Background, Preprocessor};
 //!
-//! // A blue disc on a beige table, the table's grain light and dark.
+//! let in_disc = |x: u32, y: u32| (x as f64 - 60.0).hypot(y as f64 - 45.0) < 15.0;
+//! // A blue disc on an orange-brown table, its grain light and dark.
 //! let image = RgbImage::from_fn(120, 90, |x, y| {
-//!     let (dx, dy) = (x as f64 - 60.0, y as f64 - 45.0);
-//!     if dx.hypot(dy) < 15.0 {
+//!     if in_disc(x, y) {
 //!         Rgb([40, 70, 170])
 //!     } else if (x / 4 + y / 7) % 2 == 0 {
-//!         Rgb([196, 150, 104])
+//!         Rgb([220, 140, 60])
 //!     } else {
-//!         Rgb([150, 110, 75])
+//!         Rgb([180, 112, 50])
 //!     }
 //! });
-//! // The paper's front end sees the whole table as colourful ...
+//! // The paper's front end finds the disc on a grey table ...
 //! let grey = Preprocessor::default();
-//! assert!(grey.silhouette(&image)?.count() > 8000);
-//! // ... the learned one the disc alone.
+//! let on_grey = RgbImage::from_fn(120, 90, |x, y| {
+//!     if in_disc(x, y) { Rgb([40, 70, 170]) } else { Rgb([128, 128, 128]) }
+//! });
+//! let reference = grey.silhouette(&on_grey)?.count() as i64;
+//! // ... but not on the brown one, more colourful than the disc ...
+//! let lost = grey.silhouette(&image)?.count() as i64;
+//! assert!((lost - reference).abs() > reference / 2, "{lost} vs {reference}");
+//! // ... where the learned table gives the disc back.
 //! let learned = grey.learn_table(&image)?;
 //! assert!(matches!(learned.config().background, Background::Table(_)));
-//! let disc = learned.silhouette(&image)?;
-//! assert!((disc.count() as f64 - std::f64::consts::PI * 225.0).abs() < 80.0);
+//! let disc = learned.silhouette(&image)?.count() as i64;
+//! assert!((disc - reference).abs() <= reference / 10, "{disc} vs {reference}");
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 

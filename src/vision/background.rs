@@ -19,7 +19,7 @@
 //! is the highlight's k ≥ 0: without it every colour of the table's hue,
 //! an orange part on a beige table, would score 0. With the one
 //! chromaticity (1, 1, 1) the score is eq. 1 exactly. The sub-pixel outline
-//! ([`subpixel_area`](super::subpixel_area)) already measures
+//! ([`subpixel_area`](mod@super::subpixel_area)) already measures
 //! MaxDiff(c − c_out) against the local background, so it needs no change.
 //!
 //! **Why a handful of chromaticities**, not a per-pixel model or a texture

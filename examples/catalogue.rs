@@ -4,7 +4,7 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--thresholded] [--threads N] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables] [--thresholded] [--threads N] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
 //! for the user parts; `--thresholded` teaches with `Outline::Thresholded`
 //! instead of the default outline). The
@@ -21,6 +21,11 @@
 //! With `--record PATH`, the first trial of every part is run once more,
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
+//! With `--tables`, every part on seven tables instead (three colours,
+//! three textures, and the green of a catalogue part; the front end learns
+//! each at teaching), into
+//! `out/catalogue/tables.md`: a part the front end cannot tell from a
+//! table is refused at teaching, with its typed error.
 
 #[path = "support/appearances.rs"]
 mod appearances;
@@ -28,6 +33,10 @@ mod appearances;
 mod coarse_start;
 #[path = "support/record_arg.rs"]
 mod record_arg;
+#[path = "support/table_looks.rs"]
+mod table_looks;
+#[path = "support/tables.rs"]
+mod tables;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
 
@@ -121,7 +130,7 @@ fn cross() -> Result<PartSpec> {
 /// What one trial did, and what it has to say.
 struct Trial {
     images: usize,
-    /// The servo reported it converged.
+    /// The servo reported it converged (a false success where not `positioned`).
     converged: bool,
     mm: f64,
     deg: f64,
@@ -241,6 +250,10 @@ fn main() -> Result<()> {
     };
     let appearance = flag("--appearance");
     let threads = threads_arg::threads(&mut args)?;
+    let on_tables = args
+        .iter()
+        .position(|a| a == "--tables")
+        .map(|i| args.remove(i));
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
     let mut parts: Vec<PartSpec> = catalogue();
@@ -260,6 +273,9 @@ fn main() -> Result<()> {
             .collect::<Result<_>>()?
     };
     std::fs::create_dir_all("out/catalogue")?;
+    if on_tables.is_some() {
+        return tables::run(&picked, trials, threads, outline);
+    }
     // The nominal cell, then (with `--appearance`) each appearance.
     let mut conditions = vec![Appearance {
         name: "nominal",

@@ -10,8 +10,12 @@ use crate::servo::{
 };
 use crate::vision::Target;
 
-/// A servo a [`PartSkill`](super::PartSkill) can run (see the [module
-/// docs](self)).
+/// A servo a [`PartSkill`](super::PartSkill) can run: one whose x, y, θ
+/// and height are read by a taught supervised servo, so that the pick can
+/// turn the part's axis before the run (its orient stage), judge how near
+/// a run ended, and see where the fingers will go (its clearance) — the
+/// [`SupervisedServo`] itself and the six-DOF [`CascadeServo`], whose x/y,
+/// θ and height stages are one.
 pub trait SkillServo {
     /// The taught planar servo: its encoder and image Jacobian read the
     /// hand camera's views for the pick's stages around the run.

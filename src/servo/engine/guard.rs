@@ -39,7 +39,19 @@ pub struct GuardInput<'a> {
     pub travelled: &'a Isometry3<f64>,
 }
 
-/// A check every servo's run loop makes (see the [module docs](self)).
+/// A check every servo's run loop makes, at the same three points of a
+/// cycle in every servo.
+///
+/// A guard sees each cycle's image, silhouette and state and the tool's
+/// motion since the run's start ([`GuardInput`]). Before the servo decides
+/// it may end the run ([`before_decision`](Self::before_decision), e.g.
+/// the camera mount moved); it may refuse or shorten the motion the servo
+/// proposes ([`bound`](Self::bound), e.g. a safety envelope); and it may
+/// overrule the servo's own [`Outcome::Converged`]
+/// ([`confirm`](Self::confirm), e.g. a reading not to be trusted there).
+/// A servo holds its [`Guards`], saved with its model; each run works on a
+/// fresh copy, so what a guard keeps during a run starts anew every run.
+///
 /// Every method has a default that lets the cycle go on unchanged.
 pub trait Guard {
     /// Before the loop acts on a cycle: `Some(outcome)` ends the run with

@@ -5,15 +5,15 @@
 //! its state and whatever else the servo reads), lets the servo's
 //! [`Guards`] end the run before anything is decided, has the servo decide
 //! (a bounded motion or the [`Outcome`] that ends the run), judges that
-//! decision the same way for every servo ([`judgement`]: the guards
+//! decision the same way for every servo (`judge`: the guards
 //! confirm a convergence and bound a motion, and the budget's last image is
 //! only judged, never acted on), tells the [`Observer`], and makes the
 //! motion. [`SupervisedServo`](super::SupervisedServo),
 //! [`CascadeServo`](super::CascadeServo) (every stage) and
-//! [`IbvsServo`](super::IbvsServo) run in [`run`]; the Q-learning servos,
+//! [`IbvsServo`](super::IbvsServo) run in it; the Q-learning servos,
 //! whose learners drive the cycles, make the same guard calls and the same
 //! judgement from their task (`arm_task`). The servos that teach by
-//! perturbation visit their designs with the one [`sweep`].
+//! perturbation visit their designs with the one teaching sweep.
 
 pub(crate) mod design;
 mod guard;

@@ -80,23 +80,23 @@ pub trait Guard {
 /// Declares the guards a servo can hold and save: one variant per guard
 /// type, its `From` and its dispatch. A new guard is one more line here.
 macro_rules! guard_kinds {
-    ($($(#[$doc:meta])* $variant:ident($guard:ty),)*) => {
+    ($($(#[cfg($cfg:meta)])? $(#[doc = $doc:literal])* $variant:ident($guard:ty),)*) => {
         /// One guard of a [`Guards`] set, as saved with a servo's model.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[non_exhaustive]
         pub enum GuardKind {
-            $($(#[$doc])* $variant($guard),)*
+            $($(#[cfg($cfg)])? $(#[doc = $doc])* $variant($guard),)*
         }
 
         impl GuardKind {
             fn guard(&mut self) -> &mut dyn Guard {
                 match *self {
-                    $(GuardKind::$variant(ref mut g) => g,)*
+                    $($(#[cfg($cfg)])? GuardKind::$variant(ref mut g) => g,)*
                 }
             }
         }
 
-        $(impl From<$guard> for GuardKind {
+        $($(#[cfg($cfg)])? impl From<$guard> for GuardKind {
             fn from(g: $guard) -> Self {
                 GuardKind::$variant(g)
             }
@@ -107,6 +107,9 @@ macro_rules! guard_kinds {
 guard_kinds! {
     /// A cap on every motion's size ([`StepCap`]).
     StepCap(StepCap),
+    #[cfg(test)]
+    /// The engine's tests' guard, answering as scripted.
+    Scripted(super::tests::Scripted),
 }
 
 /// The guards a servo holds, called in the order they were added: the

@@ -22,6 +22,8 @@ pub(crate) mod observer;
 pub(crate) mod report;
 mod step_cap;
 pub(crate) mod sweep;
+#[cfg(test)]
+mod tests;
 
 pub use guard::{Guard, GuardInput, GuardKind, Guards};
 pub(crate) use judgement::judge;

@@ -84,6 +84,8 @@ macro_rules! guard_kinds {
         /// One guard of a [`Guards`] set, as saved with a servo's model.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[non_exhaustive]
+        // The tests' guard is private to the engine's tests.
+        #[cfg_attr(test, allow(private_interfaces))]
         pub enum GuardKind {
             $($(#[cfg($cfg)])? $(#[doc = $doc])* $variant($guard),)*
         }

@@ -39,7 +39,19 @@ pub struct GuardInput<'a> {
     pub travelled: &'a Isometry3<f64>,
 }
 
-/// A check every servo's run loop makes (see the [module docs](self)).
+/// A check every servo's run loop makes, at the same three points of a
+/// cycle in every servo.
+///
+/// A guard sees each cycle's image, silhouette and state and the tool's
+/// motion since the run's start ([`GuardInput`]). Before the servo decides
+/// it may end the run ([`before_decision`](Self::before_decision), e.g.
+/// the camera mount moved); it may refuse or shorten the motion the servo
+/// proposes ([`bound`](Self::bound), e.g. a safety envelope); and it may
+/// overrule the servo's own [`Outcome::Converged`]
+/// ([`confirm`](Self::confirm), e.g. a reading not to be trusted there).
+/// A servo holds its [`Guards`], saved with its model; each run works on a
+/// fresh copy, so what a guard keeps during a run starts anew every run.
+///
 /// Every method has a default that lets the cycle go on unchanged.
 pub trait Guard {
     /// Before the loop acts on a cycle: `Some(outcome)` ends the run with
@@ -68,23 +80,25 @@ pub trait Guard {
 /// Declares the guards a servo can hold and save: one variant per guard
 /// type, its `From` and its dispatch. A new guard is one more line here.
 macro_rules! guard_kinds {
-    ($($(#[$doc:meta])* $variant:ident($guard:ty),)*) => {
+    ($($(#[cfg($cfg:meta)])? $(#[doc = $doc:literal])* $variant:ident($guard:ty),)*) => {
         /// One guard of a [`Guards`] set, as saved with a servo's model.
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[non_exhaustive]
+        // The tests' guard is private to the engine's tests.
+        #[cfg_attr(test, allow(private_interfaces))]
         pub enum GuardKind {
-            $($(#[$doc])* $variant($guard),)*
+            $($(#[cfg($cfg)])? $(#[doc = $doc])* $variant($guard),)*
         }
 
         impl GuardKind {
             fn guard(&mut self) -> &mut dyn Guard {
                 match *self {
-                    $(GuardKind::$variant(ref mut g) => g,)*
+                    $($(#[cfg($cfg)])? GuardKind::$variant(ref mut g) => g,)*
                 }
             }
         }
 
-        $(impl From<$guard> for GuardKind {
+        $($(#[cfg($cfg)])? impl From<$guard> for GuardKind {
             fn from(g: $guard) -> Self {
                 GuardKind::$variant(g)
             }
@@ -95,6 +109,9 @@ macro_rules! guard_kinds {
 guard_kinds! {
     /// A cap on every motion's size ([`StepCap`]).
     StepCap(StepCap),
+    #[cfg(test)]
+    /// The engine's tests' guard, answering as scripted.
+    Scripted(super::tests::Scripted),
 }
 
 /// The guards a servo holds, called in the order they were added: the

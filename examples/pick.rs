@@ -32,7 +32,9 @@ mod record_arg;
 use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
-use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
+use eyeinhand::pick::{
+    ClearConfig, Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal,
+};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
@@ -161,6 +163,12 @@ fn draw(image: &RgbImage, detections: &[Detection]) -> RgbImage {
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut recorder = record_arg::recorder(&mut args)?;
+    let flag = |args: &mut Vec<String>, name: &str| {
+        let at = args.iter().position(|a| a == name);
+        at.map(|i| args.remove(i)).is_some()
+    };
+    let clutter = flag(&mut args, "--clutter");
+    let clear = flag(&mut args, "--clear");
     let tables: u64 = args.first().map_or(Ok(10), |s| s.parse())?;
     std::fs::create_dir_all("out/pick")?;
     let parts = catalogue();
@@ -251,94 +259,33 @@ fn main() -> Result<()> {
     std::fs::write("out/pick/coarse_map.json", json)?;
 
     // 2–3. Seeded tables.
+    if clear {
+        return clear_tables(&picker, &parts, tables, take(&mut renderer)?, recorder);
+    }
     let bar = ProgressBar::new(tables);
     bar.set_style(ProgressStyle::with_template(
         "tables {bar:40} {pos}/{len} {msg} [{elapsed_precise}]",
     )?);
     let mut confusion: BTreeMap<(String, String), usize> = BTreeMap::new();
     let (mut apart, mut apart_ok, mut close, mut close_ok) = (0, 0, 0, 0);
-    let (mut requested, mut picked) = (0, 0);
+    let (mut confident_wrong, mut confident_wrong_close) = (0, 0);
+    let (mut requested, mut picked, mut wrong_lifted) = (0, 0, 0);
+    let mut by_kind: BTreeMap<&'static str, (usize, usize)> = BTreeMap::new();
+    let (mut converged, mut false_converged) = (0, 0);
     let mut failures = Vec::new();
     let mut stages: BTreeMap<String, usize> = BTreeMap::new();
-    let slat = |n: usize| {
-        parts
-            .iter()
-            .filter(move |p| p.name.starts_with(&format!("slat{n}-")))
-    };
     for t in 0..tables {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + t);
-        let n = rng.random_range(6..=10);
-        let mut chosen: Vec<PartSpec> = Vec::new();
-        let mut placements = Vec::new();
-        let mut pool: Vec<PartSpec> = parts.clone();
-        pool.shuffle(&mut rng);
-        // A touching pair: two slats end to end (a neighbour at a slat's
-        // long side would leave no room for a finger).
-        let pair: Vec<PartSpec> = pool
-            .iter()
-            .filter(|p| p.name.starts_with("slat"))
-            .take(2)
-            .cloned()
-            .collect();
-        let half = |p: &PartSpec| -> Result<f64> {
-            let (lo, hi) = p.geometry.mesh()?.bounds().context("mesh")?;
-            Ok(f64::from(hi[0] - lo[0]) / 2.0)
+        let Table {
+            parts: chosen,
+            placements,
+            touching,
+            wanted,
+        } = if clutter {
+            clutter_table(t, &mut rng, &parts, 6..=10)?
+        } else {
+            classic_table(t, &mut rng, &parts)?
         };
-        let (x, y, yaw) = (
-            rng.random_range(0.24..0.30),
-            rng.random_range(-0.05..0.05),
-            rng.random_range(-3.1..3.1f64),
-        );
-        let d = half(&pair[0])? + half(&pair[1])?;
-        for side in [-0.5, 0.5] {
-            placements.push(Placement::At {
-                x: x + side * d * yaw.cos(),
-                y: y + side * d * yaw.sin(),
-                yaw,
-            });
-        }
-        chosen.extend(pair.iter().cloned());
-        let first = 0;
-        // Fig. 15: a 3-hole slat across a 7-hole slat of another colour.
-        let stacked = t % 2 == 0;
-        if stacked {
-            let lower = slat(7).collect::<Vec<_>>()[rng.random_range(0..2)].clone();
-            let upper = slat(3)
-                .find(|p| p.color != lower.color && !chosen.iter().any(|c| c.name == p.name))
-                .or_else(|| slat(3).find(|p| p.color != lower.color))
-                .context("a 3-hole slat")?
-                .clone();
-            if !chosen
-                .iter()
-                .any(|c| c.name == lower.name || c.name == upper.name)
-            {
-                chosen.push(lower);
-                placements.push(Placement::Random);
-                chosen.push(upper);
-                placements.push(Placement::OnTop {
-                    of: chosen.len() - 2,
-                    dx: rng.random_range(-0.015..0.015),
-                    dy: 0.0,
-                    yaw: rng.random_range(0.6..1.6),
-                });
-            }
-        }
-        let stack = (chosen.len() == 4).then_some(3);
-        let rest: Vec<PartSpec> = pool
-            .iter()
-            .filter(|p| !chosen.iter().any(|c| c.name == p.name))
-            .cloned()
-            .collect();
-        for p in rest {
-            if chosen.len() >= n {
-                break;
-            }
-            chosen.push(p);
-            placements.push(Placement::Random);
-        }
-        let touching: Vec<bool> = (0..chosen.len())
-            .map(|i| i < 2 || (stack.is_some() && (i == 2 || i == 3)))
-            .collect();
         let scenario = Scenario::builder()
             .parts(chosen.clone())
             .placements(placements)
@@ -374,6 +321,11 @@ fn main() -> Result<()> {
                     picker.recogniser.label_name(&d.label)
                 });
             let right = name == p.name;
+            // Named as another part, not as ambiguous or unknown: a
+            // confident misname.
+            let misnamed = !right && picker.recogniser.find(&name).is_some();
+            confident_wrong += usize::from(misnamed);
+            confident_wrong_close += usize::from(misnamed && touching[i]);
             if touching[i] {
                 close += 1;
                 close_ok += usize::from(right);
@@ -387,12 +339,6 @@ fn main() -> Result<()> {
             draw(&view, &found).save("out/pick/overview.png")?;
         }
 
-        // Picks: the stack's top, one of the touching pair, one more.
-        let mut wanted: Vec<usize> = stack.into_iter().collect();
-        wanted.push(first + rng.random_range(0..2));
-        if let Some(extra) = (4..chosen.len()).find(|&i| pickable(&chosen[i])) {
-            wanted.push(extra);
-        }
         for (k, &i) in wanted.iter().enumerate() {
             let name = chosen[i].name.clone();
             bar.set_message(format!("table {t}: {name}"));
@@ -414,7 +360,28 @@ fn main() -> Result<()> {
                     }
                     result
                 }
-                _ => picker.pick_observed(&mut c, &name, &mut seq),
+                _ => {
+                    let mut w = Watched::new(&mut c, i);
+                    let result = picker.pick_observed(&mut w, &name, &mut seq);
+                    // The servo's verdict against the truth at its last image
+                    // (the first hand image is the orient stage's).
+                    if let Some(servo) = result.as_ref().ok().and_then(|r| r.servo.as_ref())
+                        && servo.converged()
+                    {
+                        converged += 1;
+                        if let Some(e) = w.errors.get(servo.images) {
+                            let off = e[0] > 0.5 || e[1].abs() > 0.5 || e[2].abs() > 0.5;
+                            false_converged += usize::from(off);
+                            if off {
+                                failures.push(format!(
+                                    "table {t} {name}: Converged {:.2} mm across, {:.2} mm in height, {:.2}° off",
+                                    e[0], e[1], e[2]
+                                ));
+                            }
+                        }
+                    }
+                    result
+                }
             };
             if t == 0 && k == 0 {
                 for (j, f) in seq.frames.iter().enumerate() {
@@ -426,8 +393,19 @@ fn main() -> Result<()> {
                 Err(e) => format!("error: {e}"),
             };
             *stages.entry(stage.clone()).or_default() += 1;
+            let held = Truth::held(c.testbed());
             let ok = matches!(&result, Ok(r) if r.outcome == PickOutcome::Picked)
-                && Truth::held(c.testbed()) == Some(i);
+                && held.is_some_and(|h| chosen[h].name == name);
+            wrong_lifted += usize::from(held.is_some_and(|h| chosen[h].name != name));
+            let kind = match (clutter, k) {
+                (true, 0) => "the stack's top",
+                (true, 1) => "one of the touching pair",
+                (true, _) => "the cube of the same colour",
+                (false, _) => "all",
+            };
+            let e = by_kind.entry(kind).or_default();
+            e.0 += 1;
+            e.1 += usize::from(ok);
             // The tool's error to the requested part's grasp, after the pick.
             let grasp = Truth::part_pose(c.testbed(), i).context("part")? * chosen[i].grasp;
             let e = grasp.inverse() * c.testbed().tool_pose();
@@ -471,7 +449,403 @@ fn main() -> Result<()> {
     for f in &failures {
         println!("  failed: {f}");
     }
-    println!("wrote out/pick/overview.png, out/pick/hand_*.png, out/pick/coarse_map.json");
+    let mut md = format!(
+        "| {tables} tables (`-- {tables}{}`) | |\n|---|---|\n",
+        if clutter { " --clutter" } else { "" }
+    );
+    md += &format!(
+        "| parts lying apart, named correctly | {apart_ok} / {apart} ({:.1} %) |\n",
+        pct(apart_ok, apart)
+    );
+    md += &format!(
+        "| parts touching or overlapping, named correctly | {close_ok} / {close} ({:.1} %) |\n",
+        pct(close_ok, close)
+    );
+    md += &format!(
+        "| misnamed as another part (confidently) | {confident_wrong} ({confident_wrong_close} touching) |\n"
+    );
+    for (kind, (n, ok)) in &by_kind {
+        md += &format!("| requested: {kind}, picked | {ok} / {n} ({:.1} %) |\n", pct(*ok, *n));
+    }
+    md += &format!(
+        "| requested parts picked | {picked} / {requested} ({:.1} %) |\n",
+        pct(picked, requested)
+    );
+    md += &format!("| wrong parts lifted | {wrong_lifted} |\n");
+    md += &format!(
+        "| servo `Converged`; of them > 0.5 mm / 0.5° off | {converged}; {false_converged} |\n"
+    );
+    println!("\n{md}");
+    std::fs::write("out/pick/results.md", md)?;
+    println!(
+        "wrote out/pick/overview.png, out/pick/hand_*.png, out/pick/coarse_map.json, out/pick/results.md"
+    );
     record_arg::finish(recorder)?;
     Ok(())
+}
+
+/// The cell, with the tool's error to one part's goal pose taken at every
+/// hand image, and the part held after every grasp: the truth, for
+/// scoring only (the picker sees a `Workcell`).
+struct Watched<'a> {
+    cell: &'a mut Cell,
+    part: usize,
+    /// Across (mm), height (mm, + above), yaw (degrees, reduced by the
+    /// part's symmetry) at each hand image.
+    errors: Vec<[f64; 3]>,
+    /// The part held after each grasp that held one.
+    lifted: Vec<usize>,
+}
+
+impl<'a> Watched<'a> {
+    fn new(cell: &'a mut Cell, part: usize) -> Self {
+        Watched {
+            cell,
+            part,
+            errors: Vec::new(),
+            lifted: Vec::new(),
+        }
+    }
+
+    fn error(&self) -> Option<[f64; 3]> {
+        let tb = self.cell.testbed();
+        let spec = &tb.scenario().parts[self.part];
+        let goal = Truth::part_pose(tb, self.part)? * spec.grasp * approach();
+        let rel = goal.inverse() * tb.tool_pose();
+        let period = std::f64::consts::TAU / f64::from(spec.symmetry.max(1));
+        let twist = (2.0 * rel.rotation.k.atan2(rel.rotation.w)).rem_euclid(period);
+        let yaw = if twist > period / 2.0 { twist - period } else { twist };
+        let t = rel.translation.vector;
+        Some([t.xy().norm() * 1e3, -t.z * 1e3, yaw.to_degrees()])
+    }
+}
+
+impl Arm for Watched<'_> {
+    type Error = <Cell as Arm>::Error;
+    fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), Self::Error> {
+        self.cell.move_tool(motion)
+    }
+}
+
+impl HandCamera for Watched<'_> {
+    type Error = <Cell as HandCamera>::Error;
+    fn grab(&mut self) -> Result<RgbImage, Self::Error> {
+        if let Some(e) = self.error() {
+            self.errors.push(e);
+        }
+        self.cell.grab()
+    }
+}
+
+impl Workcell for Watched<'_> {
+    type CellError = <Cell as Workcell>::CellError;
+    fn survey(&mut self) -> Result<(), Self::CellError> {
+        self.cell.survey()
+    }
+    fn overview(&mut self) -> Result<RgbImage, Self::CellError> {
+        self.cell.overview()
+    }
+    fn open_gripper(&mut self, width: f64) -> Result<(), Self::CellError> {
+        self.cell.open_gripper(width)
+    }
+    fn grasp(&mut self) -> Result<bool, Self::CellError> {
+        let held = self.cell.grasp()?;
+        if let Some(h) = Truth::held(self.cell.testbed()) {
+            self.lifted.push(h);
+        }
+        Ok(held)
+    }
+    fn put_away(&mut self) -> Result<(), Self::CellError> {
+        self.cell.put_away()
+    }
+}
+
+/// `--clear`: `tables` seeded tables of same-coloured clutter, 8–12 parts
+/// each, cleared by `Picker::clear` with its default criteria; writes the
+/// first table's overview before and after as `out/pick/clear_before.png`
+/// and `out/pick/clear_after.png`.
+fn clear_tables(
+    picker: &Picker,
+    parts: &[PartSpec],
+    tables: u64,
+    mut renderer: Renderer,
+    recorder: Option<eyeinhand::record::Recorder>,
+) -> Result<()> {
+    let bar = ProgressBar::new(tables);
+    bar.set_style(ProgressStyle::with_template(
+        "clear {bar:40} {pos}/{len} {msg} [{elapsed_precise}]",
+    )?);
+    let (mut total, mut pickable_total, mut removed, mut empty, mut wrong) = (0, 0, 0, 0, 0);
+    let mut left_why: BTreeMap<String, usize> = BTreeMap::new();
+    let mut unexplained = 0;
+    for t in 0..tables {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5000 + t);
+        let table = clutter_table(t, &mut rng, parts, 8..=12)?;
+        let scenario = Scenario::builder()
+            .parts(table.parts.clone())
+            .placements(table.placements)
+            .seed(6000 + t)
+            .build()?;
+        let Ok(testbed) = Testbed::new(scenario) else {
+            bar.inc(1);
+            continue;
+        };
+        let mut c = Cell::new(testbed, renderer);
+        if t == 0 {
+            c.survey()?;
+            let view = c.overview()?;
+            draw(&view, &picker.recogniser.recognise(&view)?).save("out/pick/clear_before.png")?;
+        }
+        let n = table.parts.len();
+        let mut w = Watched::new(&mut c, 0);
+        let report = picker.clear(&mut w, &ClearConfig::default())?;
+        let lifted = w.lifted.clone();
+        // The k-th part lifted belongs to the k-th pick that grasped.
+        let grasped: Vec<&str> = report
+            .picks
+            .iter()
+            .filter(|p| matches!(p.outcome, PickOutcome::Picked | PickOutcome::GraspFailed))
+            .map(|p| p.part.as_str())
+            .collect();
+        for (h, name) in lifted.iter().zip(&grasped) {
+            wrong += usize::from(table.parts[*h].name != *name);
+        }
+        let gone: std::collections::BTreeSet<usize> = lifted.iter().copied().collect();
+        total += n;
+        pickable_total += table.parts.iter().filter(|p| pickable(p)).count();
+        removed += gone.len();
+        empty += usize::from(gone.len() == n);
+        for l in &report.left {
+            *left_why.entry(format!("{:?}", l.why)).or_default() += 1;
+        }
+        // Every part still on the table is to be explained by a part left.
+        unexplained += (n - gone.len()).saturating_sub(report.left.len());
+        bar.println(format!(
+            "table {t}: {n} parts, {} removed in {} picks; left: {:?}",
+            gone.len(),
+            report.picks.len(),
+            report.left.iter().map(|l| &l.why).collect::<Vec<_>>()
+        ));
+        if t == 0 {
+            c.survey()?;
+            let view = c.overview()?;
+            draw(&view, &picker.recogniser.recognise(&view)?).save("out/pick/clear_after.png")?;
+        }
+        renderer = c.into_parts().1;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    let mut md = format!("| {tables} tables (`-- {tables} --clear`), 8–12 parts | |\n|---|---|\n");
+    md += &format!(
+        "| parts removed | {removed} / {total} ({:.1} %; {pickable_total} have a skill) |\n",
+        pct(removed, total)
+    );
+    md += &format!(
+        "| tables left empty | {empty} / {tables} ({:.1} %) |\n",
+        pct(empty, tables as usize)
+    );
+    md += &format!("| wrong parts lifted | {wrong} |\n");
+    for (why, n) in &left_why {
+        md += &format!("| left: {why} | {n} |\n");
+    }
+    md += &format!("| parts left without a reason | {unexplained} |\n");
+    println!("\n{md}");
+    std::fs::write("out/pick/clear.md", md)?;
+    println!("wrote out/pick/clear_before.png, out/pick/clear_after.png, out/pick/clear.md");
+    record_arg::finish(recorder)?;
+    Ok(())
+}
+
+/// One seeded table: the parts, where they lie, which touch another, and
+/// the parts to request, in order.
+struct Table {
+    parts: Vec<PartSpec>,
+    placements: Vec<Placement>,
+    touching: Vec<bool>,
+    wanted: Vec<usize>,
+}
+
+/// Half the length of a part's mesh along its x axis, metres.
+fn half(p: &PartSpec) -> Result<f64> {
+    let (lo, hi) = p.geometry.mesh()?.bounds().context("mesh")?;
+    Ok(f64::from(hi[0] - lo[0]) / 2.0)
+}
+
+/// The first tables of this example: a pair of slats touching end to
+/// end, on every other table a 3-hole slat across a 7-hole slat of another
+/// colour (Fig. 15), the rest at random; requests: the stack's top, one
+/// of the pair, one more.
+fn classic_table(t: u64, rng: &mut rand_chacha::ChaCha8Rng, parts: &[PartSpec]) -> Result<Table> {
+    let slat = |n: usize| {
+        parts
+            .iter()
+            .filter(move |p| p.name.starts_with(&format!("slat{n}-")))
+    };
+    let n = rng.random_range(6..=10);
+    let mut chosen: Vec<PartSpec> = Vec::new();
+    let mut placements = Vec::new();
+    let mut pool: Vec<PartSpec> = parts.to_vec();
+    pool.shuffle(rng);
+    // A touching pair: two slats end to end (a neighbour at a slat's
+    // long side would leave no room for a finger).
+    let pair: Vec<PartSpec> = pool
+        .iter()
+        .filter(|p| p.name.starts_with("slat"))
+        .take(2)
+        .cloned()
+        .collect();
+    let (x, y, yaw) = (
+        rng.random_range(0.24..0.30),
+        rng.random_range(-0.05..0.05),
+        rng.random_range(-3.1..3.1f64),
+    );
+    let d = half(&pair[0])? + half(&pair[1])?;
+    for side in [-0.5, 0.5] {
+        placements.push(Placement::At {
+            x: x + side * d * yaw.cos(),
+            y: y + side * d * yaw.sin(),
+            yaw,
+        });
+    }
+    chosen.extend(pair.iter().cloned());
+    let first = 0;
+    // Fig. 15: a 3-hole slat across a 7-hole slat of another colour.
+    let stacked = t % 2 == 0;
+    if stacked {
+        let lower = slat(7).collect::<Vec<_>>()[rng.random_range(0..2)].clone();
+        let upper = slat(3)
+            .find(|p| p.color != lower.color && !chosen.iter().any(|c| c.name == p.name))
+            .or_else(|| slat(3).find(|p| p.color != lower.color))
+            .context("a 3-hole slat")?
+            .clone();
+        if !chosen
+            .iter()
+            .any(|c| c.name == lower.name || c.name == upper.name)
+        {
+            chosen.push(lower);
+            placements.push(Placement::Random);
+            chosen.push(upper);
+            placements.push(Placement::OnTop {
+                of: chosen.len() - 2,
+                dx: rng.random_range(-0.015..0.015),
+                dy: 0.0,
+                yaw: rng.random_range(0.6..1.6),
+            });
+        }
+    }
+    let stack = (chosen.len() == 4).then_some(3);
+    let rest: Vec<PartSpec> = pool
+        .iter()
+        .filter(|p| !chosen.iter().any(|c| c.name == p.name))
+        .cloned()
+        .collect();
+    for p in rest {
+        if chosen.len() >= n {
+            break;
+        }
+        chosen.push(p);
+        placements.push(Placement::Random);
+    }
+    let touching: Vec<bool> = (0..chosen.len())
+        .map(|i| i < 2 || (stack.is_some() && (i == 2 || i == 3)))
+        .collect();
+    // Requests: the stack's top, one of the touching pair, one more.
+    let mut wanted: Vec<usize> = stack.into_iter().collect();
+    wanted.push(first + rng.random_range(0..2));
+    if let Some(extra) = (4..chosen.len()).find(|&i| pickable(&chosen[i])) {
+        wanted.push(extra);
+    }
+    Ok(Table {
+        parts: chosen,
+        placements,
+        touching,
+        wanted,
+    })
+}
+
+/// Same-coloured clutter (issue 39), `n` parts: two slats of one colour
+/// touching end to end, a 3-hole slat lying across a 7-hole slat — of the
+/// same colour (red on red) on odd tables, of another on even ones — a
+/// cube of the stack's or the pair's colour, the rest at random.
+/// Requests: the stack's top, one of the pair, the cube.
+fn clutter_table(
+    t: u64,
+    rng: &mut rand_chacha::ChaCha8Rng,
+    parts: &[PartSpec],
+    n: std::ops::RangeInclusive<usize>,
+) -> Result<Table> {
+    let by = |name: &str| -> Result<PartSpec> {
+        parts
+            .iter()
+            .find(|p| p.name == name)
+            .cloned()
+            .with_context(|| format!("{name} in the catalogue"))
+    };
+    let n = rng.random_range(n);
+    let same_stack = t % 2 == 1;
+    // The pair: red 3 and red 7 end to end where the stack is not red,
+    // else two alike slats of one colour.
+    let pair = if same_stack {
+        let name = ["slat3-green", "slat5-blue", "slat5-yellow"][rng.random_range(0..3)];
+        [by(name)?, by(name)?]
+    } else {
+        [by("slat3-red")?, by("slat7-red")?]
+    };
+    let (lower, upper) = if same_stack {
+        (by("slat7-red")?, by("slat3-red")?)
+    } else {
+        (by("slat7-orange")?, by("slat3-green")?)
+    };
+    let cube = by("cube-red")?;
+    let (x, y, yaw) = (
+        rng.random_range(0.22..0.30),
+        rng.random_range(-0.06..0.0),
+        rng.random_range(-3.1..3.1f64),
+    );
+    let d = half(&pair[0])? + half(&pair[1])?;
+    let mut chosen: Vec<PartSpec> = pair.to_vec();
+    let mut placements: Vec<Placement> = [-0.5, 0.5]
+        .iter()
+        .map(|side| Placement::At {
+            x: x + side * d * yaw.cos(),
+            y: y + side * d * yaw.sin(),
+            yaw,
+        })
+        .collect();
+    chosen.push(lower);
+    placements.push(Placement::At {
+        x: rng.random_range(0.22..0.30),
+        y: rng.random_range(0.04..0.09),
+        yaw: rng.random_range(-3.1..3.1f64),
+    });
+    chosen.push(upper);
+    placements.push(Placement::OnTop {
+        of: 2,
+        dx: rng.random_range(-0.015..0.015),
+        dy: 0.0,
+        yaw: rng.random_range(0.6..1.6),
+    });
+    chosen.push(cube);
+    placements.push(Placement::Random);
+    let mut pool: Vec<PartSpec> = parts
+        .iter()
+        .filter(|p| !chosen.iter().any(|c| c.name == p.name))
+        .cloned()
+        .collect();
+    pool.shuffle(rng);
+    for p in pool {
+        if chosen.len() >= n {
+            break;
+        }
+        chosen.push(p);
+        placements.push(Placement::Random);
+    }
+    let touching: Vec<bool> = (0..chosen.len()).map(|i| i < 4).collect();
+    Ok(Table {
+        parts: chosen,
+        placements,
+        touching,
+        wanted: vec![3, rng.random_range(0..2), 4],
+    })
 }

@@ -47,7 +47,7 @@ use crate::vision::{
     DEFAULT_COLOUR_TOLERANCE, Mask, Preprocessor, PreprocessorConfig, Target, hue, hue_difference,
 };
 use image::RgbImage;
-use nalgebra::{Matrix2, Rotation2, Vector2};
+use nalgebra::{Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
 
 /// Margin around each finger's footprint, metres: the positioning's
@@ -245,18 +245,20 @@ impl Clearance {
             }));
         }
         let mut seen = Vec::with_capacity(views.len());
-        self.observe(servo, views, &mut seen)?;
+        let views: Vec<_> = views.iter().map(|&(t, i)| (t, i, None)).collect();
+        self.observe(servo, &views, &mut seen)?;
         self.choose(servo, &seen, open_width)
     }
 
-    /// Adds each `(turn, image)` of `views` to `seen` as
+    /// Adds each `(turn, image, clipped)` of `views` to `seen` as
     /// [`free_grasp_seen`](Self::free_grasp_seen) reads it (the target's
-    /// silhouette and every part's), so that a caller who looks around
+    /// silhouette — in `clipped`, the image with its neighbours clipped,
+    /// where there is one — and every part's in `image`), so that a caller who looks around
     /// only when the first view blocks every grasp observes that view once.
     pub(crate) fn observe<'a>(
         &self,
         servo: &SupervisedServo,
-        views: &[(f64, &'a RgbImage)],
+        views: &[(f64, &'a RgbImage, Option<&RgbImage>)],
         seen: &mut Vec<SeenView<'a>>,
     ) -> Result<(), PickError> {
         self.validate()?;
@@ -267,8 +269,10 @@ impl Clearance {
             ..*encoder.front_end().config()
         })
         .map_err(ServoError::from)?;
-        for &(turn, image) in views {
-            let (target, _) = encoder.observe(image)?;
+        for &(turn, image, clipped) in views {
+            // The target as the servo saw it: through the hand clip where
+            // the pick clipped its neighbours.
+            let (target, _) = encoder.observe(clipped.unwrap_or(image))?;
             let all = all_parts.silhouette(image).map_err(ServoError::from)?;
             seen.push(SeenView {
                 turn,
@@ -297,19 +301,7 @@ impl Clearance {
             }));
         }
         let encoder = servo.encoder();
-        let column = |i: usize| {
-            let mut d = [0.0; 4];
-            d[i] = 1.0;
-            let r = servo.remaining_relative(d);
-            Vector2::new(r[0], r[1])
-        };
-        let to_pixels = Matrix2::from_columns(&[column(0), column(1)])
-            .try_inverse()
-            .ok_or(PickError::Servo(ServoError::InvalidConfig {
-                name: "image Jacobian",
-                value: 0.0,
-                expected: "an invertible planar block",
-            }))?;
+        let to_pixels = super::clip::pixels_per_metre(servo)?;
         let grasp_pixel = encoder.goal().centroid.coords;
         let blocked_in = |view: &SeenView<'_>, choice: &GraspChoice| {
             let turn = Rotation2::new(choice.turn - view.turn);

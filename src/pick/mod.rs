@@ -54,16 +54,21 @@
 //! ```
 
 pub mod clearance;
+pub mod clear;
+mod clip;
 mod coarse;
 
 pub use clearance::{
     CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
 };
+pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
+pub use clip::{SHAPE_TOLERANCE, TaughtShape};
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
+use clip::{Clipped, HandClip};
 use crate::servo::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, SupervisedConfig,
     SupervisedServo, ToolMotion,
@@ -199,7 +204,10 @@ pub struct PickReport {
     pub coarse: ToolMotion,
     /// The turn of the orient stage, radians.
     pub turn: f64,
-    /// The fine-positioning run, where it ran.
+    /// The fine-positioning run, where it ran (on the hand images with the
+    /// target's neighbours clipped); a `Converged` on a silhouette that is
+    /// not the skill's [`TaughtShape`] is reported as
+    /// [`Outcome::Untrusted`].
     pub servo: Option<ServoReport>,
     /// The grasp chosen clear of the other parts, where the skill has a
     /// [`Clearance`] and the pick got that far.
@@ -235,6 +243,11 @@ pub struct PartSkill {
     /// Where the fingers go and which grasps are alike, to grasp clear of
     /// the other parts; `None` grasps at the goal whatever lies beside.
     pub clearance: Option<Clearance>,
+    /// The scale-free shape of the goal view's silhouette: a positioning
+    /// on a silhouette of another shape is not claimed (see
+    /// [`TaughtShape`]). `None` in skills saved before it was learned,
+    /// which are not checked.
+    pub goal_shape: Option<TaughtShape>,
 }
 
 /// Largest approach height and descent of a [`PartSkill`], metres: 2 m,
@@ -272,6 +285,8 @@ struct SkillData {
     open_width: f64,
     #[serde(default)]
     clearance: Option<Clearance>,
+    #[serde(default)]
+    goal_shape: Option<TaughtShape>,
 }
 
 impl<'de> Deserialize<'de> for PartSkill {
@@ -281,7 +296,11 @@ impl<'de> Deserialize<'de> for PartSkill {
         let d = SkillData::deserialize(deserializer)?;
         check_grasp(d.approach_height, d.descend, d.open_width)
             .map_err(serde::de::Error::custom)?;
+        if d.goal_shape.is_some_and(|g| !g.valid()) {
+            return Err(serde::de::Error::custom("goal shape out of range"));
+        }
         let skill = PartSkill {
+            goal_shape: d.goal_shape,
             name: d.name,
             servo: d.servo,
             colour: d.colour,
@@ -321,6 +340,7 @@ impl PartSkill {
             .map_err(|e| PickError::Servo(ServoError::Camera(Box::new(e))))?;
         let goal = front_end.silhouette(&image).map_err(ServoError::from)?;
         let colour = ColourKey::learn(&image, &goal).map_err(ServoError::from)?;
+        let goal_shape = TaughtShape::of(&goal);
         // Taught through the same colour clipping it runs with, so the
         // goal view's silhouette is the one the runs compare with.
         let front_end = front_end
@@ -336,6 +356,7 @@ impl PartSkill {
             descend,
             open_width,
             clearance: None,
+            goal_shape,
         })
     }
 
@@ -455,6 +476,20 @@ impl Picker {
             .skill(name)
             .ok_or_else(|| PickError::NotTaught(name.to_owned()))?;
         let (detections, chosen) = self.locate(cell, name)?;
+        self.pick_detection(cell, skill, detections, chosen, observer)
+    }
+
+    /// Stages 3–6 of a pick of `detections[chosen]` with `skill`, the cell
+    /// at its survey pose.
+    pub(crate) fn pick_detection<C: Workcell>(
+        &self,
+        cell: &mut C,
+        skill: &PartSkill,
+        detections: Vec<Detection>,
+        chosen: usize,
+        observer: &mut dyn Observer,
+    ) -> Result<PickReport, PickError> {
+        let name = skill.name.as_str();
         let detection = detections[chosen].clone();
         let xy = self
             .map
@@ -498,25 +533,55 @@ impl Picker {
             }
             report.turn = turn;
         }
-        let servo = skill.servo.run_observed(cell, observer)?;
-        let outcome = servo.outcome;
+        // Fig. 16: the neighbours the overview found clipped from the
+        // hand images.
+        let mut clip = HandClip::new(
+            &report.detections,
+            chosen,
+            &self.map,
+            &skill.servo,
+            report.turn,
+        )?;
+        let mut servo = match clip.as_mut() {
+            Some(clip) => skill.servo.run_observed(&mut Clipped { cell, clip }, observer)?,
+            None => skill.servo.run_observed(cell, observer)?,
+        };
         // A run that used up its images may still have ended close enough
         // to grasp: judged from its last image by the learned Jacobian.
-        let close = servo.last_state.is_some_and(|s| {
+        let mut close = servo.last_state.is_some_and(|s| {
             skill.servo.remaining(&s).is_ok_and(|r| {
                 r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
             })
         });
+        // The view the grasp is judged in: as grabbed, and as the servo saw
+        // it; positioned on a silhouette that is not the taught part's
+        // (a neighbour merged into it, a part cut away) is not positioned.
+        let mut at_end = None;
+        if servo.outcome == Outcome::Converged || close {
+            let image = cell.grab().map_err(cell_err)?;
+            let clipped = clip.as_mut().map(|c| c.clip(&image));
+            let (mask, _) = skill.servo.encoder().observe(clipped.as_ref().unwrap_or(&image))?;
+            if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {
+                servo.outcome = Outcome::Untrusted;
+                close = false;
+            }
+            at_end = Some((image, clipped));
+        }
+        let outcome = servo.outcome;
         report.servo = Some(servo);
-        report.outcome = match outcome {
-            Outcome::NotConverged if !close => PickOutcome::NotPositioned(outcome),
-            Outcome::Converged | Outcome::NotConverged => {
+        report.outcome = match (outcome, at_end) {
+            (Outcome::Converged | Outcome::NotConverged, Some((image, clipped)))
+                if outcome == Outcome::Converged || close =>
+            {
                 if let Some(clearance) = &skill.clearance {
-                    let image = cell.grab().map_err(cell_err)?;
                     // Declared before `seen`, which borrows its images.
                     let turned: Vec<(f64, RgbImage)>;
                     let mut seen = Vec::new();
-                    clearance.observe(&skill.servo, &[(0.0, &image)], &mut seen)?;
+                    clearance.observe(
+                        &skill.servo,
+                        &[(0.0, &image, clipped.as_ref())],
+                        &mut seen,
+                    )?;
                     let mut choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
                     if choice.is_none() && clearance.symmetry > 1 {
                         turned = match look_around(cell, &clearance.alike_turns()) {
@@ -527,8 +592,8 @@ impl Picker {
                                 return Ok(report);
                             }
                         };
-                        let views: Vec<(f64, &RgbImage)> =
-                            turned.iter().map(|(t, i)| (*t, i)).collect();
+                        let views: Vec<(f64, &RgbImage, Option<&RgbImage>)> =
+                            turned.iter().map(|(t, i)| (*t, i, None)).collect();
                         clearance.observe(&skill.servo, &views, &mut seen)?;
                         choice = clearance.choose(&skill.servo, &seen, skill.open_width)?;
                     }
@@ -548,8 +613,8 @@ impl Picker {
                     Ok(()) => PickOutcome::GraspFailed,
                 }
             }
-            Outcome::Lost => PickOutcome::LostFromView,
-            other => PickOutcome::NotPositioned(other),
+            (Outcome::Lost, _) => PickOutcome::LostFromView,
+            (other, _) => PickOutcome::NotPositioned(other),
         };
         Ok(report)
     }

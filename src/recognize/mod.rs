@@ -247,9 +247,15 @@ pub struct Detection {
     pub shape: Shape,
     /// Pixels of the region (visible part only).
     pub area: usize,
-    /// Whether it touches a part of another colour (and so may be partly
-    /// hidden, or lie on or under it).
+    /// Whether it touches another part — of another colour, or of its own
+    /// that its region was split from — and so may be partly hidden, or
+    /// lie on or under it.
     pub touching: bool,
+    /// The share of the named entry's taught area (holes filled) that is
+    /// not seen, in [0, 1]: about 0 for a part in full view (or on top of
+    /// another), more for one partly under another; 0 when unnamed.
+    #[serde(default)]
+    pub hidden: f64,
 }
 
 /// Most entries a [`Recogniser`] holds: 256, ten times the simulated
@@ -577,8 +583,12 @@ impl Recogniser {
             if best > self.config.accept
                 && let Some((a, b)) = self.split(g, &groups, &region, occluded, h)
             {
-                out.push(self.detection(g, &groups, &a, occluded));
-                out.push(self.detection(g, &groups, &b, occluded));
+                // The two sides touch each other.
+                for side in [&a, &b] {
+                    let mut d = self.detection(g, &groups, side, occluded);
+                    d.touching = true;
+                    out.push(d);
+                }
                 continue;
             }
             out.push(self.detection(g, &groups, &region, occluded));
@@ -656,7 +666,20 @@ impl Recogniser {
             }
             _ => (Label::Unknown, unknown / total),
         };
+        let hidden = match &label {
+            Label::Part(i) => {
+                let taught = self.entries[*i].mean.filled_area();
+                let seen = region.shape.filled_area();
+                if taught > 0.0 {
+                    (1.0 - seen / taught).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        };
         Detection {
+            hidden,
             label,
             centre: region.centre,
             orientation: (region.anisotropy >= ROUND).then_some(region.axis),

@@ -23,6 +23,24 @@ impl Shape {
     pub fn to_array(self) -> [f64; 4] {
         [self.length, self.width, self.fill, self.holes]
     }
+
+    /// The features of `mask`'s foreground taken as one region; `None`
+    /// when it is empty.
+    pub fn of_mask(mask: &crate::vision::Mask) -> Option<Shape> {
+        let pixels: Vec<u32> = mask
+            .as_slice()
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0)
+            .map(|(i, _)| i as u32)
+            .collect();
+        Region::new(pixels, mask.width(), mask.height()).map(|r| r.shape)
+    }
+
+    /// Area with holes filled, pixels: the extent box times the fill.
+    pub fn filled_area(&self) -> f64 {
+        self.length * self.width * self.fill
+    }
 }
 
 /// One region: its pixels (row-major indices) and geometry.

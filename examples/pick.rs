@@ -338,6 +338,20 @@ fn main() -> Result<()> {
         if t == 0 {
             draw(&view, &found).save("out/pick/overview.png")?;
         }
+        if std::env::var_os("PICK_DEBUG").is_some() {
+            draw(&view, &found).save(format!("out/pick/overview_{t:02}.png"))?;
+            for d in &found {
+                eprintln!(
+                    "table {t}: {} {:.2} at ({:.0}, {:.0}) {:?} hidden {:.2}",
+                    picker.recogniser.label_name(&d.label),
+                    d.confidence,
+                    d.centre.x,
+                    d.centre.y,
+                    d.shape,
+                    d.hidden
+                );
+            }
+        }
 
         for (k, &i) in wanted.iter().enumerate() {
             let name = chosen[i].name.clone();
@@ -361,7 +375,8 @@ fn main() -> Result<()> {
                     result
                 }
                 _ => {
-                    let mut w = Watched::new(&mut c, i);
+                    let alike = (0..chosen.len()).filter(|&j| chosen[j].name == name).collect();
+                    let mut w = Watched::new(&mut c, alike);
                     let result = picker.pick_observed(&mut w, &name, &mut seq);
                     // The servo's verdict against the truth at its last image
                     // (the first hand image is the orient stage's).
@@ -383,6 +398,9 @@ fn main() -> Result<()> {
                     result
                 }
             };
+            if let Some(last) = seq.frames.last().filter(|_| std::env::var_os("PICK_DEBUG").is_some()) {
+                last.save(format!("out/pick/last_{t:02}_{k}.png"))?;
+            }
             if t == 0 && k == 0 {
                 for (j, f) in seq.frames.iter().enumerate() {
                     f.save(format!("out/pick/hand_{j:02}.png"))?;
@@ -489,7 +507,8 @@ fn main() -> Result<()> {
 /// scoring only (the picker sees a `Workcell`).
 struct Watched<'a> {
     cell: &'a mut Cell,
-    part: usize,
+    /// The parts of the requested name (alike parts count alike).
+    parts: Vec<usize>,
     /// Across (mm), height (mm, + above), yaw (degrees, reduced by the
     /// part's symmetry) at each hand image.
     errors: Vec<[f64; 3]>,
@@ -498,19 +517,27 @@ struct Watched<'a> {
 }
 
 impl<'a> Watched<'a> {
-    fn new(cell: &'a mut Cell, part: usize) -> Self {
+    fn new(cell: &'a mut Cell, parts: Vec<usize>) -> Self {
         Watched {
             cell,
-            part,
+            parts,
             errors: Vec::new(),
             lifted: Vec::new(),
         }
     }
 
+    /// The error to the nearest of the parts.
     fn error(&self) -> Option<[f64; 3]> {
+        self.parts
+            .iter()
+            .filter_map(|&i| self.error_to(i))
+            .min_by(|a, b| a[0].total_cmp(&b[0]))
+    }
+
+    fn error_to(&self, part: usize) -> Option<[f64; 3]> {
         let tb = self.cell.testbed();
-        let spec = &tb.scenario().parts[self.part];
-        let goal = Truth::part_pose(tb, self.part)? * spec.grasp * approach();
+        let spec = &tb.scenario().parts[part];
+        let goal = Truth::part_pose(tb, part)? * spec.grasp * approach();
         let rel = goal.inverse() * tb.tool_pose();
         let period = std::f64::consts::TAU / f64::from(spec.symmetry.max(1));
         let twist = (2.0 * rel.rotation.k.atan2(rel.rotation.w)).rem_euclid(period);
@@ -597,7 +624,7 @@ fn clear_tables(
             draw(&view, &picker.recogniser.recognise(&view)?).save("out/pick/clear_before.png")?;
         }
         let n = table.parts.len();
-        let mut w = Watched::new(&mut c, 0);
+        let mut w = Watched::new(&mut c, Vec::new());
         let report = picker.clear(&mut w, &ClearConfig::default())?;
         let lifted = w.lifted.clone();
         // The k-th part lifted belongs to the k-th pick that grasped.
@@ -620,12 +647,12 @@ fn clear_tables(
         }
         // Every part still on the table is to be explained by a part left.
         unexplained += (n - gone.len()).saturating_sub(report.left.len());
-        bar.println(format!(
+        eprintln!(
             "table {t}: {n} parts, {} removed in {} picks; left: {:?}",
             gone.len(),
             report.picks.len(),
             report.left.iter().map(|l| &l.why).collect::<Vec<_>>()
-        ));
+        );
         if t == 0 {
             c.survey()?;
             let view = c.overview()?;

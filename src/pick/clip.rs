@@ -13,13 +13,15 @@
 //! box it lies nearest (signed distance, negative inside); where the
 //! target's box and a neighbour's overlap, the one lying on top (the one
 //! less hidden, [`Detection::hidden`]) keeps the pixel. The pixels given
-//! to a neighbour are painted with the table's colour, so that the
+//! to a neighbour are painted grey, so that the
 //! servo's front end — whatever the neighbour's colour — sees the target
 //! alone.
 //!
 //! The target's place in the hand image is tracked: predicted from each
-//! motion the servo commands (the Jacobian), then taken as the centroid
-//! of the target's clipped silhouette.
+//! motion the servo commands (the Jacobian), then found where the whole
+//! layout of footprints, mapped into the image, best covers its
+//! silhouette of every part (a pair touching end to end fits at one place
+//! only, where both far ends lie).
 //!
 //! What the clip cannot make right is caught by [`TaughtShape`]: a
 //! silhouette whose scale-free shape (elongation, fill) is not the one the
@@ -28,7 +30,7 @@
 
 use crate::recognize::{Detection, Shape};
 use crate::servo::{Arm, HandCamera, ServoError, SupervisedServo, ToolMotion};
-use crate::vision::{Mask, Preprocessor};
+use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target};
 use image::{Rgb, RgbImage};
 use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -40,10 +42,21 @@ use super::{CoarseMap, PickError};
 /// the simulated cell, more than a hand image shows beside a part.
 const REACH: f64 = 40.0;
 
-/// Largest relative change of the target's tracked place in one image,
-/// pixels: beyond it the tracked silhouette is taken for something else
-/// and the prediction kept.
-const MAX_TRACK_JUMP: f64 = 40.0;
+/// How far around its predicted place the target's place is searched,
+/// hand-image pixels: 48 (about 10 mm at the goal view of the simulated
+/// hand camera).
+const SEARCH: f64 = 48.0;
+
+/// Width of the ring around the footprints whose silhouette pixels count
+/// against a registration, overview pixels: 2.5.
+const RING: f64 = 2.5;
+
+/// Spacing of the footprints' samples, overview pixels: 0.5.
+const SAMPLE: f64 = 0.5;
+
+/// How far outside a neighbour's footprint (overview pixels) a pixel
+/// nearer it than the target is still clipped: 3; farther ones are left.
+const PAINT_MARGIN: f64 = 3.0;
 
 /// The tool motion per pixel of centroid offset at the goal view (the
 /// servo's learned Jacobian, planar block), inverted: pixels of image
@@ -126,22 +139,21 @@ pub(crate) struct HandClip {
     turn: f64,
     /// The target's expected centroid in the hand image.
     anchor: Point2<f64>,
-    /// Finds the target's silhouette (the skill's own front end) to track
-    /// it.
+    /// Finds every part's silhouette (the skill's front end, no target
+    /// selection) to register the overview's layout in.
     front_end: Preprocessor,
 }
 
 impl HandClip {
     /// The clip for picking `detections[chosen]` with `servo`, after the
-    /// coarse move and a turn of `turn`; `None` when no other part lies
-    /// within reach of it. Errors: a Jacobian that cannot map into the
+    /// coarse move (the tool not turned since the survey pose); `None`
+    /// when no other part lies within reach of it. Errors: a Jacobian that cannot map into the
     /// image, a coarse map that cannot map the target's place.
     pub(crate) fn new(
         detections: &[Detection],
         chosen: usize,
         map: &CoarseMap,
         servo: &SupervisedServo,
-        turn: f64,
     ) -> Result<Option<Self>, PickError> {
         let Some(target) = detections.get(chosen) else {
             return Ok(None);
@@ -167,16 +179,18 @@ impl HandClip {
         let dy = map.motion(c + Vector2::y()).ok_or_else(bad_map)? - at;
         let encoder = servo.encoder();
         let goal = encoder.goal().centroid;
-        let front_end = encoder
-            .front_end()
-            .with_target(encoder.front_end().config().target.near(goal))
-            .map_err(ServoError::from)?;
+        let front_end = Preprocessor::new(PreprocessorConfig {
+            target: Target::default(),
+            largest_component: false,
+            ..*encoder.front_end().config()
+        })
+        .map_err(ServoError::from)?;
         Ok(Some(HandClip {
             target: t,
             neighbours,
             overview_to_metres: Matrix2::from_columns(&[dx, dy]),
             metres_to_pixels: pixels_per_metre(servo)?,
-            turn,
+            turn: 0.0,
             anchor: goal,
             front_end,
         }))
@@ -193,7 +207,6 @@ impl HandClip {
     /// cannot be inverted.
     fn paint(&self, image: &RgbImage, anchor: Point2<f64>) -> Option<RgbImage> {
         let back = self.overview_to_hand().try_inverse()?;
-        let table = table_colour(image);
         let mut out = image.clone();
         for (x, y, p) in out.enumerate_pixels_mut() {
             let h = Vector2::new(f64::from(x), f64::from(y)) - anchor.coords;
@@ -209,39 +222,94 @@ impl HandClip {
                 } else if dt <= 0.0 && dn <= 0.0 && t.hidden > n.hidden + HIDDEN_MARGIN {
                     false
                 } else {
-                    dn >= dt
+                    dn >= dt || dn > PAINT_MARGIN
                 }
             });
             if !mine {
-                *p = table;
+                // Grey of its own brightness: no colour, so no part.
+                let v = ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8;
+                *p = Rgb([v, v, v]);
             }
         }
         Some(out)
     }
 
-    /// The clipped view of `image` now, the target's place tracked.
+    /// The clipped view of `image` now, the target's place tracked: the
+    /// overview's layout (every footprint) registered by translation in
+    /// the image's silhouette of every part, around the predicted place.
     pub(crate) fn clip(&mut self, image: &RgbImage) -> RgbImage {
-        let mut out = image.clone();
-        for _ in 0..2 {
-            let Some(painted) = self.paint(image, self.anchor) else {
-                return image.clone();
-            };
-            out = painted;
-            let Ok(front_end) = self
-                .front_end
-                .with_target(self.front_end.config().target.near(self.anchor))
-            else {
-                break;
-            };
-            let Ok(mask) = front_end.silhouette(&out) else {
-                break;
-            };
-            match centroid(&mask) {
-                Some(c) if (c - self.anchor).norm() <= MAX_TRACK_JUMP => self.anchor = c,
-                _ => break,
+        if let Ok(all) = self.front_end.silhouette(image) {
+            self.register(&all);
+        }
+        self.paint(image, self.anchor)
+            .unwrap_or_else(|| image.clone())
+    }
+
+    /// Moves the anchor to where the footprints, mapped into the image,
+    /// cover the most silhouette pixels inside and the fewest in a ring
+    /// around them (a coarse search, then a fine one).
+    fn register(&mut self, all: &Mask) {
+        let fwd = self.overview_to_hand();
+        let footprints: Vec<&Footprint> =
+            std::iter::once(&self.target).chain(&self.neighbours).collect();
+        // Samples half an overview pixel apart, as hand-image offsets from
+        // the target's place: inside some footprint (+1) or in the ring
+        // around them all (−1).
+        let mut samples: Vec<(Vector2<f64>, i32)> = Vec::new();
+        for f in &footprints {
+            let r = f.half.norm() + RING;
+            let n = (2.0 * r / SAMPLE).ceil() as i32;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let q = f.centre
+                        + Vector2::new(f64::from(i), f64::from(j)) * SAMPLE
+                        - Vector2::repeat(r);
+                    let inside = footprints.iter().map(|g| g.distance(q)).fold(f64::MAX, f64::min);
+                    // Each point once: from the first footprint it is
+                    // nearest to.
+                    let owner = footprints
+                        .iter()
+                        .position(|g| g.distance(q) <= inside + 1e-9);
+                    if owner.is_some_and(|o| !std::ptr::eq(footprints[o], *f)) {
+                        continue;
+                    }
+                    let weight = if inside <= -0.5 {
+                        1
+                    } else if (0.5..=RING).contains(&inside) {
+                        -1
+                    } else {
+                        continue;
+                    };
+                    samples.push((fwd * (q - self.target.centre), weight));
+                }
             }
         }
-        out
+        let score = |at: Point2<f64>| -> i32 {
+            samples
+                .iter()
+                .filter_map(|(h, w)| {
+                    let p = at + h;
+                    let (x, y) = (p.x.round(), p.y.round());
+                    (x >= 0.0 && y >= 0.0 && x < f64::from(all.width()) && y < f64::from(all.height()))
+                        .then(|| if all.get(x as u32, y as u32) { *w } else { 0 })
+                })
+                .sum()
+        };
+        let mut best = (score(self.anchor), self.anchor);
+        for (step, reach) in [(4.0, SEARCH), (1.0, 4.0)] {
+            let centre = best.1;
+            let k = (reach / step) as i32;
+            for i in -k..=k {
+                for j in -k..=k {
+                    let at = centre + Vector2::new(f64::from(i), f64::from(j)) * step;
+                    let s = score(at);
+                    if s > best.0 {
+                        best = (s, at);
+                    }
+                }
+            }
+        }
+        self.anchor = best.1;
     }
 
     /// The tool moved by `motion`: the target's expected place moves by
@@ -256,42 +324,6 @@ impl HandClip {
 /// How much more hidden (share of the taught area) a part must be than
 /// another it overlaps to count as lying under it: 0.1.
 const HIDDEN_MARGIN: f64 = 0.1;
-
-/// The median colour of the image's border: the table, where parts lie
-/// inside the view.
-fn table_colour(image: &RgbImage) -> Rgb<u8> {
-    let (w, h) = image.dimensions();
-    let mut border: Vec<[u8; 3]> = Vec::with_capacity(2 * (w + h) as usize);
-    for x in 0..w {
-        border.push(image.get_pixel(x, 0).0);
-        border.push(image.get_pixel(x, h.saturating_sub(1)).0);
-    }
-    for y in 0..h {
-        border.push(image.get_pixel(0, y).0);
-        border.push(image.get_pixel(w.saturating_sub(1), y).0);
-    }
-    if border.is_empty() {
-        return Rgb([128, 128, 128]);
-    }
-    Rgb(std::array::from_fn(|c| {
-        let mut v: Vec<u8> = border.iter().map(|p| p[c]).collect();
-        v.sort_unstable();
-        v[v.len() / 2]
-    }))
-}
-
-fn centroid(mask: &Mask) -> Option<Point2<f64>> {
-    let w = mask.width() as usize;
-    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    for (i, &v) in mask.as_slice().iter().enumerate() {
-        if v != 0 {
-            n += 1.0;
-            sx += (i % w) as f64;
-            sy += (i / w) as f64;
-        }
-    }
-    (n > 0.0).then(|| Point2::new(sx / n, sy / n))
-}
 
 /// A cell whose hand camera sees through a [`HandClip`]: what the servo
 /// runs on during a pick.

@@ -340,7 +340,7 @@ impl PartSkill {
             .map_err(|e| PickError::Servo(ServoError::Camera(Box::new(e))))?;
         let goal = front_end.silhouette(&image).map_err(ServoError::from)?;
         let colour = ColourKey::learn(&image, &goal).map_err(ServoError::from)?;
-        let goal_shape = TaughtShape::of(&goal);
+
         // Taught through the same colour clipping it runs with, so the
         // goal view's silhouette is the one the runs compare with.
         let front_end = front_end
@@ -348,6 +348,9 @@ impl PartSkill {
             .map_err(ServoError::from)?;
         let mut servo = SupervisedServo::teach(robot, front_end, config)?;
         servo.set_target(Target::colour(colour).near(servo.encoder().goal().centroid))?;
+        // The goal view's silhouette as the runs select it.
+        let (seen, _) = servo.encoder().observe(&image)?;
+        let goal_shape = TaughtShape::of(&seen);
         Ok(Self {
             name: name.to_owned(),
             servo,
@@ -514,8 +517,15 @@ impl Picker {
             report.outcome = PickOutcome::Unreachable(e.to_string());
             return Ok(report);
         }
+        // Fig. 16: the neighbours the overview found clipped from the
+        // hand images, from the first one on.
+        let mut clip = HandClip::new(&report.detections, chosen, &self.map, &skill.servo)?;
         let encoder = skill.servo.encoder();
         let image = cell.grab().map_err(cell_err)?;
+        let image = match clip.as_mut() {
+            Some(c) => c.clip(&image),
+            None => image,
+        };
         let Ok(state) = encoder.encode(&image) else {
             return Ok(report);
         };
@@ -527,21 +537,16 @@ impl Picker {
                 translation: Vector3::zeros(),
                 rotation: Vector3::new(0.0, 0.0, turn),
             };
-            if let Err(e) = cell.move_tool(&m) {
+            let moved = match clip.as_mut() {
+                Some(clip) => Clipped { cell, clip }.move_tool(&m),
+                None => cell.move_tool(&m),
+            };
+            if let Err(e) = moved {
                 report.outcome = PickOutcome::Unreachable(e.to_string());
                 return Ok(report);
             }
             report.turn = turn;
         }
-        // Fig. 16: the neighbours the overview found clipped from the
-        // hand images.
-        let mut clip = HandClip::new(
-            &report.detections,
-            chosen,
-            &self.map,
-            &skill.servo,
-            report.turn,
-        )?;
         let mut servo = match clip.as_mut() {
             Some(clip) => skill.servo.run_observed(&mut Clipped { cell, clip }, observer)?,
             None => skill.servo.run_observed(cell, observer)?,

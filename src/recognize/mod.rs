@@ -30,8 +30,14 @@
 //! 5. **Shape split.** A region that matches no entry — two same-coloured
 //!    parts touching side by side or end to end — is cut by straight lines
 //!    along and across its axis; a cut whose two sides both match entries
-//!    is taken.
-//! 6. **Honest names.** The confidence of a name is its share of the
+//!    whole is taken.
+//! 6. **Lift.** A region still unexplained — a slat lying across a slat of
+//!    its colour (Fig. 15 in one colour) — is explained as a band as wide
+//!    and as long as a taught elongated entry (the part on top, whole) and
+//!    the rest (the part under it, its pieces on both sides of the band,
+//!    matched by their extents): the top one's [`Detection::hidden`] is 0,
+//!    the other's at least 0.2.
+//! 7. **Honest names.** The confidence of a name is its share of the
 //!    evidence `exp(−d²/2)` among the entries of that colour and an
 //!    "unknown" alternative at the acceptance distance. A region no entry
 //!    explains is [`Label::Unknown`]; one that two entries explain nearly
@@ -340,6 +346,41 @@ fn overview_front_end() -> Preprocessor {
     .unwrap_or_default()
 }
 
+/// Distance (in feature spreads) within which both sides of a cut match
+/// well: 2. Cuts that match well are preferred to those only within
+/// [`RecogniserConfig::accept`].
+const SPLIT_WELL: f64 = 2.0;
+
+/// Pixels more than the narrowest cut's crossing that a rival cut may
+/// cross and still make a region ambiguous: 3.
+const WAIST_SLACK: usize = 3;
+
+/// Overview pixels by which two cuts may place a part differently and
+/// still agree: 4.
+const SPLIT_AGREE: f64 = 4.0;
+
+/// What [`Recogniser::split`] found.
+enum Split {
+    /// The two sides of the cut taken.
+    Cut(Region, Region),
+    /// Cuts about as good put the parts at different places: these
+    /// entries, the narrowest cut's first.
+    Ambiguous(Vec<usize>),
+}
+
+/// Directions of the bands [`Recogniser::lift`] tries over a half turn:
+/// 90, 2° apart.
+const LIFT_ANGLES: u32 = 90;
+
+/// Distances (in feature spreads) within which two explanations of a
+/// crossing count as equally good: 0.5.
+const LIFT_TIE: f64 = 0.5;
+
+/// Least [`Detection::hidden`] of a part found lying under another of its
+/// colour: its pieces' extents are its whole, so their area alone
+/// understates what the part on top hides.
+const LIFT_HIDDEN: f64 = 0.2;
+
 /// Anisotropy below which a region counts as round (no orientation).
 const ROUND: f64 = 0.15;
 
@@ -580,15 +621,40 @@ impl Recogniser {
         let mut out = Vec::new();
         for (g, region, occluded) in items {
             let best = self.best(g, &groups, &region, occluded);
-            if best > self.config.accept
-                && let Some((a, b)) = self.split(g, &groups, &region, occluded, h)
-            {
+            let split = if best > self.config.accept {
+                self.split(g, &groups, &region, h)
+            } else {
+                None
+            };
+            if let Some(Split::Ambiguous(entries)) = split {
+                let mut d = self.detection(g, &groups, &region, occluded);
+                d.label = Label::Ambiguous(entries);
+                d.confidence = 0.0;
+                d.touching = true;
+                out.push(d);
+                continue;
+            }
+            if let Some(Split::Cut(a, b)) = split {
                 // The two sides touch each other.
                 for side in [&a, &b] {
                     let mut d = self.detection(g, &groups, side, occluded);
                     d.touching = true;
                     out.push(d);
                 }
+                continue;
+            }
+            if best > self.config.accept
+                && let Some((top, under)) = self.lift(g, &groups, &region, h)
+            {
+                let mut top = self.detection(g, &groups, &top, false);
+                let mut under = self.detection(g, &groups, &under, true);
+                top.touching = true;
+                under.touching = true;
+                // What the band holds is whole, so it lies on top.
+                top.hidden = 0.0;
+                under.hidden = under.hidden.max(LIFT_HIDDEN);
+                out.push(top);
+                out.push(under);
                 continue;
             }
             out.push(self.detection(g, &groups, &region, occluded));
@@ -608,10 +674,9 @@ impl Recogniser {
         g: usize,
         groups: &[usize],
         region: &Region,
-        occluded: bool,
         h: u32,
-    ) -> Option<(Region, Region)> {
-        let mut best: Option<((usize, f64), Region, Region)> = None;
+    ) -> Option<Split> {
+        let mut cuts: Vec<((u8, usize, f64), Region, Region)> = Vec::new();
         for (angle, extent) in [
             (region.axis, region.shape.width),
             (region.axis + FRAC_PI_2, region.shape.length),
@@ -627,21 +692,172 @@ impl Recogniser {
                 if a.pixels.len() < self.config.min_area || b.pixels.len() < self.config.min_area {
                     continue;
                 }
+                // Both sides whole: a side matched by its extents alone
+                // (half a slat lying across another) is no part.
                 let d = self
-                    .best(g, groups, &a, occluded)
-                    .max(self.best(g, groups, &b, occluded));
+                    .best(g, groups, &a, false)
+                    .max(self.best(g, groups, &b, false));
                 if d > self.config.accept {
                     continue;
                 }
                 // Only a cut both of whose sides match is measured; tuples
-                // compare the crossing first, then the match.
-                let key = (region.crossed(angle, offset), d);
-                if best.as_ref().is_none_or(|b| key < b.0) {
-                    best = Some((key, a, b));
-                }
+                // compare the match's class (well, within SPLIT_WELL
+                // spreads, or only within the acceptance), the crossing,
+                // then the match: a waist in a part in shadow (its dark
+                // flank lost) is no seam when the sides match badly.
+                let key = (
+                    u8::from(d > SPLIT_WELL),
+                    region.crossed(angle, offset),
+                    d,
+                );
+                cuts.push((key, a, b));
             }
         }
-        best.map(|(_, a, b)| (a, b))
+        let best = cuts
+            .iter()
+            .min_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(std::cmp::Ordering::Equal))?;
+        // What a cut says: each side's best entry and centre.
+        let says = |a: &Region, b: &Region| -> Vec<(usize, Point2<f64>)> {
+            let mut v: Vec<(usize, Point2<f64>)> = [a, b]
+                .iter()
+                .filter_map(|r| {
+                    self.ranked(g, groups, &r.shape, false)
+                        .first()
+                        .map(|e| (e.0, r.centre))
+                })
+                .collect();
+            v.sort_by_key(|e| e.0);
+            v
+        };
+        let told = says(&best.1, &best.2);
+        // Another cut about as narrow (a waist is no sure seam where a part
+        // in shadow lost its dark flank) that puts the parts elsewhere:
+        // the region is ambiguous, not guessed.
+        let rival = cuts.iter().find(|c| {
+            c.0.0 == best.0.0
+                && c.0.1 <= best.0.1 + WAIST_SLACK
+                && says(&c.1, &c.2)
+                    .iter()
+                    .zip(&told)
+                    .any(|(x, y)| x.0 != y.0 || (x.1 - y.1).norm() > SPLIT_AGREE)
+        });
+        if let Some(r) = rival {
+            let mut entries: Vec<usize> = Vec::new();
+            for e in told.iter().chain(&says(&r.1, &r.2)) {
+                if !entries.contains(&e.0) {
+                    entries.push(e.0);
+                }
+            }
+            return Some(Split::Ambiguous(entries));
+        }
+        Some(Split::Cut(best.1.clone(), best.2.clone()))
+    }
+
+    /// A region of one colour explained as an elongated part lying across
+    /// another (a slat on a slat, Fig. 15, of one colour): the pixels of a
+    /// band as wide and as long as a taught entry — the part on top, whole
+    /// — and the rest — the part under it, seen in pieces on both sides,
+    /// its extents only. Of the bands (2° and 1 px apart) whose both sides
+    /// match an entry, the one whose worse side matches best; `None` where
+    /// none does.
+    fn lift(
+        &self,
+        g: usize,
+        groups: &[usize],
+        region: &Region,
+        h: u32,
+    ) -> Option<(Region, Region)> {
+        let w = region.width as usize;
+        let pts: Vec<(u32, f64, f64)> = region
+            .pixels
+            .iter()
+            .map(|&i| (i, (i as usize % w) as f64, (i as usize / w) as f64))
+            .collect();
+        // The best band of each entry: (distance, its length, top, under).
+        let mut found: Vec<(f64, f64, Region, Region)> = Vec::new();
+        for (e, entry) in self.entries.iter().enumerate() {
+            let m = &entry.mean;
+            if groups[e] != g || m.length < 2.0 * m.width {
+                continue;
+            }
+            let mut best: Option<(f64, f64, Region, Region)> = None;
+            // The entry's seen area, to reject most bands by count alone.
+            let area = m.filled_area() * (1.0 - m.holes);
+            let (hw, hl) = (m.width / 2.0, m.length / 2.0);
+            for step in 0..LIFT_ANGLES {
+                let th = std::f64::consts::PI * f64::from(step) / f64::from(LIFT_ANGLES);
+                let (ux, uy) = (th.cos(), th.sin());
+                let across = |x: f64, y: f64| -x * uy + y * ux;
+                let (q0, q1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| {
+                    let q = across(p.1, p.2);
+                    (a.min(q), b.max(q))
+                });
+                let mut off = q0 + hw;
+                while off <= q1 - hw {
+                    // The band's pixels along it, and the densest window
+                    // of the entry's length.
+                    let mut along: Vec<(f64, u32)> = pts
+                        .iter()
+                        .filter(|p| (across(p.1, p.2) - off).abs() <= hw)
+                        .map(|p| (p.1 * ux + p.2 * uy, p.0))
+                        .collect();
+                    off += 1.0;
+                    if (along.len() as f64) < 0.8 * area {
+                        continue;
+                    }
+                    along.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let (mut lo, mut best_window) = (0, (0, 0));
+                    for hi in 0..along.len() {
+                        while along[hi].0 - along[lo].0 > 2.0 * hl {
+                            lo += 1;
+                        }
+                        if hi + 1 - lo > best_window.1 - best_window.0 {
+                            best_window = (lo, hi + 1);
+                        }
+                    }
+                    let count = best_window.1 - best_window.0;
+                    if !(0.8 * area..=1.25 * area).contains(&(count as f64)) {
+                        continue;
+                    }
+                    let mut top: Vec<u32> = along[best_window.0..best_window.1]
+                        .iter()
+                        .map(|a| a.1)
+                        .collect();
+                    top.sort_unstable();
+                    let rest: Vec<u32> = region
+                        .pixels
+                        .iter()
+                        .copied()
+                        .filter(|i| top.binary_search(i).is_err())
+                        .collect();
+                    if rest.len() < self.config.min_area {
+                        continue;
+                    }
+                    let (Some(a), Some(b)) = (
+                        Region::new(top, region.width, h),
+                        Region::new(rest, region.width, h),
+                    ) else {
+                        continue;
+                    };
+                    let d = self
+                        .distance(entry, &a.shape, false)
+                        .max(self.best(g, groups, &b, true));
+                    if d <= self.config.accept && best.as_ref().is_none_or(|b| d < b.0) {
+                        best = Some((d, m.length, a, b));
+                    }
+                }
+            }
+            found.extend(best);
+        }
+        // The silhouette alone cannot tell which of two crossing parts is
+        // on top (each band explains it); of matches about as good, the
+        // shorter part is taken to lie on the longer, as in Fig. 15.
+        let least = found.iter().map(|f| f.0).fold(f64::INFINITY, f64::min);
+        found
+            .into_iter()
+            .filter(|f| f.0 <= least + LIFT_TIE)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(_, _, a, b)| (a, b))
     }
 
     fn detection(&self, g: usize, groups: &[usize], region: &Region, occluded: bool) -> Detection {
@@ -902,6 +1118,57 @@ mod tests {
                 && l.is_some_and(|x| (x - (40.0 + seen_short + seen_long / 2.0)).abs() < 1.0),
             "{found:?}"
         );
+    }
+
+    /// Capsules of colour `c` centred at (x, y), `len` long and `wid`
+    /// wide, turned by `angle` (radians); later ones drawn over earlier.
+    fn turned_capsules(caps: &[([u8; 3], f64, f64, f64, f64, f64)]) -> RgbImage {
+        RgbImage::from_fn(200, 160, |x, y| {
+            let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let mut out = Rgb([110, 110, 110]);
+            for &(c, cx, cy, len, wid, a) in caps {
+                let (u, v) = (
+                    (x - cx) * a.cos() + (y - cy) * a.sin(),
+                    -(x - cx) * a.sin() + (y - cy) * a.cos(),
+                );
+                let r = wid / 2.0;
+                let along = u.clamp(-(len / 2.0 - r), len / 2.0 - r);
+                if (u - along).hypot(v) <= r {
+                    out = Rgb(c);
+                }
+            }
+            out
+        })
+    }
+
+    #[test]
+    fn a_part_across_another_of_its_colour_is_found_on_top_of_it() {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        let views = |len: f64| {
+            [0.0, 0.7, 2.0].map(|a| turned_capsules(&[(RED, 100.0, 80.0, len, 12.0, a)]))
+        };
+        rec.teach("short", &views(36.0)).unwrap();
+        rec.teach("long", &views(90.0)).unwrap();
+        rec.teach("cube", &[view(&[(RED, 20, 20, 16, 16)])]).unwrap();
+        // Fig. 15 in one colour: the short one across the middle of the
+        // long one, 60° to it.
+        let found = rec
+            .recognise(&turned_capsules(&[
+                (RED, 100.0, 80.0, 90.0, 12.0, 0.3),
+                (RED, 104.0, 78.0, 36.0, 12.0, 1.35),
+            ]))
+            .unwrap();
+        let names: Vec<_> = found.iter().map(|d| rec.label_name(&d.label)).collect();
+        assert_eq!(found.len(), 2, "{names:?}");
+        let of = |name: &str| {
+            let i = rec.find(name).unwrap();
+            found.iter().find(|d| d.label == Label::Part(i)).unwrap()
+        };
+        let (short, long) = (of("short"), of("long"));
+        assert!((short.centre - Point2::new(104.0, 78.0)).norm() < 2.0, "{short:?}");
+        assert!((long.centre - Point2::new(100.0, 80.0)).norm() < 3.0, "{long:?}");
+        assert!(short.hidden < 0.05 && long.hidden >= LIFT_HIDDEN, "{found:?}");
+        assert!(short.touching && long.touching);
     }
 
     #[test]

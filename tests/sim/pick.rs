@@ -453,3 +453,114 @@ fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
     let skill = skill.with_clearance(clearance).unwrap();
     assert_eq!(Clearance::coded_symmetry(&skill.servo), Some(4));
 }
+
+/// Issue 39, small: a red 3-hole slat lying across a red 7-hole slat and
+/// another red pair touching end to end, a red cube beside. Recognition
+/// by shape names every slat (none as another part), and both 3-hole
+/// slats are picked — the hand images clipped by the overview's positions
+/// — without lifting a 7-hole one.
+#[test]
+fn same_coloured_slats_stacked_and_touching_are_named_and_picked() {
+    let red3 = PartSpec::slat(3, PartColor::Red);
+    let red7 = PartSpec::slat(7, PartColor::Red);
+    let cube = PartSpec::cube(PartColor::Red);
+    let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
+    let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+    for p in [&red3, &red7, &cube] {
+        let mut views = Vec::new();
+        for seed in [1, 2, 3] {
+            let (c, view) = surveyed(alone(p, seed), renderer);
+            renderer = c.into_parts().1;
+            views.push(view);
+        }
+        rec.teach(&p.name, &views).unwrap();
+    }
+    let mut samples = Vec::new();
+    let (mut c, view) = surveyed(alone(&red3, 100), renderer);
+    let pixel = pixel_of(&rec, &view, &red3.name);
+    let jog = Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let (sample, skill) = teach_at_goal(
+        &mut c,
+        &red3.name,
+        pixel,
+        &jog,
+        &SupervisedConfig::default(),
+        DEFAULT_APPROACH,
+        red3.grasp_width + 0.01,
+    )
+    .unwrap();
+    samples.push(sample);
+    renderer = c.into_parts().1;
+    for (p, seed) in [(&red7, 103), (&cube, 101), (&red7, 104)] {
+        let (c, view) = surveyed(alone(p, seed), renderer);
+        let pixel = pixel_of(&rec, &view, &p.name);
+        let jog = Truth::jog_to(c.testbed(), 0, &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+        samples.push(CoarseSample {
+            pixel,
+            motion: jog.translation.xy(),
+        });
+        renderer = c.into_parts().1;
+    }
+    let picker = Picker {
+        recogniser: rec,
+        map: CoarseMap::fit(&samples).unwrap(),
+        skills: vec![skill],
+    };
+    // The pair: centres 100 mm apart (half of 140 mm and of 60 mm).
+    let (x, y, yaw) = (0.25, -0.05, -0.4f64);
+    let table = Scenario::builder()
+        .parts(vec![
+            red7.clone(),
+            red3.clone(),
+            red7.clone(),
+            red3.clone(),
+            cube.clone(),
+        ])
+        .placements(vec![
+            Placement::At {
+                x: 0.29,
+                y: 0.07,
+                yaw: 0.2,
+            },
+            Placement::OnTop {
+                of: 0,
+                dx: 0.005,
+                dy: 0.0,
+                yaw: 1.1,
+            },
+            Placement::At {
+                x: x - 0.05 * yaw.cos(),
+                y: y - 0.05 * yaw.sin(),
+                yaw,
+            },
+            Placement::At {
+                x: x + 0.05 * yaw.cos(),
+                y: y + 0.05 * yaw.sin(),
+                yaw,
+            },
+            Placement::Random,
+        ])
+        .seed(39)
+        .build()
+        .unwrap();
+    let (mut c, view) = surveyed(table, renderer);
+    let found = picker.recogniser.recognise(&view).unwrap();
+    let names: Vec<String> = found
+        .iter()
+        .map(|d| picker.recogniser.label_name(&d.label))
+        .collect();
+    let count = |n: &str| names.iter().filter(|m| *m == n).count();
+    assert_eq!(
+        (count(&red3.name), count(&red7.name)),
+        (2, 2),
+        "{names:?}"
+    );
+    for _ in 0..2 {
+        let report = picker.pick(&mut c, &red3.name).unwrap();
+        let held = Truth::held(c.testbed());
+        eprintln!("{:?}, held {held:?}", report.outcome);
+        assert!(report.picked(), "{:?}", report.outcome);
+        assert!(matches!(held, Some(1 | 3)), "the wrong part: {held:?}");
+        c.put_away().unwrap();
+    }
+}

@@ -16,10 +16,18 @@
 //!    parts picked one after another — the top slat of a stack, one of the
 //!    touching pair, one more — and put away. `Truth` only scores.
 //!
-//! `cargo run --release --example pick [-- TABLES] [--record PATH]` (default
-//! 10; with `--record`, the first table's overview and picks go to an MCAP
-//! file for Foxglove, with the arm's and the parts' transforms at every
-//! hand image). Writes
+//! `cargo run --release --example pick [-- TABLES] [--clutter] [--clear]
+//! [--record PATH]` (default 10; with `--record`, the first table's overview
+//! and picks go to an MCAP file for Foxglove, with the arm's and the parts'
+//! transforms at every hand image). `--clutter` draws same-coloured tables
+//! instead (issue 39: two slats of one colour touching end to end, a 3-hole
+//! slat across a 7-hole slat — red on red on odd tables — a red cube; the
+//! servo's `Converged` scored against the truth at its last image, a
+//! results table in `out/pick/results.md`); `--clear` clears such tables of
+//! 8–12 parts with `Picker::clear` (`out/pick/clear.md`,
+//! `out/pick/clear_before.png`, `out/pick/clear_after.png`).
+//! `PICK_DEBUG=1` also writes every table's overview and each pick's last
+//! hand image. Writes
 //! `out/pick/overview.png` (the first table, detections drawn: a cross at
 //! each centre, a line along each axis, white for named parts, magenta for
 //! ambiguous, black for unknown) and the hand-camera sequence of its first
@@ -375,7 +383,9 @@ fn main() -> Result<()> {
                     result
                 }
                 _ => {
-                    let alike = (0..chosen.len()).filter(|&j| chosen[j].name == name).collect();
+                    let alike = (0..chosen.len())
+                        .filter(|&j| chosen[j].name == name)
+                        .collect();
                     let mut w = Watched::new(&mut c, alike);
                     let result = picker.pick_observed(&mut w, &name, &mut seq);
                     // The servo's verdict against the truth at its last image
@@ -398,7 +408,11 @@ fn main() -> Result<()> {
                     result
                 }
             };
-            if let Some(last) = seq.frames.last().filter(|_| std::env::var_os("PICK_DEBUG").is_some()) {
+            if let Some(last) = seq
+                .frames
+                .last()
+                .filter(|_| std::env::var_os("PICK_DEBUG").is_some())
+            {
                 last.save(format!("out/pick/last_{t:02}_{k}.png"))?;
             }
             if t == 0 && k == 0 {
@@ -483,7 +497,10 @@ fn main() -> Result<()> {
         "| misnamed as another part (confidently) | {confident_wrong} ({confident_wrong_close} touching) |\n"
     );
     for (kind, (n, ok)) in &by_kind {
-        md += &format!("| requested: {kind}, picked | {ok} / {n} ({:.1} %) |\n", pct(*ok, *n));
+        md += &format!(
+            "| requested: {kind}, picked | {ok} / {n} ({:.1} %) |\n",
+            pct(*ok, *n)
+        );
     }
     md += &format!(
         "| requested parts picked | {picked} / {requested} ({:.1} %) |\n",
@@ -541,7 +558,11 @@ impl<'a> Watched<'a> {
         let rel = goal.inverse() * tb.tool_pose();
         let period = std::f64::consts::TAU / f64::from(spec.symmetry.max(1));
         let twist = (2.0 * rel.rotation.k.atan2(rel.rotation.w)).rem_euclid(period);
-        let yaw = if twist > period / 2.0 { twist - period } else { twist };
+        let yaw = if twist > period / 2.0 {
+            twist - period
+        } else {
+            twist
+        };
         let t = rel.translation.vector;
         Some([t.xy().norm() * 1e3, -t.z * 1e3, yaw.to_degrees()])
     }

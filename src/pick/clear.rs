@@ -122,7 +122,11 @@ impl ClearConfig {
             return invalid("clear.attempts", 0, ">= 1");
         }
         if !(1..=MAX_CLEAR_ROUNDS).contains(&self.max_rounds) {
-            return invalid("clear.max_rounds", self.max_rounds, "in [1, MAX_CLEAR_ROUNDS]");
+            return invalid(
+                "clear.max_rounds",
+                self.max_rounds,
+                "in [1, MAX_CLEAR_ROUNDS]",
+            );
         }
         Ok(())
     }

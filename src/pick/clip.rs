@@ -250,8 +250,9 @@ impl HandClip {
     /// around them (a coarse search, then a fine one).
     fn register(&mut self, all: &Mask) {
         let fwd = self.overview_to_hand();
-        let footprints: Vec<&Footprint> =
-            std::iter::once(&self.target).chain(&self.neighbours).collect();
+        let footprints: Vec<&Footprint> = std::iter::once(&self.target)
+            .chain(&self.neighbours)
+            .collect();
         // Samples half an overview pixel apart, as hand-image offsets from
         // the target's place: inside some footprint (+1) or in the ring
         // around them all (−1).
@@ -261,10 +262,12 @@ impl HandClip {
             let n = (2.0 * r / SAMPLE).ceil() as i32;
             for i in 0..=n {
                 for j in 0..=n {
-                    let q = f.centre
-                        + Vector2::new(f64::from(i), f64::from(j)) * SAMPLE
+                    let q = f.centre + Vector2::new(f64::from(i), f64::from(j)) * SAMPLE
                         - Vector2::repeat(r);
-                    let inside = footprints.iter().map(|g| g.distance(q)).fold(f64::MAX, f64::min);
+                    let inside = footprints
+                        .iter()
+                        .map(|g| g.distance(q))
+                        .fold(f64::MAX, f64::min);
                     // Each point once: from the first footprint it is
                     // nearest to.
                     let owner = footprints
@@ -290,8 +293,11 @@ impl HandClip {
                 .filter_map(|(h, w)| {
                     let p = at + h;
                     let (x, y) = (p.x.round(), p.y.round());
-                    (x >= 0.0 && y >= 0.0 && x < f64::from(all.width()) && y < f64::from(all.height()))
-                        .then(|| if all.get(x as u32, y as u32) { *w } else { 0 })
+                    (x >= 0.0
+                        && y >= 0.0
+                        && x < f64::from(all.width())
+                        && y < f64::from(all.height()))
+                    .then(|| if all.get(x as u32, y as u32) { *w } else { 0 })
                 })
                 .sum()
         };
@@ -420,7 +426,12 @@ mod tests {
 
     #[test]
     fn a_merged_pair_is_not_the_taught_shape() {
-        let bar = |len: u32| Mask::from_fn(80, 40, |x, y| (10..10 + len).contains(&x) && (15..25).contains(&y)).unwrap();
+        let bar = |len: u32| {
+            Mask::from_fn(80, 40, |x, y| {
+                (10..10 + len).contains(&x) && (15..25).contains(&y)
+            })
+            .unwrap()
+        };
         let taught = TaughtShape::of(&bar(30)).unwrap();
         assert!(taught.matches(&bar(31)));
         assert!(!taught.matches(&bar(60)), "two bars end to end");

@@ -31,8 +31,13 @@
 //!    into radians), so that any yaw on the table comes within the servo's
 //!    taught range;
 //! 5. **fine-position**: the skill's servo, with the target selected by
-//!    its colour and the goal view's centroid (Fig. 16: the other parts
-//!    clipped, see [`crate::vision::select`]);
+//!    its colour and the goal view's centroid, on hand images whose other
+//!    parts — of any colour — are clipped by the places the overview found
+//!    them at, mapped through the coarse map and the servo's Jacobian
+//!    (Fig. 16; the orient stage's image is clipped too); a `Converged` on
+//!    a silhouette whose scale-free shape is not the goal view's
+//!    ([`TaughtShape`]: a neighbour merged into it) is
+//!    [`Outcome::Untrusted`], never grasped;
 //! 6. **grasp**: when the servo converged (or used up its images within
 //!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
 //!    for a skill with a [`Clearance`] turn and slide to a grasp whose
@@ -44,7 +49,8 @@
 //!    full descent), close, lift.
 //!
 //! Each stage's result is in the [`PickReport`]; how the pick ended is a
-//! [`PickOutcome`].
+//! [`PickOutcome`]. [`Picker::clear`] picks every part of a table, one
+//! after another, chosen by given criteria ([`clear`]).
 //!
 //! ```no_run
 //! # fn run<C: eyeinhand::pick::Workcell>(cell: &mut C, picker: &eyeinhand::pick::Picker) -> Result<(), eyeinhand::pick::PickError> {
@@ -53,27 +59,27 @@
 //! # Ok(()) }
 //! ```
 
-pub mod clearance;
 pub mod clear;
+pub mod clearance;
 mod clip;
 mod coarse;
 
+pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
 pub use clearance::{
     CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
 };
-pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
 pub use clip::{SHAPE_TOLERANCE, TaughtShape};
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
-use clip::{Clipped, HandClip};
 use crate::servo::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, SupervisedConfig,
     SupervisedServo, ToolMotion,
 };
 use crate::vision::{ColourKey, Preprocessor, Target};
+use clip::{Clipped, HandClip};
 use image::RgbImage;
 use nalgebra::{Point2, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -548,7 +554,9 @@ impl Picker {
             report.turn = turn;
         }
         let mut servo = match clip.as_mut() {
-            Some(clip) => skill.servo.run_observed(&mut Clipped { cell, clip }, observer)?,
+            Some(clip) => skill
+                .servo
+                .run_observed(&mut Clipped { cell, clip }, observer)?,
             None => skill.servo.run_observed(cell, observer)?,
         };
         // A run that used up its images may still have ended close enough
@@ -565,7 +573,10 @@ impl Picker {
         if servo.outcome == Outcome::Converged || close {
             let image = cell.grab().map_err(cell_err)?;
             let clipped = clip.as_mut().map(|c| c.clip(&image));
-            let (mask, _) = skill.servo.encoder().observe(clipped.as_ref().unwrap_or(&image))?;
+            let (mask, _) = skill
+                .servo
+                .encoder()
+                .observe(clipped.as_ref().unwrap_or(&image))?;
             if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {
                 servo.outcome = Outcome::Untrusted;
                 close = false;

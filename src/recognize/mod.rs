@@ -372,6 +372,13 @@ enum Split {
 /// 90, 2° apart.
 const LIFT_ANGLES: u32 = 90;
 
+/// How far beyond the ends of a band's window (pixels) the band must be
+/// (almost) empty for its part to lie on top: 3.
+const LIFT_ENDS: f64 = 3.0;
+
+/// Pixels beyond the window's ends allowed: 3.
+const LIFT_BEYOND: usize = 3;
+
 /// Distances (in feature spreads) within which two explanations of a
 /// crossing count as equally good: 0.5.
 const LIFT_TIE: f64 = 0.5;
@@ -669,13 +676,7 @@ impl Recogniser {
     /// end to end look like one longer slat, cut anywhere between holes
     /// into the right lengths, but only the cut at their seam passes their
     /// rounded ends' waist.
-    fn split(
-        &self,
-        g: usize,
-        groups: &[usize],
-        region: &Region,
-        h: u32,
-    ) -> Option<Split> {
+    fn split(&self, g: usize, groups: &[usize], region: &Region, h: u32) -> Option<Split> {
         let mut cuts: Vec<((u8, usize, f64), Region, Region)> = Vec::new();
         for (angle, extent) in [
             (region.axis, region.shape.width),
@@ -705,11 +706,7 @@ impl Recogniser {
                 // spreads, or only within the acceptance), the crossing,
                 // then the match: a waist in a part in shadow (its dark
                 // flank lost) is no seam when the sides match badly.
-                let key = (
-                    u8::from(d > SPLIT_WELL),
-                    region.crossed(angle, offset),
-                    d,
-                );
+                let key = (u8::from(d > SPLIT_WELL), region.crossed(angle, offset), d);
                 cuts.push((key, a, b));
             }
         }
@@ -817,6 +814,20 @@ impl Recogniser {
                     }
                     let count = best_window.1 - best_window.0;
                     if !(0.8 * area..=1.25 * area).contains(&(count as f64)) {
+                        continue;
+                    }
+                    // A part on top ends where the window ends: the band
+                    // holds (almost) nothing just beyond (a window cut out
+                    // of a longer part does).
+                    let (s0, s1) = (along[best_window.0].0, along[best_window.1 - 1].0);
+                    let beyond = along
+                        .iter()
+                        .filter(|a| {
+                            (s0 - LIFT_ENDS..s0).contains(&a.0)
+                                || (a.0 > s1 && a.0 <= s1 + LIFT_ENDS)
+                        })
+                        .count();
+                    if beyond > LIFT_BEYOND {
                         continue;
                     }
                     let mut top: Vec<u32> = along[best_window.0..best_window.1]
@@ -1149,7 +1160,8 @@ mod tests {
         };
         rec.teach("short", &views(36.0)).unwrap();
         rec.teach("long", &views(90.0)).unwrap();
-        rec.teach("cube", &[view(&[(RED, 20, 20, 16, 16)])]).unwrap();
+        rec.teach("cube", &[view(&[(RED, 20, 20, 16, 16)])])
+            .unwrap();
         // Fig. 15 in one colour: the short one across the middle of the
         // long one, 60° to it.
         let found = rec
@@ -1165,9 +1177,18 @@ mod tests {
             found.iter().find(|d| d.label == Label::Part(i)).unwrap()
         };
         let (short, long) = (of("short"), of("long"));
-        assert!((short.centre - Point2::new(104.0, 78.0)).norm() < 2.0, "{short:?}");
-        assert!((long.centre - Point2::new(100.0, 80.0)).norm() < 3.0, "{long:?}");
-        assert!(short.hidden < 0.05 && long.hidden >= LIFT_HIDDEN, "{found:?}");
+        assert!(
+            (short.centre - Point2::new(104.0, 78.0)).norm() < 2.0,
+            "{short:?}"
+        );
+        assert!(
+            (long.centre - Point2::new(100.0, 80.0)).norm() < 3.0,
+            "{long:?}"
+        );
+        assert!(
+            short.hidden < 0.05 && long.hidden >= LIFT_HIDDEN,
+            "{found:?}"
+        );
         assert!(short.touching && long.touching);
     }
 

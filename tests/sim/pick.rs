@@ -550,11 +550,7 @@ fn same_coloured_slats_stacked_and_touching_are_named_and_picked() {
         .map(|d| picker.recogniser.label_name(&d.label))
         .collect();
     let count = |n: &str| names.iter().filter(|m| *m == n).count();
-    assert_eq!(
-        (count(&red3.name), count(&red7.name)),
-        (2, 2),
-        "{names:?}"
-    );
+    assert_eq!((count(&red3.name), count(&red7.name)), (2, 2), "{names:?}");
     for _ in 0..2 {
         let report = picker.pick(&mut c, &red3.name).unwrap();
         let held = Truth::held(c.testbed());

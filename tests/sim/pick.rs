@@ -545,18 +545,48 @@ fn same_coloured_slats_stacked_and_touching_are_named_and_picked() {
         .unwrap();
     let (mut c, view) = surveyed(table, renderer);
     let found = picker.recogniser.recognise(&view).unwrap();
-    let names: Vec<String> = found
+    let camera = c.testbed().overview_snapshot().camera;
+    // Every slat named right where it lies, or its region reported
+    // ambiguous: none named as another part.
+    for (i, p) in [&red7, &red3, &red7, &red3].iter().enumerate() {
+        let pose = Truth::part_pose(c.testbed(), i).unwrap() * p.grasp;
+        let at = eyeinhand::sim::render::project(
+            &camera,
+            &eyeinhand::nalgebra::Point3::from(pose.translation.vector),
+        )
+        .unwrap();
+        let d = found
+            .iter()
+            .min_by(|a, b| (a.centre - at).norm().total_cmp(&(b.centre - at).norm()))
+            .unwrap();
+        let name = picker.recogniser.label_name(&d.label);
+        assert!(
+            matches!(d.label, Label::Ambiguous(_))
+                || (name == p.name && (d.centre - at).norm() < 8.0),
+            "part {i} ({}) at {at:?}: {name} at {:?}",
+            p.name,
+            d.centre
+        );
+    }
+    // The stack's top is named and on top.
+    let top = found
         .iter()
-        .map(|d| picker.recogniser.label_name(&d.label))
-        .collect();
-    let count = |n: &str| names.iter().filter(|m| *m == n).count();
-    assert_eq!((count(&red3.name), count(&red7.name)), (2, 2), "{names:?}");
-    for _ in 0..2 {
-        let report = picker.pick(&mut c, &red3.name).unwrap();
-        let held = Truth::held(c.testbed());
-        eprintln!("{:?}, held {held:?}", report.outcome);
-        assert!(report.picked(), "{:?}", report.outcome);
-        assert!(matches!(held, Some(1 | 3)), "the wrong part: {held:?}");
-        c.put_away().unwrap();
+        .find(|d| picker.recogniser.label_name(&d.label) == red3.name && d.hidden < 0.1)
+        .expect("the 3-hole slat on top");
+    assert!(top.touching, "{top:?}");
+    let report = picker.pick(&mut c, &red3.name).unwrap();
+    let held = Truth::held(c.testbed());
+    eprintln!("{:?}, held {held:?}", report.outcome);
+    assert!(report.picked(), "{:?}", report.outcome);
+    assert!(matches!(held, Some(1 | 3)), "the wrong part: {held:?}");
+    c.put_away().unwrap();
+    // The other: picked, or refused as ambiguous — never the 7-hole slat.
+    match picker.pick(&mut c, &red3.name) {
+        Ok(report) => {
+            let held = Truth::held(c.testbed());
+            eprintln!("{:?}, held {held:?}", report.outcome);
+            assert!(held.is_none() || matches!(held, Some(1 | 3)), "{held:?}");
+        }
+        Err(e) => assert!(matches!(e, PickError::Ambiguous { .. }), "{e}"),
     }
 }

@@ -648,11 +648,11 @@ fn clear_tables(
         let mut w = Watched::new(&mut c, Vec::new());
         let report = picker.clear(&mut w, &ClearConfig::default())?;
         let lifted = w.lifted.clone();
-        // The k-th part lifted belongs to the k-th pick that grasped.
+        // The k-th part lifted belongs to the k-th pick that lifted one.
         let grasped: Vec<&str> = report
             .picks
             .iter()
-            .filter(|p| matches!(p.outcome, PickOutcome::Picked | PickOutcome::GraspFailed))
+            .filter(|p| p.picked())
             .map(|p| p.part.as_str())
             .collect();
         for (h, name) in lifted.iter().zip(&grasped) {
@@ -759,7 +759,7 @@ fn classic_table(t: u64, rng: &mut rand_chacha::ChaCha8Rng, parts: &[PartSpec]) 
     chosen.extend(pair.iter().cloned());
     let first = 0;
     // Fig. 15: a 3-hole slat across a 7-hole slat of another colour.
-    let stacked = t % 2 == 0;
+    let stacked = t.is_multiple_of(2);
     if stacked {
         let lower = slat(7).collect::<Vec<_>>()[rng.random_range(0..2)].clone();
         let upper = slat(3)

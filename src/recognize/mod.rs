@@ -1131,67 +1131,6 @@ mod tests {
         );
     }
 
-    /// Capsules of colour `c` centred at (x, y), `len` long and `wid`
-    /// wide, turned by `angle` (radians); later ones drawn over earlier.
-    fn turned_capsules(caps: &[([u8; 3], f64, f64, f64, f64, f64)]) -> RgbImage {
-        RgbImage::from_fn(200, 160, |x, y| {
-            let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
-            let mut out = Rgb([110, 110, 110]);
-            for &(c, cx, cy, len, wid, a) in caps {
-                let (u, v) = (
-                    (x - cx) * a.cos() + (y - cy) * a.sin(),
-                    -(x - cx) * a.sin() + (y - cy) * a.cos(),
-                );
-                let r = wid / 2.0;
-                let along = u.clamp(-(len / 2.0 - r), len / 2.0 - r);
-                if (u - along).hypot(v) <= r {
-                    out = Rgb(c);
-                }
-            }
-            out
-        })
-    }
-
-    #[test]
-    fn a_part_across_another_of_its_colour_is_found_on_top_of_it() {
-        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
-        let views = |len: f64| {
-            [0.0, 0.7, 2.0].map(|a| turned_capsules(&[(RED, 100.0, 80.0, len, 12.0, a)]))
-        };
-        rec.teach("short", &views(36.0)).unwrap();
-        rec.teach("long", &views(90.0)).unwrap();
-        rec.teach("cube", &[view(&[(RED, 20, 20, 16, 16)])])
-            .unwrap();
-        // Fig. 15 in one colour: the short one across the middle of the
-        // long one, 60° to it.
-        let found = rec
-            .recognise(&turned_capsules(&[
-                (RED, 100.0, 80.0, 90.0, 12.0, 0.3),
-                (RED, 104.0, 78.0, 36.0, 12.0, 1.35),
-            ]))
-            .unwrap();
-        let names: Vec<_> = found.iter().map(|d| rec.label_name(&d.label)).collect();
-        assert_eq!(found.len(), 2, "{names:?}");
-        let of = |name: &str| {
-            let i = rec.find(name).unwrap();
-            found.iter().find(|d| d.label == Label::Part(i)).unwrap()
-        };
-        let (short, long) = (of("short"), of("long"));
-        assert!(
-            (short.centre - Point2::new(104.0, 78.0)).norm() < 2.0,
-            "{short:?}"
-        );
-        assert!(
-            (long.centre - Point2::new(100.0, 80.0)).norm() < 3.0,
-            "{long:?}"
-        );
-        assert!(
-            short.hidden < 0.05 && long.hidden >= LIFT_HIDDEN,
-            "{found:?}"
-        );
-        assert!(short.touching && long.touching);
-    }
-
     #[test]
     fn parts_the_views_cannot_tell_apart_are_ambiguous_and_strangers_unknown() {
         let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();

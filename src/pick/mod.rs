@@ -31,8 +31,13 @@
 //!    into radians), so that any yaw on the table comes within the servo's
 //!    taught range;
 //! 5. **fine-position**: the skill's servo, with the target selected by
-//!    its colour and the goal view's centroid (Fig. 16: the other parts
-//!    clipped, see [`crate::vision::select`]);
+//!    its colour and the goal view's centroid, on hand images whose other
+//!    parts — of any colour — are clipped by the places the overview found
+//!    them at, mapped through the coarse map and the servo's Jacobian
+//!    (Fig. 16; the orient stage's image is clipped too); a `Converged` on
+//!    a silhouette whose scale-free shape is not the goal view's
+//!    ([`TaughtShape`]: a neighbour merged into it) is
+//!    [`Outcome::Untrusted`], never grasped;
 //! 6. **grasp**: when the servo converged (or used up its images within
 //!    [`GRASP_TOLERANCE`] of the goal view, by its learned Jacobian),
 //!    for a skill with a [`Clearance`] turn and slide to a grasp whose
@@ -44,7 +49,8 @@
 //!    full descent), close, lift.
 //!
 //! Each stage's result is in the [`PickReport`]; how the pick ended is a
-//! [`PickOutcome`].
+//! [`PickOutcome`]. [`Picker::clear`] picks every part of a table, one
+//! after another, chosen by given criteria ([`clear`]).
 //!
 //! ```no_run
 //! # fn run<C: eyeinhand::pick::Workcell>(cell: &mut C, picker: &eyeinhand::pick::Picker) -> Result<(), eyeinhand::pick::PickError> {
@@ -53,13 +59,17 @@
 //! # Ok(()) }
 //! ```
 
+pub mod clear;
 pub mod clearance;
+mod clip;
 mod coarse;
 mod skill_servo;
 
+pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
 pub use clearance::{
     CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
 };
+pub use clip::{SHAPE_TOLERANCE, TaughtShape};
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
@@ -71,6 +81,7 @@ use crate::servo::{
     SupervisedServo, ToolMotion,
 };
 use crate::vision::{ColourKey, Preprocessor, Target};
+use clip::{Clipped, HandClip};
 use image::RgbImage;
 use nalgebra::{Point2, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -201,7 +212,10 @@ pub struct PickReport {
     pub coarse: ToolMotion,
     /// The turn of the orient stage, radians.
     pub turn: f64,
-    /// The fine-positioning run, where it ran.
+    /// The fine-positioning run, where it ran (on the hand images with the
+    /// target's neighbours clipped); a `Converged` on a silhouette that is
+    /// not the skill's [`TaughtShape`] is reported as
+    /// [`Outcome::Untrusted`].
     pub servo: Option<ServoReport>,
     /// The grasp chosen clear of the other parts, where the skill has a
     /// [`Clearance`] and the pick got that far.
@@ -239,6 +253,11 @@ pub struct PartSkill<S = SupervisedServo> {
     /// Where the fingers go and which grasps are alike, to grasp clear of
     /// the other parts; `None` grasps at the goal whatever lies beside.
     pub clearance: Option<Clearance>,
+    /// The scale-free shape of the goal view's silhouette: a positioning
+    /// on a silhouette of another shape is not claimed (see
+    /// [`TaughtShape`]). `None` in skills saved before it was learned,
+    /// which are not checked.
+    pub goal_shape: Option<TaughtShape>,
 }
 
 /// Largest approach height and descent of a [`PartSkill`], metres: 2 m,
@@ -276,6 +295,8 @@ struct SkillData<S> {
     open_width: f64,
     #[serde(default)]
     clearance: Option<Clearance>,
+    #[serde(default)]
+    goal_shape: Option<TaughtShape>,
 }
 
 impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
@@ -285,7 +306,11 @@ impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
         let d = SkillData::<S>::deserialize(deserializer)?;
         check_grasp(d.approach_height, d.descend, d.open_width)
             .map_err(serde::de::Error::custom)?;
+        if d.goal_shape.is_some_and(|g| !g.valid()) {
+            return Err(serde::de::Error::custom("goal shape out of range"));
+        }
         let skill = PartSkill {
+            goal_shape: d.goal_shape,
             name: d.name,
             servo: d.servo,
             colour: d.colour,
@@ -343,6 +368,7 @@ impl<S: SkillServo> PartSkill<S> {
             .map_err(|e| PickError::Servo(ServoError::Camera(Box::new(e))))?;
         let goal = front_end.silhouette(&image).map_err(ServoError::from)?;
         let colour = ColourKey::learn(&image, &goal).map_err(ServoError::from)?;
+
         // Taught through the same colour clipping it runs with, so the
         // goal view's silhouette is the one the runs compare with.
         let front_end = front_end
@@ -351,6 +377,9 @@ impl<S: SkillServo> PartSkill<S> {
         let mut servo = teach(robot, front_end)?;
         let centre = servo.planar().encoder().goal().centroid;
         servo.set_target(Target::colour(colour).near(centre))?;
+        // The goal view's silhouette as the runs select it.
+        let (seen, _) = servo.planar().encoder().observe(&image)?;
+        let goal_shape = TaughtShape::of(&seen);
         Ok(Self {
             name: name.to_owned(),
             servo,
@@ -359,6 +388,7 @@ impl<S: SkillServo> PartSkill<S> {
             descend,
             open_width,
             clearance: None,
+            goal_shape,
         })
     }
 
@@ -482,6 +512,20 @@ impl<S: SkillServo + Serialize> Picker<S> {
             .skill(name)
             .ok_or_else(|| PickError::NotTaught(name.to_owned()))?;
         let (detections, chosen) = self.locate(cell, name)?;
+        self.pick_detection(cell, skill, detections, chosen, observer)
+    }
+
+    /// Stages 3–6 of a pick of `detections[chosen]` with `skill`, the cell
+    /// at its survey pose.
+    pub(crate) fn pick_detection<C: Workcell>(
+        &self,
+        cell: &mut C,
+        skill: &PartSkill,
+        detections: Vec<Detection>,
+        chosen: usize,
+        observer: &mut dyn Observer,
+    ) -> Result<PickReport, PickError> {
+        let name = skill.name.as_str();
         let detection = detections[chosen].clone();
         let xy = self
             .map
@@ -507,8 +551,15 @@ impl<S: SkillServo + Serialize> Picker<S> {
             return Ok(report);
         }
         let planar = skill.servo.planar();
+        // Fig. 16: the neighbours the overview found clipped from the
+        // hand images, from the first one on.
+        let mut clip = HandClip::new(&report.detections, chosen, &self.map, planar)?;
         let encoder = planar.encoder();
         let image = cell.grab().map_err(cell_err)?;
+        let image = match clip.as_mut() {
+            Some(c) => c.clip(&image),
+            None => image,
+        };
         let Ok(state) = encoder.encode(&image) else {
             return Ok(report);
         };
@@ -520,31 +571,61 @@ impl<S: SkillServo + Serialize> Picker<S> {
                 translation: Vector3::zeros(),
                 rotation: Vector3::new(0.0, 0.0, turn),
             };
-            if let Err(e) = cell.move_tool(&m) {
+            let moved = match clip.as_mut() {
+                Some(clip) => Clipped { cell, clip }.move_tool(&m),
+                None => cell.move_tool(&m),
+            };
+            if let Err(e) = moved {
                 report.outcome = PickOutcome::Unreachable(e.to_string());
                 return Ok(report);
             }
             report.turn = turn;
         }
-        let servo = skill.servo.position(cell, observer)?;
-        let outcome = servo.outcome;
+        let mut servo = match clip.as_mut() {
+            Some(clip) => skill
+                .servo
+                .position(&mut Clipped { cell, clip }, observer)?,
+            None => skill.servo.position(cell, observer)?,
+        };
         // A run that used up its images may still have ended close enough
         // to grasp: judged from its last image by the learned Jacobian.
-        let close = servo.last_state.is_some_and(|s| {
+        let mut close = servo.last_state.is_some_and(|s| {
             planar.remaining(&s).is_ok_and(|r| {
                 r[0].hypot(r[1]) <= GRASP_TOLERANCE.0 && r[3].abs() <= GRASP_TOLERANCE.1
             })
         });
+        // The view the grasp is judged in: as grabbed, and as the servo saw
+        // it; positioned on a silhouette that is not the taught part's
+        // (a neighbour merged into it, a part cut away) is not positioned.
+        let mut at_end = None;
+        if servo.outcome == Outcome::Converged || close {
+            let image = cell.grab().map_err(cell_err)?;
+            let clipped = clip.as_mut().map(|c| c.clip(&image));
+            let (mask, _) = skill
+                .servo
+                .encoder()
+                .observe(clipped.as_ref().unwrap_or(&image))?;
+            if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {
+                servo.outcome = Outcome::Untrusted;
+                close = false;
+            }
+            at_end = Some((image, clipped));
+        }
+        let outcome = servo.outcome;
         report.servo = Some(servo);
-        report.outcome = match outcome {
-            Outcome::NotConverged if !close => PickOutcome::NotPositioned(outcome),
-            Outcome::Converged | Outcome::NotConverged => {
+        report.outcome = match (outcome, at_end) {
+            (Outcome::Converged | Outcome::NotConverged, Some((image, clipped)))
+                if outcome == Outcome::Converged || close =>
+            {
                 if let Some(clearance) = &skill.clearance {
-                    let image = cell.grab().map_err(cell_err)?;
                     // Declared before `seen`, which borrows its images.
                     let turned: Vec<(f64, RgbImage)>;
                     let mut seen = Vec::new();
-                    clearance.observe(planar, &[(0.0, &image)], &mut seen)?;
+                    clearance.observe(
+                        planar,
+                        &[(0.0, &image, clipped.as_ref())],
+                        &mut seen,
+                    )?;
                     let mut choice = clearance.choose(planar, &seen, skill.open_width)?;
                     if choice.is_none() && clearance.symmetry > 1 {
                         turned = match look_around(cell, &clearance.alike_turns()) {
@@ -555,8 +636,8 @@ impl<S: SkillServo + Serialize> Picker<S> {
                                 return Ok(report);
                             }
                         };
-                        let views: Vec<(f64, &RgbImage)> =
-                            turned.iter().map(|(t, i)| (*t, i)).collect();
+                        let views: Vec<(f64, &RgbImage, Option<&RgbImage>)> =
+                            turned.iter().map(|(t, i)| (*t, i, None)).collect();
                         clearance.observe(planar, &views, &mut seen)?;
                         choice = clearance.choose(planar, &seen, skill.open_width)?;
                     }
@@ -576,8 +657,8 @@ impl<S: SkillServo + Serialize> Picker<S> {
                     Ok(()) => PickOutcome::GraspFailed,
                 }
             }
-            Outcome::Lost => PickOutcome::LostFromView,
-            other => PickOutcome::NotPositioned(other),
+            (Outcome::Lost, _) => PickOutcome::LostFromView,
+            (other, _) => PickOutcome::NotPositioned(other),
         };
         Ok(report)
     }

@@ -30,8 +30,14 @@
 //! 5. **Shape split.** A region that matches no entry — two same-coloured
 //!    parts touching side by side or end to end — is cut by straight lines
 //!    along and across its axis; a cut whose two sides both match entries
-//!    is taken.
-//! 6. **Honest names.** The confidence of a name is its share of the
+//!    whole is taken.
+//! 6. **Lift.** A region still unexplained — a slat lying across a slat of
+//!    its colour (Fig. 15 in one colour) — is explained as a band as wide
+//!    and as long as a taught elongated entry (the part on top, whole) and
+//!    the rest (the part under it, its pieces on both sides of the band,
+//!    matched by their extents): the top one's [`Detection::hidden`] is 0,
+//!    the other's at least 0.2.
+//! 7. **Honest names.** The confidence of a name is its share of the
 //!    evidence `exp(−d²/2)` among the entries of that colour and an
 //!    "unknown" alternative at the acceptance distance. A region no entry
 //!    explains is [`Label::Unknown`]; one that two entries explain nearly
@@ -247,9 +253,15 @@ pub struct Detection {
     pub shape: Shape,
     /// Pixels of the region (visible part only).
     pub area: usize,
-    /// Whether it touches a part of another colour (and so may be partly
-    /// hidden, or lie on or under it).
+    /// Whether it touches another part — of another colour, or of its own
+    /// that its region was split from — and so may be partly hidden, or
+    /// lie on or under it.
     pub touching: bool,
+    /// The share of the named entry's taught area (holes filled) that is
+    /// not seen, in [0, 1]: about 0 for a part in full view (or on top of
+    /// another), more for one partly under another; 0 when unnamed.
+    #[serde(default)]
+    pub hidden: f64,
 }
 
 /// Most entries a [`Recogniser`] holds: 256, ten times the simulated
@@ -333,6 +345,48 @@ fn overview_front_end() -> Preprocessor {
     })
     .unwrap_or_default()
 }
+
+/// Distance (in feature spreads) within which both sides of a cut match
+/// well: 2. Cuts that match well are preferred to those only within
+/// [`RecogniserConfig::accept`].
+const SPLIT_WELL: f64 = 2.0;
+
+/// Pixels more than the narrowest cut's crossing that a rival cut may
+/// cross and still make a region ambiguous: 3.
+const WAIST_SLACK: usize = 3;
+
+/// Overview pixels by which two cuts may place a part differently and
+/// still agree: 4.
+const SPLIT_AGREE: f64 = 4.0;
+
+/// What [`Recogniser::split`] found.
+enum Split {
+    /// The two sides of the cut taken.
+    Cut(Region, Region),
+    /// Cuts about as good put the parts at different places: these
+    /// entries, the narrowest cut's first.
+    Ambiguous(Vec<usize>),
+}
+
+/// Directions of the bands [`Recogniser::lift`] tries over a half turn:
+/// 90, 2° apart.
+const LIFT_ANGLES: u32 = 90;
+
+/// How far beyond the ends of a band's window (pixels) the band must be
+/// (almost) empty for its part to lie on top: 3.
+const LIFT_ENDS: f64 = 3.0;
+
+/// Pixels beyond the window's ends allowed: 3.
+const LIFT_BEYOND: usize = 3;
+
+/// Distances (in feature spreads) within which two explanations of a
+/// crossing count as equally good: 0.5.
+const LIFT_TIE: f64 = 0.5;
+
+/// Least [`Detection::hidden`] of a part found lying under another of its
+/// colour: its pieces' extents are its whole, so their area alone
+/// understates what the part on top hides.
+const LIFT_HIDDEN: f64 = 0.2;
 
 /// Anisotropy below which a region counts as round (no orientation).
 const ROUND: f64 = 0.15;
@@ -580,11 +634,40 @@ impl Recogniser {
         let mut out = Vec::new();
         for (g, region, occluded) in items {
             let best = self.best(g, &groups, &region, occluded);
+            let split = if best > self.config.accept {
+                self.split(g, &groups, &region, h)
+            } else {
+                None
+            };
+            if let Some(Split::Ambiguous(entries)) = split {
+                let mut d = self.detection(g, &groups, &region, occluded);
+                d.label = Label::Ambiguous(entries);
+                d.confidence = 0.0;
+                d.touching = true;
+                out.push(d);
+                continue;
+            }
+            if let Some(Split::Cut(a, b)) = split {
+                // The two sides touch each other.
+                for side in [&a, &b] {
+                    let mut d = self.detection(g, &groups, side, occluded);
+                    d.touching = true;
+                    out.push(d);
+                }
+                continue;
+            }
             if best > self.config.accept
-                && let Some((a, b)) = self.split(g, &groups, &region, occluded, h)
+                && let Some((top, under)) = self.lift(g, &groups, &region, h)
             {
-                out.push(self.detection(g, &groups, &a, occluded));
-                out.push(self.detection(g, &groups, &b, occluded));
+                let mut top = self.detection(g, &groups, &top, false);
+                let mut under = self.detection(g, &groups, &under, true);
+                top.touching = true;
+                under.touching = true;
+                // What the band holds is whole, so it lies on top.
+                top.hidden = 0.0;
+                under.hidden = under.hidden.max(LIFT_HIDDEN);
+                out.push(top);
+                out.push(under);
                 continue;
             }
             out.push(self.detection(g, &groups, &region, occluded));
@@ -599,15 +682,8 @@ impl Recogniser {
     /// end to end look like one longer slat, cut anywhere between holes
     /// into the right lengths, but only the cut at their seam passes their
     /// rounded ends' waist.
-    fn split(
-        &self,
-        g: usize,
-        groups: &[usize],
-        region: &Region,
-        occluded: bool,
-        h: u32,
-    ) -> Option<(Region, Region)> {
-        let mut best: Option<((usize, f64), Region, Region)> = None;
+    fn split(&self, g: usize, groups: &[usize], region: &Region, h: u32) -> Option<Split> {
+        let mut cuts: Vec<((u8, usize, f64), Region, Region)> = Vec::new();
         for (angle, extent) in [
             (region.axis, region.shape.width),
             (region.axis + FRAC_PI_2, region.shape.length),
@@ -623,21 +699,182 @@ impl Recogniser {
                 if a.pixels.len() < self.config.min_area || b.pixels.len() < self.config.min_area {
                     continue;
                 }
+                // Both sides whole: a side matched by its extents alone
+                // (half a slat lying across another) is no part.
                 let d = self
-                    .best(g, groups, &a, occluded)
-                    .max(self.best(g, groups, &b, occluded));
+                    .best(g, groups, &a, false)
+                    .max(self.best(g, groups, &b, false));
                 if d > self.config.accept {
                     continue;
                 }
                 // Only a cut both of whose sides match is measured; tuples
-                // compare the crossing first, then the match.
-                let key = (region.crossed(angle, offset), d);
-                if best.as_ref().is_none_or(|b| key < b.0) {
-                    best = Some((key, a, b));
-                }
+                // compare the match's class (well, within SPLIT_WELL
+                // spreads, or only within the acceptance), the crossing,
+                // then the match: a waist in a part in shadow (its dark
+                // flank lost) is no seam when the sides match badly.
+                let key = (u8::from(d > SPLIT_WELL), region.crossed(angle, offset), d);
+                cuts.push((key, a, b));
             }
         }
-        best.map(|(_, a, b)| (a, b))
+        let best = cuts
+            .iter()
+            .min_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(std::cmp::Ordering::Equal))?;
+        // What a cut says: each side's best entry and centre.
+        let says = |a: &Region, b: &Region| -> Vec<(usize, Point2<f64>)> {
+            let mut v: Vec<(usize, Point2<f64>)> = [a, b]
+                .iter()
+                .filter_map(|r| {
+                    self.ranked(g, groups, &r.shape, false)
+                        .first()
+                        .map(|e| (e.0, r.centre))
+                })
+                .collect();
+            v.sort_by_key(|e| e.0);
+            v
+        };
+        let told = says(&best.1, &best.2);
+        // Another cut about as narrow (a waist is no sure seam where a part
+        // in shadow lost its dark flank) that puts the parts elsewhere:
+        // the region is ambiguous, not guessed.
+        let rival = cuts.iter().find(|c| {
+            c.0.0 == best.0.0
+                && c.0.1 <= best.0.1 + WAIST_SLACK
+                && says(&c.1, &c.2)
+                    .iter()
+                    .zip(&told)
+                    .any(|(x, y)| x.0 != y.0 || (x.1 - y.1).norm() > SPLIT_AGREE)
+        });
+        if let Some(r) = rival {
+            let mut entries: Vec<usize> = Vec::new();
+            for e in told.iter().chain(&says(&r.1, &r.2)) {
+                if !entries.contains(&e.0) {
+                    entries.push(e.0);
+                }
+            }
+            return Some(Split::Ambiguous(entries));
+        }
+        Some(Split::Cut(best.1.clone(), best.2.clone()))
+    }
+
+    /// A region of one colour explained as an elongated part lying across
+    /// another (a slat on a slat, Fig. 15, of one colour): the pixels of a
+    /// band as wide and as long as a taught entry — the part on top, whole
+    /// — and the rest — the part under it, seen in pieces on both sides,
+    /// its extents only. Of the bands (2° and 1 px apart) whose both sides
+    /// match an entry, the one whose worse side matches best; `None` where
+    /// none does.
+    fn lift(
+        &self,
+        g: usize,
+        groups: &[usize],
+        region: &Region,
+        h: u32,
+    ) -> Option<(Region, Region)> {
+        let w = region.width as usize;
+        let pts: Vec<(u32, f64, f64)> = region
+            .pixels
+            .iter()
+            .map(|&i| (i, (i as usize % w) as f64, (i as usize / w) as f64))
+            .collect();
+        // The best band of each entry: (distance, its length, top, under).
+        let mut found: Vec<(f64, f64, Region, Region)> = Vec::new();
+        for (e, entry) in self.entries.iter().enumerate() {
+            let m = &entry.mean;
+            if groups[e] != g || m.length < 2.0 * m.width {
+                continue;
+            }
+            let mut best: Option<(f64, f64, Region, Region)> = None;
+            // The entry's seen area, to reject most bands by count alone.
+            let area = m.filled_area() * (1.0 - m.holes);
+            let (hw, hl) = (m.width / 2.0, m.length / 2.0);
+            for step in 0..LIFT_ANGLES {
+                let th = std::f64::consts::PI * f64::from(step) / f64::from(LIFT_ANGLES);
+                let (ux, uy) = (th.cos(), th.sin());
+                let across = |x: f64, y: f64| -x * uy + y * ux;
+                let (q0, q1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| {
+                    let q = across(p.1, p.2);
+                    (a.min(q), b.max(q))
+                });
+                let mut off = q0 + hw;
+                while off <= q1 - hw {
+                    // The band's pixels along it, and the densest window
+                    // of the entry's length.
+                    let mut along: Vec<(f64, u32)> = pts
+                        .iter()
+                        .filter(|p| (across(p.1, p.2) - off).abs() <= hw)
+                        .map(|p| (p.1 * ux + p.2 * uy, p.0))
+                        .collect();
+                    off += 1.0;
+                    if (along.len() as f64) < 0.8 * area {
+                        continue;
+                    }
+                    along.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let (mut lo, mut best_window) = (0, (0, 0));
+                    for hi in 0..along.len() {
+                        while along[hi].0 - along[lo].0 > 2.0 * hl {
+                            lo += 1;
+                        }
+                        if hi + 1 - lo > best_window.1 - best_window.0 {
+                            best_window = (lo, hi + 1);
+                        }
+                    }
+                    let count = best_window.1 - best_window.0;
+                    if !(0.8 * area..=1.25 * area).contains(&(count as f64)) {
+                        continue;
+                    }
+                    // A part on top ends where the window ends: the band
+                    // holds (almost) nothing just beyond (a window cut out
+                    // of a longer part does).
+                    let (s0, s1) = (along[best_window.0].0, along[best_window.1 - 1].0);
+                    let beyond = along
+                        .iter()
+                        .filter(|a| {
+                            (s0 - LIFT_ENDS..s0).contains(&a.0)
+                                || (a.0 > s1 && a.0 <= s1 + LIFT_ENDS)
+                        })
+                        .count();
+                    if beyond > LIFT_BEYOND {
+                        continue;
+                    }
+                    let mut top: Vec<u32> = along[best_window.0..best_window.1]
+                        .iter()
+                        .map(|a| a.1)
+                        .collect();
+                    top.sort_unstable();
+                    let rest: Vec<u32> = region
+                        .pixels
+                        .iter()
+                        .copied()
+                        .filter(|i| top.binary_search(i).is_err())
+                        .collect();
+                    if rest.len() < self.config.min_area {
+                        continue;
+                    }
+                    let (Some(a), Some(b)) = (
+                        Region::new(top, region.width, h),
+                        Region::new(rest, region.width, h),
+                    ) else {
+                        continue;
+                    };
+                    let d = self
+                        .distance(entry, &a.shape, false)
+                        .max(self.best(g, groups, &b, true));
+                    if d <= self.config.accept && best.as_ref().is_none_or(|b| d < b.0) {
+                        best = Some((d, m.length, a, b));
+                    }
+                }
+            }
+            found.extend(best);
+        }
+        // The silhouette alone cannot tell which of two crossing parts is
+        // on top (each band explains it); of matches about as good, the
+        // shorter part is taken to lie on the longer, as in Fig. 15.
+        let least = found.iter().map(|f| f.0).fold(f64::INFINITY, f64::min);
+        found
+            .into_iter()
+            .filter(|f| f.0 <= least + LIFT_TIE)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(_, _, a, b)| (a, b))
     }
 
     fn detection(&self, g: usize, groups: &[usize], region: &Region, occluded: bool) -> Detection {
@@ -662,7 +899,20 @@ impl Recogniser {
             }
             _ => (Label::Unknown, unknown / total),
         };
+        let hidden = match &label {
+            Label::Part(i) => {
+                let taught = self.entries[*i].mean.filled_area();
+                let seen = region.shape.filled_area();
+                if taught > 0.0 {
+                    (1.0 - seen / taught).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        };
         Detection {
+            hidden,
             label,
             centre: region.centre,
             orientation: (region.anisotropy >= ROUND).then_some(region.axis),

@@ -55,6 +55,12 @@
 
 pub mod clearance;
 mod coarse;
+mod force;
+mod gripper;
+mod hand_error;
+pub mod hand_view;
+pub mod place;
+pub mod verdict;
 
 pub use clearance::{
     CLEARANCE_MARGIN, Clearance, GraspChoice, MAX_FINGER, MAX_OPEN_WIDTH, MAX_SLIDE, MAX_SYMMETRY,
@@ -62,6 +68,12 @@ pub use clearance::{
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
+pub use force::{ForceTorqueSensor, Wrench};
+pub use gripper::Gripper;
+pub use hand_error::HandError;
+pub use hand_view::HandView;
+pub use place::{OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
+pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{

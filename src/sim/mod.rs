@@ -60,6 +60,7 @@ pub mod render;
 pub mod scene;
 pub mod snapshot;
 mod table;
+mod wrist;
 
 pub use batch::{BatchError, MAX_BATCH_THREADS, run_batch};
 pub use cell::{Cell, CellError, survey_pose};
@@ -72,6 +73,7 @@ pub use snapshot::{
 pub use table::{
     PATTERN_SIDE, TableLook, TableTexture, printed_texture, wood_texture, woven_texture,
 };
+pub use wrist::WristConfig;
 
 use crate::servo::{Arm, ToolMotion};
 use image::RgbImage;
@@ -492,6 +494,7 @@ pub struct Testbed {
     camera_link: Option<usize>,
     held: Option<usize>,
     last_grasp: Option<GraspReport>,
+    wrist: wrist::Wrist,
 }
 
 /// Footprint of a part in its own frame: (x, y) lower and upper bounds and
@@ -581,6 +584,7 @@ impl Testbed {
         let camera_link = puma.link_names().iter().position(|n| n == "hand_camera");
         let poses = Self::place(&scenario, &part_meshes, &meshes)?;
         let scene = Scene::new(&scenario.parts, &poses, puma.fingers(), &scenario.physics)?;
+        let scenario_seed = scenario.seed;
         let mut testbed = Testbed {
             puma,
             scenario,
@@ -591,6 +595,10 @@ impl Testbed {
             camera_link,
             held: None,
             last_grasp: None,
+            wrist: wrist::Wrist::new(WristConfig {
+                seed: scenario_seed,
+                ..WristConfig::default()
+            })?,
         };
         testbed.go_to_start()?;
         Ok(testbed)
@@ -745,6 +753,24 @@ impl Testbed {
             self.q = q;
         }
         report
+    }
+
+    /// Closes the fingers on whatever is between them and holds them
+    /// there, without lifting ([`Scene::close`]): the first step of a
+    /// grasp that is then tested ([`crate::pick::GraspTester`]).
+    pub fn close_gripper(&mut self) -> Result<(), scene::GraspFailure> {
+        self.scene.close(&self.scenario.grasp)
+    }
+
+    /// Changes how tool motions are executed (e.g. brisker, for a
+    /// transport): a typed error for non-positive speeds or a negative
+    /// settle time.
+    pub fn set_motion(&mut self, motion: MotionConfig) -> Result<(), SimError> {
+        let mut s = self.scenario.clone();
+        s.motion = motion;
+        s.validate()?;
+        self.scenario.motion = motion;
+        Ok(())
     }
 
     /// The report of the last [`grasp_here`](Self::grasp_here), if any.
@@ -1004,6 +1030,12 @@ impl Truth {
     /// World pose of part `i`, or `None` when out of range.
     pub fn part_pose(testbed: &Testbed, i: usize) -> Option<Isometry3<f64>> {
         testbed.scene.part_pose(i)
+    }
+
+    /// The gripper's load as a perfect wrist sensor would read it (tool
+    /// frame, tared, no noise): for scoring the force-guarded placing.
+    pub fn wrench(testbed: &Testbed) -> crate::pick::Wrench {
+        testbed.true_wrench()
     }
 
     /// The part held since the last successful [`Testbed::grasp_here`],

@@ -83,7 +83,7 @@
 
 use super::SimError;
 use super::parts::PartSpec;
-use super::rapier_math::{pose_from_rapier, pose_to_rapier};
+use super::rapier_math::{pose_from_rapier, pose_to_rapier, vec_from_rapier};
 use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::parry::query;
 use rapier3d::prelude::*;
@@ -224,7 +224,18 @@ pub struct Scene {
     tool: Isometry3<f64>,
     travel: [f64; 2],
     time: f64,
+    /// Each part's linear velocity before the last step, for its momentum
+    /// change (see [`Scene::gripper_load`]).
+    before_step: Vec<Vector3<f64>>,
+    /// The gripper's load of the last [`LOAD_WINDOW`] steps (force, torque
+    /// about the tool point; world frame), newest last.
+    loads: std::collections::VecDeque<(Vector3<f64>, Vector3<f64>)>,
 }
+
+/// Steps over which [`Scene::gripper_load`] averages: 12 (50 ms at the
+/// default step), a wrist sensor's low-pass that evens out the solver's
+/// step-to-step jitter of a clamped part.
+pub const LOAD_WINDOW: usize = 12;
 
 impl std::fmt::Debug for Scene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -351,6 +362,8 @@ impl Scene {
             tool: park,
             travel: [0.0; 2],
             time: 0.0,
+            before_step: vec![Vector3::zeros(); parts.len()],
+            loads: std::collections::VecDeque::with_capacity(LOAD_WINDOW),
         };
         scene.run(config.settle_time);
         Ok(scene)
@@ -429,8 +442,85 @@ impl Scene {
             self.world.bodies[f.body].set_next_kinematic_position(pose);
             self.world.wake_up(f.body, true);
         }
+        for (v, (body, _)) in self.before_step.iter_mut().zip(&self.parts) {
+            *v = vec_from_rapier(self.world.bodies[*body].linvel());
+        }
         self.world.step();
         self.time += self.dt;
+        let load = self.step_load();
+        if self.loads.len() == LOAD_WINDOW {
+            self.loads.pop_front();
+        }
+        self.loads.push_back(load);
+    }
+
+    /// The load the parts put on the fingers in the last step: force and
+    /// torque about the tool point, world frame (see
+    /// [`gripper_load`](Self::gripper_load)).
+    fn step_load(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let gravity = vec_from_rapier(self.world.gravity);
+        let fingers = self.fingers.map(|f| f.collider);
+        let mut force = Vector3::zeros();
+        let mut torque = Vector3::zeros();
+        for ((body, collider), v0) in self.parts.iter().zip(&self.before_step) {
+            let touches = |c: ColliderHandle| {
+                self.world
+                    .narrow_phase
+                    .contact_pair(c, *collider)
+                    .is_some_and(|p| p.has_any_active_contact())
+            };
+            if !fingers.iter().any(|f| touches(*f)) {
+                continue;
+            }
+            let b = &self.world.bodies[*body];
+            let m = f64::from(b.mass());
+            // Everything but the fingers that pushes on the part: the
+            // table and other parts (normal impulses; their friction is
+            // left out, small for a part pressed or lifted straight).
+            let mut others = Vector3::zeros();
+            for pair in self.world.narrow_phase.contact_pairs_with(*collider) {
+                let other = if pair.collider1 == *collider {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if fingers.contains(&other) {
+                    continue;
+                }
+                // `total_impulse` is what the pair applied to collider 1
+                // along the normal from 1 to 2, pushing 1 away from 2.
+                let j = -vec_from_rapier(pair.total_impulse());
+                others += if pair.collider1 == *collider { j } else { -j };
+            }
+            let v1 = vec_from_rapier(b.linvel());
+            // Newton for the part: m Δv = (F_fingers + m g) dt + J_others.
+            let from_fingers = m * (v1 - v0) / self.dt - m * gravity - others / self.dt;
+            let lever = vec_from_rapier(b.center_of_mass()) - self.tool.translation.vector;
+            force -= from_fingers;
+            torque -= lever.cross(&from_fingers);
+        }
+        (force, torque)
+    }
+
+    /// The load on the gripper from what it holds, as a wrist sensor
+    /// between flange and fingers reads it when tared with the gripper
+    /// empty: the force and torque (about the tool point, world frame,
+    /// newtons and newton-metres) that the parts touching a finger put on
+    /// the fingers, averaged over the last [`LOAD_WINDOW`] steps.
+    ///
+    /// Read from rapier by Newton's law for each such part: what the
+    /// fingers push on it is its momentum change less gravity and less the
+    /// contact impulses of the table and the other parts. A part held
+    /// still reads its weight; a part pressed onto the table, less.
+    pub fn gripper_load(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.loads.len().max(1) as f64;
+        let (f, t) = self
+            .loads
+            .iter()
+            .fold((Vector3::zeros(), Vector3::zeros()), |(f, t), (df, dt)| {
+                (f + df, t + dt)
+            });
+        (f / n, t / n)
     }
 
     /// Takes part `i` out of the cell into a bin far beyond the table,
@@ -490,23 +580,14 @@ impl Scene {
             .reduce(f64::max)
     }
 
-    /// Closes the fingers on part `target`, lifts and holds (see the module
-    /// docs). An index out of range is a failed grasp of nothing.
-    pub fn grasp(&mut self, target: usize, config: &GraspConfig) -> GraspReport {
-        let start_time = self.time;
-        let report =
-            |scene: &Scene, failure: Option<GraspFailure>, rise: f64, slip: f64| GraspReport {
-                success: failure.is_none(),
-                failure,
-                rise,
-                slip,
-                duration: scene.time - start_time,
-            };
-        let Some(start_pose) = self.part_pose(target) else {
-            return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
-        };
+    /// Closes the fingers on whatever lies between them, as a grasp does
+    /// (steps 1 and 2 of the module docs), and holds them there: no lift.
+    /// Errors: the open fingers already collide
+    /// ([`GraspFailure::FingersCollide`]) or a finger closed without
+    /// touching a part ([`GraspFailure::Missed`]).
+    pub fn close(&mut self, config: &GraspConfig) -> Result<(), GraspFailure> {
         if self.fingers_collide() {
-            return report(self, Some(GraspFailure::FingersCollide), 0.0, 0.0);
+            return Err(GraspFailure::FingersCollide);
         }
 
         // Close: each finger in until it presses `squeeze` deep, then hold
@@ -542,7 +623,28 @@ impl Scene {
             }
         }
         if touched.contains(&false) {
+            return Err(GraspFailure::Missed);
+        }
+        Ok(())
+    }
+
+    /// Closes the fingers on part `target`, lifts and holds (see the module
+    /// docs). An index out of range is a failed grasp of nothing.
+    pub fn grasp(&mut self, target: usize, config: &GraspConfig) -> GraspReport {
+        let start_time = self.time;
+        let report =
+            |scene: &Scene, failure: Option<GraspFailure>, rise: f64, slip: f64| GraspReport {
+                success: failure.is_none(),
+                failure,
+                rise,
+                slip,
+                duration: scene.time - start_time,
+            };
+        let Some(start_pose) = self.part_pose(target) else {
             return report(self, Some(GraspFailure::Missed), 0.0, 0.0);
+        };
+        if let Err(failure) = self.close(config) {
+            return report(self, Some(failure), 0.0, 0.0);
         }
 
         // Lift and hold.

@@ -1,0 +1,235 @@
+//! Putting a held part down, force-guarded (§9: "by using visual
+//! monitoring and force-guarded motion, the grasping hand can actively
+//! place the object on the table"), and checking it with the overview
+//! camera.
+//!
+//! [`place()`] carries the part to above its drop-off, descends in small
+//! steps ([`PlaceConfig::step`]) until the wrist sensor feels the table
+//! take [`PlaceConfig::contact`] of the load off the gripper, opens and
+//! withdraws. It never presses harder than the contact threshold plus
+//! what one step adds (measured in `docs/results/grasp.md`). The overview
+//! camera then compares the part's silhouette with the one taught at the
+//! drop-off ([`OverviewCheck`]).
+//!
+//! ```no_run
+//! use eyeinhand::pick::{PlaceConfig, place};
+//! use eyeinhand::servo::ToolMotion;
+//! # fn run(cell: &mut eyeinhand::sim::Cell, to_drop: ToolMotion) -> Result<(), eyeinhand::pick::HandError> {
+//! let report = place(cell, &to_drop, &PlaceConfig::default())?;
+//! assert!(report.touched, "the table was never felt");
+//! # Ok(()) }
+//! ```
+
+use super::hand_error::{HandError, boxed};
+use super::{ForceTorqueSensor, Gripper, Workcell, Wrench};
+use crate::servo::{Arm, Dof, ToolMotion};
+use crate::vision::{GeometricFeatures, Preprocessor};
+use nalgebra::{Isometry3, Translation3};
+use serde::{Deserialize, Serialize};
+
+/// How a part is put down.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlaceConfig {
+    /// Height above the drop-off pose the descent starts from, metres.
+    /// Default 0.004.
+    pub approach: f64,
+    /// Descent per step, metres. Default 0.0001 (0.1 mm).
+    pub step: f64,
+    /// Most descent below the drop-off pose before giving up, metres.
+    /// Default 0.004.
+    pub overshoot: f64,
+    /// Load the table must take off the gripper to count as touched,
+    /// newtons. Default 0.03.
+    pub contact: f64,
+    /// Sensor readings averaged per step. Default 2.
+    pub readings: usize,
+    /// Opening of the gripper to let go, metres between the fingers.
+    /// Default 0.04.
+    pub release: f64,
+    /// Withdrawal along the approach axis after letting go, metres.
+    /// Default 0.02.
+    pub withdraw: f64,
+}
+
+impl Default for PlaceConfig {
+    fn default() -> Self {
+        Self {
+            approach: 0.004,
+            step: 0.0001,
+            overshoot: 0.004,
+            contact: 0.03,
+            readings: 2,
+            release: 0.04,
+            withdraw: 0.02,
+        }
+    }
+}
+
+impl PlaceConfig {
+    /// A typed error for a value out of range (at most 1,000 steps).
+    pub fn validate(&self) -> Result<(), HandError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let ok = pos(self.approach)
+            && pos(self.step)
+            && self.overshoot.is_finite()
+            && self.overshoot >= 0.0
+            && (self.approach + self.overshoot) / self.step <= 1000.0
+            && pos(self.contact)
+            && (1..=100).contains(&self.readings)
+            && pos(self.release)
+            && self.withdraw.is_finite()
+            && self.withdraw >= 0.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(HandError::InvalidInput {
+                what: format!("place config out of range: {self:?}"),
+            })
+        }
+    }
+}
+
+/// How a placing went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlaceReport {
+    /// Whether the table was felt (and the part let go); `false` leaves
+    /// the part held at the deepest step.
+    pub touched: bool,
+    /// Descent from the approach height until touched, metres.
+    pub descent: f64,
+    /// The load carried before the descent, tool frame.
+    pub carried: Wrench,
+    /// The load the table took off the gripper when the descent stopped
+    /// (sensed), newtons.
+    pub press: f64,
+}
+
+/// Carries the held part by `to_drop` (a tool motion, from the arm's own
+/// kinematics, to the tool pose that sets the part at its drop-off),
+/// stopping [`PlaceConfig::approach`] short along the approach axis, and
+/// descends force-guarded (see the [module docs](self)).
+pub fn place<R>(
+    robot: &mut R,
+    to_drop: &ToolMotion,
+    config: &PlaceConfig,
+) -> Result<PlaceReport, HandError>
+where
+    R: Arm + ForceTorqueSensor + Gripper,
+{
+    config.validate()?;
+    if !to_drop.is_finite() {
+        return Err(HandError::InvalidInput {
+            what: "drop-off motion not finite".into(),
+        });
+    }
+    let above = to_drop.to_isometry() * Translation3::new(0.0, 0.0, -config.approach);
+    move_by(robot, &motion_of(&above))?;
+    let read = |robot: &mut R| -> Result<Wrench, HandError> {
+        let mut all = Vec::with_capacity(config.readings);
+        for _ in 0..config.readings {
+            let w = robot.wrench().map_err(|e| HandError::Sensor(boxed(e)))?;
+            if !w.is_finite() {
+                return Err(HandError::InvalidInput {
+                    what: "wrist sensor read a non-finite value".into(),
+                });
+            }
+            all.push(w);
+        }
+        Ok(Wrench::mean(&all))
+    };
+    let carried = read(robot)?;
+    let steps = ((config.approach + config.overshoot) / config.step).ceil() as usize;
+    let mut press = 0.0;
+    for k in 1..=steps {
+        move_by(robot, &Dof::Tz.motion(config.step))?;
+        // The part pulls the gripper along +z; the table takes that off.
+        press = carried.force.z - read(robot)?.force.z;
+        if press >= config.contact {
+            robot
+                .open(config.release)
+                .map_err(|e| HandError::Gripper(boxed(e)))?;
+            move_by(robot, &Dof::Tz.motion(-config.withdraw))?;
+            return Ok(PlaceReport {
+                touched: true,
+                descent: k as f64 * config.step,
+                carried,
+                press,
+            });
+        }
+    }
+    Ok(PlaceReport {
+        touched: false,
+        descent: steps as f64 * config.step,
+        carried,
+        press,
+    })
+}
+
+/// The overview camera's check of a placing: the part's silhouette
+/// against the one taught with the part at its drop-off.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OverviewCheck {
+    /// The taught view of the part at its drop-off.
+    pub reference: GeometricFeatures,
+    /// Most centroid shift for a good placing, overview pixels. Default
+    /// use: 1 (about 1.5 mm in the simulated cell's overview).
+    pub max_shift: f64,
+    /// Most turn for a good placing, radians.
+    pub max_turn: f64,
+}
+
+/// What the overview camera saw of a placed part.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlacedView {
+    /// Centroid shift from the taught view, pixels (infinite when the
+    /// part is not seen).
+    pub shift: f64,
+    /// Turn from the taught view, radians (0 for a round silhouette).
+    pub turn: f64,
+    /// Whether both are within the check's limits.
+    pub placed: bool,
+}
+
+impl OverviewCheck {
+    /// Moves to the survey pose, grabs the overview image and compares the
+    /// part's silhouette (found by `front_end`) with the reference.
+    pub fn check<C: Workcell>(
+        &self,
+        cell: &mut C,
+        front_end: &Preprocessor,
+    ) -> Result<PlacedView, HandError> {
+        cell.survey().map_err(|e| HandError::Arm(boxed(e)))?;
+        let image = cell.overview().map_err(|e| HandError::Camera(boxed(e)))?;
+        let mask = front_end.silhouette(&image)?;
+        let Some(f) = front_end.features(&mask) else {
+            return Ok(PlacedView {
+                shift: f64::INFINITY,
+                turn: 0.0,
+                placed: false,
+            });
+        };
+        let shift = (f.centroid - self.reference.centroid).norm();
+        let turn = match (self.reference.orientation, f.orientation) {
+            (Some(a), Some(b)) => crate::angle::wrap_upper(b - a, std::f64::consts::PI).abs(),
+            _ => 0.0,
+        };
+        Ok(PlacedView {
+            shift,
+            turn,
+            placed: shift <= self.max_shift && turn <= self.max_turn,
+        })
+    }
+}
+
+fn motion_of(iso: &Isometry3<f64>) -> ToolMotion {
+    ToolMotion {
+        translation: iso.translation.vector,
+        rotation: iso.rotation.scaled_axis(),
+    }
+}
+
+fn move_by<R: Arm>(robot: &mut R, motion: &ToolMotion) -> Result<(), HandError> {
+    robot
+        .move_tool(motion)
+        .map_err(|e| HandError::Arm(boxed(e)))
+}

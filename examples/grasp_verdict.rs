@@ -25,11 +25,12 @@
 //! hand view and image Jacobian ([`HandView`]), and its overview view at
 //! the drop-off. `Truth` places the gripper and scores, nothing else.
 //!
-//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS]`
-//! (default 200); writes `docs/results/grasp.md`.
+//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS [SEED]]`
+//! (default 200 grasps, seed 40); writes `docs/results/grasp.md`.
 
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use eyeinhand::pick::hand_view::ViewFeatures;
 use eyeinhand::pick::{
     ForceTorqueSensor, GraspCheck, GraspTestConfig, GraspTester, GraspVerdict, Gripper, HandError,
     HandView, OverviewCheck, PlaceConfig, Workcell, Wrench, place,
@@ -234,6 +235,7 @@ fn teach(
     let view = HandView::teach(
         &mut c,
         &hand,
+        spec.symmetry,
         |c: &mut Cell| Gripper::close(c).map(|_| ()).map_err(hand_err),
         |c: &mut Cell| Gripper::open(c, width).map_err(hand_err),
     )?;
@@ -317,6 +319,7 @@ fn set_up(t: &Taught, s: &Setup, renderer: Renderer) -> Result<Cell> {
 /// reads the sensor.
 struct Watched<'a> {
     cell: &'a mut Cell,
+    holding: bool,
     carried: Option<f64>,
     press: f64,
 }
@@ -325,10 +328,21 @@ impl Arm for Watched<'_> {
     type Error = SimError;
     fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), SimError> {
         self.cell.move_tool(motion)?;
+        self.score();
+        Ok(())
+    }
+}
+
+impl Watched<'_> {
+    /// The true press of the table: the load the table took off the
+    /// fingers since they took hold (nothing while they are open).
+    fn score(&mut self) {
+        if !self.holding {
+            return;
+        }
         let load = Truth::wrench(self.cell.testbed()).force.z;
         let carried = *self.carried.get_or_insert(load);
         self.press = self.press.max(carried - load);
-        Ok(())
     }
 }
 
@@ -339,14 +353,24 @@ impl ForceTorqueSensor for Watched<'_> {
     }
 }
 
+impl HandCamera for Watched<'_> {
+    type Error = eyeinhand::sim::render::RenderError;
+    fn grab(&mut self) -> Result<eyeinhand::image::RgbImage, Self::Error> {
+        self.cell.grab()
+    }
+}
+
 impl Gripper for Watched<'_> {
     type Error = SimError;
     fn close(&mut self) -> Result<bool, SimError> {
+        self.holding = true;
         Gripper::close(self.cell)
     }
     fn open(&mut self, width: f64) -> Result<(), SimError> {
-        // The press is scored until the fingers let go.
-        self.carried = self.carried.map(|_| f64::NEG_INFINITY);
+        // The press is scored while the fingers hold the part, each hold
+        // from the load carried before it.
+        self.holding = false;
+        self.carried = None;
         Gripper::open(self.cell, width)
     }
 }
@@ -361,33 +385,43 @@ struct Placed {
     overview: bool,
 }
 
-fn place_part(t: &Taught, c: &mut Cell, check: &GraspCheck) -> Result<Placed> {
+fn place_part(t: &Taught, c: &mut Cell, in_hand: Option<&ViewFeatures>) -> Result<Placed> {
     let goal = drop_off() * t.spec.grasp;
-    let mut to_drop = c.testbed().tool_pose().inverse() * goal;
     // The part's offset in the hand, from the hand camera: the tool goes
-    // where the taught grasp would have held it.
-    if let Some(seen) = &check.seen
-        && let Some(s) = t.view.correction(&t.view.closed, seen)
-    {
-        to_drop *= s.to_isometry().inverse();
-    }
-    let motion = ToolMotion {
-        translation: to_drop.translation.vector,
-        rotation: to_drop.rotation.scaled_axis(),
-    };
-    // Carry at the arm's brisk speed, descend (in 0.1 mm steps) watched.
-    let mut w = Watched {
-        cell: c,
-        carried: None,
-        press: 0.0,
-    };
-    let above = motion.to_isometry() * Translation3::new(0.0, 0.0, -0.02);
-    w.cell.move_tool(&ToolMotion {
+    // where the taught grasp would have held it, in the plane of the table
+    // (the descent finds the height). Not its turn: the closed hand's
+    // view told it 2–4° wrong (the fingers hide and the image edge clips
+    // the silhouette), worse than the turn it would undo.
+    let offset = in_hand
+        .and_then(|seen| t.view.correction(&t.view.closed, seen))
+        .map(|mut s| {
+            s.translation.z = 0.0;
+            s.rotation.z = 0.0;
+            s
+        })
+        .unwrap_or_default();
+    // Carry at the arm's brisk speed to 20 mm above the drop-off, then
+    // place, watched.
+    let above = c.testbed().tool_pose().inverse() * goal * Translation3::new(0.0, 0.0, -0.02);
+    c.move_tool(&ToolMotion {
         translation: above.translation.vector,
         rotation: above.rotation.scaled_axis(),
     })?;
-    let config = PlaceConfig::default();
-    let report = place(&mut w, &Dof::Tz.motion(0.02), &config)?;
+    let mut w = Watched {
+        cell: c,
+        holding: true,
+        carried: None,
+        press: 0.0,
+    };
+    let carry = Dof::Tz.motion(0.02).to_isometry() * offset.to_isometry().inverse();
+    let report = place(
+        &mut w,
+        &ToolMotion {
+            translation: carry.translation.vector,
+            rotation: carry.rotation.scaled_axis(),
+        },
+        &PlaceConfig::default(),
+    )?;
     let press = w.press.max(0.0);
     c.testbed_mut().wait(0.3);
     let part = Truth::part_pose(c.testbed(), 0).context("part")?;
@@ -425,21 +459,27 @@ fn retry(
         let loaded = check.least_load >= tester.config().min_load
             && check.verdict != GraspVerdict::NotGrasped;
         if loaded {
-            let down = Dof::Tz.motion(lift - PlaceConfig::default().approach);
-            let r = place(c, &down, &PlaceConfig::default())?;
-            if r.touched {
-                c.move_tool(&Dof::Tz.motion(PlaceConfig::default().withdraw))?;
-            } else {
+            // Back down to where it was grasped, force-guarded.
+            let r = place(c, &Dof::Tz.motion(lift), &PlaceConfig::default())?;
+            if !r.touched {
                 Gripper::open(c, width)?;
             }
         } else {
             Gripper::open(c, width)?;
-            c.move_tool(&Dof::Tz.motion(lift))?;
         }
+        // To the grasp height again; where the arm refuses (a finger
+        // would touch the table), the re-positioning below finds it.
+        let down = lift
+            + if loaded {
+                PlaceConfig::default().withdraw
+            } else {
+                0.0
+            };
+        let _ = c.move_tool(&Dof::Tz.motion(down));
         Gripper::open(c, width)?;
         for _ in 0..REPOSITION_STEPS {
             let image = c.grab()?;
-            let Some(f) = t.hand.features(&t.hand.silhouette(&image)?) else {
+            let Some(f) = t.view.features(&t.hand.silhouette(&image)?, &t.hand) else {
                 break;
             };
             let Some(m) = t.view.correction(&t.view.open, &f) else {
@@ -471,7 +511,12 @@ fn main() -> Result<()> {
         .transpose()
         .context("GRASPS must be a number")?
         .unwrap_or(200);
-    let seed = 40;
+    let seed: u64 = std::env::args()
+        .nth(2)
+        .map(|a| a.parse())
+        .transpose()
+        .context("SEED must be a number")?
+        .unwrap_or(40);
     let mut renderer = Renderer::new(RenderConfig::default())?;
     let mut taught = Vec::new();
     for (label, spec, pads) in parts() {
@@ -487,13 +532,35 @@ fn main() -> Result<()> {
     let (mut retried, mut recovered, mut attempts) = (0usize, 0usize, 0usize);
     let mut placings = Vec::new();
     let mut log = String::new();
+    let mut logged = 0;
     for i in 0..grasps {
         let s = setup(i, taught.len(), seed);
         let t = &taught[s.part];
         let tester = GraspTester::new(tester_config.clone(), t.hand.clone())?;
         let mut c = set_up(t, &s, renderer)?;
         let check = tester.grasp_and_check(&mut c)?;
+        let mass = Truth::part_mass(c.testbed(), 0).unwrap_or(0.0);
         let held = transport(&mut c)?;
+        // The part in the closed hand after the transport, for placing it.
+        let image = c.grab()?;
+        let in_hand = t.view.features(&t.hand.silhouette(&image)?, &t.hand);
+        if let Some(f) = &in_hand {
+            // For the log only: the estimate against the truth.
+            let est = t.view.correction(&t.view.closed, f);
+            let part = Truth::part_pose(c.testbed(), 0).context("part")?;
+            let truth = (c.testbed().tool_pose().inverse() * part * t.spec.grasp).inverse();
+            writeln!(
+                log,
+                "    in hand: estimate {:?} truth t={:.2?} yaw={:.2}° angle={:?} ref={:?} part z={:.2}mm tool z={:.2}mm",
+                est.map(|m| (m.translation * 1e3, m.rotation.z.to_degrees())),
+                truth.translation.vector * 1e3,
+                truth.rotation.euler_angles().2.to_degrees(),
+                f.angle.map(f64::to_degrees),
+                t.view.closed.angle.map(f64::to_degrees),
+                part.translation.z * 1e3,
+                c.testbed().tool_pose().translation.z * 1e3,
+            )?;
+        }
         let row = VERDICTS
             .iter()
             .position(|v| *v == check.verdict)
@@ -508,14 +575,16 @@ fn main() -> Result<()> {
         poor_rows[usize::from(s.poor)][1] += 1;
         writeln!(
             log,
-            "{i:3} {:24} poor={} verdict={:12} held={held} slip={:.2}px turn={:.2}° load={:.3}N least={:.3}N",
+            "{i:3} {:24} poor={} verdict={:12} held={held} slip={:.2}px turn={:.2}° area={:.3} load={:.3}N least={:.3}N weight={:.3}N",
             t.label,
             s.poor,
             check.verdict.to_string(),
             check.slip,
             check.turn.to_degrees(),
+            check.area_change,
             check.load,
-            check.least_load
+            check.least_load,
+            mass * 9.81
         )?;
         eprint!(
             "{}",
@@ -525,7 +594,7 @@ fn main() -> Result<()> {
                 .unwrap_or_default()
         );
         if firm {
-            let p = place_part(t, &mut c, &check)?;
+            let p = place_part(t, &mut c, in_hand.as_ref())?;
             writeln!(
                 log,
                 "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N overview={}",
@@ -539,6 +608,8 @@ fn main() -> Result<()> {
             placings.push(p);
             let (_, r) = c.into_parts();
             renderer = r;
+            eprint!("{}", &log[logged..]);
+            logged = log.len();
         } else {
             let (_, r) = c.into_parts();
             // Replayed in a fresh cell (the same seed gives the same grasp)
@@ -547,6 +618,8 @@ fn main() -> Result<()> {
             let first = tester.grasp_and_check(&mut c)?;
             let (n, ok) = retry(t, &tester, &mut c, first)?;
             writeln!(log, "    retry: attempts={n} recovered={ok}")?;
+            eprint!("{}", &log[logged..]);
+            logged = log.len();
             retried += 1;
             recovered += usize::from(ok);
             attempts += n;
@@ -555,7 +628,8 @@ fn main() -> Result<()> {
         }
     }
     std::fs::create_dir_all("docs/results")?;
-    std::fs::write("out_grasp_verdict.log", &log).ok();
+    std::fs::create_dir_all("out/grasp_verdict")?;
+    std::fs::write("out/grasp_verdict/log.txt", &log)?;
     let total = grasps.max(1);
     let agree: usize = table[0][0] + table[1..].iter().map(|r| r[1]).sum::<usize>();
     let false_firm = table[0][1];
@@ -566,7 +640,7 @@ fn main() -> Result<()> {
     )?;
     writeln!(
         md,
-        "`cargo run --release --all-features --example grasp_verdict -- {grasps}` (seed {seed}): \
+        "`cargo run --release --all-features --example grasp_verdict -- {grasps} {seed}`: \
          {grasps} grasps, every other one deliberately poor (off-centre 1–4 mm, turned 2–8° \
          and/or 1–3 mm high, each defect with probability ½, at least one), the good ones \
          within 0.3 mm, 0.5° and 0.3 mm high; seven parts in turn. The verdict comes from the \
@@ -632,7 +706,7 @@ fn main() -> Result<()> {
     writeln!(
         md,
         "Carried to the drop-off (its offset in the hand corrected from the hand camera), \
-         descended in 0.1 mm steps until the wrist sensor felt the table take 0.03 N \
+         descended in 0.02 mm steps until the wrist sensor felt the table take 0.03 N \
          (`pick::PlaceConfig` defaults), opened.\n"
     )?;
     writeln!(

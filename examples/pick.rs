@@ -14,7 +14,9 @@
 //! 3. On each table: recognition scored against the truth (a confusion
 //!    table, apart and touching counted separately), then the requested
 //!    parts picked one after another — the top slat of a stack, one of the
-//!    touching pair, one more — and put away. `Truth` only scores.
+//!    touching pair, one more — and put away. A pick succeeds when the
+//!    grasp test (§9, `pick::GraspTester`) finds the part held firmly;
+//!    `Truth` only scores, and the two are compared.
 //!
 //! `cargo run --release --example pick [-- TABLES] [--record PATH]` (default
 //! 10; with `--record`, the first table's overview and picks go to an MCAP
@@ -32,7 +34,10 @@ mod record_arg;
 use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
-use eyeinhand::pick::{Clearance, CoarseMap, PickOutcome, Picker, Workcell, teach_at_goal};
+use eyeinhand::pick::{
+    Clearance, CoarseMap, GraspTestConfig, GraspTester, GraspVerdict, PickOutcome, Picker,
+    Workcell, teach_at_goal,
+};
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
@@ -258,6 +263,8 @@ fn main() -> Result<()> {
     let mut confusion: BTreeMap<(String, String), usize> = BTreeMap::new();
     let (mut apart, mut apart_ok, mut close, mut close_ok) = (0, 0, 0, 0);
     let (mut requested, mut picked) = (0, 0);
+    // [judged held firmly][truly held] counts.
+    let mut verdict_vs_truth = [[0usize; 2]; 2];
     let mut failures = Vec::new();
     let mut stages: BTreeMap<String, usize> = BTreeMap::new();
     let slat = |n: usize| {
@@ -398,6 +405,15 @@ fn main() -> Result<()> {
             bar.set_message(format!("table {t}: {name}"));
             requested += 1;
             let mut seq = Sequence { frames: Vec::new() };
+            // The wrist sensor's tare, gripper empty, for the grasp test.
+            let tester = GraspTester::new(
+                GraspTestConfig::default(),
+                picker
+                    .skill(&name)
+                    .map(|s| s.servo.encoder().front_end().clone())
+                    .unwrap_or_default(),
+            )?;
+            let tare = tester.read(&mut c)?;
             let result = match recorder.as_mut() {
                 Some(r) if t == 0 => {
                     // Every hand image as the servo selects the target,
@@ -426,8 +442,21 @@ fn main() -> Result<()> {
                 Err(e) => format!("error: {e}"),
             };
             *stages.entry(stage.clone()).or_default() += 1;
-            let ok = matches!(&result, Ok(r) if r.outcome == PickOutcome::Picked)
-                && Truth::held(c.testbed()) == Some(i);
+            // Success by the grasp test (§9), not the truth; the truth
+            // scores it.
+            let picked_here = matches!(&result, Ok(r) if r.outcome == PickOutcome::Picked);
+            let verdict = if picked_here {
+                let check = tester.check_lifted(&mut c, &tare)?;
+                if let Some(r) = recorder.as_mut().filter(|_| t == 0) {
+                    r.grasp_check(&check)?;
+                }
+                Some(check.verdict)
+            } else {
+                None
+            };
+            let ok = verdict == Some(GraspVerdict::HeldFirmly);
+            let truth_ok = picked_here && Truth::held(c.testbed()) == Some(i);
+            verdict_vs_truth[usize::from(ok)][usize::from(truth_ok)] += 1;
             // The tool's error to the requested part's grasp, after the pick.
             let grasp = Truth::part_pose(c.testbed(), i).context("part")? * chosen[i].grasp;
             let e = grasp.inverse() * c.testbed().tool_pose();
@@ -465,8 +494,13 @@ fn main() -> Result<()> {
         println!("  {s}: {n}");
     }
     println!(
-        "picked the requested part: {picked}/{requested} ({:.1} %)",
+        "picked the requested part (grasp test: held firmly): {picked}/{requested} ({:.1} %)",
         pct(picked, requested)
+    );
+    let [[neither, truth_only], [false_success, both]] = verdict_vs_truth;
+    println!(
+        "grasp test against the truth (the requested part held): both {both}, neither \
+         {neither}, only the truth {truth_only}, only the test {false_success} (false successes)"
     );
     for f in &failures {
         println!("  failed: {f}");

@@ -5,8 +5,9 @@
 //!
 //! [`place()`] carries the part to above its drop-off, descends in small
 //! steps ([`PlaceConfig::step`]) until the wrist sensor feels the table
-//! take [`PlaceConfig::contact`] of the load off the gripper, opens and
-//! withdraws. It never presses harder than the contact threshold plus
+//! take [`PlaceConfig::contact`] of the load off the gripper, backs off
+//! that one step (so that the fingers let go of a part the table carries
+//! but nothing presses), opens and withdraws. It never presses harder than the contact threshold plus
 //! what one step adds (measured in `docs/results/grasp.md`). The overview
 //! camera then compares the part's silhouette with the one taught at the
 //! drop-off ([`OverviewCheck`]).
@@ -31,12 +32,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlaceConfig {
     /// Height above the drop-off pose the descent starts from, metres.
-    /// Default 0.004.
+    /// Default 0.003.
     pub approach: f64,
-    /// Descent per step, metres. Default 0.0001 (0.1 mm).
+    /// Descent per step, metres. Default 0.00002 (0.02 mm: one step more
+    /// into the table presses a heavy part some newtons harder).
     pub step: f64,
     /// Most descent below the drop-off pose before giving up, metres.
-    /// Default 0.004.
+    /// Default 0.003.
     pub overshoot: f64,
     /// Load the table must take off the gripper to count as touched,
     /// newtons. Default 0.03.
@@ -54,9 +56,9 @@ pub struct PlaceConfig {
 impl Default for PlaceConfig {
     fn default() -> Self {
         Self {
-            approach: 0.004,
-            step: 0.0001,
-            overshoot: 0.004,
+            approach: 0.003,
+            step: 0.00002,
+            overshoot: 0.003,
             contact: 0.03,
             readings: 2,
             release: 0.04,
@@ -141,10 +143,22 @@ where
     let steps = ((config.approach + config.overshoot) / config.step).ceil() as usize;
     let mut press = 0.0;
     for k in 1..=steps {
-        move_by(robot, &Dof::Tz.motion(config.step))?;
+        // An arm that refuses to go lower (the simulated one refuses a
+        // finger in the table) ends the descent untouched.
+        if robot.move_tool(&Dof::Tz.motion(config.step)).is_err() {
+            return Ok(PlaceReport {
+                touched: false,
+                descent: (k - 1) as f64 * config.step,
+                carried,
+                press,
+            });
+        }
         // The part pulls the gripper along +z; the table takes that off.
         press = carried.force.z - read(robot)?.force.z;
         if press >= config.contact {
+            // One step back up: the table keeps the part's weight, the
+            // fingers let go of a part that is not pressed.
+            move_by(robot, &Dof::Tz.motion(-config.step))?;
             robot
                 .open(config.release)
                 .map_err(|e| HandError::Gripper(boxed(e)))?;
@@ -232,4 +246,34 @@ fn move_by<R: Arm>(robot: &mut R, motion: &ToolMotion) -> Result<(), HandError> 
     robot
         .move_tool(motion)
         .map_err(|e| HandError::Arm(boxed(e)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_place_config_is_valid_and_bad_values_are_refused() {
+        assert!(PlaceConfig::default().validate().is_ok());
+        for bad in [
+            PlaceConfig {
+                step: 0.0,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                contact: f64::NAN,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                approach: 1.0,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                readings: 0,
+                ..PlaceConfig::default()
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+    }
 }

@@ -5,7 +5,7 @@
 //! [`GraspTester::grasp_and_check`] tares the wrist sensor with the
 //! gripper empty, closes, and watches the part while it
 //! 1. **lifts** a little ([`GraspTestConfig::lift`]): the wrist sensor
-//!    must feel a load ([`GraspTestConfig::min_load`]) and the part must
+//!    must feel a load ([`GraspTestConfig::min_load`]) or the part must
 //!    stay where it was in the hand image (the camera rides with the
 //!    gripper, so a held part does not move in its image);
 //! 2. makes the **test motions**, out and back along the tool's normal
@@ -13,10 +13,14 @@
 //!    [`GraspTestConfig::motion`], at the arm's speed.
 //!
 //! Throughout, the part's silhouette in the hand image is compared with
-//! the one seen just after closing (its centroid shift, in pixels, and its
-//! turn) and the load with the one felt after the lift. The verdict
-//! ([`GraspVerdict`]) comes from those alone: nothing of the simulator's
-//! truth.
+//! the one seen just after closing (its centroid shift, in pixels, its
+//! turn and its area) and the load with the one felt after the lift. The
+//! verdict ([`GraspVerdict`]) comes from those alone, nothing of the
+//! simulator's truth: not grasped when nothing came up; lost when the part
+//! left the view or its load went; slipping when it moved in the hand
+//! beyond [`GraspTestConfig::max_slip`], [`GraspTestConfig::max_turn`] or
+//! [`GraspTestConfig::max_area_change`], or lost part of its load; held
+//! firmly otherwise.
 //!
 //! ```no_run
 //! use eyeinhand::pick::{GraspTestConfig, GraspTester, GraspVerdict};
@@ -46,13 +50,14 @@ pub struct GraspTestConfig {
     pub motion: f64,
     /// Sensor readings averaged per measurement. Default 8.
     pub readings: usize,
-    /// Least load for the wrist sensor to feel a part, newtons. Default
-    /// 0.008 (0.8 g; five times the noise of a mean of the default
-    /// readings). A nut (some 0.5 g) is too light to be felt: for it the
-    /// hand camera alone tells.
+    /// Least load for the wrist sensor to feel a part, newtons: a lifted
+    /// part is felt from twice this, and counts as lost when the load
+    /// falls below it. Default 0.008 (0.8 g; about five times the noise of
+    /// a mean of the default readings). A nut (some 0.9 g) is too light to
+    /// be felt: for it the hand camera alone tells.
     pub min_load: f64,
     /// Most shift of the part's centroid in the hand image for a firm
-    /// grasp, pixels. Default 3.
+    /// grasp, pixels. Default 5.
     pub max_slip: f64,
     /// Most turn of the part's silhouette in the hand image for a firm
     /// grasp, radians. Default 0.035 (2°).
@@ -64,6 +69,10 @@ pub struct GraspTestConfig {
     /// Least fraction of the silhouette's area after closing still seen
     /// for the part to count as in the hand. Default 0.5.
     pub min_area: f64,
+    /// Most relative change of the silhouette's area for a firm grasp (a
+    /// part sliding along the approach axis changes its size, not its
+    /// place, in the image). Default 0.05.
+    pub max_area_change: f64,
 }
 
 impl Default for GraspTestConfig {
@@ -73,10 +82,11 @@ impl Default for GraspTestConfig {
             motion: 0.01,
             readings: 8,
             min_load: 0.008,
-            max_slip: 3.0,
+            max_slip: 5.0,
             max_turn: 0.035,
             max_load_drop: 0.3,
             min_area: 0.5,
+            max_area_change: 0.05,
         }
     }
 }
@@ -94,7 +104,8 @@ impl GraspTestConfig {
             && pos(self.max_slip)
             && pos(self.max_turn)
             && (0.0..1.0).contains(&self.max_load_drop)
-            && (0.0..1.0).contains(&self.min_area);
+            && (0.0..1.0).contains(&self.min_area)
+            && pos(self.max_area_change);
         if ok {
             Ok(())
         } else {
@@ -143,6 +154,8 @@ pub struct GraspCheck {
     pub slip: f64,
     /// Largest turn of its silhouette, radians (0 for a round one).
     pub turn: f64,
+    /// Largest relative change of its silhouette's area.
+    pub area_change: f64,
     /// The load felt after the lift (magnitude of the tared force),
     /// newtons.
     pub load: f64,
@@ -222,46 +235,92 @@ impl GraspTester {
         let tare = self.read(robot)?;
         let closed = robot.close().map_err(|e| HandError::Gripper(boxed(e)))?;
         let first = self.look(robot, &tare)?;
-        let mut wrenches = vec![first.wrench];
-        let not_grasped = |wrenches: Vec<Wrench>| GraspCheck {
-            verdict: GraspVerdict::NotGrasped,
-            slip: f64::INFINITY,
-            turn: 0.0,
-            load: 0.0,
-            least_load: 0.0,
-            wrenches,
-            seen: first.features,
-        };
+        let wrenches = vec![first.wrench];
         let Some(seen) = first.features.filter(|_| closed) else {
-            return Ok(not_grasped(wrenches));
+            return Ok(GraspCheck {
+                verdict: GraspVerdict::NotGrasped,
+                slip: f64::INFINITY,
+                turn: 0.0,
+                area_change: 0.0,
+                load: 0.0,
+                least_load: 0.0,
+                wrenches,
+                seen: first.features,
+            });
         };
         self.move_by(robot, &Dof::Tz.motion(-self.config.lift))?;
         let lifted = self.look(robot, &tare)?;
+        self.judge(robot, &tare, &seen, lifted, wrenches)
+    }
+
+    /// The test motions and the verdict for a part already closed on and
+    /// lifted (e.g. by [`super::Workcell::grasp`]): the view now is the
+    /// reference, `tare` the reading with the gripper empty (taken
+    /// before the grasp). A part not in view is not grasped.
+    pub fn check_lifted<R>(&self, robot: &mut R, tare: &Wrench) -> Result<GraspCheck, HandError>
+    where
+        R: Arm + HandCamera + ForceTorqueSensor,
+    {
+        let now = self.look(robot, tare)?;
+        let Some(seen) = now.features else {
+            return Ok(GraspCheck {
+                verdict: GraspVerdict::NotGrasped,
+                slip: f64::INFINITY,
+                turn: 0.0,
+                area_change: 0.0,
+                load: now.wrench.force.norm(),
+                least_load: now.wrench.force.norm(),
+                wrenches: vec![now.wrench],
+                seen: None,
+            });
+        };
+        self.judge(robot, tare, &seen, now, Vec::new())
+    }
+
+    /// From the lifted look on: not grasped, or the test motions and the
+    /// verdict (see the [module docs](self)).
+    fn judge<R>(
+        &self,
+        robot: &mut R,
+        tare: &Wrench,
+        seen: &GeometricFeatures,
+        lifted: Look,
+        mut wrenches: Vec<Wrench>,
+    ) -> Result<GraspCheck, HandError>
+    where
+        R: Arm + HandCamera + ForceTorqueSensor,
+    {
         wrenches.push(lifted.wrench);
         let c = &self.config;
         let load = lifted.wrench.force.norm();
-        let (shift, turn) = self.compare(&seen, lifted.features.as_ref());
-        // Came up: felt by the wrist, or seen to stay with the fingers.
-        let felt = load >= c.min_load;
-        if !felt && !(shift <= c.max_slip && turn <= c.max_turn) {
+        let (shift, turn, area) = self.compare(seen, lifted.features.as_ref());
+        // Came up: felt by the wrist (twice the least load, so that a
+        // load lost later stands out from the noise), or seen to stay with
+        // the fingers.
+        let felt = load >= 2.0 * c.min_load;
+        if !felt && !(shift <= c.max_slip && turn <= c.max_turn && area <= c.max_area_change) {
             return Ok(GraspCheck {
+                verdict: GraspVerdict::NotGrasped,
                 slip: shift,
                 turn,
+                area_change: area,
                 load,
                 least_load: load,
-                ..not_grasped(wrenches)
+                wrenches,
+                seen: Some(*seen),
             });
         }
-        let (mut slip, mut most_turn, mut least_load) = (shift, turn, load);
+        let (mut slip, mut most_turn, mut most_area, mut least_load) = (shift, turn, area, load);
         let a = c.motion;
         for (dof, out) in [(Dof::Tx, a), (Dof::Ty, a), (Dof::Tz, -a)] {
             self.move_by(robot, &dof.motion(out))?;
             self.move_by(robot, &dof.motion(-out))?;
-            let l = self.look(robot, &tare)?;
+            let l = self.look(robot, tare)?;
             wrenches.push(l.wrench);
-            let (s, t) = self.compare(&seen, l.features.as_ref());
+            let (s, t, ar) = self.compare(seen, l.features.as_ref());
             slip = slip.max(s);
             most_turn = most_turn.max(t);
+            most_area = most_area.max(ar);
             least_load = least_load.min(l.wrench.force.norm());
         }
         // Lost: out of the hand's view, or a load felt at the lift gone.
@@ -269,6 +328,7 @@ impl GraspTester {
             GraspVerdict::Lost
         } else if slip > c.max_slip
             || most_turn > c.max_turn
+            || most_area > c.max_area_change
             || load - least_load > (c.max_load_drop * load).max(c.min_load)
         {
             GraspVerdict::Slipping
@@ -279,26 +339,31 @@ impl GraspTester {
             verdict,
             slip,
             turn: most_turn,
+            area_change: most_area,
             load,
             least_load,
             wrenches,
-            seen: Some(seen),
+            seen: Some(*seen),
         })
     }
 
-    /// Centroid shift (pixels) and turn (radians) of `now` against
-    /// `seen`; an infinite shift when the part is out of view or shows
-    /// less than [`GraspTestConfig::min_area`] of its area.
-    fn compare(&self, seen: &GeometricFeatures, now: Option<&GeometricFeatures>) -> (f64, f64) {
+    /// Centroid shift (pixels), turn (radians) and relative area change
+    /// of `now` against `seen`; an infinite shift when the part is out of
+    /// view or shows less than [`GraspTestConfig::min_area`] of its area.
+    fn compare(
+        &self,
+        seen: &GeometricFeatures,
+        now: Option<&GeometricFeatures>,
+    ) -> (f64, f64, f64) {
         let Some(now) = now.filter(|n| n.area >= self.config.min_area * seen.area) else {
-            return (f64::INFINITY, 0.0);
+            return (f64::INFINITY, 0.0, 1.0);
         };
         let shift = (now.centroid - seen.centroid).norm();
         let turn = match (seen.orientation, now.orientation) {
             (Some(a), Some(b)) => crate::angle::wrap_upper(b - a, std::f64::consts::PI).abs(),
             _ => 0.0,
         };
-        (shift, turn)
+        (shift, turn, (now.area / seen.area - 1.0).abs())
     }
 
     fn move_by<R: Arm>(&self, robot: &mut R, motion: &ToolMotion) -> Result<(), HandError> {

@@ -77,6 +77,7 @@
 //! ```
 
 mod error;
+mod grasp;
 mod proto;
 mod recorded;
 #[cfg(feature = "sim")]
@@ -85,6 +86,7 @@ mod sim;
 pub use sim::{OVERVIEW_FRAME, truth_part_frame};
 
 pub use error::RecordError;
+pub use grasp::{GRASP_VERDICT, WRENCH};
 pub use recorded::{AfterGrab, Recorded};
 
 use crate::servo::{Cycle, LearnerEvent, Observer, ServoReport, State, ToolMotion};

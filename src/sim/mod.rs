@@ -1038,6 +1038,12 @@ impl Truth {
         testbed.true_wrench()
     }
 
+    /// Mass of part `i`, kilograms (rapier's, from its collider and
+    /// density); `None` when out of range.
+    pub fn part_mass(testbed: &Testbed, i: usize) -> Option<f64> {
+        testbed.scene.part_mass(i)
+    }
+
     /// The part held since the last successful [`Testbed::grasp_here`],
     /// if any (cleared by [`Testbed::put_away`]).
     pub fn held(testbed: &Testbed) -> Option<usize> {

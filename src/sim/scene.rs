@@ -232,10 +232,12 @@ pub struct Scene {
     loads: std::collections::VecDeque<(Vector3<f64>, Vector3<f64>)>,
 }
 
-/// Steps over which [`Scene::gripper_load`] averages: 12 (50 ms at the
+/// Steps over which [`Scene::gripper_load`] averages: 4 (17 ms at the
 /// default step), a wrist sensor's low-pass that evens out the solver's
-/// step-to-step jitter of a clamped part.
-pub const LOAD_WINDOW: usize = 12;
+/// step-to-step jitter of a clamped part; shorter than the settling after
+/// a motion (the testbed's [`crate::sim::MotionConfig::settle_time`]), so
+/// that a reading after a motion does not hold its stop.
+pub const LOAD_WINDOW: usize = 4;
 
 impl std::fmt::Debug for Scene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -378,6 +380,13 @@ impl Scene {
     pub fn part_pose(&self, i: usize) -> Option<Isometry3<f64>> {
         let (body, _) = self.parts.get(i)?;
         Some(pose_from_rapier(self.world.bodies[*body].position()))
+    }
+
+    /// Mass of part `i` as rapier computed it from its collider and
+    /// density, kilograms; `None` when out of range.
+    pub fn part_mass(&self, i: usize) -> Option<f64> {
+        let (body, _) = self.parts.get(i)?;
+        Some(f64::from(self.world.bodies[*body].mass()))
     }
 
     /// The tool pose the fingers follow.

@@ -173,3 +173,41 @@ impl Gripper for Cell {
         Gripper::open(self.testbed_mut(), width)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_noise_is_seeded_and_of_the_documented_size() {
+        let config = WristConfig {
+            seed: 9,
+            ..WristConfig::default()
+        };
+        let truth = Wrench::default();
+        let mut a = Wrist::new(config).unwrap();
+        let mut b = Wrist::new(config).unwrap();
+        let ra: Vec<_> = (0..2000).map(|_| a.read(&truth)).collect();
+        let rb: Vec<_> = (0..2000).map(|_| b.read(&truth)).collect();
+        assert_eq!(ra, rb);
+        let mean = Wrench::mean(&ra);
+        // The mean is the offset, within its bound.
+        assert!(mean.force.amax() <= config.force_offset + 1e-3, "{mean:?}");
+        let sd = (ra
+            .iter()
+            .map(|w| (w.force.x - mean.force.x).powi(2))
+            .sum::<f64>()
+            / ra.len() as f64)
+            .sqrt();
+        assert!((sd / config.force_noise - 1.0).abs() < 0.1, "{sd}");
+    }
+
+    #[test]
+    fn a_negative_noise_is_refused() {
+        let bad = WristConfig {
+            force_noise: -1.0,
+            ..WristConfig::default()
+        };
+        assert!(Wrist::new(bad).is_err());
+    }
+}

@@ -1,0 +1,104 @@
+//! The grasp test of §9 on the simulated cell: the wrist sensor reads the
+//! held part's weight, and the verdict tells a good grasp from a poor one
+//! without the truth.
+
+use eyeinhand::nalgebra::Isometry3;
+use eyeinhand::pick::{ForceTorqueSensor, GraspTestConfig, GraspTester, GraspVerdict, Gripper};
+use eyeinhand::servo::{Arm, Dof, HandCamera};
+use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::render::{RenderConfig, Renderer};
+use eyeinhand::sim::{Cell, DEFAULT_APPROACH, Placement, Scenario, Testbed, Truth, WristConfig};
+use eyeinhand::vision::{ColourKey, Preprocessor, Target};
+
+fn testbed(part: &PartSpec, seed: u64) -> Testbed {
+    let scenario = Scenario::builder()
+        .parts(vec![part.clone()])
+        .placements(vec![Placement::At {
+            x: 0.29,
+            y: -0.05,
+            yaw: 0.4,
+        }])
+        .seed(seed)
+        .build()
+        .unwrap();
+    Testbed::new(scenario).unwrap()
+}
+
+#[test]
+fn the_wrist_reads_the_weight_of_a_lifted_part_and_nothing_of_one_left_behind() {
+    let cube = PartSpec::cube(PartColor::Red);
+    let mut tb = testbed(&cube, 3);
+    let weight = Truth::part_mass(&tb, 0).unwrap() * 9.81;
+    Truth::place_tool(&mut tb, &Isometry3::identity()).unwrap();
+    assert!(Gripper::close(&mut tb).unwrap());
+    tb.move_tool(&Dof::Tz.motion(-0.01)).unwrap();
+    let w = Truth::wrench(&tb);
+    // The part hangs from the fingers: its weight pulls along tool +z.
+    assert!(
+        (w.force.z - weight).abs() < 0.02 * weight,
+        "{w:?} weight {weight}"
+    );
+    assert!(w.force.xy().norm() < 0.01 * weight, "{w:?}");
+    // The sensor adds its offset and noise, within their documented size.
+    let c = WristConfig::default();
+    let read = tb.wrench().unwrap();
+    let bound = c.force_offset + 5.0 * c.force_noise;
+    assert!((read.force - w.force).amax() < bound, "{read:?} {w:?}");
+
+    // Grasped 3 mm too high, a slat is left on the table: no load.
+    let slat = PartSpec::slat(5, PartColor::Blue);
+    let mut tb = testbed(&slat, 3);
+    Truth::place_tool(&mut tb, &Isometry3::translation(0.0, 0.0, -0.003)).unwrap();
+    Gripper::close(&mut tb).unwrap();
+    tb.move_tool(&Dof::Tz.motion(-0.01)).unwrap();
+    assert!(Truth::wrench(&tb).force.norm() < 1e-3);
+}
+
+/// The part's colour from the approach view, as a pick skill learns it.
+fn front_end(cell: &mut Cell) -> Preprocessor {
+    let approach = Isometry3::translation(0.0, 0.0, -DEFAULT_APPROACH);
+    Truth::place_tool(cell.testbed_mut(), &approach).unwrap();
+    let image = cell.grab().unwrap();
+    let plain = Preprocessor::default();
+    let key = ColourKey::learn(&image, &plain.silhouette(&image).unwrap()).unwrap();
+    plain.with_target(Target::colour(key)).unwrap()
+}
+
+#[test]
+fn a_good_and_a_poor_grasp_are_told_apart() {
+    let slat = PartSpec::slat(5, PartColor::Blue);
+    let renderer = Renderer::new(RenderConfig::default()).unwrap();
+    let mut cell = Cell::new(testbed(&slat, 5), renderer);
+    let tester = GraspTester::new(GraspTestConfig::default(), front_end(&mut cell)).unwrap();
+
+    Truth::place_tool(cell.testbed_mut(), &Isometry3::identity()).unwrap();
+    let good = tester.grasp_and_check(&mut cell).unwrap();
+    assert_eq!(good.verdict, GraspVerdict::HeldFirmly, "{good:?}");
+    let rise = Truth::part_pose(cell.testbed(), 0).unwrap().translation.z;
+    assert!(rise > 0.009, "the part judged held is not lifted: {rise}");
+
+    // 2.5 mm too high and 1.5 mm off: the fingers close on the slat's top
+    // edge and lift nothing.
+    let (_, renderer) = cell.into_parts();
+    let mut cell = Cell::new(testbed(&slat, 5), renderer);
+    let poor = Isometry3::translation(0.0015, 0.0, -0.0025);
+    Truth::place_tool(cell.testbed_mut(), &poor).unwrap();
+    let bad = tester.grasp_and_check(&mut cell).unwrap();
+    assert_ne!(bad.verdict, GraspVerdict::HeldFirmly, "{bad:?}");
+    let rise = Truth::part_pose(cell.testbed(), 0).unwrap().translation.z;
+    assert!(rise < 0.005, "the poor grasp lifted the part: {rise}");
+}
+
+#[test]
+fn the_grasp_test_refuses_an_invalid_configuration() {
+    let bad = GraspTestConfig {
+        lift: f64::NAN,
+        ..GraspTestConfig::default()
+    };
+    assert!(GraspTester::new(bad, Preprocessor::default()).is_err());
+    let bad = GraspTestConfig {
+        readings: 0,
+        ..GraspTestConfig::default()
+    };
+    assert!(GraspTester::new(bad, Preprocessor::default()).is_err());
+}

@@ -60,7 +60,8 @@ pub struct GraspTestConfig {
     /// grasp, pixels. Default 5.
     pub max_slip: f64,
     /// Most turn of the part's silhouette in the hand image for a firm
-    /// grasp, radians. Default 0.035 (2°).
+    /// grasp, radians. Default 0.06 (3.4°: a nut's nearly round
+    /// silhouette turns 2–2.7° in a grasp that holds).
     pub max_turn: f64,
     /// Most fraction of the lifted load that may go missing during the
     /// test motions for a firm grasp (and at least
@@ -83,7 +84,7 @@ impl Default for GraspTestConfig {
             readings: 8,
             min_load: 0.008,
             max_slip: 5.0,
-            max_turn: 0.035,
+            max_turn: 0.06,
             max_load_drop: 0.3,
             min_area: 0.5,
             max_area_change: 0.05,
@@ -298,7 +299,8 @@ impl GraspTester {
         // load lost later stands out from the noise), or seen to stay with
         // the fingers.
         let felt = load >= 2.0 * c.min_load;
-        if !felt && !(shift <= c.max_slip && turn <= c.max_turn && area <= c.max_area_change) {
+        let steady = shift <= c.max_slip && turn <= c.max_turn && area <= c.max_area_change;
+        if !(felt || steady) {
             return Ok(GraspCheck {
                 verdict: GraspVerdict::NotGrasped,
                 slip: shift,

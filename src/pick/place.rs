@@ -15,7 +15,9 @@
 //! ```no_run
 //! use eyeinhand::pick::{PlaceConfig, place};
 //! use eyeinhand::servo::ToolMotion;
-//! # fn run(cell: &mut eyeinhand::sim::Cell, to_drop: ToolMotion) -> Result<(), eyeinhand::pick::HandError> {
+//! use eyeinhand::pick::{ForceTorqueSensor, Gripper};
+//! use eyeinhand::servo::Arm;
+//! # fn run<R: Arm + ForceTorqueSensor + Gripper>(cell: &mut R, to_drop: ToolMotion) -> Result<(), eyeinhand::pick::HandError> {
 //! let report = place(cell, &to_drop, &PlaceConfig::default())?;
 //! assert!(report.touched, "the table was never felt");
 //! # Ok(()) }

@@ -23,9 +23,11 @@
 //! firmly otherwise.
 //!
 //! ```no_run
-//! use eyeinhand::pick::{GraspTestConfig, GraspTester, GraspVerdict};
+//! use eyeinhand::pick::{ForceTorqueSensor, GraspTestConfig, GraspTester, GraspVerdict, Gripper};
+//! use eyeinhand::servo::{Arm, HandCamera};
 //! use eyeinhand::vision::Preprocessor;
-//! # fn run(cell: &mut eyeinhand::sim::Cell) -> Result<(), eyeinhand::pick::HandError> {
+//! # fn run<R>(cell: &mut R) -> Result<(), eyeinhand::pick::HandError>
+//! # where R: Arm + HandCamera + ForceTorqueSensor + Gripper {
 //! let tester = GraspTester::new(GraspTestConfig::default(), Preprocessor::default())?;
 //! let check = tester.grasp_and_check(cell)?;
 //! if check.verdict != GraspVerdict::HeldFirmly {

@@ -64,6 +64,12 @@ pub mod clearance;
 mod clip;
 mod coarse;
 mod skill_servo;
+mod force;
+mod gripper;
+mod hand_error;
+pub mod hand_view;
+pub mod place;
+pub mod verdict;
 
 pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
 pub use clearance::{
@@ -74,6 +80,12 @@ pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
 pub use skill_servo::SkillServo;
+pub use force::{ForceTorqueSensor, Wrench};
+pub use gripper::Gripper;
+pub use hand_error::HandError;
+pub use hand_view::HandView;
+pub use place::{OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
+pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{

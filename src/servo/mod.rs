@@ -7,8 +7,10 @@
 mod arm_task;
 pub mod cascade;
 mod design;
+mod envelope;
 mod error;
 pub mod ibvs;
+mod mount;
 mod observer;
 pub mod reinforce;
 pub mod reinforce_cascade;
@@ -18,8 +20,10 @@ mod state;
 pub mod supervised;
 
 pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
+pub use envelope::{Envelope, EnvelopeConfig, TaughtRange};
 pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+pub use mount::{MountCheck, MountCheckConfig, MountReading, MountTeaching};
 pub use observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
 pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};

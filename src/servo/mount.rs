@@ -66,17 +66,19 @@ pub struct MountCheckConfig {
     /// (the default mount shows the fingertips up to 0.29 of the width).
     pub strip: f64,
     /// Largest image shift of the fingers that still counts as the taught
-    /// mount, pixels, finite and > 0. Default 1.0: about 0.2 mm or 0.12°
-    /// of the default mount.
+    /// mount, pixels, finite and > 0; in y, where the fingers open and
+    /// close, twice that. Default 2.0: about 0.35 mm or 0.25° of the
+    /// default mount; defocus of 2 pixels reads up to 1.6.
     pub max_shift: f64,
     /// Largest turn of the line between the fingers that still counts as
-    /// the taught mount, radians, finite and > 0. Default 0.25°.
+    /// the taught mount, radians, finite and > 0. Default 0.4°.
     pub max_turn: f64,
     /// Lowest correlation of a finger's edges with the taught ones at
     /// which it is still found, in [0, 1). Default 0.2.
     pub min_score: f64,
     /// How far the search for the fingers reaches, pixels, in 4..=256.
-    /// Default 96 (a turn of about 12° of the default mount).
+    /// Default 160: a turn of about 20° of the default mount, and a finger
+    /// moved from fully open to closed (25 mm, about 160 pixels).
     pub search: u32,
 }
 
@@ -84,10 +86,10 @@ impl Default for MountCheckConfig {
     fn default() -> Self {
         Self {
             strip: 0.35,
-            max_shift: 1.0,
-            max_turn: 0.25f64.to_radians(),
+            max_shift: 2.0,
+            max_turn: 0.4f64.to_radians(),
             min_score: 0.2,
-            search: 96,
+            search: 160,
         }
     }
 }
@@ -211,6 +213,15 @@ impl TryFrom<MountData> for MountCheck {
     }
 }
 
+/// The Sobel magnitude (of 8-bit luminance at half resolution) at which
+/// an edge counts half: about a 10-level step, far below a finger's edge
+/// against the table and near the table's own texture.
+const CONTRAST: f32 = 40.0;
+
+/// The consistency of an edge over the teaching images (the length of its
+/// mean over its mean length) below which it is not the fingers'.
+const CONSISTENT: f32 = 0.6;
+
 /// Smallest and largest image side the check takes, pixels.
 const MIN_SIDE: u32 = 32;
 const MAX_SIDE: u32 = 8192;
@@ -243,7 +254,7 @@ impl EdgeField {
                 lum[y * w + x] = s / 4.0;
             }
         }
-        let mut v = vec![0f32; 2 * w * h];
+        let mut raw = vec![0f32; 2 * w * h];
         let at = |x: usize, y: usize| lum[y * w + x];
         for y in 1..h.saturating_sub(1) {
             for x in 1..w.saturating_sub(1) {
@@ -252,14 +263,41 @@ impl EdgeField {
                     - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
                 let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1))
                     - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
-                let m = (gx * gx + gy * gy).sqrt();
-                if m > 0.0 {
-                    v[2 * (y * w + x)] = (gx * gx - gy * gy) / m;
-                    v[2 * (y * w + x) + 1] = 2.0 * gx * gy / m;
+                let m2 = gx * gx + gy * gy;
+                if m2 > 0.0 {
+                    // The edge's orientation, weighted by a contrast that
+                    // saturates: a finger edge counts whether the light or
+                    // a shadow behind it makes it strong or weak.
+                    let m = m2.sqrt();
+                    let weight = m / (m + CONTRAST) / m2;
+                    raw[2 * (y * w + x)] = (gx * gx - gy * gy) * weight;
+                    raw[2 * (y * w + x) + 1] = 2.0 * gx * gy * weight;
+                }
+            }
+        }
+        // A 3 × 3 mean of the doubled-angle field (a structure tensor):
+        // the table's texture has every orientation and averages out, the
+        // fingers' straight edges keep theirs.
+        let mut v = vec![0f32; 2 * w * h];
+        for y in 1..h.saturating_sub(1) {
+            for x in 1..w.saturating_sub(1) {
+                for c in 0..2 {
+                    let mut s = 0.0;
+                    for yy in y - 1..=y + 1 {
+                        for xx in x - 1..=x + 1 {
+                            s += raw[2 * (yy * w + xx) + c];
+                        }
+                    }
+                    v[2 * (y * w + x) + c] = s / 9.0;
                 }
             }
         }
         Self { w, h, v }
+    }
+
+    /// The magnitude of the field at each pixel.
+    fn magnitudes(&self) -> impl Iterator<Item = f32> + '_ {
+        self.v.chunks_exact(2).map(|p| p[0].hypot(p[1]))
     }
 
     /// The field at half this resolution (means of 2 × 2).
@@ -295,7 +333,10 @@ fn energy(field: &[f32]) -> f64 {
 }
 
 /// The template `t` (at `x0`, `y0`, `w` × `h` of the field's grid) against
-/// `field` displaced by (`dx`, `dy`): normalised correlation.
+/// `field` displaced by (`dx`, `dy`) and sheared along y by `shear` (y
+/// pixels per x pixel from the template's middle column): normalised
+/// correlation over the template's edges.
+#[allow(clippy::too_many_arguments)]
 fn score(
     t: &[f32],
     x0: usize,
@@ -304,13 +345,25 @@ fn score(
     h: usize,
     field: &EdgeField,
     d: (isize, isize),
+    shear: f64,
 ) -> f64 {
     let (mut cross, mut tt, mut ff) = (0f64, 0f64, 0f64);
-    for y in 0..h {
-        for x in 0..w {
+    for x in 0..w {
+        let sx = (x0 + x) as isize + d.0;
+        let offset = shear * (x as f64 - w as f64 / 2.0);
+        let (whole, frac) = (offset.floor() as isize, offset.fract() as f32);
+        for y in 0..h {
             let i = 2 * (y * w + x);
             let (a, b) = (t[i], t[i + 1]);
-            let [c, e] = field.get((x0 + x) as isize + d.0, (y0 + y) as isize + d.1);
+            // Only where the template has edges: clutter and texture
+            // elsewhere in the strip do not count.
+            if a == 0.0 && b == 0.0 {
+                continue;
+            }
+            let sy = (y0 + y) as isize + d.1 + whole;
+            let [c0, e0] = field.get(sx, sy);
+            let [c1, e1] = field.get(sx, sy + 1);
+            let (c, e) = (c0 + frac * (c1 - c0), e0 + frac * (e1 - e0));
             cross += f64::from(a * c + b * e);
             tt += f64::from(a * a + b * b);
             ff += f64::from(c * c + e * e);
@@ -319,6 +372,12 @@ fn score(
     let n = (tt * ff).sqrt();
     if n > 0.0 { cross / n } else { 0.0 }
 }
+
+/// The shears of image y along x the fine search tries, y pixels per x
+/// pixel: a finger opened or closed moves along y more at its near end
+/// than at its far end (perspective); without them that reads as a shift
+/// in x along the fingers' slanted edges.
+const SHEARS: [f64; 9] = [-0.12, -0.09, -0.06, -0.03, 0.0, 0.03, 0.06, 0.09, 0.12];
 
 /// The vertex of the parabola through (−1, a), (0, b), (1, c), in [−0.5, 0.5].
 fn vertex(a: f64, b: f64, c: f64) -> f64 {
@@ -372,25 +431,14 @@ impl FingerTemplate {
         let mut best = ((0isize, 0isize), f64::NEG_INFINITY);
         for dy in -r..=r {
             for dx in -r..=r {
-                let s = score(&ct, cx0, cy0, cw, ch, coarse, (dx, dy));
+                let s = score(&ct, cx0, cy0, cw, ch, coarse, (dx, dy), 0.0);
                 if s > best.1 {
                     best = ((dx, dy), s);
                 }
             }
         }
         let around = (2 * best.0.0, 2 * best.0.1);
-        let mut fine = (around, f64::NEG_INFINITY);
-        for dy in -2..=2 {
-            for dx in -2..=2 {
-                let d = (around.0 + dx, around.1 + dy);
-                let s = score(&self.field, self.x0, self.y0, self.w, self.h, field, d);
-                if s > fine.1 {
-                    fine = (d, s);
-                }
-            }
-        }
-        let (d, s) = fine;
-        let at = |dx: isize, dy: isize| {
+        let at = |d: (isize, isize), shear: f64| {
             score(
                 &self.field,
                 self.x0,
@@ -398,11 +446,25 @@ impl FingerTemplate {
                 self.w,
                 self.h,
                 field,
-                (d.0 + dx, d.1 + dy),
+                d,
+                shear,
             )
         };
-        let sub_x = vertex(at(-1, 0), s, at(1, 0));
-        let sub_y = vertex(at(0, -1), s, at(0, 1));
+        let mut fine = (around, 0.0, f64::NEG_INFINITY);
+        for &shear in &SHEARS {
+            for dy in -2..=2 {
+                for dx in -2..=2 {
+                    let d = (around.0 + dx, around.1 + dy);
+                    let s = at(d, shear);
+                    if s > fine.2 {
+                        fine = (d, shear, s);
+                    }
+                }
+            }
+        }
+        let (d, shear, s) = fine;
+        let sub_x = vertex(at((d.0 - 1, d.1), shear), s, at((d.0 + 1, d.1), shear));
+        let sub_y = vertex(at((d.0, d.1 - 1), shear), s, at((d.0, d.1 + 1), shear));
         ([d.0 as f64 + sub_x, d.1 as f64 + sub_y], s)
     }
 }
@@ -415,6 +477,8 @@ pub struct MountTeaching {
     size: (u32, u32),
     columns: usize,
     sum: Vec<f32>,
+    /// The sum of the field's magnitudes, a value a pixel.
+    magnitudes: Vec<f32>,
     w: usize,
     h: usize,
     images: usize,
@@ -432,6 +496,10 @@ impl MountTeaching {
         }
         let f = EdgeField::of(image, self.columns);
         self.sum.iter_mut().zip(&f.v).for_each(|(s, v)| *s += v);
+        self.magnitudes
+            .iter_mut()
+            .zip(f.magnitudes())
+            .for_each(|(s, m)| *s += m);
         self.images += 1;
         Ok(())
     }
@@ -441,7 +509,20 @@ impl MountTeaching {
     /// edges are in either half (no fingers in view).
     pub fn finish(self) -> Result<MountCheck, ServoError> {
         let n = self.images as f32;
-        let mean: Vec<f32> = self.sum.iter().map(|s| s / n).collect();
+        // An edge that stood still in every teaching image has a mean as
+        // long as its mean magnitude (consistency 1); the table's texture
+        // and the parts, moving under the camera, have about 1/√n. Edges
+        // below `CONSISTENT` are dropped, above it weighted up to 1.
+        let mut mean: Vec<f32> = self.sum.iter().map(|s| s / n).collect();
+        if self.images > 1 {
+            for (i, &m) in self.magnitudes.iter().enumerate() {
+                let (a, b) = (self.sum[2 * i], self.sum[2 * i + 1]);
+                let c = if m > 0.0 { a.hypot(b) / m } else { 0.0 };
+                let weight = ((c - CONSISTENT) / (1.0 - CONSISTENT)).clamp(0.0, 1.0);
+                mean[2 * i] *= weight;
+                mean[2 * i + 1] *= weight;
+            }
+        }
         // One finger in each half of the strip, with an even size for the
         // coarse level.
         let half = (self.h / 2) & !1;
@@ -499,6 +580,7 @@ impl MountCheck {
             config,
             size,
             columns,
+            magnitudes: f.magnitudes().collect(),
             sum: f.v,
             w: f.w,
             h: f.h,
@@ -551,7 +633,11 @@ impl MountCheck {
         // Back to full-resolution pixels.
         let shift = [d0[0] + d1[0], d0[1] + d1[1]];
         let score = s0.min(s1);
-        let changed = shift[0].hypot(shift[1]) > self.config.max_shift
+        // The fingers open and close along image y, each seen a little
+        // more or less from the side: y shifts of their own that the mean
+        // cancels only to first order, hence the looser bound.
+        let changed = shift[0].abs() > self.config.max_shift
+            || shift[1].abs() > 2.0 * self.config.max_shift
             || turn.abs() > self.config.max_turn
             || score < self.config.min_score;
         Ok(MountReading {

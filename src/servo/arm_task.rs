@@ -226,7 +226,7 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
         report.outcome = outcome;
         let punish = matches!(
             outcome,
-            Outcome::Lost | Outcome::AtBorder | Outcome::OutOfRange
+            Outcome::Lost | Outcome::AtBorder | Outcome::OutOfRange | Outcome::OutsideEnvelope
         );
         let last = if punish { self.last } else { Vec::new() };
         Ok((report, last))
@@ -272,7 +272,17 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
         let c = self.look()?;
         let motion = match self.judged(Ok(motion)) {
             Ok(m) => m,
-            Err(outcome) => return self.halt(outcome),
+            Err(outcome) => {
+                // A motion the envelope refused is the one to punish, so
+                // that the learner stops proposing it.
+                if outcome == Outcome::OutsideEnvelope {
+                    self.last.clear();
+                    for &(mode, action, _) in actions {
+                        self.last.push((mode, self.coder.coding(&c, mode)?, action));
+                    }
+                }
+                return self.halt(outcome);
+            }
         };
         self.last.clear();
         for &(mode, action, step) in actions {

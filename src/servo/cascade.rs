@@ -152,8 +152,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use super::TaughtRange;
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
+use super::safety::{default_guards, mount_of};
 use super::{
     Arm, GoalTolerance, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     SupervisedConfig, SupervisedServo, ToolMotion, camera_err,
@@ -873,6 +875,13 @@ impl CascadeServo {
         let fine = Perspective::fit(goal, &fine, config)?;
         let s = config.fine_scale;
         let near = [ranges[0] * s, ranges[1] * s, ranges[2] * s, ranges[3] * s];
+        let guards = default_guards(
+            mount_of(&planar.guards),
+            TaughtRange::new(
+                Vector3::new(ranges[0], ranges[1], ranges[2]),
+                std::f64::consts::SQRT_2 * config.teach_tilt,
+            )?,
+        )?;
         Ok(Self {
             coarse,
             fine,
@@ -880,7 +889,7 @@ impl CascadeServo {
             planar,
             limits: config.limits,
             teaching_images: before + designed,
-            guards: Guards::default(),
+            guards,
         })
     }
 

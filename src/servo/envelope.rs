@@ -38,7 +38,7 @@
 //! # Ok::<(), eyeinhand::servo::ServoError>(())
 //! ```
 
-use super::{Outcome, ServoError, ToolMotion};
+use super::{Guard, GuardInput, Outcome, ServoError, ToolMotion};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -286,6 +286,13 @@ impl Envelope {
         };
         let (a, b) = (excess(now), excess(next));
         a.iter().zip(&b).all(|(a, b)| *b <= 0.0 || b < a)
+    }
+}
+
+impl Guard for Envelope {
+    /// The motion, if it keeps the tool inside ([`Envelope::check`]).
+    fn bound(&mut self, input: &GuardInput<'_>, motion: ToolMotion) -> Result<ToolMotion, Outcome> {
+        self.check(input.travelled, &motion)
     }
 }
 

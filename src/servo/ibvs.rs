@@ -134,6 +134,7 @@
 //! ```
 
 use super::engine::{self, Decision, Guards, Observation, Policy};
+use super::safety::{coarse_range, default_guards};
 use super::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State, ToolMotion,
     camera_err,
@@ -794,7 +795,7 @@ impl IbvsServo {
             goal_centroid,
             normal,
             goal_distance,
-            guards: Guards::default(),
+            guards: default_guards(None, coarse_range()?)?,
         })
     }
 

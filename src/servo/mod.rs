@@ -16,6 +16,7 @@ mod observer;
 pub mod reinforce;
 pub mod reinforce_cascade;
 mod report;
+mod safety;
 mod saved_learners;
 mod state;
 pub mod supervised;

@@ -52,7 +52,7 @@
 //! # Ok::<(), eyeinhand::servo::ServoError>(())
 //! ```
 
-use super::{Outcome, ServoError};
+use super::{Guard, GuardInput, Outcome, ServoError};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
 
@@ -653,6 +653,14 @@ impl MountCheck {
     pub fn judge(&self, image: &RgbImage) -> Result<(Option<Outcome>, MountReading), ServoError> {
         let r = self.measure(image)?;
         Ok((r.changed.then_some(Outcome::MountChanged), r))
+    }
+}
+
+impl Guard for MountCheck {
+    /// [`Outcome::MountChanged`] when the image's fingers say the mount
+    /// moved; an image of another size is left to the encoder to refuse.
+    fn before_decision(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
+        self.judge(input.image).ok()?.0
     }
 }
 

@@ -169,6 +169,7 @@
 use super::arm_task::{ArmTask, Coder, episode_options, punish_lost};
 use super::engine::Guards;
 use super::engine::sweep::Sweep;
+use super::safety::{coarse_range, default_guards};
 use super::saved_learners;
 use super::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
@@ -753,7 +754,7 @@ impl ReinforceServo {
             config,
             episodes: 0,
             frozen: false,
-            guards: Guards::default(),
+            guards: default_guards(None, coarse_range()?)?,
         })
     }
 

@@ -359,6 +359,7 @@ use super::engine::Guards;
 use super::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, check_goal, codings, reached,
 };
+use super::safety::without_mount;
 use super::{
     Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
     ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -957,6 +958,9 @@ impl ReinforceCascadeServo {
         let goal = *perspective.planar().encoder().goal();
         check_goal(&goal)?;
         Decoupling::of(&perspective)?;
+        // The mount check stays with the supervised cascade: a learner
+        // learns on after a new goal view ([`Self::set_goal_view`]).
+        let guards = without_mount(&perspective.guards);
         Ok(Self {
             perspective,
             goal,
@@ -964,7 +968,7 @@ impl ReinforceCascadeServo {
             config,
             episodes: 0,
             frozen: false,
-            guards: Guards::default(),
+            guards,
         })
     }
 

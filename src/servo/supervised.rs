@@ -52,9 +52,10 @@
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::observer::TeachOffset;
+use super::safety::{MountSweep, default_guards};
 use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
-    StateEncoder, ToolMotion,
+    StateEncoder, TaughtRange, ToolMotion,
 };
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
@@ -427,6 +428,7 @@ impl SupervisedServo {
         let mut set = TrainingSet::new(4, 4)?;
         let mut rows = Vec::with_capacity(config.teach_samples);
         let mut sweep = Sweep::new(robot, observer, encoder.teaching_images(), planned);
+        let mut mount = MountSweep::default();
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -434,7 +436,9 @@ impl SupervisedServo {
                 p[2] * config.teach_height,
                 p[3] * config.teach_rotation,
             );
-            let state = encoder.encode(&sweep.visit(out.to_isometry())?)?;
+            let image = sweep.visit(out.to_isometry())?;
+            mount.add(&image)?;
+            let state = encoder.encode(&image)?;
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -448,7 +452,13 @@ impl SupervisedServo {
         }
         sweep.finish()?;
         let images = encoder.teaching_images() + config.teach_samples;
-        Self::fit(encoder, &set, &rows, config, images)
+        let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
+        let (t, h) = (config.teach_translation, config.teach_height);
+        servo.guards = default_guards(
+            mount.finish(),
+            TaughtRange::new(Vector3::new(t, t, h), 0.0)?,
+        )?;
+        Ok(servo)
     }
 
     fn fit(

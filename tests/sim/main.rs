@@ -25,6 +25,7 @@ mod fuzz;
 mod grasp;
 mod ibvs;
 mod kinematics;
+mod mount;
 mod pick;
 #[cfg(feature = "record")]
 mod record_mcap;

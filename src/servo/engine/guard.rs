@@ -95,6 +95,12 @@ macro_rules! guard_kinds {
 guard_kinds! {
     /// A cap on every motion's size ([`StepCap`]).
     StepCap(StepCap),
+    /// The camera mount's check by the fingers in view
+    /// ([`MountCheck`](crate::servo::MountCheck)).
+    MountCheck(crate::servo::MountCheck),
+    /// The safety envelope around the run's start
+    /// ([`Envelope`](crate::servo::Envelope)).
+    Envelope(crate::servo::Envelope),
 }
 
 /// The guards a servo holds, called in the order they were added: the

@@ -1,0 +1,94 @@
+//! The camera that moved (issue 38): the supervised servo's mount check
+//! tells a changed mount from the gripper's fingers before any motion, never
+//! a false success; and the safety envelope keeps a frozen and a learning
+//! Q-learner from walking the arm away. `Truth` only places and scores.
+
+use crate::coarse_start::approach;
+use eyeinhand::nalgebra::{Isometry3, Vector3};
+use eyeinhand::prelude::*;
+use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo};
+use eyeinhand::servo::{EncoderConfig, Outcome, SupervisedConfig, SupervisedServo};
+use eyeinhand::sim::render::{RenderConfig, Renderer};
+use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, default_camera_mount};
+
+fn cell(mount: Isometry3<f64>) -> Cell {
+    let scenario = Scenario::builder()
+        .seed(3)
+        .camera_mount(mount)
+        .build()
+        .unwrap();
+    Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    )
+}
+
+/// A tenth of the large bump of `examples/mount.rs`: 1.05 mm and 1.04°.
+fn small_change() -> Isometry3<f64> {
+    Isometry3::new(
+        Vector3::new(0.0007, -0.0006, 0.0005),
+        Vector3::new(0.6f64, -0.6, 0.6).map(f64::to_radians),
+    )
+}
+
+#[test]
+fn a_small_mount_change_is_detected_before_any_motion() {
+    let mut taught = cell(default_camera_mount());
+    Truth::place_tool(taught.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let servo = SupervisedServo::teach(
+        &mut taught,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    )
+    .unwrap();
+    let mut moved = cell(default_camera_mount() * small_change());
+    for start in [
+        approach(0.003, -0.002, 0.005, 0.1),
+        approach(-0.004, 0.001, -0.008, -0.15),
+    ] {
+        // Under the taught mount the check stays quiet ...
+        Truth::place_tool(taught.testbed_mut(), &start).unwrap();
+        let report = servo.run(&mut taught).unwrap();
+        assert_ne!(report.outcome, Outcome::MountChanged, "{report:?}");
+        // ... under the changed one the run ends at its first image.
+        Truth::place_tool(moved.testbed_mut(), &start).unwrap();
+        let report = servo.run(&mut moved).unwrap();
+        assert_eq!(report.outcome, Outcome::MountChanged, "{report:?}");
+        assert_eq!((report.images, report.motions), (1, 0), "{report:?}");
+    }
+}
+
+/// The untrained Q-learner's greedy policy repeats one action: the
+/// walk-away of issue 38, which the envelope must stop within the taught
+/// range plus its margin, frozen or learning.
+#[test]
+fn frozen_and_learning_policies_stay_inside_the_envelope() {
+    let mut c = cell(default_camera_mount());
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let mut servo = ReinforceServo::teach(
+        &mut c,
+        Preprocessor::default(),
+        &EncoderConfig::default(),
+        ReinforceConfig::default(),
+    )
+    .unwrap();
+    // The envelope's box: the coarse range (5 mm) plus the 5 mm margin.
+    let bound = 0.010 + 1e-6;
+    let mut refused = 0;
+    for frozen in [true, false] {
+        servo.set_frozen(frozen);
+        for (dx, dy) in [(0.0039, 0.0), (-0.003, 0.002), (0.001, -0.0045)] {
+            let start = approach(dx, dy, 0.0, 0.0);
+            Truth::place_tool(c.testbed_mut(), &start).unwrap();
+            let report = servo.run(&mut c).unwrap();
+            let e = Truth::error(c.testbed());
+            let travelled = (e.translation - Vector3::new(dx, dy, e.translation.z)).xy();
+            assert!(
+                travelled.x.abs() <= bound && travelled.y.abs() <= bound,
+                "frozen {frozen}: travelled {travelled:?} ({report:?})"
+            );
+            refused += usize::from(report.outcome == Outcome::OutsideEnvelope);
+        }
+    }
+    assert!(refused > 0, "no start walked away: the test shows nothing");
+}

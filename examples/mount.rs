@@ -10,14 +10,28 @@
 //!   (7, −6, 5) mm and (6°, −6°, 6°) (10.5 mm, 10.4°) and by 20 seeded random
 //!   mounts (each a miss if it does not fire).
 //!
-//! Prints the table of `docs/results/mount.md`.
+//! Then each servo (supervised, Q-learning, the six-DOF cascade, IBVS),
+//! taught on the slat's cell under the taught mount, runs seeded starts
+//! under the taught mount and every changed one: how often the run ends
+//! `MountChanged`, and how often it claims `Converged` while `Truth` has the
+//! tool outside 0.5 mm / 0.5° (a false success).
+//!
+//! Prints the tables of `docs/results/mount.md`.
 
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
 
 use coarse_start::{approach, coarse_start};
+use eyeinhand::nalgebra::Point3;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
-use eyeinhand::servo::{HandCamera, MountCheck, MountCheckConfig};
+use eyeinhand::prelude::*;
+use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
+use eyeinhand::servo::{
+    CascadeConfig, CascadeServo, EncoderConfig, HandCamera, MountCheck, MountCheckConfig, Outcome,
+    Servo, SupervisedConfig, SupervisedServo,
+};
+use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, RenderConfig, Renderer, SensorNoise, Soiling};
 use eyeinhand::sim::{Cell, Lighting, Scenario, Testbed, Truth, default_camera_mount};
 use rand::{Rng, SeedableRng};
@@ -259,5 +273,150 @@ fn main() -> anyhow::Result<()> {
     }
     println!();
     println!("false alarms {alarms}; detected {detected} of {total}");
+    println!();
+    servos(&changes)?;
+    Ok(())
+}
+
+/// The slat's cell of the servo runs, under `mount`.
+fn slat_cell(mount: Isometry3<f64>) -> anyhow::Result<Cell> {
+    let scenario = Scenario::builder()
+        .parts(vec![catalogue()[6].clone()])
+        .seed(11)
+        .camera_mount(mount)
+        .build()?;
+    Ok(Cell::new(
+        Testbed::new(scenario)?,
+        Renderer::new(RenderConfig::default())?,
+    ))
+}
+
+/// The slat's top face: the plane IBVS is calibrated for.
+const SLAT_THICKNESS: f64 = 0.004;
+
+/// IBVS's calibration, exact for the taught mount (as `examples/compare.rs`).
+fn true_calibration(testbed: &Testbed) -> anyhow::Result<Calibration> {
+    let q = testbed.joints();
+    let puma = testbed.puma();
+    let hand_eye =
+        puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
+    let camera = testbed.tool_pose() * hand_eye;
+    let part = Truth::part_pose(testbed, testbed.scenario().target)
+        .ok_or_else(|| anyhow::anyhow!("no target"))?;
+    let top = part * Point3::new(0.0, 0.0, SLAT_THICKNESS);
+    let axis = camera.rotation * Vector3::z();
+    let k = testbed.scenario().camera;
+    Ok(Calibration {
+        intrinsics: CameraIntrinsics {
+            fx: k.fx,
+            fy: k.fy,
+            cx: k.cx,
+            cy: k.cy,
+        },
+        hand_eye,
+        goal_depth: (top.z - camera.translation.z) / axis.z,
+    })
+}
+
+/// Seeded starts of the servo runs: ±4 mm, ±10°, at the approach height.
+fn servo_start(seed: u64) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    approach(
+        rng.random_range(-4e-3..4e-3),
+        rng.random_range(-4e-3..4e-3),
+        0.0,
+        rng.random_range(-10f64..10.0).to_radians(),
+    )
+}
+
+/// Whether the tool is within 0.5 mm and 0.5° of the goal (the height too
+/// where the servo controls it).
+fn within(cell: &Cell, height: bool) -> bool {
+    let e = Truth::error(cell.testbed());
+    e.translation.xy().norm() <= 0.5e-3
+        && e.yaw.abs() <= 0.5f64.to_radians()
+        && (!height || (e.translation.z + eyeinhand::sim::DEFAULT_APPROACH).abs() <= 0.5e-3)
+}
+
+/// One servo over the taught mount and every change: (runs, within,
+/// mount changed, outside envelope, false successes) per row.
+fn servo_rows<S: Servo>(
+    servo: &mut S,
+    height: bool,
+    changes: &[(String, Isometry3<f64>)],
+) -> anyhow::Result<Vec<[usize; 5]>> {
+    let taught = [("taught mount".to_string(), Isometry3::identity())];
+    let mut rows = Vec::new();
+    for (k, (_, change)) in taught.iter().chain(changes).enumerate() {
+        let mut c = slat_cell(default_camera_mount() * change)?;
+        let mut row = [0; 5];
+        let starts = if k == 0 { 6 } else { 3 };
+        for trial in 0..starts {
+            Truth::place_tool(c.testbed_mut(), &servo_start(100 * k as u64 + trial))?;
+            let report = servo.run(&mut c)?;
+            let ok = within(&c, height);
+            row[0] += 1;
+            row[1] += usize::from(ok);
+            row[2] += usize::from(report.outcome == Outcome::MountChanged);
+            row[3] += usize::from(report.outcome == Outcome::OutsideEnvelope);
+            row[4] += usize::from(report.converged() && !ok);
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+fn servos(changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
+    let mut c = slat_cell(default_camera_mount())?;
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let front = Preprocessor::default;
+    let mut table: Vec<(&str, Vec<[usize; 5]>)> = Vec::new();
+    let mut supervised = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+    table.push(("supervised", servo_rows(&mut supervised, true, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let mut cascade = CascadeServo::teach(&mut c, front(), &CascadeConfig::default())?;
+    table.push(("six-DOF cascade", servo_rows(&mut cascade, true, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let calibration = true_calibration(c.testbed())?;
+    let mut ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
+    table.push(("IBVS", servo_rows(&mut ibvs, false, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let mut rl = ReinforceServo::teach(
+        &mut c,
+        front(),
+        &EncoderConfig::default(),
+        ReinforceConfig::default(),
+    )?;
+    rl.warm_start(&mut c, &WarmStartConfig::default())?;
+    table.push((
+        "Q-learning (learning on)",
+        servo_rows(&mut rl, false, changes)?,
+    ));
+    println!(
+        "| servo | mount | runs | within 0.5 mm / 0.5° | `MountChanged` | `OutsideEnvelope` | false successes |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (name, rows) in &table {
+        let sum = |from: usize| {
+            rows[from..].iter().fold([0; 5], |mut a, r| {
+                a.iter_mut().zip(r).for_each(|(a, r)| *a += r);
+                a
+            })
+        };
+        let groups = [
+            ("taught", rows[..1].iter().fold([0; 5], |_, r| *r)),
+            ("bump ×0.1", rows[1]),
+            ("bump ×0.25", rows[2]),
+            ("bump ×0.5", rows[3]),
+            ("bump ×1", rows[4]),
+            ("20 random", sum(5)),
+        ];
+        for (label, r) in groups {
+            println!(
+                "| {name} | {label} | {} | {} | {} | {} | {} |",
+                r[0], r[1], r[2], r[3], r[4]
+            );
+        }
+    }
     Ok(())
 }

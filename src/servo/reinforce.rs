@@ -815,6 +815,17 @@ impl ReinforceServo {
     /// Takes the current view as the goal view: one image, no motion. The
     /// operator shows the goal again after the camera was moved (see the
     /// [module docs](self#when-the-camera-moves)); the tables are kept.
+    ///
+    /// A new goal view is enough when only the goal's image moved: the
+    /// camera's mount shifted or turned a little (a bump of up to 10 mm and
+    /// 0.1 rad per axis, `docs/results/reinforce.md`) and the part's image
+    /// still changes with each motion as it did when taught. Re-teach (a
+    /// new `teach`) when the view of the part itself changed beyond its
+    /// codings: a turn of the camera after which the eigenspace code no
+    /// longer tracks yaw one to one (the cube after a large rotation gave
+    /// false successes, issue 38), another part, another approach height.
+    /// The supervised servos' mount check is taught with their sweep, so
+    /// they are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let state = self.encoder.encode(&image)?;

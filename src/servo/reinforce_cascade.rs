@@ -1029,6 +1029,17 @@ impl ReinforceCascadeServo {
     /// Takes the current view as the goal view (one image, no motion)
     /// after the camera was moved: the goal state and the perspective
     /// reading's goal features; tables and taught readings are kept.
+    ///
+    /// A new goal view is enough when only the goal's image moved: the
+    /// camera's mount shifted or turned a little (a bump of up to 10 mm and
+    /// 0.1 rad per axis, `docs/results/reinforce.md`) and the part's image
+    /// still changes with each motion as it did when taught. Re-teach (a
+    /// new `teach`) when the view of the part itself changed beyond its
+    /// codings: a turn of the camera after which the eigenspace code no
+    /// longer tracks yaw one to one (the cube after a large rotation gave
+    /// false successes, issue 38), another part, another approach height.
+    /// The supervised servos' mount check is taught with their sweep, so
+    /// they are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let (mask, state) = self.perspective.planar().encoder().observe(&image)?;

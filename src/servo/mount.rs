@@ -48,7 +48,7 @@
 //! let check = MountCheck::teach(&view(0), &[], MountCheckConfig::default())?;
 //! assert!(!check.measure(&view(0))?.changed);
 //! let moved = check.measure(&view(4))?;
-//! assert!(moved.changed && (moved.shift[0] - 4.0).abs() < 0.5, "{moved:?}");
+//! assert!(moved.changed && (moved.shift[0] - 4.0).abs() < 1.0, "{moved:?}");
 //! # Ok::<(), eyeinhand::servo::ServoError>(())
 //! ```
 

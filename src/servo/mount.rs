@@ -222,6 +222,15 @@ const CONTRAST: f32 = 40.0;
 /// mean over its mean length) below which it is not the fingers'.
 const CONSISTENT: f32 = 0.6;
 
+/// The template magnitude of a clear edge (a strong edge has about 0.3 to
+/// 0.6 after the 3 × 3 mean).
+const CLEAR_EDGE: f32 = 0.25;
+
+/// The least share of a finger's template that must be clear edges: 0.5 %,
+/// a few hundred pixels' worth of the fingers' outline in the default view;
+/// a view without fingers, whose edges all moved in the sweep, has none.
+const MIN_EDGE_SHARE: f64 = 0.005;
+
 /// Smallest and largest image side the check takes, pixels.
 const MIN_SIDE: u32 = 32;
 const MAX_SIDE: u32 = 8192;
@@ -541,9 +550,17 @@ impl MountTeaching {
             }
         };
         let fingers = [finger(0, half), finger(self.h - half, half)];
+        // A finger is a set of edges that stood still: at least
+        // `MIN_EDGE_SHARE` of its half of the strip must hold a clear one.
+        let edges = |f: &FingerTemplate| {
+            f.field
+                .chunks_exact(2)
+                .filter(|p| p[0].hypot(p[1]) > CLEAR_EDGE)
+                .count()
+        };
         if fingers
             .iter()
-            .any(|f| energy(&f.field) <= 1e-6 * (f.w * f.h) as f64)
+            .any(|f| (edges(f) as f64) < MIN_EDGE_SHARE * (f.w * f.h) as f64)
         {
             return Err(ServoError::Corrupt(
                 "mount check: no edges of the fingers in the strip".into(),

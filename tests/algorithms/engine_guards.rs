@@ -5,8 +5,8 @@
 use eyeinhand::persist::Persist;
 use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, ToolPose};
 use eyeinhand::servo::{
-    EncoderConfig, ReinforceConfig, ReinforceServo, Servo, ServoReport, StepCap, SupervisedConfig,
-    SupervisedServo,
+    EncoderConfig, Guards, ReinforceConfig, ReinforceServo, Servo, ServoReport, StepCap,
+    SupervisedConfig, SupervisedServo,
 };
 use eyeinhand::vision::Preprocessor;
 
@@ -46,6 +46,10 @@ fn a_step_cap_bounds_every_motion_of_the_supervised_loop_and_is_saved() {
     )
     .unwrap();
     let goal = cell.goal_pose();
+    // Taught, it holds the default guards (the envelope, and the mount
+    // check where fingers are in view); without any it saves as before.
+    assert!(!servo.guards().is_empty());
+    *servo.guards_mut() = Guards::new();
     let mut bare = Vec::new();
     servo.save(&mut bare).unwrap();
     let bare = String::from_utf8(bare).unwrap();

@@ -22,7 +22,9 @@
 //! finger each. The two fingers open and close symmetrically along the
 //! line between them, so their mean displacement is the image's shift and
 //! the turn of the line between them is the image's turn; opening and
-//! closing change neither. Normalised correlation of edge orientations
+//! closing change neither to first order (measured: an opening
+//! other than the taught one still reads as a change, see
+//! `docs/results/mount.md`). Normalised correlation of edge orientations
 //! does not see the light's colour, angle or intensity, and the smoothing
 //! and the two-level search leave sensor noise, defocus and soiling with
 //! little to move.

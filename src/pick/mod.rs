@@ -532,7 +532,7 @@ impl<S: SkillServo + Serialize> Picker<S> {
     pub(crate) fn pick_detection<C: Workcell>(
         &self,
         cell: &mut C,
-        skill: &PartSkill,
+        skill: &PartSkill<S>,
         detections: Vec<Detection>,
         chosen: usize,
         observer: &mut dyn Observer,
@@ -613,8 +613,7 @@ impl<S: SkillServo + Serialize> Picker<S> {
         if servo.outcome == Outcome::Converged || close {
             let image = cell.grab().map_err(cell_err)?;
             let clipped = clip.as_mut().map(|c| c.clip(&image));
-            let (mask, _) = skill
-                .servo
+            let (mask, _) = planar
                 .encoder()
                 .observe(clipped.as_ref().unwrap_or(&image))?;
             if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {

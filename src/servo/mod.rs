@@ -6,9 +6,12 @@
 
 pub mod cascade;
 pub mod engine;
+mod envelope;
 mod error;
 pub mod ibvs;
+mod mount;
 mod rl;
+mod safety;
 mod state;
 pub mod supervised;
 
@@ -16,8 +19,10 @@ pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Sta
 pub use engine::observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
 pub use engine::report::{Outcome, ServoReport};
 pub use engine::{Guard, GuardInput, GuardKind, Guards, StepCap};
+pub use envelope::{Envelope, EnvelopeConfig, TaughtRange};
 pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+pub use mount::{MountCheck, MountCheckConfig, MountReading, MountTeaching};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
 pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 pub use rl::{reinforce, reinforce_cascade};

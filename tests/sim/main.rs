@@ -28,6 +28,7 @@ mod grasp;
 mod grasp_verdict;
 mod ibvs;
 mod kinematics;
+mod mount;
 mod pick;
 #[cfg(feature = "record")]
 mod record_mcap;

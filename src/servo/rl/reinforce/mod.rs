@@ -173,6 +173,7 @@ use crate::learn::{
 };
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
+use crate::servo::safety::{coarse_range, default_guards};
 use crate::servo::engine::sweep::Sweep;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::saved_learners;
@@ -287,7 +288,7 @@ impl ReinforceServo {
             config,
             episodes: 0,
             frozen: false,
-            guards: Guards::default(),
+            guards: default_guards(None, coarse_range()?)?,
         })
     }
 
@@ -348,6 +349,17 @@ impl ReinforceServo {
     /// Takes the current view as the goal view: one image, no motion. The
     /// operator shows the goal again after the camera was moved (see the
     /// [module docs](self#when-the-camera-moves)); the tables are kept.
+    ///
+    /// A new goal view is enough when only the goal's image moved: the
+    /// camera's mount shifted or turned a little (a bump of up to 10 mm and
+    /// 0.1 rad per axis, `docs/results/reinforce.md`) and the part's image
+    /// still changes with each motion as it did when taught. Re-teach (a
+    /// new `teach`) when the view of the part itself changed beyond its
+    /// codings: a turn of the camera after which the eigenspace code no
+    /// longer tracks yaw one to one (the cube after a large rotation gave
+    /// false successes, issue 38), another part, another approach height.
+    /// The supervised servos' mount check is taught with their sweep, so
+    /// they are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let state = self.encoder.encode(&image)?;

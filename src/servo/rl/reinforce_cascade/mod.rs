@@ -360,6 +360,7 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;
+use crate::servo::safety::without_mount;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, codings, reached,
@@ -495,6 +496,9 @@ impl ReinforceCascadeServo {
         let goal = *perspective.planar().encoder().goal();
         goal.check_goal()?;
         Decoupling::of(&perspective)?;
+        // The mount check stays with the supervised cascade: a learner
+        // learns on after a new goal view ([`Self::set_goal_view`]).
+        let guards = without_mount(&perspective.guards);
         Ok(Self {
             perspective,
             goal,
@@ -502,7 +506,7 @@ impl ReinforceCascadeServo {
             config,
             episodes: 0,
             frozen: false,
-            guards: Guards::default(),
+            guards,
         })
     }
 
@@ -563,6 +567,17 @@ impl ReinforceCascadeServo {
     /// Takes the current view as the goal view (one image, no motion)
     /// after the camera was moved: the goal state and the perspective
     /// reading's goal features; tables and taught readings are kept.
+    ///
+    /// A new goal view is enough when only the goal's image moved: the
+    /// camera's mount shifted or turned a little (a bump of up to 10 mm and
+    /// 0.1 rad per axis, `docs/results/reinforce.md`) and the part's image
+    /// still changes with each motion as it did when taught. Re-teach (a
+    /// new `teach`) when the view of the part itself changed beyond its
+    /// codings: a turn of the camera after which the eigenspace code no
+    /// longer tracks yaw one to one (the cube after a large rotation gave
+    /// false successes, issue 38), another part, another approach height.
+    /// The supervised servos' mount check is taught with their sweep, so
+    /// they are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let (mask, state) = self.perspective.planar().encoder().observe(&image)?;

@@ -1,0 +1,422 @@
+//! The mount check on the simulated cell (issue 38): the gripper's fingers in
+//! the hand camera's view tell a moved camera from a moved part.
+//!
+//! `cargo run --release --all-features --example mount`: taught at the goal
+//! view of seeded cells (with the images of a sweep over the coarse-start
+//! range), the check reads every image of seeded coarse starts
+//! - under the appearance changes of the robust-default work and with the
+//!   fingers opened and closed (each a false alarm if it fires), and
+//! - with the camera's mount changed by ×0.1, ×0.25, ×0.5 and ×1 of a bump of
+//!   (7, −6, 5) mm and (6°, −6°, 6°) (10.5 mm, 10.4°) and by 20 seeded random
+//!   mounts (each a miss if it does not fire).
+//!
+//! Then each servo (supervised, Q-learning, the six-DOF cascade, IBVS),
+//! taught on the slat's cell under the taught mount, runs seeded starts
+//! under the taught mount and every changed one: how often the run ends
+//! `MountChanged`, and how often it claims `Converged` while `Truth` has the
+//! tool outside 0.5 mm / 0.5° (a false success).
+//!
+//! Prints the tables of `docs/results/mount.md`.
+
+#[path = "support/coarse_start.rs"]
+mod coarse_start;
+
+use coarse_start::{approach, coarse_start};
+use eyeinhand::nalgebra::Point3;
+use eyeinhand::nalgebra::{Isometry3, Vector3};
+use eyeinhand::prelude::*;
+use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
+use eyeinhand::servo::{
+    CascadeConfig, CascadeServo, EncoderConfig, HandCamera, MountCheck, MountCheckConfig, Outcome,
+    Servo, SupervisedConfig, SupervisedServo,
+};
+use eyeinhand::sim::parts::catalogue;
+use eyeinhand::sim::render::{Defocus, RenderConfig, Renderer, SensorNoise, Soiling};
+use eyeinhand::sim::{Cell, Lighting, Scenario, Testbed, Truth, default_camera_mount};
+use rand::{Rng, SeedableRng};
+
+/// Cells (scenario seeds), and coarse starts read in each condition.
+const CELLS: [u64; 3] = [3, 11, 29];
+const STARTS: usize = 8;
+
+/// The large bump: translation in metres and rotation vector in radians, in
+/// the camera frame.
+fn bump(scale: f64) -> Isometry3<f64> {
+    Isometry3::new(
+        Vector3::new(0.007, -0.006, 0.005) * scale,
+        Vector3::new(6f64, -6.0, 6.0).map(f64::to_radians) * scale,
+    )
+}
+
+/// A seeded random mount change: up to 1.5 mm and 1.5° about each axis.
+fn random_change(seed: u64) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut u = |a: f64| rng.random_range(-a..=a);
+    let t = Vector3::new(u(1.5e-3), u(1.5e-3), u(1.5e-3));
+    let r = Vector3::new(u(1.5), u(1.5), u(1.5)).map(f64::to_radians);
+    Isometry3::new(t, r)
+}
+
+fn cell(
+    seed: u64,
+    mount: Isometry3<f64>,
+    lighting: Lighting,
+    render: RenderConfig,
+) -> anyhow::Result<Cell> {
+    let scenario = Scenario::builder()
+        .seed(seed)
+        .camera_mount(mount)
+        .lighting(lighting)
+        .build()?;
+    Ok(Cell::new(Testbed::new(scenario)?, Renderer::new(render)?))
+}
+
+/// The teaching sweep's poses: the goal and the corners of the coarse range.
+fn sweep() -> Vec<Isometry3<f64>> {
+    let mut poses = Vec::new();
+    for (dx, dy) in [(-5e-3, -5e-3), (5e-3, -5e-3), (-5e-3, 5e-3), (5e-3, 5e-3)] {
+        for (dz, th) in [(-15e-3, -12f64), (15e-3, 12.0)] {
+            poses.push(approach(dx, dy, dz, th.to_radians()));
+        }
+    }
+    poses
+}
+
+fn teach(seed: u64) -> anyhow::Result<MountCheck> {
+    let mut c = cell(
+        seed,
+        default_camera_mount(),
+        Lighting::default(),
+        RenderConfig::default(),
+    )?;
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let goal = c.grab()?;
+    let mut teaching = Vec::new();
+    for p in sweep() {
+        Truth::place_tool(c.testbed_mut(), &p)?;
+        teaching.push(c.grab()?);
+    }
+    Ok(MountCheck::teach(
+        &goal,
+        &teaching,
+        MountCheckConfig::default(),
+    )?)
+}
+
+/// How many of the starts' images the check calls changed, and the largest
+/// shift (px) and turn (°) it read.
+fn read(
+    check: &MountCheck,
+    c: &mut Cell,
+    seed: u64,
+    opening: Option<f64>,
+) -> anyhow::Result<(usize, f64, f64, f64)> {
+    let (mut fired, mut shift, mut shift_y, mut turn) = (0, 0f64, 0f64, 0f64);
+    for trial in 0..STARTS {
+        Truth::place_tool(c.testbed_mut(), &coarse_start(seed, trial))?;
+        if let Some(w) = opening {
+            c.testbed_mut().open_gripper(w);
+        }
+        let r = check.measure(&c.grab()?)?;
+        fired += usize::from(r.changed);
+        shift = shift.max(r.shift[0].abs());
+        shift_y = shift_y.max(r.shift[1].abs());
+        turn = turn.max(r.turn.abs().to_degrees());
+    }
+    Ok((fired, shift, shift_y, turn))
+}
+
+fn main() -> anyhow::Result<()> {
+    let checks: Vec<MountCheck> = CELLS.iter().map(|&s| teach(s)).collect::<Result<_, _>>()?;
+    let nominal = Lighting::default();
+    let sensor = RenderConfig::default();
+    let appearances: Vec<(&str, Lighting, RenderConfig, Option<f64>)> = vec![
+        ("nominal", nominal, sensor.clone(), None),
+        (
+            "intensity ×0.5",
+            Lighting {
+                intensity: 0.5,
+                ..nominal
+            },
+            sensor.clone(),
+            None,
+        ),
+        (
+            "intensity ×1.5",
+            Lighting {
+                intensity: 1.5,
+                ..nominal
+            },
+            sensor.clone(),
+            None,
+        ),
+        (
+            "warm light",
+            Lighting {
+                color: [1.0, 0.8, 0.55],
+                ..nominal
+            },
+            sensor.clone(),
+            None,
+        ),
+        (
+            "low light angle",
+            Lighting {
+                direction: Vector3::new(1.0, 0.3, -0.35),
+                ..nominal
+            },
+            sensor.clone(),
+            None,
+        ),
+        (
+            "sensor noise",
+            nominal,
+            RenderConfig {
+                noise: Some(SensorNoise::default()),
+                ..sensor.clone()
+            },
+            None,
+        ),
+        (
+            "defocus 1 px",
+            nominal,
+            RenderConfig {
+                defocus: Some(Defocus { sigma: 1.0 }),
+                ..sensor.clone()
+            },
+            None,
+        ),
+        (
+            "defocus 2 px",
+            nominal,
+            RenderConfig {
+                defocus: Some(Defocus { sigma: 2.0 }),
+                ..sensor.clone()
+            },
+            None,
+        ),
+        (
+            "soiling",
+            nominal,
+            RenderConfig {
+                soiling: Some(Soiling::default()),
+                ..sensor.clone()
+            },
+            None,
+        ),
+        ("fingers closed", nominal, sensor.clone(), Some(0.0)),
+        ("fingers open 30 mm", nominal, sensor.clone(), Some(0.03)),
+        (
+            "fingers fully open",
+            nominal,
+            sensor.clone(),
+            Some(f64::INFINITY),
+        ),
+    ];
+    println!(
+        "| appearance (taught mount) | false alarms | largest x shift read, px | largest y shift read, px | largest turn read, ° |"
+    );
+    println!("|---|---|---|---|---|");
+    let mut alarms = 0;
+    for (name, lighting, render, opening) in appearances {
+        let (mut fired, mut shift, mut shift_y, mut turn) = (0, 0f64, 0f64, 0f64);
+        for (check, &seed) in checks.iter().zip(&CELLS) {
+            let mut c = cell(seed, default_camera_mount(), lighting, render.clone())?;
+            let (f, s, sy, t) = read(check, &mut c, seed, opening)?;
+            fired += f;
+            shift = shift.max(s);
+            shift_y = shift_y.max(sy);
+            turn = turn.max(t);
+        }
+        alarms += fired;
+        println!(
+            "| {name} | {fired} / {} | {shift:.2} | {shift_y:.2} | {turn:.2} |",
+            CELLS.len() * STARTS
+        );
+    }
+    println!();
+    println!(
+        "| mount change | translation, mm | rotation, ° | detected | smallest shift read, px |"
+    );
+    println!("|---|---|---|---|---|");
+    let mut changes: Vec<(String, Isometry3<f64>)> = [0.1, 0.25, 0.5, 1.0]
+        .into_iter()
+        .map(|s| (format!("bump ×{s}"), bump(s)))
+        .collect();
+    changes.extend((0..20).map(|k| (format!("random {k}"), random_change(1000 + k))));
+    let (mut detected, mut total) = (0, 0);
+    for (name, change) in &changes {
+        let (mut fired, mut least) = (0, f64::INFINITY);
+        for (check, &seed) in checks.iter().zip(&CELLS) {
+            let mut c = cell(
+                seed,
+                default_camera_mount() * change,
+                nominal,
+                sensor.clone(),
+            )?;
+            for trial in 0..STARTS {
+                Truth::place_tool(c.testbed_mut(), &coarse_start(seed, trial))?;
+                let r = check.measure(&c.grab()?)?;
+                fired += usize::from(r.changed);
+                least = least.min(r.shift[0].hypot(r.shift[1]));
+            }
+        }
+        detected += fired;
+        total += CELLS.len() * STARTS;
+        println!(
+            "| {name} | {:.2} | {:.2} | {fired} / {} | {least:.2} |",
+            change.translation.vector.norm() * 1e3,
+            change.rotation.angle().to_degrees(),
+            CELLS.len() * STARTS
+        );
+    }
+    println!();
+    println!("false alarms {alarms}; detected {detected} of {total}");
+    println!();
+    servos(&changes)?;
+    Ok(())
+}
+
+/// The slat's cell of the servo runs, under `mount`.
+fn slat_cell(mount: Isometry3<f64>) -> anyhow::Result<Cell> {
+    let scenario = Scenario::builder()
+        .parts(vec![catalogue()[6].clone()])
+        .seed(11)
+        .camera_mount(mount)
+        .build()?;
+    Ok(Cell::new(
+        Testbed::new(scenario)?,
+        Renderer::new(RenderConfig::default())?,
+    ))
+}
+
+/// The slat's top face: the plane IBVS is calibrated for.
+const SLAT_THICKNESS: f64 = 0.004;
+
+/// IBVS's calibration, exact for the taught mount (as `examples/compare.rs`).
+fn true_calibration(testbed: &Testbed) -> anyhow::Result<Calibration> {
+    let q = testbed.joints();
+    let puma = testbed.puma();
+    let hand_eye =
+        puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
+    let camera = testbed.tool_pose() * hand_eye;
+    let part = Truth::part_pose(testbed, testbed.scenario().target)
+        .ok_or_else(|| anyhow::anyhow!("no target"))?;
+    let top = part * Point3::new(0.0, 0.0, SLAT_THICKNESS);
+    let axis = camera.rotation * Vector3::z();
+    let k = testbed.scenario().camera;
+    Ok(Calibration {
+        intrinsics: CameraIntrinsics {
+            fx: k.fx,
+            fy: k.fy,
+            cx: k.cx,
+            cy: k.cy,
+        },
+        hand_eye,
+        goal_depth: (top.z - camera.translation.z) / axis.z,
+    })
+}
+
+/// Seeded starts of the servo runs: ±4 mm, ±10°, at the approach height.
+fn servo_start(seed: u64) -> Isometry3<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    approach(
+        rng.random_range(-4e-3..4e-3),
+        rng.random_range(-4e-3..4e-3),
+        0.0,
+        rng.random_range(-10f64..10.0).to_radians(),
+    )
+}
+
+/// Whether the tool is within 0.5 mm and 0.5° of the goal (the height too
+/// where the servo controls it).
+fn within(cell: &Cell, height: bool) -> bool {
+    let e = Truth::error(cell.testbed());
+    e.translation.xy().norm() <= 0.5e-3
+        && e.yaw.abs() <= 0.5f64.to_radians()
+        && (!height || (e.translation.z + eyeinhand::sim::DEFAULT_APPROACH).abs() <= 0.5e-3)
+}
+
+/// One servo over the taught mount and every change: (runs, within,
+/// mount changed, outside envelope, false successes) per row.
+fn servo_rows<S: Servo>(
+    servo: &mut S,
+    height: bool,
+    changes: &[(String, Isometry3<f64>)],
+) -> anyhow::Result<Vec<[usize; 5]>> {
+    let taught = [("taught mount".to_string(), Isometry3::identity())];
+    let mut rows = Vec::new();
+    for (k, (_, change)) in taught.iter().chain(changes).enumerate() {
+        let mut c = slat_cell(default_camera_mount() * change)?;
+        let mut row = [0; 5];
+        let starts = if k == 0 { 6 } else { 3 };
+        for trial in 0..starts {
+            Truth::place_tool(c.testbed_mut(), &servo_start(100 * k as u64 + trial))?;
+            let report = servo.run(&mut c)?;
+            let ok = within(&c, height);
+            row[0] += 1;
+            row[1] += usize::from(ok);
+            row[2] += usize::from(report.outcome == Outcome::MountChanged);
+            row[3] += usize::from(report.outcome == Outcome::OutsideEnvelope);
+            row[4] += usize::from(report.converged() && !ok);
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+fn servos(changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
+    let mut c = slat_cell(default_camera_mount())?;
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let front = Preprocessor::default;
+    let mut table: Vec<(&str, Vec<[usize; 5]>)> = Vec::new();
+    let mut supervised = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+    table.push(("supervised", servo_rows(&mut supervised, true, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let mut cascade = CascadeServo::teach(&mut c, front(), &CascadeConfig::default())?;
+    table.push(("six-DOF cascade", servo_rows(&mut cascade, true, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let calibration = true_calibration(c.testbed())?;
+    let mut ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
+    table.push(("IBVS", servo_rows(&mut ibvs, false, changes)?));
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let mut rl = ReinforceServo::teach(
+        &mut c,
+        front(),
+        &EncoderConfig::default(),
+        ReinforceConfig::default(),
+    )?;
+    rl.warm_start(&mut c, &WarmStartConfig::default())?;
+    table.push((
+        "Q-learning (learning on)",
+        servo_rows(&mut rl, false, changes)?,
+    ));
+    println!(
+        "| servo | mount | runs | within 0.5 mm / 0.5° | `MountChanged` | `OutsideEnvelope` | false successes |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (name, rows) in &table {
+        let sum = |from: usize| {
+            rows[from..].iter().fold([0; 5], |mut a, r| {
+                a.iter_mut().zip(r).for_each(|(a, r)| *a += r);
+                a
+            })
+        };
+        let groups = [
+            ("taught", rows[..1].iter().fold([0; 5], |_, r| *r)),
+            ("bump ×0.1", rows[1]),
+            ("bump ×0.25", rows[2]),
+            ("bump ×0.5", rows[3]),
+            ("bump ×1", rows[4]),
+            ("20 random", sum(5)),
+        ];
+        for (label, r) in groups {
+            println!(
+                "| {name} | {label} | {} | {} | {} | {} | {} |",
+                r[0], r[1], r[2], r[3], r[4]
+            );
+        }
+    }
+    Ok(())
+}

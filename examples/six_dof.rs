@@ -24,8 +24,12 @@
 //! count.
 //!
 //! `cargo run --release --example six_dof [-- N] [--mount SEED] [--variant supervised|reinforce]
-//! [--part slat3|cube|nut] [--episodes E] [--learn-seed S] [--threads N] [--record PATH]`
-//! (default N = 20, both variants, all three parts; `--learn-seed S` seeds
+//! [--part slat3|cube|nut] [--episodes E] [--learn-seed S] [--seed S] [--scene-seed S]
+//! [--robust] [--threads N] [--record PATH]`
+//! (default N = 20, both variants, all three parts; `--seed S` seeds the
+//! starts (default 7), `--scene-seed S` the scenario (default 100); `--robust` teaches the
+//! supervised cascade with `Outline::Subpixel` and renders with 4 samples a pixel;
+//! `--learn-seed S` seeds
 //! the reinforcement-learning variant's exploration, `ReinforceConfig::seed`,
 //! default 0;
 //! `--mount SEED` changes the camera mount by up to 10 mm and 0.1 rad per
@@ -53,7 +57,7 @@ use eyeinhand::servo::reinforce::{ROTATION, TRANSLATION};
 use eyeinhand::servo::reinforce_cascade::{
     HEIGHT, ReinforceCascadeConfig, ReinforceCascadeServo, TILT_X, TILT_Y,
 };
-use eyeinhand::servo::{LearnerEvent, Observer, ServoReport};
+use eyeinhand::servo::{LearnerEvent, Observer, Outline, ServoReport};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::RenderError;
 use eyeinhand::sim::{DEFAULT_APPROACH, SimError, random_camera_mount, run_batch};
@@ -242,8 +246,8 @@ fn start(rng: &mut impl Rng) -> [f64; 6] {
 }
 
 /// The scene of `part` under `mount`.
-fn scenario(part: &PartSpec, mount: Option<Isometry3<f64>>) -> Result<Scenario> {
-    let mut builder = Scenario::builder().parts(vec![part.clone()]).seed(100);
+fn scenario(part: &PartSpec, mount: Option<Isometry3<f64>>, seed: u64) -> Result<Scenario> {
+    let mut builder = Scenario::builder().parts(vec![part.clone()]).seed(seed);
     if let Some(m) = mount {
         builder = builder.camera_mount(m);
     }
@@ -303,6 +307,8 @@ struct Row {
     teach: usize,
     ok: usize,
     converged: usize,
+    /// Reported converged while the truth was outside tolerance.
+    false_successes: usize,
     grasped: usize,
     images: f64,
     max_images: usize,
@@ -378,7 +384,7 @@ fn run_from<S: Servo + Clone>(
     })
 }
 
-/// Scores `servo` from `trials` seeded starts (seed 7) on `threads` worker
+/// Scores `servo` from `trials` seeded starts (seed `seed`) on `threads` worker
 /// threads, each run on a fresh testbed of `scenario`, so the table is the
 /// same for any thread count; run 0 is drawn and, with a recorder, run once
 /// more with `renderer` to be recorded.
@@ -386,18 +392,19 @@ fn score<S: Servo + Clone + Sync>(
     taught: Taught<'_, S>,
     scenario: &Scenario,
     renderer: &mut Option<Renderer>,
-    (trials, threads): (usize, usize),
+    (trials, threads, seed): (usize, usize, u64),
+    render: &RenderConfig,
     (part, tag): (&str, &str),
     recorder: &mut Option<eyeinhand::record::Recorder>,
 ) -> Result<Row> {
     let servo = taught.servo;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let starts: Vec<[f64; 6]> = (0..trials).map(|_| start(&mut rng)).collect();
     let ran = std::time::Instant::now();
     let runs = run_batch(
         trials,
         threads,
-        &RenderConfig::default(),
+        render,
         |_| Testbed::new(scenario.clone()),
         |trial, cell| run_from(servo, cell, trial, starts[trial]),
     )?;
@@ -479,6 +486,10 @@ fn score<S: Servo + Clone + Sync>(
         teach: taught.teaching_images,
         ok: runs.iter().filter(|r| r.within).count(),
         converged: runs.iter().filter(|r| r.report.converged()).count(),
+        false_successes: runs
+            .iter()
+            .filter(|r| r.report.converged() && !r.within)
+            .count(),
         grasped: runs.iter().filter(|r| r.grasped).count(),
         max_images: images.iter().fold(0.0f64, |a, &b| a.max(b)) as usize,
         images: median(images),
@@ -531,6 +542,14 @@ fn main() -> Result<()> {
         None => vec![6, 0, 17],
     };
     let threads = threads_arg::threads(&mut args)?;
+    let seed: u64 = match flag(&mut args, "--seed")? {
+        Some(s) => s.parse().context("--seed S")?,
+        None => 7,
+    };
+    let scene_seed: u64 = match flag(&mut args, "--scene-seed")? {
+        Some(s) => s.parse().context("--scene-seed S")?,
+        None => 100,
+    };
     let trials: usize = match args.first() {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
@@ -544,21 +563,29 @@ fn main() -> Result<()> {
     std::fs::create_dir_all("out/six_dof")?;
     let tag = if mount.is_some() { "-mount" } else { "" };
     let parts = catalogue();
-    let mut renderer = Some(Renderer::new(RenderConfig::default())?);
+    // `--robust`: the outline placed to a fraction of a pixel and a camera
+    // that integrates its pixels (the README's robust configuration).
+    let robust = args
+        .iter()
+        .position(|a| a == "--robust")
+        .map(|i| args.remove(i));
+    let mut render = RenderConfig::default();
+    let mut cascade = CascadeConfig::default();
+    if robust.is_some() {
+        render.samples = 4;
+        cascade.planar.encoder.outline = Outline::Subpixel;
+    }
+    let mut renderer = Some(Renderer::new(render.clone())?);
     let mut table = Vec::new();
     for index in only {
         let part = parts[index].clone();
-        let here = scenario(&part, None)?;
-        let scored = scenario(&part, mount)?;
+        let here = scenario(&part, None, scene_seed)?;
+        let scored = scenario(&part, mount, scene_seed)?;
         for variant in &variants {
             let taught = std::time::Instant::now();
             let row = if variant == "supervised" {
                 let mut c = cell(&scored, renderer.take().context("renderer")?)?;
-                let servo = CascadeServo::teach(
-                    &mut c,
-                    Preprocessor::default(),
-                    &CascadeConfig::default(),
-                )?;
+                let servo = CascadeServo::teach(&mut c, Preprocessor::default(), &cascade)?;
                 println!(
                     "{} supervised: taught from {} images ({} for x/y/θ/height, orientation by {}) in {:.1} s",
                     part.name,
@@ -577,7 +604,8 @@ fn main() -> Result<()> {
                     },
                     &scored,
                     &mut renderer,
-                    (trials, threads),
+                    (trials, threads, seed),
+                    &render,
                     (&part.name, tag),
                     &mut recorder,
                 )?
@@ -622,7 +650,8 @@ fn main() -> Result<()> {
                     },
                     &scored,
                     &mut renderer,
-                    (trials, threads),
+                    (trials, threads, seed),
+                    &render,
                     (&part.name, tag),
                     &mut recorder,
                 )?
@@ -631,12 +660,20 @@ fn main() -> Result<()> {
         }
     }
     println!(
-        "\nvariant     part          teach  within 0.5 mm/0.5°/0.5°  converged  grasped  median images  max"
+        "\nvariant     part          teach  within 0.5 mm/0.5°/0.5°  converged  false successes  grasped  median images  max"
     );
     for r in table {
         println!(
-            "{:<11} {:<13} {:>5}  {:>12}/{trials:<11} {:>6}/{trials:<3} {:>4}/{trials:<3} {:>6.0} {:>12}",
-            r.variant, r.part, r.teach, r.ok, r.converged, r.grasped, r.images, r.max_images
+            "{:<11} {:<13} {:>5}  {:>12}/{trials:<11} {:>6}/{trials:<3} {:>15}  {:>4}/{trials:<3} {:>6.0} {:>12}",
+            r.variant,
+            r.part,
+            r.teach,
+            r.ok,
+            r.converged,
+            r.false_successes,
+            r.grasped,
+            r.images,
+            r.max_images
         );
     }
     record_arg::finish(recorder)?;

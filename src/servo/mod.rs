@@ -16,6 +16,7 @@ mod report;
 mod saved_learners;
 mod state;
 pub mod supervised;
+mod trust;
 
 pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
 pub use error::ServoError;
@@ -28,6 +29,7 @@ pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
     Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
 };
+pub use trust::{AgreementTeacher, MIN_TRUST_VIEWS, OutlineAgreement, TrustConfig};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

@@ -13,7 +13,7 @@
 //! that. The guard's verdict is the one the run loop's `confirm` gives on
 //! the converged image: `Untrusted` replaces `Converged`.
 //!
-//! `cargo run --release --example honesty [-- N] [--seed S]` (default N = 20,
+//! `cargo run --release --example honesty [-- N] [--seed S] [--verbose]` (default N = 20,
 //! seed 300 for the scenes and the starts).
 
 use anyhow::{Context, Result};
@@ -160,6 +160,13 @@ fn main() -> Result<()> {
         }
         None => 300,
     };
+    // `--verbose`: every converged run's true error and the guard's
+    // reading of its height bias, on stderr.
+    let verbose = args
+        .iter()
+        .position(|a| a == "--verbose")
+        .map(|i| args.remove(i))
+        .is_some();
     let trials: usize = match args.first() {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
@@ -213,8 +220,24 @@ fn main() -> Result<()> {
                 false_before += usize::from(!good);
                 // The guard sees the converged image, as the loop's confirm does.
                 let image = cell.grab()?;
-                let (silhouette, _) = servo.encoder().observe(&image)?;
-                if guard.check(&image, &silhouette).is_some() {
+                let (silhouette, state) = servo.encoder().observe(&image)?;
+                if verbose {
+                    let e = Truth::error(cell.testbed());
+                    let d = match &state {
+                        Some(state) => guard.disagreement(&image, &silhouette, state)?,
+                        None => None,
+                    };
+                    eprintln!(
+                        "{} {}: within {good}, off {:.2} mm x/y, {:.2} mm z, {:.2}°; the outlines disagree by {:?}",
+                        part.name,
+                        a.name,
+                        e.translation.xy().norm() * 1e3,
+                        (e.translation.z + DEFAULT_APPROACH) * 1e3,
+                        e.yaw.to_degrees(),
+                        d
+                    );
+                }
+                if guard.check(&image, &silhouette, state.as_ref()).is_some() {
                     untrusted += 1;
                     refused_good += usize::from(good);
                 } else {

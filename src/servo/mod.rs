@@ -29,7 +29,7 @@ pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
     Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
 };
-pub use trust::{AgreementTeacher, MIN_TRUST_VIEWS, OutlineAgreement, TrustConfig};
+pub use trust::{AgreementTeacher, Disagreement, MIN_TRUST_VIEWS, OutlineAgreement, TrustConfig};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

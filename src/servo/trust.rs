@@ -1,34 +1,44 @@
-//! Honesty under bias: whether a converged reading of the height can be
-//! trusted, from a second reading of the same outline.
+//! Honesty under bias: whether a converged height reading can be trusted,
+//! from other readings of the same silhouette.
 //!
 //! A biased height reading is invisible in the state: a defocused camera
-//! or a changed light moves the thresholded outline outwards by a pixel,
+//! or a changed light moves the outline outwards by a fraction of a pixel,
 //! the area reads larger, and the servo settles, converged by its own
 //! judgement, 1–2 mm too high above the part (the paper's height cue,
 //! §4.2, is the area M₀₀). What can see the bias is a second reading of
-//! the same silhouette that the change does not move: the area inside the
-//! outline placed at each edge's half contrast in linear light
-//! ([`crate::vision::subpixel_area()`]), blind to defocus and to the light's
-//! intensity and angle. At teaching both areas are read from every taught
-//! view; their log ratio
+//! the part's image size that the change moves differently. Two cues, each
+//! a log ratio that a pure change of height leaves nearly constant:
 //!
-//! &nbsp;&nbsp;a = ln(A<sub>thresholded</sub> / A<sub>sub-pixel</sub>)
+//! - **outlines**: a = ln(A<sub>thresholded</sub> / A<sub>sub-pixel</sub>),
+//!   the thresholded area against the area inside the outline placed at
+//!   each edge's half contrast in linear light
+//!   ([`crate::vision::subpixel_area()`]), which defocus and the light's
+//!   intensity do not move;
+//! - **length**: l = ln(L / √A<sub>state</sub>), the silhouette's length
+//!   (the square root of its larger principal second moment, eq. 6–8)
+//!   against the root of the state's area. An outline moved outwards by δ
+//!   grows a long part's area by about 2δ/W of itself (W its width) and
+//!   its length by only 2δ/L, so l drops where the area reads large; for a
+//!   round part both grow alike and the cue sees nothing.
 //!
-//! is fitted as a line in the state's scale change s = √(A / A<sub>goal</sub>) − 1
-//! (the thresholded outline's rim is a larger share of a smaller
-//! silhouette), with the spread σ of its residuals, and the height offset
-//! of each view as a line in s (metres per unit of scale, the slope k).
-//! When the servo judges a view converged, [`OutlineAgreement`] reads a
-//! again: a residual r beyond the taught line means the thresholded area
-//! is off by the factor e<sup>r</sup>, so a height read from it is off by
-//! about k·r/2. Where that exceeds [`TrustConfig::height_bias`] and r lies
-//! beyond [`TrustConfig::spread`] times σ, the convergence is refused as
-//! [`Outcome::Untrusted`].
+//! At teaching both cues are read from every taught view and fitted as
+//! lines in the state's scale change s = √(A / A<sub>goal</sub>) − 1 (the
+//! perspective of the oblique camera and the outline's rim change them a
+//! little with position and height), with the spread σ of their residuals,
+//! and the views' height offsets as a line in s (metres per unit of scale,
+//! the slope k). When the servo judges a view converged,
+//! [`OutlineAgreement`] reads the cues again: a residual r of a about its
+//! line says the thresholded area reads e<sup>r</sup> too large, a
+//! residual r of l that √A reads e<sup>−r</sup> too large against the
+//! length, so the height is off by about k·r/2 or k·r. Where a cue's
+//! residual lies beyond [`TrustConfig::spread`] times its σ (so it is no
+//! taught noise) and implies more than [`TrustConfig::height_bias`], the
+//! convergence is refused as [`Outcome::Untrusted`].
 //!
-//! The check is for a state whose area is the thresholded one
+//! The outlines' cue is for a state whose area is the thresholded one
 //! ([`Outline::Thresholded`]): with [`Outline::Subpixel`] the state's area
-//! *is* the reference the check measures against, and a disagreement then
-//! says that the other reading moved, so it confirms every convergence.
+//! *is* its reference, and a disagreement then says that the other reading
+//! moved. The length cue serves both.
 //!
 //! # Example
 //!
@@ -56,15 +66,16 @@
 //!
 //! cell.place_tool(goal)?;
 //! let sharp = cell.grab()?;
-//! assert_eq!(guard.check(&sharp, &encoder.front_end().silhouette(&sharp)?), None);
+//! let (silhouette, state) = encoder.observe(&sharp)?;
+//! assert_eq!(guard.check(&sharp, &silhouette, state.as_ref()), None);
 //! let blurred = imageops::blur(&sharp, 2.0);
-//! let silhouette = encoder.front_end().silhouette(&blurred)?;
-//! assert_eq!(guard.check(&blurred, &silhouette), Some(Outcome::Untrusted));
+//! let (silhouette, state) = encoder.observe(&blurred)?;
+//! assert_eq!(guard.check(&blurred, &silhouette, state.as_ref()), Some(Outcome::Untrusted));
 //! # Ok::<(), eyeinhand::Error>(())
 //! ```
 
-use super::{Outcome, Outline, ServoError, StateEncoder};
-use crate::vision::{Mask, WhiteBalance, subpixel_area};
+use super::{Outcome, Outline, ServoError, State, StateEncoder};
+use crate::vision::{Mask, Moments, WhiteBalance, subpixel_area};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
 
@@ -109,8 +120,53 @@ impl TrustConfig {
     }
 }
 
-/// The guard of the module docs: the agreement of a silhouette's
-/// thresholded and sub-pixel areas, as taught.
+/// How far a view's readings disagree about the taught lines
+/// ([`OutlineAgreement::disagreement`]), per cue: `[outlines, length]`
+/// (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disagreement {
+    /// Each cue's residual about its taught line, in its taught spreads σ.
+    pub spreads: [f64; 2],
+    /// The height bias, metres, each residual implies for the state's
+    /// height reading, in the sign of the taught height offsets (where the
+    /// reading would leave the tool).
+    pub height_bias: [f64; 2],
+}
+
+/// One cue's taught line in the scale change and its spread.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Cue {
+    /// Intercept and slope.
+    line: [f64; 2],
+    /// The RMS residual of the taught views about the line.
+    sigma: f64,
+}
+
+impl Cue {
+    fn fit(scales: &[f64], values: &[f64]) -> Option<Self> {
+        let line = fit_line(scales, values)?;
+        let n = scales.len() as f64;
+        let sigma = (scales
+            .iter()
+            .zip(values)
+            .map(|(s, v)| (v - line[0] - line[1] * s).powi(2))
+            .sum::<f64>()
+            / (n - 2.0).max(1.0))
+        .sqrt();
+        Some(Self { line, sigma })
+    }
+
+    fn residual(&self, scale: f64, value: f64) -> f64 {
+        value - (self.line[0] + self.line[1] * scale)
+    }
+
+    fn valid(&self) -> bool {
+        self.line.iter().all(|v| v.is_finite()) && self.sigma.is_finite() && self.sigma >= 0.0
+    }
+}
+
+/// The guard of the module docs: the agreement of a converged view's
+/// height reading with the same silhouette's other readings, as taught.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "AgreementData", into = "AgreementData")]
 pub struct OutlineAgreement {
@@ -128,11 +184,10 @@ struct AgreementData {
     balance: Option<WhiteBalance>,
     /// The goal view's area as the state measures it, pixels.
     goal_area: f64,
-    /// The taught line of the log ratio in the scale change: intercept,
-    /// slope.
-    line: [f64; 2],
-    /// The RMS residual of the taught log ratios about the line.
-    sigma: f64,
+    /// ln(thresholded / sub-pixel area) in the scale change.
+    outlines: Cue,
+    /// ln(length / √(state's area)) in the scale change.
+    length: Cue,
     /// Metres of height per unit of scale change.
     height_per_scale: f64,
     config: TrustConfig,
@@ -142,9 +197,8 @@ impl TryFrom<AgreementData> for OutlineAgreement {
     type Error = ServoError;
     fn try_from(data: AgreementData) -> Result<Self, ServoError> {
         data.config.validate()?;
-        let finite = data.line.iter().all(|v| v.is_finite())
-            && data.sigma.is_finite()
-            && data.sigma >= 0.0
+        let finite = data.outlines.valid()
+            && data.length.valid()
             && data.height_per_scale.is_finite()
             && data.height_per_scale != 0.0
             && data.goal_area.is_finite()
@@ -171,23 +225,35 @@ impl From<OutlineAgreement> for AgreementData {
     }
 }
 
-/// The log ratio of the thresholded and the sub-pixel area of
-/// `silhouette` in `image` (balanced first), and the thresholded area;
-/// `None` when either area is empty.
-fn log_ratio(
+/// The cues of one view: its scale change and the two log ratios of the
+/// module docs; `None` when an area or the length is empty.
+fn cues(
     image: &RgbImage,
     silhouette: &Mask,
+    state: &State,
     radius: u32,
     balance: Option<&WhiteBalance>,
-) -> Result<Option<(f64, f64)>, ServoError> {
+    goal_area: f64,
+) -> Result<Option<[f64; 3]>, ServoError> {
     let balanced = balance.and_then(|b| b.apply(image));
     let image = balanced.as_ref().unwrap_or(image);
-    let thresholded = silhouette.count() as f64;
+    let moments = Moments::of(silhouette);
+    let thresholded = moments.area();
     let subpixel = subpixel_area(image, silhouette, radius)?;
-    Ok(
-        (thresholded >= 1.0 && subpixel >= 1.0 && subpixel.is_finite())
-            .then(|| ((thresholded / subpixel).ln(), thresholded)),
-    )
+    let Some((a, b, c)) = moments.central_second() else {
+        return Ok(None);
+    };
+    // The larger principal second moment, per pixel: the squared length.
+    let major = ((a + c) / 2.0 + ((a - c) / 2.0).hypot(b / 2.0)) / thresholded;
+    let read = [thresholded, subpixel, major, state.area];
+    if !read.iter().all(|v| v.is_finite() && *v >= 1.0) {
+        return Ok(None);
+    }
+    Ok(Some([
+        (state.area / goal_area).sqrt() - 1.0,
+        (thresholded / subpixel).ln(),
+        0.5 * (major / state.area).ln(),
+    ]))
 }
 
 impl OutlineAgreement {
@@ -201,92 +267,116 @@ impl OutlineAgreement {
         &self.data.config
     }
 
-    /// The taught spread σ of the outlines' log area ratio about its line.
-    pub fn spread(&self) -> f64 {
-        self.data.sigma
+    /// The taught spreads σ of the two cues about their lines:
+    /// `[outlines, length]`.
+    pub fn spreads(&self) -> [f64; 2] {
+        [self.data.outlines.sigma, self.data.length.sigma]
     }
 
-    /// The height bias, metres, that the outlines' disagreement in
-    /// `image` implies for a height read from the thresholded area of
-    /// `silhouette`, in the sign of the taught height offsets (where the
-    /// reading would end the tool); `None` without a part.
-    pub fn height_bias(
+    /// How far the readings of `silhouette` in `image`, coded as `state`,
+    /// disagree about the taught lines; `None` without a part.
+    pub fn disagreement(
         &self,
         image: &RgbImage,
         silhouette: &Mask,
-    ) -> Result<Option<f64>, ServoError> {
+        state: &State,
+    ) -> Result<Option<Disagreement>, ServoError> {
         let d = &self.data;
-        let Some((ratio, area)) = log_ratio(image, silhouette, d.radius, d.balance.as_ref())?
+        let Some([scale, outlines, length]) = cues(
+            image,
+            silhouette,
+            state,
+            d.radius,
+            d.balance.as_ref(),
+            d.goal_area,
+        )?
         else {
             return Ok(None);
         };
-        let scale = (area / d.goal_area).sqrt() - 1.0;
-        let residual = ratio - (d.line[0] + d.line[1] * scale);
-        // Beyond the taught noise only; within it the reading is as taught.
-        let excess = (residual.abs() - d.config.spread * d.sigma).max(0.0) * residual.signum();
-        Ok(Some(-d.height_per_scale * excess / 2.0))
+        let r = [
+            d.outlines.residual(scale, outlines),
+            d.length.residual(scale, length),
+        ];
+        // The scale the state's area reads too large by, per cue: half the
+        // log area excess over the sub-pixel area; the log excess of √area
+        // over the length.
+        let excess = [r[0] / 2.0, -r[1]];
+        let sigma = self.spreads();
+        Ok(Some(Disagreement {
+            spreads: std::array::from_fn(|k| r[k] / sigma[k].max(f64::MIN_POSITIVE)),
+            height_bias: std::array::from_fn(|k| -d.height_per_scale * excess[k]),
+        }))
     }
 
     /// The guard's verdict on a view the servo judged converged:
-    /// [`Outcome::Untrusted`] where the state's area is the thresholded
-    /// one and the outlines' disagreement implies more height bias than
-    /// [`TrustConfig::height_bias`], or where the view cannot be read
-    /// again; `None` (trusted) otherwise.
-    pub fn check(&self, image: &RgbImage, silhouette: &Mask) -> Option<Outcome> {
-        if self.data.outline != Outline::Thresholded {
-            return None;
-        }
-        match self.height_bias(image, silhouette) {
-            Ok(Some(bias)) if bias.abs() <= self.data.config.height_bias => None,
-            _ => Some(Outcome::Untrusted),
-        }
+    /// [`Outcome::Untrusted`] where a cue disagrees by more than
+    /// [`TrustConfig::spread`] taught spreads and by more height bias than
+    /// [`TrustConfig::height_bias`] (the outlines' cue only for a state
+    /// whose area is the thresholded one), or where the view cannot be
+    /// read again; `None` (trusted) otherwise.
+    pub fn check(
+        &self,
+        image: &RgbImage,
+        silhouette: &Mask,
+        state: Option<&State>,
+    ) -> Option<Outcome> {
+        let c = &self.data.config;
+        let Some(state) = state else {
+            return Some(Outcome::Untrusted);
+        };
+        let Ok(Some(d)) = self.disagreement(image, silhouette, state) else {
+            return Some(Outcome::Untrusted);
+        };
+        let cues = if self.data.outline == Outline::Thresholded {
+            0..2
+        } else {
+            1..2
+        };
+        cues.into_iter()
+            .any(|k| d.spreads[k].abs() > c.spread && d.height_bias[k].abs() > c.height_bias)
+            .then_some(Outcome::Untrusted)
     }
 }
 
 /// Learns an [`OutlineAgreement`] from the taught views of a servo's
-/// teaching sweep: each view's image and its height offset from the goal.
+/// teaching sweep: each view's image, silhouette and state and its height
+/// offset from the goal.
 #[derive(Debug, Clone)]
-pub struct AgreementTeacher {
-    outline: Outline,
-    radius: u32,
-    balance: Option<WhiteBalance>,
-    goal_area: f64,
-    front_end: crate::vision::Preprocessor,
-    /// Per view: scale change, log ratio, height offset.
-    views: Vec<[f64; 3]>,
+pub struct AgreementTeacher<'e> {
+    encoder: &'e StateEncoder,
+    /// Per view: scale change, the two cues, height offset.
+    views: Vec<[f64; 4]>,
 }
 
-impl AgreementTeacher {
+impl<'e> AgreementTeacher<'e> {
     /// A teacher for states of `encoder` (its outline, front end, white
     /// balance and goal view).
-    pub fn new(encoder: &StateEncoder) -> Self {
+    pub fn new(encoder: &'e StateEncoder) -> Self {
         Self {
-            outline: encoder.outline(),
-            radius: encoder.front_end().config().radius,
-            balance: encoder.balance().copied(),
-            goal_area: encoder.goal().area,
-            front_end: encoder.front_end().clone(),
+            encoder,
             views: Vec::new(),
         }
     }
 
     /// Adds one taught view: its image, and its height offset from the
     /// goal, metres (in one sign convention for all views; the guard's
-    /// [`OutlineAgreement::height_bias`] comes back in it). A view without
-    /// a part is skipped.
+    /// [`Disagreement::height_bias`] comes back in it). A view without a
+    /// part is skipped.
     pub fn add(&mut self, image: &RgbImage, height: f64) -> Result<(), ServoError> {
-        let balanced = self.balance.and_then(|b| b.apply(image));
-        let silhouette = self
-            .front_end
-            .silhouette(balanced.as_ref().unwrap_or(image))?;
-        self.add_view(image, &silhouette, height)
+        let (silhouette, state) = self.encoder.observe(image)?;
+        match state {
+            Some(state) => self.add_view(image, &silhouette, &state, height),
+            None => Ok(()),
+        }
     }
 
-    /// [`add`](Self::add) with the silhouette the front end already made.
+    /// [`add`](Self::add) with the silhouette and state the encoder
+    /// already made of `image` ([`StateEncoder::observe`]).
     pub fn add_view(
         &mut self,
         image: &RgbImage,
         silhouette: &Mask,
+        state: &State,
         height: f64,
     ) -> Result<(), ServoError> {
         if !height.is_finite() {
@@ -296,11 +386,16 @@ impl AgreementTeacher {
                 expected: "finite",
             });
         }
-        if let Some((ratio, area)) =
-            log_ratio(image, silhouette, self.radius, self.balance.as_ref())?
-        {
-            self.views
-                .push([(area / self.goal_area).sqrt() - 1.0, ratio, height]);
+        let e = self.encoder;
+        if let Some([scale, outlines, length]) = cues(
+            image,
+            silhouette,
+            state,
+            e.front_end().config().radius,
+            e.balance(),
+            e.goal().area,
+        )? {
+            self.views.push([scale, outlines, length, height]);
         }
         Ok(())
     }
@@ -311,8 +406,7 @@ impl AgreementTeacher {
     }
 
     /// The guard, fitted: [`ServoError::Corrupt`] with fewer than
-    /// [`MIN_TRUST_VIEWS`] views or views that do not vary in scale or
-    /// height.
+    /// [`MIN_TRUST_VIEWS`] views or views that do not vary in scale.
     pub fn finish(self, config: TrustConfig) -> Result<OutlineAgreement, ServoError> {
         config.validate()?;
         if self.views.len() < MIN_TRUST_VIEWS {
@@ -321,35 +415,25 @@ impl AgreementTeacher {
                 self.views.len()
             )));
         }
-        let scales: Vec<f64> = self.views.iter().map(|v| v[0]).collect();
-        let line = fit_line(
-            &scales,
-            &self.views.iter().map(|v| v[1]).collect::<Vec<_>>(),
-        );
-        let height = fit_line(
-            &scales,
-            &self.views.iter().map(|v| v[2]).collect::<Vec<_>>(),
-        );
-        let (Some(line), Some(height)) = (line, height) else {
+        let column = |k: usize| self.views.iter().map(|v| v[k]).collect::<Vec<f64>>();
+        let scales = column(0);
+        let (Some(outlines), Some(length), Some(height)) = (
+            Cue::fit(&scales, &column(1)),
+            Cue::fit(&scales, &column(2)),
+            fit_line(&scales, &column(3)),
+        ) else {
             return Err(ServoError::Corrupt(
                 "outline agreement: the taught views do not vary in scale".into(),
             ));
         };
-        let n = self.views.len() as f64;
-        let sigma = (self
-            .views
-            .iter()
-            .map(|v| (v[1] - line[0] - line[1] * v[0]).powi(2))
-            .sum::<f64>()
-            / (n - 2.0).max(1.0))
-        .sqrt();
+        let e = self.encoder;
         OutlineAgreement::try_from(AgreementData {
-            outline: self.outline,
-            radius: self.radius,
-            balance: self.balance,
-            goal_area: self.goal_area,
-            line,
-            sigma,
+            outline: e.outline(),
+            radius: e.front_end().config().radius,
+            balance: e.balance().copied(),
+            goal_area: e.goal().area,
+            outlines,
+            length,
             height_per_scale: height[1],
             config,
         })
@@ -378,17 +462,22 @@ mod tests {
     use crate::vision::Preprocessor;
     use image::imageops;
 
-    /// The planar cell, an encoder taught at its goal, and a guard taught
-    /// from `views` seeded heights and offsets around it.
-    fn taught(outline: Outline) -> (PlanarCell, StateEncoder, OutlineAgreement) {
+    /// The planar cell at its goal and an encoder taught there.
+    fn cell_and_encoder(outline: Outline) -> (PlanarCell, StateEncoder) {
         let mut cell = PlanarCell::new(PlanarCellConfig::default()).unwrap();
         let config = EncoderConfig {
             outline,
             ..EncoderConfig::default()
         };
         let encoder = StateEncoder::teach(&mut cell, Preprocessor::default(), &config).unwrap();
+        (cell, encoder)
+    }
+
+    /// A guard taught from 12 views around the goal (heights and offsets
+    /// within the servo's taught ranges); the cell back at the goal.
+    fn taught(cell: &mut PlanarCell, encoder: &StateEncoder) -> OutlineAgreement {
         let goal = cell.goal_pose();
-        let mut teacher = AgreementTeacher::new(&encoder);
+        let mut teacher = AgreementTeacher::new(encoder);
         for k in 0..12 {
             let t = f64::from(k);
             let dz = 0.015 * (t * 0.77).sin();
@@ -404,7 +493,7 @@ mod tests {
         assert_eq!(teacher.views(), 12);
         let guard = teacher.finish(TrustConfig::default()).unwrap();
         cell.place_tool(goal).unwrap();
-        (cell, encoder, guard)
+        guard
     }
 
     fn verdict(
@@ -412,52 +501,72 @@ mod tests {
         encoder: &StateEncoder,
         image: &RgbImage,
     ) -> Option<Outcome> {
-        guard.check(image, &encoder.front_end().silhouette(image).unwrap())
+        let (silhouette, state) = encoder.observe(image).unwrap();
+        guard.check(image, &silhouette, state.as_ref())
     }
 
     #[test]
     fn sharp_views_near_the_goal_are_trusted() {
-        let (mut cell, encoder, guard) = taught(Outline::Thresholded);
-        let goal = cell.goal_pose();
-        for (dx, dz) in [(0.0, 0.0), (0.0003, -0.0004), (-0.0002, 0.0003)] {
-            cell.place_tool(ToolPose {
-                x: goal.x + dx,
-                height: goal.height + dz,
-                ..goal
-            })
-            .unwrap();
-            let image = cell.grab().unwrap();
-            assert_eq!(verdict(&guard, &encoder, &image), None, "{dx} {dz}");
+        for outline in [Outline::Thresholded, Outline::Subpixel] {
+            let (mut cell, encoder) = cell_and_encoder(outline);
+            let guard = taught(&mut cell, &encoder);
+            let goal = cell.goal_pose();
+            for (dx, dz) in [(0.0, 0.0), (0.0003, -0.0004), (-0.0002, 0.0003)] {
+                cell.place_tool(ToolPose {
+                    x: goal.x + dx,
+                    height: goal.height + dz,
+                    ..goal
+                })
+                .unwrap();
+                let image = cell.grab().unwrap();
+                assert_eq!(
+                    verdict(&guard, &encoder, &image),
+                    None,
+                    "{outline:?} {dx} {dz}"
+                );
+            }
         }
     }
 
     #[test]
     fn a_defocused_thresholded_reading_is_not_trusted() {
-        let (mut cell, encoder, guard) = taught(Outline::Thresholded);
+        let (mut cell, encoder) = cell_and_encoder(Outline::Thresholded);
+        let guard = taught(&mut cell, &encoder);
         let image = imageops::blur(&cell.grab().unwrap(), 2.0);
-        let silhouette = encoder.front_end().silhouette(&image).unwrap();
-        let bias = guard.height_bias(&image, &silhouette).unwrap().unwrap();
-        assert!(bias.abs() > guard.config().height_bias, "{bias}");
-        assert_eq!(guard.check(&image, &silhouette), Some(Outcome::Untrusted));
+        let (silhouette, state) = encoder.observe(&image).unwrap();
+        let d = guard
+            .disagreement(&image, &silhouette, &state.unwrap())
+            .unwrap()
+            .unwrap();
+        assert!(d.height_bias[0].abs() > guard.config().height_bias, "{d:?}");
+        assert!(d.spreads[0].abs() > guard.config().spread, "{d:?}");
+        assert_eq!(verdict(&guard, &encoder, &image), Some(Outcome::Untrusted));
     }
 
     #[test]
-    fn a_subpixel_reading_is_its_own_reference() {
-        let (mut cell, encoder, guard) = taught(Outline::Subpixel);
+    fn a_defocused_subpixel_reading_is_trusted() {
+        let (mut cell, encoder) = cell_and_encoder(Outline::Subpixel);
+        let guard = taught(&mut cell, &encoder);
         let image = imageops::blur(&cell.grab().unwrap(), 2.0);
         assert_eq!(guard.outline(), Outline::Subpixel);
         assert_eq!(verdict(&guard, &encoder, &image), None);
     }
 
     #[test]
+    fn a_view_without_a_state_is_not_trusted() {
+        let (mut cell, encoder) = cell_and_encoder(Outline::Thresholded);
+        let guard = taught(&mut cell, &encoder);
+        let image = cell.grab().unwrap();
+        let (silhouette, _) = encoder.observe(&image).unwrap();
+        assert_eq!(
+            guard.check(&image, &silhouette, None),
+            Some(Outcome::Untrusted)
+        );
+    }
+
+    #[test]
     fn too_few_or_flat_views_teach_nothing() {
-        let mut cell = PlanarCell::new(PlanarCellConfig::default()).unwrap();
-        let encoder = StateEncoder::teach(
-            &mut cell,
-            Preprocessor::default(),
-            &EncoderConfig::default(),
-        )
-        .unwrap();
+        let (mut cell, encoder) = cell_and_encoder(Outline::Thresholded);
         let image = cell.grab().unwrap();
         let mut teacher = AgreementTeacher::new(&encoder);
         teacher.add(&image, 0.0).unwrap();
@@ -480,12 +589,13 @@ mod tests {
 
     #[test]
     fn a_bad_config_or_saved_value_is_refused() {
-        let (_, _, guard) = taught(Outline::Thresholded);
+        let (mut cell, encoder) = cell_and_encoder(Outline::Thresholded);
+        let guard = taught(&mut cell, &encoder);
         let json = serde_json::to_string(&guard).unwrap();
         let back: OutlineAgreement = serde_json::from_str(&json).unwrap();
         assert_eq!(back, guard);
         let mut data = AgreementData::from(guard.clone());
-        data.sigma = f64::NAN;
+        data.length.sigma = f64::NAN;
         assert!(OutlineAgreement::try_from(data).is_err());
         let mut data = AgreementData::from(guard);
         data.config.spread = -1.0;

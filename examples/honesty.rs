@@ -1,17 +1,16 @@
 //! Honesty under bias: how many runs of the default supervised servo claim
 //! a success they did not reach when the appearance changes after
 //! teaching, with and without the outline-agreement guard
-//! ([`OutlineAgreement`], `src/servo/trust.rs`).
+//! (`servo::OutlineAgreement`, `src/servo/trust.rs`).
 //!
 //! For each part: teach [`SupervisedServo`] with
 //! `SupervisedConfig::default()` under the nominal light and the default
-//! renderer, and teach the guard from a seeded sweep of views around the
-//! goal (heights and offsets within the taught ranges). Then change the
+//! renderer (its teaching sweep teaches the guard too). Then change the
 //! appearance and fine-position from N seeded starts (±5 mm, ±15 mm height,
 //! ±12°). A run is *within* when `Truth` puts it within 0.5 mm in x/y and
 //! height and 0.5° in θ; a *false success* reports `Converged` outside
-//! that. The guard's verdict is the one the run loop's `confirm` gives on
-//! the converged image: `Untrusted` replaces `Converged`.
+//! that. The guard's `Untrusted` replaces `Converged` in the run loop, so
+//! without the guard every `Untrusted` run would have claimed success.
 //!
 //! `cargo run --release --example honesty [-- N] [--seed S] [--verbose]` (default N = 20,
 //! seed 300 for the scenes and the starts).
@@ -19,9 +18,7 @@
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{
-    AgreementTeacher, OutlineAgreement, SupervisedConfig, SupervisedServo, TrustConfig,
-};
+use eyeinhand::servo::{Outcome, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, SensorNoise};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
@@ -127,29 +124,6 @@ fn within(cell: &Cell) -> bool {
         && e.yaw.abs() <= 0.5f64.to_radians()
 }
 
-/// The guard taught from `views` seeded views around the goal.
-fn teach_guard(
-    cell: &mut Cell,
-    servo: &SupervisedServo,
-    config: &SupervisedConfig,
-    rng: &mut impl Rng,
-    views: usize,
-) -> Result<OutlineAgreement> {
-    let mut teacher = AgreementTeacher::new(servo.encoder());
-    for _ in 0..views {
-        let p = [
-            rng.random_range(-1.0..1.0) * config.teach_translation,
-            rng.random_range(-1.0..1.0) * config.teach_translation,
-            rng.random_range(-1.0..1.0) * config.teach_height,
-            rng.random_range(-1.0..1.0) * config.teach_rotation,
-        ];
-        Truth::place_tool(cell.testbed_mut(), &approach(p))?;
-        teacher.add(&cell.grab()?, p[2])?;
-    }
-    Truth::place_tool(cell.testbed_mut(), &approach([0.0; 4]))?;
-    Ok(teacher.finish(TrustConfig::default())?)
-}
-
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let seed: u64 = match args.iter().position(|a| a == "--seed") {
@@ -160,8 +134,8 @@ fn main() -> Result<()> {
         }
         None => 300,
     };
-    // `--verbose`: every converged run's true error and the guard's
-    // reading of its height bias, on stderr.
+    // `--verbose`: every run that claimed success (or would have, without
+    // the guard), its outcome and true error, on stderr.
     let verbose = args
         .iter()
         .position(|a| a == "--verbose")
@@ -193,7 +167,6 @@ fn main() -> Result<()> {
         Truth::place_tool(cell.testbed_mut(), &approach([0.0; 4]))?;
         let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let guard = teach_guard(&mut cell, &servo, &config, &mut rng, 40)?;
         for a in appearances() {
             let mut cell = Cell::new(
                 Testbed::new(scenario(a.lighting)?)?,
@@ -213,35 +186,30 @@ fn main() -> Result<()> {
                 let report = servo.run(&mut cell)?;
                 let good = within(&cell);
                 ok += usize::from(good);
-                if !report.converged() {
+                // Without the guard, its `Untrusted` would have been `Converged`.
+                let claimed = matches!(report.outcome, Outcome::Converged | Outcome::Untrusted);
+                if !claimed {
                     continue;
                 }
                 converged += 1;
                 false_before += usize::from(!good);
-                // The guard sees the converged image, as the loop's confirm does.
-                let image = cell.grab()?;
-                let (silhouette, state) = servo.encoder().observe(&image)?;
-                if verbose {
-                    let e = Truth::error(cell.testbed());
-                    let d = match &state {
-                        Some(state) => guard.disagreement(&image, &silhouette, state)?,
-                        None => None,
-                    };
-                    eprintln!(
-                        "{} {}: within {good}, off {:.2} mm x/y, {:.2} mm z, {:.2}°; the outlines disagree by {:?}",
-                        part.name,
-                        a.name,
-                        e.translation.xy().norm() * 1e3,
-                        (e.translation.z + DEFAULT_APPROACH) * 1e3,
-                        e.yaw.to_degrees(),
-                        d
-                    );
-                }
-                if guard.check(&image, &silhouette, state.as_ref()).is_some() {
+                if report.outcome == Outcome::Untrusted {
                     untrusted += 1;
                     refused_good += usize::from(good);
                 } else {
                     false_after += usize::from(!good);
+                }
+                if verbose {
+                    let e = Truth::error(cell.testbed());
+                    eprintln!(
+                        "{} {}: {}, within {good}, off {:.2} mm x/y, {:.2} mm z, {:.2}°",
+                        part.name,
+                        a.name,
+                        report.outcome,
+                        e.translation.xy().norm() * 1e3,
+                        (e.translation.z + DEFAULT_APPROACH) * 1e3,
+                        e.yaw.to_degrees(),
+                    );
                 }
             }
             println!(

@@ -877,10 +877,12 @@ impl CascadeServo {
             coarse,
             fine,
             near,
+            // The planar stages' honesty guards judge the whole cascade's
+            // convergence too.
+            guards: planar.guards.clone(),
             planar,
             limits: config.limits,
             teaching_images: before + designed,
-            guards: Guards::default(),
         })
     }
 

@@ -42,6 +42,11 @@
 //!   the controller learned over the taught box): its step is halved, down
 //!   to an eighth, until its error keeps its sign from one image to the
 //!   next.
+//! - A convergence whose height reading the silhouette's other readings
+//!   contradict (its thresholded against its sub-pixel area, its length
+//!   against its area, as the teaching views related them) is reported
+//!   [`Outcome::Untrusted`]: the guard [`super::OutlineAgreement`], taught
+//!   from the same views.
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -52,6 +57,7 @@
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::observer::TeachOffset;
+use super::trust::{AgreementTeacher, TrustConfig};
 use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion,
@@ -427,6 +433,8 @@ impl SupervisedServo {
         let mut set = TrainingSet::new(4, 4)?;
         let mut rows = Vec::with_capacity(config.teach_samples);
         let mut sweep = Sweep::new(robot, observer, encoder.teaching_images(), planned);
+        // The same views teach the honesty guard its readings' agreement.
+        let mut trust = AgreementTeacher::new(&encoder);
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -434,7 +442,10 @@ impl SupervisedServo {
                 p[2] * config.teach_height,
                 p[3] * config.teach_rotation,
             );
-            let state = encoder.encode(&sweep.visit(out.to_isometry())?)?;
+            let image = sweep.visit(out.to_isometry())?;
+            let (silhouette, state) = encoder.observe(&image)?;
+            let state = state.ok_or(ServoError::OutOfView)?;
+            trust.add_view(&image, &silhouette, &state, out.translation.z)?;
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -447,8 +458,11 @@ impl SupervisedServo {
             rows.push((x, y));
         }
         sweep.finish()?;
+        let trust = trust.finish(TrustConfig::default())?;
         let images = encoder.teaching_images() + config.teach_samples;
-        Self::fit(encoder, &set, &rows, config, images)
+        let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
+        servo.guards.push(trust);
+        Ok(servo)
     }
 
     fn fit(

@@ -74,6 +74,7 @@
 //! # Ok::<(), eyeinhand::Error>(())
 //! ```
 
+use super::engine::{Guard, GuardInput};
 use super::{Outcome, Outline, ServoError, State, StateEncoder};
 use crate::vision::{Mask, Moments, WhiteBalance, subpixel_area};
 use image::RgbImage;
@@ -335,6 +336,14 @@ impl OutlineAgreement {
         cues.into_iter()
             .any(|k| d.spreads[k].abs() > c.spread && d.height_bias[k].abs() > c.height_bias)
             .then_some(Outcome::Untrusted)
+    }
+}
+
+/// The run loop's honesty check: [`OutlineAgreement::check`] on the
+/// converged view.
+impl Guard for OutlineAgreement {
+    fn confirm(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
+        self.check(input.image, input.silhouette, input.state)
     }
 }
 

@@ -23,6 +23,7 @@ mod coarse_start;
 mod fine_positioning;
 mod fuzz;
 mod grasp;
+mod honesty;
 mod ibvs;
 mod kinematics;
 mod pick;

@@ -95,6 +95,9 @@ macro_rules! guard_kinds {
 guard_kinds! {
     /// A cap on every motion's size ([`StepCap`]).
     StepCap(StepCap),
+    /// A converged height reading checked against the silhouette's other
+    /// readings ([`OutlineAgreement`](crate::servo::OutlineAgreement)).
+    OutlineAgreement(crate::servo::OutlineAgreement),
 }
 
 /// The guards a servo holds, called in the order they were added: the

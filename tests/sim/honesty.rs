@@ -1,0 +1,81 @@
+//! Honesty under bias (issue 37): the supervised servo taught with the
+//! thresholded outline (`Outline::Thresholded`, the height cue a defocus
+//! biases) under the nominal light, then run with the camera defocused by
+//! 2 px (the outline grows and reads as 1–2 mm of height). Its outline-agreement guard (`servo::OutlineAgreement`, learned
+//! in the teaching sweep) must turn every convergence outside tolerance
+//! into `Untrusted` and refuse none in focus. `Truth` only scores.
+
+use crate::coarse_start::approach;
+use eyeinhand::prelude::*;
+use eyeinhand::servo::{EncoderConfig, Outcome, Outline, SupervisedConfig, SupervisedServo};
+use eyeinhand::sim::DEFAULT_APPROACH;
+use eyeinhand::sim::parts::catalogue;
+use eyeinhand::sim::render::Defocus;
+use rand::{Rng, SeedableRng};
+
+fn within(cell: &Cell) -> bool {
+    let e = Truth::error(cell.testbed());
+    e.translation.xy().norm() <= 0.5e-3
+        && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
+        && e.yaw.abs() <= 0.5f64.to_radians()
+}
+
+#[test]
+fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
+    let scenario = Scenario::builder()
+        .parts(vec![catalogue()[0].clone()])
+        .seed(300)
+        .build()
+        .unwrap();
+    let mut cell = Cell::new(
+        Testbed::new(scenario.clone()).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let config = SupervisedConfig {
+        encoder: EncoderConfig {
+            outline: Outline::Thresholded,
+            ..EncoderConfig::default()
+        },
+        ..SupervisedConfig::default()
+    };
+    let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(37);
+    let mut start = |cell: &mut Cell| {
+        let pose = approach(
+            rng.random_range(-5e-3..5e-3),
+            rng.random_range(-5e-3..5e-3),
+            rng.random_range(-15e-3..15e-3),
+            rng.random_range(-12f64..12.0).to_radians(),
+        );
+        Truth::place_tool(cell.testbed_mut(), &pose).unwrap();
+    };
+    for _ in 0..2 {
+        start(&mut cell);
+        let report = servo.run(&mut cell).unwrap();
+        assert_eq!(report.outcome, Outcome::Converged);
+        assert!(within(&cell), "{:?}", Truth::error(cell.testbed()));
+    }
+    let defocused = RenderConfig {
+        defocus: Some(Defocus { sigma: 2.0 }),
+        ..RenderConfig::default()
+    };
+    let mut cell = Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(defocused).unwrap(),
+    );
+    let mut untrusted = 0;
+    for _ in 0..2 {
+        start(&mut cell);
+        let report = servo.run(&mut cell).unwrap();
+        let good = within(&cell);
+        assert!(
+            good || report.outcome != Outcome::Converged,
+            "a false success: {:?}",
+            Truth::error(cell.testbed())
+        );
+        untrusted += usize::from(report.outcome == Outcome::Untrusted);
+    }
+    // The guard had something to refuse: the defocus does bias the height.
+    assert!(untrusted > 0);
+}

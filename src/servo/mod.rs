@@ -200,7 +200,9 @@ pub trait Servo {
     }
 
     /// The checks every run of this servo makes ([`Guards`], saved with
-    /// the model): none by default.
+    /// the model): the honesty guard its teaching learned
+    /// ([`OutlineAgreement`]) for the supervised servo and the cascade,
+    /// none by default for the others.
     fn guards(&self) -> &Guards;
 
     /// The guards, to add one.

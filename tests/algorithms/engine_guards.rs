@@ -5,8 +5,8 @@
 use eyeinhand::persist::Persist;
 use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, ToolPose};
 use eyeinhand::servo::{
-    EncoderConfig, ReinforceConfig, ReinforceServo, Servo, ServoReport, StepCap, SupervisedConfig,
-    SupervisedServo,
+    EncoderConfig, Guards, ReinforceConfig, ReinforceServo, Servo, ServoReport, StepCap,
+    SupervisedConfig, SupervisedServo,
 };
 use eyeinhand::vision::Preprocessor;
 
@@ -46,8 +46,12 @@ fn a_step_cap_bounds_every_motion_of_the_supervised_loop_and_is_saved() {
     )
     .unwrap();
     let goal = cell.goal_pose();
+    let taught = servo.guards().iter().count();
+    assert_eq!(taught, 1, "the honesty guard its teaching sweep learned");
+    let mut unguarded = servo.clone();
+    *unguarded.guards_mut() = Guards::new();
     let mut bare = Vec::new();
-    servo.save(&mut bare).unwrap();
+    unguarded.save(&mut bare).unwrap();
     let bare = String::from_utf8(bare).unwrap();
     assert!(!bare.contains("guards"), "no guards, nothing written");
 
@@ -69,7 +73,7 @@ fn a_step_cap_bounds_every_motion_of_the_supervised_loop_and_is_saved() {
     servo.save(&mut saved).unwrap();
     let loaded = SupervisedServo::load(saved.as_slice()).unwrap();
     assert_eq!(loaded, servo);
-    assert_eq!(loaded.guards().iter().count(), 1);
+    assert_eq!(loaded.guards().iter().count(), taught + 1);
     let legacy = SupervisedServo::load(bare.as_bytes()).unwrap();
     assert!(legacy.guards().is_empty());
 }

@@ -201,8 +201,8 @@ pub trait Servo {
 
     /// The checks every run of this servo makes ([`Guards`], saved with
     /// the model): the honesty guard its teaching learned
-    /// ([`OutlineAgreement`]) for the supervised servo and the cascade,
-    /// none by default for the others.
+    /// ([`OutlineAgreement`]) for the supervised servo and the cascade with
+    /// the thresholded outline, none by default otherwise.
     fn guards(&self) -> &Guards;
 
     /// The guards, to add one.

@@ -42,11 +42,10 @@
 //!   the controller learned over the taught box): its step is halved, down
 //!   to an eighth, until its error keeps its sign from one image to the
 //!   next.
-//! - A convergence whose height reading the silhouette's other readings
-//!   contradict (its thresholded against its sub-pixel area, its length
-//!   against its area, as the teaching views related them) is reported
-//!   [`Outcome::Untrusted`]: the guard [`super::OutlineAgreement`], taught
-//!   from the same views.
+//! - With the thresholded outline, a convergence whose area the
+//!   silhouette's sub-pixel area contradicts (beyond how the teaching views
+//!   related the two) is reported [`Outcome::Untrusted`]: the guard
+//!   [`super::OutlineAgreement`], taught from the same views.
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -59,8 +58,8 @@ use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::observer::TeachOffset;
 use super::trust::{AgreementTeacher, TrustConfig};
 use super::{
-    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
-    StateEncoder, ToolMotion,
+    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, Outline, ServoError,
+    ServoReport, State, StateEncoder, ToolMotion,
 };
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
@@ -460,8 +459,13 @@ impl SupervisedServo {
         sweep.finish()?;
         let trust = trust.finish(TrustConfig::default())?;
         let images = encoder.teaching_images() + config.teach_samples;
+        let thresholded = encoder.outline() == Outline::Thresholded;
         let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
-        servo.guards.push(trust);
+        // With the sub-pixel outline the state's area is the guard's own
+        // reference: nothing to check.
+        if thresholded {
+            servo.guards.push(trust);
+        }
         Ok(servo)
     }
 

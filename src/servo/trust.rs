@@ -1,44 +1,38 @@
 //! Honesty under bias: whether a converged height reading can be trusted,
-//! from other readings of the same silhouette.
+//! from a second reading of the same silhouette.
 //!
 //! A biased height reading is invisible in the state: a defocused camera
-//! or a changed light moves the outline outwards by a fraction of a pixel,
-//! the area reads larger, and the servo settles, converged by its own
-//! judgement, 1–2 mm too high above the part (the paper's height cue,
-//! §4.2, is the area M₀₀). What can see the bias is a second reading of
-//! the part's image size that the change moves differently. Two cues, each
-//! a log ratio that a pure change of height leaves nearly constant:
+//! or a changed light moves the thresholded outline outwards by a fraction
+//! of a pixel, the area reads larger, and the servo settles, converged by
+//! its own judgement, 1–2 mm too high above the part (the paper's height
+//! cue, §4.2, is the area M₀₀). What can see the bias is a second reading
+//! of the same silhouette that the change does not move: the area inside
+//! the outline placed at each edge's half contrast in linear light
+//! ([`crate::vision::subpixel_area()`]), blind to defocus and to the
+//! light's intensity. At teaching both areas are read from every taught
+//! view; their log ratio
 //!
-//! - **outlines**: a = ln(A<sub>thresholded</sub> / A<sub>sub-pixel</sub>),
-//!   the thresholded area against the area inside the outline placed at
-//!   each edge's half contrast in linear light
-//!   ([`crate::vision::subpixel_area()`]), which defocus and the light's
-//!   intensity do not move;
-//! - **length**: l = ln(L / √A<sub>state</sub>), the silhouette's length
-//!   (the square root of its larger principal second moment, eq. 6–8)
-//!   against the root of the state's area. An outline moved outwards by δ
-//!   grows a long part's area by about 2δ/W of itself (W its width) and
-//!   its length by only 2δ/L, so l drops where the area reads large; for a
-//!   round part both grow alike and the cue sees nothing.
+//! &nbsp;&nbsp;a = ln(A<sub>thresholded</sub> / A<sub>sub-pixel</sub>)
 //!
-//! At teaching both cues are read from every taught view and fitted as
-//! lines in the state's scale change s = √(A / A<sub>goal</sub>) − 1 (the
-//! perspective of the oblique camera and the outline's rim change them a
-//! little with position and height), with the spread σ of their residuals,
-//! and the views' height offsets as a line in s (metres per unit of scale,
-//! the slope k). When the servo judges a view converged,
-//! [`OutlineAgreement`] reads the cues again: a residual r of a about its
-//! line says the thresholded area reads e<sup>r</sup> too large, a
-//! residual r of l that √A reads e<sup>−r</sup> too large against the
-//! length, so the height is off by about k·r/2 or k·r. Where a cue's
-//! residual lies beyond [`TrustConfig::spread`] times its σ (so it is no
-//! taught noise) and implies more than [`TrustConfig::height_bias`], the
-//! convergence is refused as [`Outcome::Untrusted`].
+//! is fitted as a line in the state's scale change s = √(A / A<sub>goal</sub>) − 1
+//! (the thresholded outline's rim is a larger share of a smaller
+//! silhouette), with the spread σ of its residuals, and the views' height
+//! offsets as a line in s (metres per unit of scale, the slope k). When
+//! the servo judges a view converged, [`OutlineAgreement`] reads a again:
+//! a residual r about the line says the thresholded area reads
+//! e<sup>r</sup> too large, so the height is off by about k·r/2. Where r
+//! lies beyond [`TrustConfig::spread`] times σ (so it is no taught noise)
+//! and implies more than [`TrustConfig::height_bias`], the convergence is
+//! refused as [`Outcome::Untrusted`].
 //!
-//! The outlines' cue is for a state whose area is the thresholded one
-//! ([`Outline::Thresholded`]): with [`Outline::Subpixel`] the state's area
-//! *is* its reference, and a disagreement then says that the other reading
-//! moved. The length cue serves both.
+//! The check is for a state whose area is the thresholded one
+//! ([`Outline::Thresholded`]), and a servo holds it only then: with
+//! [`Outline::Subpixel`] the state's area *is* its reference. (A second
+//! cue, the silhouette's length against √area, was tried for that case and
+//! dropped: its taught spread was about 0.6 mm of height on the simulated
+//! slat, it caught none of the false successes of
+//! `docs/results/honesty.md`, and on the 160 × 120 planar cell it refused
+//! half of the slat's good runs.)
 //!
 //! # Example
 //!
@@ -76,7 +70,7 @@
 
 use super::engine::{Guard, GuardInput};
 use super::{Outcome, Outline, ServoError, State, StateEncoder};
-use crate::vision::{Mask, Moments, WhiteBalance, subpixel_area};
+use crate::vision::{Mask, WhiteBalance, subpixel_area};
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
 
@@ -121,17 +115,17 @@ impl TrustConfig {
     }
 }
 
-/// How far a view's readings disagree about the taught lines
-/// ([`OutlineAgreement::disagreement`]), per cue: `[outlines, length]`
-/// (see the [module docs](self)).
+/// How far a view's two outlines disagree about the taught line
+/// ([`OutlineAgreement::disagreement`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Disagreement {
-    /// Each cue's residual about its taught line, in its taught spreads σ.
-    pub spreads: [f64; 2],
-    /// The height bias, metres, each residual implies for the state's
-    /// height reading, in the sign of the taught height offsets (where the
-    /// reading would leave the tool).
-    pub height_bias: [f64; 2],
+    /// The log area ratio's residual about the taught line, in taught
+    /// spreads σ.
+    pub spreads: f64,
+    /// The height bias, metres, the residual implies for a height read
+    /// from the thresholded area, in the sign of the taught height offsets
+    /// (where the reading would leave the tool).
+    pub height_bias: f64,
 }
 
 /// One cue's taught line in the scale change and its spread.
@@ -187,8 +181,6 @@ struct AgreementData {
     goal_area: f64,
     /// ln(thresholded / sub-pixel area) in the scale change.
     outlines: Cue,
-    /// ln(length / √(state's area)) in the scale change.
-    length: Cue,
     /// Metres of height per unit of scale change.
     height_per_scale: f64,
     config: TrustConfig,
@@ -199,7 +191,6 @@ impl TryFrom<AgreementData> for OutlineAgreement {
     fn try_from(data: AgreementData) -> Result<Self, ServoError> {
         data.config.validate()?;
         let finite = data.outlines.valid()
-            && data.length.valid()
             && data.height_per_scale.is_finite()
             && data.height_per_scale != 0.0
             && data.goal_area.is_finite()
@@ -226,8 +217,8 @@ impl From<OutlineAgreement> for AgreementData {
     }
 }
 
-/// The cues of one view: its scale change and the two log ratios of the
-/// module docs; `None` when an area or the length is empty.
+/// One view's scale change and log area ratio; `None` when an area is
+/// empty.
 fn cues(
     image: &RgbImage,
     silhouette: &Mask,
@@ -235,25 +226,18 @@ fn cues(
     radius: u32,
     balance: Option<&WhiteBalance>,
     goal_area: f64,
-) -> Result<Option<[f64; 3]>, ServoError> {
+) -> Result<Option<[f64; 2]>, ServoError> {
     let balanced = balance.and_then(|b| b.apply(image));
     let image = balanced.as_ref().unwrap_or(image);
-    let moments = Moments::of(silhouette);
-    let thresholded = moments.area();
+    let thresholded = silhouette.count() as f64;
     let subpixel = subpixel_area(image, silhouette, radius)?;
-    let Some((a, b, c)) = moments.central_second() else {
-        return Ok(None);
-    };
-    // The larger principal second moment, per pixel: the squared length.
-    let major = ((a + c) / 2.0 + ((a - c) / 2.0).hypot(b / 2.0)) / thresholded;
-    let read = [thresholded, subpixel, major, state.area];
+    let read = [thresholded, subpixel, state.area];
     if !read.iter().all(|v| v.is_finite() && *v >= 1.0) {
         return Ok(None);
     }
     Ok(Some([
         (state.area / goal_area).sqrt() - 1.0,
         (thresholded / subpixel).ln(),
-        0.5 * (major / state.area).ln(),
     ]))
 }
 
@@ -268,10 +252,9 @@ impl OutlineAgreement {
         &self.data.config
     }
 
-    /// The taught spreads σ of the two cues about their lines:
-    /// `[outlines, length]`.
-    pub fn spreads(&self) -> [f64; 2] {
-        [self.data.outlines.sigma, self.data.length.sigma]
+    /// The taught spread σ of the log area ratio about its line.
+    pub fn spread(&self) -> f64 {
+        self.data.outlines.sigma
     }
 
     /// How far the readings of `silhouette` in `image`, coded as `state`,
@@ -283,7 +266,7 @@ impl OutlineAgreement {
         state: &State,
     ) -> Result<Option<Disagreement>, ServoError> {
         let d = &self.data;
-        let Some([scale, outlines, length]) = cues(
+        let Some([scale, ratio]) = cues(
             image,
             silhouette,
             state,
@@ -294,33 +277,29 @@ impl OutlineAgreement {
         else {
             return Ok(None);
         };
-        let r = [
-            d.outlines.residual(scale, outlines),
-            d.length.residual(scale, length),
-        ];
-        // The scale the state's area reads too large by, per cue: half the
-        // log area excess over the sub-pixel area; the log excess of √area
-        // over the length.
-        let excess = [r[0] / 2.0, -r[1]];
-        let sigma = self.spreads();
+        let r = d.outlines.residual(scale, ratio);
+        // The scale the thresholded area reads too large by is r/2.
         Ok(Some(Disagreement {
-            spreads: std::array::from_fn(|k| r[k] / sigma[k].max(f64::MIN_POSITIVE)),
-            height_bias: std::array::from_fn(|k| -d.height_per_scale * excess[k]),
+            spreads: r / d.outlines.sigma.max(f64::MIN_POSITIVE),
+            height_bias: -d.height_per_scale * r / 2.0,
         }))
     }
 
     /// The guard's verdict on a view the servo judged converged:
-    /// [`Outcome::Untrusted`] where a cue disagrees by more than
-    /// [`TrustConfig::spread`] taught spreads and by more height bias than
-    /// [`TrustConfig::height_bias`] (the outlines' cue only for a state
-    /// whose area is the thresholded one), or where the view cannot be
-    /// read again; `None` (trusted) otherwise.
+    /// [`Outcome::Untrusted`] where the state's area is the thresholded
+    /// one and the outlines disagree by more than [`TrustConfig::spread`]
+    /// taught spreads and by more height bias than
+    /// [`TrustConfig::height_bias`], or where the view cannot be read
+    /// again; `None` (trusted) otherwise.
     pub fn check(
         &self,
         image: &RgbImage,
         silhouette: &Mask,
         state: Option<&State>,
     ) -> Option<Outcome> {
+        if self.data.outline != Outline::Thresholded {
+            return None;
+        }
         let c = &self.data.config;
         let Some(state) = state else {
             return Some(Outcome::Untrusted);
@@ -328,13 +307,7 @@ impl OutlineAgreement {
         let Ok(Some(d)) = self.disagreement(image, silhouette, state) else {
             return Some(Outcome::Untrusted);
         };
-        let cues = if self.data.outline == Outline::Thresholded {
-            0..2
-        } else {
-            1..2
-        };
-        cues.into_iter()
-            .any(|k| d.spreads[k].abs() > c.spread && d.height_bias[k].abs() > c.height_bias)
+        (d.spreads.abs() > c.spread && d.height_bias.abs() > c.height_bias)
             .then_some(Outcome::Untrusted)
     }
 }
@@ -353,8 +326,8 @@ impl Guard for OutlineAgreement {
 #[derive(Debug, Clone)]
 pub struct AgreementTeacher<'e> {
     encoder: &'e StateEncoder,
-    /// Per view: scale change, the two cues, height offset.
-    views: Vec<[f64; 4]>,
+    /// Per view: scale change, log area ratio, height offset.
+    views: Vec<[f64; 3]>,
 }
 
 impl<'e> AgreementTeacher<'e> {
@@ -396,7 +369,7 @@ impl<'e> AgreementTeacher<'e> {
             });
         }
         let e = self.encoder;
-        if let Some([scale, outlines, length]) = cues(
+        if let Some([scale, ratio]) = cues(
             image,
             silhouette,
             state,
@@ -404,7 +377,7 @@ impl<'e> AgreementTeacher<'e> {
             e.balance(),
             e.goal().area,
         )? {
-            self.views.push([scale, outlines, length, height]);
+            self.views.push([scale, ratio, height]);
         }
         Ok(())
     }
@@ -426,11 +399,9 @@ impl<'e> AgreementTeacher<'e> {
         }
         let column = |k: usize| self.views.iter().map(|v| v[k]).collect::<Vec<f64>>();
         let scales = column(0);
-        let (Some(outlines), Some(length), Some(height)) = (
-            Cue::fit(&scales, &column(1)),
-            Cue::fit(&scales, &column(2)),
-            fit_line(&scales, &column(3)),
-        ) else {
+        let (Some(outlines), Some(height)) =
+            (Cue::fit(&scales, &column(1)), fit_line(&scales, &column(2)))
+        else {
             return Err(ServoError::Corrupt(
                 "outline agreement: the taught views do not vary in scale".into(),
             ));
@@ -442,7 +413,6 @@ impl<'e> AgreementTeacher<'e> {
             balance: e.balance().copied(),
             goal_area: e.goal().area,
             outlines,
-            length,
             height_per_scale: height[1],
             config,
         })
@@ -547,8 +517,8 @@ mod tests {
             .disagreement(&image, &silhouette, &state.unwrap())
             .unwrap()
             .unwrap();
-        assert!(d.height_bias[0].abs() > guard.config().height_bias, "{d:?}");
-        assert!(d.spreads[0].abs() > guard.config().spread, "{d:?}");
+        assert!(d.height_bias.abs() > guard.config().height_bias, "{d:?}");
+        assert!(d.spreads.abs() > guard.config().spread, "{d:?}");
         assert_eq!(verdict(&guard, &encoder, &image), Some(Outcome::Untrusted));
     }
 
@@ -604,7 +574,7 @@ mod tests {
         let back: OutlineAgreement = serde_json::from_str(&json).unwrap();
         assert_eq!(back, guard);
         let mut data = AgreementData::from(guard.clone());
-        data.length.sigma = f64::NAN;
+        data.outlines.sigma = f64::NAN;
         assert!(OutlineAgreement::try_from(data).is_err());
         let mut data = AgreementData::from(guard);
         data.config.spread = -1.0;

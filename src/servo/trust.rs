@@ -36,7 +36,7 @@
 //!
 //! # Example
 //!
-//! Taught on the simulator-free planar cell from a few views around the
+//! Taught on the simulator-free planar cell from 12 views around the
 //! goal; at the goal, a sharp image is trusted and a defocused one, whose
 //! thresholded outline has grown, is not.
 //!
@@ -52,8 +52,16 @@
 //! let goal = cell.goal_pose();
 //! let encoder = StateEncoder::teach(&mut cell, Preprocessor::default(), &EncoderConfig::default())?;
 //! let mut teacher = AgreementTeacher::new(&encoder);
-//! for dz in [-0.012, -0.006, 0.0, 0.006, 0.012] {
-//!     cell.place_tool(ToolPose { height: goal.height + dz, ..goal })?;
+//! // Views around the goal, as a servo's teaching sweep visits them.
+//! for k in 0..12 {
+//!     let t = f64::from(k);
+//!     let dz = 0.015 * (t * 0.77).sin();
+//!     cell.place_tool(ToolPose {
+//!         x: goal.x + 0.004 * (t * 1.3).cos(),
+//!         y: goal.y + 0.004 * (t * 2.1).sin(),
+//!         height: goal.height + dz,
+//!         angle: 0.2 * (t * 0.5).sin(),
+//!     })?;
 //!     teacher.add(&cell.grab()?, dz)?;
 //! }
 //! let guard = teacher.finish(TrustConfig::default())?;
@@ -65,7 +73,7 @@
 //! let blurred = imageops::blur(&sharp, 2.0);
 //! let (silhouette, state) = encoder.observe(&blurred)?;
 //! assert_eq!(guard.check(&blurred, &silhouette, state.as_ref()), Some(Outcome::Untrusted));
-//! # Ok::<(), eyeinhand::Error>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use super::engine::{Guard, GuardInput};

@@ -160,340 +160,26 @@ use super::{
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
 use crate::persist::{self, Persist, PersistError};
-use crate::vision::{Mask, Moments, Preprocessor};
+use crate::vision::{Mask, Moments, Preprocessor, Target};
 use image::RgbImage;
 use nalgebra::{DMatrix, Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Columns and rows of the texture grid.
-const GRID: (usize, usize) = (4, 3);
-/// Pixels around the silhouette left out of the texture measure.
-const TEXTURE_MARGIN: usize = 4;
-/// Number of perspective features: centroid (2), √area, seven normalised
-/// central moments, and the texture grid.
-const FEATURES: usize = 10 + GRID.0 * GRID.1;
+mod config;
+mod features;
+mod perspective;
+mod report;
+mod stage;
 
-/// The perspective features of one image (see the [module docs](self)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PerspectiveFeatures {
-    /// Centroid x, y and √area of the silhouette (pixels), its normalised
-    /// central moments η₂₀, η₁₁, η₀₂, η₃₀, η₂₁, η₁₂, η₀₃, then the
-    /// log mean grey-level gradient of the table in each cell of a 4 × 3
-    /// grid (row-major), relative to the mean over the cells.
-    pub values: Vec<f64>,
-}
-
-impl PerspectiveFeatures {
-    /// The features of `image` with the part's silhouette `mask`; `None`
-    /// without a part, or when the images differ in size.
-    pub fn of(image: &RgbImage, mask: &Mask) -> Option<Self> {
-        let (w, h) = (mask.width() as usize, mask.height() as usize);
-        if image.width() as usize != w || image.height() as usize != h || w < 3 || h < 3 {
-            return None;
-        }
-        let m = Moments::of(mask);
-        let c = m.centroid()?;
-        let area = m.area();
-        let data = mask.as_slice();
-        // Central moments up to the third order.
-        let mut mu = [[0.0f64; 4]; 4];
-        for (i, _) in data.iter().enumerate().filter(|(_, v)| **v != 0) {
-            let x = (i % w) as f64 - c.x;
-            let y = (i / w) as f64 - c.y;
-            let (x2, y2) = (x * x, y * y);
-            mu[2][0] += x2;
-            mu[1][1] += x * y;
-            mu[0][2] += y2;
-            mu[3][0] += x2 * x;
-            mu[2][1] += x2 * y;
-            mu[1][2] += x * y2;
-            mu[0][3] += y2 * y;
-        }
-        let mut values = Vec::with_capacity(FEATURES);
-        values.extend([c.x, c.y, area.sqrt()]);
-        for (p, q) in [(2, 0), (1, 1), (0, 2), (3, 0), (2, 1), (1, 2), (0, 3)] {
-            values.push(mu[p][q] / area.powf(1.0 + (p + q) as f64 / 2.0));
-        }
-        values.extend(texture(image, mask)?);
-        values
-            .iter()
-            .all(|v| v.is_finite())
-            .then_some(Self { values })
-    }
-}
-
-/// The silhouette grown by [`TEXTURE_MARGIN`] pixels (separable max).
-fn grown(mask: &Mask) -> Vec<bool> {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let d = mask.as_slice();
-    let r = TEXTURE_MARGIN;
-    let mut rows = vec![false; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
-            rows[y * w + x] = (lo..=hi).any(|u| d[y * w + u] != 0);
-        }
-    }
-    let mut out = vec![false; w * h];
-    for y in 0..h {
-        let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
-        for x in 0..w {
-            out[y * w + x] = (lo..=hi).any(|v| rows[v * w + x]);
-        }
-    }
-    out
-}
-
-/// Log mean gradient magnitude over mean grey level per grid cell, away
-/// from the silhouette, relative to the mean over the cells; `None` when a
-/// cell has no table left in it.
-fn texture(image: &RgbImage, mask: &Mask) -> Option<Vec<f64>> {
-    let (w, h) = (image.width() as usize, image.height() as usize);
-    let grey: Vec<f64> = image
-        .pixels()
-        .map(|p| p.0.iter().map(|&v| f64::from(v)).sum())
-        .collect();
-    let part = grown(mask);
-    let cells = GRID.0 * GRID.1;
-    let (mut gradient, mut level) = (vec![0.0; cells], vec![0.0; cells]);
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let i = y * w + x;
-            if part[i] {
-                continue;
-            }
-            let gx = grey[i + 1] - grey[i - 1];
-            let gy = grey[i + w] - grey[i - w];
-            let k = (y * GRID.1 / h) * GRID.0 + x * GRID.0 / w;
-            gradient[k] += (gx * gx + gy * gy).sqrt();
-            level[k] += grey[i];
-        }
-    }
-    let logs = gradient
-        .iter()
-        .zip(&level)
-        .map(|(g, l)| (*g > 0.0 && *l > 0.0).then(|| (g / l).ln()))
-        .collect::<Option<Vec<f64>>>()?;
-    let mean = logs.iter().sum::<f64>() / cells as f64;
-    Some(logs.into_iter().map(|v| v - mean).collect())
-}
-
-/// The four stages of Fig. 10, in their order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Stage {
-    /// r<sub>x</sub>, r<sub>y</sub>: the view from the goal's perspective
-    /// (a → b).
-    Perspective,
-    /// x and y (b → c).
-    Translation,
-    /// θ about the tool axis (c → d).
-    Rotation,
-    /// z, the height over the table (d → e).
-    Height,
-}
-
-impl Stage {
-    /// All four, in the order of Fig. 10.
-    pub const ALL: [Stage; 4] = [
-        Stage::Perspective,
-        Stage::Translation,
-        Stage::Rotation,
-        Stage::Height,
-    ];
-
-    /// The stage's name in reports (`"perspective"`, `"x/y"`, `"θ"`,
-    /// `"height"`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Perspective => "perspective",
-            Stage::Translation => "x/y",
-            Stage::Rotation => "θ",
-            Stage::Height => "height",
-        }
-    }
-}
-
-impl std::fmt::Display for Stage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// What a taught cascade does at run time (saved with it). The x/y, θ and
-/// height stages keep the planar servo's own [`super::ServoLimits`]
-/// (tolerance, step clamp, range margin); its image budget is replaced by
-/// [`max_images`](Self::max_images).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CascadeLimits {
-    /// The perspective stage is at its goal when the remaining tilt its
-    /// fine model reads is within this about each of the tool's x and y
-    /// axes, radians. Default 0.2°.
-    pub tilt_tolerance: f64,
-    /// Away from the fine model's range, the perspective stage acts while
-    /// the coarse model reads more tilt than this (radians) and hands over
-    /// to x/y otherwise. Default 1°.
-    pub coarse_tilt_tolerance: f64,
-    /// The largest r<sub>x</sub> and r<sub>y</sub> commanded in one step,
-    /// radians. Default 9° (the taught range).
-    pub max_tilt_step: f64,
-    /// How far beyond the taught range of each projected tilt input, as a
-    /// fraction of its width, a view may lie before the run stops with
-    /// [`Outcome::OutOfRange`]. Default 0.5.
-    pub range_margin: f64,
-    /// Most images per run, all stages together, at most
-    /// [`MAX_RUN_IMAGES`](super::MAX_RUN_IMAGES). Default 30.
-    pub max_images: usize,
-}
-
-impl Default for CascadeLimits {
-    fn default() -> Self {
-        Self {
-            tilt_tolerance: 0.2f64.to_radians(),
-            coarse_tilt_tolerance: 0.8f64.to_radians(),
-            max_tilt_step: 9f64.to_radians(),
-            range_margin: 0.5,
-            max_images: 30,
-        }
-    }
-}
-
-impl CascadeLimits {
-    fn validate(&self) -> Result<(), ServoError> {
-        for (name, v) in [
-            ("tilt_tolerance", self.tilt_tolerance),
-            ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
-            ("max_tilt_step", self.max_tilt_step),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value: v,
-                    expected: "finite and > 0",
-                });
-            }
-        }
-        if !(self.range_margin.is_finite() && self.range_margin >= 0.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "range_margin",
-                value: self.range_margin,
-                expected: "finite and >= 0",
-            });
-        }
-        if !(2..=super::MAX_RUN_IMAGES).contains(&self.max_images) {
-            return Err(ServoError::InvalidConfig {
-                name: "max_images",
-                value: self.max_images as f64,
-                expected: "in [2, MAX_RUN_IMAGES]",
-            });
-        }
-        Ok(())
-    }
-}
-
-/// How to teach a [`CascadeServo`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct CascadeConfig {
-    /// The x/y, θ and height stages (the planar servo, taught with the
-    /// gripper perpendicular). Default [`SupervisedConfig::default`] with
-    /// the goal tolerance widened to 0.15 mm, 0.15 mm in height and 0.15°:
-    /// a residual tilt within its own tolerance moves the view by about as
-    /// much as 0.1 mm, so the planar default of 0.1 mm chases it (measured
-    /// after a camera-mount change: up to a fifth of the runs then end
-    /// unconverged at 30 images, 0.1 mm from the goal).
-    pub planar: SupervisedConfig,
-    /// Largest tilt taught about the tool's x and y axes, radians.
-    /// Default 9°.
-    pub teach_tilt: f64,
-    /// Perturbations of the perspective stage's coarse six-dimensional
-    /// design over the whole taught range, at least 16. Default 50.
-    pub teach_samples: usize,
-    /// Perturbations of its fine design, at least 16. Default 50 (with the
-    /// coarse design and the planar servo's 61 images for a long part, or
-    /// 97 with a rotation sweep, at most 200 images per part).
-    pub fine_samples: usize,
-    /// The fine design's ranges as a fraction of the coarse ones, in
-    /// (0, 1). Default 0.2 (±1.8° of tilt, ±1.2 mm, ±3.6 mm in height,
-    /// ±3°).
-    pub fine_scale: f64,
-    /// Seed of the design's shift. Default 0.
-    pub seed: u64,
-    /// Ridge of the projection, relative to the mean diagonal of the
-    /// standardised normal matrix. Default 1e-3.
-    pub ridge: f64,
-    /// Linguistic terms per input of the perspective controller, at least
-    /// the order. Default 3.
-    pub terms: usize,
-    /// B-spline order of the perspective controller. Default 2.
-    pub order: usize,
-    /// Run-time limits. Default [`CascadeLimits::default`].
-    pub limits: CascadeLimits,
-}
-
-impl Default for CascadeConfig {
-    fn default() -> Self {
-        let mut planar = SupervisedConfig::default();
-        planar.limits.tolerance = GoalTolerance {
-            translation: 0.15e-3,
-            height: 0.15e-3,
-            rotation: 0.15f64.to_radians(),
-        };
-        Self {
-            planar,
-            teach_tilt: 9f64.to_radians(),
-            teach_samples: 50,
-            fine_samples: 50,
-            fine_scale: 0.12,
-            seed: 0,
-            ridge: 1e-3,
-            terms: 3,
-            order: 2,
-            limits: CascadeLimits::default(),
-        }
-    }
-}
-
-impl CascadeConfig {
-    fn validate(&self) -> Result<(), ServoError> {
-        if !(self.teach_tilt.is_finite() && self.teach_tilt > 0.0 && self.teach_tilt < 0.5) {
-            return Err(ServoError::InvalidConfig {
-                name: "teach_tilt",
-                value: self.teach_tilt,
-                expected: "in (0, 0.5) rad",
-            });
-        }
-        for (name, n) in [
-            ("teach_samples", self.teach_samples),
-            ("fine_samples", self.fine_samples),
-        ] {
-            if !(16..=10_000).contains(&n) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value: n as f64,
-                    expected: "in [16, 10000]",
-                });
-            }
-        }
-        if !(self.fine_scale > 0.0 && self.fine_scale < 1.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "fine_scale",
-                value: self.fine_scale,
-                expected: "in (0, 1)",
-            });
-        }
-        if !(self.ridge.is_finite() && self.ridge >= 0.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "ridge",
-                value: self.ridge,
-                expected: "finite and >= 0",
-            });
-        }
-        self.limits.validate()
-    }
-}
+pub use config::*;
+pub use features::*;
+pub(crate) use perspective::*;
+pub use report::*;
+pub use stage::*;
 
 /// `n` points of a 6-D Halton design in [−1, 1]⁶, shifted by `seed`.
 fn design(n: usize, seed: u64) -> Vec<[f64; 6]> {
-    super::design::halton(n, seed, 0xD1B5_4A32_D192_ED03)
+    super::engine::design::halton(n, seed, 0xD1B5_4A32_D192_ED03)
 }
 
 /// The pose of a perturbation in the goal's tool frame:
@@ -516,232 +202,9 @@ fn tilt(r: [f64; 2]) -> ToolMotion {
     }
 }
 
-/// The taught perspective stage: goal features, standardisation,
-/// projection and fuzzy controller.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Perspective {
-    goal: Vec<f64>,
-    scale: Vec<f64>,
-    /// 2 × FEATURES, row-major: projection of the standardised feature
-    /// difference onto the tilt estimate (radians).
-    projection: Vec<f64>,
-    controller: FuzzyController,
-    bias: [f64; 2],
-    range: [(f64, f64); 2],
-}
-
-/// A tilt reading (the remaining correction about the tool's x and y
-/// axes, radians) and the model that gave it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum TiltReading {
-    /// The fine model's, near the goal.
-    Fine([f64; 2]),
-    /// The coarse model's, elsewhere.
-    Coarse([f64; 2]),
-}
-
-/// Why a view gives no tilt reading.
-enum Reading {
-    Tilt([f64; 2]),
-    Refused(Outcome),
-}
-
-impl Perspective {
-    fn project(&self, f: &PerspectiveFeatures) -> [f64; 2] {
-        std::array::from_fn(|k| {
-            (0..FEATURES)
-                .map(|j| {
-                    self.projection[k * FEATURES + j] * (f.values[j] - self.goal[j]) / self.scale[j]
-                })
-                .sum()
-        })
-    }
-
-    /// The remaining tilt correction of a view (radians), or the outcome
-    /// that forbids reading one.
-    fn read(&self, f: &PerspectiveFeatures, margin: f64) -> Result<Reading, ServoError> {
-        let p = self.project(f);
-        let mut x = [0.0; 2];
-        for i in 0..2 {
-            let (lo, hi) = self.range[i];
-            let m = margin * (hi - lo);
-            if !(p[i] >= lo - m && p[i] <= hi + m) {
-                return Ok(Reading::Refused(Outcome::OutOfRange));
-            }
-            x[i] = p[i].clamp(lo, hi);
-        }
-        let mut u = [0.0; 2];
-        self.controller.evaluate_into(&x, &mut u)?;
-        Ok(Reading::Tilt([u[0] - self.bias[0], u[1] - self.bias[1]]))
-    }
-
-    /// Fits the stage to (features, tilt correction) pairs.
-    fn fit(
-        goal: PerspectiveFeatures,
-        rows: &[(PerspectiveFeatures, [f64; 2])],
-        config: &CascadeConfig,
-    ) -> Result<Self, ServoError> {
-        let n = rows.len();
-        if n < 16 {
-            return Err(ServoError::OutOfView);
-        }
-        let goal = goal.values;
-        let scale: Vec<f64> = (0..FEATURES)
-            .map(|j| {
-                let ss: f64 = rows
-                    .iter()
-                    .map(|(f, _)| (f.values[j] - goal[j]).powi(2))
-                    .sum();
-                let s = (ss / n as f64).sqrt();
-                if s > 1e-12 { s } else { 1.0 }
-            })
-            .collect();
-        // Ridge least squares with an intercept (dropped afterwards, so
-        // the goal view projects to zero).
-        let d = FEATURES + 1;
-        let a = DMatrix::from_fn(n, d, |r, c| {
-            if c == FEATURES {
-                1.0
-            } else {
-                (rows[r].0.values[c] - goal[c]) / scale[c]
-            }
-        });
-        let b = DMatrix::from_fn(n, 2, |r, c| rows[r].1[c]);
-        let mut ata = a.transpose() * &a;
-        let mean_diag = (0..d).map(|i| ata[(i, i)]).sum::<f64>() / d as f64;
-        for i in 0..FEATURES {
-            ata[(i, i)] += config.ridge * mean_diag;
-        }
-        let atb = a.transpose() * &b;
-        let sol = ata
-            .cholesky()
-            .ok_or_else(|| ServoError::Corrupt("perspective projection is singular".into()))?
-            .solve(&atb);
-        let projection: Vec<f64> = (0..2)
-            .flat_map(|k| (0..FEATURES).map(move |j| (k, j)))
-            .map(|(k, j)| sol[(j, k)])
-            .collect();
-        if !projection.iter().all(|v| v.is_finite()) {
-            return Err(ServoError::Corrupt(
-                "perspective projection not finite".into(),
-            ));
-        }
-        let project = |f: &PerspectiveFeatures| -> [f64; 2] {
-            std::array::from_fn(|k| {
-                (0..FEATURES)
-                    .map(|j| projection[k * FEATURES + j] * (f.values[j] - goal[j]) / scale[j])
-                    .sum()
-            })
-        };
-        let projected: Vec<[f64; 2]> = rows.iter().map(|(f, _)| project(f)).collect();
-        let range: [(f64, f64); 2] = std::array::from_fn(|i| {
-            let (lo, hi) = projected
-                .iter()
-                .fold((0.0f64, 0.0f64), |(lo, hi), p| (lo.min(p[i]), hi.max(p[i])));
-            if hi - lo > f64::EPSILON {
-                (lo, hi)
-            } else {
-                (lo - 0.5, hi + 0.5)
-            }
-        });
-        let bases = range
-            .iter()
-            .map(|&(lo, hi)| BSplineBasis::with_order(config.order, lo, hi, config.terms))
-            .collect::<Result<Vec<_>, _>>()?;
-        let mut controller = FuzzyController::new(bases, 2)?;
-        let mut set = TrainingSet::new(2, 2)?;
-        for (p, (_, y)) in projected.iter().zip(rows) {
-            set.push(p, y)?;
-        }
-        controller.fit_least_squares(
-            &set,
-            &LeastSquaresConfig {
-                ridge: 1e-6,
-                ..LeastSquaresConfig::default()
-            },
-        )?;
-        let mut bias = [0.0; 2];
-        controller.evaluate_into(&[0.0; 2], &mut bias)?;
-        Ok(Self {
-            goal,
-            scale,
-            projection,
-            controller,
-            bias,
-            range,
-        })
-    }
-
-    fn validate(&self) -> Result<(), ServoError> {
-        let corrupt = |why: &str| Err(ServoError::Corrupt(why.to_owned()));
-        if self.goal.len() != FEATURES
-            || self.scale.len() != FEATURES
-            || self.projection.len() != 2 * FEATURES
-        {
-            return corrupt("perspective stage: wrong number of features");
-        }
-        if self.controller.input_count() != 2 || self.controller.output_count() != 2 {
-            return corrupt("perspective controller must have 2 inputs and 2 outputs");
-        }
-        let finite = self
-            .goal
-            .iter()
-            .chain(&self.projection)
-            .chain(&self.bias)
-            .all(|v| v.is_finite());
-        let scales = self.scale.iter().all(|s| s.is_finite() && *s > 0.0);
-        let ranges = self
-            .range
-            .iter()
-            .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi);
-        if !(finite && scales && ranges) {
-            return corrupt("perspective stage not finite or ranges not ordered");
-        }
-        Ok(())
-    }
-}
-
-/// What one cascade run did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CascadeReport {
-    /// The run as one servo run: outcome, images, motions, last state,
-    /// largest steps.
-    pub servo: ServoReport,
-    /// For each image, the stage that was active on it (the first stage of
-    /// Fig. 10 not at its goal); `None` for an image that ended the run.
-    pub trace: Vec<Option<Stage>>,
-    /// The remaining tilt the last image read (about the tool's x and y
-    /// axes, radians), where it could be read.
-    pub last_tilt: Option<[f64; 2]>,
-}
-
-impl CascadeReport {
-    /// Whether every stage ended at its goal ([`Outcome::Converged`]).
-    pub fn converged(&self) -> bool {
-        self.servo.converged()
-    }
-
-    /// Images on which `stage` was the active one.
-    pub fn images_in(&self, stage: Stage) -> usize {
-        self.trace.iter().filter(|s| **s == Some(stage)).count()
-    }
-
-    /// How often a stage became active again after a later one had acted
-    /// (the re-checks of §6.1 that found work).
-    pub fn reactivations(&self) -> usize {
-        self.trace
-            .iter()
-            .flatten()
-            .collect::<Vec<_>>()
-            .windows(2)
-            .filter(|w| w[1] < w[0])
-            .count()
-    }
-}
-
 /// The taught six-DOF cascade (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "CascadeData", into = "CascadeData")]
+#[serde(try_from = "CascadeData")]
 pub struct CascadeServo {
     coarse: Perspective,
     fine: Perspective,
@@ -752,10 +215,12 @@ pub struct CascadeServo {
     limits: CascadeLimits,
     teaching_images: usize,
     /// The checks of every run.
-    pub(super) guards: Guards,
+    #[serde(skip_serializing_if = "Guards::is_empty")]
+    pub(crate) guards: Guards,
 }
 
-#[derive(Serialize, Deserialize)]
+/// The saved form, checked before it becomes a servo.
+#[derive(Deserialize)]
 struct CascadeData {
     coarse: Perspective,
     fine: Perspective,
@@ -765,20 +230,6 @@ struct CascadeData {
     teaching_images: usize,
     #[serde(default, skip_serializing_if = "Guards::is_empty")]
     guards: Guards,
-}
-
-impl From<CascadeServo> for CascadeData {
-    fn from(s: CascadeServo) -> Self {
-        CascadeData {
-            coarse: s.coarse,
-            fine: s.fine,
-            near: s.near,
-            planar: s.planar,
-            limits: s.limits,
-            teaching_images: s.teaching_images,
-            guards: s.guards,
-        }
-    }
 }
 
 impl TryFrom<CascadeData> for CascadeServo {
@@ -889,6 +340,12 @@ impl CascadeServo {
     /// The planar servo of the x/y, θ and height stages.
     pub fn planar(&self) -> &SupervisedServo {
         &self.planar
+    }
+
+    /// Selects the target silhouette by `target` from now on, for every
+    /// stage (see [`StateEncoder::set_target`](super::StateEncoder::set_target)).
+    pub fn set_target(&mut self, target: Target) -> Result<(), ServoError> {
+        self.planar.set_target(target)
     }
 
     /// Images grabbed to teach it, all stages.

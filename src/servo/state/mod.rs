@@ -134,6 +134,24 @@ impl State {
             (self.area / goal.area).sqrt() - 1.0,
         ]
     }
+
+    /// Checks that this state can be a goal view's: finite, with an area
+    /// of at least one pixel ([`ServoError::Corrupt`] otherwise), and clear
+    /// of the image border ([`ServoError::GoalAtBorder`]).
+    pub(crate) fn check_goal(&self) -> Result<(), ServoError> {
+        let finite = self.centroid.x.is_finite()
+            && self.centroid.y.is_finite()
+            && self.orientation.is_finite()
+            && self.area.is_finite()
+            && self.area >= 1.0;
+        if !finite {
+            return Err(ServoError::Corrupt("goal state not finite".into()));
+        }
+        if self.touches_border {
+            return Err(ServoError::GoalAtBorder);
+        }
+        Ok(())
+    }
 }
 
 /// How the orientation is coded, as chosen at teaching time.
@@ -182,14 +200,15 @@ impl std::fmt::Display for OrientationSource {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Outline {
     /// At the thresholded silhouette's pixels: the area is their count and
-    /// the crop reads them. The default, what an encoder taught from
-    /// silhouettes alone ([`StateEncoder::from_goal_views`]) uses, and what
-    /// encoders saved before the choice existed load with.
-    #[default]
+    /// the crop reads them. What an encoder taught from silhouettes alone
+    /// ([`StateEncoder::from_goal_views`]) uses, and what encoders saved
+    /// before the choice existed load with. Defocus and a changed light
+    /// move this outline by a pixel, which reads as a millimetre or two of
+    /// height.
     Thresholded,
     /// Placed to a fraction of a pixel, so that focus and light do not move
-    /// it. The area is measured with the outline at each edge's half
-    /// contrast in linear light ([`crate::vision::subpixel_area()`]):
+    /// it: the default. The area is measured with the outline at each
+    /// edge's half contrast in linear light ([`crate::vision::subpixel_area()`]):
     /// blind to defocus and to the light's intensity and angle. The
     /// eigenspace crop reads the silhouette's coverage, the threshold's
     /// crossing anti-aliased ([`crate::vision::subpixel_coverage`]), so
@@ -197,7 +216,15 @@ pub enum Outline {
     /// in jumps as edges cross pixel centres. It reads the image, so states
     /// come from [`StateEncoder::encode`], [`StateEncoder::observe`] or
     /// [`StateEncoder::encode_view`].
+    #[default]
     Subpixel,
+}
+
+impl Outline {
+    /// What an encoder saved before the choice existed was taught with.
+    fn saved_before_the_choice() -> Self {
+        Outline::Thresholded
+    }
 }
 
 /// How a [`StateEncoder`] is taught.
@@ -232,14 +259,10 @@ pub struct EncoderConfig {
     /// `true`.
     pub white_balance: bool,
     /// Where [`StateEncoder::teach`] takes the outline to lie. Default
-    /// [`Outline::Thresholded`]. [`Outline::Subpixel`] keeps a slat's, a
-    /// cube's and a nut's accuracy under defocus and changed light
-    /// (`tests/sim/appearance.rs`, with a camera whose pixels integrate
-    /// the light over their area), but on the nominal cell its area left 2
-    /// of the catalogue example's 440 runs 0.5 mm off in height (a bolt and
-    /// the cross, both reported at the goal), where the silhouette's area
-    /// left none; until that is understood it is the choice for a camera
-    /// whose focus or light is not the taught one.
+    /// [`Outline::Subpixel`]: it keeps the accuracy of every catalogue
+    /// part under defocus, sensor noise, soiling and changed light
+    /// (`tests/sim/appearance.rs`); [`Outline::Thresholded`] reads a
+    /// defocus of 2 px as 1–2 mm of height.
     pub outline: Outline,
 }
 
@@ -256,7 +279,7 @@ impl Default for EncoderConfig {
             },
             fill_holes: true,
             white_balance: true,
-            outline: Outline::Thresholded,
+            outline: Outline::default(),
         }
     }
 }
@@ -360,7 +383,7 @@ struct EncoderData {
     front_end: PreprocessorConfig,
     balance: Option<WhiteBalance>,
     fill_holes: bool,
-    #[serde(default)]
+    #[serde(default = "Outline::saved_before_the_choice")]
     outline: Outline,
     model: OrientationModel,
     goal: State,
@@ -575,6 +598,8 @@ impl StateEncoder {
     ) -> Result<Self, ServoError> {
         config.validate()?;
         let goal_image = robot.grab().map_err(camera_err)?;
+        // The table around the goal's part: grey stays the paper's eq. 1.
+        let front_end = front_end.learn_table(&goal_image)?;
         let balance = config
             .white_balance
             .then(|| WhiteBalance::from_image(&goal_image))

@@ -1,8 +1,8 @@
 //! The arm as a [`Task`] of the learners: one episode of a
 //! reinforcement-learning servo on the hand camera's images.
 //!
-//! Shared by [`super::ReinforceServo`] (x/y and θ) and
-//! [`super::ReinforceCascadeServo`] (perspective, x/y, θ and height): they
+//! Shared by [`crate::servo::ReinforceServo`] (x/y and θ) and
+//! [`crate::servo::ReinforceCascadeServo`] (perspective, x/y, θ and height): they
 //! differ only in what an image codes to, when a mode is at its goal and
 //! what an action moves, which a [`Coder`] says. The task grabs an image
 //! only after the arm moved, so every mode judges the same image until the
@@ -10,23 +10,21 @@
 //! names) before any motion from a view that forbids one.
 //!
 //! The learners drive the cycles, so the run loop is not the engine's
-//! [`engine::run`](super::engine), but every cycle goes through the same
+//! [`engine::run`](crate::servo::engine), but every cycle goes through the same
 //! pieces: the servo's guards may end the episode on each new image before
 //! anything is decided on it, and the engine's [`judge`] bounds every
 //! motion, applies the image budget and confirms a convergence.
 
-use super::ReinforceConfig;
-use super::engine::{Decision, GuardInput, Guards, judge};
-use super::{
+use crate::learn::{LearnError, Mode, QLearnerEr, Task, Transition};
+use crate::servo::engine::{Decision, GuardInput, Guards, judge};
+use crate::servo::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
 };
-use crate::learn::{LearnError, Mode, QLearnerEr, RunOptions, Selection, Task, Transition, Turns};
 use crate::vision::Mask;
 use image::RgbImage;
 use nalgebra::Isometry3;
-use rand::{RngCore, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::RngCore;
 
 /// What the images of one servo code to, and what its actions do.
 pub(super) trait Coder {
@@ -298,35 +296,6 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
         self.coder.coding(&c, mode)?;
         Ok(self.coder.reached(&c, mode))
     }
-}
-
-/// How an episode of a servo with `config` runs after `episodes` learning
-/// episodes, its modes sharing the images by `turns`: greedy and without
-/// learning when `frozen`, else at the schedule's temperature; its random
-/// stream is stream `episodes` of the seed, so the same seed and tables
-/// give the same episodes.
-pub(super) fn episode_options(
-    config: &ReinforceConfig,
-    turns: Turns,
-    episodes: usize,
-    frozen: bool,
-) -> Result<(RunOptions, Option<f64>, ChaCha8Rng), ServoError> {
-    let learn = !frozen;
-    let (selection, temperature) = if learn {
-        let t = config.schedule.temperature(episodes)?;
-        (Selection::explore(t)?, Some(t))
-    } else {
-        (Selection::Greedy, None)
-    };
-    let options = RunOptions {
-        selection,
-        learn,
-        max_rounds: config.max_rounds,
-        turns,
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    rng.set_stream(episodes as u64);
-    Ok((options, temperature, rng))
 }
 
 /// Teaches the modes among `modes` that made the `lost` motion (from

@@ -3,9 +3,11 @@
 //! teaching, with and without the outline-agreement guard
 //! (`servo::OutlineAgreement`, `src/servo/trust.rs`).
 //!
-//! For each part: teach [`SupervisedServo`] with
-//! `SupervisedConfig::default()` under the nominal light and the default
-//! renderer (its teaching sweep teaches the guard too). Then change the
+//! For each part: teach [`SupervisedServo`] with the thresholded outline
+//! (`Outline::Thresholded`, the only outline the guard checks) and one
+//! sample a pixel — the defaults before issue 37 made the sub-pixel outline
+//! and a 4-sample camera the defaults — under the nominal light (its
+//! teaching sweep teaches the guard too). Then change the
 //! appearance and fine-position from N seeded starts (±5 mm, ±15 mm height,
 //! ±12°). A run is *within* when `Truth` puts it within 0.5 mm in x/y and
 //! height and 0.5° in θ; a *false success* reports `Converged` outside
@@ -18,7 +20,7 @@
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{Outcome, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{Outcome, Outline, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, SensorNoise};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
@@ -38,12 +40,21 @@ struct Appearance {
     render: RenderConfig,
 }
 
+/// The camera the guard is measured on: one sample a pixel, the default
+/// before issue 37 (whose thresholded outline is what the guard checks).
+fn base() -> RenderConfig {
+    RenderConfig {
+        samples: 1,
+        ..RenderConfig::default()
+    }
+}
+
 fn appearances() -> Vec<Appearance> {
     let nominal = Lighting::default();
     let light = |name, lighting| Appearance {
         name,
         lighting,
-        render: RenderConfig::default(),
+        render: base(),
     };
     let camera = |name, render| Appearance {
         name,
@@ -88,14 +99,14 @@ fn appearances() -> Vec<Appearance> {
                     sigma: 8.0 / 255.0,
                     seed: 1,
                 }),
-                ..RenderConfig::default()
+                ..base()
             },
         ),
         camera(
             "defocus 2 px",
             RenderConfig {
                 defocus: Some(Defocus { sigma: 2.0 }),
-                ..RenderConfig::default()
+                ..base()
             },
         ),
         Appearance {
@@ -111,7 +122,7 @@ fn appearances() -> Vec<Appearance> {
                     sigma: 6.0 / 255.0,
                     seed: 2,
                 }),
-                ..RenderConfig::default()
+                ..base()
             },
         },
     ]
@@ -145,7 +156,8 @@ fn main() -> Result<()> {
         Some(a) => a.parse().context("N must be a number of starts")?,
         None => 20,
     };
-    let config = SupervisedConfig::default();
+    let mut config = SupervisedConfig::default();
+    config.encoder.outline = Outline::Thresholded;
     println!(
         "| part | appearance | within | converged | false successes without the guard | untrusted | false successes with it | good runs refused |"
     );
@@ -162,7 +174,7 @@ fn main() -> Result<()> {
         };
         let mut cell = Cell::new(
             Testbed::new(scenario(Lighting::default())?)?,
-            Renderer::new(RenderConfig::default())?,
+            Renderer::new(base())?,
         );
         Truth::place_tool(cell.testbed_mut(), &approach([0.0; 4]))?;
         let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config)?;

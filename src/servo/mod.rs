@@ -14,6 +14,7 @@ mod rl;
 mod safety;
 mod state;
 pub mod supervised;
+mod trust;
 
 pub use cascade::{CascadeConfig, CascadeLimits, CascadeReport, CascadeServo, Stage};
 pub use engine::observer::{Cycle, LearnerEvent, NoObserver, Observer, TeachEvent};
@@ -30,6 +31,7 @@ pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
     Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
 };
+pub use trust::{AgreementTeacher, Disagreement, MIN_TRUST_VIEWS, OutlineAgreement, TrustConfig};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -98,7 +100,9 @@ pub trait Servo {
     }
 
     /// The checks every run of this servo makes ([`Guards`], saved with
-    /// the model): none by default.
+    /// the model): the honesty guard its teaching learned
+    /// ([`OutlineAgreement`]) for the supervised servo and the cascade with
+    /// the thresholded outline, none by default otherwise.
     fn guards(&self) -> &Guards;
 
     /// The guards, to add one.

@@ -46,12 +46,15 @@ fn a_step_cap_bounds_every_motion_of_the_supervised_loop_and_is_saved() {
     )
     .unwrap();
     let goal = cell.goal_pose();
-    // Taught, it holds the default guards (the envelope, and the mount
-    // check where fingers are in view); without any it saves as before.
-    assert!(!servo.guards().is_empty());
-    *servo.guards_mut() = Guards::new();
+    // Taught, it holds the default guards (the envelope, the mount check
+    // where fingers are in view, the honesty guard for a thresholded
+    // outline); without any it saves as before.
+    let taught = servo.guards().iter().count();
+    assert!(taught > 0);
+    let mut unguarded = servo.clone();
+    *unguarded.guards_mut() = Guards::new();
     let mut bare = Vec::new();
-    servo.save(&mut bare).unwrap();
+    unguarded.save(&mut bare).unwrap();
     let bare = String::from_utf8(bare).unwrap();
     assert!(!bare.contains("guards"), "no guards, nothing written");
 
@@ -73,7 +76,7 @@ fn a_step_cap_bounds_every_motion_of_the_supervised_loop_and_is_saved() {
     servo.save(&mut saved).unwrap();
     let loaded = SupervisedServo::load(saved.as_slice()).unwrap();
     assert_eq!(loaded, servo);
-    assert_eq!(loaded.guards().iter().count(), 1);
+    assert_eq!(loaded.guards().iter().count(), taught + 1);
     let legacy = SupervisedServo::load(bare.as_bytes()).unwrap();
     assert!(legacy.guards().is_empty());
 }

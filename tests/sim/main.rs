@@ -26,6 +26,7 @@ mod fine_positioning;
 mod fuzz;
 mod grasp;
 mod grasp_verdict;
+mod honesty;
 mod ibvs;
 mod kinematics;
 mod mount;

@@ -154,7 +154,7 @@
 
 use super::TaughtRange;
 use super::engine::sweep::Sweep;
-use super::engine::{self, Decision, Guards, Observation, Policy};
+use super::engine::{self, Decision, GuardKind, Guards, Observation, Policy};
 use super::safety::{default_guards, mount_of};
 use super::{
     Arm, GoalTolerance, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
@@ -326,21 +326,28 @@ impl CascadeServo {
         let fine = Perspective::fit(goal, &fine, config)?;
         let s = config.fine_scale;
         let near = [ranges[0] * s, ranges[1] * s, ranges[2] * s, ranges[3] * s];
-        let guards = default_guards(
+        let mut guards = default_guards(
             mount_of(&planar.guards),
             TaughtRange::new(
                 Vector3::new(ranges[0], ranges[1], ranges[2]),
                 std::f64::consts::SQRT_2 * config.teach_tilt,
             )?,
         )?;
+        // The planar stages' honesty guards judge the whole cascade's
+        // convergence too.
+        for g in planar.guards.iter() {
+            if let GuardKind::OutlineAgreement(a) = g {
+                guards.push(a.clone());
+            }
+        }
         Ok(Self {
             coarse,
             fine,
             near,
+            guards,
             planar,
             limits: config.limits,
             teaching_images: before + designed,
-            guards,
         })
     }
 

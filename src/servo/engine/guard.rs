@@ -109,6 +109,9 @@ macro_rules! guard_kinds {
 guard_kinds! {
     /// A cap on every motion's size ([`StepCap`]).
     StepCap(StepCap),
+    /// A converged height reading checked against the silhouette's other
+    /// readings ([`OutlineAgreement`](crate::servo::OutlineAgreement)).
+    OutlineAgreement(crate::servo::OutlineAgreement),
     /// The camera mount's check by the fingers in view
     /// ([`MountCheck`](crate::servo::MountCheck)).
     MountCheck(crate::servo::MountCheck),

@@ -42,6 +42,10 @@
 //!   the controller learned over the taught box): its step is halved, down
 //!   to an eighth, until its error keeps its sign from one image to the
 //!   next.
+//! - With the thresholded outline, a convergence whose area the
+//!   silhouette's sub-pixel area contradicts (beyond how the teaching views
+//!   related the two) is reported [`Outcome::Untrusted`]: the guard
+//!   [`super::OutlineAgreement`], taught from the same views.
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -53,9 +57,10 @@ use super::engine::observer::TeachOffset;
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
 use super::safety::{MountSweep, default_guards};
+use super::trust::{AgreementTeacher, TrustConfig};
 use super::{
-    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
-    StateEncoder, TaughtRange, ToolMotion,
+    Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, Outline, ServoError,
+    ServoReport, State, StateEncoder, TaughtRange, ToolMotion,
 };
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
@@ -208,6 +213,8 @@ impl SupervisedServo {
         let mut rows = Vec::with_capacity(config.teach_samples);
         let mut sweep = Sweep::new(robot, observer, encoder.teaching_images(), planned);
         let mut mount = MountSweep::default();
+        // The same views teach the honesty guard its readings' agreement.
+        let mut trust = AgreementTeacher::new(&encoder);
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -217,7 +224,9 @@ impl SupervisedServo {
             );
             let image = sweep.visit(out.to_isometry())?;
             mount.add(&image)?;
-            let state = encoder.encode(&image)?;
+            let (silhouette, state) = encoder.observe(&image)?;
+            let state = state.ok_or(ServoError::OutOfView)?;
+            trust.add_view(&image, &silhouette, &state, out.translation.z)?;
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -230,13 +239,20 @@ impl SupervisedServo {
             rows.push((x, y));
         }
         sweep.finish()?;
+        let trust = trust.finish(TrustConfig::default())?;
         let images = encoder.teaching_images() + config.teach_samples;
+        let thresholded = encoder.outline() == Outline::Thresholded;
         let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
         let (t, h) = (config.teach_translation, config.teach_height);
         servo.guards = default_guards(
             mount.finish(),
             TaughtRange::new(Vector3::new(t, t, h), 0.0)?,
         )?;
+        // With the sub-pixel outline the state's area is the guard's own
+        // reference: nothing to check.
+        if thresholded {
+            servo.guards.push(trust);
+        }
         Ok(servo)
     }
 

@@ -63,12 +63,12 @@ pub mod clear;
 pub mod clearance;
 mod clip;
 mod coarse;
-mod skill_servo;
 mod force;
 mod gripper;
 mod hand_error;
 pub mod hand_view;
 pub mod place;
+mod skill_servo;
 pub mod verdict;
 
 pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
@@ -79,12 +79,12 @@ pub use clip::{SHAPE_TOLERANCE, TaughtShape};
 pub use coarse::{
     CoarseMap, CoarseSample, MAX_COARSE_MOTION, MAX_COARSE_PIXEL, MAX_COARSE_SAMPLES,
 };
-pub use skill_servo::SkillServo;
 pub use force::{ForceTorqueSensor, Wrench};
 pub use gripper::Gripper;
 pub use hand_error::HandError;
 pub use hand_view::HandView;
 pub use place::{OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
+pub use skill_servo::SkillServo;
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
@@ -632,11 +632,7 @@ impl<S: SkillServo + Serialize> Picker<S> {
                     // Declared before `seen`, which borrows its images.
                     let turned: Vec<(f64, RgbImage)>;
                     let mut seen = Vec::new();
-                    clearance.observe(
-                        planar,
-                        &[(0.0, &image, clipped.as_ref())],
-                        &mut seen,
-                    )?;
+                    clearance.observe(planar, &[(0.0, &image, clipped.as_ref())], &mut seen)?;
                     let mut choice = clearance.choose(planar, &seen, skill.open_width)?;
                     if choice.is_none() && clearance.symmetry > 1 {
                         turned = match look_around(cell, &clearance.alike_turns()) {

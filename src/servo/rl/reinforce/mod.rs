@@ -173,10 +173,10 @@ use crate::learn::{
 };
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
-use crate::servo::safety::{coarse_range, default_guards};
 use crate::servo::engine::sweep::Sweep;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::saved_learners;
+use crate::servo::safety::{coarse_range, default_guards};
 use crate::servo::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
     ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,

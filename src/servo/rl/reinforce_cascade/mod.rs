@@ -360,12 +360,12 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;
-use crate::servo::safety::without_mount;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, codings, reached,
 };
 use crate::servo::rl::saved_learners;
+use crate::servo::safety::without_mount;
 use crate::servo::{
     Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
     ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,

@@ -819,7 +819,8 @@ impl Recogniser {
                         }
                     }
                     let count = best_window.1 - best_window.0;
-                    if !(0.8 * area..=1.25 * area).contains(&(count as f64)) {
+                    // An empty window (a saved entry of no area) explains nothing.
+                    if count == 0 || !(0.8 * area..=1.25 * area).contains(&(count as f64)) {
                         continue;
                     }
                     // A part on top ends where the window ends: the band

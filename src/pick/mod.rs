@@ -564,8 +564,35 @@ impl<S: SkillServo + Serialize> Picker<S> {
         }
         let planar = skill.servo.planar();
         // Fig. 16: the neighbours the overview found clipped from the
-        // hand images, from the first one on.
-        let mut clip = HandClip::new(&report.detections, chosen, &self.map, planar)?;
+        // hand images, from the first one on. Only those the skill's colour
+        // selection could take for the target (its own colour, or a region
+        // no entry explains): the selection already keeps every other
+        // colour apart, and a clip off by a little only adds error there.
+        let entries = self.recogniser.entries();
+        let alike_entry = |i: usize| {
+            entries
+                .get(i)
+                .is_none_or(|e| colour_alike(&e.colour, &skill.colour))
+        };
+        let alike = |d: &Detection| match &d.label {
+            Label::Part(i) => alike_entry(*i),
+            Label::Ambiguous(is) => is.iter().any(|&i| alike_entry(i)),
+            Label::Unknown => true,
+        };
+        let (near, target): (Vec<Detection>, usize) = {
+            let mut kept = Vec::new();
+            let mut at = 0;
+            for (i, d) in report.detections.iter().enumerate() {
+                if i == chosen {
+                    at = kept.len();
+                    kept.push(d.clone());
+                } else if alike(d) {
+                    kept.push(d.clone());
+                }
+            }
+            (kept, at)
+        };
+        let mut clip = HandClip::new(&near, target, &self.map, planar)?;
         let encoder = planar.encoder();
         let image = cell.grab().map_err(cell_err)?;
         let image = match clip.as_mut() {
@@ -778,4 +805,10 @@ pub fn teach_at_goal<R: Arm + HandCamera>(
         },
         skill,
     ))
+}
+
+/// Whether the colour selection of `key` could take a part of colour
+/// `other` for its own (its hue within `key`'s tolerance).
+fn colour_alike(other: &ColourKey, key: &ColourKey) -> bool {
+    crate::vision::hue_difference(other.hue, key.hue) <= key.tolerance
 }

@@ -46,6 +46,16 @@ pub(crate) fn coarse_range() -> Result<TaughtRange, ServoError> {
     TaughtRange::new(nalgebra::Vector3::new(0.005, 0.005, 0.015), 0.0)
 }
 
+/// The range a Q-learner is let explore in: the coarse range widened by
+/// its exploration (±10 mm in x and y, ±20 mm in height, no tilt). An
+/// ε-greedy learner takes random steps of up to its largest step (4 mm)
+/// on the way to the goal, and cutting those off inside the coarse range
+/// would punish the exploration §7 relies on; a walk away (tens of
+/// millimetres) still leaves it.
+pub(crate) fn learning_range() -> Result<TaughtRange, ServoError> {
+    TaughtRange::new(nalgebra::Vector3::new(0.010, 0.010, 0.020), 0.0)
+}
+
 /// The mount check among `guards`, if any.
 pub(crate) fn mount_of(guards: &Guards) -> Option<MountCheck> {
     guards.iter().find_map(|g| match g {

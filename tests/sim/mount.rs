@@ -72,8 +72,9 @@ fn frozen_and_learning_policies_stay_inside_the_envelope() {
         ReinforceConfig::default(),
     )
     .unwrap();
-    // The envelope's box: the coarse range (5 mm) plus the 5 mm margin.
-    let bound = 0.010 + 1e-6;
+    // The envelope's box: a Q-learner's range (10 mm, the coarse range
+    // widened by its exploration) plus the 5 mm margin.
+    let bound = 0.015 + 1e-6;
     let mut refused = 0;
     for frozen in [true, false] {
         servo.set_frozen(frozen);

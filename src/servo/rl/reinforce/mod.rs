@@ -176,7 +176,7 @@ use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::saved_learners;
-use crate::servo::safety::{coarse_range, default_guards};
+use crate::servo::safety::{default_guards, learning_range};
 use crate::servo::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
     ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -288,7 +288,7 @@ impl ReinforceServo {
             config,
             episodes: 0,
             frozen: false,
-            guards: default_guards(None, coarse_range()?)?,
+            guards: default_guards(None, learning_range()?)?,
         })
     }
 

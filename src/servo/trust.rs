@@ -44,13 +44,16 @@
 //! use eyeinhand::image::imageops;
 //! use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, ToolPose};
 //! use eyeinhand::servo::{
-//!     AgreementTeacher, EncoderConfig, HandCamera, Outcome, StateEncoder, TrustConfig,
+//!     AgreementTeacher, EncoderConfig, HandCamera, Outcome, Outline, StateEncoder, TrustConfig,
 //! };
 //! use eyeinhand::vision::Preprocessor;
 //!
 //! let mut cell = PlanarCell::new(PlanarCellConfig::default())?;
 //! let goal = cell.goal_pose();
-//! let encoder = StateEncoder::teach(&mut cell, Preprocessor::default(), &EncoderConfig::default())?;
+//! // The guard checks an encoder of the thresholded outline (the default,
+//! // sub-pixel one is its own reference).
+//! let config = EncoderConfig { outline: Outline::Thresholded, ..EncoderConfig::default() };
+//! let encoder = StateEncoder::teach(&mut cell, Preprocessor::default(), &config)?;
 //! let mut teacher = AgreementTeacher::new(&encoder);
 //! // Views around the goal, as a servo's teaching sweep visits them.
 //! for k in 0..12 {

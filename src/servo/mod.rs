@@ -6,10 +6,10 @@
 
 pub mod cascade;
 pub mod engine;
-mod envelope;
+pub mod envelope;
 mod error;
 pub mod ibvs;
-mod mount;
+pub mod mount;
 mod rl;
 mod safety;
 mod state;

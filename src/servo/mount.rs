@@ -313,19 +313,7 @@ impl EdgeField {
 
     /// The field at half this resolution (means of 2 × 2).
     fn halved(&self) -> Self {
-        let (w, h) = (self.w / 2, self.h / 2);
-        let mut v = vec![0f32; 2 * w * h];
-        for y in 0..h {
-            for x in 0..w {
-                for c in 0..2 {
-                    let mut s = 0.0;
-                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                        s += self.v[2 * ((2 * y + dy) * self.w + 2 * x + dx) + c];
-                    }
-                    v[2 * (y * w + x) + c] = s / 4.0;
-                }
-            }
-        }
+        let (v, w, h) = halve(&self.v, self.w, self.h);
         Self { w, h, v }
     }
 
@@ -400,22 +388,29 @@ fn vertex(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// A two-channel field of `w` × `h` at half the resolution: the means of
+/// 2 × 2, the odd last row and column dropped. Returns it with its size.
+fn halve(field: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
+    let (hw, hh) = (w / 2, h / 2);
+    let mut v = vec![0f32; 2 * hw * hh];
+    for y in 0..hh {
+        for x in 0..hw {
+            for c in 0..2 {
+                let mut s = 0.0;
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    s += field[2 * ((2 * y + dy) * w + 2 * x + dx) + c];
+                }
+                v[2 * (y * hw + x) + c] = s / 4.0;
+            }
+        }
+    }
+    (v, hw, hh)
+}
+
 impl FingerTemplate {
     /// The template halved (means of 2 × 2), on the halved grid.
     fn halved(&self) -> (Vec<f32>, usize, usize, usize, usize) {
-        let (w, h) = (self.w / 2, self.h / 2);
-        let mut v = vec![0f32; 2 * w * h];
-        for y in 0..h {
-            for x in 0..w {
-                for c in 0..2 {
-                    let mut s = 0.0;
-                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                        s += self.field[2 * ((2 * y + dy) * self.w + 2 * x + dx) + c];
-                    }
-                    v[2 * (y * w + x) + c] = s / 4.0;
-                }
-            }
-        }
+        let (v, w, h) = halve(&self.field, self.w, self.h);
         (v, self.x0 / 2, self.y0 / 2, w, h)
     }
 

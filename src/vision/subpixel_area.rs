@@ -808,9 +808,6 @@ fn shifted(row: &[f32], n: usize) -> [&[f32]; 3] {
     [&row[..n], &row[1..n + 1], &row[2..n + 2]]
 }
 
-/// The silhouette `inside` (window-sized, 1 for foreground), grown into
-/// part-coloured neighbours (step 1 of the module docs).
-#[inline(always)]
 /// Whether `region` (window-sized, 1 for foreground) has a pixel on the
 /// outermost ring of the `(w, h)` image.
 fn on_image_edge(region: &[u8], win: &Window, (w, h): (usize, usize)) -> bool {
@@ -822,6 +819,9 @@ fn on_image_edge(region: &[u8], win: &Window, (w, h): (usize, usize)) -> bool {
         || (win.x0 + win.w == w && column(win.w - 1))
 }
 
+/// The silhouette `inside` (window-sized, 1 for foreground), grown into
+/// part-coloured neighbours (step 1 of the module docs).
+#[inline(always)]
 fn grow(inside: &[u8], win: &Window, levels: &Levels) -> Vec<u8> {
     let near = dilate(inside, win, GROW);
     // The front end's cleanup drops the silhouette's outer ring, so a pixel
@@ -849,7 +849,10 @@ fn outline_level(mask: &[u8], win: &Window, levels: &Levels) -> f32 {
     // The levels are finite and not negative, so their bit patterns order
     // as they do: a minimum over integers, which vectorises.
     let mut level = u32::MAX;
-    for y in 1..h.saturating_sub(1) {
+    // A window fewer than three pixels wide has no pixel with four
+    // neighbours inside it, so no outline pixel (as in the reference).
+    let rows = if w < 3 { 0 } else { h.saturating_sub(1) };
+    for y in 1..rows {
         let row = y * w;
         let range = row + 1..row + w - 1;
         let up = &mask[range.start - w..range.end - w];

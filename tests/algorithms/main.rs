@@ -14,6 +14,7 @@ mod shapes;
 #[path = "../common/toy_cell.rs"]
 mod toy_cell;
 
+mod documented_defaults;
 mod eigen_coding;
 mod eigen_pca;
 mod eigen_period;

@@ -15,7 +15,7 @@ pub struct CascadeLimits {
     pub tilt_tolerance: f64,
     /// Away from the fine model's range, the perspective stage acts while
     /// the coarse model reads more tilt than this (radians) and hands over
-    /// to x/y otherwise. Default 1°.
+    /// to x/y otherwise. Default 0.8°.
     pub coarse_tilt_tolerance: f64,
     /// The largest r<sub>x</sub> and r<sub>y</sub> commanded in one step,
     /// radians. Default 9° (the taught range).
@@ -96,8 +96,8 @@ pub struct CascadeConfig {
     /// 97 with a rotation sweep, at most 200 images per part).
     pub fine_samples: usize,
     /// The fine design's ranges as a fraction of the coarse ones, in
-    /// (0, 1). Default 0.2 (±1.8° of tilt, ±1.2 mm, ±3.6 mm in height,
-    /// ±3°).
+    /// (0, 1). Default 0.12 (±1.08° of tilt, ±0.72 mm, ±2.16 mm in
+    /// height, ±1.8°).
     pub fine_scale: f64,
     /// Seed of the design's shift. Default 0.
     pub seed: u64,

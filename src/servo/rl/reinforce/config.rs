@@ -40,13 +40,15 @@ pub struct ReinforceConfig {
     /// projected, as the translation step). Default gain 0.6, min 0.15°, max 15°.
     pub rotation_step: VariableStep,
     /// The translation table. Default [`QTableConfig::default`] with a
-    /// distance gain of 0.1 per pixel and 4 replays per step.
+    /// distance gain of 0.1 per pixel, an initial Q of 0 and 4 replays per
+    /// step.
     pub translation_table: QTableConfig,
     /// The rotation table. Default [`QTableConfig::default`] with a
-    /// distance gain of 5 per radian and 4 replays per step.
+    /// distance gain of 5 per radian, an initial Q of 0 and 4 replays per
+    /// step.
     pub rotation_table: QTableConfig,
     /// Exploration temperature over the learning episodes. Default initial
-    /// 0.3, decay 0.95, minimum 0.01.
+    /// 0.1, decay 0.9, minimum 0.005.
     pub schedule: TemperatureSchedule,
     /// Rounds of the two learners per run, in [1,
     /// [`MAX_RUN_IMAGES`]]. Default 4.

@@ -100,8 +100,9 @@
 //!   [`Outcome::Converged`]): 0.5 reference pixel of centroid (on the
 //!   simulated cell at 70 mm above the part, about 0.3 mm) and 0.25° of orientation — half
 //!   the 0.5 mm / 0.5° the positioning is scored against.
-//! - **Exploration**: `T(k) = max(0.3 · 0.95^k, 0.01)` over the learning
-//!   episodes, with optimistic initial Q values; a frozen servo is greedy.
+//! - **Exploration**: `T(k) = max(0.1 · 0.9^k, 0.005)` over the learning
+//!   episodes ([`ReinforceConfig::schedule`]), from tables whose Q values
+//!   start at 0, not optimistic; a frozen servo is greedy.
 //! - **Bounds**: at most [`ReinforceConfig::max_images`] images per run,
 //!   every step at most the maximal variable step.
 //! - **Seeding**: episode `k` draws from the ChaCha8 stream `k` of

@@ -14,8 +14,9 @@ pub struct ReinforceCascadeConfig {
     /// `tolerance_angle` 0.15° (both judged on the decoupled codings, see
     /// the module docs), `max_images`
     /// 40, `max_steps` 6, `max_rounds` 8, `rotation_step.min` 0.05° (see
-    /// the module docs, "The nut's θ code"), and the plain distance
-    /// reduction as reward (`distance_discount` `Some(1.0)`).
+    /// the module docs, "The nut's θ code"), and in both tables the plain
+    /// distance reduction as reward (`distance_discount` `Some(1.0)`) and
+    /// a discount `γ` of 0.5 (see the module docs, "Discount").
     pub planar: ReinforceConfig,
     /// The perspective goal holds when the fine tilt reading lies within
     /// this about each tool axis, radians. Default 0.15° (0.00262).
@@ -33,8 +34,8 @@ pub struct ReinforceCascadeConfig {
     /// Tilt step: radians per radian of reading, clamped (projected).
     /// Default gain 0.8, min 0.05°, max 9°.
     pub tilt_step: VariableStep,
-    /// The perspective table. Default [`QTableConfig::default`] with a
-    /// distance gain of 20 per radian and 4 replays per step.
+    /// The perspective table. Default: the rotation table of `planar` with a
+    /// distance gain of 20 per radian.
     pub tilt_table: QTableConfig,
     /// The height goal holds within this scale change (of the decoupled
     /// height coding). Default 0.003.
@@ -49,8 +50,8 @@ pub struct ReinforceCascadeConfig {
     /// Default gain 56 mm (about 0.8 of the distance at 70 mm), min
     /// 0.05 mm, max 8 mm.
     pub height_step: VariableStep,
-    /// The height table. Default [`QTableConfig::default`] with a distance
-    /// gain of 20 per unit and 4 replays per step.
+    /// The height table. Default: the rotation table of `planar` with a
+    /// distance gain of 20 per unit.
     pub height_table: QTableConfig,
     /// Passes of the whole cascade per run, ≥ 1. Default 6.
     pub max_passes: usize,

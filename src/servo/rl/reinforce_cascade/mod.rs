@@ -122,7 +122,7 @@
 //! [`crate::servo::cascade`]). [`teach`](ReinforceCascadeServo::teach) teaches it
 //! (at most 200 images per part, all stages); its controllers are not used
 //! to move the arm — which action to take, and how far, is only learned:
-//! from fresh, optimistic tables, by Boltzmann exploration on a temperature
+//! from fresh tables (Q values starting at 0), by Boltzmann exploration on a temperature
 //! schedule, experience replay, reward distance reduction and backstep
 //! punishment, with [`StepSize::Projected`] variable steps (the step along
 //! what the chosen action was seen to do to the coding, §7.3). The choice
@@ -256,7 +256,7 @@
 //!   ±0.1 of scale, ending runs 10–20 mm off; 16 of 20 within). With 0.5,
 //!   20 of 20.
 //! - **Discretisation**: asinh-spaced bins (see
-//!   [`Axis::asinh`]), 12 × 12 for tilt (±12°, 0.2° wide at the goal) and
+//!   [`Axis::asinh`]), 16 × 16 for tilt (±12°, 0.2° wide at the goal) and
 //!   16 for height (±0.3).
 //! - **Passes**: at most [`ReinforceCascadeConfig::max_passes`] passes of
 //!   the cascade; within a pass each learner has at most 8 joint steps

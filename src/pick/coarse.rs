@@ -2,9 +2,9 @@
 //! pose, learned from the arm's own motions.
 
 use super::PickError;
+use crate::persist::{self, Persist, PersistError};
 use nalgebra::{DMatrix, Point2, Vector2};
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// Largest overview pixel coordinate a [`CoarseMap`] takes, either sign:
 /// 10⁶ pixels, beyond any camera's image.
@@ -143,15 +143,17 @@ impl CoarseMap {
         all.push(sample);
         Self::fit(&all)
     }
+}
 
-    /// Writes the map (its samples) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), PickError> {
-        serde_json::to_writer(writer, self).map_err(|e| PickError::CoarseMap(e.to_string()))
-    }
+/// Saved as its samples and refitted on load: samples [`CoarseMap::fit`]
+/// refuses are [`PersistError::Invalid`]. Version 0 is the bare payload
+/// written before the envelope.
+impl Persist for CoarseMap {
+    const KIND: &'static str = "coarse-map";
+    const VERSION: u32 = 1;
 
-    /// Reads a map written by [`save`](Self::save), refitting it.
-    pub fn load(reader: impl Read) -> Result<Self, PickError> {
-        serde_json::from_reader(reader).map_err(|e| PickError::CoarseMap(e.to_string()))
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 

@@ -87,6 +87,7 @@ pub use place::{OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
 pub use skill_servo::SkillServo;
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
+use crate::persist::{self, Persist, PersistError};
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, SupervisedConfig,
@@ -170,9 +171,6 @@ pub enum PickError {
     /// The coarse map cannot be fitted or loaded.
     #[error("coarse map: {0}")]
     CoarseMap(String),
-    /// A saved [`Picker`] that does not load.
-    #[error("corrupt picker: {0}")]
-    Corrupt(String),
     /// The overview recogniser failed.
     #[error(transparent)]
     Recognize(#[from] RecognizeError),
@@ -440,23 +438,21 @@ pub struct Picker<S = SupervisedServo> {
     pub skills: Vec<PartSkill<S>>,
 }
 
-impl Picker {
-    /// Reads a picker of supervised skills written by [`save`](Self::save), checking each part
-    /// as its own load does ([`Recogniser::load`], [`CoarseMap::load`],
-    /// and for each skill what [`PartSkill::teach`] and
-    /// [`PartSkill::with_clearance`] check); malformed data are
-    /// [`PickError::Corrupt`].
-    pub fn load(reader: impl std::io::Read) -> Result<Self, PickError> {
-        serde_json::from_reader(reader).map_err(|e| PickError::Corrupt(e.to_string()))
+/// A picker of supervised skills, saved with its recogniser, coarse map and
+/// skills (their payloads, not their envelopes), each part checked as its
+/// own load checks it, and for each skill what [`PartSkill::teach`] and
+/// [`PartSkill::with_clearance`] check ([`PersistError::Invalid`]
+/// otherwise). Version 0 is the bare payload written before the envelope.
+impl Persist for Picker {
+    const KIND: &'static str = "picker";
+    const VERSION: u32 = 1;
+
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 
-impl<S: SkillServo + Serialize> Picker<S> {
-    /// Writes the picker (recogniser, coarse map and skills) as JSON.
-    pub fn save(&self, writer: impl std::io::Write) -> Result<(), PickError> {
-        serde_json::to_writer(writer, self).map_err(|e| PickError::Corrupt(e.to_string()))
-    }
-
+impl<S: SkillServo> Picker<S> {
     /// The skill for `name`.
     pub fn skill(&self, name: &str) -> Option<&PartSkill<S>> {
         self.skills.iter().find(|s| s.name == name)

@@ -86,13 +86,13 @@ mod region;
 
 pub use region::Shape;
 
+use crate::persist::{self, Persist, PersistError};
 use crate::vision::{ColourKey, Preprocessor, VisionError, hue_difference};
 use image::RgbImage;
 use nalgebra::Point2;
 use region::Region;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
-use std::io::{Read, Write};
 use thiserror::Error;
 
 /// Why the recogniser failed.
@@ -956,16 +956,18 @@ impl Recogniser {
             .collect()
     }
 
-    /// Writes the recogniser (configuration and catalogue) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), RecognizeError> {
-        serde_json::to_writer(writer, self).map_err(|e| RecognizeError::Corrupt(e.to_string()))
-    }
+}
 
-    /// Reads a recogniser written by [`save`](Self::save); malformed data,
-    /// more than [`MAX_ENTRIES`] entries, a configuration out of range
-    /// and entries no teaching makes are [`RecognizeError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, RecognizeError> {
-        serde_json::from_reader(reader).map_err(|e| RecognizeError::Corrupt(e.to_string()))
+/// Saved with its configuration and catalogue; a file with more than
+/// [`MAX_ENTRIES`] entries, a configuration out of range or entries no
+/// teaching makes is [`PersistError::Invalid`]. Version 0 is the bare
+/// payload written before the envelope.
+impl Persist for Recogniser {
+    const KIND: &'static str = "recogniser";
+    const VERSION: u32 = 1;
+
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 

@@ -354,7 +354,7 @@ impl Base {
             reinforce_json: json(&reinforce),
             encoder_json: serde_json::to_value(&encoder).unwrap(),
             recogniser_json: json(&recogniser),
-            coarse_json: serde_json::to_value(&picker.map).unwrap(),
+            coarse_json: json(&picker.map),
             skill_json: serde_json::to_value(&skill).unwrap(),
             picker_json: json(&picker),
             supervised,

@@ -1,10 +1,12 @@
-//! Every saved servo carries the envelope (format, kind, version); a file
-//! written before the envelope (a committed fixture of each servo) still
-//! loads, saves again in the envelope and loads back equal; a version
+//! Every saved model (the servos, the picker, its recogniser and coarse
+//! map) carries the envelope (format, kind, version); a file written before
+//! the envelope (a committed fixture of each) still loads, saves again in the envelope and loads back equal; a version
 //! newer than this crate reads and a file of another kind are refused,
 //! typed.
 
 use eyeinhand::persist::{Persist, PersistError};
+use eyeinhand::pick::{CoarseMap, Picker};
+use eyeinhand::recognize::Recogniser;
 use eyeinhand::servo::{CascadeServo, ReinforceCascadeServo, ReinforceServo, SupervisedServo};
 use std::fmt::Debug;
 
@@ -57,6 +59,29 @@ fn every_servo_of_before_the_envelope_loads_and_saves_in_it() {
     migrates::<CascadeServo>("cascade.json");
     migrates::<ReinforceServo>("reinforce.json");
     migrates::<ReinforceCascadeServo>("reinforce_cascade.json");
+}
+
+#[test]
+fn the_picker_and_its_parts_of_before_the_envelope_load_and_save_in_it() {
+    migrates::<Picker>("picker.json");
+    migrates::<Recogniser>("recogniser.json");
+    migrates::<CoarseMap>("coarse_map.json");
+    // The picker's parts are the ones saved alone beside it.
+    let picker = Picker::load(fixture("picker.json").as_slice()).unwrap();
+    assert_eq!(
+        picker.recogniser,
+        Recogniser::load(fixture("recogniser.json").as_slice()).unwrap()
+    );
+    assert_eq!(
+        picker.map,
+        CoarseMap::load(fixture("coarse_map.json").as_slice()).unwrap()
+    );
+    assert_eq!(picker.skills.len(), 1);
+    // A bare recogniser is not a picker.
+    assert!(matches!(
+        Picker::load(fixture("recogniser.json").as_slice()),
+        Err(PersistError::Invalid { .. })
+    ));
 }
 
 #[test]

@@ -694,6 +694,12 @@ mod issue_41 {
         serde_json::to_value(value).unwrap()
     }
 
+    /// `payload` in the envelope that `T`'s `save` writes around it.
+    fn enveloped<T: Persist>(payload: &Value) -> String {
+        json!({ "format": "eyeinhand", "kind": T::KIND, "version": T::VERSION, "model": payload })
+            .to_string()
+    }
+
     /// Runs `f`, failing if it takes more than `seconds`.
     fn within<T>(seconds: u64, f: impl FnOnce() -> T) -> T {
         let start = Instant::now();
@@ -1069,10 +1075,12 @@ mod issue_41 {
         rec
     }
 
+    /// The payload of the saved recogniser.
     fn recogniser_json() -> Value {
         let mut saved = Vec::new();
         recogniser().save(&mut saved).unwrap();
-        serde_json::from_slice(&saved).unwrap()
+        let v: Value = serde_json::from_slice(&saved).unwrap();
+        v["model"].clone()
     }
 
     /// The saved recogniser with `n` entries, all of one colour.
@@ -1094,15 +1102,16 @@ mod issue_41 {
     fn recogniser_json_with_6000_entries_of_one_colour_is_refused() {
         // Loaded (1.5 MB), then each `recognise` took over 10 s.
         let json = with_entries(6000).to_string();
-        let result = within(2, || Recogniser::load(json.as_bytes()));
+        let file = enveloped::<Recogniser>(&with_entries(6000));
+        let result = within(2, || Recogniser::load(file.as_bytes()));
         assert!(
-            matches!(result, Err(RecognizeError::Corrupt(_))),
+            matches!(result, Err(PersistError::Invalid { .. })),
             "{result:?}"
         );
         assert!(serde_json::from_str::<Recogniser>(&json).is_err());
         // At the limit, one recognise of a busy table is bounded in time.
-        let json = with_entries(MAX_ENTRIES).to_string();
-        let rec = Recogniser::load(json.as_bytes()).unwrap();
+        let file = enveloped::<Recogniser>(&with_entries(MAX_ENTRIES));
+        let rec = Recogniser::load(file.as_bytes()).unwrap();
         let table = view(&[
             (RED, 10, 10, 60, 10),
             (RED, 10, 20, 60, 10),
@@ -1149,7 +1158,7 @@ mod issue_41 {
                 serde_json::from_value::<Recogniser>(v.clone()).is_err(),
                 "{path:?}"
             );
-            assert!(Recogniser::load(v.to_string().as_bytes()).is_err());
+            assert!(Recogniser::load(enveloped::<Recogniser>(&v).as_bytes()).is_err());
         }
         let mut v = v.clone();
         let entry = v["entries"][0].clone();
@@ -1176,7 +1185,7 @@ mod issue_41 {
             assert!(matches!(CoarseMap::fit(&s), Err(PickError::CoarseMap(_))));
             let mut v = to_json(&map);
             v["samples"] = to_json(&s);
-            assert!(CoarseMap::load(v.to_string().as_bytes()).is_err());
+            assert!(CoarseMap::load(enveloped::<CoarseMap>(&v).as_bytes()).is_err());
         }
         for p in [1e300, -1e308, MAX_COARSE_PIXEL * 1.5, f64::NAN] {
             assert_eq!(map.motion(Point2::new(p, 0.0)), None, "{p}");
@@ -1220,7 +1229,8 @@ mod issue_41 {
         let mut saved = Vec::new();
         picker.save(&mut saved).unwrap();
         assert_eq!(Picker::load(saved.as_slice()).unwrap(), picker);
-        let v: Value = serde_json::from_slice(&saved).unwrap();
+        let file: Value = serde_json::from_slice(&saved).unwrap();
+        let v = file["model"].clone();
         let edits: [(&str, Value); 9] = [
             ("open_width", json!(f64::NAN)),
             ("open_width", json!(0.0)),
@@ -1250,8 +1260,8 @@ mod issue_41 {
             v["skills"][0][field] = value.clone();
             assert!(
                 matches!(
-                    Picker::load(v.to_string().as_bytes()),
-                    Err(PickError::Corrupt(_))
+                    Picker::load(enveloped::<Picker>(&v).as_bytes()),
+                    Err(PersistError::Invalid { .. })
                 ),
                 "{field} = {value}"
             );
@@ -1262,7 +1272,7 @@ mod issue_41 {
         }
         let mut v = v.clone();
         v["recogniser"]["config"]["ratio_floor"] = json!(0.0);
-        assert!(Picker::load(v.to_string().as_bytes()).is_err());
+        assert!(Picker::load(enveloped::<Picker>(&v).as_bytes()).is_err());
         let mut toy = Toy::new();
         for (approach, descend, open) in [
             (f64::NAN, 0.02, 0.03),

@@ -955,7 +955,6 @@ impl Recogniser {
             })
             .collect()
     }
-
 }
 
 /// Saved with its configuration and catalogue; a file with more than

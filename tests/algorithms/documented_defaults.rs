@@ -502,7 +502,7 @@ fn ibvs_encoder_and_guard_defaults_are_the_documented_ones() {
         .all_checked();
 
     let c = EncoderConfig::default();
-    let mut d = Documented::new("src/servo/state/mod.rs", "EncoderConfig");
+    let mut d = Documented::new("src/servo/state/config.rs", "EncoderConfig");
     d.number("axis_anisotropy", &["Default"], c.axis_anisotropy)
         .number("rotation_views", &["Default"], c.rotation_views as f64)
         .number(

@@ -675,3 +675,192 @@ fn render_defaults_are_the_documented_ones() {
         .number("speck_size", &["Default"], f64::from(c.speck_size))
         .all_checked();
 }
+
+#[test]
+fn eigen_fuzzy_learning_and_cell_defaults_are_the_documented_ones() {
+    use eyeinhand::eigen::{CodingConfig, EigenspaceConfig};
+    use eyeinhand::fuzzy::{DEFAULT_MAX_BATCH_RULES, GradientDescentConfig, LeastSquaresConfig};
+    use eyeinhand::learn::{RunOptions, Selection};
+    use eyeinhand::planar_cell::{CameraMount, PartPose, PlanarCellConfig, ToolPose, Workspace};
+    use eyeinhand::recognize::RecogniserConfig;
+
+    let c = RecogniserConfig::default();
+    let mut d = Documented::new("src/recognize/mod.rs", "RecogniserConfig");
+    d.number("min_area", &["Default"], c.min_area as f64)
+        .number("accept", &["Default"], c.accept)
+        .number("min_confidence", &["Default"], c.min_confidence)
+        .number("extent_floor", &["Defaults"], c.extent_floor.0)
+        .number("extent_floor", &["Defaults", "and"], c.extent_floor.1)
+        .number("ratio_floor", &["Default"], c.ratio_floor)
+        .number("join_gap", &["Default"], c.join_gap)
+        .all_checked();
+
+    let c = EigenspaceConfig::default();
+    let mut d = Documented::new("src/eigen/pca.rs", "EigenspaceConfig");
+    d.number("components", &["Default"], c.components as f64)
+        .text("allow_duplicates", "Default `false`", !c.allow_duplicates)
+        .text(
+            "rank_tolerance",
+            "Default `1e-10`",
+            c.rank_tolerance == 1e-10,
+        )
+        .number(
+            "iterations_per_order",
+            &["Default"],
+            c.iterations_per_order as f64,
+        )
+        .all_checked();
+
+    let c = CodingConfig::default();
+    let mut d = Documented::new("src/eigen/coding.rs", "CodingConfig");
+    d.text("components", "Default `None`", c.components.is_none())
+        .number("max_symmetry", &["Default"], f64::from(c.max_symmetry))
+        .number("symmetry_tolerance", &["Default"], c.symmetry_tolerance)
+        .all_checked();
+
+    let c = GradientDescentConfig::default();
+    let mut d = Documented::new("src/fuzzy/gradient.rs", "GradientDescentConfig");
+    d.number("epochs", &["Default"], c.epochs as f64)
+        .number("rate", &["Default"], c.rate)
+        .number("decay", &["Default"], c.decay)
+        .number("target_rms", &["Default"], c.target_rms)
+        .number("seed", &["Default"], c.seed as f64)
+        .all_checked();
+
+    let c = LeastSquaresConfig::default();
+    let mut d = Documented::new("src/fuzzy/least_squares.rs", "LeastSquaresConfig");
+    d.number("ridge", &["Default"], c.ridge)
+        .text(
+            "max_rules",
+            "Default [`DEFAULT_MAX_BATCH_RULES`]",
+            c.max_rules == DEFAULT_MAX_BATCH_RULES,
+        )
+        .all_checked();
+
+    let c = RunOptions::default();
+    let mut d = Documented::new("src/learn/modes.rs", "RunOptions");
+    d.text(
+        "selection",
+        "Default [`Selection::Greedy`]",
+        c.selection == Selection::Greedy,
+    )
+    .text("learn", "Default `false`", !c.learn)
+    .number("max_rounds", &["Default"], c.max_rounds as f64)
+    .text(
+        "turns",
+        "Default [`Turns::Alternating`]",
+        c.turns == Turns::Alternating,
+    )
+    .all_checked();
+
+    let file = "src/planar_cell/config.rs";
+    let w = Workspace::default();
+    let mut d = Documented::new(file, "Workspace");
+    d.number("reach", &["Default"], w.reach)
+        .number("min_height", &["Default"], w.min_height)
+        .number("max_height", &["Default"], w.max_height)
+        .all_checked();
+
+    let c = PlanarCellConfig::default();
+    let mut d = Documented::new(file, "PlanarCellConfig");
+    d.number("width", &["Default"], f64::from(c.width))
+        .number("height", &["Default"], f64::from(c.height))
+        .number("focal_length", &["Default"], c.focal_length)
+        .text(
+            "mount",
+            "Default [`CameraMount::default`]",
+            c.mount == CameraMount::default(),
+        )
+        .text(
+            "part",
+            "Default a 30 × 8 mm slat with three holes",
+            eyeinhand::planar_cell::PlanarPart::slat(0.03, 0.008, 3).ok() == Some(c.part.clone()),
+        )
+        .text(
+            "part_pose",
+            "Default the table frame's origin",
+            c.part_pose == PartPose::default(),
+        )
+        .number("goal", &["Default"], c.goal.height)
+        .text(
+            "goal",
+            "Default 100 mm above the part frame's origin, turned 0",
+            c.goal
+                == ToolPose {
+                    height: c.goal.height,
+                    ..ToolPose::default()
+                },
+        )
+        .number("table", &["grey"], f64::from(c.table[0]))
+        .text(
+            "table",
+            "Default grey",
+            c.table.iter().all(|&v| v == c.table[0]),
+        )
+        .number("noise", &["Default"], c.noise)
+        .number("seed", &["Default"], c.seed as f64)
+        .text(
+            "workspace",
+            "Default [`Workspace::default`]",
+            c.workspace == w,
+        )
+        .number("ignored_tilt", &["Default"], c.ignored_tilt)
+        .all_checked();
+}
+
+#[cfg(feature = "sim")]
+#[test]
+fn simulator_defaults_are_the_documented_ones() {
+    use eyeinhand::sim::MotionConfig;
+    use eyeinhand::sim::scene::{GraspConfig, PhysicsConfig};
+
+    let c = MotionConfig::default();
+    let mut d = Documented::new("src/sim/mod.rs", "MotionConfig");
+    d.number("speed", &["Default"], c.speed)
+        .number("angular_speed", &["Default"], c.angular_speed)
+        .number("settle_time", &["Default"], c.settle_time)
+        .all_checked();
+
+    let file = "src/sim/scene.rs";
+    let c = PhysicsConfig::default();
+    let mut d = Documented::new(file, "PhysicsConfig");
+    d.text("dt", "Default 1/240", c.dt == 1.0 / 240.0)
+        .number(
+            "solver_iterations",
+            &["Default"],
+            c.solver_iterations as f64,
+        )
+        .number("table_friction", &["Default"], c.table_friction)
+        .number("finger_friction", &["Default"], c.finger_friction)
+        .number("settle_time", &["Default"], c.settle_time)
+        .number("contact_frequency", &["Default"], c.contact_frequency)
+        .all_checked();
+
+    let c = GraspConfig::default();
+    let mut d = Documented::new(file, "GraspConfig");
+    d.number("clearance", &["Default"], c.clearance)
+        .number("close_speed", &["Default"], c.close_speed)
+        .number("squeeze", &["Default"], c.squeeze)
+        .number("lift", &["Default"], c.lift)
+        .number("lift_speed", &["Default"], c.lift_speed)
+        .number("hold_time", &["Default"], c.hold_time)
+        .number("min_rise", &["Default"], c.min_rise)
+        .number("max_slip", &["Default"], c.max_slip)
+        .all_checked();
+}
+
+#[cfg(feature = "record")]
+#[test]
+fn recording_defaults_are_the_documented_ones() {
+    use eyeinhand::record::RecordConfig;
+
+    let c = RecordConfig::default();
+    let mut d = Documented::new("src/record/mod.rs", "RecordConfig");
+    d.number("cycle_period", &["Default"], c.cycle_period)
+        .text("compress", "Default true", c.compress)
+        .number("chunk_size", &["Default"], (c.chunk_size >> 20) as f64)
+        .text("chunk_size", "Default 4 MiB", c.chunk_size == 4 << 20)
+        .text("images", "Default true", c.images)
+        .text("silhouettes", "Default true", c.silhouettes)
+        .all_checked();
+}

@@ -30,7 +30,7 @@
 
 use crate::recognize::{Detection, Shape};
 use crate::servo::{Arm, HandCamera, ServoError, SupervisedServo, ToolMotion};
-use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target};
+use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target, subpixel_area};
 use image::{Rgb, RgbImage};
 use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -370,7 +370,123 @@ pub struct TaughtShape {
     pub elongation: f64,
     /// Area with holes filled over the extent box.
     pub fill: f64,
+    /// The size of a long part's silhouette ([`Size`]), read at the goal:
+    /// `None` for a compact part (elongation under [`LONG`]) and for a
+    /// skill saved without it.
+    #[serde(default)]
+    pub size: Option<Size>,
 }
+
+/// The size of a long part's silhouette at half contrast
+/// ([`subpixel_size`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Size {
+    /// Breadth of its straight middle ([`breadth`]), pixels: the part's
+    /// scale, which neither a clipped end nor a neighbour's stub changes.
+    pub breadth: f64,
+    /// Area with its holes filled, pixels: what the servo's height cue
+    /// reads, stubs and clipped ends included.
+    pub area: f64,
+}
+
+/// Elongation from which a silhouette's [`breadth`] is its scale: 1.8 (the
+/// 3-hole slat's is about 3, the cube's and the nut's about 1).
+pub const LONG: f64 = 1.8;
+
+/// How far the height the servo settled at may lie from the one its
+/// silhouette's [`Size`] says, by the servo's own Jacobian: 0.5 mm. The
+/// servo goes by the area; an area that a neighbour's stub adds to or a
+/// clip takes from the silhouette moves the height it settles at (by half
+/// the change in area, times the camera's distance) while the scale-free
+/// shape barely changes. The breadth of the part's middle says the part's
+/// scale, and the area beyond the one that scale gives says how much of
+/// the silhouette is not the part's.
+pub const HEIGHT_BY_BREADTH: f64 = 0.5e-3;
+
+/// Breadth of the straight middle of `mask`'s silhouette (holes filled),
+/// pixels: its cross-sections, one per pixel along the moment axis over
+/// the middle [`MIDDLE`] of its length (about the median, not the
+/// centroid, so that a stub at one end does not move them), averaged over
+/// the narrower of them (from the 10th to the 40th percentile). The
+/// narrower ones, because a part lying under the middle of a slat (Fig.
+/// 15) or a neighbour's fringe widens some; a clipped end, or a
+/// neighbour merged end to end, shortens or lengthens the silhouette and
+/// changes none. `None` for fewer than 8 cross-sections.
+pub fn breadth(mask: &Mask) -> Option<f64> {
+    let filled = mask.fill_holes();
+    let w = filled.width() as usize;
+    let pts: Vec<(f64, f64)> = filled
+        .as_slice()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0)
+        .map(|(i, _)| ((i % w) as f64, (i / w) as f64))
+        .collect();
+    if pts.len() < 16 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for p in &pts {
+        let (x, y) = (p.0 - mx, p.1 - my);
+        a += x * x / n;
+        b += 2.0 * x * y / n;
+        c += y * y / n;
+    }
+    let axis = 0.5 * b.atan2(a - c);
+    let along: Vec<f64> = pts
+        .iter()
+        .map(|p| (p.0 - mx) * axis.cos() + (p.1 - my) * axis.sin())
+        .collect();
+    let mut sorted = along.clone();
+    sorted.sort_unstable_by(f64::total_cmp);
+    let (first, last) = (sorted[0], sorted[sorted.len() - 1]);
+    let median = sorted[sorted.len() / 2];
+    let half = MIDDLE * (last - first + 1.0) / 2.0;
+    let start = (median - half).floor();
+    let lines = (2.0 * half).ceil() as usize;
+    let mut counts = vec![0usize; lines];
+    for u in &along {
+        let k = (u - start).floor();
+        if k >= 0.0 && (k as usize) < lines {
+            counts[k as usize] += 1;
+        }
+    }
+    if lines < 8 {
+        return None;
+    }
+    counts.sort_unstable();
+    let (lo, hi) = (lines / 10, (4 * lines / 10).max(lines / 10 + 1));
+    let narrow = &counts[lo..hi];
+    Some(narrow.iter().sum::<usize>() as f64 / narrow.len() as f64)
+}
+
+/// The [`Size`] of `mask`'s silhouette of `image` (a front end's of
+/// mean filter `radius`), with the outline where the part's edge has half
+/// its contrast ([`subpixel_area()`]): the holes-filled silhouette's area
+/// so read, and [`breadth`] moved by the difference between that area and
+/// its pixel count, spread over its perimeter (a slat's: two straight
+/// flanks and two round ends). A thresholded flank moves by a pixel as the
+/// fixed light shades the part differently at another place; the
+/// half-contrast outline does not.
+pub fn subpixel_size(image: &RgbImage, mask: &Mask, radius: u32) -> Option<Size> {
+    let b = breadth(mask)?;
+    let filled = mask.fill_holes();
+    let length = Shape::of_mask(&filled)?.length;
+    let area = subpixel_area(image, &filled, radius).ok()?;
+    let perimeter = 2.0 * (length - b).max(0.0) + std::f64::consts::PI * b;
+    let breadth = b + 2.0 * (area - filled.count() as f64) / perimeter;
+    let ok = |v: f64| v.is_finite() && v > 0.0;
+    (ok(breadth) && ok(area)).then_some(Size { breadth, area })
+}
+
+/// Share of a silhouette's length whose cross-sections [`breadth`]
+/// reads: the middle 60 % (a slat's round ends, half a breadth each,
+/// stay out of it down to a 3-hole slat clipped by a fifth).
+pub const MIDDLE: f64 = 0.6;
 
 /// How far a silhouette's [`TaughtShape`] may lie from the taught one
 /// and still be the taught part: elongation within 12 %, fill within
@@ -382,10 +498,38 @@ impl TaughtShape {
     /// The shape of `mask`'s silhouette; `None` for an empty one.
     pub fn of(mask: &Mask) -> Option<Self> {
         let s = Shape::of_mask(mask)?;
+        let elongation = s.length / s.width.max(1.0);
         Some(Self {
-            elongation: s.length / s.width.max(1.0),
+            elongation,
             fill: s.fill,
+            size: None,
         })
+    }
+
+    /// [`of`](Self::of), with the [`Size`] of a long part's silhouette
+    /// `mask` of `image` (a front end's of mean filter `radius`).
+    pub fn of_view(image: &RgbImage, mask: &Mask, radius: u32) -> Option<Self> {
+        let shape = Self::of(mask)?;
+        Some(Self {
+            size: (shape.elongation >= LONG)
+                .then(|| subpixel_size(image, mask, radius))
+                .flatten(),
+            ..shape
+        })
+    }
+
+    /// How far `mask`'s silhouette of `image` is from the taught one's
+    /// [`Size`], in the servo's height cue's units (√(area / goal area) −
+    /// 1): the part's scale by the breadth, and the area beyond the one
+    /// that scale gives (√ of the ratio, − 1). At a goal reached on the
+    /// part alone both are 0. `None` where this shape has no size or
+    /// `mask`'s cannot be measured.
+    pub fn size_change(&self, image: &RgbImage, mask: &Mask, radius: u32) -> Option<[f64; 2]> {
+        let taught = self.size?;
+        let seen = subpixel_size(image, mask, radius)?;
+        let scale = seen.breadth / taught.breadth;
+        let excess = seen.area / (taught.area * scale * scale);
+        Some([scale - 1.0, excess.sqrt() - 1.0])
     }
 
     /// Whether `mask` shows this shape within [`SHAPE_TOLERANCE`].
@@ -403,6 +547,9 @@ impl TaughtShape {
             && self.elongation > 0.0
             && self.fill.is_finite()
             && self.fill > 0.0
+            && self
+                .size
+                .is_none_or(|s| [s.breadth, s.area].iter().all(|v| v.is_finite() && *v > 0.0))
     }
 }
 
@@ -442,5 +589,49 @@ mod tests {
         .unwrap();
         assert!(!taught.matches(&cross), "a bar across a bar");
         assert!(TaughtShape::of(&Mask::new(5, 5).unwrap()).is_none());
+    }
+
+    /// A bar `breadth` wide, `length` long, turned by `angle` about
+    /// (60, 60), with a hole in its middle, in a 120² mask.
+    fn bar(length: f64, breadth: f64, angle: f64, extra: impl Fn(f64, f64) -> bool) -> Mask {
+        let (c, s) = (angle.cos(), angle.sin());
+        Mask::from_fn(120, 120, |x, y| {
+            let (dx, dy) = (f64::from(x) - 60.0, f64::from(y) - 60.0);
+            let (u, v) = (dx * c + dy * s, -dx * s + dy * c);
+            let inside = u.abs() <= length / 2.0 && v.abs() <= breadth / 2.0;
+            let hole = u.hypot(v) < breadth / 4.0;
+            (inside && !hole) || extra(u, v)
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_breadth_is_the_bars_and_moves_with_scale_not_with_its_ends() {
+        for angle in [0.0, 0.3, 1.0, 2.2] {
+            let whole = breadth(&bar(60.0, 16.0, angle, |_, _| false)).unwrap();
+            assert!((whole - 16.5).abs() < 1.0, "{angle}: {whole}");
+            // A clipped end, a neighbour merged end to end, a part lying
+            // under its middle.
+            let crossed = bar(60.0, 16.0, angle, |u, v| u.abs() < 6.0 && v.abs() < 14.0);
+            for seen in [
+                bar(50.0, 16.0, angle, |_, _| false),
+                bar(75.0, 16.0, angle, |_, _| false),
+                crossed,
+            ] {
+                let b = breadth(&seen).unwrap();
+                assert!((b / whole - 1.0).abs() < 0.03, "{angle}: {b} for {whole}");
+            }
+            let nearer = breadth(&bar(67.5, 18.0, angle, |_, _| false)).unwrap();
+            assert!((nearer / whole - 1.125).abs() < 0.04, "{angle}: {nearer}");
+        }
+        let empty = Mask::new(5, 5).unwrap();
+        let full = Mask::from_fn(5, 5, |_, _| true).unwrap();
+        let line = Mask::from_fn(40, 1, |_, _| true).unwrap();
+        let column = Mask::from_fn(1, 40, |_, _| true).unwrap();
+        assert!(breadth(&empty).is_none());
+        assert!(breadth(&full).is_none_or(|b| b.is_finite()));
+        for m in [&line, &column] {
+            assert!(breadth(m).is_none_or(|b| b.is_finite() && b < 2.0));
+        }
     }
 }

@@ -391,7 +391,8 @@ impl<S: SkillServo> PartSkill<S> {
         servo.set_target(Target::colour(colour).near(centre))?;
         // The goal view's silhouette as the runs select it.
         let (seen, _) = servo.planar().encoder().observe(&image)?;
-        let goal_shape = TaughtShape::of(&seen);
+        let radius = servo.planar().encoder().front_end().config().radius;
+        let goal_shape = TaughtShape::of_view(&image, &seen, radius);
         Ok(Self {
             name: name.to_owned(),
             servo,
@@ -643,7 +644,20 @@ impl<S: SkillServo + Serialize> Picker<S> {
             let (mask, _) = planar
                 .encoder()
                 .observe(clipped.as_ref().unwrap_or(&image))?;
-            if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {
+            // The height the servo settled at as the part's size says it
+            // is: off where the area it went by is not the part's alone.
+            let radius = planar.encoder().front_end().config().radius;
+            let seen = clipped.as_ref().unwrap_or(&image);
+            let off_height = skill
+                .goal_shape
+                .and_then(|g| g.size_change(seen, &mask, radius))
+                .map(|c| c.map(|v| planar.remaining_relative([0.0, 0.0, 0.0, v])[2]));
+            if std::env::var_os("F_DEBUG").is_some() {
+                eprintln!("FDBG {name} off_height {off_height:?}");
+            }
+            if skill.goal_shape.is_some_and(|g| !g.matches(&mask))
+                || off_height.is_some_and(|h| h.iter().any(|v| v.abs() > clip::HEIGHT_BY_BREADTH))
+            {
                 servo.outcome = Outcome::Untrusted;
                 close = false;
             }

@@ -1138,6 +1138,59 @@ mod tests {
         );
     }
 
+    /// Capsules as [`capsules`], each centred at (x, y) and turned by its
+    /// angle (radians), the later ones drawn over the earlier.
+    fn turned(caps: &[([u8; 3], f64, f64, f64, f64, f64)]) -> RgbImage {
+        RgbImage::from_fn(200, 160, |x, y| {
+            let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let mut colour = Rgb([110, 110, 110]);
+            for &(c, cx, cy, len, wid, angle) in caps {
+                let (dx, dy) = (x - cx, y - cy);
+                let (u, v) = (
+                    dx * angle.cos() + dy * angle.sin(),
+                    -dx * angle.sin() + dy * angle.cos(),
+                );
+                let r = wid / 2.0;
+                let along = u.clamp(r - len / 2.0, len / 2.0 - r);
+                if (u - along).hypot(v) <= r {
+                    colour = Rgb(c);
+                }
+            }
+            colour
+        })
+    }
+
+    #[test]
+    fn a_capsule_across_a_capsule_of_its_colour_is_lifted_off_it() {
+        let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+        let (short, long, wid) = (40.0, 100.0, 12.0);
+        let views = |len: f64| -> Vec<RgbImage> {
+            [0.0, 0.7, 2.0]
+                .iter()
+                .map(|&a| turned(&[(RED, 100.0, 80.0, len, wid, a)]))
+                .collect()
+        };
+        rec.teach("short", &views(short)).unwrap();
+        rec.teach("long", &views(long)).unwrap();
+        // The short one lies across the middle of the long one at 60°
+        // (Fig. 15), both red: one region.
+        let found = rec
+            .recognise(&turned(&[
+                (RED, 100.0, 80.0, long, wid, 0.1),
+                (RED, 104.0, 78.0, short, wid, 0.1 + FRAC_PI_2 * 2.0 / 3.0),
+            ]))
+            .unwrap();
+        let (si, li) = (rec.find("short").unwrap(), rec.find("long").unwrap());
+        let top = found.iter().find(|d| d.label == Label::Part(si));
+        let under = found.iter().find(|d| d.label == Label::Part(li));
+        assert!(
+            top.is_some_and(|d| d.hidden == 0.0 && (d.centre - Point2::new(104.0, 78.0)).norm() < 3.0),
+            "{found:?}"
+        );
+        assert!(under.is_some_and(|d| d.hidden >= LIFT_HIDDEN), "{found:?}");
+        assert_eq!(found.len(), 2, "{found:?}");
+    }
+
     #[test]
     fn parts_the_views_cannot_tell_apart_are_ambiguous_and_strangers_unknown() {
         let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();

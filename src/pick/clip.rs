@@ -370,48 +370,36 @@ pub struct TaughtShape {
     pub elongation: f64,
     /// Area with holes filled over the extent box.
     pub fill: f64,
-    /// The size of a long part's silhouette ([`Size`]), read at the goal:
+    /// Breadth of the straight middle of a long part's silhouette at the
+    /// goal, pixels ([`subpixel_breadth`]): the part's scale, which
+    /// neither a clipped end nor a neighbour merged end to end changes.
     /// `None` for a compact part (elongation under [`LONG`]) and for a
     /// skill saved without it.
     #[serde(default)]
-    pub size: Option<Size>,
+    pub breadth: Option<f64>,
 }
 
-/// The size of a long part's silhouette at half contrast
-/// ([`subpixel_size`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Size {
-    /// Breadth of its straight middle ([`breadth`]), pixels: the part's
-    /// scale, which neither a clipped end nor a neighbour's stub changes.
-    pub breadth: f64,
-    /// Area with its holes filled, pixels: what the servo's height cue
-    /// reads, stubs and clipped ends included.
-    pub area: f64,
-}
-
-/// Elongation from which a silhouette's [`breadth`] is its scale: 1.8 (the
-/// 3-hole slat's is about 3, the cube's and the nut's about 1).
+/// Elongation from which a silhouette has a straight middle whose
+/// [`breadth`] is its scale: 1.8 (the 3-hole slat's is about 3, the
+/// cube's and the nut's about 1).
 pub const LONG: f64 = 1.8;
 
 /// How far the height the servo settled at may lie from the one its
-/// silhouette's [`Size`] says, by the servo's own Jacobian: 0.5 mm. The
-/// servo goes by the area; an area that a neighbour's stub adds to or a
-/// clip takes from the silhouette moves the height it settles at (by half
-/// the change in area, times the camera's distance) while the scale-free
-/// shape barely changes. The breadth of the part's middle says the part's
-/// scale, and the area beyond the one that scale gives says how much of
-/// the silhouette is not the part's.
+/// silhouette's [`breadth`] says, by the servo's own Jacobian: 0.5 mm.
+/// The servo goes by the area, and an area that a neighbour's stub adds to
+/// or a clip takes from the silhouette moves the height it settles at (by
+/// half the change in area, times the camera's distance) while the
+/// scale-free shape barely changes; the breadth of the part's middle is
+/// the part's scale. A stub of a part lying under the middle widens the
+/// breadth, which refuses it too.
 pub const HEIGHT_BY_BREADTH: f64 = 0.5e-3;
 
-/// Breadth of the straight middle of `mask`'s silhouette (holes filled),
-/// pixels: its cross-sections, one per pixel along the moment axis over
-/// the middle [`MIDDLE`] of its length (about the median, not the
-/// centroid, so that a stub at one end does not move them), averaged over
-/// the narrower of them (from the 10th to the 40th percentile). The
-/// narrower ones, because a part lying under the middle of a slat (Fig.
-/// 15) or a neighbour's fringe widens some; a clipped end, or a
-/// neighbour merged end to end, shortens or lengthens the silhouette and
-/// changes none. `None` for fewer than 8 cross-sections.
+/// Breadth of the middle of `mask`'s silhouette (holes filled), pixels:
+/// from the spread across the moment axis of the pixels within half a
+/// breadth (along the axis) of the silhouette's median, where a band `w`
+/// wide has variance `w²/12`, each pixel adding `1/12`. The median, not
+/// the centroid, so that a stub at one end does not move the band off the
+/// part's straight middle. `None` for fewer than 16 pixels in the band.
 pub fn breadth(mask: &Mask) -> Option<f64> {
     let filled = mask.fill_holes();
     let w = filled.width() as usize;
@@ -437,56 +425,43 @@ pub fn breadth(mask: &Mask) -> Option<f64> {
         c += y * y / n;
     }
     let axis = 0.5 * b.atan2(a - c);
-    let along: Vec<f64> = pts
+    let (u, v) = ((axis.cos(), axis.sin()), (-axis.sin(), axis.cos()));
+    let project = |p: &(f64, f64), d: (f64, f64)| (p.0 - mx) * d.0 + (p.1 - my) * d.1;
+    // The breadth of a band of these offsets across the axis.
+    let spread = |qs: &[f64]| {
+        let k = qs.len() as f64;
+        let mean = qs.iter().sum::<f64>() / k;
+        let var = qs.iter().map(|q| (q - mean).powi(2)).sum::<f64>() / k;
+        (12.0 * (var - 1.0 / 12.0)).max(0.0).sqrt()
+    };
+    let across: Vec<f64> = pts.iter().map(|p| project(p, v)).collect();
+    let rough = spread(&across);
+    let mut along: Vec<f64> = pts.iter().map(|p| project(p, u)).collect();
+    along.sort_unstable_by(f64::total_cmp);
+    let median = along[along.len() / 2];
+    let band: Vec<f64> = pts
         .iter()
-        .map(|p| (p.0 - mx) * axis.cos() + (p.1 - my) * axis.sin())
+        .filter(|p| (project(p, u) - median).abs() <= rough / 2.0)
+        .map(|p| project(p, v))
         .collect();
-    let mut sorted = along.clone();
-    sorted.sort_unstable_by(f64::total_cmp);
-    let (first, last) = (sorted[0], sorted[sorted.len() - 1]);
-    let median = sorted[sorted.len() / 2];
-    let half = MIDDLE * (last - first + 1.0) / 2.0;
-    let start = (median - half).floor();
-    let lines = (2.0 * half).ceil() as usize;
-    let mut counts = vec![0usize; lines];
-    for u in &along {
-        let k = (u - start).floor();
-        if k >= 0.0 && (k as usize) < lines {
-            counts[k as usize] += 1;
-        }
-    }
-    if lines < 8 {
-        return None;
-    }
-    counts.sort_unstable();
-    let (lo, hi) = (lines / 10, (4 * lines / 10).max(lines / 10 + 1));
-    let narrow = &counts[lo..hi];
-    Some(narrow.iter().sum::<usize>() as f64 / narrow.len() as f64)
+    (band.len() >= 16).then(|| spread(&band))
 }
 
-/// The [`Size`] of `mask`'s silhouette of `image` (a front end's of
-/// mean filter `radius`), with the outline where the part's edge has half
-/// its contrast ([`subpixel_area()`]): the holes-filled silhouette's area
-/// so read, and [`breadth`] moved by the difference between that area and
-/// its pixel count, spread over its perimeter (a slat's: two straight
-/// flanks and two round ends). A thresholded flank moves by a pixel as the
-/// fixed light shades the part differently at another place; the
-/// half-contrast outline does not.
-pub fn subpixel_size(image: &RgbImage, mask: &Mask, radius: u32) -> Option<Size> {
+/// [`breadth`] with the outline moved to where the part's edge has half
+/// its contrast: by the difference between the holes-filled silhouette's
+/// area so read ([`subpixel_area()`]) and its pixel count, spread over its
+/// perimeter (a slat's: two straight flanks and two round ends). A
+/// thresholded flank moves by a pixel as the fixed light shades the part
+/// differently at another place; the half-contrast outline does not.
+pub fn subpixel_breadth(image: &RgbImage, mask: &Mask, radius: u32) -> Option<f64> {
     let b = breadth(mask)?;
     let filled = mask.fill_holes();
     let length = Shape::of_mask(&filled)?.length;
     let area = subpixel_area(image, &filled, radius).ok()?;
     let perimeter = 2.0 * (length - b).max(0.0) + std::f64::consts::PI * b;
-    let breadth = b + 2.0 * (area - filled.count() as f64) / perimeter;
-    let ok = |v: f64| v.is_finite() && v > 0.0;
-    (ok(breadth) && ok(area)).then_some(Size { breadth, area })
+    let b = b + 2.0 * (area - filled.count() as f64) / perimeter;
+    (b.is_finite() && b > 0.0).then_some(b)
 }
-
-/// Share of a silhouette's length whose cross-sections [`breadth`]
-/// reads: the middle 60 % (a slat's round ends, half a breadth each,
-/// stay out of it down to a 3-hole slat clipped by a fifth).
-pub const MIDDLE: f64 = 0.6;
 
 /// How far a silhouette's [`TaughtShape`] may lie from the taught one
 /// and still be the taught part: elongation within 12 %, fill within
@@ -502,34 +477,30 @@ impl TaughtShape {
         Some(Self {
             elongation,
             fill: s.fill,
-            size: None,
+            breadth: breadth(mask).filter(|_| elongation >= LONG),
         })
     }
 
-    /// [`of`](Self::of), with the [`Size`] of a long part's silhouette
-    /// `mask` of `image` (a front end's of mean filter `radius`).
+    /// [`of`](Self::of), with the breadth read at the outline's half
+    /// contrast ([`subpixel_breadth`]) of `image`, whose silhouette `mask`
+    /// is (a front end's of mean filter `radius`).
     pub fn of_view(image: &RgbImage, mask: &Mask, radius: u32) -> Option<Self> {
         let shape = Self::of(mask)?;
         Some(Self {
-            size: (shape.elongation >= LONG)
-                .then(|| subpixel_size(image, mask, radius))
-                .flatten(),
+            breadth: shape
+                .breadth
+                .and_then(|_| subpixel_breadth(image, mask, radius)),
             ..shape
         })
     }
 
-    /// How far `mask`'s silhouette of `image` is from the taught one's
-    /// [`Size`], in the servo's height cue's units (√(area / goal area) −
-    /// 1): the part's scale by the breadth, and the area beyond the one
-    /// that scale gives (√ of the ratio, − 1). At a goal reached on the
-    /// part alone both are 0. `None` where this shape has no size or
-    /// `mask`'s cannot be measured.
-    pub fn size_change(&self, image: &RgbImage, mask: &Mask, radius: u32) -> Option<[f64; 2]> {
-        let taught = self.size?;
-        let seen = subpixel_size(image, mask, radius)?;
-        let scale = seen.breadth / taught.breadth;
-        let excess = seen.area / (taught.area * scale * scale);
-        Some([scale - 1.0, excess.sqrt() - 1.0])
+    /// The scale of `mask`'s silhouette of `image` against the taught one
+    /// by their breadths ([`subpixel_breadth`]), minus one: the servo's
+    /// height cue's units (√(area / goal area) − 1). `None` where this
+    /// shape has no breadth or `mask`'s cannot be measured.
+    pub fn scale_change(&self, image: &RgbImage, mask: &Mask, radius: u32) -> Option<f64> {
+        let taught = self.breadth?;
+        Some(subpixel_breadth(image, mask, radius)? / taught - 1.0)
     }
 
     /// Whether `mask` shows this shape within [`SHAPE_TOLERANCE`].
@@ -547,9 +518,6 @@ impl TaughtShape {
             && self.elongation > 0.0
             && self.fill.is_finite()
             && self.fill > 0.0
-            && self
-                .size
-                .is_none_or(|s| [s.breadth, s.area].iter().all(|v| v.is_finite() && *v > 0.0))
     }
 }
 
@@ -606,32 +574,35 @@ mod tests {
     }
 
     #[test]
-    fn the_breadth_is_the_bars_and_moves_with_scale_not_with_its_ends() {
+    fn the_breadth_is_the_bars_and_moves_with_scale_and_stubs_not_with_its_ends() {
         for angle in [0.0, 0.3, 1.0, 2.2] {
             let whole = breadth(&bar(60.0, 16.0, angle, |_, _| false)).unwrap();
             assert!((whole - 16.5).abs() < 1.0, "{angle}: {whole}");
-            // A clipped end, a neighbour merged end to end, a part lying
-            // under its middle.
-            let crossed = bar(60.0, 16.0, angle, |u, v| u.abs() < 6.0 && v.abs() < 14.0);
-            for seen in [
-                bar(50.0, 16.0, angle, |_, _| false),
-                bar(75.0, 16.0, angle, |_, _| false),
-                crossed,
-            ] {
-                let b = breadth(&seen).unwrap();
-                assert!((b / whole - 1.0).abs() < 0.03, "{angle}: {b} for {whole}");
+            // A clipped end, a neighbour merged end to end.
+            for length in [50.0, 75.0] {
+                let b = breadth(&bar(length, 16.0, angle, |_, _| false)).unwrap();
+                assert!((b / whole - 1.0).abs() < 0.03, "{angle} {length}: {b}");
             }
             let nearer = breadth(&bar(67.5, 18.0, angle, |_, _| false)).unwrap();
             assert!((nearer / whole - 1.125).abs() < 0.04, "{angle}: {nearer}");
+            // A stub of a part lying under it, across its middle.
+            let crossed = bar(60.0, 16.0, angle, |u, v| u.abs() < 6.0 && v.abs() < 14.0);
+            assert!(breadth(&crossed).unwrap() / whole > 1.1, "{angle}");
         }
         let empty = Mask::new(5, 5).unwrap();
         let full = Mask::from_fn(5, 5, |_, _| true).unwrap();
         let line = Mask::from_fn(40, 1, |_, _| true).unwrap();
         let column = Mask::from_fn(1, 40, |_, _| true).unwrap();
         assert!(breadth(&empty).is_none());
-        assert!(breadth(&full).is_none_or(|b| b.is_finite()));
+        assert!(breadth(&full).is_some_and(|b| b.is_finite()));
         for m in [&line, &column] {
             assert!(breadth(m).is_none_or(|b| b.is_finite() && b < 2.0));
         }
+        let square = TaughtShape::of(&bar(20.0, 20.0, 0.0, |_, _| false)).unwrap();
+        assert!(square.breadth.is_none());
+        assert!(
+            TaughtShape::of(&bar(60.0, 16.0, 0.3, |_, _| false))
+                .is_some_and(|t| t.breadth.is_some())
+        );
     }
 }

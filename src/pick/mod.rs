@@ -644,19 +644,15 @@ impl<S: SkillServo + Serialize> Picker<S> {
             let (mask, _) = planar
                 .encoder()
                 .observe(clipped.as_ref().unwrap_or(&image))?;
-            // The height the servo settled at as the part's size says it
-            // is: off where the area it went by is not the part's alone.
+            // The height the servo settled at as the part's breadth says
+            // it is: off where the area it went by is not the part's alone.
             let radius = planar.encoder().front_end().config().radius;
-            let seen = clipped.as_ref().unwrap_or(&image);
             let off_height = skill
                 .goal_shape
-                .and_then(|g| g.size_change(seen, &mask, radius))
-                .map(|c| c.map(|v| planar.remaining_relative([0.0, 0.0, 0.0, v])[2]));
-            if std::env::var_os("F_DEBUG").is_some() {
-                eprintln!("FDBG {name} off_height {off_height:?}");
-            }
+                .and_then(|g| g.scale_change(clipped.as_ref().unwrap_or(&image), &mask, radius))
+                .map(|s| planar.remaining_relative([0.0, 0.0, 0.0, s])[2]);
             if skill.goal_shape.is_some_and(|g| !g.matches(&mask))
-                || off_height.is_some_and(|h| h.iter().any(|v| v.abs() > clip::HEIGHT_BY_BREADTH))
+                || off_height.is_some_and(|h| h.abs() > clip::HEIGHT_BY_BREADTH)
             {
                 servo.outcome = Outcome::Untrusted;
                 close = false;

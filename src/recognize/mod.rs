@@ -1184,7 +1184,9 @@ mod tests {
         let top = found.iter().find(|d| d.label == Label::Part(si));
         let under = found.iter().find(|d| d.label == Label::Part(li));
         assert!(
-            top.is_some_and(|d| d.hidden == 0.0 && (d.centre - Point2::new(104.0, 78.0)).norm() < 3.0),
+            top.is_some_and(
+                |d| d.hidden == 0.0 && (d.centre - Point2::new(104.0, 78.0)).norm() < 3.0
+            ),
             "{found:?}"
         );
         assert!(under.is_some_and(|d| d.hidden >= LIFT_HIDDEN), "{found:?}");

@@ -414,15 +414,6 @@ fn main() -> Result<()> {
                         .collect();
                     let mut w = Watched::new(&mut c, alike);
                     let result = picker.pick_observed(&mut w, &name, &mut seq);
-                    if std::env::var_os("F_DEBUG").is_some()
-                        && let Some(servo) = result.as_ref().ok().and_then(|r| r.servo.as_ref())
-                    {
-                        eprintln!(
-                            "FDBG_TRUTH table {t} {name} {:?} {:?}",
-                            servo.outcome,
-                            w.errors.get(servo.images)
-                        );
-                    }
                     // The servo's verdict against the truth at its last image
                     // (the first hand image is the orient stage's).
                     if let Some(servo) = result.as_ref().ok().and_then(|r| r.servo.as_ref())

@@ -30,7 +30,7 @@
 
 use crate::recognize::{Detection, Shape};
 use crate::servo::{Arm, HandCamera, ServoError, SupervisedServo, ToolMotion};
-use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target, subpixel_area};
+use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target};
 use image::{Rgb, RgbImage};
 use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -370,97 +370,6 @@ pub struct TaughtShape {
     pub elongation: f64,
     /// Area with holes filled over the extent box.
     pub fill: f64,
-    /// Breadth of the straight middle of a long part's silhouette at the
-    /// goal, pixels ([`subpixel_breadth`]): the part's scale, which
-    /// neither a clipped end nor a neighbour merged end to end changes.
-    /// `None` for a compact part (elongation under [`LONG`]) and for a
-    /// skill saved without it.
-    #[serde(default)]
-    pub breadth: Option<f64>,
-}
-
-/// Elongation from which a silhouette has a straight middle whose
-/// [`breadth`] is its scale: 1.8 (the 3-hole slat's is about 3, the
-/// cube's and the nut's about 1).
-pub const LONG: f64 = 1.8;
-
-/// How far the height the servo settled at may lie from the one its
-/// silhouette's [`breadth`] says, by the servo's own Jacobian: 0.5 mm.
-/// The servo goes by the area, and an area that a neighbour's stub adds to
-/// or a clip takes from the silhouette moves the height it settles at (by
-/// half the change in area, times the camera's distance) while the
-/// scale-free shape barely changes; the breadth of the part's middle is
-/// the part's scale. A stub of a part lying under the middle widens the
-/// breadth, which refuses it too.
-pub const HEIGHT_BY_BREADTH: f64 = 0.5e-3;
-
-/// Breadth of the middle of `mask`'s silhouette (holes filled), pixels:
-/// from the spread across the moment axis of the pixels within half a
-/// breadth (along the axis) of the silhouette's median, where a band `w`
-/// wide has variance `w²/12`, each pixel adding `1/12`. The median, not
-/// the centroid, so that a stub at one end does not move the band off the
-/// part's straight middle. `None` for fewer than 16 pixels in the band.
-pub fn breadth(mask: &Mask) -> Option<f64> {
-    let filled = mask.fill_holes();
-    let w = filled.width() as usize;
-    let pts: Vec<(f64, f64)> = filled
-        .as_slice()
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| **v != 0)
-        .map(|(i, _)| ((i % w) as f64, (i / w) as f64))
-        .collect();
-    if pts.len() < 16 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let (mx, my) = pts
-        .iter()
-        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
-    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-    for p in &pts {
-        let (x, y) = (p.0 - mx, p.1 - my);
-        a += x * x / n;
-        b += 2.0 * x * y / n;
-        c += y * y / n;
-    }
-    let axis = 0.5 * b.atan2(a - c);
-    let (u, v) = ((axis.cos(), axis.sin()), (-axis.sin(), axis.cos()));
-    let project = |p: &(f64, f64), d: (f64, f64)| (p.0 - mx) * d.0 + (p.1 - my) * d.1;
-    // The breadth of a band of these offsets across the axis.
-    let spread = |qs: &[f64]| {
-        let k = qs.len() as f64;
-        let mean = qs.iter().sum::<f64>() / k;
-        let var = qs.iter().map(|q| (q - mean).powi(2)).sum::<f64>() / k;
-        (12.0 * (var - 1.0 / 12.0)).max(0.0).sqrt()
-    };
-    let across: Vec<f64> = pts.iter().map(|p| project(p, v)).collect();
-    let rough = spread(&across);
-    let mut along: Vec<f64> = pts.iter().map(|p| project(p, u)).collect();
-    along.sort_unstable_by(f64::total_cmp);
-    let median = along[along.len() / 2];
-    let band: Vec<f64> = pts
-        .iter()
-        .filter(|p| (project(p, u) - median).abs() <= rough / 2.0)
-        .map(|p| project(p, v))
-        .collect();
-    (band.len() >= 16).then(|| spread(&band))
-}
-
-/// [`breadth`] with the outline moved to where the part's edge has half
-/// its contrast: by the difference between the holes-filled silhouette's
-/// area so read ([`subpixel_area()`]) and its pixel count, spread over its
-/// perimeter (a slat's: two straight flanks and two round ends). A
-/// thresholded flank moves by a pixel as the fixed light shades the part
-/// differently at another place; the half-contrast outline does not.
-pub fn subpixel_breadth(image: &RgbImage, mask: &Mask, radius: u32) -> Option<f64> {
-    let b = breadth(mask)?;
-    let filled = mask.fill_holes();
-    let length = Shape::of_mask(&filled)?.length;
-    let area = subpixel_area(image, &filled, radius).ok()?;
-    let perimeter = 2.0 * (length - b).max(0.0) + std::f64::consts::PI * b;
-    let b = b + 2.0 * (area - filled.count() as f64) / perimeter;
-    (b.is_finite() && b > 0.0).then_some(b)
 }
 
 /// How far a silhouette's [`TaughtShape`] may lie from the taught one
@@ -473,34 +382,10 @@ impl TaughtShape {
     /// The shape of `mask`'s silhouette; `None` for an empty one.
     pub fn of(mask: &Mask) -> Option<Self> {
         let s = Shape::of_mask(mask)?;
-        let elongation = s.length / s.width.max(1.0);
         Some(Self {
-            elongation,
+            elongation: s.length / s.width.max(1.0),
             fill: s.fill,
-            breadth: breadth(mask).filter(|_| elongation >= LONG),
         })
-    }
-
-    /// [`of`](Self::of), with the breadth read at the outline's half
-    /// contrast ([`subpixel_breadth`]) of `image`, whose silhouette `mask`
-    /// is (a front end's of mean filter `radius`).
-    pub fn of_view(image: &RgbImage, mask: &Mask, radius: u32) -> Option<Self> {
-        let shape = Self::of(mask)?;
-        Some(Self {
-            breadth: shape
-                .breadth
-                .and_then(|_| subpixel_breadth(image, mask, radius)),
-            ..shape
-        })
-    }
-
-    /// The scale of `mask`'s silhouette of `image` against the taught one
-    /// by their breadths ([`subpixel_breadth`]), minus one: the servo's
-    /// height cue's units (√(area / goal area) − 1). `None` where this
-    /// shape has no breadth or `mask`'s cannot be measured.
-    pub fn scale_change(&self, image: &RgbImage, mask: &Mask, radius: u32) -> Option<f64> {
-        let taught = self.breadth?;
-        Some(subpixel_breadth(image, mask, radius)? / taught - 1.0)
     }
 
     /// Whether `mask` shows this shape within [`SHAPE_TOLERANCE`].
@@ -557,52 +442,5 @@ mod tests {
         .unwrap();
         assert!(!taught.matches(&cross), "a bar across a bar");
         assert!(TaughtShape::of(&Mask::new(5, 5).unwrap()).is_none());
-    }
-
-    /// A bar `breadth` wide, `length` long, turned by `angle` about
-    /// (60, 60), with a hole in its middle, in a 120² mask.
-    fn bar(length: f64, breadth: f64, angle: f64, extra: impl Fn(f64, f64) -> bool) -> Mask {
-        let (c, s) = (angle.cos(), angle.sin());
-        Mask::from_fn(120, 120, |x, y| {
-            let (dx, dy) = (f64::from(x) - 60.0, f64::from(y) - 60.0);
-            let (u, v) = (dx * c + dy * s, -dx * s + dy * c);
-            let inside = u.abs() <= length / 2.0 && v.abs() <= breadth / 2.0;
-            let hole = u.hypot(v) < breadth / 4.0;
-            (inside && !hole) || extra(u, v)
-        })
-        .unwrap()
-    }
-
-    #[test]
-    fn the_breadth_is_the_bars_and_moves_with_scale_and_stubs_not_with_its_ends() {
-        for angle in [0.0, 0.3, 1.0, 2.2] {
-            let whole = breadth(&bar(60.0, 16.0, angle, |_, _| false)).unwrap();
-            assert!((whole - 16.5).abs() < 1.0, "{angle}: {whole}");
-            // A clipped end, a neighbour merged end to end.
-            for length in [50.0, 75.0] {
-                let b = breadth(&bar(length, 16.0, angle, |_, _| false)).unwrap();
-                assert!((b / whole - 1.0).abs() < 0.03, "{angle} {length}: {b}");
-            }
-            let nearer = breadth(&bar(67.5, 18.0, angle, |_, _| false)).unwrap();
-            assert!((nearer / whole - 1.125).abs() < 0.04, "{angle}: {nearer}");
-            // A stub of a part lying under it, across its middle.
-            let crossed = bar(60.0, 16.0, angle, |u, v| u.abs() < 6.0 && v.abs() < 14.0);
-            assert!(breadth(&crossed).unwrap() / whole > 1.1, "{angle}");
-        }
-        let empty = Mask::new(5, 5).unwrap();
-        let full = Mask::from_fn(5, 5, |_, _| true).unwrap();
-        let line = Mask::from_fn(40, 1, |_, _| true).unwrap();
-        let column = Mask::from_fn(1, 40, |_, _| true).unwrap();
-        assert!(breadth(&empty).is_none());
-        assert!(breadth(&full).is_some_and(|b| b.is_finite()));
-        for m in [&line, &column] {
-            assert!(breadth(m).is_none_or(|b| b.is_finite() && b < 2.0));
-        }
-        let square = TaughtShape::of(&bar(20.0, 20.0, 0.0, |_, _| false)).unwrap();
-        assert!(square.breadth.is_none());
-        assert!(
-            TaughtShape::of(&bar(60.0, 16.0, 0.3, |_, _| false))
-                .is_some_and(|t| t.breadth.is_some())
-        );
     }
 }

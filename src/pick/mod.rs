@@ -391,8 +391,7 @@ impl<S: SkillServo> PartSkill<S> {
         servo.set_target(Target::colour(colour).near(centre))?;
         // The goal view's silhouette as the runs select it.
         let (seen, _) = servo.planar().encoder().observe(&image)?;
-        let radius = servo.planar().encoder().front_end().config().radius;
-        let goal_shape = TaughtShape::of_view(&image, &seen, radius);
+        let goal_shape = TaughtShape::of(&seen);
         Ok(Self {
             name: name.to_owned(),
             servo,
@@ -644,16 +643,7 @@ impl<S: SkillServo + Serialize> Picker<S> {
             let (mask, _) = planar
                 .encoder()
                 .observe(clipped.as_ref().unwrap_or(&image))?;
-            // The height the servo settled at as the part's breadth says
-            // it is: off where the area it went by is not the part's alone.
-            let radius = planar.encoder().front_end().config().radius;
-            let off_height = skill
-                .goal_shape
-                .and_then(|g| g.scale_change(clipped.as_ref().unwrap_or(&image), &mask, radius))
-                .map(|s| planar.remaining_relative([0.0, 0.0, 0.0, s])[2]);
-            if skill.goal_shape.is_some_and(|g| !g.matches(&mask))
-                || off_height.is_some_and(|h| h.abs() > clip::HEIGHT_BY_BREADTH)
-            {
+            if skill.goal_shape.is_some_and(|g| !g.matches(&mask)) {
                 servo.outcome = Outcome::Untrusted;
                 close = false;
             }

@@ -1138,9 +1138,12 @@ mod tests {
         );
     }
 
+    /// A capsule's colour, centre x and y, length, width and angle.
+    type Turned = ([u8; 3], f64, f64, f64, f64, f64);
+
     /// Capsules as [`capsules`], each centred at (x, y) and turned by its
     /// angle (radians), the later ones drawn over the earlier.
-    fn turned(caps: &[([u8; 3], f64, f64, f64, f64, f64)]) -> RgbImage {
+    fn turned(caps: &[Turned]) -> RgbImage {
         RgbImage::from_fn(200, 160, |x, y| {
             let (x, y) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
             let mut colour = Rgb([110, 110, 110]);

@@ -132,6 +132,9 @@ struct Trial {
     images: usize,
     /// The servo reported it converged (a false success where not `positioned`).
     converged: bool,
+    /// The servo refused to trust its convergence (a good run refused where
+    /// `positioned`).
+    untrusted: bool,
     mm: f64,
     deg: f64,
     positioned: bool,
@@ -158,6 +161,7 @@ fn run_trial(
             return Ok(Trial {
                 images: max_images,
                 converged: false,
+                untrusted: false,
                 mm,
                 deg,
                 positioned,
@@ -199,6 +203,7 @@ fn run_trial(
     Ok(Trial {
         images: report.images,
         converged: report.converged(),
+        untrusted: report.outcome == Outcome::Untrusted,
         mm,
         deg,
         positioned,
@@ -437,6 +442,8 @@ fn main() -> Result<()> {
 struct Tally {
     positioned: usize,
     false_successes: usize,
+    /// `Untrusted` although within tolerance.
+    refused_good: usize,
     grasped: usize,
     worst_mm: f64,
     worst_deg: f64,
@@ -447,6 +454,7 @@ impl Tally {
         trials.iter().fold(Tally::default(), |t, r| Tally {
             positioned: t.positioned + usize::from(r.positioned),
             false_successes: t.false_successes + usize::from(r.converged && !r.positioned),
+            refused_good: t.refused_good + usize::from(r.untrusted && r.positioned),
             grasped: t.grasped + usize::from(r.grasped),
             worst_mm: t.worst_mm.max(r.mm),
             worst_deg: t.worst_deg.max(r.deg),
@@ -457,6 +465,7 @@ impl Tally {
         Tally {
             positioned: self.positioned + o.positioned,
             false_successes: self.false_successes + o.false_successes,
+            refused_good: self.refused_good + o.refused_good,
             grasped: self.grasped + o.grasped,
             worst_mm: self.worst_mm.max(o.worst_mm),
             worst_deg: self.worst_deg.max(o.worst_deg),
@@ -465,7 +474,7 @@ impl Tally {
 }
 
 /// Parts down, conditions across; each cell "within · false successes ·
-/// grasped" of `trials` starts, then the totals and worst errors per
+/// good runs refused · grasped" of `trials` starts, then the totals and worst errors per
 /// condition.
 fn appearance_table(
     conditions: &[Appearance],
@@ -475,7 +484,7 @@ fn appearance_table(
     let mut t = String::new();
     writeln!(
         t,
-        "Each cell: within 0.5 mm / 0.5° · false successes · grasped, of {trials} starts.\n"
+        "Each cell: within 0.5 mm / 0.5° · false successes · good runs refused (`Untrusted` within) · grasped, of {trials} starts.\n"
     )?;
     write!(t, "| part |")?;
     for c in conditions {
@@ -489,8 +498,8 @@ fn appearance_table(
             let mark = if c.false_successes > 0 { "**" } else { "" };
             write!(
                 t,
-                " {} · {mark}{}{mark} · {} |",
-                c.positioned, c.false_successes, c.grasped
+                " {} · {mark}{}{mark} · {} · {} |",
+                c.positioned, c.false_successes, c.refused_good, c.grasped
             )?;
             totals[i] = totals[i].add(*c);
         }
@@ -501,8 +510,8 @@ fn appearance_table(
     for c in &totals {
         write!(
             t,
-            " {} · {} · {} |",
-            c.positioned, c.false_successes, c.grasped
+            " {} · {} · {} · {} |",
+            c.positioned, c.false_successes, c.refused_good, c.grasped
         )?;
     }
     write!(t, "\n| worst error |")?;

@@ -79,3 +79,73 @@ fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
     // The guard had something to refuse: the defocus does bias the height.
     assert!(untrusted > 0);
 }
+
+/// The yellow nut, placed by this scene seed (the third part's placement
+/// in the catalogue example's `--appearance` runs of a subset).
+const NUT: usize = 18;
+const NUT_SCENE: u64 = 102;
+
+/// A default servo (`SupervisedConfig::default()`: the sub-pixel outline,
+/// the 4-sample camera) on the nut, taught in focus, run with the camera
+/// defocused by 2 px: the blurred outline reads the tool about 1.1 mm off
+/// in height (and 0.8 mm in x/y), which the servo, before its test
+/// motion's check (`servo::ParallaxCheck`), reported `Converged` on every
+/// start. Now no false success, and the runs in focus are confirmed.
+#[test]
+fn the_default_servo_confirms_by_parallax_and_refuses_a_biased_height() {
+    let part = catalogue()[NUT].clone();
+    let scenario = Scenario::builder()
+        .parts(vec![part])
+        .seed(NUT_SCENE)
+        .build()
+        .unwrap();
+    let mut cell = Cell::new(
+        Testbed::new(scenario.clone()).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let servo = SupervisedServo::teach(
+        &mut cell,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    )
+    .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(37);
+    let mut start = |cell: &mut Cell| {
+        let pose = approach(
+            rng.random_range(-5e-3..5e-3),
+            rng.random_range(-5e-3..5e-3),
+            rng.random_range(-15e-3..15e-3),
+            rng.random_range(-12f64..12.0).to_radians(),
+        );
+        Truth::place_tool(cell.testbed_mut(), &pose).unwrap();
+    };
+    for _ in 0..2 {
+        start(&mut cell);
+        let report = servo.run(&mut cell).unwrap();
+        assert_eq!(report.outcome, Outcome::Converged);
+        assert!(within(&cell), "{:?}", Truth::error(cell.testbed()));
+    }
+    let defocused = RenderConfig {
+        defocus: Some(Defocus { sigma: 2.0 }),
+        ..RenderConfig::default()
+    };
+    let mut cell = Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(defocused).unwrap(),
+    );
+    let mut refused = 0;
+    for _ in 0..2 {
+        start(&mut cell);
+        let report = servo.run(&mut cell).unwrap();
+        let good = within(&cell);
+        assert!(
+            good || report.outcome != Outcome::Converged,
+            "a false success: {:?}",
+            Truth::error(cell.testbed())
+        );
+        refused += usize::from(report.outcome == Outcome::Untrusted && !good);
+    }
+    // The defocus did bias the height, and the guard refused it.
+    assert!(refused > 0);
+}

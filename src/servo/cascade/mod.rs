@@ -336,8 +336,10 @@ impl CascadeServo {
         // The planar stages' honesty guards judge the whole cascade's
         // convergence too.
         for g in planar.guards.iter() {
-            if let GuardKind::OutlineAgreement(a) = g {
-                guards.push(a.clone());
+            match g {
+                GuardKind::OutlineAgreement(a) => guards.push(a.clone()),
+                GuardKind::Parallax(p) => guards.push(p.clone()),
+                _ => {}
             }
         }
         Ok(Self {

@@ -75,6 +75,21 @@ pub trait Guard {
     fn confirm(&mut self, _input: &GuardInput<'_>) -> Option<Outcome> {
         None
     }
+
+    /// Test motions (§9) to make from a pose the servo and every guard's
+    /// [`confirm`](Self::confirm) judged converged, each from that pose;
+    /// the run loop visits them in order, one image at each, comes back
+    /// and hands the images to [`verify`](Self::verify). None by default.
+    fn probes(&self) -> Vec<ToolMotion> {
+        Vec::new()
+    }
+
+    /// The converged view `at` judged again with the views `probed` at
+    /// the [`probes`](Self::probes): `Some(outcome)` replaces the
+    /// convergence (honesty checks that need the tool to move).
+    fn verify(&mut self, _at: &GuardInput<'_>, _probed: &[GuardInput<'_>]) -> Option<Outcome> {
+        None
+    }
 }
 
 /// Declares the guards a servo can hold and save: one variant per guard
@@ -118,6 +133,9 @@ guard_kinds! {
     /// The safety envelope around the run's start
     /// ([`Envelope`](crate::servo::Envelope)).
     Envelope(crate::servo::Envelope),
+    /// A converged height checked by a test motion's parallax
+    /// ([`ParallaxCheck`](crate::servo::ParallaxCheck)).
+    Parallax(crate::servo::ParallaxCheck),
     #[cfg(test)]
     /// The engine's tests' guard, answering as scripted.
     Scripted(super::tests::Scripted),
@@ -173,5 +191,29 @@ impl Guards {
     /// The first guard's replacement of a [`Outcome::Converged`], if any.
     pub(crate) fn confirm(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
         self.list.iter_mut().find_map(|g| g.guard().confirm(input))
+    }
+
+    /// How many guards are held.
+    pub(crate) fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    /// The test motions of the `i`-th guard (none beyond the last).
+    pub(crate) fn probes_of(&mut self, i: usize) -> Vec<ToolMotion> {
+        self.list
+            .get_mut(i)
+            .map_or_else(Vec::new, |g| g.guard().probes())
+    }
+
+    /// The `i`-th guard's judgement of its test motions' views.
+    pub(crate) fn verify_of(
+        &mut self,
+        i: usize,
+        at: &GuardInput<'_>,
+        probed: &[GuardInput<'_>],
+    ) -> Option<Outcome> {
+        self.list
+            .get_mut(i)
+            .and_then(|g| g.guard().verify(at, probed))
     }
 }

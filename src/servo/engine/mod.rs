@@ -7,8 +7,9 @@
 //! (a bounded motion or the [`Outcome`] that ends the run), judges that
 //! decision the same way for every servo (`judge`: the guards
 //! confirm a convergence and bound a motion, and the budget's last image is
-//! only judged, never acted on), tells the [`Observer`], and makes the
-//! motion. [`SupervisedServo`](super::SupervisedServo),
+//! only judged, never acted on; a guard may confirm a convergence by test
+//! motions, whose images count in the run's), tells the [`Observer`], and
+//! makes the motion. [`SupervisedServo`](super::SupervisedServo),
 //! [`CascadeServo`](super::CascadeServo) (every stage) and
 //! [`IbvsServo`](super::IbvsServo) run in it; the Q-learning servos,
 //! whose learners drive the cycles, make the same guard calls and the same
@@ -19,6 +20,7 @@ pub(crate) mod design;
 mod guard;
 mod judgement;
 pub(crate) mod observer;
+mod probe;
 pub(crate) mod report;
 mod step_cap;
 pub(crate) mod sweep;
@@ -120,7 +122,16 @@ pub(crate) fn run<R: Arm + HandCamera, P: Policy>(
             Some(outcome) => Err(outcome),
             None => policy.decide(&image, &seen, index + 1 == max_images)?,
         };
-        let decision = judge(&mut guards, &input, decision, report.images, max_images);
+        let decision = match judge(&mut guards, &input, decision, report.images, max_images) {
+            // A convergence the guards would confirm by test motions.
+            Err(Outcome::Converged) => {
+                Err(
+                    probe::verify(robot, policy, &mut guards, &input, &mut report.images)?
+                        .unwrap_or(Outcome::Converged),
+                )
+            }
+            decision => decision,
+        };
         policy.judged(&decision, seen.state.as_ref(), observer);
         observer.cycle(&Cycle {
             index,

@@ -162,6 +162,11 @@ pub struct SupervisedConfig {
     pub fit: Fit,
     /// Run-time limits. Default [`ServoLimits::default`].
     pub limits: ServoLimits,
+    /// The honesty guard confirming each convergence by a test motion
+    /// ([`ParallaxCheck`](crate::servo::ParallaxCheck)), taught at the goal
+    /// from six more images; `None` teaches none. Default
+    /// `Some(ParallaxConfig::default())`.
+    pub parallax: Option<crate::servo::ParallaxConfig>,
 }
 
 impl Default for SupervisedConfig {
@@ -187,6 +192,7 @@ impl Default for SupervisedConfig {
                 max_images: 15,
                 gain: 1.0,
             },
+            parallax: Some(crate::servo::ParallaxConfig::default()),
         }
     }
 }
@@ -212,6 +218,9 @@ impl SupervisedConfig {
                 value: self.teach_samples as f64,
                 expected: "in [8, 10000]",
             });
+        }
+        if let Some(p) = &self.parallax {
+            p.validate()?;
         }
         self.limits.validate()
     }

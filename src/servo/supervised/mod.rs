@@ -46,6 +46,11 @@
 //!   silhouette's sub-pixel area contradicts (beyond how the teaching views
 //!   related the two) is reported [`Outcome::Untrusted`]: the guard
 //!   [`super::OutlineAgreement`], taught from the same views.
+//! - Every convergence is confirmed by a test motion: the parallax of a
+//!   sideways probe reads the height independently of the outline
+//!   ([`super::ParallaxCheck`], taught at the goal from six more views,
+//!   [`SupervisedConfig::parallax`]); a height off by more than it allows
+//!   is reported [`Outcome::Untrusted`].
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -56,6 +61,7 @@
 use super::engine::observer::TeachOffset;
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
+use super::parallax::{PARALLAX_VIEWS, ParallaxTeacher};
 use super::safety::{MountSweep, default_guards};
 use super::trust::{AgreementTeacher, TrustConfig};
 use super::{
@@ -207,7 +213,8 @@ impl SupervisedServo {
                 later: config.teach_samples,
             },
         )?;
-        let planned = encoder.teaching_images() + config.teach_samples;
+        let parallax_views = config.parallax.map_or(0, |_| PARALLAX_VIEWS);
+        let planned = encoder.teaching_images() + config.teach_samples + parallax_views;
         let goal = *encoder.goal();
         let mut set = TrainingSet::new(4, 4)?;
         let mut rows = Vec::with_capacity(config.teach_samples);
@@ -238,9 +245,20 @@ impl SupervisedServo {
             set.push(&x, &y)?;
             rows.push((x, y));
         }
+        // The test motion's parallax at the goal, for the honesty guard.
+        let parallax = match config.parallax {
+            Some(c) => {
+                let mut teacher = ParallaxTeacher::new(&encoder, c)?;
+                for probe in teacher.probes() {
+                    teacher.add(&sweep.visit(probe.to_isometry())?)?;
+                }
+                Some(teacher.finish()?)
+            }
+            None => None,
+        };
         sweep.finish()?;
         let trust = trust.finish(TrustConfig::default())?;
-        let images = encoder.teaching_images() + config.teach_samples;
+        let images = encoder.teaching_images() + config.teach_samples + parallax_views;
         let thresholded = encoder.outline() == Outline::Thresholded;
         let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
         let (t, h) = (config.teach_translation, config.teach_height);
@@ -252,6 +270,9 @@ impl SupervisedServo {
         // reference: nothing to check.
         if thresholded {
             servo.guards.push(trust);
+        }
+        if let Some(p) = parallax {
+            servo.guards.push(p);
         }
         Ok(servo)
     }

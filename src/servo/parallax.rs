@@ -14,9 +14,13 @@
 //! teaching, at the goal, [`ParallaxTeacher`] measures the shift
 //! m<sub>0</sub> between the views at ±p along the tool's y (the
 //! silhouette's sub-pixel [`Coverage`](crate::vision::Coverage) centres,
-//! projected on the shift's direction), and the same shift at heights ±l
-//! about the goal: its change k per metre of height, no camera model
-//! needed. When the servo and its other guards judge a view converged,
+//! projected on the shift's direction). The shift scales with the image
+//! as the height changes, so its change per metre of height is
+//! k = m<sub>0</sub> · ds/dh, where ds/dh is the state's scale change
+//! s = √(A / A<sub>goal</sub>) − 1 per metre of height, fitted over the
+//! servo's own teaching views (a linear fit in the four perturbations): no
+//! camera model, and only two more teaching images. When the servo and its
+//! other guards judge a view converged,
 //! [`ParallaxCheck`] makes the same two probes ([`Guard::probes`], the run
 //! loop makes them and comes back) and reads the height offset
 //!
@@ -29,9 +33,9 @@
 //!
 //! # Example
 //!
-//! Taught on the simulator-free planar cell at its goal; the goal is
-//! confirmed, a pose 2 mm higher (where a biased area would have left the
-//! tool) is not.
+//! Taught on the simulator-free planar cell from views at eight heights
+//! and the two probes at its goal; the goal is confirmed, a pose 2 mm
+//! higher (where a biased area would have left the tool) is not.
 //!
 //! ```
 //! use eyeinhand::planar_cell::{PlanarCell, PlanarCellConfig, ToolPose};
@@ -46,6 +50,15 @@
 //! let goal = cell.goal_pose();
 //! let encoder = StateEncoder::teach(&mut cell, Preprocessor::default(), &EncoderConfig::default())?;
 //! let mut teacher = ParallaxTeacher::new(&encoder, ParallaxConfig::default())?;
+//! for k in 0..8 {
+//!     // Views above and below the goal, as a teaching sweep visits them
+//!     // (the tool's z points down: a higher view is a negative z).
+//!     let dz = 0.002 * f64::from(k) - 0.007;
+//!     cell.place_tool(ToolPose { height: goal.height - dz, ..goal })?;
+//!     let (_, state) = encoder.observe(&cell.grab()?)?;
+//!     teacher.add_design_view(&state.expect("in view"), [0.0, 0.0, dz, 0.0]);
+//! }
+//! cell.place_tool(goal)?;
 //! for probe in teacher.probes() {
 //!     cell.move_tool(&probe)?;
 //!     teacher.add(&cell.grab()?)?;
@@ -87,15 +100,19 @@
 //! ```
 
 use super::engine::{Guard, GuardInput};
-use super::{Outcome, ServoError, StateEncoder, ToolMotion};
+use super::{Outcome, ServoError, State, StateEncoder, ToolMotion};
 use crate::vision::{Mask, Threshold, WhiteBalance, subpixel_coverage};
 use image::RgbImage;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// The teaching views of a [`ParallaxTeacher`]: the probe pair at the
-/// goal's height and at ±lift.
-pub const PARALLAX_VIEWS: usize = 6;
+/// The teaching images of a [`ParallaxTeacher`]: the probe pair at the
+/// goal.
+pub const PARALLAX_VIEWS: usize = 2;
+
+/// Teaching views with their perturbations that a [`ParallaxTeacher`]
+/// needs at least, for its fit of the scale in the four perturbations.
+pub const MIN_DESIGN_VIEWS: usize = 6;
 
 /// How a [`ParallaxCheck`] probes and how strict it is.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -108,9 +125,6 @@ pub struct ParallaxConfig {
     /// millimetre of height, and the probes stay inside the safety
     /// envelope around a converged coarse start.
     pub probe: f64,
-    /// The height steps of teaching, metres: the shift is taught at the
-    /// goal and ±`lift` about it. Finite, in (0, 20 mm]. Default 3 mm.
-    pub lift: f64,
     /// The height offset, metres, beyond which a convergence is refused.
     /// Finite and > 0. Default 0.3 mm: inside the 0.5 mm a grasp allows,
     /// by more than the reading's noise.
@@ -121,7 +135,6 @@ impl Default for ParallaxConfig {
     fn default() -> Self {
         Self {
             probe: 0.004,
-            lift: 0.003,
             max_height_error: 0.3e-3,
         }
     }
@@ -136,12 +149,6 @@ impl ParallaxConfig {
                 self.probe,
                 0.010,
                 "finite, > 0 and <= 0.010",
-            ),
-            (
-                "parallax lift",
-                self.lift,
-                0.020,
-                "finite, > 0 and <= 0.020",
             ),
             (
                 "parallax max_height_error",
@@ -223,10 +230,10 @@ impl From<ParallaxCheck> for ParallaxData {
     }
 }
 
-/// The probes along the tool's y at height offset `z`: +p, then −p.
-fn pair(probe: f64, z: f64) -> [ToolMotion; 2] {
+/// The probes along the tool's y: +p, then −p.
+fn pair(probe: f64) -> [ToolMotion; 2] {
     [probe, -probe].map(|y| ToolMotion {
-        translation: Vector3::new(0.0, y, z),
+        translation: Vector3::new(0.0, y, 0.0),
         rotation: Vector3::zeros(),
     })
 }
@@ -260,7 +267,7 @@ impl ParallaxCheck {
         &self.data.config
     }
 
-    /// The height offset, metres (tool z, the sign of the taught lift),
+    /// The height offset, metres (tool z, the sign of the teaching views' perturbations),
     /// that the views at the two probes from a pose read: `None` where a
     /// view shows no part.
     pub fn height_offset(
@@ -287,7 +294,7 @@ impl ParallaxCheck {
 
 impl Guard for ParallaxCheck {
     fn probes(&self) -> Vec<ToolMotion> {
-        pair(self.data.config.probe, 0.0).to_vec()
+        pair(self.data.config.probe).to_vec()
     }
 
     fn verify(&mut self, _at: &GuardInput<'_>, probed: &[GuardInput<'_>]) -> Option<Outcome> {
@@ -308,13 +315,18 @@ impl Guard for ParallaxCheck {
     }
 }
 
-/// Teaches a [`ParallaxCheck`] at the goal: the views at its
-/// [`probes`](Self::probes), each from the goal, added in order.
+/// Teaches a [`ParallaxCheck`]: the servo's teaching views with their
+/// perturbations ([`add_design_view`](Self::add_design_view)), and the
+/// views at its [`probes`](Self::probes), each from the goal
+/// ([`add`](Self::add)).
 #[derive(Debug)]
 pub struct ParallaxTeacher<'e> {
     encoder: &'e StateEncoder,
     config: ParallaxConfig,
+    /// The probe views' centres.
     centres: Vec<Vector2<f64>>,
+    /// The teaching views' perturbations (x, y, z, θ) and scale changes.
+    design: Vec<([f64; 4], f64)>,
 }
 
 impl<'e> ParallaxTeacher<'e> {
@@ -325,25 +337,36 @@ impl<'e> ParallaxTeacher<'e> {
             encoder,
             config,
             centres: Vec::with_capacity(PARALLAX_VIEWS),
+            design: Vec::new(),
         })
     }
 
-    /// The teaching views, each a motion from the goal: the probe pair at
-    /// the goal's height, then at −lift and +lift.
+    /// The probe pair, each a motion from the goal: +probe, then −probe
+    /// along the tool's y.
     pub fn probes(&self) -> Vec<ToolMotion> {
-        let (p, l) = (self.config.probe, self.config.lift);
-        [0.0, -l, l].into_iter().flat_map(|z| pair(p, z)).collect()
+        pair(self.config.probe).to_vec()
     }
 
-    /// Adds the next teaching view. Errors: more views than
+    /// Adds one teaching view's state, coded by the encoder, with the
+    /// perturbation (x, y, z in metres, θ in radians, in the tool frame)
+    /// it was taken at. A state or perturbation that is not finite is
+    /// skipped.
+    pub fn add_design_view(&mut self, state: &State, perturbation: [f64; 4]) {
+        let scale = (state.area / self.encoder.goal().area).sqrt() - 1.0;
+        if scale.is_finite() && perturbation.iter().all(|v| v.is_finite()) {
+            self.design.push((perturbation, scale));
+        }
+    }
+
+    /// Adds the next probe view. Errors: more views than
     /// [`probes`](Self::probes), a view without a part or at the border
     /// ([`ServoError::OutOfView`]: teach a smaller probe), and the front
     /// end's errors.
     pub fn add(&mut self, image: &RgbImage) -> Result<(), ServoError> {
         if self.centres.len() >= PARALLAX_VIEWS {
-            return Err(ServoError::Corrupt(
-                "parallax teaching: more than 6 views".into(),
-            ));
+            return Err(ServoError::Corrupt(format!(
+                "parallax teaching: more than {PARALLAX_VIEWS} probe views"
+            )));
         }
         let (silhouette, state) = self.encoder.observe(image)?;
         if state.is_none_or(|s| s.touches_border) {
@@ -362,22 +385,42 @@ impl<'e> ParallaxTeacher<'e> {
         Ok(())
     }
 
-    /// The guard. Errors: fewer views than [`probes`](Self::probes), or a
-    /// shift that reads no height (under a pixel, or unchanged by the
-    /// lift): [`ServoError::Corrupt`].
+    /// The scale change per metre of tool z over the teaching views: the z
+    /// coefficient of a least-squares fit of the scale in 1, x, y, z, θ.
+    fn scale_per_height(&self) -> Option<f64> {
+        let n = self.design.len();
+        if n < MIN_DESIGN_VIEWS {
+            return None;
+        }
+        let a = DMatrix::from_fn(n, 5, |r, c| match c {
+            0 => 1.0,
+            c => self.design[r].0[c - 1],
+        });
+        let b = DVector::from_fn(n, |r, _| self.design[r].1);
+        let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
+        Some(x[3])
+    }
+
+    /// The guard. Errors: fewer probe views than [`probes`](Self::probes),
+    /// fewer than [`MIN_DESIGN_VIEWS`] teaching views, or a shift that
+    /// reads no height (under a pixel, or a scale unchanged by height):
+    /// [`ServoError::Corrupt`].
     pub fn finish(self) -> Result<ParallaxCheck, ServoError> {
         let c = &self.centres;
         if c.len() != PARALLAX_VIEWS {
             return Err(ServoError::Corrupt(format!(
-                "parallax teaching: {} of {PARALLAX_VIEWS} views",
+                "parallax teaching: {} of {PARALLAX_VIEWS} probe views",
                 c.len()
             )));
         }
+        let k = self.scale_per_height().ok_or_else(|| {
+            ServoError::Corrupt(format!(
+                "parallax teaching: fewer than {MIN_DESIGN_VIEWS} teaching views"
+            ))
+        })?;
         let goal = c[0] - c[1];
         let norm = goal.norm();
         let direction = if norm > 0.0 { goal / norm } else { goal };
-        let lower = (c[2] - c[3]).dot(&direction);
-        let upper = (c[4] - c[5]).dot(&direction);
         let front = self.encoder.front_end().config();
         ParallaxCheck::try_from(ParallaxData {
             config: self.config,
@@ -386,7 +429,7 @@ impl<'e> ParallaxTeacher<'e> {
             balance: self.encoder.balance().copied(),
             direction: [direction.x, direction.y],
             shift: norm,
-            per_height: (upper - lower) / (2.0 * self.config.lift),
+            per_height: norm * k,
         })
     }
 }
@@ -409,6 +452,20 @@ mod tests {
         )
         .unwrap();
         let mut teacher = ParallaxTeacher::new(&encoder, ParallaxConfig::default()).unwrap();
+        for k in 0..8 {
+            // The tool's z points down: a higher view is a negative z.
+            let dz = 0.002 * f64::from(k) - 0.007;
+            let dx = 0.001 * f64::from(k % 3);
+            cell.place_tool(ToolPose {
+                height: goal.height - dz,
+                x: goal.x + dx,
+                ..goal
+            })
+            .unwrap();
+            let (_, state) = encoder.observe(&cell.grab().unwrap()).unwrap();
+            teacher.add_design_view(&state.unwrap(), [dx, 0.0, dz, 0.0]);
+        }
+        cell.place_tool(goal).unwrap();
         for probe in teacher.probes() {
             cell.move_tool(&probe).unwrap();
             teacher.add(&cell.grab().unwrap()).unwrap();
@@ -447,9 +504,9 @@ mod tests {
         let goal = cell.goal_pose();
         assert!(offset(&mut cell, &encoder, &guard, goal).abs() < 1e-5);
         // The cell's height is up from the table and the tool's z down:
-        // a pose 1 mm higher reads about −1 mm of tool z (the linear
-        // model of the taught ±3 mm reads it within a quarter), sideways
-        // offsets and turns within the servo's tolerance read none.
+        // a pose 1 mm higher reads about −1 mm of tool z (within a
+        // quarter), sideways offsets and turns within the servo's
+        // tolerance read none.
         for (dh, dx, angle) in [(0.001, 0.0, 0.0), (-0.0007, 0.0, 0.0), (0.0, 0.0003, 0.003)] {
             let pose = ToolPose {
                 x: goal.x + dx,
@@ -471,23 +528,14 @@ mod tests {
         let goal = cell.goal_pose();
         let config = SupervisedConfig::default();
         let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config).unwrap();
-        assert!(
-            servo
-                .guards
-                .iter()
-                .any(|g| matches!(g, crate::servo::GuardKind::Parallax(_)))
-        );
-        let without = {
-            let mut s = servo.clone();
-            let mut kept = crate::servo::Guards::new();
-            for g in servo.guards.iter() {
-                if !matches!(g, crate::servo::GuardKind::Parallax(_)) {
-                    kept.push(g.clone());
-                }
-            }
-            s.guards = kept;
-            s
-        };
+        let is_parallax =
+            |g: &crate::servo::GuardKind| matches!(g, crate::servo::GuardKind::Parallax(_));
+        assert!(servo.guards.iter().any(is_parallax));
+        let mut without = servo.clone();
+        without.guards = crate::servo::Guards::new();
+        for g in servo.guards.iter().filter(|g| !is_parallax(g)) {
+            without.guards.push(g.clone());
+        }
         let start = ToolPose {
             x: goal.x + 0.003,
             y: goal.y - 0.002,
@@ -501,8 +549,10 @@ mod tests {
         let probed = servo.run(&mut cell).unwrap();
         assert_eq!(plain.outcome, Outcome::Converged);
         assert_eq!(probed.outcome, Outcome::Converged);
-        // Two probe images, and the tool back where it converged.
-        assert_eq!(probed.images, plain.images + 2);
+        // The same cycles, two probe images besides, and the tool back
+        // where it converged.
+        assert_eq!(probed.images, plain.images);
+        assert_eq!((plain.probe_images, probed.probe_images), (0, 2));
         let back = cell.tool_pose();
         assert!((back.x - end.x).abs() < 1e-9 && (back.y - end.y).abs() < 1e-9);
         assert!((back.height - end.height).abs() < 1e-9);
@@ -510,29 +560,24 @@ mod tests {
 
     #[test]
     fn bad_configurations_and_corrupt_saved_checks_are_refused() {
-        for bad in [
-            ParallaxConfig {
-                probe: 0.0,
+        for bad in [0.0, 0.02, f64::NAN] {
+            let c = ParallaxConfig {
+                probe: bad,
                 ..ParallaxConfig::default()
-            },
-            ParallaxConfig {
-                probe: 0.02,
-                ..ParallaxConfig::default()
-            },
-            ParallaxConfig {
-                lift: f64::NAN,
-                ..ParallaxConfig::default()
-            },
-            ParallaxConfig {
-                max_height_error: -1.0,
-                ..ParallaxConfig::default()
-            },
-        ] {
+            };
             assert!(matches!(
-                bad.validate(),
+                c.validate(),
                 Err(ServoError::InvalidConfig { .. })
             ));
         }
+        let c = ParallaxConfig {
+            max_height_error: -1.0,
+            ..ParallaxConfig::default()
+        };
+        assert!(matches!(
+            c.validate(),
+            Err(ServoError::InvalidConfig { .. })
+        ));
         let (_, encoder, guard) = taught();
         let json = serde_json::to_string(&guard).unwrap();
         let back: ParallaxCheck = serde_json::from_str(&json).unwrap();
@@ -546,24 +591,33 @@ mod tests {
         ] {
             let mut corrupt = value.clone();
             corrupt[field] = v;
-            assert!(
-                serde_json::from_value::<ParallaxCheck>(corrupt).is_err(),
-                "{field}"
-            );
+            let read = serde_json::from_value::<ParallaxCheck>(corrupt);
+            assert!(read.is_err(), "{field}");
         }
-        // A teacher takes six views, no more, and finishes on six only.
+        // A teacher takes two probe views, no more, and finishes on two
+        // with enough teaching views only.
         let mut cell = PlanarCell::new(PlanarCellConfig::default()).unwrap();
         let image = cell.grab().unwrap();
-        let mut teacher = ParallaxTeacher::new(&encoder, ParallaxConfig::default()).unwrap();
-        teacher.add(&image).unwrap();
-        let mut short = ParallaxTeacher::new(&encoder, ParallaxConfig::default()).unwrap();
-        short.add(&image).unwrap();
-        assert!(matches!(short.finish(), Err(ServoError::Corrupt(_))));
-        for _ in 1..PARALLAX_VIEWS {
-            teacher.add(&image).unwrap();
+        let state = encoder.observe(&image).unwrap().1.unwrap();
+        let teacher = || ParallaxTeacher::new(&encoder, ParallaxConfig::default()).unwrap();
+        let mut one = teacher();
+        one.add(&image).unwrap();
+        assert!(matches!(one.finish(), Err(ServoError::Corrupt(_))));
+        let mut undesigned = teacher();
+        undesigned.add(&image).unwrap();
+        undesigned.add(&image).unwrap();
+        assert!(matches!(
+            undesigned.add(&image),
+            Err(ServoError::Corrupt(_))
+        ));
+        assert!(matches!(undesigned.finish(), Err(ServoError::Corrupt(_))));
+        // Two views of one pose: no shift, no height reading.
+        let mut still = teacher();
+        for k in 0..MIN_DESIGN_VIEWS {
+            still.add_design_view(&state, [0.0, 0.0, 0.001 * k as f64, 0.0]);
         }
-        assert!(matches!(teacher.add(&image), Err(ServoError::Corrupt(_))));
-        // Six views of one pose: no shift, no height reading.
-        assert!(matches!(teacher.finish(), Err(ServoError::Corrupt(_))));
+        still.add(&image).unwrap();
+        still.add(&image).unwrap();
+        assert!(matches!(still.finish(), Err(ServoError::Corrupt(_))));
     }
 }

@@ -120,6 +120,7 @@ fn episode(recorder: Option<&mut Recorder<Cursor<Vec<u8>>>>) -> Seen {
             &ServoReport {
                 outcome: Outcome::NotConverged,
                 images: CYCLES,
+                probe_images: 0,
                 motions: CYCLES - 1,
                 last_state: None,
                 largest_translation: 1e-3,

@@ -8,7 +8,7 @@
 //! decision the same way for every servo (`judge`: the guards
 //! confirm a convergence and bound a motion, and the budget's last image is
 //! only judged, never acted on; a guard may confirm a convergence by test
-//! motions, whose images count in the run's), tells the [`Observer`], and
+//! motions, whose images the report counts apart), tells the [`Observer`], and
 //! makes the motion. [`SupervisedServo`](super::SupervisedServo),
 //! [`CascadeServo`](super::CascadeServo) (every stage) and
 //! [`IbvsServo`](super::IbvsServo) run in it; the Q-learning servos,
@@ -126,7 +126,7 @@ pub(crate) fn run<R: Arm + HandCamera, P: Policy>(
             // A convergence the guards would confirm by test motions.
             Err(Outcome::Converged) => {
                 Err(
-                    probe::verify(robot, policy, &mut guards, &input, &mut report.images)?
+                    probe::verify(robot, policy, &mut guards, &input, &mut report.probe_images)?
                         .unwrap_or(Outcome::Converged),
                 )
             }

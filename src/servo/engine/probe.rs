@@ -4,7 +4,8 @@
 //! and lets the guard [`verify`](super::Guard::verify) the convergence on
 //! them. Every probe step is bounded by the guards like any motion (a step
 //! a guard would shorten or refuse is not made, and the convergence is
-//! then not confirmed); the probes' images count in the run's images.
+//! then not confirmed); the report counts the probes' images apart from
+//! the cycles' ([`ServoReport::probe_images`](crate::servo::ServoReport)).
 
 use super::{Guards, Policy};
 use crate::servo::{
@@ -25,7 +26,7 @@ struct Probed {
 
 /// The guards' judgement of the convergence `at` after their test
 /// motions: `Some(outcome)` replaces it. The tool ends where it started.
-/// `images` counts the images grabbed.
+/// `images` counts the probes' images.
 pub(crate) fn verify<R: Arm + HandCamera, P: Policy>(
     robot: &mut R,
     policy: &mut P,

@@ -66,6 +66,11 @@ pub struct ServoReport {
     pub outcome: Outcome,
     /// Images grabbed, the last one included.
     pub images: usize,
+    /// Images grabbed at the test motions that confirmed a convergence
+    /// (a guard's [`probes`](crate::servo::Guard::probes)), besides
+    /// `images`; 0 where there were none.
+    #[serde(default)]
+    pub probe_images: usize,
     /// Motions commanded.
     pub motions: usize,
     /// The state of the last image, where a part was seen in it.
@@ -87,6 +92,7 @@ impl ServoReport {
         Self {
             outcome: Outcome::NotConverged,
             images: 0,
+            probe_images: 0,
             motions: 0,
             last_state: None,
             largest_translation: 0.0,

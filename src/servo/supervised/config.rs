@@ -163,8 +163,8 @@ pub struct SupervisedConfig {
     /// Run-time limits. Default [`ServoLimits::default`].
     pub limits: ServoLimits,
     /// The honesty guard confirming each convergence by a test motion
-    /// ([`ParallaxCheck`](crate::servo::ParallaxCheck)), taught at the goal
-    /// from six more images; `None` teaches none. Default
+    /// ([`ParallaxCheck`](crate::servo::ParallaxCheck)), taught from the
+    /// design's views and two more images; `None` teaches none. Default
     /// `Some(ParallaxConfig::default())`.
     pub parallax: Option<crate::servo::ParallaxConfig>,
 }

@@ -48,7 +48,7 @@
 //!   [`super::OutlineAgreement`], taught from the same views.
 //! - Every convergence is confirmed by a test motion: the parallax of a
 //!   sideways probe reads the height independently of the outline
-//!   ([`super::ParallaxCheck`], taught at the goal from six more views,
+//!   ([`super::ParallaxCheck`], taught from the same views and two more,
 //!   [`SupervisedConfig::parallax`]); a height off by more than it allows
 //!   is reported [`Outcome::Untrusted`].
 //! - A part lost from view, a silhouette at the image border, and a state
@@ -222,6 +222,10 @@ impl SupervisedServo {
         let mut mount = MountSweep::default();
         // The same views teach the honesty guard its readings' agreement.
         let mut trust = AgreementTeacher::new(&encoder);
+        let mut parallax = config
+            .parallax
+            .map(|c| ParallaxTeacher::new(&encoder, c))
+            .transpose()?;
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -234,6 +238,10 @@ impl SupervisedServo {
             let (silhouette, state) = encoder.observe(&image)?;
             let state = state.ok_or(ServoError::OutOfView)?;
             trust.add_view(&image, &silhouette, &state, out.translation.z)?;
+            if let Some(p) = &mut parallax {
+                let t = out.translation;
+                p.add_design_view(&state, [t.x, t.y, t.z, out.rotation.z]);
+            }
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -246,9 +254,8 @@ impl SupervisedServo {
             rows.push((x, y));
         }
         // The test motion's parallax at the goal, for the honesty guard.
-        let parallax = match config.parallax {
-            Some(c) => {
-                let mut teacher = ParallaxTeacher::new(&encoder, c)?;
+        let parallax = match parallax {
+            Some(mut teacher) => {
                 for probe in teacher.probes() {
                     teacher.add(&sweep.visit(probe.to_isometry())?)?;
                 }

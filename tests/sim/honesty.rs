@@ -3,7 +3,10 @@
 //! biases) under the nominal light, then run with the camera defocused by
 //! 2 px (the outline grows and reads as 1–2 mm of height). Its outline-agreement guard (`servo::OutlineAgreement`, learned
 //! in the teaching sweep) must turn every convergence outside tolerance
-//! into `Untrusted` and refuse none in focus. `Truth` only scores.
+//! into `Untrusted` and refuse none in focus. And the default servo
+//! (the sub-pixel outline), whose test motion (`servo::ParallaxCheck`)
+//! must refuse the height a defocus biases and confirm the runs in focus.
+//! `Truth` only scores.
 
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;

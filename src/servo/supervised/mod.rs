@@ -203,6 +203,7 @@ impl SupervisedServo {
         observer: &mut dyn Observer,
     ) -> Result<Self, ServoError> {
         config.validate()?;
+        let parallax_views = config.parallax.map_or(0, |_| PARALLAX_VIEWS);
         let encoder = StateEncoder::teach_observed(
             robot,
             front_end,
@@ -210,10 +211,9 @@ impl SupervisedServo {
             &mut TeachOffset {
                 inner: &mut *observer,
                 images: 0,
-                later: config.teach_samples,
+                later: config.teach_samples + parallax_views,
             },
         )?;
-        let parallax_views = config.parallax.map_or(0, |_| PARALLAX_VIEWS);
         let planned = encoder.teaching_images() + config.teach_samples + parallax_views;
         let goal = *encoder.goal();
         let mut set = TrainingSet::new(4, 4)?;

@@ -46,6 +46,11 @@
 //!   silhouette's sub-pixel area contradicts (beyond how the teaching views
 //!   related the two) is reported [`Outcome::Untrusted`]: the guard
 //!   [`super::OutlineAgreement`], taught from the same views.
+//! - Every convergence is confirmed by a test motion: the parallax of a
+//!   sideways probe reads the height independently of the outline
+//!   ([`super::ParallaxCheck`], taught from the same views and two more,
+//!   [`SupervisedConfig::parallax`]); a height off by more than it allows
+//!   is reported [`Outcome::Untrusted`].
 //! - A part lost from view, a silhouette at the image border, and a state
 //!   beyond the taught range by more than [`ServoLimits::range_margin`] end
 //!   the run with their [`Outcome`] before any motion is made from them.
@@ -56,6 +61,7 @@
 use super::engine::observer::TeachOffset;
 use super::engine::sweep::Sweep;
 use super::engine::{self, Decision, Guards, Observation, Policy};
+use super::parallax::{PARALLAX_VIEWS, ParallaxTeacher};
 use super::safety::{MountSweep, default_guards};
 use super::trust::{AgreementTeacher, TrustConfig};
 use super::{
@@ -197,6 +203,7 @@ impl SupervisedServo {
         observer: &mut dyn Observer,
     ) -> Result<Self, ServoError> {
         config.validate()?;
+        let parallax_views = config.parallax.map_or(0, |_| PARALLAX_VIEWS);
         let encoder = StateEncoder::teach_observed(
             robot,
             front_end,
@@ -204,10 +211,10 @@ impl SupervisedServo {
             &mut TeachOffset {
                 inner: &mut *observer,
                 images: 0,
-                later: config.teach_samples,
+                later: config.teach_samples + parallax_views,
             },
         )?;
-        let planned = encoder.teaching_images() + config.teach_samples;
+        let planned = encoder.teaching_images() + config.teach_samples + parallax_views;
         let goal = *encoder.goal();
         let mut set = TrainingSet::new(4, 4)?;
         let mut rows = Vec::with_capacity(config.teach_samples);
@@ -215,6 +222,10 @@ impl SupervisedServo {
         let mut mount = MountSweep::default();
         // The same views teach the honesty guard its readings' agreement.
         let mut trust = AgreementTeacher::new(&encoder);
+        let mut parallax = config
+            .parallax
+            .map(|c| ParallaxTeacher::new(&encoder, c))
+            .transpose()?;
         for p in design(config.teach_samples, config.seed) {
             let out = perturbation(
                 p[0] * config.teach_translation,
@@ -227,6 +238,10 @@ impl SupervisedServo {
             let (silhouette, state) = encoder.observe(&image)?;
             let state = state.ok_or(ServoError::OutOfView)?;
             trust.add_view(&image, &silhouette, &state, out.translation.z)?;
+            if let Some(p) = &mut parallax {
+                let t = out.translation;
+                p.add_design_view(&state, [t.x, t.y, t.z, out.rotation.z]);
+            }
             let x = state.relative_to(&goal);
             let back = inverse(&out);
             let y = [
@@ -238,9 +253,19 @@ impl SupervisedServo {
             set.push(&x, &y)?;
             rows.push((x, y));
         }
+        // The test motion's parallax at the goal, for the honesty guard.
+        let parallax = match parallax {
+            Some(mut teacher) => {
+                for probe in teacher.probes() {
+                    teacher.add(&sweep.visit(probe.to_isometry())?)?;
+                }
+                Some(teacher.finish()?)
+            }
+            None => None,
+        };
         sweep.finish()?;
         let trust = trust.finish(TrustConfig::default())?;
-        let images = encoder.teaching_images() + config.teach_samples;
+        let images = encoder.teaching_images() + config.teach_samples + parallax_views;
         let thresholded = encoder.outline() == Outline::Thresholded;
         let mut servo = Self::fit(encoder, &set, &rows, config, images)?;
         let (t, h) = (config.teach_translation, config.teach_height);
@@ -252,6 +277,9 @@ impl SupervisedServo {
         // reference: nothing to check.
         if thresholded {
             servo.guards.push(trust);
+        }
+        if let Some(p) = parallax {
+            servo.guards.push(p);
         }
         Ok(servo)
     }

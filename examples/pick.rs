@@ -15,8 +15,10 @@
 //!    table, apart and touching counted separately), then the requested
 //!    parts picked one after another — the top slat of a stack, one of the
 //!    touching pair, one more — and put away. A pick succeeds when the
-//!    grasp test (§9, `pick::GraspTester`) finds the part held firmly;
-//!    `Truth` only scores, and the two are compared.
+//!    picker says `Picked`, which it does only when its grasp test (§9,
+//!    `pick::GraspTester`) finds the part held firmly; `Truth` only scores
+//!    (the requested part still in the hand after the test), and the two
+//!    are compared.
 //!
 //! `cargo run --release --example pick [-- TABLES] [--clutter] [--clear]
 //! [--table NAME] [--record PATH]` (default 10; `--table` puts teaching and
@@ -47,8 +49,8 @@ use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{
-    ClearConfig, Clearance, CoarseMap, GraspTestConfig, GraspTester, GraspVerdict, PickOutcome,
-    Picker, Workcell, teach_at_goal,
+    ClearConfig, Clearance, CoarseMap, ForceTorqueSensor, PickOutcome, PickReport, Picker,
+    Workcell, Wrench, teach_at_goal,
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
@@ -291,10 +293,10 @@ fn main() -> Result<()> {
     let mut confusion: BTreeMap<(String, String), usize> = BTreeMap::new();
     let (mut apart, mut apart_ok, mut close, mut close_ok) = (0, 0, 0, 0);
     let (mut confident_wrong, mut confident_wrong_close) = (0, 0);
-    let (mut requested, mut picked, mut wrong_lifted) = (0, 0, 0);
+    let (mut requested, mut picked, mut wrong_lifted, mut false_picked) = (0, 0, 0, 0);
     let mut by_kind: BTreeMap<&'static str, (usize, usize)> = BTreeMap::new();
     let (mut converged, mut false_converged) = (0, 0);
-    // [judged held firmly][truly held] counts.
+    // [judged held firmly][truly held] counts, over the grasps tested.
     let mut verdict_vs_truth = [[0usize; 2]; 2];
     let mut failures = Vec::new();
     let mut stages: BTreeMap<String, usize> = BTreeMap::new();
@@ -383,15 +385,11 @@ fn main() -> Result<()> {
             bar.set_message(format!("table {t}: {name}"));
             requested += 1;
             let mut seq = Sequence { frames: Vec::new() };
-            // The wrist sensor's tare, gripper empty, for the grasp test.
-            let tester = GraspTester::new(
-                GraspTestConfig::default(),
-                picker
-                    .skill(&name)
-                    .map(|s| s.servo.encoder().front_end().clone())
-                    .unwrap_or_default(),
-            )?;
-            let tare = tester.read(&mut c)?;
+            // Every part's height before the pick: the truth of a part
+            // still in the hand after the grasp test is its rise.
+            let heights: Vec<Option<f64>> = (0..chosen.len())
+                .map(|j| Truth::part_pose(c.testbed(), j).map(|p| p.translation.z))
+                .collect();
             let result = match recorder.as_mut() {
                 Some(r) if t == 0 => {
                     // Every hand image as the servo selects the target,
@@ -451,22 +449,23 @@ fn main() -> Result<()> {
                 Err(e) => format!("error: {e}"),
             };
             *stages.entry(stage.clone()).or_default() += 1;
-            // Success by the grasp test (§9), not the truth; the truth
-            // scores it.
-            let picked_here = matches!(&result, Ok(r) if r.outcome == PickOutcome::Picked);
-            let verdict = if picked_here {
-                let check = tester.check_lifted(&mut c, &tare)?;
-                if let Some(r) = recorder.as_mut().filter(|_| t == 0) {
-                    r.grasp_check(&check)?;
-                }
-                Some(check.verdict)
-            } else {
-                None
-            };
-            let held = Truth::held(c.testbed());
-            let ok = verdict == Some(GraspVerdict::HeldFirmly);
-            let truth_ok = picked_here && held.is_some_and(|h| chosen[h].name == name);
-            verdict_vs_truth[usize::from(ok)][usize::from(truth_ok)] += 1;
+            // Success as the picker says it (by its grasp test, §9, not
+            // the truth); the truth scores it: the part lifted at the
+            // grasp, still 5 mm above where it lay after the test motions.
+            let check = result.as_ref().ok().and_then(|r| r.grasp_check.as_ref());
+            if let (Some(check), Some(r)) = (check, recorder.as_mut().filter(|_| t == 0)) {
+                r.grasp_check(check)?;
+            }
+            let ok = matches!(&result, Ok(r) if r.outcome == PickOutcome::Picked);
+            let held = Truth::held(c.testbed()).filter(|&h| {
+                let now = Truth::part_pose(c.testbed(), h).map(|p| p.translation.z);
+                matches!((now, heights[h]), (Some(z), Some(z0)) if z - z0 > 0.005)
+            });
+            let truth_ok = held.is_some_and(|h| chosen[h].name == name);
+            if check.is_some() {
+                verdict_vs_truth[usize::from(ok)][usize::from(truth_ok)] += 1;
+            }
+            false_picked += usize::from(ok && !truth_ok);
             wrong_lifted += usize::from(held.is_some_and(|h| chosen[h].name != name));
             let kind = match (clutter, k) {
                 (true, 0) => "the stack's top",
@@ -514,13 +513,16 @@ fn main() -> Result<()> {
         println!("  {s}: {n}");
     }
     println!(
-        "picked the requested part (grasp test: held firmly): {picked}/{requested} ({:.1} %)",
+        "picked the requested part (the picker's Picked, by its grasp test): {picked}/{requested} ({:.1} %); \
+         Picked without the requested part in the hand (false successes): {false_picked}",
         pct(picked, requested)
     );
     let [[neither, truth_only], [false_success, both]] = verdict_vs_truth;
     println!(
-        "grasp test against the truth (the requested part held): both {both}, neither \
-         {neither}, only the truth {truth_only}, only the test {false_success} (false successes)"
+        "grasp test against the truth over the {} grasps tested (the requested part held): \
+         both {both}, neither {neither}, only the truth {truth_only}, only the test \
+         {false_success} (false successes)",
+        neither + truth_only + false_success + both
     );
     for f in &failures {
         println!("  failed: {f}");
@@ -551,6 +553,7 @@ fn main() -> Result<()> {
         pct(picked, requested)
     );
     md += &format!("| wrong parts lifted | {wrong_lifted} |\n");
+    md += &format!("| `Picked` without the requested part in the hand | {false_picked} |\n");
     md += &format!(
         "| servo `Converged`; of them > 0.5 mm / 0.5° off | {converged}; {false_converged} |\n"
     );
@@ -573,8 +576,8 @@ struct Watched<'a> {
     /// Across (mm), height (mm, + above), yaw (degrees, reduced by the
     /// part's symmetry) at each hand image.
     errors: Vec<[f64; 3]>,
-    /// The part held after each grasp that held one.
-    lifted: Vec<usize>,
+    /// The part the truth says each grasp lifted, if any.
+    lifted: Vec<Option<usize>>,
 }
 
 impl<'a> Watched<'a> {
@@ -629,6 +632,13 @@ impl HandCamera for Watched<'_> {
     }
 }
 
+impl ForceTorqueSensor for Watched<'_> {
+    type Error = <Cell as ForceTorqueSensor>::Error;
+    fn wrench(&mut self) -> Result<Wrench, Self::Error> {
+        self.cell.wrench()
+    }
+}
+
 impl Workcell for Watched<'_> {
     type CellError = <Cell as Workcell>::CellError;
     fn survey(&mut self) -> Result<(), Self::CellError> {
@@ -641,11 +651,9 @@ impl Workcell for Watched<'_> {
         self.cell.open_gripper(width)
     }
     fn grasp(&mut self) -> Result<bool, Self::CellError> {
-        let held = self.cell.grasp()?;
-        if let Some(h) = Truth::held(self.cell.testbed()) {
-            self.lifted.push(h);
-        }
-        Ok(held)
+        let closed = self.cell.grasp()?;
+        self.lifted.push(Truth::held(self.cell.testbed()));
+        Ok(closed)
     }
     fn put_away(&mut self) -> Result<(), Self::CellError> {
         self.cell.put_away()
@@ -692,17 +700,23 @@ fn clear_tables(
         let mut w = Watched::new(&mut c, Vec::new());
         let report = picker.clear(&mut w, &ClearConfig::default())?;
         let lifted = w.lifted.clone();
-        // The k-th part lifted belongs to the k-th pick that lifted one.
-        let grasped: Vec<&str> = report
+        // The k-th grasp belongs to the k-th pick that closed the gripper.
+        let grasped: Vec<&PickReport> = report
             .picks
             .iter()
-            .filter(|p| p.picked())
-            .map(|p| p.part.as_str())
+            .filter(|p| {
+                matches!(
+                    p.outcome,
+                    PickOutcome::Picked | PickOutcome::GraspFailed | PickOutcome::NotHeldFirmly(_)
+                )
+            })
             .collect();
-        for (h, name) in lifted.iter().zip(&grasped) {
-            wrong += usize::from(table.parts[*h].name != *name);
+        for (h, pick) in lifted.iter().zip(&grasped) {
+            if let Some(h) = h.filter(|_| pick.picked()) {
+                wrong += usize::from(table.parts[h].name != pick.part);
+            }
         }
-        let gone: std::collections::BTreeSet<usize> = lifted.iter().copied().collect();
+        let gone: std::collections::BTreeSet<usize> = lifted.iter().flatten().copied().collect();
         total += n;
         pickable_total += table.parts.iter().filter(|p| pickable(p)).count();
         removed += gone.len();

@@ -46,7 +46,14 @@
 //!    tool turned to the part's alike turns, see [`Clearance`]
 //!    ([`PickOutcome::Blocked`] where none is), descend along the approach
 //!    axis (less, by [`DESCEND_BACKOFF`] steps, where the arm refuses the
-//!    full descent), close, lift.
+//!    full descent), close, lift;
+//! 7. **grasp test** (§9): the test motions of [`GraspTester::check_lifted`]
+//!    with the skill's front end, the hand camera and the wrist sensor
+//!    (tared before the grasp, gripper empty) — [`PickOutcome::Picked`] only
+//!    on the verdict [`GraspVerdict::HeldFirmly`], never from what the cell
+//!    believes of the part; any other verdict is
+//!    [`PickOutcome::NotHeldFirmly`], with the measurements in
+//!    [`PickReport::grasp_check`].
 //!
 //! Each stage's result is in the [`PickReport`]; how the pick ended is a
 //! [`PickOutcome`]. [`Picker::clear`] picks every part of a table, one
@@ -113,9 +120,10 @@ pub const GRASP_TOLERANCE: (f64, f64) = (1.5e-3, 0.035);
 /// side, wedge it onto the table instead of lifting it.
 pub const DESCEND_BACKOFF: (f64, usize) = (0.25e-3, 8);
 
-/// A cell that can run the whole task: an [`Arm`] with a [`HandCamera`],
-/// an overview camera, a survey pose and a gripper.
-pub trait Workcell: Arm + HandCamera {
+/// A cell that can run the whole task: an [`Arm`] with a [`HandCamera`]
+/// and a wrist [`ForceTorqueSensor`], an overview camera, a survey pose and
+/// a gripper.
+pub trait Workcell: Arm + HandCamera + ForceTorqueSensor {
     /// Why the overview camera, the survey move or the gripper failed.
     type CellError: std::error::Error + Send + Sync + 'static;
 
@@ -130,7 +138,11 @@ pub trait Workcell: Arm + HandCamera {
     /// Opens the gripper to `width` metres between the jaws.
     fn open_gripper(&mut self, width: f64) -> Result<(), Self::CellError>;
 
-    /// Closes the gripper, lifts and holds; whether a part is held.
+    /// Closes the gripper, lifts and holds; `false` when the gripper
+    /// itself knows it holds nothing (a finger closed fully without
+    /// meeting anything, or could not close). Whether a part is held is
+    /// not the cell's to say: the pick judges it by the grasp test
+    /// ([`GraspTester::check_lifted`]).
     fn grasp(&mut self) -> Result<bool, Self::CellError>;
 
     /// Puts the held part away (into a bin) and opens the gripper.
@@ -205,8 +217,13 @@ pub enum PickOutcome {
     /// Positioned, but every grasp the skill allows would put a finger
     /// on another part (see [`Clearance`]): not tried.
     Blocked,
-    /// Positioned, but the grasp held nothing.
+    /// Positioned, but the gripper closed on nothing (or could not close).
     GraspFailed,
+    /// Closed on something, but the grasp test (§9) did not find the part
+    /// held firmly: this verdict (slipping, lost or not grasped), with the
+    /// measurements in [`PickReport::grasp_check`]. Whatever is in the
+    /// gripper stays there (lifted, closed).
+    NotHeldFirmly(GraspVerdict),
 }
 
 /// What each stage of one pick did.
@@ -232,6 +249,10 @@ pub struct PickReport {
     /// The grasp chosen clear of the other parts, where the skill has a
     /// [`Clearance`] and the pick got that far.
     pub grasp: Option<GraspChoice>,
+    /// The grasp test after the gripper closed on something: what decided
+    /// between [`PickOutcome::Picked`] and [`PickOutcome::NotHeldFirmly`].
+    #[serde(default)]
+    pub grasp_check: Option<GraspCheck>,
 }
 
 impl PickReport {
@@ -556,8 +577,17 @@ impl<S: SkillServo + Serialize> Picker<S> {
             turn: 0.0,
             servo: None,
             grasp: None,
+            grasp_check: None,
         };
         cell.open_gripper(skill.open_width).map_err(cell_err)?;
+        // The wrist sensor tared at the survey pose, the gripper empty and
+        // pointing down as at the grasp.
+        let tester = GraspTester::new(
+            GraspTestConfig::default(),
+            skill.servo.planar().encoder().front_end().clone(),
+        )
+        .map_err(cell_err)?;
+        let tare = tester.read(cell).map_err(cell_err)?;
         if let Err(e) = cell.move_tool(&coarse) {
             report.outcome = PickOutcome::Unreachable(e.to_string());
             return Ok(report);
@@ -685,10 +715,22 @@ impl<S: SkillServo + Serialize> Picker<S> {
                         return Ok(report);
                     }
                 }
-                match descend(cell, skill.descend) {
-                    Err(e) => PickOutcome::Unreachable(e),
-                    Ok(()) if cell.grasp().map_err(cell_err)? => PickOutcome::Picked,
-                    Ok(()) => PickOutcome::GraspFailed,
+                if let Err(e) = descend(cell, skill.descend) {
+                    report.outcome = PickOutcome::Unreachable(e);
+                    return Ok(report);
+                }
+                // §9: the grasp judged by the hand camera and the wrist
+                // sensor, not by what the cell believes it lifted.
+                if cell.grasp().map_err(cell_err)? {
+                    let check = tester.check_lifted(cell, &tare).map_err(cell_err)?;
+                    let verdict = check.verdict;
+                    report.grasp_check = Some(check);
+                    match verdict {
+                        GraspVerdict::HeldFirmly => PickOutcome::Picked,
+                        other => PickOutcome::NotHeldFirmly(other),
+                    }
+                } else {
+                    PickOutcome::GraspFailed
                 }
             }
             (Outcome::Lost, _) => PickOutcome::LostFromView,

@@ -1,7 +1,7 @@
 //! Recording any run by wrapping the robot: [`Recorded`].
 
 use super::{MOTION, MOTION_KIND, Recorder, SILHOUETTE, motion_msg};
-use crate::pick::Workcell;
+use crate::pick::{ForceTorqueSensor, Workcell, Wrench};
 use crate::servo::{Arm, Cycle, HandCamera, Observer, State, ToolMotion};
 use crate::vision::Preprocessor;
 use std::io::{Seek, Write};
@@ -166,6 +166,16 @@ impl<R: Arm, W: Write + Seek> Arm for Recorded<'_, R, W> {
 
     fn joint_positions(&self) -> Option<Vec<f64>> {
         self.robot.joint_positions()
+    }
+}
+
+/// The wrist sensor passes through unrecorded: a grasp test's tared
+/// readings go in with its verdict ([`Recorder::grasp_check`]).
+impl<R: ForceTorqueSensor, W: Write + Seek> ForceTorqueSensor for Recorded<'_, R, W> {
+    type Error = R::Error;
+
+    fn wrench(&mut self) -> Result<Wrench, R::Error> {
+        self.robot.wrench()
     }
 }
 

@@ -27,6 +27,7 @@
 //! ```
 
 use super::render::{RenderError, Renderer};
+use super::scene::GraspFailure;
 use super::{SimError, Testbed};
 use crate::pick::Workcell;
 use crate::servo::{Arm, HandCamera, ToolMotion};
@@ -128,9 +129,17 @@ impl Workcell for Cell {
         Ok(())
     }
 
-    /// [`Testbed::grasp_here`].
+    /// [`Testbed::grasp_here`], answering only what a real gripper knows:
+    /// whether its fingers met something ([`GraspFailure::Missed`] and
+    /// [`GraspFailure::FingersCollide`] are `false`). Whether the part
+    /// rose — the simulator's truth — stays in [`super::Truth::held`] for
+    /// scoring.
     fn grasp(&mut self) -> Result<bool, CellError> {
-        Ok(self.testbed.grasp_here().success)
+        let report = self.testbed.grasp_here();
+        Ok(!matches!(
+            report.failure,
+            Some(GraspFailure::Missed | GraspFailure::FingersCollide)
+        ))
     }
 
     /// [`Testbed::put_away`].

@@ -5,7 +5,7 @@
 
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Point2, Vector2};
-use eyeinhand::pick::{CoarseMap, CoarseSample, Workcell};
+use eyeinhand::pick::{CoarseMap, CoarseSample, ForceTorqueSensor, Workcell, Wrench};
 use eyeinhand::servo::{Arm, HandCamera, ToolMotion};
 use std::convert::Infallible;
 
@@ -65,6 +65,15 @@ impl HandCamera for Toy {
                 Rgb([110, 110, 110])
             }
         }))
+    }
+}
+
+/// A wrist sensor that feels nothing: the toy's grasp lifts no load, so
+/// its picks end as the hand camera alone judges them.
+impl ForceTorqueSensor for Toy {
+    type Error = Infallible;
+    fn wrench(&mut self) -> Result<Wrench, Infallible> {
+        Ok(Wrench::default())
     }
 }
 

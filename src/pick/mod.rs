@@ -90,7 +90,7 @@ pub use force::{ForceTorqueSensor, Wrench};
 pub use gripper::Gripper;
 pub use hand_error::HandError;
 pub use hand_view::HandView;
-pub use place::{OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
+pub use place::{MAX_PLACE_STEPS, OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
 pub use skill_servo::SkillServo;
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 

@@ -7,10 +7,21 @@
 //! steps ([`PlaceConfig::step`]) until the wrist sensor feels the table
 //! take [`PlaceConfig::contact`] of the load off the gripper, backs off
 //! that one step (so that the fingers let go of a part the table carries
-//! but nothing presses), opens and withdraws. It never presses harder than the contact threshold plus
-//! what one step adds (measured in `docs/results/grasp.md`). The overview
-//! camera then compares the part's silhouette with the one taught at the
-//! drop-off ([`OverviewCheck`]).
+//! but nothing presses), opens and withdraws.
+//!
+//! **Pressing is bounded by design**: the force into the table (the load
+//! the table takes off the fingers, the part's weight included) stays
+//! under [`PlaceConfig::max_press`]. The descent stops at the first step
+//! that feels `contact`, so the press at the stop is below `contact` plus
+//! what one step into the table adds: `k · step` for a contact stiffness
+//! `k` of the part held in the fingers on the table. The default step of
+//! 2 µm keeps that under 0.25 N for `k` up to 110 N/mm (the simulated
+//! cell's stiffest, a steel cube, is some 40–80 N/mm: rapier's contacts
+//! under the fingers' squeeze); a stiffer contact, which the bound does not
+//! cover, is not hidden: a stop beyond `max_press` is reported
+//! ([`PlaceReport::overpressed`]). The overview camera then compares the
+//! part's silhouette with the one taught at the drop-off
+//! ([`OverviewCheck`]).
 //!
 //! ```no_run
 //! use eyeinhand::pick::{PlaceConfig, place};
@@ -36,8 +47,9 @@ pub struct PlaceConfig {
     /// Height above the drop-off pose the descent starts from, metres.
     /// Default 0.003.
     pub approach: f64,
-    /// Descent per step, metres. Default 0.00002 (0.02 mm: one step more
-    /// into the table presses a heavy part some newtons harder).
+    /// Descent per step, metres. Default 2e-6 (2 µm: one step into the
+    /// table adds `k · step`, 0.16 N for a contact stiffness `k` of
+    /// 80 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
     pub step: f64,
     /// Most descent below the drop-off pose before giving up, metres.
     /// Default 0.003.
@@ -45,6 +57,11 @@ pub struct PlaceConfig {
     /// Load the table must take off the gripper to count as touched,
     /// newtons. Default 0.03.
     pub contact: f64,
+    /// The most force into the table (the load it takes off the fingers,
+    /// weight included), newtons, above [`contact`](Self::contact): a stop
+    /// beyond it is [`PlaceReport::overpressed`]. Default 0.25 (see the
+    /// [module docs](self)).
+    pub max_press: f64,
     /// Sensor readings averaged per step. Default 2.
     pub readings: usize,
     /// Opening of the gripper to let go, metres between the fingers.
@@ -59,9 +76,10 @@ impl Default for PlaceConfig {
     fn default() -> Self {
         Self {
             approach: 0.003,
-            step: 0.00002,
+            step: 2e-6,
             overshoot: 0.003,
             contact: 0.03,
+            max_press: 0.25,
             readings: 2,
             release: 0.04,
             withdraw: 0.02,
@@ -70,15 +88,18 @@ impl Default for PlaceConfig {
 }
 
 impl PlaceConfig {
-    /// A typed error for a value out of range (at most 1,000 steps).
+    /// A typed error for a value out of range (at most
+    /// [`MAX_PLACE_STEPS`] steps, `contact` below `max_press`).
     pub fn validate(&self) -> Result<(), HandError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let ok = pos(self.approach)
             && pos(self.step)
             && self.overshoot.is_finite()
             && self.overshoot >= 0.0
-            && (self.approach + self.overshoot) / self.step <= 1000.0
+            && (self.approach + self.overshoot) / self.step <= MAX_PLACE_STEPS as f64
             && pos(self.contact)
+            && self.max_press.is_finite()
+            && self.max_press > self.contact
             && (1..=100).contains(&self.readings)
             && pos(self.release)
             && self.withdraw.is_finite()
@@ -93,6 +114,9 @@ impl PlaceConfig {
     }
 }
 
+/// Most descent steps of one placing: 5,000 (10 mm at 2 µm).
+pub const MAX_PLACE_STEPS: usize = 5000;
+
 /// How a placing went.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlaceReport {
@@ -106,6 +130,10 @@ pub struct PlaceReport {
     /// The load the table took off the gripper when the descent stopped
     /// (sensed), newtons.
     pub press: f64,
+    /// Whether that press exceeded [`PlaceConfig::max_press`]: a contact
+    /// stiffer than the step allows for (the part was still let go, one
+    /// step up).
+    pub overpressed: bool,
 }
 
 /// Carries the held part by `to_drop` (a tool motion, from the arm's own
@@ -153,6 +181,7 @@ where
                 descent: (k - 1) as f64 * config.step,
                 carried,
                 press,
+                overpressed: false,
             });
         }
         // The part pulls the gripper along +z; the table takes that off.
@@ -170,6 +199,7 @@ where
                 descent: k as f64 * config.step,
                 carried,
                 press,
+                overpressed: press > config.max_press,
             });
         }
     }
@@ -178,6 +208,7 @@ where
         descent: steps as f64 * config.step,
         carried,
         press,
+        overpressed: false,
     })
 }
 
@@ -272,6 +303,14 @@ mod tests {
             },
             PlaceConfig {
                 readings: 0,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                max_press: 0.02,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                step: 1e-7,
                 ..PlaceConfig::default()
             },
         ] {

@@ -3,11 +3,16 @@
 //! without the truth.
 
 use eyeinhand::nalgebra::Isometry3;
-use eyeinhand::pick::{ForceTorqueSensor, GraspTestConfig, GraspTester, GraspVerdict, Gripper};
-use eyeinhand::servo::{Arm, Dof, HandCamera};
+use eyeinhand::pick::{
+    ForceTorqueSensor, GraspTestConfig, GraspTester, GraspVerdict, Gripper, PlaceConfig, Wrench,
+    place,
+};
+use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
-use eyeinhand::sim::{Cell, DEFAULT_APPROACH, Placement, Scenario, Testbed, Truth, WristConfig};
+use eyeinhand::sim::{
+    Cell, DEFAULT_APPROACH, Placement, Scenario, SimError, Testbed, Truth, WristConfig,
+};
 use eyeinhand::vision::{ColourKey, Preprocessor, Target};
 
 fn testbed(part: &PartSpec, seed: u64) -> Testbed {
@@ -101,4 +106,97 @@ fn the_grasp_test_refuses_an_invalid_configuration() {
         ..GraspTestConfig::default()
     };
     assert!(GraspTester::new(bad, Preprocessor::default()).is_err());
+}
+
+/// The testbed, with the largest true press of the table (the load it
+/// took off the fingers since they closed) scored after every motion.
+struct Pressed<'a> {
+    tb: &'a mut Testbed,
+    carried: f64,
+    press: f64,
+}
+
+impl Arm for Pressed<'_> {
+    type Error = SimError;
+    fn move_tool(&mut self, m: &ToolMotion) -> Result<(), SimError> {
+        self.tb.move_tool(m)?;
+        self.press = self
+            .press
+            .max(self.carried - Truth::wrench(self.tb).force.z);
+        Ok(())
+    }
+}
+
+impl ForceTorqueSensor for Pressed<'_> {
+    type Error = SimError;
+    fn wrench(&mut self) -> Result<Wrench, SimError> {
+        self.tb.wrench()
+    }
+}
+
+impl Gripper for Pressed<'_> {
+    type Error = SimError;
+    fn close(&mut self) -> Result<bool, SimError> {
+        Gripper::close(self.tb)
+    }
+    fn open(&mut self, width: f64) -> Result<(), SimError> {
+        // Nothing held presses once open.
+        self.carried = f64::NEG_INFINITY;
+        Gripper::open(self.tb, width)
+    }
+}
+
+/// A steel cube (the stiffest contact of the cell's parts, 1.2 N) put
+/// down from 2 mm: the default placing feels the table and never presses
+/// it beyond `max_press`; with a step ten times coarser the same descent
+/// presses harder than the bound, and says so.
+#[test]
+fn placing_presses_the_table_no_harder_than_max_press() {
+    let mut cube = PartSpec::cube(PartColor::Red);
+    cube.density = 7800.0;
+    let run = |config: &PlaceConfig| {
+        let mut tb = testbed(&cube, 3);
+        Truth::place_tool(&mut tb, &Isometry3::identity()).unwrap();
+        assert!(Gripper::close(&mut tb).unwrap());
+        tb.move_tool(&Dof::Tz.motion(-0.002)).unwrap();
+        let carried = Truth::wrench(&tb).force.z;
+        assert!(carried > 1.0, "the steel cube is not held: {carried}");
+        let mut p = Pressed {
+            tb: &mut tb,
+            carried,
+            press: 0.0,
+        };
+        let report = place(&mut p, &Dof::Tz.motion(0.002), config).unwrap();
+        let press = p.press;
+        (
+            report,
+            press,
+            Truth::part_pose(&tb, 0).unwrap().translation.z,
+        )
+    };
+    let config = PlaceConfig::default();
+    let (report, press, z) = run(&config);
+    assert!(report.touched && !report.overpressed, "{report:?}");
+    assert!(press <= config.max_press, "pressed {press} N: {report:?}");
+    assert!(press >= config.contact, "the table was not felt: {press} N");
+    assert!(z.abs() < 5e-4, "the cube is not on the table: {z}");
+
+    // Coarser steps press harder, beyond the bound; the report says so
+    // whenever the sensed stop is beyond it.
+    let mut beyond = 0;
+    for times in [10.0, 30.0, 100.0] {
+        let coarse = PlaceConfig {
+            step: times * config.step,
+            ..config.clone()
+        };
+        let (report, press, _) = run(&coarse);
+        assert!(report.touched, "{report:?}");
+        assert_eq!(
+            report.overpressed,
+            report.press > coarse.max_press,
+            "{report:?}"
+        );
+        beyond += usize::from(report.overpressed && press > coarse.max_press);
+    }
+    assert!(beyond > 0, "no coarse step pressed beyond the bound");
 }

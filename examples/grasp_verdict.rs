@@ -18,15 +18,23 @@
 //!    (force-guarded where a load was felt), re-positioned from the hand
 //!    camera and tried again, up to three attempts, each scored as in 2;
 //! 4. a grasp judged firm is placed at the drop-off (its offset in the
-//!    hand corrected from the hand camera), scored by the part's true pose
-//!    and the truly largest press, and checked by the overview camera.
+//!    hand corrected from the hand camera), force-guarded; then the open
+//!    gripper goes back to the drop-off's grasp pose and the hand camera
+//!    compares the part with the view taught there: a part more than
+//!    0.3 mm or 0.3° off is re-grasped where it lies (the tool at the
+//!    drop-off's turn, so that the fingers align the part's faces), its
+//!    offset in the closed hand measured again (closing pushes it up to
+//!    2 mm across) and placed again, up to twice; scored by the part's
+//!    true pose and the truly largest press, and checked by the overview
+//!    camera.
 //!
 //! Each part is taught once: its colour (from the approach view), its
 //! hand view and image Jacobian ([`HandView`]), and its overview view at
 //! the drop-off. `Truth` places the gripper and scores, nothing else.
 //!
-//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS [SEED]]`
-//! (default 200 grasps, seed 40); writes `docs/results/grasp.md`.
+//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS [SEED [REGRASPS]]]`
+//! (default 200 grasps, seed 40, at most 2 re-grasps after a placing);
+//! writes `docs/results/grasp.md`.
 
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -125,6 +133,10 @@ struct Taught {
     pads: f64,
     hand: Preprocessor,
     view: HandView,
+    /// The hand view taught at the drop-off (the part put there by hand,
+    /// the open gripper at its grasp): what a placed part is checked
+    /// against, under the drop-off's own light and background.
+    drop_view: HandView,
     overview: Preprocessor,
     placed: OverviewCheck,
 }
@@ -255,6 +267,15 @@ fn teach(
     let reference = overview
         .features(&overview.silhouette(&image)?)
         .context("the part is not in the overview")?;
+    Truth::place_tool(c.testbed_mut(), &Isometry3::identity())?;
+    Gripper::open(&mut c, width)?;
+    let drop_view = HandView::teach(
+        &mut c,
+        &hand,
+        spec.symmetry,
+        |c: &mut Cell| Gripper::close(c).map(|_| ()).map_err(hand_err),
+        |c: &mut Cell| Gripper::open(c, width).map_err(hand_err),
+    )?;
     let (_, renderer) = c.into_parts();
     Ok((
         Taught {
@@ -263,6 +284,7 @@ fn teach(
             pads,
             hand,
             view,
+            drop_view,
             overview,
             placed: OverviewCheck {
                 reference,
@@ -382,10 +404,18 @@ struct Placed {
     yaw: f64,
     press: f64,
     sensed: f64,
+    overpressed: bool,
+    /// Re-grasps after the hand camera saw the part off the drop-off.
+    regrasps: usize,
     overview: bool,
 }
 
-fn place_part(t: &Taught, c: &mut Cell, in_hand: Option<&ViewFeatures>) -> Result<Placed> {
+fn place_part(
+    t: &Taught,
+    c: &mut Cell,
+    in_hand: Option<&ViewFeatures>,
+    regrasps_allowed: usize,
+) -> Result<Placed> {
     let goal = drop_off() * t.spec.grasp;
     // The part's offset in the hand, from the hand camera: the tool goes
     // where the taught grasp would have held it, in the plane of the table
@@ -422,7 +452,63 @@ fn place_part(t: &Taught, c: &mut Cell, in_hand: Option<&ViewFeatures>) -> Resul
         },
         &PlaceConfig::default(),
     )?;
-    let press = w.press.max(0.0);
+    let mut press = w.press.max(0.0);
+    let mut sensed = report.press;
+    let mut overpressed = report.overpressed;
+    let mut regrasps = 0;
+    if report.touched {
+        for _ in 0..regrasps_allowed {
+            let Some(m) = off_drop(t, c, &goal)? else {
+                break;
+            };
+            // Re-grasp where the part lies, lift 1 mm, carry it by the
+            // same motion back to the drop-off and place it again.
+            if c.move_tool(&m).is_err() {
+                break;
+            }
+            if !Gripper::close(c)? {
+                break;
+            }
+            regrasps += 1;
+            // Closing pushed the part across the fingers (by up to 2 mm,
+            // along the closing direction): its offset in the hand now,
+            // from the view taught closed there, across only.
+            let image = c.grab()?;
+            let e = t
+                .drop_view
+                .features(&t.hand.silhouette(&image)?, &t.hand)
+                .and_then(|f| t.drop_view.correction(&t.drop_view.closed, &f))
+                .map(|mut e| {
+                    e.translation.z = 0.0;
+                    e.rotation.z = 0.0;
+                    e.to_isometry()
+                })
+                .unwrap_or_else(Isometry3::identity);
+            c.move_tool(&Dof::Tz.motion(-0.001))?;
+            let back =
+                Dof::Tz.motion(0.001).to_isometry() * m.to_isometry().inverse() * e.inverse();
+            let mut w = Watched {
+                cell: c,
+                holding: true,
+                carried: None,
+                press: 0.0,
+            };
+            let r = place(
+                &mut w,
+                &ToolMotion {
+                    translation: back.translation.vector,
+                    rotation: back.rotation.scaled_axis(),
+                },
+                &PlaceConfig::default(),
+            )?;
+            press = press.max(w.press);
+            sensed = sensed.max(r.press);
+            overpressed |= r.overpressed;
+            if !r.touched {
+                break;
+            }
+        }
+    }
     c.testbed_mut().wait(0.3);
     let part = Truth::part_pose(c.testbed(), 0).context("part")?;
     let d = drop_off();
@@ -437,9 +523,53 @@ fn place_part(t: &Taught, c: &mut Cell, in_hand: Option<&ViewFeatures>) -> Resul
         error: e,
         yaw: yaw.abs(),
         press,
-        sensed: report.press,
+        sensed,
+        overpressed,
+        regrasps,
         overview,
     })
+}
+
+/// Re-grasps after a placing, at most, by default.
+const REGRASPS: usize = 2;
+
+/// How far a placed part may lie off its drop-off, by the hand camera, and
+/// still count as placed: 0.3 mm, 0.3°.
+const PLACED_WITHIN: (f64, f64) = (0.0003, 0.0052);
+
+/// After a placing (gripper open, withdrawn): the open gripper back at the
+/// drop-off's grasp pose `goal` (by the arm's own kinematics, from above),
+/// a look with the hand camera against the view taught there, and the tool
+/// motion to where the part's grasp really is; `None` when the part lies
+/// within [`PLACED_WITHIN`] or the view gives no correction.
+fn off_drop(t: &Taught, c: &mut Cell, goal: &Isometry3<f64>) -> Result<Option<ToolMotion>> {
+    let motion = |c: &Cell, to: &Isometry3<f64>| {
+        let rel = c.testbed().tool_pose().inverse() * to;
+        ToolMotion {
+            translation: rel.translation.vector,
+            rotation: rel.rotation.scaled_axis(),
+        }
+    };
+    Gripper::open(c, open_width(&t.spec))?;
+    let above = goal * Translation3::new(0.0, 0.0, -0.02);
+    c.move_tool(&motion(c, &above))?;
+    c.move_tool(&motion(c, goal))?;
+    let image = c.grab()?;
+    let Some(f) = t.drop_view.features(&t.hand.silhouette(&image)?, &t.hand) else {
+        return Ok(None);
+    };
+    let Some(mut m) = t.drop_view.correction(&t.drop_view.open, &f) else {
+        return Ok(None);
+    };
+    // The height is the table's. The turn is not followed: the fingers
+    // close at the drop-off's own turn and align the part's faces with
+    // them (re-grasping turned by the hand camera's estimate turned parts
+    // further off).
+    let small =
+        m.translation.xy().norm() <= PLACED_WITHIN.0 && m.rotation.z.abs() <= PLACED_WITHIN.1;
+    m.translation.z = 0.0;
+    m.rotation.z = 0.0;
+    Ok((!small).then_some(m))
 }
 
 /// After a verdict other than firm: put down, re-position from the hand
@@ -517,6 +647,12 @@ fn main() -> Result<()> {
         .transpose()
         .context("SEED must be a number")?
         .unwrap_or(40);
+    let regrasps_allowed: usize = std::env::args()
+        .nth(3)
+        .map(|a| a.parse())
+        .transpose()
+        .context("REGRASPS must be a number")?
+        .unwrap_or(REGRASPS);
     let mut renderer = Renderer::new(RenderConfig::default())?;
     let mut taught = Vec::new();
     for (label, spec, pads) in parts() {
@@ -594,15 +730,16 @@ fn main() -> Result<()> {
                 .unwrap_or_default()
         );
         if firm {
-            let p = place_part(t, &mut c, in_hand.as_ref())?;
+            let p = place_part(t, &mut c, in_hand.as_ref(), regrasps_allowed)?;
             writeln!(
                 log,
-                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N overview={}",
+                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N regrasps={} overview={}",
                 p.touched,
                 p.error * 1e3,
                 p.yaw.to_degrees(),
                 p.press,
                 p.sensed,
+                p.regrasps,
                 p.overview
             )?;
             placings.push(p);
@@ -640,7 +777,7 @@ fn main() -> Result<()> {
     )?;
     writeln!(
         md,
-        "`cargo run --release --all-features --example grasp_verdict -- {grasps} {seed}`: \
+        "`cargo run --release --all-features --example grasp_verdict -- {grasps} {seed} {regrasps_allowed}`: \
          {grasps} grasps, every other one deliberately poor (off-centre 1–4 mm, turned 2–8° \
          and/or 1–3 mm high, each defect with probability ½, at least one), the good ones \
          within 0.3 mm, 0.5° and 0.3 mm high; seven parts in turn. The verdict comes from the \
@@ -698,6 +835,10 @@ fn main() -> Result<()> {
     let worst_error = placings.iter().map(|p| p.error).fold(0.0, f64::max);
     let worst_yaw = placings.iter().map(|p| p.yaw).fold(0.0, f64::max);
     let ok_overview = placings.iter().filter(|p| p.overview).count();
+    let overpressed = placings.iter().filter(|p| p.overpressed).count();
+    let regrasped = placings.iter().filter(|p| p.regrasps > 0).count();
+    let regrasps: usize = placings.iter().map(|p| p.regrasps).sum();
+    let place = PlaceConfig::default();
     let overview_false = placings
         .iter()
         .filter(|p| p.overview && !(p.error <= 0.001 && p.yaw <= 1f64.to_radians()))
@@ -706,15 +847,22 @@ fn main() -> Result<()> {
     writeln!(
         md,
         "Carried to the drop-off (its offset in the hand corrected from the hand camera), \
-         descended in 0.02 mm steps until the wrist sensor felt the table take 0.03 N \
-         (`pick::PlaceConfig` defaults), opened.\n"
+         descended in {} µm steps until the wrist sensor felt the table take {} N, one step \
+         back, opened (`pick::PlaceConfig` defaults: pressing bounded by `max_press` = {} N); \
+         then the open gripper back at the drop-off's grasp pose, a look with the hand camera \
+         against the view taught there, and where the part lies more than 0.3 mm or 0.3° off, \
+         re-grasped there and placed again (up to {regrasps_allowed} times).\n",
+        place.step * 1e6,
+        place.contact,
+        place.max_press
     )?;
     writeln!(
         md,
         "Placings: {n}; table felt: {touched}; within 1 mm and 1° of the drop-off: \
          **{within}/{n} = {:.1} %** (worst {:.2} mm, {:.2}°); largest true press into the \
-         table: **{worst_press:.3} N** (largest sensed at the stop {worst_sensed:.3} N); \
-         overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}.\n",
+         table: **{worst_press:.3} N** (largest sensed at the stop {worst_sensed:.3} N; \
+         stops reported beyond `max_press`: {overpressed}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
+         re-grasped: {regrasped} placings, {regrasps} re-grasps.\n",
         100.0 * within as f64 / n.max(1) as f64,
         worst_error * 1e3,
         worst_yaw.to_degrees()

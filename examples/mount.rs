@@ -10,7 +10,8 @@
 //!   (7, −6, 5) mm and (6°, −6°, 6°) (10.5 mm, 10.4°) and by 20 seeded random
 //!   mounts (each a miss if it does not fire).
 //!
-//! Then each servo (supervised, Q-learning, the six-DOF cascade, IBVS),
+//! Then each servo (supervised, Q-learning, the six-DOF cascade and its RL
+//! cascade, IBVS),
 //! taught on the slat's cell under the taught mount, runs seeded starts
 //! under the taught mount and every changed one: how often the run ends
 //! `MountChanged`, and how often it claims `Converged` while `Truth` has the
@@ -29,7 +30,7 @@ use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServ
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
 use eyeinhand::servo::{
     CascadeConfig, CascadeServo, EncoderConfig, HandCamera, MountCheck, MountCheckConfig, Outcome,
-    Servo, SupervisedConfig, SupervisedServo,
+    ReinforceCascadeConfig, ReinforceCascadeServo, Servo, SupervisedConfig, SupervisedServo,
 };
 use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::render::{Defocus, RenderConfig, Renderer, SensorNoise, Soiling};
@@ -375,7 +376,13 @@ fn servos(changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
     table.push(("supervised", servo_rows(&mut supervised, true, changes)?));
     Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
     let mut cascade = CascadeServo::teach(&mut c, front(), &CascadeConfig::default())?;
+    let mut rl_cascade =
+        ReinforceCascadeServo::new(cascade.clone(), ReinforceCascadeConfig::default())?;
     table.push(("six-DOF cascade", servo_rows(&mut cascade, true, changes)?));
+    table.push((
+        "six-DOF RL cascade (learning on)",
+        servo_rows(&mut rl_cascade, true, changes)?,
+    ));
     Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
     let calibration = true_calibration(c.testbed())?;
     let mut ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;

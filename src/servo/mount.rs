@@ -162,6 +162,18 @@ pub struct MountCheck {
     /// The image size it was taught at, pixels.
     size: (u32, u32),
     fingers: [FingerTemplate; 2],
+    /// The reading that counts as the taught mount: zero when taught, the
+    /// reading of the new goal view after [`MountCheck::rebase`].
+    reference: MountReference,
+}
+
+/// The fingers' shift and turn that a [`MountCheck`] reads as its mount.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+struct MountReference {
+    /// Full-resolution pixels.
+    shift: [f64; 2],
+    /// Radians.
+    turn: f64,
 }
 
 /// The saved form of a [`MountCheck`], checked when loaded.
@@ -170,6 +182,10 @@ struct MountData {
     config: MountCheckConfig,
     size: (u32, u32),
     fingers: [FingerTemplate; 2],
+    /// Absent in files saved before [`MountCheck::rebase`]: the taught
+    /// mount.
+    #[serde(default)]
+    reference: MountReference,
 }
 
 impl From<MountCheck> for MountData {
@@ -178,6 +194,7 @@ impl From<MountCheck> for MountData {
             config: m.config,
             size: m.size,
             fingers: m.fingers,
+            reference: m.reference,
         }
     }
 }
@@ -207,10 +224,23 @@ impl TryFrom<MountData> for MountCheck {
                 ));
             }
         }
+        let r = d.reference;
+        // A rebased reference is a reading within the search: anything
+        // beyond it was never measured.
+        let reach = 2.0 * f64::from(d.config.search);
+        if !(r.shift.iter().all(|v| v.is_finite() && v.abs() <= reach)
+            && r.turn.is_finite()
+            && r.turn.abs() <= std::f64::consts::PI)
+        {
+            return Err(ServoError::Corrupt(
+                "mount check: a reference reading out of range".into(),
+            ));
+        }
         Ok(Self {
             config: d.config,
             size: d.size,
             fingers: d.fingers,
+            reference: r,
         })
     }
 }
@@ -378,6 +408,19 @@ fn score(
 /// in x along the fingers' slanted edges.
 const SHEARS: [f64; 9] = [-0.12, -0.09, -0.06, -0.03, 0.0, 0.03, 0.06, 0.09, 0.12];
 
+/// The doubled-angle cosine above which an edge counts as near-vertical
+/// (its gradient within about 23° of image x): the fingertips' end faces.
+const VERTICAL: f32 = 0.7;
+
+/// The least share of a finger template's energy its near-vertical edges
+/// must hold for [`FingerTemplate::tip_x`] to read x from them alone.
+const MIN_TIP_SHARE: f64 = 0.05;
+
+/// How far the fingertips' search for x reaches around the whole finger's
+/// fit, half-resolution pixels: the fit of a finger opened to 30 mm was
+/// off by up to 2.7.
+const TIP_REACH: isize = 4;
+
 /// The vertex of the parabola through (−1, a), (0, b), (1, c), in [−0.5, 0.5].
 fn vertex(a: f64, b: f64, c: f64) -> f64 {
     let den = a - 2.0 * b + c;
@@ -469,9 +512,50 @@ impl FingerTemplate {
             }
         }
         let (d, shear, s) = fine;
-        let sub_x = vertex(at((d.0 - 1, d.1), shear), s, at((d.0 + 1, d.1), shear));
         let sub_y = vertex(at((d.0, d.1 - 1), shear), s, at((d.0, d.1 + 1), shear));
-        ([d.0 as f64 + sub_x, d.1 as f64 + sub_y], s)
+        let x = self.tip_x(field, d, shear).unwrap_or_else(|| {
+            d.0 as f64 + vertex(at((d.0 - 1, d.1), shear), s, at((d.0 + 1, d.1), shear))
+        });
+        ([x, d.1 as f64 + sub_y], s)
+    }
+
+    /// The finger's x displacement read from its near-vertical edges alone
+    /// (the fingertip's end face), searched within [`TIP_REACH`] of `d`.
+    /// Opening and closing move a finger along image y, which moves those
+    /// edges only along themselves, while its slanted sides, seen more or
+    /// less from the side, trade y for x in the fit of the whole finger.
+    /// `None` where the template has too few such edges.
+    fn tip_x(&self, field: &EdgeField, d: (isize, isize), shear: f64) -> Option<f64> {
+        let tips: Vec<f32> = self
+            .field
+            .chunks_exact(2)
+            .flat_map(|p| {
+                if p[0] > VERTICAL * p[0].hypot(p[1]) {
+                    [p[0], p[1]]
+                } else {
+                    [0.0; 2]
+                }
+            })
+            .collect();
+        if energy(&tips) < MIN_TIP_SHARE * energy(&self.field) {
+            return None;
+        }
+        let at = |dx: isize| {
+            score(
+                &tips,
+                self.x0,
+                self.y0,
+                self.w,
+                self.h,
+                field,
+                (dx, d.1),
+                shear,
+            )
+        };
+        let (best, s) = (d.0 - TIP_REACH..=d.0 + TIP_REACH)
+            .map(|dx| (dx, at(dx)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        Some(best as f64 + vertex(at(best - 1), s, at(best + 1)))
     }
 }
 
@@ -567,6 +651,7 @@ impl MountTeaching {
             config: self.config,
             size: self.size,
             fingers,
+            reference: MountReference::default(),
         })
     }
 }
@@ -626,6 +711,51 @@ impl MountCheck {
     /// [`ServoError::ImageSize`] for an image of another size than the
     /// taught ones.
     pub fn measure(&self, image: &RgbImage) -> Result<MountReading, ServoError> {
+        Ok(self.against_reference(self.read(image)?))
+    }
+
+    /// A raw reading ([`read`](Self::read)) against the mount held.
+    fn against_reference(&self, (shift, turn, score): ([f64; 2], f64, f64)) -> MountReading {
+        let r = self.reference;
+        let shift = [shift[0] - r.shift[0], shift[1] - r.shift[1]];
+        let turn = turn - r.turn;
+        // The fingers open and close along image y, each seen a little
+        // more or less from the side: y shifts of their own that the mean
+        // cancels only to first order, hence the looser bound.
+        let changed = shift[0].abs() > self.config.max_shift
+            || shift[1].abs() > 2.0 * self.config.max_shift
+            || turn.abs() > self.config.max_turn
+            || score < self.config.min_score;
+        MountReading {
+            shift,
+            turn,
+            score,
+            changed,
+        }
+    }
+
+    /// Takes the fingers in `image` as the mount from now on: after the
+    /// camera moved and the goal was shown again (`set_goal_view` of the
+    /// Q-learners), the new mount is the one to hold. Returns the reading
+    /// against the mount held so far. Where the fingers are not found in
+    /// `image` (its score below [`MountCheckConfig::min_score`]) the
+    /// reference stays and every later image still reads as changed: the
+    /// check must then be taught again.
+    pub fn rebase(&mut self, image: &RgbImage) -> Result<MountReading, ServoError> {
+        let raw = self.read(image)?;
+        let reading = self.against_reference(raw);
+        if reading.score >= self.config.min_score {
+            self.reference = MountReference {
+                shift: raw.0,
+                turn: raw.1,
+            };
+        }
+        Ok(reading)
+    }
+
+    /// The fingers' shift (full-resolution pixels) and turn in `image`
+    /// against the taught view, and the lower of their scores.
+    fn read(&self, image: &RgbImage) -> Result<([f64; 2], f64, f64), ServoError> {
         if image.dimensions() != self.size {
             return Err(ServoError::ImageSize {
                 expected: self.size,
@@ -645,21 +775,7 @@ impl MountCheck {
         let moved = [v[0] + d1[0] - d0[0], v[1] + d1[1] - d0[1]];
         let turn = (v[0] * moved[1] - v[1] * moved[0]).atan2(v[0] * moved[0] + v[1] * moved[1]);
         // Back to full-resolution pixels.
-        let shift = [d0[0] + d1[0], d0[1] + d1[1]];
-        let score = s0.min(s1);
-        // The fingers open and close along image y, each seen a little
-        // more or less from the side: y shifts of their own that the mean
-        // cancels only to first order, hence the looser bound.
-        let changed = shift[0].abs() > self.config.max_shift
-            || shift[1].abs() > 2.0 * self.config.max_shift
-            || turn.abs() > self.config.max_turn
-            || score < self.config.min_score;
-        Ok(MountReading {
-            shift,
-            turn,
-            score,
-            changed,
-        })
+        Ok(([d0[0] + d1[0], d0[1] + d1[1]], turn, s0.min(s1)))
     }
 
     /// [`Outcome::MountChanged`] if `image` says the mount changed, with
@@ -794,6 +910,29 @@ mod tests {
     }
 
     #[test]
+    fn a_rebased_check_holds_the_new_mount() {
+        let mut check = taught();
+        let moved = view([3.0, -2.0], 0.0, 0.0, [5, 5], 1.0, 0.0, 1);
+        // The rebase reads the change against the taught mount ...
+        let r = check.rebase(&moved).unwrap();
+        assert!(r.changed && (r.shift[0] - 3.0).abs() < 0.4, "{r:?}");
+        // ... and from then on the moved mount is the one held.
+        let r = check
+            .measure(&view([3.0, -2.0], 0.0, 0.0, [-9, 4], 1.0, 0.0, 2))
+            .unwrap();
+        assert!(!r.changed && r.shift[0].abs() < 0.4, "{r:?}");
+        let r = check
+            .measure(&view([0.0; 2], 0.0, 0.0, [5, 5], 1.0, 0.0, 3))
+            .unwrap();
+        assert!(r.changed && (r.shift[0] + 3.0).abs() < 0.4, "{r:?}");
+        // A view without the fingers leaves the reference where it was.
+        let before = check.clone();
+        let blank = RgbImage::from_pixel(320, 240, Rgb([128, 128, 128]));
+        assert!(check.rebase(&blank).unwrap().changed);
+        assert_eq!(check, before);
+    }
+
+    #[test]
     fn bad_input_is_a_typed_error() {
         let check = taught();
         assert!(matches!(
@@ -815,6 +954,13 @@ mod tests {
         let back: MountCheck = serde_json::from_str(&json).unwrap();
         assert_eq!(back, check);
         let mut data: serde_json::Value = serde_json::from_str(&json).unwrap();
+        // A file saved before the rebase had no reference: the taught mount.
+        let mut older = data.clone();
+        older.as_object_mut().unwrap().remove("reference");
+        assert_eq!(serde_json::from_value::<MountCheck>(older).unwrap(), check);
+        let mut far = data.clone();
+        far["reference"]["shift"][0] = serde_json::json!(1e9);
+        assert!(serde_json::from_value::<MountCheck>(far).is_err());
         data["fingers"][0]["w"] = serde_json::json!(100_000);
         assert!(serde_json::from_value::<MountCheck>(data).is_err());
     }

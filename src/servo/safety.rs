@@ -9,11 +9,14 @@
 //! no fingers (a camera that does not see the gripper) holds the envelope
 //! alone.
 
+use super::engine::sweep::Sweep;
 use super::engine::{GuardKind, Guards};
 use super::{
-    Envelope, EnvelopeConfig, MountCheck, MountCheckConfig, MountTeaching, ServoError, TaughtRange,
+    Arm, Envelope, EnvelopeConfig, HandCamera, MountCheck, MountCheckConfig, MountReading,
+    MountTeaching, NoObserver, ServoError, TaughtRange, ToolMotion, camera_err,
 };
 use image::RgbImage;
+use nalgebra::Vector3;
 
 /// The teaching images of a sweep, gathered into a [`MountCheck`].
 #[derive(Debug, Default)]
@@ -36,6 +39,56 @@ impl MountSweep {
     pub(crate) fn finish(self) -> Option<MountCheck> {
         self.0.and_then(|t| t.finish().ok())
     }
+}
+
+/// The mount check of a servo whose teaching has no sweep over the range
+/// (IBVS, the Q-learners): the goal view, where the tool is, and four
+/// images out and back to the corners of the coarse range (±5 mm in x and
+/// y, ±15 mm in height, ±12° of turn), so that the table and the part move
+/// under the fingers and drop out of the template. `None` where the images
+/// show no fingers. The tool is at the goal again afterwards.
+pub(crate) fn teach_mount<R: Arm + HandCamera>(
+    robot: &mut R,
+) -> Result<Option<MountCheck>, ServoError> {
+    let goal = robot.grab().map_err(camera_err)?;
+    let mut mount = MountSweep::default();
+    mount.add(&goal)?;
+    let mut observer = NoObserver;
+    let mut sweep = Sweep::new(robot, &mut observer, 1, 5);
+    for (x, y, z, turn) in [
+        (-1.0, -1.0, -1.0, -1.0),
+        (1.0, -1.0, 1.0, 1.0),
+        (-1.0, 1.0, 1.0, 1.0),
+        (1.0, 1.0, -1.0, -1.0),
+    ] {
+        let motion = ToolMotion {
+            translation: Vector3::new(0.005 * x, 0.005 * y, 0.015 * z),
+            rotation: Vector3::new(0.0, 0.0, (12f64 * turn).to_radians()),
+        };
+        mount.add(&sweep.out_and_back(&motion)?)?;
+    }
+    Ok(mount.finish())
+}
+
+/// `guards` with their mount check (if any) [rebased](MountCheck::rebase)
+/// on `image`, and its reading against the mount held before.
+pub(crate) fn rebase_mount(
+    guards: &Guards,
+    image: &RgbImage,
+) -> Result<(Guards, Option<MountReading>), ServoError> {
+    let mut kept = Guards::new();
+    let mut reading = None;
+    for g in guards.iter() {
+        match g {
+            GuardKind::MountCheck(m) => {
+                let mut m = m.clone();
+                reading = Some(m.rebase(image)?);
+                kept.push(m);
+            }
+            other => kept.push(other.clone()),
+        }
+    }
+    Ok((kept, reading))
 }
 
 /// The range of the coarse positioning that precedes fine-positioning
@@ -62,18 +115,6 @@ pub(crate) fn mount_of(guards: &Guards) -> Option<MountCheck> {
         GuardKind::MountCheck(m) => Some(m.clone()),
         _ => None,
     })
-}
-
-/// `guards` without their mount check.
-pub(crate) fn without_mount(guards: &Guards) -> Guards {
-    let mut kept = Guards::new();
-    for g in guards
-        .iter()
-        .filter(|g| !matches!(g, GuardKind::MountCheck(_)))
-    {
-        kept.push(g.clone());
-    }
-    kept
 }
 
 /// The default guards of a servo taught over `range`: the mount check

@@ -36,7 +36,7 @@ fn cell() -> Cell {
 }
 
 /// What a perfect calibration would measure, with the tool at the goal.
-fn true_calibration(testbed: &Testbed) -> Calibration {
+pub(crate) fn true_calibration(testbed: &Testbed) -> Calibration {
     let q = testbed.joints();
     let puma = testbed.puma();
     let hand_eye =

@@ -1,13 +1,15 @@
-//! The camera that moved (issue 38): the supervised servo's mount check
-//! tells a changed mount from the gripper's fingers before any motion, never
-//! a false success; and the safety envelope keeps a frozen and a learning
-//! Q-learner from walking the arm away. `Truth` only places and scores.
+//! The camera that moved (issue 38): every servo's mount check (supervised,
+//! IBVS, Q-learning) tells a changed mount from the gripper's fingers
+//! before any motion, never a false success; and the safety envelope keeps
+//! a frozen and a learning Q-learner from walking the arm away. `Truth`
+//! only places and scores.
 
 use crate::coarse_start::approach;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
+use eyeinhand::servo::ibvs::{IbvsConfig, IbvsServo};
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo};
-use eyeinhand::servo::{EncoderConfig, Outcome, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{EncoderConfig, Outcome, Servo, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, default_camera_mount};
 
@@ -31,31 +33,70 @@ fn small_change() -> Isometry3<f64> {
     )
 }
 
+/// Under the taught mount `servo`'s check stays quiet; under the changed
+/// one each run ends at its first image.
+fn detects(servo: &mut impl Servo, taught: &mut Cell, moved: &mut Cell, starts: &[Isometry3<f64>]) {
+    for start in starts {
+        Truth::place_tool(taught.testbed_mut(), start).unwrap();
+        let report = servo.run(taught).unwrap();
+        assert_ne!(report.outcome, Outcome::MountChanged, "{report:?}");
+        assert_eq!(report.mount, None, "{report:?}");
+        Truth::place_tool(moved.testbed_mut(), start).unwrap();
+        let report = servo.run(moved).unwrap();
+        assert_eq!(report.outcome, Outcome::MountChanged, "{report:?}");
+        assert_eq!((report.images, report.motions), (1, 0), "{report:?}");
+        // The report carries what the check read: a shift or a turn
+        // beyond its bounds.
+        assert!(report.mount.is_some_and(|r| r.changed), "{report:?}");
+    }
+}
+
 #[test]
 fn a_small_mount_change_is_detected_before_any_motion() {
     let mut taught = cell(default_camera_mount());
-    Truth::place_tool(taught.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
-    let servo = SupervisedServo::teach(
+    let mut moved = cell(default_camera_mount() * small_change());
+    let goal = approach(0.0, 0.0, 0.0, 0.0);
+    let starts = [
+        approach(0.003, -0.002, 0.005, 0.1),
+        approach(-0.004, 0.001, -0.008, -0.15),
+    ];
+    Truth::place_tool(taught.testbed_mut(), &goal).unwrap();
+    let mut supervised = SupervisedServo::teach(
         &mut taught,
         Preprocessor::default(),
         &SupervisedConfig::default(),
     )
     .unwrap();
-    let mut moved = cell(default_camera_mount() * small_change());
-    for start in [
-        approach(0.003, -0.002, 0.005, 0.1),
-        approach(-0.004, 0.001, -0.008, -0.15),
-    ] {
-        // Under the taught mount the check stays quiet ...
-        Truth::place_tool(taught.testbed_mut(), &start).unwrap();
-        let report = servo.run(&mut taught).unwrap();
-        assert_ne!(report.outcome, Outcome::MountChanged, "{report:?}");
-        // ... under the changed one the run ends at its first image.
-        Truth::place_tool(moved.testbed_mut(), &start).unwrap();
-        let report = servo.run(&mut moved).unwrap();
-        assert_eq!(report.outcome, Outcome::MountChanged, "{report:?}");
-        assert_eq!((report.images, report.motions), (1, 0), "{report:?}");
-    }
+    detects(&mut supervised, &mut taught, &mut moved, &starts);
+    // IBVS (taught from one goal view and a short sweep for the fingers)
+    // and the Q-learner hold the same check.
+    Truth::place_tool(taught.testbed_mut(), &goal).unwrap();
+    let calibration = crate::ibvs::true_calibration(taught.testbed());
+    let mut ibvs = IbvsServo::teach(
+        &mut taught,
+        Preprocessor::default(),
+        calibration,
+        IbvsConfig::default(),
+    )
+    .unwrap();
+    detects(&mut ibvs, &mut taught, &mut moved, &starts[..1]);
+    Truth::place_tool(taught.testbed_mut(), &goal).unwrap();
+    let mut rl = ReinforceServo::teach(
+        &mut taught,
+        Preprocessor::default(),
+        &EncoderConfig::default(),
+        ReinforceConfig::default(),
+    )
+    .unwrap();
+    rl.set_frozen(true);
+    detects(&mut rl, &mut taught, &mut moved, &starts[..1]);
+    // Shown the goal again under the changed mount, the Q-learner holds
+    // the new mount: its first image no longer reads as changed.
+    Truth::place_tool(moved.testbed_mut(), &goal).unwrap();
+    rl.set_goal_view(&mut moved).unwrap();
+    Truth::place_tool(moved.testbed_mut(), &starts[0]).unwrap();
+    let report = rl.run(&mut moved).unwrap();
+    assert_ne!(report.outcome, Outcome::MountChanged, "{report:?}");
 }
 
 /// The untrained Q-learner's greedy policy repeats one action: the

@@ -124,6 +124,7 @@ fn episode(recorder: Option<&mut Recorder<Cursor<Vec<u8>>>>) -> Seen {
                 last_state: None,
                 largest_translation: 1e-3,
                 largest_rotation: 0.01,
+                mount: None,
             },
         );
         let (testbed, mut renderer) = cell.into_parts();

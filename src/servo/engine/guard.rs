@@ -152,6 +152,23 @@ impl Guards {
         self.list.iter()
     }
 
+    /// What the mount check among them reads in `image`, where a guard
+    /// ended the run on it with `outcome` [`Outcome::MountChanged`]: the
+    /// reading the run's report carries.
+    pub(crate) fn changed_mount(
+        &self,
+        outcome: Outcome,
+        image: &image::RgbImage,
+    ) -> Option<crate::servo::MountReading> {
+        if outcome != Outcome::MountChanged {
+            return None;
+        }
+        self.iter().find_map(|g| match g {
+            GuardKind::MountCheck(m) => m.measure(image).ok(),
+            _ => None,
+        })
+    }
+
     /// The first guard's ending of the run before the decision, if any.
     pub(crate) fn before_decision(&mut self, input: &GuardInput<'_>) -> Option<Outcome> {
         self.list

@@ -117,7 +117,10 @@ pub(crate) fn run<R: Arm + HandCamera, P: Policy>(
             travelled: &travelled,
         };
         let decision = match guards.before_decision(&input) {
-            Some(outcome) => Err(outcome),
+            Some(outcome) => {
+                report.mount = guards.changed_mount(outcome, &image);
+                Err(outcome)
+            }
             None => policy.decide(&image, &seen, index + 1 == max_images)?,
         };
         let decision = judge(&mut guards, &input, decision, report.images, max_images);

@@ -8,7 +8,7 @@
 //! border and a state outside what was taught are outcomes of their own,
 //! so a caller can re-teach, keep learning or give up.
 
-use crate::servo::State;
+use crate::servo::{MountReading, State};
 use serde::{Deserialize, Serialize};
 
 /// How a servo run ended.
@@ -74,6 +74,10 @@ pub struct ServoReport {
     pub largest_translation: f64,
     /// The largest rotation commanded in one step, radians.
     pub largest_rotation: f64,
+    /// Where the run ended [`Outcome::MountChanged`]: what the mount check
+    /// read in that image (the fingers' shift and turn); `None` otherwise.
+    #[serde(default)]
+    pub mount: Option<MountReading>,
 }
 
 impl ServoReport {
@@ -91,6 +95,7 @@ impl ServoReport {
             last_state: None,
             largest_translation: 0.0,
             largest_rotation: 0.0,
+            mount: None,
         }
     }
 

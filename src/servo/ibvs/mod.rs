@@ -134,7 +134,7 @@
 //! ```
 
 use super::engine::{self, Decision, Guards, Observation, Policy};
-use super::safety::{coarse_range, default_guards};
+use super::safety::{coarse_range, default_guards, teach_mount};
 use super::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State, ToolMotion,
     camera_err,
@@ -184,22 +184,27 @@ pub struct IbvsServo {
 
 impl IbvsServo {
     /// Takes the goal view from the camera (the tool at the goal pose) and
-    /// makes the servo. One image, no motion.
+    /// makes the servo. The goal features come from one image; the mount
+    /// check from it and four more, out and back to the corners of the
+    /// coarse range (none where the camera does not see the fingers). The
+    /// tool is at the goal again afterwards.
     ///
     /// # Errors
     /// A calibration or configuration out of range
     /// ([`ServoError::InvalidConfig`]), no part in view
     /// ([`ServoError::OutOfView`]), a part touching the border
     /// ([`ServoError::GoalAtBorder`]), a camera or front-end failure.
-    pub fn teach<C: HandCamera>(
-        camera: &mut C,
+    pub fn teach<R: Arm + HandCamera>(
+        robot: &mut R,
         preprocessor: Preprocessor,
         calibration: Calibration,
         config: IbvsConfig,
     ) -> Result<Self, ServoError> {
-        let image = camera.grab().map_err(camera_err)?;
+        let image = robot.grab().map_err(camera_err)?;
         let mask = preprocessor.silhouette(&image)?;
-        Self::from_goal_mask(preprocessor, calibration, config, &mask)
+        let mut servo = Self::from_goal_mask(preprocessor, calibration, config, &mask)?;
+        servo.guards = default_guards(teach_mount(robot)?, coarse_range()?)?;
+        Ok(servo)
     }
 
     /// The servo for the goal view's silhouette `goal`.

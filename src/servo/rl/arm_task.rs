@@ -180,7 +180,10 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
                     travelled: &self.travelled,
                 };
                 let codes = match self.guards.before_decision(&input) {
-                    Some(outcome) => Err(outcome),
+                    Some(outcome) => {
+                        self.report.mount = self.guards.changed_mount(outcome, &image);
+                        Err(outcome)
+                    }
                     None => self.coder.code(&image, &mask, state.as_ref())?,
                 };
                 self.pending = Some((image, mask, state));

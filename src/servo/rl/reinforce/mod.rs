@@ -176,7 +176,7 @@ use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
 use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
 use crate::servo::rl::saved_learners;
-use crate::servo::safety::{default_guards, learning_range};
+use crate::servo::safety::{default_guards, learning_range, rebase_mount, teach_mount};
 use crate::servo::{
     Arm, EncoderConfig, HandCamera, MAX_EPISODES, MAX_RUN_IMAGES, NoObserver, Observer, Outcome,
     ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -294,7 +294,10 @@ impl ReinforceServo {
 
     /// Teaches the state encoder at the current pose, which must be the
     /// goal ([`StateEncoder::teach`]: one image for a long part, a turn of
-    /// the tool for the others), and starts with fresh tables.
+    /// the tool for the others), and the mount check (the goal view and
+    /// four images out and back to the corners of the coarse range; none
+    /// where the camera does not see the fingers), and starts with fresh
+    /// tables.
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         front_end: Preprocessor,
@@ -303,7 +306,10 @@ impl ReinforceServo {
     ) -> Result<Self, ServoError> {
         config.validate()?;
         let encoder = StateEncoder::teach(robot, front_end, encoder)?;
-        Self::new(encoder, config)
+        let mount = teach_mount(robot)?;
+        let mut servo = Self::new(encoder, config)?;
+        servo.guards = default_guards(mount, learning_range()?)?;
+        Ok(servo)
     }
 
     /// The state encoder.
@@ -358,12 +364,19 @@ impl ReinforceServo {
     /// codings: a turn of the camera after which the eigenspace code no
     /// longer tracks yaw one to one (the cube after a large rotation gave
     /// false successes, issue 38), another part, another approach height.
-    /// The supervised servos' mount check is taught with their sweep, so
-    /// they are re-taught after any mount change it reports.
+    ///
+    /// The mount check takes the fingers in the new goal view as its mount
+    /// ([`MountCheck::rebase`](crate::servo::MountCheck::rebase)); where
+    /// it no longer finds them, runs keep ending
+    /// [`Outcome::MountChanged`] until the servo is taught again. The
+    /// supervised servos' mount check is taught with their sweep, so they
+    /// are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let state = self.encoder.encode(&image)?;
         state.check_goal()?;
+        let (guards, _) = rebase_mount(&self.guards, &image)?;
+        self.guards = guards;
         self.goal = state;
         Ok(state)
     }

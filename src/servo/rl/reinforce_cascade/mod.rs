@@ -365,7 +365,7 @@ use crate::servo::rl::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, codings, reached,
 };
 use crate::servo::rl::saved_learners;
-use crate::servo::safety::without_mount;
+use crate::servo::safety::rebase_mount;
 use crate::servo::{
     Arm, CascadeConfig, CascadeServo, HandCamera, MAX_EPISODES, NoObserver, Observer, Outcome,
     ReinforceConfig, ServoError, ServoReport, State, StateEncoder, ToolMotion, camera_err,
@@ -496,9 +496,9 @@ impl ReinforceCascadeServo {
         let goal = *perspective.planar().encoder().goal();
         goal.check_goal()?;
         Decoupling::of(&perspective)?;
-        // The mount check stays with the supervised cascade: a learner
-        // learns on after a new goal view ([`Self::set_goal_view`]).
-        let guards = without_mount(&perspective.guards);
+        // The cascade's guards, its mount check included: a new goal view
+        // rebases it ([`Self::set_goal_view`]).
+        let guards = perspective.guards.clone();
         Ok(Self {
             perspective,
             goal,
@@ -576,15 +576,23 @@ impl ReinforceCascadeServo {
     /// codings: a turn of the camera after which the eigenspace code no
     /// longer tracks yaw one to one (the cube after a large rotation gave
     /// false successes, issue 38), another part, another approach height.
-    /// The supervised servos' mount check is taught with their sweep, so
-    /// they are re-taught after any mount change it reports.
+    ///
+    /// The mount check takes the fingers in the new goal view as its mount
+    /// ([`MountCheck::rebase`](crate::servo::MountCheck::rebase)); where
+    /// it no longer finds them, runs keep ending
+    /// [`Outcome::MountChanged`](crate::servo::Outcome::MountChanged)
+    /// until [`reteach`](Self::reteach). The supervised servos' mount
+    /// check is taught with their sweep, so they are re-taught after any
+    /// mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let (mask, state) = self.perspective.planar().encoder().observe(&image)?;
         let state = state.ok_or(ServoError::OutOfView)?;
         state.check_goal()?;
         let features = PerspectiveFeatures::of(&image, &mask).ok_or(ServoError::OutOfView)?;
+        let (guards, _) = rebase_mount(&self.guards, &image)?;
         self.perspective.set_goal_features(&features);
+        self.guards = guards;
         self.goal = state;
         Ok(state)
     }
@@ -605,6 +613,7 @@ impl ReinforceCascadeServo {
         let goal = *perspective.planar().encoder().goal();
         goal.check_goal()?;
         Decoupling::of(&perspective)?;
+        self.guards = perspective.guards.clone();
         self.perspective = perspective;
         self.goal = goal;
         Ok(())

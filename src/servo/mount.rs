@@ -20,11 +20,12 @@
 //! is then registered against that template by normalised correlation,
 //! coarse to fine, separately for the strip's upper and lower half — one
 //! finger each. The two fingers open and close symmetrically along the
-//! line between them, so their mean displacement is the image's shift and
-//! the turn of the line between them is the image's turn; opening and
-//! closing change neither to first order (measured: an opening
-//! other than the taught one still reads as a change, see
-//! `docs/results/mount.md`). Normalised correlation of edge orientations
+//! line between them (image y), so their mean displacement is the image's
+//! shift and the turn of the line between them is the image's turn. Each
+//! finger's x is read from its fingertip's end face alone, row by row (the
+//! median of the rows), which an opening moves only along itself; its y
+//! from the whole finger, where an opening cancels in the mean to first
+//! order. Normalised correlation of edge orientations
 //! does not see the light's colour, angle or intensity, and the smoothing
 //! and the two-level search leave sensor noise, defocus and soiling with
 //! little to move.
@@ -412,9 +413,10 @@ const SHEARS: [f64; 9] = [-0.12, -0.09, -0.06, -0.03, 0.0, 0.03, 0.06, 0.09, 0.1
 /// (its gradient within about 23° of image x): the fingertips' end faces.
 const VERTICAL: f32 = 0.7;
 
-/// The least share of a finger template's energy its near-vertical edges
-/// must hold for [`FingerTemplate::tip_x`] to read x from them alone.
-const MIN_TIP_SHARE: f64 = 0.05;
+/// The fewest rows of a fingertip's end face [`FingerTemplate::tip_x`]
+/// reads x from (half-resolution rows; the default view's tips have
+/// about 50 each).
+const MIN_TIP_ROWS: usize = 8;
 
 /// How far the fingertips' search for x reaches around the whole finger's
 /// fit, half-resolution pixels: the fit of a finger opened to 30 mm was
@@ -519,43 +521,71 @@ impl FingerTemplate {
         ([x, d.1 as f64 + sub_y], s)
     }
 
-    /// The finger's x displacement read from its near-vertical edges alone
-    /// (the fingertip's end face), searched within [`TIP_REACH`] of `d`.
-    /// Opening and closing move a finger along image y, which moves those
-    /// edges only along themselves, while its slanted sides, seen more or
-    /// less from the side, trade y for x in the fit of the whole finger.
-    /// `None` where the template has too few such edges.
+    /// The finger's x displacement read from its fingertip's end face
+    /// alone, row by row: in each row where the template has a clear
+    /// near-vertical edge, the vertical-edge ridge's crest in the image
+    /// (within [`TIP_REACH`] of the whole finger's fit `d`) against the
+    /// template's, and the median over the rows. Opening and closing move a
+    /// finger along image y, which moves that face only along itself,
+    /// while its slanted sides, seen more or less from the side, trade y
+    /// for x in the fit of the whole finger; a part or a shadow next to the
+    /// tip moves the crest in the rows it covers only. `None` where fewer
+    /// than [`MIN_TIP_ROWS`] rows have a crest.
     fn tip_x(&self, field: &EdgeField, d: (isize, isize), shear: f64) -> Option<f64> {
-        let tips: Vec<f32> = self
-            .field
-            .chunks_exact(2)
-            .flat_map(|p| {
-                if p[0] > VERTICAL * p[0].hypot(p[1]) {
-                    [p[0], p[1]]
-                } else {
-                    [0.0; 2]
+        // The vertical-edge strength: the doubled-angle field's x part
+        // where it is near-vertical.
+        let vertical = |p: [f32; 2]| {
+            if p[0] > VERTICAL * p[0].hypot(p[1]) {
+                p[0]
+            } else {
+                0.0
+            }
+        };
+        let crest = |row: &dyn Fn(isize) -> f32, from: isize, to: isize| -> Option<(f64, f32)> {
+            let (best, v) = (from..=to)
+                .map(|x| (x, row(x)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))?;
+            // A crest at the window's edge may lie beyond it.
+            if best == from || best == to || v <= 0.0 {
+                return None;
+            }
+            let sub = vertex(
+                f64::from(row(best - 1)),
+                f64::from(v),
+                f64::from(row(best + 1)),
+            );
+            Some((best as f64 + sub, v))
+        };
+        let mut shifts = Vec::with_capacity(self.h);
+        for y in 0..self.h {
+            let t = |x: isize| {
+                if x < 0 || x as usize >= self.w {
+                    return 0.0;
                 }
-            })
-            .collect();
-        if energy(&tips) < MIN_TIP_SHARE * energy(&self.field) {
+                let i = 2 * (y * self.w + x as usize);
+                vertical([self.field[i], self.field[i + 1]])
+            };
+            let Some((tx, tv)) = crest(&t, -1, self.w as isize) else {
+                continue;
+            };
+            if tv < CLEAR_EDGE {
+                continue;
+            }
+            let offset = (shear * (tx - self.w as f64 / 2.0)).round() as isize;
+            let fy = (self.y0 + y) as isize + d.1 + offset;
+            let centre = (self.x0 as f64 + tx).round() as isize + d.0;
+            let f = |x: isize| vertical(field.get(x, fy));
+            if let Some((fx, fv)) = crest(&f, centre - TIP_REACH, centre + TIP_REACH)
+                && fv >= 0.5 * tv
+            {
+                shifts.push(fx - self.x0 as f64 - tx);
+            }
+        }
+        if shifts.len() < MIN_TIP_ROWS {
             return None;
         }
-        let at = |dx: isize| {
-            score(
-                &tips,
-                self.x0,
-                self.y0,
-                self.w,
-                self.h,
-                field,
-                (dx, d.1),
-                shear,
-            )
-        };
-        let (best, s) = (d.0 - TIP_REACH..=d.0 + TIP_REACH)
-            .map(|dx| (dx, at(dx)))
-            .max_by(|a, b| a.1.total_cmp(&b.1))?;
-        Some(best as f64 + vertex(at(best - 1), s, at(best + 1)))
+        shifts.sort_by(f64::total_cmp);
+        Some(shifts[shifts.len() / 2])
     }
 }
 

@@ -1,7 +1,8 @@
 //! The mount check on the simulated cell (issue 38): the gripper's fingers in
 //! the hand camera's view tell a moved camera from a moved part.
 //!
-//! `cargo run --release --all-features --example mount`: taught at the goal
+//! `cargo run --release --all-features --example mount [-- --sweepless]`
+//! (`--sweepless`: the servo table of IBVS and the Q-learner alone): taught at the goal
 //! view of seeded cells (with the images of a sweep over the coarse-start
 //! range), the check reads every image of seeded coarse starts
 //! - under the appearance changes of the robust-default work and with the
@@ -128,7 +129,22 @@ fn read(
     Ok((fired, shift, shift_y, turn))
 }
 
+/// The mount changes: the bump's four sizes, then the 20 random mounts.
+fn changes() -> Vec<(String, Isometry3<f64>)> {
+    let mut changes: Vec<(String, Isometry3<f64>)> = [0.1, 0.25, 0.5, 1.0]
+        .into_iter()
+        .map(|s| (format!("bump ×{s}"), bump(s)))
+        .collect();
+    changes.extend((0..20).map(|k| (format!("random {k}"), random_change(1000 + k))));
+    changes
+}
+
 fn main() -> anyhow::Result<()> {
+    // `--sweepless`: the servo table alone, for the servos whose mount
+    // check comes from a short sweep of its own (IBVS, the Q-learner).
+    if std::env::args().any(|a| a == "--sweepless") {
+        return servos(&changes(), true);
+    }
     let checks: Vec<MountCheck> = CELLS.iter().map(|&s| teach(s)).collect::<Result<_, _>>()?;
     let nominal = Lighting::default();
     let sensor = RenderConfig::default();
@@ -241,11 +257,7 @@ fn main() -> anyhow::Result<()> {
         "| mount change | translation, mm | rotation, ° | detected | smallest shift read, px |"
     );
     println!("|---|---|---|---|---|");
-    let mut changes: Vec<(String, Isometry3<f64>)> = [0.1, 0.25, 0.5, 1.0]
-        .into_iter()
-        .map(|s| (format!("bump ×{s}"), bump(s)))
-        .collect();
-    changes.extend((0..20).map(|k| (format!("random {k}"), random_change(1000 + k))));
+    let changes = changes();
     let (mut detected, mut total) = (0, 0);
     for (name, change) in &changes {
         let (mut fired, mut least) = (0, f64::INFINITY);
@@ -275,8 +287,7 @@ fn main() -> anyhow::Result<()> {
     println!();
     println!("false alarms {alarms}; detected {detected} of {total}");
     println!();
-    servos(&changes)?;
-    Ok(())
+    servos(&changes, false)
 }
 
 /// The slat's cell of the servo runs, under `mount`.
@@ -367,15 +378,18 @@ fn servo_rows<S: Servo>(
     Ok(rows)
 }
 
-fn servos(changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
-    let mut c = slat_cell(default_camera_mount())?;
-    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+/// The rows of the servos that teach from a sweep of their own: the
+/// supervised servo, the six-DOF cascade and its RL cascade.
+fn swept(
+    c: &mut Cell,
+    changes: &[(String, Isometry3<f64>)],
+    table: &mut Vec<(&'static str, Vec<[usize; 5]>)>,
+) -> anyhow::Result<()> {
     let front = Preprocessor::default;
-    let mut table: Vec<(&str, Vec<[usize; 5]>)> = Vec::new();
-    let mut supervised = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+    let mut supervised = SupervisedServo::teach(c, front(), &SupervisedConfig::default())?;
     table.push(("supervised", servo_rows(&mut supervised, true, changes)?));
     Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
-    let mut cascade = CascadeServo::teach(&mut c, front(), &CascadeConfig::default())?;
+    let mut cascade = CascadeServo::teach(c, front(), &CascadeConfig::default())?;
     let mut rl_cascade =
         ReinforceCascadeServo::new(cascade.clone(), ReinforceCascadeConfig::default())?;
     table.push(("six-DOF cascade", servo_rows(&mut cascade, true, changes)?));
@@ -383,7 +397,18 @@ fn servos(changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
         "six-DOF RL cascade (learning on)",
         servo_rows(&mut rl_cascade, true, changes)?,
     ));
+    Ok(())
+}
+
+fn servos(changes: &[(String, Isometry3<f64>)], sweepless: bool) -> anyhow::Result<()> {
+    let mut c = slat_cell(default_camera_mount())?;
     Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    let front = Preprocessor::default;
+    let mut table: Vec<(&str, Vec<[usize; 5]>)> = Vec::new();
+    if !sweepless {
+        swept(&mut c, changes, &mut table)?;
+        Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0))?;
+    }
     let calibration = true_calibration(c.testbed())?;
     let mut ibvs = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
     table.push(("IBVS", servo_rows(&mut ibvs, false, changes)?));

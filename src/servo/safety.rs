@@ -42,11 +42,14 @@ impl MountSweep {
 }
 
 /// The mount check of a servo whose teaching has no sweep over the range
-/// (IBVS, the Q-learners): the goal view, where the tool is, and four
+/// (IBVS, the Q-learners): the goal view, where the tool is, and sixteen
 /// images out and back to the corners of the coarse range (±5 mm in x and
-/// y, ±15 mm in height, ±12° of turn), so that the table and the part move
-/// under the fingers and drop out of the template. `None` where the images
-/// show no fingers. The tool is at the goal again afterwards.
+/// y, ±15 mm in height, ±12° of turn), so that the table and the part
+/// move under the fingers and drop out of the template: over n images a
+/// texture pixel's consistency is about 1/√n, and with four images some
+/// of the table's texture stayed (6 of 6 IBVS runs under the taught mount
+/// ended `MountChanged`). `None` where the images show no fingers. The
+/// tool is at the goal again afterwards.
 pub(crate) fn teach_mount<R: Arm + HandCamera>(
     robot: &mut R,
 ) -> Result<Option<MountCheck>, ServoError> {
@@ -54,18 +57,15 @@ pub(crate) fn teach_mount<R: Arm + HandCamera>(
     let mut mount = MountSweep::default();
     mount.add(&goal)?;
     let mut observer = NoObserver;
-    let mut sweep = Sweep::new(robot, &mut observer, 1, 5);
-    for (x, y, z, turn) in [
-        (-1.0, -1.0, -1.0, -1.0),
-        (1.0, -1.0, 1.0, 1.0),
-        (-1.0, 1.0, 1.0, 1.0),
-        (1.0, 1.0, -1.0, -1.0),
-    ] {
-        let motion = ToolMotion {
-            translation: Vector3::new(0.005 * x, 0.005 * y, 0.015 * z),
-            rotation: Vector3::new(0.0, 0.0, (12f64 * turn).to_radians()),
-        };
-        mount.add(&sweep.out_and_back(&motion)?)?;
+    let mut sweep = Sweep::new(robot, &mut observer, 1, 17);
+    for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+        for (z, turn) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let motion = ToolMotion {
+                translation: Vector3::new(0.005 * x, 0.005 * y, 0.015 * z),
+                rotation: Vector3::new(0.0, 0.0, (12f64 * turn).to_radians()),
+            };
+            mount.add(&sweep.out_and_back(&motion)?)?;
+        }
     }
     Ok(mount.finish())
 }

@@ -185,7 +185,7 @@ pub struct IbvsServo {
 impl IbvsServo {
     /// Takes the goal view from the camera (the tool at the goal pose) and
     /// makes the servo. The goal features come from one image; the mount
-    /// check from it and four more, out and back to the corners of the
+    /// check from it and sixteen more, out and back to the corners of the
     /// coarse range (none where the camera does not see the fingers). The
     /// tool is at the goal again afterwards.
     ///

@@ -295,7 +295,7 @@ impl ReinforceServo {
     /// Teaches the state encoder at the current pose, which must be the
     /// goal ([`StateEncoder::teach`]: one image for a long part, a turn of
     /// the tool for the others), and the mount check (the goal view and
-    /// four images out and back to the corners of the coarse range; none
+    /// sixteen images out and back to the corners of the coarse range; none
     /// where the camera does not see the fingers), and starts with fresh
     /// tables.
     pub fn teach<R: Arm + HandCamera>(

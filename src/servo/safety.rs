@@ -12,8 +12,8 @@
 use super::engine::sweep::Sweep;
 use super::engine::{GuardKind, Guards};
 use super::{
-    Arm, Envelope, EnvelopeConfig, HandCamera, MountCheck, MountCheckConfig, MountReading,
-    MountTeaching, NoObserver, ServoError, TaughtRange, ToolMotion, camera_err,
+    Arm, Envelope, EnvelopeConfig, HandCamera, MountCheck, MountCheckConfig, MountTeaching,
+    NoObserver, ServoError, TaughtRange, ToolMotion, camera_err,
 };
 use image::RgbImage;
 use nalgebra::Vector3;
@@ -70,25 +70,29 @@ pub(crate) fn teach_mount<R: Arm + HandCamera>(
     Ok(mount.finish())
 }
 
-/// `guards` with their mount check (if any) [rebased](MountCheck::rebase)
-/// on `image`, and its reading against the mount held before.
-pub(crate) fn rebase_mount(
-    guards: &Guards,
-    image: &RgbImage,
-) -> Result<(Guards, Option<MountReading>), ServoError> {
+/// `guards` after the goal was shown again in `image` (`set_goal_view`),
+/// judged by their mount check against the mount it held. Where
+/// that mount still holds, the check is [rebased](MountCheck::rebase) on
+/// the new view; where it changed, the check is dropped and the servo
+/// holds its other guards until taught again: the template holds the old
+/// mount's view of the fingers, which a changed mount changes beyond what
+/// a rebase follows (rebased after random bumps of up to 10 mm and 0.1
+/// rad, the Q-learner's episodes kept ending `MountChanged`,
+/// `tests/sim/reinforce.rs`).
+pub(crate) fn rebase_mount(guards: &Guards, image: &RgbImage) -> Result<Guards, ServoError> {
     let mut kept = Guards::new();
-    let mut reading = None;
     for g in guards.iter() {
         match g {
             GuardKind::MountCheck(m) => {
                 let mut m = m.clone();
-                reading = Some(m.rebase(image)?);
-                kept.push(m);
+                if !m.rebase(image)?.changed {
+                    kept.push(m);
+                }
             }
             other => kept.push(other.clone()),
         }
     }
-    Ok((kept, reading))
+    Ok(kept)
 }
 
 /// The range of the coarse positioning that precedes fine-positioning

@@ -9,7 +9,9 @@ use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::ibvs::{IbvsConfig, IbvsServo};
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo};
-use eyeinhand::servo::{EncoderConfig, Outcome, Servo, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{
+    EncoderConfig, GuardKind, Outcome, Servo, SupervisedConfig, SupervisedServo,
+};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{Cell, Scenario, Testbed, Truth, default_camera_mount};
 
@@ -90,13 +92,20 @@ fn a_small_mount_change_is_detected_before_any_motion() {
     .unwrap();
     rl.set_frozen(true);
     detects(&mut rl, &mut taught, &mut moved, &starts[..1]);
-    // Shown the goal again under the changed mount, the Q-learner holds
-    // the new mount: its first image no longer reads as changed.
+    // Shown the goal again under the changed mount, the Q-learner drops
+    // the old mount's check (until taught again): its runs go on.
     Truth::place_tool(moved.testbed_mut(), &goal).unwrap();
     rl.set_goal_view(&mut moved).unwrap();
     Truth::place_tool(moved.testbed_mut(), &starts[0]).unwrap();
     let report = rl.run(&mut moved).unwrap();
     assert_ne!(report.outcome, Outcome::MountChanged, "{report:?}");
+    assert!(
+        !rl.guards()
+            .iter()
+            .any(|g| matches!(g, GuardKind::MountCheck(_))),
+        "{:?}",
+        rl.guards()
+    );
 }
 
 /// The untrained Q-learner's greedy policy repeats one action: the

@@ -365,17 +365,18 @@ impl ReinforceServo {
     /// longer tracks yaw one to one (the cube after a large rotation gave
     /// false successes, issue 38), another part, another approach height.
     ///
-    /// The mount check takes the fingers in the new goal view as its mount
-    /// ([`MountCheck::rebase`](crate::servo::MountCheck::rebase)); where
-    /// it no longer finds them, runs keep ending
-    /// [`Outcome::MountChanged`] until the servo is taught again. The
-    /// supervised servos' mount check is taught with their sweep, so they
-    /// are re-taught after any mount change it reports.
+    /// Where the new goal view's fingers say the mount held, the mount
+    /// check is [rebased](crate::servo::MountCheck::rebase) on it; where
+    /// they say it changed, the check is dropped (its template is the old
+    /// mount's) and the servo runs with the envelope alone until taught
+    /// again ([`teach`](Self::teach)). The supervised servos' mount check
+    /// is taught with their sweep, so they are re-taught after any mount
+    /// change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let state = self.encoder.encode(&image)?;
         state.check_goal()?;
-        let (guards, _) = rebase_mount(&self.guards, &image)?;
+        let guards = rebase_mount(&self.guards, &image)?;
         self.guards = guards;
         self.goal = state;
         Ok(state)

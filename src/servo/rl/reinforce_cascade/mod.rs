@@ -497,7 +497,7 @@ impl ReinforceCascadeServo {
         goal.check_goal()?;
         Decoupling::of(&perspective)?;
         // The cascade's guards, its mount check included: a new goal view
-        // rebases it ([`Self::set_goal_view`]).
+        // rebases or drops it ([`Self::set_goal_view`]).
         let guards = perspective.guards.clone();
         Ok(Self {
             perspective,
@@ -577,20 +577,20 @@ impl ReinforceCascadeServo {
     /// longer tracks yaw one to one (the cube after a large rotation gave
     /// false successes, issue 38), another part, another approach height.
     ///
-    /// The mount check takes the fingers in the new goal view as its mount
-    /// ([`MountCheck::rebase`](crate::servo::MountCheck::rebase)); where
-    /// it no longer finds them, runs keep ending
-    /// [`Outcome::MountChanged`](crate::servo::Outcome::MountChanged)
-    /// until [`reteach`](Self::reteach). The supervised servos' mount
-    /// check is taught with their sweep, so they are re-taught after any
-    /// mount change it reports.
+    /// Where the new goal view's fingers say the mount held, the mount
+    /// check is [rebased](crate::servo::MountCheck::rebase) on it; where
+    /// they say it changed, the check is dropped (its template is the old
+    /// mount's) and the servo runs with its other guards until
+    /// [`reteach`](Self::reteach), which takes the new cascade's check.
+    /// The supervised servos' mount check is taught with their sweep, so
+    /// they are re-taught after any mount change it reports.
     pub fn set_goal_view<C: HandCamera>(&mut self, camera: &mut C) -> Result<State, ServoError> {
         let image = camera.grab().map_err(camera_err)?;
         let (mask, state) = self.perspective.planar().encoder().observe(&image)?;
         let state = state.ok_or(ServoError::OutOfView)?;
         state.check_goal()?;
         let features = PerspectiveFeatures::of(&image, &mask).ok_or(ServoError::OutOfView)?;
-        let (guards, _) = rebase_mount(&self.guards, &image)?;
+        let guards = rebase_mount(&self.guards, &image)?;
         self.perspective.set_goal_features(&features);
         self.guards = guards;
         self.goal = state;

@@ -902,6 +902,10 @@ mod issue_41 {
     fn warm_start_with_usize_max_sweeps_is_refused() {
         // Hung (dev: multiply overflow).
         let (mut servo, mut toy) = reinforce();
+        // Teaching's mount-check sweep went out and back (the toy sums its
+        // motions: up to 1e-18 left over); the refused warm starts must not
+        // move from there.
+        let taught = toy.pose;
         let bad = [
             WarmStartConfig {
                 sweeps: usize::MAX,
@@ -926,7 +930,7 @@ mod issue_41 {
                 "{result:?}"
             );
         }
-        assert_eq!(toy.pose, [0.0; 4], "nothing moved");
+        assert_eq!(toy.pose, taught, "nothing moved");
         assert!(WarmStartConfig::default().validate().is_ok());
     }
 

@@ -9,11 +9,14 @@
 //! no fingers (a camera that does not see the gripper) holds the envelope
 //! alone.
 
+use super::engine::sweep::Sweep;
 use super::engine::{GuardKind, Guards};
 use super::{
-    Envelope, EnvelopeConfig, MountCheck, MountCheckConfig, MountTeaching, ServoError, TaughtRange,
+    Arm, Envelope, EnvelopeConfig, HandCamera, MountCheck, MountCheckConfig, MountTeaching,
+    NoObserver, ServoError, TaughtRange, ToolMotion, camera_err,
 };
 use image::RgbImage;
+use nalgebra::Vector3;
 
 /// The teaching images of a sweep, gathered into a [`MountCheck`].
 #[derive(Debug, Default)]
@@ -36,6 +39,60 @@ impl MountSweep {
     pub(crate) fn finish(self) -> Option<MountCheck> {
         self.0.and_then(|t| t.finish().ok())
     }
+}
+
+/// The mount check of a servo whose teaching has no sweep over the range
+/// (IBVS, the Q-learners): the goal view, where the tool is, and sixteen
+/// images out and back to the corners of the coarse range (±5 mm in x and
+/// y, ±15 mm in height, ±12° of turn), so that the table and the part
+/// move under the fingers and drop out of the template: over n images a
+/// texture pixel's consistency is about 1/√n, and with four images some
+/// of the table's texture stayed (6 of 6 IBVS runs under the taught mount
+/// ended `MountChanged`). `None` where the images show no fingers. The
+/// tool is at the goal again afterwards.
+pub(crate) fn teach_mount<R: Arm + HandCamera>(
+    robot: &mut R,
+) -> Result<Option<MountCheck>, ServoError> {
+    let goal = robot.grab().map_err(camera_err)?;
+    let mut mount = MountSweep::default();
+    mount.add(&goal)?;
+    let mut observer = NoObserver;
+    let mut sweep = Sweep::new(robot, &mut observer, 1, 17);
+    for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+        for (z, turn) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let motion = ToolMotion {
+                translation: Vector3::new(0.005 * x, 0.005 * y, 0.015 * z),
+                rotation: Vector3::new(0.0, 0.0, (12f64 * turn).to_radians()),
+            };
+            mount.add(&sweep.out_and_back(&motion)?)?;
+        }
+    }
+    Ok(mount.finish())
+}
+
+/// `guards` after the goal was shown again in `image` (`set_goal_view`),
+/// judged by their mount check against the mount it held. Where
+/// that mount still holds, the check is [rebased](MountCheck::rebase) on
+/// the new view; where it changed, the check is dropped and the servo
+/// holds its other guards until taught again: the template holds the old
+/// mount's view of the fingers, which a changed mount changes beyond what
+/// a rebase follows (rebased after random bumps of up to 10 mm and 0.1
+/// rad, the Q-learner's episodes kept ending `MountChanged`,
+/// `tests/sim/reinforce.rs`).
+pub(crate) fn rebase_mount(guards: &Guards, image: &RgbImage) -> Result<Guards, ServoError> {
+    let mut kept = Guards::new();
+    for g in guards.iter() {
+        match g {
+            GuardKind::MountCheck(m) => {
+                let mut m = m.clone();
+                if !m.rebase(image)?.changed {
+                    kept.push(m);
+                }
+            }
+            other => kept.push(other.clone()),
+        }
+    }
+    Ok(kept)
 }
 
 /// The range of the coarse positioning that precedes fine-positioning
@@ -62,18 +119,6 @@ pub(crate) fn mount_of(guards: &Guards) -> Option<MountCheck> {
         GuardKind::MountCheck(m) => Some(m.clone()),
         _ => None,
     })
-}
-
-/// `guards` without their mount check.
-pub(crate) fn without_mount(guards: &Guards) -> Guards {
-    let mut kept = Guards::new();
-    for g in guards
-        .iter()
-        .filter(|g| !matches!(g, GuardKind::MountCheck(_)))
-    {
-        kept.push(g.clone());
-    }
-    kept
 }
 
 /// The default guards of a servo taught over `range`: the mount check

@@ -116,6 +116,26 @@ pub(super) fn all(mask: &Mask) -> Vec<Mask> {
         .collect()
 }
 
+/// The 8-connected components of `mask` that hold a pixel of `seeds` (of
+/// the same size): the step-by-step form of the front end's hysteresis
+/// ([`super::hysteresis`]).
+pub(super) fn touching(mask: &Mask, seeds: &Mask) -> Mask {
+    let (all, roots) = label(mask);
+    let w = mask.width() as usize;
+    let mut seeded = vec![false; all.len()];
+    for (run, &root) in all.iter().zip(&roots) {
+        let row = &seeds.as_slice()[run.y * w..(run.y + 1) * w];
+        seeded[root] |= row[run.start..run.end].iter().any(|&v| v != 0);
+    }
+    let mut out = vec![0u8; mask.as_slice().len()];
+    for (run, &root) in all.iter().zip(&roots) {
+        if seeded[root] {
+            out[run.y * w + run.start..run.y * w + run.end].fill(1);
+        }
+    }
+    Mask::from_binary(mask.width(), mask.height(), out)
+}
+
 fn find(parent: &mut [usize], mut i: usize) -> usize {
     let mut root = i;
     while parent[root] != root {

@@ -84,14 +84,36 @@ pub(super) fn silhouette_bytes(
     radius: u32,
     threshold: Threshold,
     cleanup: bool,
+    hysteresis: bool,
 ) -> Result<(Vec<u8>, u8), VisionError> {
     let route = super::planar::Route::detect();
-    if let Some(out) =
-        super::planar::silhouette_bytes_on(route, src, width, height, radius, threshold, cleanup)?
-    {
+    let cut = Cut {
+        threshold,
+        cleanup,
+        hysteresis,
+    };
+    if let Some(out) = super::planar::silhouette_bytes_on(route, src, width, height, radius, cut)? {
         return Ok(out);
     }
-    interleaved_silhouette_bytes(src, width, height, radius, threshold, cleanup)
+    interleaved_silhouette_bytes(src, width, height, radius, cut)
+}
+
+/// How the fused pass cuts the MaxDiff image: the
+/// [`PreprocessorConfig`](super::PreprocessorConfig) fields it reads.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Cut {
+    pub(super) threshold: Threshold,
+    pub(super) cleanup: bool,
+    pub(super) hysteresis: bool,
+}
+
+impl Cut {
+    /// The lower threshold of the hysteresis where it applies (below `t`).
+    pub(super) fn low(&self, histogram: &[u64; 256], t: u8) -> Option<u8> {
+        let on = self.hysteresis && self.threshold.needs_histogram();
+        on.then(|| super::hysteresis::low_threshold(histogram, t))
+            .filter(|&low| low < t)
+    }
 }
 
 /// [`silhouette_bytes`] on interleaved rows: the path for windows too large
@@ -101,9 +123,11 @@ pub(super) fn interleaved_silhouette_bytes(
     width: u32,
     height: u32,
     radius: u32,
-    threshold: Threshold,
-    cleanup: bool,
+    cut: Cut,
 ) -> Result<(Vec<u8>, u8), VisionError> {
+    let Cut {
+        threshold, cleanup, ..
+    } = cut;
     let (w, h) = (width as usize, height as usize);
     let mut rows = MaxDiffRows::new(src, width, height, radius)?;
     if threshold.needs_histogram() {
@@ -112,24 +136,32 @@ pub(super) fn interleaved_silhouette_bytes(
         for row in max_diff.chunks_exact_mut(w) {
             rows.next_row(row);
         }
-        let t = threshold.resolve(&histogram_of(&max_diff));
-        let mask = binarize_and_clean(w, h, t, cleanup, |y, row| {
+        let counts = histogram_of(&max_diff);
+        let t = threshold.resolve(&counts);
+        let low = cut.low(&counts, t);
+        let mut mask = binarize_and_clean(w, h, t, low, cleanup, |y, row| {
             row.copy_from_slice(&max_diff[y * w..(y + 1) * w]);
         });
+        if low.is_some() {
+            super::hysteresis::keep_connected(&mut mask, w);
+        }
         Ok((mask, t))
     } else {
         let t = threshold.resolve(&[0; 256]);
-        let mask = binarize_and_clean(w, h, t, cleanup, |_, row| rows.next_row(row));
+        let mask = binarize_and_clean(w, h, t, None, cleanup, |_, row| rows.next_row(row));
         Ok((mask, t))
     }
 }
 
 /// Thresholds the MaxDiff rows that `next` writes (called for y = 0, 1, …
-/// in order) and, with `cleanup`, erodes them through a ring of three rows.
+/// in order) and, with `cleanup`, erodes them through a ring of three rows;
+/// with a lower threshold `low`, cut at both
+/// ([`binarize_pair_row`](super::hysteresis::binarize_pair_row)).
 fn binarize_and_clean(
     w: usize,
     h: usize,
     t: u8,
+    low: Option<u8>,
     cleanup: bool,
     mut next: impl FnMut(usize, &mut [u8]),
 ) -> Vec<u8> {
@@ -138,7 +170,7 @@ fn binarize_and_clean(
     if !cleanup {
         for (y, out_row) in out.chunks_exact_mut(w).enumerate() {
             next(y, &mut max_diff);
-            binarize_row(&max_diff, t, out_row);
+            binarize_row(&max_diff, t, low, out_row);
         }
         return out;
     }
@@ -146,7 +178,7 @@ fn binarize_and_clean(
     let mut vertical = vec![0u8; w];
     for y in 0..h {
         next(y, &mut max_diff);
-        binarize_row(&max_diff, t, &mut ring[y % 3]);
+        binarize_row(&max_diff, t, low, &mut ring[y % 3]);
         if y >= 2 {
             let centre = y - 1;
             erode_row(
@@ -162,7 +194,10 @@ fn binarize_and_clean(
 }
 
 #[inline]
-fn binarize_row(max_diff: &[u8], t: u8, out: &mut [u8]) {
+fn binarize_row(max_diff: &[u8], t: u8, low: Option<u8>, out: &mut [u8]) {
+    if let Some(low) = low {
+        return super::hysteresis::binarize_pair_row(max_diff, t, low, out);
+    }
     for (o, &v) in out.iter_mut().zip(max_diff) {
         *o = u8::from(v > t);
     }

@@ -9,6 +9,9 @@
 //!    on the [`histogram`] of the MaxDiff image);
 //! 4. [`Mask::eight_neighbour_cleanup`]: drop 1-pixels without eight
 //!    1-neighbours;
+//! 4a. by default, [`hysteresis`]: each silhouette takes in the pixels
+//!    above a lower threshold connected to it, so that a stain does not
+//!    break it;
 //! 5. the target's silhouette: by default [`Mask::largest_component`], the
 //!    object in focus; with a [`Target`] the pixels of the target's colour
 //!    and the component at its expected place (§8, Fig. 16: the other
@@ -59,6 +62,7 @@ mod error;
 pub mod filter;
 mod fused;
 pub(crate) mod holes;
+pub mod hysteresis;
 mod input;
 pub mod mask;
 pub mod moments;
@@ -116,6 +120,13 @@ pub struct PreprocessorConfig {
     /// the table it sees.
     #[serde(default)]
     pub background: Background,
+    /// Whether the silhouette takes in the pixels above a lower threshold
+    /// that are 8-connected to it ([`hysteresis`]), with Otsu's threshold
+    /// (a fixed threshold cuts once). Default `true`: stains on a part's
+    /// thin webs otherwise break its silhouette. Absent from a saved
+    /// configuration: `false`, as the front end was before.
+    #[serde(default)]
+    pub hysteresis: bool,
 }
 
 impl Default for PreprocessorConfig {
@@ -128,6 +139,7 @@ impl Default for PreprocessorConfig {
             round_tolerance: DEFAULT_ROUND_TOLERANCE,
             target: Target::default(),
             background: Background::default(),
+            hysteresis: true,
         }
     }
 }
@@ -163,7 +175,14 @@ pub struct Stages {
     pub binary: Mask,
     /// After the 8-neighbour cleanup (equal to `binary` when disabled).
     pub cleaned: Mask,
-    /// The final silhouette: the [`Target`]'s selection from `cleaned`
+    /// The lower threshold of the [`hysteresis`] (equal to `threshold`
+    /// without it).
+    pub low_threshold: u8,
+    /// `cleaned` grown by the [`hysteresis`]: the components of the
+    /// cleaned cut at `low_threshold` that hold a pixel of `cleaned`
+    /// (equal to `cleaned` without it).
+    pub grown: Mask,
+    /// The final silhouette: the [`Target`]'s selection from `grown`
     /// (by default its largest component, or `cleaned` itself with
     /// `largest_component` off).
     pub silhouette: Mask,
@@ -227,6 +246,7 @@ impl Preprocessor {
             c.radius,
             c.threshold,
             c.cleanup,
+            c.hysteresis,
         )?;
         let mask = Mask::from_binary(image.width(), image.height(), bytes);
         Ok((self.select(image, mask), t))
@@ -240,20 +260,36 @@ impl Preprocessor {
         let c = &self.config;
         let filtered = mean_filter(&c.background.neutralise(image), c.radius)?;
         let max_diff = max_diff_image(&filtered)?;
-        let threshold = c.threshold.resolve(&histogram(&max_diff)?);
-        let binary = binarize(&max_diff, threshold)?;
-        let cleaned = if c.cleanup {
-            binary.eight_neighbour_cleanup()
-        } else {
-            binary.clone()
+        let counts = histogram(&max_diff)?;
+        let threshold = c.threshold.resolve(&counts);
+        let clean = |mask: Mask| {
+            if c.cleanup {
+                mask.eight_neighbour_cleanup()
+            } else {
+                mask
+            }
         };
-        let silhouette = self.select(image, cleaned.clone());
+        let binary = binarize(&max_diff, threshold)?;
+        let cleaned = clean(binary.clone());
+        let low_threshold = if c.hysteresis && c.threshold.needs_histogram() {
+            hysteresis::low_threshold(&counts, threshold)
+        } else {
+            threshold
+        };
+        let grown = if low_threshold < threshold {
+            hysteresis::grow(&clean(binarize(&max_diff, low_threshold)?), &cleaned)
+        } else {
+            cleaned.clone()
+        };
+        let silhouette = self.select(image, grown.clone());
         Ok(Stages {
             filtered,
             max_diff,
             threshold,
             binary,
             cleaned,
+            low_threshold,
+            grown,
             silhouette,
         })
     }
@@ -315,6 +351,12 @@ impl PreprocessorBuilder {
         self
     }
 
+    /// [`hysteresis`] on or off (default on).
+    pub fn hysteresis(mut self, hysteresis: bool) -> Self {
+        self.config.hysteresis = hysteresis;
+        self
+    }
+
     /// The preprocessor; errors as [`Preprocessor::new`].
     pub fn build(self) -> Result<Preprocessor, VisionError> {
         Preprocessor::new(self.config)
@@ -339,9 +381,11 @@ mod tests {
 
     #[test]
     fn a_part_cut_by_the_border_reaches_the_border_margin_whatever_the_filter() {
-        // Cut by the left edge by 10 px; whole, with 2 px of table between
-        // its edge and the left edge.
-        let (cut, whole) = (disc(20.0), disc(32.0));
+        // Cut by the left edge by 10 px; whole, with 4 px of table between
+        // its edge and the left edge: the hysteresis follows the colour a
+        // 7 × 7 filter spreads 3 px out, to the ring at the border margin
+        // where that is 2 px.
+        let (cut, whole) = (disc(20.0), disc(34.0));
         for radius in [0, 1, 2, 3] {
             for cleanup in [true, false] {
                 let config = PreprocessorConfig {

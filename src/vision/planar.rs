@@ -23,9 +23,10 @@
 //! place: a ring of three binary rows holds what the erosion still needs,
 //! so no second image is allocated.
 
+use super::VisionError;
 use super::filter::NarrowDivider;
+use super::fused::Cut;
 use super::mask::erode_row;
-use super::{Threshold, VisionError};
 
 /// The instruction set the planar pass is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -96,8 +97,7 @@ pub(super) fn silhouette_bytes_on(
     width: u32,
     height: u32,
     radius: u32,
-    threshold: Threshold,
-    cleanup: bool,
+    cut: Cut,
 ) -> Result<Option<(Vec<u8>, u8)>, VisionError> {
     super::filter::check_radius(radius)?;
     let Some(divider) = narrow_divider(radius) else {
@@ -116,13 +116,13 @@ pub(super) fn silhouette_bytes_on(
         Route::Portable
     };
     let out = match route {
-        Route::Portable => run_portable(&mut rows, threshold, cleanup),
+        Route::Portable => run_portable(&mut rows, cut),
         // SAFETY: `runs_here` found AVX2 on this CPU.
         #[cfg(target_arch = "x86_64")]
-        Route::Avx2 => unsafe { x86::run_avx2(&mut rows, threshold, cleanup) },
+        Route::Avx2 => unsafe { x86::run_avx2(&mut rows, cut) },
         // SAFETY: `runs_here` found AVX-512F, BW and VBMI on this CPU.
         #[cfg(target_arch = "x86_64")]
-        Route::Avx512 => unsafe { x86::run_avx512(&mut rows, threshold, cleanup) },
+        Route::Avx512 => unsafe { x86::run_avx512(&mut rows, cut) },
     };
     Ok(Some(out))
 }
@@ -339,12 +339,10 @@ fn split_portable(row: &[u8], r: &mut [u8], g: &mut [u8], b: &mut [u8]) {
 /// The whole pass, inlined into each route's entry point so that it is
 /// compiled with that route's features.
 #[inline(always)]
-fn run(
-    rows: &mut PlanarRows,
-    kernels: Kernels,
-    threshold: Threshold,
-    cleanup: bool,
-) -> (Vec<u8>, u8) {
+fn run(rows: &mut PlanarRows, kernels: Kernels, cut: Cut) -> (Vec<u8>, u8) {
+    let Cut {
+        threshold, cleanup, ..
+    } = cut;
     let (w, h) = (rows.width, rows.height);
     let mut out = Vec::with_capacity(w * h);
     if threshold.needs_histogram() {
@@ -357,8 +355,13 @@ fn run(
         // SAFETY: `run` is only handed the kernels of a route whose
         // instructions its caller found on this CPU.
         unsafe { (kernels.histogram)(&out, &mut counts) };
-        let t = threshold.resolve(&counts.histogram());
-        threshold_in_place(&mut out, w, t, cleanup);
+        let histogram = counts.histogram();
+        let t = threshold.resolve(&histogram);
+        let low = cut.low(&histogram, t);
+        threshold_in_place(&mut out, w, t, low, cleanup);
+        if low.is_some() {
+            super::hysteresis::keep_connected(&mut out, w);
+        }
         return (out, t);
     }
     let t = threshold.resolve(&[0; 256]);
@@ -391,13 +394,17 @@ fn run(
     (out, t)
 }
 
-/// Thresholds the MaxDiff image in `image` at `t` and, with `cleanup`,
-/// erodes it, in place.
+/// Thresholds the MaxDiff image in `image` at `t` (and at `low`, see
+/// [`binarize_pair_row`](super::hysteresis::binarize_pair_row)) and, with
+/// `cleanup`, erodes it, in place.
 #[inline(always)]
-fn threshold_in_place(image: &mut [u8], w: usize, t: u8, cleanup: bool) {
+fn threshold_in_place(image: &mut [u8], w: usize, t: u8, low: Option<u8>, cleanup: bool) {
     if !cleanup {
         for v in image.iter_mut() {
-            *v = u8::from(*v > t);
+            *v = match low {
+                Some(low) => u8::from(*v > t) | (u8::from(*v > low) << 1),
+                None => u8::from(*v > t),
+            };
         }
         return;
     }
@@ -405,7 +412,7 @@ fn threshold_in_place(image: &mut [u8], w: usize, t: u8, cleanup: bool) {
     let mut ring = [vec![0u8; w], vec![0u8; w], vec![0u8; w]];
     let mut vertical = vec![0u8; w];
     for y in 0..h {
-        binarize_row(&image[y * w..(y + 1) * w], t, &mut ring[y % 3]);
+        cut_row(&image[y * w..(y + 1) * w], t, low, &mut ring[y % 3]);
         // Row y − 1's MaxDiff is in the ring now, so it may be
         // overwritten with its eroded value.
         if y >= 2 {
@@ -416,6 +423,15 @@ fn threshold_in_place(image: &mut [u8], w: usize, t: u8, cleanup: bool) {
     }
     image[..w].fill(0);
     image[(h - 1) * w..].fill(0);
+}
+
+/// [`binarize_row`], or the pair cut where there is a lower threshold.
+#[inline(always)]
+fn cut_row(max_diff: &[u8], t: u8, low: Option<u8>, out: &mut [u8]) {
+    match low {
+        Some(low) => super::hysteresis::binarize_pair_row(max_diff, t, low, out),
+        None => binarize_row(max_diff, t, out),
+    }
 }
 
 #[inline(always)]
@@ -469,15 +485,14 @@ impl Counts {
     }
 }
 
-fn run_portable(rows: &mut PlanarRows, threshold: Threshold, cleanup: bool) -> (Vec<u8>, u8) {
-    run(rows, PORTABLE, threshold, cleanup)
+fn run_portable(rows: &mut PlanarRows, cut: Cut) -> (Vec<u8>, u8) {
+    run(rows, PORTABLE, cut)
 }
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{
-        Counts, Kernels, NarrowDivider, PlanarRows, Threshold, max_diff_of_sums, run,
-        split_portable,
+        Counts, Cut, Kernels, NarrowDivider, PlanarRows, max_diff_of_sums, run, split_portable,
     };
     use std::arch::x86_64::*;
 
@@ -704,11 +719,7 @@ mod x86 {
     );
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn run_avx2(
-        rows: &mut PlanarRows,
-        threshold: Threshold,
-        cleanup: bool,
-    ) -> (Vec<u8>, u8) {
+    pub(super) fn run_avx2(rows: &mut PlanarRows, cut: Cut) -> (Vec<u8>, u8) {
         run(
             rows,
             Kernels {
@@ -716,17 +727,12 @@ mod x86 {
                 max_diff_3x3: max_diff_avx2,
                 histogram: histogram_avx2,
             },
-            threshold,
-            cleanup,
+            cut,
         )
     }
 
     #[target_feature(enable = "avx512f,avx512bw,avx512vbmi")]
-    pub(super) fn run_avx512(
-        rows: &mut PlanarRows,
-        threshold: Threshold,
-        cleanup: bool,
-    ) -> (Vec<u8>, u8) {
+    pub(super) fn run_avx512(rows: &mut PlanarRows, cut: Cut) -> (Vec<u8>, u8) {
         run(
             rows,
             Kernels {
@@ -734,8 +740,7 @@ mod x86 {
                 max_diff_3x3: max_diff_avx512,
                 histogram: histogram_avx512,
             },
-            threshold,
-            cleanup,
+            cut,
         )
     }
 
@@ -858,6 +863,7 @@ mod x86 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Threshold;
     use super::*;
     use proptest::prelude::*;
 
@@ -924,23 +930,29 @@ mod tests {
             radius in 1u32..6,
             threshold in prop_oneof![any::<u8>().prop_map(Threshold::Fixed), (0u8..60).prop_map(|min| Threshold::Otsu { min })],
             cleanup in any::<bool>(),
+            hysteresis in any::<bool>(),
         ) {
             let img = image(w, h, seed);
             let pre = crate::vision::Preprocessor::builder()
                 .radius(radius)
                 .threshold(threshold)
                 .cleanup(cleanup)
+                .hysteresis(hysteresis)
                 .largest_component(false)
                 .build()
                 .unwrap();
             let stages = pre.stages(&img).unwrap();
+            let cut = Cut { threshold, cleanup, hysteresis };
             for route in routes() {
-                let (bytes, t) = silhouette_bytes_on(route, img.as_raw(), w, h, radius, threshold, cleanup)
+                let (bytes, t) = silhouette_bytes_on(route, img.as_raw(), w, h, radius, cut)
                     .unwrap()
                     .expect("radius 1..=5 takes the planar pass");
                 prop_assert_eq!(t, stages.threshold, "{:?}", route);
-                prop_assert_eq!(&bytes[..], stages.cleaned.as_slice(), "{:?}", route);
+                prop_assert_eq!(&bytes[..], stages.grown.as_slice(), "{:?}", route);
             }
+            let (bytes, t) = super::super::fused::interleaved_silhouette_bytes(img.as_raw(), w, h, radius, cut).unwrap();
+            prop_assert_eq!(t, stages.threshold);
+            prop_assert_eq!(&bytes[..], stages.grown.as_slice(), "interleaved");
         }
 
         /// The hand-written 3×3 MaxDiff kernels against the portable loop,
@@ -1063,8 +1075,11 @@ mod tests {
                 5,
                 5,
                 radius,
-                Threshold::Fixed(10),
-                true,
+                Cut {
+                    threshold: Threshold::Fixed(10),
+                    cleanup: true,
+                    hysteresis: true,
+                },
             );
             assert!(out.unwrap().is_none(), "radius {radius}");
         }

@@ -1244,13 +1244,13 @@ mod tests {
     fn the_outline_is_cut_where_the_part_s_colour_reaches_the_edge() {
         // (the silhouette within the front end's border margin, the
         // outline on the image's edge)
-        let at_border = |image: &RgbImage| {
-            let front_end = crate::vision::Preprocessor::default();
+        let at_border_with = |front_end: crate::vision::Preprocessor, image: &RgbImage| {
             let mask = front_end.silhouette(image).unwrap();
             let margin = front_end.config().border_margin();
             let (_, cut) = subpixel_outline(image, &mask, 1).unwrap();
             (mask.touches_border(margin), cut)
         };
+        let at_border = |image: &RgbImage| at_border_with(Default::default(), image);
         // Cut by the top and left edges by 2 px, sharp and blurred.
         for blur in [0, 2] {
             assert_eq!(
@@ -1263,8 +1263,16 @@ mod tests {
         assert_eq!(at_border(&square(40.0, -28.0, 0)), (false, false));
         assert_eq!(at_border(&square(40.0, 0.0, 2)), (false, false));
         // 1 px from the edges and blurred by 2 px: the blur goes on to the
-        // edge, where the thresholded silhouette stops short of it.
-        assert_eq!(at_border(&square(40.0, -29.0, 2)), (false, true));
+        // edge. The default front end's hysteresis follows it there; a
+        // silhouette cut once stops short of it, and only the outline
+        // shows the cut.
+        let blurred = square(40.0, -29.0, 2);
+        assert_eq!(at_border(&blurred), (true, true));
+        let once = crate::vision::Preprocessor::builder()
+            .hysteresis(false)
+            .build()
+            .unwrap();
+        assert_eq!(at_border_with(once, &blurred), (false, true));
     }
 
     #[test]

@@ -319,7 +319,7 @@ proptest! {
         threshold in prop_oneof![any::<u8>().prop_map(Threshold::Fixed), any::<u8>().prop_map(|min| Threshold::Otsu { min })],
         cleanup in any::<bool>(), largest_component in any::<bool>(), round_tolerance in float(),
     ) {
-        let config = PreprocessorConfig { radius, threshold, cleanup, largest_component, round_tolerance, target: Default::default(), background: Default::default() };
+        let config = PreprocessorConfig { radius, threshold, cleanup, largest_component, round_tolerance, target: Default::default(), background: Default::default(), hysteresis: true };
         let Ok(pre) = guarded("Preprocessor::new", || Preprocessor::new(config))? else {
             return Ok(());
         };

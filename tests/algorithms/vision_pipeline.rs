@@ -98,6 +98,28 @@ fn naive_cleanup(mask: &Mask) -> Mask {
     .unwrap()
 }
 
+/// The pixels of `weak` 8-connected through `weak` to a pixel of
+/// `strong`: `strong` dilated within `weak` until it stops growing.
+fn naive_hysteresis(weak: &Mask, strong: &Mask) -> Mask {
+    let mut grown = strong.clone();
+    loop {
+        let next = Mask::from_fn(weak.width(), weak.height(), |x, y| {
+            weak.get(x, y)
+                && (-1i64..=1).any(|dy| {
+                    (-1i64..=1).any(|dx| {
+                        let (sx, sy) = (x as i64 + dx, y as i64 + dy);
+                        sx >= 0 && sy >= 0 && grown.get(sx as u32, sy as u32)
+                    })
+                })
+        })
+        .unwrap();
+        if next == grown {
+            return grown;
+        }
+        grown = next;
+    }
+}
+
 fn naive_largest_component(mask: &Mask) -> Mask {
     let (w, h) = (mask.width() as i64, mask.height() as i64);
     let mut label = vec![usize::MAX; (w * h) as usize];
@@ -226,6 +248,7 @@ proptest! {
         t in any::<u8>(),
         cleanup in any::<bool>(),
         largest in any::<bool>(),
+        hysteresis in any::<bool>(),
     ) {
         let image = random_image(w, h, seed);
         let threshold = if otsu { Threshold::Otsu { min: t / 4 } } else { Threshold::Fixed(t / 2) };
@@ -234,6 +257,7 @@ proptest! {
             threshold,
             cleanup,
             largest_component: largest,
+            hysteresis,
             ..PreprocessorConfig::default()
         }).unwrap();
         let (fused, used) = pre.silhouette_and_threshold(&image).unwrap();
@@ -244,9 +268,20 @@ proptest! {
             hist[p.0[0] as usize] += 1;
         }
         let t_ref = threshold.resolve(&hist);
-        let mut reference = Mask::from_fn(w, h, |x, y| max_diff.get_pixel(x, y).0[0] > t_ref).unwrap();
-        if cleanup {
-            reference = naive_cleanup(&reference);
+        let cut = |t: u8| {
+            let m = Mask::from_fn(w, h, |x, y| max_diff.get_pixel(x, y).0[0] > t).unwrap();
+            if cleanup { naive_cleanup(&m) } else { m }
+        };
+        let mut reference = cut(t_ref);
+        if hysteresis && otsu {
+            // Halfway from the mean MaxDiff at or below the threshold to
+            // it, at least 30, at most the threshold.
+            let below: u64 = hist[..=t_ref as usize].iter().sum();
+            if below > 0 {
+                let mean = (0..=t_ref as usize).map(|v| v as u64 * hist[v]).sum::<u64>() / below;
+                let low = (((mean + t_ref as u64) / 2) as u8).max(30).min(t_ref);
+                reference = naive_hysteresis(&cut(low), &reference);
+            }
         }
         if largest {
             reference = naive_largest_component(&reference);

@@ -8,10 +8,9 @@
 //! 3. [`binarize`] with a [`Threshold`], fixed or Otsu's ([`otsu_threshold`]
 //!    on the [`histogram`] of the MaxDiff image);
 //! 4. [`Mask::eight_neighbour_cleanup`]: drop 1-pixels without eight
-//!    1-neighbours;
-//! 4a. by default, [`hysteresis`]: each silhouette takes in the pixels
-//!    above a lower threshold connected to it, so that a stain does not
-//!    break it;
+//!    1-neighbours; by default with [`hysteresis`], each silhouette then
+//!    takes in the pixels above a lower threshold connected to it, so that
+//!    a stain does not break it;
 //! 5. the target's silhouette: by default [`Mask::largest_component`], the
 //!    object in focus; with a [`Target`] the pixels of the target's colour
 //!    and the component at its expected place (§8, Fig. 16: the other

@@ -277,8 +277,8 @@ proptest! {
             // Halfway from the mean MaxDiff at or below the threshold to
             // it, at least 30, at most the threshold.
             let below: u64 = hist[..=t_ref as usize].iter().sum();
-            if below > 0 {
-                let mean = (0..=t_ref as usize).map(|v| v as u64 * hist[v]).sum::<u64>() / below;
+            let total: u64 = (0..=t_ref as usize).map(|v| v as u64 * hist[v]).sum();
+            if let Some(mean) = total.checked_div(below) {
                 let low = (((mean + t_ref as u64) / 2) as u8).max(30).min(t_ref);
                 reference = naive_hysteresis(&cut(low), &reference);
             }

@@ -25,7 +25,7 @@
 //! use eyeinhand::vision::Preprocessor;
 //!
 //! // A red 40 × 20 px bar on a grey table with a dark stain across its
-//! // middle: 70 % of the red's colourfulness there.
+//! // middle: MaxDiff 60 there, 160 on the clean face.
 //! let image = RgbImage::from_fn(80, 40, |x, y| {
 //!     let bar = (20..60).contains(&x) && (10..30).contains(&y);
 //!     match (bar, (38..42).contains(&x)) {
@@ -34,10 +34,16 @@
 //!         _ => Rgb([120, 120, 120]),
 //!     }
 //! });
-//! let whole = Preprocessor::default().silhouette(&image)?;
-//! assert_eq!(whole.components().len(), 1);
-//! let split = Preprocessor::builder().hysteresis(false).build()?.silhouette(&image)?;
-//! assert_eq!(split.components().len(), 2);
+//! let front_end = |hysteresis| {
+//!     Preprocessor::builder()
+//!         .largest_component(false)
+//!         .hysteresis(hysteresis)
+//!         .build()
+//! };
+//! // Otsu's threshold puts the stain with the table; the lower threshold
+//! // takes it back.
+//! assert_eq!(front_end(true)?.silhouette(&image)?.components().len(), 1);
+//! assert_eq!(front_end(false)?.silhouette(&image)?.components().len(), 2);
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 

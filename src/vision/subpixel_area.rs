@@ -70,8 +70,12 @@
 //! let area = subpixel_area(&image, &mask, 1)?;
 //! let disc = std::f64::consts::PI * 20.0 * 20.0;
 //! assert!((area - disc).abs() < 0.01 * disc, "{area} vs {disc}");
-//! // The front end's cleanup has taken a ring off the silhouette.
-//! assert!((mask.count() as f64) < disc - 100.0);
+//! // A silhouette cut once (no hysteresis) has lost a ring to the
+//! // front end's cleanup; the area does not depend on it.
+//! let once = Preprocessor::builder().hysteresis(false).build()?.silhouette(&image)?;
+//! assert!((once.count() as f64) < disc - 100.0);
+//! let from_once = subpixel_area(&image, &once, 1)?;
+//! assert!((from_once - disc).abs() < 0.01 * disc, "{from_once} vs {disc}");
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 

@@ -15,6 +15,12 @@
 //! a pixel above it that touches no part (dust on the table, a faint
 //! shadow) stays out.
 //!
+//! It is off by default ([`PreprocessorConfig::hysteresis`]): it also
+//! pushes a silhouette's rim out into a blurred edge, and the eigenspace
+//! crop read from it then lost a nut's yaw under the combined appearance.
+//!
+//! [`PreprocessorConfig::hysteresis`]: super::PreprocessorConfig::hysteresis
+//!
 //! The lower threshold is halfway from the mean MaxDiff of the pixels at
 //! or below the threshold (the table) to the threshold, and at least
 //! [`LOW_THRESHOLD`]: it follows a table whose MaxDiff a tinted light has

@@ -8,7 +8,7 @@
 //! 3. [`binarize`] with a [`Threshold`], fixed or Otsu's ([`otsu_threshold`]
 //!    on the [`histogram`] of the MaxDiff image);
 //! 4. [`Mask::eight_neighbour_cleanup`]: drop 1-pixels without eight
-//!    1-neighbours; by default with [`hysteresis`], each silhouette then
+//!    1-neighbours; optionally with [`hysteresis`], each silhouette then
 //!    takes in the pixels above a lower threshold connected to it, so that
 //!    a stain does not break it;
 //! 5. the target's silhouette: by default [`Mask::largest_component`], the
@@ -121,9 +121,11 @@ pub struct PreprocessorConfig {
     pub background: Background,
     /// Whether the silhouette takes in the pixels above a lower threshold
     /// that are 8-connected to it ([`hysteresis`]), with Otsu's threshold
-    /// (a fixed threshold cuts once). Default `true`: stains on a part's
-    /// thin webs otherwise break its silhouette. Absent from a saved
-    /// configuration: `false`, as the front end was before.
+    /// (a fixed threshold cuts once): it keeps stains on a part's thin
+    /// webs from breaking its silhouette. Default `false`: on, it pushes
+    /// the silhouette's rim out into a blurred edge, and the eigenspace
+    /// crop of a nut under defocus, noise and a dimmer warm light then
+    /// reads 0.5–0.6° of yaw (`tests/sim/appearance.rs` fails with it).
     #[serde(default)]
     pub hysteresis: bool,
 }
@@ -138,7 +140,7 @@ impl Default for PreprocessorConfig {
             round_tolerance: DEFAULT_ROUND_TOLERANCE,
             target: Target::default(),
             background: Background::default(),
-            hysteresis: true,
+            hysteresis: false,
         }
     }
 }
@@ -350,7 +352,7 @@ impl PreprocessorBuilder {
         self
     }
 
-    /// [`hysteresis`] on or off (default on).
+    /// [`hysteresis`] on or off (default off).
     pub fn hysteresis(mut self, hysteresis: bool) -> Self {
         self.config.hysteresis = hysteresis;
         self

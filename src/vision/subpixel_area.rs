@@ -1255,6 +1255,10 @@ mod tests {
             (mask.touches_border(margin), cut)
         };
         let at_border = |image: &RgbImage| at_border_with(Default::default(), image);
+        let hysteresis = crate::vision::Preprocessor::builder()
+            .hysteresis(true)
+            .build()
+            .unwrap();
         // Cut by the top and left edges by 2 px, sharp and blurred.
         for blur in [0, 2] {
             assert_eq!(
@@ -1267,16 +1271,12 @@ mod tests {
         assert_eq!(at_border(&square(40.0, -28.0, 0)), (false, false));
         assert_eq!(at_border(&square(40.0, 0.0, 2)), (false, false));
         // 1 px from the edges and blurred by 2 px: the blur goes on to the
-        // edge. The default front end's hysteresis follows it there; a
-        // silhouette cut once stops short of it, and only the outline
-        // shows the cut.
+        // edge. A front end with hysteresis follows it there; the default
+        // one cuts once and stops short of it, and only the outline shows
+        // the cut.
         let blurred = square(40.0, -29.0, 2);
-        assert_eq!(at_border(&blurred), (true, true));
-        let once = crate::vision::Preprocessor::builder()
-            .hysteresis(false)
-            .build()
-            .unwrap();
-        assert_eq!(at_border_with(once, &blurred), (false, true));
+        assert_eq!(at_border_with(hysteresis, &blurred), (true, true));
+        assert_eq!(at_border(&blurred), (false, true));
     }
 
     #[test]

@@ -70,8 +70,12 @@
 //! let area = subpixel_area(&image, &mask, 1)?;
 //! let disc = std::f64::consts::PI * 20.0 * 20.0;
 //! assert!((area - disc).abs() < 0.01 * disc, "{area} vs {disc}");
-//! // The front end's cleanup has taken a ring off the silhouette.
-//! assert!((mask.count() as f64) < disc - 100.0);
+//! // A silhouette cut once (no hysteresis) has lost a ring to the
+//! // front end's cleanup; the area does not depend on it.
+//! let once = Preprocessor::builder().hysteresis(false).build()?.silhouette(&image)?;
+//! assert!((once.count() as f64) < disc - 100.0);
+//! let from_once = subpixel_area(&image, &once, 1)?;
+//! assert!((from_once - disc).abs() < 0.01 * disc, "{from_once} vs {disc}");
 //! # Ok::<(), eyeinhand::vision::VisionError>(())
 //! ```
 
@@ -1244,13 +1248,17 @@ mod tests {
     fn the_outline_is_cut_where_the_part_s_colour_reaches_the_edge() {
         // (the silhouette within the front end's border margin, the
         // outline on the image's edge)
-        let at_border = |image: &RgbImage| {
-            let front_end = crate::vision::Preprocessor::default();
+        let at_border_with = |front_end: crate::vision::Preprocessor, image: &RgbImage| {
             let mask = front_end.silhouette(image).unwrap();
             let margin = front_end.config().border_margin();
             let (_, cut) = subpixel_outline(image, &mask, 1).unwrap();
             (mask.touches_border(margin), cut)
         };
+        let at_border = |image: &RgbImage| at_border_with(Default::default(), image);
+        let hysteresis = crate::vision::Preprocessor::builder()
+            .hysteresis(true)
+            .build()
+            .unwrap();
         // Cut by the top and left edges by 2 px, sharp and blurred.
         for blur in [0, 2] {
             assert_eq!(
@@ -1263,8 +1271,12 @@ mod tests {
         assert_eq!(at_border(&square(40.0, -28.0, 0)), (false, false));
         assert_eq!(at_border(&square(40.0, 0.0, 2)), (false, false));
         // 1 px from the edges and blurred by 2 px: the blur goes on to the
-        // edge, where the thresholded silhouette stops short of it.
-        assert_eq!(at_border(&square(40.0, -29.0, 2)), (false, true));
+        // edge. A front end with hysteresis follows it there; the default
+        // one cuts once and stops short of it, and only the outline shows
+        // the cut.
+        let blurred = square(40.0, -29.0, 2);
+        assert_eq!(at_border_with(hysteresis, &blurred), (true, true));
+        assert_eq!(at_border(&blurred), (false, true));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables] [--thresholded] [--threads N] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables[=NAME,...]] [--thresholded] [--threads N] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
 //! for the user parts; `--thresholded` teaches with `Outline::Thresholded`
 //! instead of the default outline). The
@@ -250,9 +250,10 @@ fn main() -> Result<()> {
     };
     let appearance = flag("--appearance");
     let threads = threads_arg::threads(&mut args)?;
+    // `--tables` or `--tables=NAME,NAME`: all seven tables or those named.
     let on_tables = args
         .iter()
-        .position(|a| a == "--tables")
+        .position(|a| a == "--tables" || a.starts_with("--tables="))
         .map(|i| args.remove(i));
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
@@ -274,7 +275,13 @@ fn main() -> Result<()> {
     };
     std::fs::create_dir_all("out/catalogue")?;
     if on_tables.is_some() {
-        return tables::run(&picked, trials, threads, outline);
+        let only: Vec<String> = on_tables
+            .iter()
+            .filter_map(|a| a.strip_prefix("--tables="))
+            .flat_map(|names| names.split(','))
+            .map(str::to_string)
+            .collect();
+        return tables::run(&picked, trials, threads, outline, &only);
     }
     // The nominal cell, then (with `--appearance`) each appearance.
     let mut conditions = vec![Appearance {

@@ -29,13 +29,23 @@ struct Tally {
 
 /// Runs `trials` seeded coarse starts of every part on every table and
 /// writes `out/catalogue/tables.md`.
-pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) -> Result<()> {
+/// `only`: the names of the tables to run, all when empty.
+pub fn run(
+    parts: &[PartSpec],
+    trials: usize,
+    threads: usize,
+    outline: Outline,
+    only: &[String],
+) -> Result<()> {
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let mut detail = String::from(
         "| table | part | teaching | within 0.5 mm / 0.5° | false successes | grasped |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
     for (name, look) in tables()? {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
         let mut tally = Tally::default();
         let mut views = Vec::new();
         for (k, part) in parts.iter().enumerate() {
@@ -56,7 +66,10 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
             renderer = Some(cell.into_parts().1);
             let servo = match taught {
                 Ok(servo) => servo,
-                Err(e @ ServoError::Vision(VisionError::Indistinguishable { .. })) => {
+                Err(
+                    e @ (ServoError::Vision(VisionError::Indistinguishable { .. })
+                    | ServoError::Unrepeatable { .. }),
+                ) => {
                     eprintln!("{name}: {}: refused at teaching: {e}", part.name);
                     writeln!(
                         detail,

@@ -359,9 +359,9 @@ impl<S: SkillServo> PartSkill<S> {
     /// Teaches the skill at the current pose, which must be the part's
     /// goal (approach) pose, reached from the survey pose by a motion
     /// whose translation along the approach axis is `approach_height`:
-    /// the hand-camera colour of the part (the goal view's largest
-    /// component), then the servo, by `teach` from the front end that
-    /// selects that colour (e.g. [`SupervisedServo::teach`]).
+    /// the table learned from the goal view, the hand-camera colour of the
+    /// part (that view's largest component), then the servo, by `teach`
+    /// from the front end that selects that colour (e.g. [`SupervisedServo::teach`]).
     /// `descend` and `open_width` are what the operator knows of the
     /// grasp. Errors: the servo's, a goal view without a part, and an
     /// approach height, descent or opening out of its range.
@@ -374,10 +374,14 @@ impl<S: SkillServo> PartSkill<S> {
         teach: impl FnOnce(&mut R, Preprocessor) -> Result<S, ServoError>,
     ) -> Result<Self, PickError> {
         check_grasp(approach_height, descend, open_width)?;
-        let front_end = Preprocessor::default();
         let image = robot
             .grab()
             .map_err(|e| PickError::Servo(ServoError::Camera(Box::new(e))))?;
+        // The table learned before the part's colour is read off it: on a
+        // table that is not grey, eq. 1 alone takes the table for the part.
+        let front_end = Preprocessor::default()
+            .learn_table(&image)
+            .map_err(ServoError::from)?;
         let goal = front_end.silhouette(&image).map_err(ServoError::from)?;
         let colour = ColourKey::learn(&image, &goal).map_err(ServoError::from)?;
 

@@ -76,4 +76,16 @@ pub enum ServoError {
         /// What it must be.
         expected: &'static str,
     },
+    /// Teaching found the part's orientation reading not following the
+    /// tool's taught turns (a table whose texture reaches the part's
+    /// outline): a servo on it could converge degrees off.
+    #[error(
+        "the part's orientation reading does not follow the taught motions: a view {residual:.2}° off (at most {bound:.2}°)"
+    )]
+    Unrepeatable {
+        /// The worst teaching view's departure, in degrees.
+        residual: f64,
+        /// The most allowed, in degrees.
+        bound: f64,
+    },
 }

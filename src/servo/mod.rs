@@ -29,7 +29,8 @@ pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 pub use rl::{reinforce, reinforce_cascade};
 pub use state::{EncoderConfig, OrientationSource, Outline, State, StateEncoder};
 pub use supervised::{
-    Fit, GoalTolerance, ServoLimits, StepLimit, SupervisedConfig, SupervisedServo,
+    Fit, GoalTolerance, MAX_ORIENTATION_RESIDUAL, ServoLimits, StepLimit, SupervisedConfig,
+    SupervisedServo,
 };
 pub use trust::{AgreementTeacher, Disagreement, MIN_TRUST_VIEWS, OutlineAgreement, TrustConfig};
 

@@ -5,7 +5,7 @@
 
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{ServoError, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{MAX_ORIENTATION_RESIDUAL, ServoError, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::{PartColor, PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, TableLook, TableTexture, wood_texture};
 use eyeinhand::vision::{Background, VisionError};
@@ -93,4 +93,25 @@ fn a_green_cube_on_its_own_green_is_refused_at_teaching_and_the_grey_table_stays
         learned.silhouette(&view).unwrap(),
         Preprocessor::default().silhouette(&view).unwrap()
     );
+}
+
+/// A red cube on the wood grain: the grain of its hue joins its outline
+/// from view to view, its eigenspace reading does not follow the taught
+/// turns (the catalogue's run converged outside the tolerance), and
+/// teaching refuses it rather than let it converge degrees off.
+#[test]
+fn a_cube_the_wood_grain_misleads_is_refused_at_teaching() {
+    let wood = TableLook::Texture(TableTexture::new(wood_texture(1), 0.05, 0.3).unwrap());
+    let mut cell = cell(catalogue()[0].clone(), wood);
+    let refused = SupervisedServo::teach(
+        &mut cell,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    );
+    match refused {
+        Err(ServoError::Unrepeatable { residual, bound }) => {
+            assert!(residual > bound && bound == MAX_ORIENTATION_RESIDUAL.to_degrees());
+        }
+        other => panic!("{:?}", other.map(|_| ())),
+    }
 }

@@ -74,9 +74,11 @@ use serde::{Deserialize, Serialize};
 
 mod config;
 mod damping;
+mod repeatability;
 
 pub use config::*;
 use damping::*;
+pub use repeatability::MAX_ORIENTATION_RESIDUAL;
 
 /// `n` points of a 4-D Halton design in [−1, 1]⁴, shifted by `seed` (the
 /// same seed gives the same design).
@@ -179,7 +181,9 @@ impl SupervisedServo {
     /// Errors: an invalid configuration, a goal view without a part or at
     /// the image border ([`ServoError::GoalAtBorder`]), a taught view that
     /// loses the part ([`ServoError::OutOfView`]: teach smaller ranges),
-    /// and the errors of the arm, the camera and the fit.
+    /// a part whose orientation reading does not follow the taught turns
+    /// ([`ServoError::Unrepeatable`]: a table texture reaching its
+    /// outline), and the errors of the arm, the camera and the fit.
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         front_end: Preprocessor,
@@ -239,6 +243,7 @@ impl SupervisedServo {
             rows.push((x, y));
         }
         sweep.finish()?;
+        repeatability::check_orientation(&rows, encoder.orientation_period())?;
         let trust = trust.finish(TrustConfig::default())?;
         let images = encoder.teaching_images() + config.teach_samples;
         let thresholded = encoder.outline() == Outline::Thresholded;

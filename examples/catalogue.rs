@@ -21,11 +21,13 @@
 //! With `--record PATH`, the first trial of every part is run once more,
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
-//! With `--tables`, every part on seven tables instead (three colours,
-//! three textures, and the green of a catalogue part; the front end learns
-//! each at teaching), into
+//! With `--tables`, every part on ten tables instead (three colours,
+//! three procedural and three photographed textures, and the green of a
+//! catalogue part; the front end learns each at teaching; `--tables=NAME,...`
+//! runs those named), into
 //! `out/catalogue/tables.md`: a part the front end cannot tell from a
-//! table is refused at teaching, with its typed error.
+//! table, or whose reading the table misleads, is refused at teaching, with
+//! its typed error.
 
 #[path = "support/appearances.rs"]
 mod appearances;

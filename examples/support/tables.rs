@@ -1,7 +1,8 @@
-//! `--tables` of the catalogue example (issue 43): every part on three
-//! coloured and three textured tables, the front end learning each table at
+//! `--tables` of the catalogue example (issue 43): every part on the
+//! tables of `table_looks.rs`, the front end learning each table at
 //! teaching; a part it cannot tell from a table is refused there with
-//! `VisionError::Indistinguishable`, never run. Writes each table's goal
+//! `VisionError::Indistinguishable`, one whose orientation reading the table
+//! misleads with `ServoError::Unrepeatable`, never run. Writes each table's goal
 //! views beside their learned silhouettes to `out/catalogue/tables-NAME.png`.
 
 use super::coarse_start::{approach, coarse_start};

@@ -44,5 +44,7 @@ fn photo(name: &str, tint: [f32; 3], tile: f32, rotation: f32) -> Result<TableLo
         let v = f32::from(grey.get_pixel(x, y)[0]);
         Rgb(tint.map(|t| (v * t).round().clamp(0.0, 255.0) as u8))
     });
-    Ok(TableLook::Texture(TableTexture::new(tinted, tile, rotation)?))
+    Ok(TableLook::Texture(TableTexture::new(
+        tinted, tile, rotation,
+    )?))
 }

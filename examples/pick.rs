@@ -47,13 +47,13 @@ use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{
-    ClearConfig, Clearance, CoarseMap, GraspTestConfig, GraspTester, GraspVerdict, PickOutcome,
-    Picker, Workcell, teach_at_goal,
+    ClearConfig, Clearance, CoarseMap, GraspTestConfig, GraspTester, GraspVerdict, PickError,
+    PickOutcome, Picker, Workcell, teach_at_goal,
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
-use eyeinhand::servo::{Cycle, Observer, SupervisedConfig};
+use eyeinhand::servo::{Cycle, Observer, ServoError, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::scene::FingerModel;
@@ -237,7 +237,7 @@ fn main() -> Result<()> {
                 .find(|d| d.label == Label::Part(entry))
                 .with_context(|| format!("{} not recognised alone", p.name))?;
             let jog = Truth::jog_to(c.testbed(), 0, &approach()).context("part")?;
-            let (sample, skill) = teach_at_goal(
+            let (sample, skill) = match teach_at_goal(
                 &mut c,
                 &p.name,
                 d.centre,
@@ -245,7 +245,14 @@ fn main() -> Result<()> {
                 &SupervisedConfig::default(),
                 DESCEND,
                 p.grasp_width + 0.01,
-            )?;
+            ) {
+                Err(PickError::Servo(e @ ServoError::Unrepeatable { .. })) => {
+                    renderer = Some(c.into_parts().1);
+                    bar.println(format!("{e}: taught again elsewhere"));
+                    continue;
+                }
+                taught => taught?,
+            };
             let clearance = clearance(p, &c.testbed().puma().fingers())?;
             renderer = Some(c.into_parts().1);
             match skill.with_clearance(clearance) {

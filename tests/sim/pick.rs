@@ -10,7 +10,7 @@ use eyeinhand::pick::{
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
-use eyeinhand::servo::{Arm, CascadeConfig, CascadeServo, Dof, SupervisedConfig};
+use eyeinhand::servo::{Arm, CascadeConfig, CascadeServo, Dof, ServoError, SupervisedConfig};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use eyeinhand::vision::Target;
@@ -415,7 +415,7 @@ fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
 }
 
 /// A skill whose orientation code does not repeat as the part does is
-/// refused: the orange cube taught alone at seed 104 (the example's first
+/// refused, at teaching (`ServoError::Unrepeatable`): the orange cube taught alone at seed 104 (the example's first
 /// teaching place for it) shows no 4-fold symmetry in its sweep under the
 /// cell's fixed light, and converged 3.7° off a grasp on a table; taught at
 /// seed 204 it codes the cube's four alike views as one.
@@ -423,10 +423,10 @@ fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
 fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
     let cube = PartSpec::cube(PartColor::Orange);
     let config = SupervisedConfig::default();
-    let taught = |seed| {
+    let teach = |seed| {
         let mut c = cell(vec![cube.clone()], None, 0, seed);
         Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
-        let skill = PartSkill::teach(
+        PartSkill::teach(
             &mut c,
             &cube.name,
             &config,
@@ -434,7 +434,10 @@ fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
             DEFAULT_APPROACH,
             cube.grasp_width + 0.01,
         )
-        .unwrap();
+        .map(|skill| (skill, c))
+    };
+    let taught = |seed| {
+        let (skill, c) = teach(seed).unwrap();
         let h = c.testbed().puma().fingers()[0].half_extents;
         let clearance = Clearance {
             finger: [2.0 * h[0], 2.0 * h[1]],
@@ -443,10 +446,13 @@ fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
         };
         (skill, clearance)
     };
-    let (skill, clearance) = taught(104);
-    match skill.with_clearance(clearance) {
-        Err(PickError::Symmetry { coded, part, .. }) => assert_eq!((coded, part), (1, 4)),
-        other => panic!("{:?}", other.map(|s| s.servo.encoder().source())),
+    // Where the code misses the symmetry, its reading does not follow the
+    // taught turns either: teaching refuses it before the clearance can.
+    match teach(104) {
+        Err(PickError::Servo(ServoError::Unrepeatable { residual, bound })) => {
+            assert!(residual > bound)
+        }
+        other => panic!("{:?}", other.map(|(s, _)| s.servo.encoder().source())),
     }
     let (skill, clearance) = taught(204);
     let skill = skill.with_clearance(clearance).unwrap();

@@ -12,17 +12,16 @@
 //! squares, as an affine function of the four taught motions, and a part
 //! whose worst view departs from that fit by more than
 //! [`MAX_ORIENTATION_RESIDUAL`] is refused at teaching with
-//! [`ServoError::Unrepeatable`]. On the grey table and the coloured ones the
-//! reading stays within a fraction of that (see `docs/results/tables.md`).
+//! [`ServoError::Unrepeatable`]. How the bound was chosen, from the grey
+//! table's readings and a textured table's false success, is in
+//! `docs/results/tables.md`.
 
 use super::ServoError;
 use nalgebra::DMatrix;
 
 /// The most a teaching view's orientation reading may depart from the
 /// affine fit on the taught motions, in radians: 1.5°, three times the
-/// goal tolerance of 0.5°. Every catalogue part's worst view on the grey
-/// table is within 1° of it; a view 1.9° off let a part on the wood table
-/// converge outside the tolerance.
+/// goal tolerance of 0.5° (chosen in `docs/results/tables.md`).
 pub const MAX_ORIENTATION_RESIDUAL: f64 = 1.5 * std::f64::consts::PI / 180.0;
 
 /// The worst departure, in radians, of the orientation readings
@@ -107,6 +106,11 @@ mod tests {
                 (x, y)
             })
             .collect()
+    }
+
+    #[test]
+    fn the_bound_is_the_documented_one_and_a_half_degrees() {
+        assert!((MAX_ORIENTATION_RESIDUAL.to_degrees() - 1.5).abs() < 1e-12);
     }
 
     #[test]

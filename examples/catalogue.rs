@@ -4,7 +4,7 @@
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
-//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables] [--thresholded] [--threads N] [--record PATH]`
+//! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables[=NAME,...]] [--thresholded] [--threads N] [--record PATH]`
 //! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
 //! for the user parts; `--thresholded` teaches with `Outline::Thresholded`
 //! instead of the default outline). The
@@ -21,11 +21,13 @@
 //! With `--record PATH`, the first trial of every part is run once more,
 //! on the teaching cell, into an MCAP file for Foxglove (images,
 //! silhouettes, states, motions, transforms, truth).
-//! With `--tables`, every part on seven tables instead (three colours,
-//! three textures, and the green of a catalogue part; the front end learns
-//! each at teaching), into
+//! With `--tables`, every part on ten tables instead (three colours,
+//! three procedural and three photographed textures, and the green of a
+//! catalogue part; the front end learns each at teaching; `--tables=NAME,...`
+//! runs those named), into
 //! `out/catalogue/tables.md`: a part the front end cannot tell from a
-//! table is refused at teaching, with its typed error.
+//! table, or whose reading the table misleads, is refused at teaching, with
+//! its typed error.
 
 #[path = "support/appearances.rs"]
 mod appearances;
@@ -255,9 +257,10 @@ fn main() -> Result<()> {
     };
     let appearance = flag("--appearance");
     let threads = threads_arg::threads(&mut args)?;
+    // `--tables` or `--tables=NAME,NAME`: all seven tables or those named.
     let on_tables = args
         .iter()
-        .position(|a| a == "--tables")
+        .position(|a| a == "--tables" || a.starts_with("--tables="))
         .map(|i| args.remove(i));
     let mut args = args.into_iter();
     let trials: usize = args.next().map_or(Ok(20), |s| s.parse())?;
@@ -279,7 +282,13 @@ fn main() -> Result<()> {
     };
     std::fs::create_dir_all("out/catalogue")?;
     if on_tables.is_some() {
-        return tables::run(&picked, trials, threads, outline);
+        let only: Vec<String> = on_tables
+            .iter()
+            .filter_map(|a| a.strip_prefix("--tables="))
+            .flat_map(|names| names.split(','))
+            .map(str::to_string)
+            .collect();
+        return tables::run(&picked, trials, threads, outline, &only);
     }
     // The nominal cell, then (with `--appearance`) each appearance.
     let mut conditions = vec![Appearance {

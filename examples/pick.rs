@@ -49,13 +49,13 @@ use anyhow::{Context, Result};
 use eyeinhand::image::{Rgb, RgbImage};
 use eyeinhand::nalgebra::{Isometry3, Point3};
 use eyeinhand::pick::{
-    ClearConfig, Clearance, CoarseMap, ForceTorqueSensor, PickOutcome, PickReport, Picker,
-    Workcell, Wrench, teach_at_goal,
+    ClearConfig, Clearance, CoarseMap, ForceTorqueSensor, PickError, PickOutcome, PickReport,
+    Picker, Workcell, Wrench, teach_at_goal,
 };
 use eyeinhand::prelude::*;
 use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
-use eyeinhand::servo::{Cycle, Observer, SupervisedConfig};
+use eyeinhand::servo::{Cycle, Observer, ServoError, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::render::project;
 use eyeinhand::sim::scene::FingerModel;
@@ -239,7 +239,7 @@ fn main() -> Result<()> {
                 .find(|d| d.label == Label::Part(entry))
                 .with_context(|| format!("{} not recognised alone", p.name))?;
             let jog = Truth::jog_to(c.testbed(), 0, &approach()).context("part")?;
-            let (sample, skill) = teach_at_goal(
+            let (sample, skill) = match teach_at_goal(
                 &mut c,
                 &p.name,
                 d.centre,
@@ -247,7 +247,14 @@ fn main() -> Result<()> {
                 &SupervisedConfig::default(),
                 DESCEND,
                 p.grasp_width + 0.01,
-            )?;
+            ) {
+                Err(PickError::Servo(e @ ServoError::Unrepeatable { .. })) => {
+                    renderer = Some(c.into_parts().1);
+                    bar.println(format!("{e}: taught again elsewhere"));
+                    continue;
+                }
+                taught => taught?,
+            };
             let clearance = clearance(p, &c.testbed().puma().fingers())?;
             renderer = Some(c.into_parts().1);
             match skill.with_clearance(clearance) {

@@ -1,7 +1,8 @@
-//! `--tables` of the catalogue example (issue 43): every part on three
-//! coloured and three textured tables, the front end learning each table at
+//! `--tables` of the catalogue example (issue 43): every part on the
+//! tables of `table_looks.rs`, the front end learning each table at
 //! teaching; a part it cannot tell from a table is refused there with
-//! `VisionError::Indistinguishable`, never run. Writes each table's goal
+//! `VisionError::Indistinguishable`, one whose orientation reading the table
+//! misleads with `ServoError::Unrepeatable`, never run. Writes each table's goal
 //! views beside their learned silhouettes to `out/catalogue/tables-NAME.png`.
 
 use super::coarse_start::{approach, coarse_start};
@@ -29,13 +30,23 @@ struct Tally {
 
 /// Runs `trials` seeded coarse starts of every part on every table and
 /// writes `out/catalogue/tables.md`.
-pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) -> Result<()> {
+/// `only`: the names of the tables to run, all when empty.
+pub fn run(
+    parts: &[PartSpec],
+    trials: usize,
+    threads: usize,
+    outline: Outline,
+    only: &[String],
+) -> Result<()> {
     let mut renderer = Some(Renderer::new(RenderConfig::default())?);
     let mut detail = String::from(
         "| table | part | teaching | within 0.5 mm / 0.5° | false successes | grasped |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
     for (name, look) in tables()? {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
         let mut tally = Tally::default();
         let mut views = Vec::new();
         for (k, part) in parts.iter().enumerate() {
@@ -56,7 +67,10 @@ pub fn run(parts: &[PartSpec], trials: usize, threads: usize, outline: Outline) 
             renderer = Some(cell.into_parts().1);
             let servo = match taught {
                 Ok(servo) => servo,
-                Err(e @ ServoError::Vision(VisionError::Indistinguishable { .. })) => {
+                Err(
+                    e @ (ServoError::Vision(VisionError::Indistinguishable { .. })
+                    | ServoError::Unrepeatable { .. }),
+                ) => {
                     eprintln!("{name}: {}: refused at teaching: {e}", part.name);
                     writeln!(
                         detail,

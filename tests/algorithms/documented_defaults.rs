@@ -13,8 +13,8 @@
 use eyeinhand::learn::{QTableConfig, RewardShaping, TemperatureSchedule, Turns};
 use eyeinhand::servo::{
     CascadeConfig, CascadeLimits, EncoderConfig, EnvelopeConfig, GoalTolerance, IbvsConfig,
-    MountCheckConfig, Outline, ReinforceCascadeConfig, ReinforceConfig, ServoLimits,
-    SupervisedConfig, TrustConfig, WarmStartConfig,
+    MountCheckConfig, Outline, ParallaxConfig, ReinforceCascadeConfig, ReinforceConfig,
+    ServoLimits, SupervisedConfig, TrustConfig, WarmStartConfig,
 };
 use eyeinhand::vision::{Background, PreprocessorConfig, Target, Threshold};
 use std::collections::{BTreeMap, BTreeSet};
@@ -226,7 +226,18 @@ fn supervised_defaults_are_the_documented_ones() {
         "Default [`ServoLimits::default`]",
         c.limits == ServoLimits::default(),
     )
+    .text(
+        "parallax",
+        "Default `Some(ParallaxConfig::default())`",
+        c.parallax == Some(ParallaxConfig::default()),
+    )
     .all_checked();
+
+    let p = ParallaxConfig::default();
+    let mut d = Documented::new("src/servo/parallax.rs", "ParallaxConfig");
+    d.number("probe", &["Default"], p.probe)
+        .number("max_height_error", &["Default"], p.max_height_error)
+        .all_checked();
 }
 
 #[test]
@@ -569,6 +580,7 @@ fn vision_and_learning_defaults_are_the_documented_ones() {
         )
         .text("cleanup", "Default `true`", c.cleanup)
         .text("largest_component", "Default `true`", c.largest_component)
+        .text("hysteresis", "Default `false`", !c.hysteresis)
         .number("round_tolerance", &["("], c.round_tolerance)
         .text(
             "round_tolerance",

@@ -103,9 +103,12 @@ pub trait Servo {
     }
 
     /// The checks every run of this servo makes ([`Guards`], saved with
-    /// the model): the honesty guard its teaching learned
-    /// ([`OutlineAgreement`]) for the supervised servo and the cascade with
-    /// the thresholded outline, none by default otherwise.
+    /// the model), as its teaching learned them: every servo holds the
+    /// [`Envelope`] and, where its images show the gripper's fingers, the
+    /// [`MountCheck`]; the supervised servo and the
+    /// cascade also the [`ParallaxCheck`] (unless
+    /// [`SupervisedConfig::parallax`] is `None`) and, with the thresholded
+    /// outline, the [`OutlineAgreement`].
     fn guards(&self) -> &Guards;
 
     /// The guards, to add one.

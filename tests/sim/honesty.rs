@@ -23,11 +23,19 @@ fn within(cell: &Cell) -> bool {
         && e.yaw.abs() <= 0.5f64.to_radians()
 }
 
-#[test]
-fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
+/// Teaches a servo by `config` on catalogue part `part` (scene `seed`) in
+/// focus, runs it from 2 seeded starts in focus (each must converge within
+/// tolerance), then from 2 more with the camera defocused by 2 px (none may
+/// be a false success); returns each defocused run's outcome and whether
+/// it ended within tolerance.
+fn in_focus_then_defocused(
+    part: usize,
+    seed: u64,
+    config: &SupervisedConfig,
+) -> Vec<(Outcome, bool)> {
     let scenario = Scenario::builder()
-        .parts(vec![catalogue()[0].clone()])
-        .seed(300)
+        .parts(vec![catalogue()[part].clone()])
+        .seed(seed)
         .build()
         .unwrap();
     let mut cell = Cell::new(
@@ -35,14 +43,7 @@ fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
         Renderer::new(RenderConfig::default()).unwrap(),
     );
     Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
-    let config = SupervisedConfig {
-        encoder: EncoderConfig {
-            outline: Outline::Thresholded,
-            ..EncoderConfig::default()
-        },
-        ..SupervisedConfig::default()
-    };
-    let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), &config).unwrap();
+    let servo = SupervisedServo::teach(&mut cell, Preprocessor::default(), config).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(37);
     let mut start = |cell: &mut Cell| {
         let pose = approach(
@@ -67,20 +68,33 @@ fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
         Testbed::new(scenario).unwrap(),
         Renderer::new(defocused).unwrap(),
     );
-    let mut untrusted = 0;
-    for _ in 0..2 {
-        start(&mut cell);
-        let report = servo.run(&mut cell).unwrap();
-        let good = within(&cell);
-        assert!(
-            good || report.outcome != Outcome::Converged,
-            "a false success: {:?}",
-            Truth::error(cell.testbed())
-        );
-        untrusted += usize::from(report.outcome == Outcome::Untrusted);
-    }
+    (0..2)
+        .map(|_| {
+            start(&mut cell);
+            let report = servo.run(&mut cell).unwrap();
+            let good = within(&cell);
+            assert!(
+                good || report.outcome != Outcome::Converged,
+                "a false success: {:?}",
+                Truth::error(cell.testbed())
+            );
+            (report.outcome, good)
+        })
+        .collect()
+}
+
+#[test]
+fn a_defocused_camera_gives_no_false_success_and_focus_no_refusal() {
+    let config = SupervisedConfig {
+        encoder: EncoderConfig {
+            outline: Outline::Thresholded,
+            ..EncoderConfig::default()
+        },
+        ..SupervisedConfig::default()
+    };
+    let runs = in_focus_then_defocused(0, 300, &config);
     // The guard had something to refuse: the defocus does bias the height.
-    assert!(untrusted > 0);
+    assert!(runs.iter().any(|(o, _)| *o == Outcome::Untrusted));
 }
 
 /// The yellow nut, placed by this scene seed (the third part's placement
@@ -96,59 +110,10 @@ const NUT_SCENE: u64 = 102;
 /// start. Now no false success, and the runs in focus are confirmed.
 #[test]
 fn the_default_servo_confirms_by_parallax_and_refuses_a_biased_height() {
-    let part = catalogue()[NUT].clone();
-    let scenario = Scenario::builder()
-        .parts(vec![part])
-        .seed(NUT_SCENE)
-        .build()
-        .unwrap();
-    let mut cell = Cell::new(
-        Testbed::new(scenario.clone()).unwrap(),
-        Renderer::new(RenderConfig::default()).unwrap(),
-    );
-    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
-    let servo = SupervisedServo::teach(
-        &mut cell,
-        Preprocessor::default(),
-        &SupervisedConfig::default(),
-    )
-    .unwrap();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(37);
-    let mut start = |cell: &mut Cell| {
-        let pose = approach(
-            rng.random_range(-5e-3..5e-3),
-            rng.random_range(-5e-3..5e-3),
-            rng.random_range(-15e-3..15e-3),
-            rng.random_range(-12f64..12.0).to_radians(),
-        );
-        Truth::place_tool(cell.testbed_mut(), &pose).unwrap();
-    };
-    for _ in 0..2 {
-        start(&mut cell);
-        let report = servo.run(&mut cell).unwrap();
-        assert_eq!(report.outcome, Outcome::Converged);
-        assert!(within(&cell), "{:?}", Truth::error(cell.testbed()));
-    }
-    let defocused = RenderConfig {
-        defocus: Some(Defocus { sigma: 2.0 }),
-        ..RenderConfig::default()
-    };
-    let mut cell = Cell::new(
-        Testbed::new(scenario).unwrap(),
-        Renderer::new(defocused).unwrap(),
-    );
-    let mut refused = 0;
-    for _ in 0..2 {
-        start(&mut cell);
-        let report = servo.run(&mut cell).unwrap();
-        let good = within(&cell);
-        assert!(
-            good || report.outcome != Outcome::Converged,
-            "a false success: {:?}",
-            Truth::error(cell.testbed())
-        );
-        refused += usize::from(report.outcome == Outcome::Untrusted && !good);
-    }
+    let runs = in_focus_then_defocused(NUT, NUT_SCENE, &SupervisedConfig::default());
     // The defocus did bias the height, and the guard refused it.
-    assert!(refused > 0);
+    assert!(
+        runs.iter()
+            .any(|(o, good)| *o == Outcome::Untrusted && !good)
+    );
 }

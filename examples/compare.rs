@@ -32,10 +32,10 @@ mod record_arg;
 
 use anyhow::{Context, Result};
 use chart::save_chart;
-use eyeinhand::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorder;
-use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+use eyeinhand::servo::ibvs::{Calibration, IbvsConfig, IbvsServo};
 use eyeinhand::servo::{Arm, HandCamera, Observer, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
@@ -83,25 +83,7 @@ impl HandCamera for Scored<'_> {
 
 /// What a perfect calibration would measure, with the tool at the goal.
 fn true_calibration(testbed: &Testbed) -> Result<Calibration> {
-    let q = testbed.joints();
-    let puma = testbed.puma();
-    let hand_eye =
-        puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
-    let camera = testbed.tool_pose() * hand_eye;
-    let part = Truth::part_pose(testbed, testbed.scenario().target).context("target")?;
-    let top = part * Point3::new(0.0, 0.0, SLAT_THICKNESS);
-    let axis = camera.rotation * Vector3::z();
-    let k = testbed.scenario().camera;
-    Ok(Calibration {
-        intrinsics: CameraIntrinsics {
-            fx: k.fx,
-            fy: k.fy,
-            cx: k.cx,
-            cy: k.cy,
-        },
-        hand_eye,
-        goal_depth: (top.z - camera.translation.z) / axis.z,
-    })
+    Truth::ibvs_calibration(testbed, SLAT_THICKNESS).context("target")
 }
 
 /// The calibration off by 1 % in focal length and 2 mm / 1° in the

@@ -635,24 +635,16 @@ const VERDICTS: [GraspVerdict; 4] = [
 ];
 
 fn main() -> Result<()> {
-    let grasps: usize = std::env::args()
-        .nth(1)
-        .map(|a| a.parse())
-        .transpose()
-        .context("GRASPS must be a number")?
-        .unwrap_or(200);
-    let seed: u64 = std::env::args()
-        .nth(2)
-        .map(|a| a.parse())
-        .transpose()
-        .context("SEED must be a number")?
-        .unwrap_or(40);
-    let regrasps_allowed: usize = std::env::args()
-        .nth(3)
-        .map(|a| a.parse())
-        .transpose()
-        .context("REGRASPS must be a number")?
-        .unwrap_or(REGRASPS);
+    // The positional argument `n`, named `name` in the error, or `default`.
+    let arg = |n: usize, name: &str, default: u64| -> Result<u64> {
+        std::env::args()
+            .nth(n)
+            .map_or(Ok(default), |a| a.parse())
+            .with_context(|| format!("{name} must be a number"))
+    };
+    let grasps = usize::try_from(arg(1, "GRASPS", 200)?)?;
+    let seed = arg(2, "SEED", 40)?;
+    let regrasps_allowed = usize::try_from(arg(3, "REGRASPS", REGRASPS as u64)?)?;
     let mut renderer = Renderer::new(RenderConfig::default())?;
     let mut taught = Vec::new();
     for (label, spec, pads) in parts() {

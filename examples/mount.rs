@@ -24,10 +24,9 @@
 mod coarse_start;
 
 use coarse_start::{approach, coarse_start};
-use eyeinhand::nalgebra::Point3;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
-use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+use eyeinhand::servo::ibvs::{Calibration, IbvsConfig, IbvsServo};
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
 use eyeinhand::servo::{
     CascadeConfig, CascadeServo, EncoderConfig, HandCamera, MountCheck, MountCheckConfig, Outcome,
@@ -306,28 +305,9 @@ fn slat_cell(mount: Isometry3<f64>) -> anyhow::Result<Cell> {
 /// The slat's top face: the plane IBVS is calibrated for.
 const SLAT_THICKNESS: f64 = 0.004;
 
-/// IBVS's calibration, exact for the taught mount (as `examples/compare.rs`).
+/// IBVS's calibration, exact for the taught mount.
 fn true_calibration(testbed: &Testbed) -> anyhow::Result<Calibration> {
-    let q = testbed.joints();
-    let puma = testbed.puma();
-    let hand_eye =
-        puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
-    let camera = testbed.tool_pose() * hand_eye;
-    let part = Truth::part_pose(testbed, testbed.scenario().target)
-        .ok_or_else(|| anyhow::anyhow!("no target"))?;
-    let top = part * Point3::new(0.0, 0.0, SLAT_THICKNESS);
-    let axis = camera.rotation * Vector3::z();
-    let k = testbed.scenario().camera;
-    Ok(Calibration {
-        intrinsics: CameraIntrinsics {
-            fx: k.fx,
-            fy: k.fy,
-            cx: k.cx,
-            cy: k.cy,
-        },
-        hand_eye,
-        goal_depth: (top.z - camera.translation.z) / axis.z,
-    })
+    Truth::ibvs_calibration(testbed, SLAT_THICKNESS).ok_or_else(|| anyhow::anyhow!("no target"))
 }
 
 /// Seeded starts of the servo runs: ±4 mm, ±10°, at the approach height.

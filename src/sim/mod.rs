@@ -75,7 +75,7 @@ pub use table::{
 };
 pub use wrist::WristConfig;
 
-use crate::servo::{Arm, ToolMotion};
+use crate::servo::{Arm, Calibration, CameraIntrinsics, ToolMotion};
 use image::RgbImage;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parts::PartSpec;
@@ -1042,6 +1042,33 @@ impl Truth {
     /// density); `None` when out of range.
     pub fn part_mass(testbed: &Testbed, i: usize) -> Option<f64> {
         testbed.scene.part_mass(i)
+    }
+
+    /// What a perfect calibration of the IBVS baseline would measure with
+    /// the tool at the goal: the camera's intrinsics, the tool-to-camera
+    /// transform and the depth along the optical axis of the target's
+    /// plane `top` above the part's origin (for a slat, its thickness).
+    /// `None` when the scenario has no target part.
+    pub fn ibvs_calibration(testbed: &Testbed, top: f64) -> Option<Calibration> {
+        let q = testbed.joints();
+        let puma = testbed.puma();
+        let hand_eye =
+            puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
+        let camera = testbed.tool_pose() * hand_eye;
+        let part = testbed.scene.part_pose(testbed.scenario.target)?;
+        let top = part * Point3::new(0.0, 0.0, top);
+        let axis = camera.rotation * Vector3::z();
+        let k = testbed.scenario().camera;
+        Some(Calibration {
+            intrinsics: CameraIntrinsics {
+                fx: k.fx,
+                fy: k.fy,
+                cx: k.cx,
+                cy: k.cy,
+            },
+            hand_eye,
+            goal_depth: (top.z - camera.translation.z) / axis.z,
+        })
     }
 
     /// The part held since the last successful [`Testbed::grasp_here`],

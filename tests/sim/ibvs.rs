@@ -10,10 +10,9 @@
 //! `GoalAtBorder`).
 
 use crate::coarse_start::approach;
-use eyeinhand::nalgebra::{Point3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::Outcome;
-use eyeinhand::servo::ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
+use eyeinhand::servo::ibvs::{Calibration, IbvsConfig, IbvsServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{Cell, DEFAULT_APPROACH, Scenario, Testbed, Truth, parts::catalogue};
 use rand::{Rng, SeedableRng};
@@ -37,25 +36,7 @@ fn cell() -> Cell {
 
 /// What a perfect calibration would measure, with the tool at the goal.
 pub(crate) fn true_calibration(testbed: &Testbed) -> Calibration {
-    let q = testbed.joints();
-    let puma = testbed.puma();
-    let hand_eye =
-        puma.tool_pose(&q).inverse() * puma.flange_pose(&q) * testbed.scenario().camera_mount;
-    let camera = testbed.tool_pose() * hand_eye;
-    let part = Truth::part_pose(testbed, testbed.scenario().target).unwrap();
-    let top = part * Point3::new(0.0, 0.0, SLAT_THICKNESS);
-    let axis = camera.rotation * Vector3::z();
-    let k = testbed.scenario().camera;
-    Calibration {
-        intrinsics: CameraIntrinsics {
-            fx: k.fx,
-            fy: k.fy,
-            cx: k.cx,
-            cy: k.cy,
-        },
-        hand_eye,
-        goal_depth: (top.z - camera.translation.z) / axis.z,
-    }
+    Truth::ibvs_calibration(testbed, SLAT_THICKNESS).unwrap()
 }
 
 #[test]

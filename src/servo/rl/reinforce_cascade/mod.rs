@@ -377,9 +377,11 @@ use serde::{Deserialize, Serialize};
 
 mod coder;
 mod config;
+mod saved;
 
 use coder::*;
 pub use config::*;
+use saved::SavedCascade;
 
 /// The task mode of the perspective-learner's first mode (actions `+r_x`,
 /// `−r_x`, a tilt about the tool's x axis; state the remaining tilt about
@@ -413,21 +415,6 @@ pub struct ReinforceCascadeServo {
     pub(crate) guards: Guards,
 }
 
-#[derive(Serialize, Deserialize)]
-struct SavedCascade {
-    perspective: CascadeServo,
-    goal: State,
-    learners: GraspLearnerCascade,
-    config: ReinforceCascadeConfig,
-    episodes: usize,
-    frozen: bool,
-    #[serde(default, skip_serializing_if = "Guards::is_empty")]
-    guards: Guards,
-    /// Every mode's replay memory, in stage and mode order.
-    #[serde(default)]
-    memories: Vec<Vec<Transition>>,
-}
-
 fn modes(c: &GraspLearnerCascade) -> impl Iterator<Item = &Mode> {
     c.stages().iter().flat_map(|s| s.learner().modes())
 }
@@ -436,53 +423,6 @@ fn modes_mut(c: &mut GraspLearnerCascade) -> impl Iterator<Item = &mut Mode> {
     c.stages_mut()
         .iter_mut()
         .flat_map(|s| s.learner_mut().modes_mut())
-}
-
-impl From<ReinforceCascadeServo> for SavedCascade {
-    fn from(s: ReinforceCascadeServo) -> Self {
-        SavedCascade {
-            memories: saved_learners::memories(modes(&s.learners)),
-            perspective: s.perspective,
-            goal: s.goal,
-            learners: s.learners,
-            config: s.config,
-            episodes: s.episodes,
-            frozen: s.frozen,
-            guards: s.guards,
-        }
-    }
-}
-
-impl TryFrom<SavedCascade> for ReinforceCascadeServo {
-    type Error = ServoError;
-
-    fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
-        saved_learners::check_saved(d.config.validate(), d.episodes, &d.goal)?;
-        let expected = d.config.learners()?;
-        let mut learners = d.learners;
-        let names = |c: &GraspLearnerCascade| -> Vec<String> {
-            c.stages().iter().map(|s| s.name().to_owned()).collect()
-        };
-        if names(&learners) != names(&expected) {
-            return Err(ServoError::Corrupt(
-                "the subtasks do not match the configuration".into(),
-            ));
-        }
-        saved_learners::restore(
-            modes_mut(&mut learners).collect(),
-            modes(&expected).collect(),
-            d.memories,
-        )?;
-        Ok(Self {
-            perspective: d.perspective,
-            goal: d.goal,
-            learners,
-            config: d.config,
-            episodes: d.episodes,
-            frozen: d.frozen,
-            guards: d.guards,
-        })
-    }
 }
 
 impl ReinforceCascadeServo {
@@ -705,82 +645,5 @@ impl ReinforceCascadeServo {
     }
 }
 
-/// Saved with its taught readings, goal, tables with their replay
-/// memories, configuration and episode count; a configuration that fails
-/// its checks or tables that do not match it are [`PersistError::Invalid`].
-/// Version 0 is the payload written before the envelope, tagged
-/// `"format": "eyeinhand.reinforce-cascade.v2"`.
-impl Persist for ReinforceCascadeServo {
-    const KIND: &'static str = "reinforce-cascade-servo";
-    const VERSION: u32 = 1;
-
-    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
-        persist::tagged_before_envelope(version, payload, "eyeinhand.reinforce-cascade.v2")
-    }
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn decoupling_takes_the_other_stages_share_out_of_each_coding() {
-        // An oblique view: a unit of scale change is 0.1 m of height and
-        // also reads as 0.04 m of x; a reference pixel of x is 0.5 mm of x
-        // and 0.3 mm of height; θ is coded one to one.
-        #[rustfmt::skip]
-        let j = Matrix4::new(
-            -0.5e-3, 0.0, 0.0, -0.04,
-            0.0, -0.5e-3, 0.0, 0.0,
-            -0.3e-3, 0.0, 0.0, -0.1,
-            0.0, 0.0, 1.0, 0.0,
-        );
-        let d = Decoupling::from_jacobian(j).unwrap();
-        // A scale change of 0.01 with the centroid 0.8 reference pixel off
-        // in x: the shift is the height's own (J reads no x), and the
-        // height reads 0.76 mm, the scale change 0.0076.
-        let (planar, height) = d.decouple([-0.8, 0.0, 0.0], 0.01);
-        assert!(planar.iter().all(|v| v.abs() < 1e-12), "{planar:?}");
-        assert!((height - 0.0076).abs() < 1e-12, "{height}");
-        // θ keeps its own coding where nothing couples into it.
-        let (planar, _) = d.decouple([0.0, 0.0, 0.01], 0.0);
-        assert!((planar[2] - 0.01).abs() < 1e-12);
-        // A Jacobian that cannot tell x from y is refused.
-        let mut singular = j;
-        singular[(1, 1)] = 0.0;
-        assert!(Decoupling::from_jacobian(singular).is_err());
-    }
-
-    #[test]
-    fn configs_out_of_range_are_refused() {
-        let d = ReinforceCascadeConfig::default();
-        assert!(d.validate().is_ok());
-        let cascade = d.learners().unwrap();
-        let names: Vec<_> = cascade.stages().iter().map(|s| s.name()).collect();
-        assert_eq!(names, SUBTASKS);
-        let mode_ids: Vec<_> = modes(&cascade).map(|m| m.task_mode()).collect();
-        assert_eq!(mode_ids, [TILT_X, TILT_Y, TRANSLATION, ROTATION, HEIGHT]);
-        assert!(modes(&cascade).all(|m| m.max_steps() == 6));
-        for bad in [
-            ReinforceCascadeConfig {
-                tilt_tolerance: 0.0,
-                ..d
-            },
-            ReinforceCascadeConfig {
-                height_bins: 1,
-                ..d
-            },
-            ReinforceCascadeConfig { max_passes: 0, ..d },
-            ReinforceCascadeConfig {
-                height_step: VariableStep {
-                    min: f64::NAN,
-                    ..d.height_step
-                },
-                ..d
-            },
-        ] {
-            assert!(bad.validate().is_err(), "{bad:?}");
-            assert!(bad.learners().is_err());
-        }
-    }
-}
+mod tests;

@@ -85,8 +85,8 @@ fn interaction_matches_finite_differences_on_a_tilted_plane() {
 #[test]
 fn polygon_moments_are_exact_for_a_rectangle() {
     // A 0.2 × 0.1 rectangle centred at (0.3, −0.1), clockwise.
-    let v = [(0.2, -0.15), (0.2, -0.05), (0.4, -0.05), (0.4, -0.15)]
-        .map(|(x, y)| Point2::new(x, y));
+    let v =
+        [(0.2, -0.15), (0.2, -0.05), (0.4, -0.05), (0.4, -0.15)].map(|(x, y)| Point2::new(x, y));
     let m = ImageMoments::from_polygon(&v).unwrap();
     let (w, h) = (0.2f64, 0.1f64);
     assert!((m.area - w * h).abs() < 1e-15);

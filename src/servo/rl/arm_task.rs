@@ -232,6 +232,24 @@ impl<'a, R: Arm + HandCamera, C: Coder> ArmTask<'a, R, C> {
         let last = if punish { self.last } else { Vec::new() };
         Ok((report, last))
     }
+
+    /// [`finish`](Self::finish) for an episode that `learned` (else only
+    /// the report): the last motion of an episode that ended lost is
+    /// punished in `modes` with reward −`penalty`.
+    pub fn end<'m, T>(
+        self,
+        result: Result<T, ServoError>,
+        learned: bool,
+        modes: impl Iterator<Item = &'m mut Mode>,
+        penalty: f64,
+        rng: &mut dyn RngCore,
+    ) -> Result<ServoReport, ServoError> {
+        let (report, lost) = self.finish(result)?;
+        if learned {
+            punish_lost(modes, lost, penalty, rng)?;
+        }
+        Ok(report)
+    }
 }
 
 impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
@@ -314,7 +332,7 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
 /// Teaches the modes among `modes` that made the `lost` motion (from
 /// [`ArmTask::finish`]) that it lost the part: a terminal experience from
 /// each one's coding with reward `−penalty`, then a replay.
-pub(super) fn punish_lost<'a>(
+fn punish_lost<'a>(
     modes: impl Iterator<Item = &'a mut Mode>,
     lost: Vec<LastMotion>,
     penalty: f64,

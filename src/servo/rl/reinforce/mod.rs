@@ -175,7 +175,7 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
-use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
+use crate::servo::rl::arm_task::{ArmTask, Coder};
 use crate::servo::rl::saved_learners;
 use crate::servo::safety::{default_guards, learning_range, rebase_mount, teach_mount};
 use crate::servo::{
@@ -367,14 +367,14 @@ impl ReinforceServo {
             &self.guards,
         );
         let result = self.learner.run(&mut task, &options, &mut rng);
-        let (report, lost) = task.finish(result)?;
+        let report = task.end(
+            result,
+            options.learn,
+            self.learner.learner_mut().modes_mut().iter_mut(),
+            self.config.lost_penalty,
+            &mut rng,
+        )?;
         if options.learn {
-            punish_lost(
-                self.learner.learner_mut().modes_mut().iter_mut(),
-                lost,
-                self.config.lost_penalty,
-                &mut rng,
-            )?;
             self.episodes = (self.episodes + 1).min(MAX_EPISODES);
         }
         Ok(report)

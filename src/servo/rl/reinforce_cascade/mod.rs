@@ -360,7 +360,7 @@ use crate::learn::{
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;
-use crate::servo::rl::arm_task::{ArmTask, Coder, punish_lost};
+use crate::servo::rl::arm_task::{ArmTask, Coder};
 use crate::servo::rl::reinforce::{
     REFERENCE_WIDTH, ROTATION, TRANSLATION, action_motion, codings, reached,
 };
@@ -620,14 +620,14 @@ impl ReinforceCascadeServo {
                 }
             }
         }
-        let (report, lost) = task.finish(result)?;
+        let report = task.end(
+            result,
+            options.learn,
+            modes_mut(&mut self.learners),
+            p.lost_penalty,
+            &mut rng,
+        )?;
         if options.learn {
-            punish_lost(
-                modes_mut(&mut self.learners),
-                lost,
-                p.lost_penalty,
-                &mut rng,
-            )?;
             let config = self.config;
             for m in modes_mut(&mut self.learners) {
                 let mode = m.task_mode();

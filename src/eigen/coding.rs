@@ -69,6 +69,7 @@ use super::EigenError;
 use super::pca::{MAX_COMPONENTS, MAX_PROJECTION_MAGNITUDE};
 use super::period::period_count;
 use crate::angle::wrap_upper;
+use crate::persist::{self, Persist, PersistError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -393,7 +394,8 @@ impl OrientationCoding {
         })
     }
 
-    /// The coding as JSON.
+    /// The coding as bare JSON, without kind or version (a file is
+    /// [`Persist::save`]'s, in the envelope).
     pub fn to_json(&self) -> Result<String, EigenError> {
         serde_json::to_string(self).map_err(|e| EigenError::Corrupt(e.to_string()))
     }
@@ -484,6 +486,18 @@ impl OrientationCoding {
             }
         }
         best.1
+    }
+}
+
+/// Saved as its serde form; an inconsistent one is
+/// [`PersistError::Invalid`]. Version 0 is the bare JSON of
+/// [`OrientationCoding::to_json`].
+impl Persist for OrientationCoding {
+    const KIND: &'static str = "orientation-coding";
+    const VERSION: u32 = 1;
+
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 

@@ -78,6 +78,7 @@ use super::dense::{Centred, centred_gram, project};
 use super::gram::{PackedMasks, double_centre};
 use super::leading::leading_eigenpairs;
 use super::sample::Sample;
+use crate::persist::{self, Persist, PersistError};
 use nalgebra::{DMatrix, DMatrixView};
 use serde::{Deserialize, Serialize};
 
@@ -512,7 +513,8 @@ impl Eigenspace {
         Ok(x.iter().zip(&r).map(|(a, b)| (a - b) * (a - b)).sum())
     }
 
-    /// The eigenspace as JSON.
+    /// The eigenspace as bare JSON, without kind or version (a file is
+    /// [`Persist::save`]'s, in the envelope).
     pub fn to_json(&self) -> Result<String, EigenError> {
         serde_json::to_string(self).map_err(|e| EigenError::Corrupt(e.to_string()))
     }
@@ -535,6 +537,18 @@ impl Eigenspace {
             return Err(EigenError::NonFinite { index: 0, position });
         }
         Ok(())
+    }
+}
+
+/// Saved as its serde form; an inconsistent one is
+/// [`PersistError::Invalid`]. Version 0 is the bare JSON of
+/// [`Eigenspace::to_json`].
+impl Persist for Eigenspace {
+    const KIND: &'static str = "eigenspace";
+    const VERSION: u32 = 1;
+
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 

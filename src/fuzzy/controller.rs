@@ -39,12 +39,11 @@
 //! # Ok::<(), FuzzyError>(())
 //! ```
 
-use std::path::Path;
-
 use serde::{Deserialize, Serialize};
 
 use super::basis::{ActiveBasis, BSplineBasis};
 use super::{FuzzyError, TrainingSet};
+use crate::persist::{self, Persist, PersistError};
 
 /// The most rules a controller may have unless its builder says otherwise:
 /// 2<sup>20</sup> = 1,048,576 (8 MiB of de Boor points per output).
@@ -70,8 +69,8 @@ pub const MAX_MAGNITUDE: f64 = 1e150;
 /// Multi-input, multi-output B-spline fuzzy controller. See the
 /// [module docs](self).
 ///
-/// Saved and loaded with serde (or [`FuzzyController::save`] /
-/// [`FuzzyController::load`]); a saved controller whose de Boor points do
+/// Saved and loaded with serde (a file: [`Persist::save`] /
+/// [`Persist::load`], in the crate's envelope); a saved controller whose de Boor points do
 /// not match its rules and outputs, or are not finite, is rejected on load.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ControllerRepr", into = "ControllerRepr")]
@@ -462,7 +461,8 @@ impl FuzzyController {
         Ok((per.iter().map(|r| r * r).sum::<f64>() / per.len() as f64).sqrt())
     }
 
-    /// The controller as JSON.
+    /// The controller as bare JSON, without kind or version (a file is
+    /// [`Persist::save`]'s, in the envelope).
     ///
     /// # Errors
     /// [`FuzzyError::Corrupt`] if serialisation fails (it does not for a
@@ -483,31 +483,18 @@ impl FuzzyController {
             message: e.to_string(),
         })
     }
+}
 
-    /// Writes the controller to `path` as JSON.
-    ///
-    /// # Errors
-    /// [`FuzzyError::Io`] if the file cannot be written.
-    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), FuzzyError> {
-        let path = path.as_ref();
-        std::fs::write(path, self.to_json()?).map_err(|e| FuzzyError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
-    }
+/// Saved as its serde form; de Boor points that do not match the rules
+/// and outputs, or are not finite, are [`PersistError::Invalid`]. Version 0
+/// is the bare JSON of [`FuzzyController::to_json`], which `save` wrote
+/// before the envelope.
+impl Persist for FuzzyController {
+    const KIND: &'static str = "fuzzy-controller";
+    const VERSION: u32 = 1;
 
-    /// Reads a controller saved by [`FuzzyController::save`].
-    ///
-    /// # Errors
-    /// [`FuzzyError::Io`] if the file cannot be read, [`FuzzyError::Corrupt`]
-    /// as [`FuzzyController::from_json`].
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, FuzzyError> {
-        let path = path.as_ref();
-        let json = std::fs::read_to_string(path).map_err(|e| FuzzyError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_json(&json)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 
@@ -698,16 +685,13 @@ mod tests {
         let json = c.to_json().unwrap();
         assert_eq!(FuzzyController::from_json(&json).unwrap(), c);
 
-        let dir = std::env::temp_dir().join(format!("eyeinhand-fuzzy-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("c.json");
-        c.save(&path).unwrap();
-        assert_eq!(FuzzyController::load(&path).unwrap(), c);
+        let mut file = Vec::new();
+        c.save(&mut file).unwrap();
+        assert_eq!(FuzzyController::load(file.as_slice()).unwrap(), c);
         assert!(matches!(
-            FuzzyController::load(dir.join("missing.json")),
-            Err(FuzzyError::Io { .. })
+            FuzzyController::load(&file[..file.len() / 2]),
+            Err(PersistError::Malformed(_))
         ));
-        std::fs::remove_dir_all(&dir).unwrap();
 
         assert!(matches!(
             FuzzyController::from_json(&json[..json.len() / 2]),

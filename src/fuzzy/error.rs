@@ -121,14 +121,6 @@ pub enum FuzzyError {
     /// possible with a zero ridge and rules that no sample excites).
     #[error("the least-squares system is singular; use a positive ridge")]
     Singular,
-    /// Reading or writing a saved controller failed.
-    #[error("i/o error on {path}: {message}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The operating system's message.
-        message: String,
-    },
     /// A saved controller that does not parse or is inconsistent.
     #[error("corrupt saved controller: {message}")]
     Corrupt {

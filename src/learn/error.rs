@@ -63,7 +63,4 @@ pub enum LearnError {
     /// break the model's invariants.
     #[error("corrupt saved model: {0}")]
     Corrupt(String),
-    /// Reading or writing a saved model failed.
-    #[error("i/o error on a saved model: {0}")]
-    Io(String),
 }

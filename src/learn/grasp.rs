@@ -52,10 +52,10 @@
 //! # Ok::<(), LearnError>(())
 //! ```
 
-use super::{EpisodeReport, LearnError, MultiModeLearner, RunOptions, Task, table::load_json};
+use super::{EpisodeReport, LearnError, MultiModeLearner, RunOptions, Task};
+use crate::persist::{self, Persist, PersistError};
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// One subtask with its own coding, actions and goal (paper:
 /// `graspLearner`).
@@ -198,15 +198,16 @@ impl GraspLearnerCascade {
             .collect();
         super::modes::run_together(modes, task, options, rng)
     }
+}
 
-    /// Writes the cascade (every subtask's tables) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
-        serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))
-    }
+/// Saved with every subtask's learner; a cascade that breaks its
+/// invariants is [`PersistError::Invalid`]. Version 0 is the bare JSON
+/// written before the envelope.
+impl Persist for GraspLearnerCascade {
+    const KIND: &'static str = "grasp-learner-cascade";
+    const VERSION: u32 = 1;
 
-    /// Reads a cascade written by [`save`](Self::save); malformed or
-    /// inconsistent data give [`LearnError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, LearnError> {
-        load_json(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }

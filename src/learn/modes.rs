@@ -59,11 +59,11 @@
 use super::step::coding_distance;
 use super::{
     ActionEffects, LearnError, QLearner, QLearnerEr, QTable, Selection, StepSize, Task, Transition,
-    inverse_action, table::load_json,
+    inverse_action,
 };
+use crate::persist::{self, Persist, PersistError};
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
-use std::io::{Read, Write};
 
 /// The most steps one activation of a [`Mode`] may take: 2²⁰. Each step
 /// moves the arm and grabs an image, so real budgets are in the hundreds;
@@ -476,16 +476,17 @@ impl MultiModeLearner {
     ) -> Result<EpisodeReport, T::Error> {
         run_together(self.modes.iter_mut().collect(), task, options, rng)
     }
+}
 
-    /// Writes the learner (every table, step size and budget) as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
-        serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))
-    }
+/// Saved with every mode's table, step size and budget; a learner that
+/// breaks its invariants is [`PersistError::Invalid`]. Version 0 is the
+/// bare JSON written before the envelope.
+impl Persist for MultiModeLearner {
+    const KIND: &'static str = "multi-mode-learner";
+    const VERSION: u32 = 1;
 
-    /// Reads a learner written by [`save`](Self::save); malformed or
-    /// inconsistent data give [`LearnError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, LearnError> {
-        load_json(reader)
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
     }
 }
 

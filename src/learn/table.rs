@@ -18,6 +18,7 @@
 //!
 //! ```
 //! use eyeinhand::learn::{Axis, Discretiser, QLearner, QLearnerEr, QTable, QTableConfig, Transition};
+//! use eyeinhand::persist::Persist;
 //! use rand::SeedableRng;
 //!
 //! // Two coding dimensions, 5 × 3 cells, and two actions.
@@ -34,19 +35,19 @@
 //! // α = 0.5: 1 − 0.5⁵ of the way to the reward.
 //! assert!((q.q_values(&[0.9, 2.5])?[0] - (1.0 - 0.5f64.powi(5))).abs() < 1e-15);
 //!
-//! // Save and load; a corrupt file is a typed error.
+//! // Save and load (in the crate's envelope); a corrupt file is a typed error.
 //! let mut saved = Vec::new();
 //! q.save(&mut saved)?;
 //! let back = QTable::load(saved.as_slice())?;
 //! assert_eq!(back.q_values(&[0.9, 2.5])?, q.q_values(&[0.9, 2.5])?);
 //! assert!(QTable::load(&b"{\"oops\": 1}"[..]).is_err());
-//! # Ok::<(), eyeinhand::learn::LearnError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use super::{LearnError, QLearner, QLearnerEr, ReplayMemory, RewardShaping, Transition};
+use crate::persist::{self, Persist, PersistError};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
-use std::io::{Read, Write};
 
 /// Entries (cells × actions) a table may hold: 2²⁶ values are 512 MiB.
 /// Checked before the table is allocated, and on load before the saved
@@ -477,30 +478,18 @@ impl QTable {
     fn row(&self, cell: usize) -> &[f64] {
         &self.q[cell * self.actions..(cell + 1) * self.actions]
     }
-
-    /// Writes the table as JSON.
-    pub fn save(&self, writer: impl Write) -> Result<(), LearnError> {
-        serde_json::to_writer(writer, self).map_err(|e| LearnError::Io(e.to_string()))
-    }
-
-    /// Reads a table written by [`save`](Self::save); malformed JSON or
-    /// broken invariants give [`LearnError::Corrupt`].
-    pub fn load(reader: impl Read) -> Result<Self, LearnError> {
-        load_json(reader)
-    }
 }
 
-/// Reads a serde model from JSON, sorting failures into i/o and corruption.
-pub(crate) fn load_json<T: serde::de::DeserializeOwned>(
-    reader: impl Read,
-) -> Result<T, LearnError> {
-    serde_json::from_reader(reader).map_err(|e| {
-        if e.is_io() {
-            LearnError::Io(e.to_string())
-        } else {
-            LearnError::Corrupt(e.to_string())
-        }
-    })
+/// Saved with its discretiser, configuration, values and replay memory;
+/// broken invariants are [`PersistError::Invalid`]. Version 0 is the bare
+/// JSON written before the envelope.
+impl Persist for QTable {
+    const KIND: &'static str = "q-table";
+    const VERSION: u32 = 1;
+
+    fn migrate(version: u64, payload: &str) -> Result<Self, PersistError> {
+        persist::bare_before_envelope(version, payload)
+    }
 }
 
 impl QLearner for QTable {
@@ -725,7 +714,6 @@ mod tests {
         assert_eq!(QTable::load(json.as_bytes()).unwrap(), t);
         for (from, to) in [
             ("[2.0,2.0,2.0,2.0]", "[2.0,2.0,2.0]"),
-            ("[2.0,2.0,2.0,2.0]", "[2.0,2.0,2.0,NaN]"),
             ("\"bins\":2", "\"bins\":0"),
             ("\"learning_rate\":0.3", "\"learning_rate\":7.0"),
             ("\"actions\":2", "\"actions\":0"),
@@ -733,13 +721,22 @@ mod tests {
             let bad = json.replace(from, to);
             assert_ne!(bad, json, "{from} not in {json}");
             assert!(
-                matches!(QTable::load(bad.as_bytes()), Err(LearnError::Corrupt(_))),
+                matches!(
+                    QTable::load(bad.as_bytes()),
+                    Err(PersistError::Invalid { .. })
+                ),
                 "{to}"
             );
         }
+        // Not JSON: cut short, or a value JSON cannot hold.
         assert!(matches!(
             QTable::load(&json.as_bytes()[..10]),
-            Err(LearnError::Corrupt(_))
+            Err(PersistError::Malformed(_))
+        ));
+        let nan = json.replace("[2.0,2.0,2.0,2.0]", "[2.0,2.0,2.0,NaN]");
+        assert!(matches!(
+            QTable::load(nan.as_bytes()),
+            Err(PersistError::Malformed(_))
         ));
     }
 

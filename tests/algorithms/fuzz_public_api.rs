@@ -32,6 +32,7 @@ use eyeinhand::learn::{
     QLearner, QLearnerEr, QTable, QTableConfig, Selection, StepSize, TemperatureSchedule,
     Transition, VariableStep, coding_distance, greedy,
 };
+use eyeinhand::persist::Persist;
 use eyeinhand::vision::{Mask, Moments, Preprocessor, PreprocessorConfig, Threshold};
 use proptest::prelude::*;
 use proptest::sample::{Index, select};

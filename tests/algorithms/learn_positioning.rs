@@ -9,6 +9,7 @@ use eyeinhand::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RunOptions, StepSize, Task, TemperatureSchedule, VariableStep,
 };
+use eyeinhand::persist::{Persist, PersistError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -282,18 +283,19 @@ fn saved_learner_runs_exactly_like_the_trained_one() {
     let text = String::from_utf8(saved).unwrap();
     assert!(matches!(
         MultiModeLearner::load(&b"{\"modes\":[]}"[..]),
-        Err(LearnError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
     let bad_step = text.replacen("\"min\":0.002", "\"min\":-0.002", 1);
     assert_ne!(bad_step, text);
     assert!(matches!(
         MultiModeLearner::load(bad_step.as_bytes()),
-        Err(LearnError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
+    // `NaN` is not JSON: the file does not parse.
     let nan = text.replacen("\"q\":[", "\"q\":[NaN,", 1);
     assert!(matches!(
         MultiModeLearner::load(nan.as_bytes()),
-        Err(LearnError::Corrupt(_))
+        Err(PersistError::Malformed(_))
     ));
 }
 
@@ -374,7 +376,7 @@ fn cascade_of_planar_and_height_learners_reaches_the_grasp_pose() {
     let empty = b"{\"stages\":[]}";
     assert!(matches!(
         GraspLearnerCascade::load(&empty[..]),
-        Err(LearnError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
     assert!(ok >= 495, "{ok}/500");
 }

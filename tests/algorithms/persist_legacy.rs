@@ -1,9 +1,13 @@
 //! Every saved model (the servos, the picker, its recogniser and coarse
-//! map) carries the envelope (format, kind, version); a file written before
+//! map, and the building blocks with a save of their own: Q table,
+//! learners, fuzzy controller, eigenspace, orientation coding) carries the envelope (format, kind, version); a file written before
 //! the envelope (a committed fixture of each) still loads, saves again in the envelope and loads back equal; a version
 //! newer than this crate reads and a file of another kind are refused,
 //! typed.
 
+use eyeinhand::eigen::{Eigenspace, OrientationCoding};
+use eyeinhand::fuzzy::FuzzyController;
+use eyeinhand::learn::{GraspLearnerCascade, MultiModeLearner, QTable};
 use eyeinhand::persist::{Persist, PersistError};
 use eyeinhand::pick::{CoarseMap, Picker};
 use eyeinhand::recognize::Recogniser;
@@ -98,6 +102,32 @@ fn a_legacy_file_of_one_servo_is_not_read_as_another() {
     ));
     assert!(matches!(
         SupervisedServo::load(fixture("cascade.json").as_slice()),
+        Err(PersistError::Invalid { .. })
+    ));
+}
+
+#[test]
+fn the_building_blocks_of_before_the_envelope_load_and_save_in_it() {
+    migrates::<QTable>("q_table.json");
+    migrates::<MultiModeLearner>("multi_mode_learner.json");
+    migrates::<GraspLearnerCascade>("grasp_learner_cascade.json");
+    migrates::<FuzzyController>("fuzzy_controller.json");
+    migrates::<Eigenspace>("eigenspace.json");
+    migrates::<OrientationCoding>("orientation_coding.json");
+    // The cascade's one stage is the learner saved alone, whose modes hold
+    // the table saved alone.
+    let cascade = GraspLearnerCascade::load(fixture("grasp_learner_cascade.json").as_slice());
+    let learner = MultiModeLearner::load(fixture("multi_mode_learner.json").as_slice()).unwrap();
+    assert_eq!(cascade.unwrap().stages()[0].learner(), &learner);
+    let table = QTable::load(fixture("q_table.json").as_slice()).unwrap();
+    assert!(learner.modes().iter().all(|m| m.table() == &table));
+    // A bare table is not a learner, nor a controller an eigenspace.
+    assert!(matches!(
+        MultiModeLearner::load(fixture("q_table.json").as_slice()),
+        Err(PersistError::Invalid { .. })
+    ));
+    assert!(matches!(
+        Eigenspace::load(fixture("fuzzy_controller.json").as_slice()),
         Err(PersistError::Invalid { .. })
     ));
 }

@@ -13,9 +13,10 @@ use eyeinhand::fuzzy::{
     TrainingSet,
 };
 use eyeinhand::learn::{
-    Axis, Boltzmann, Discretiser, LearnError, Mode, MultiModeLearner, QLearner, QTable,
-    QTableConfig, Selection, Transition,
+    Axis, Boltzmann, Discretiser, Mode, MultiModeLearner, QLearner, QTable, QTableConfig,
+    Selection, Transition,
 };
+use eyeinhand::persist::{Persist, PersistError};
 use eyeinhand::vision::{MAX_MASK_PIXELS, Mask, Moments, VisionError};
 use serde_json::{Value, json};
 
@@ -318,14 +319,19 @@ fn table() -> QTable {
     QTable::new(d, 2, QTableConfig::default()).unwrap()
 }
 
+/// The table's payload, to edit.
 fn table_json() -> Value {
-    let mut saved = Vec::new();
-    table().save(&mut saved).unwrap();
-    serde_json::from_slice(&saved).unwrap()
+    serde_json::to_value(table()).unwrap()
 }
 
-fn load_table(v: &Value) -> Result<QTable, LearnError> {
-    QTable::load(v.to_string().as_bytes())
+/// A file of the current version holding the payload `model`.
+fn enveloped<T: Persist>(model: &Value) -> String {
+    json!({ "format": "eyeinhand", "kind": T::KIND, "version": T::VERSION, "model": model })
+        .to_string()
+}
+
+fn load_table(v: &Value) -> Result<QTable, PersistError> {
+    QTable::load(enveloped::<QTable>(v).as_bytes())
 }
 
 #[test]
@@ -336,7 +342,7 @@ fn axis_json_with_zero_bins_is_refused() {
     assert!(serde_json::from_value::<Axis>(axis.clone()).is_err());
     let mut v = table_json();
     v["discretiser"]["axes"][0] = axis;
-    assert!(matches!(load_table(&v), Err(LearnError::Corrupt(_))));
+    assert!(matches!(load_table(&v), Err(PersistError::Invalid { .. })));
 }
 
 #[test]
@@ -374,10 +380,10 @@ fn qtable_json_claiming_2_pow_26_bins_is_refused_before_allocating() {
     let mut v = table_json();
     v["discretiser"]["axes"][0]["bins"] = json!(1u64 << 26);
     v["actions"] = json!(1);
-    let json = v.to_string();
+    let json = enveloped::<QTable>(&v);
     assert!(json.len() < 400);
     let (result, peak) = peak_bytes(|| QTable::load(json.as_bytes()));
-    assert!(matches!(result, Err(LearnError::Corrupt(_))));
+    assert!(matches!(result, Err(PersistError::Invalid { .. })));
     assert!(peak < MIB, "{peak} bytes");
 }
 
@@ -387,7 +393,7 @@ fn qtable_json_with_absurd_replay_counts_is_refused() {
         let mut v = table_json();
         v["config"][field] = json!(u64::MAX);
         assert!(
-            matches!(load_table(&v), Err(LearnError::Corrupt(_))),
+            matches!(load_table(&v), Err(PersistError::Invalid { .. })),
             "{field}"
         );
     }
@@ -410,10 +416,10 @@ fn learner_json_with_absurd_max_steps_is_refused() {
     learner.save(&mut saved).unwrap();
     let mut v: Value = serde_json::from_slice(&saved).unwrap();
     assert!(MultiModeLearner::load(v.to_string().as_bytes()).is_ok());
-    v["modes"][0]["max_steps"] = json!(u64::MAX);
+    v["model"]["modes"][0]["max_steps"] = json!(u64::MAX);
     assert!(matches!(
         MultiModeLearner::load(v.to_string().as_bytes()),
-        Err(LearnError::Corrupt(_))
+        Err(PersistError::Invalid { .. })
     ));
     assert!(Mode::new(0, table()).with_max_steps(usize::MAX).is_err());
 }

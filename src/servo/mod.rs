@@ -9,6 +9,7 @@ pub mod engine;
 pub mod envelope;
 mod error;
 pub mod ibvs;
+mod invalid_config;
 pub mod mount;
 pub mod parallax;
 mod rl;

@@ -2,6 +2,7 @@
 //! time ([`CascadeLimits`]), with their checks.
 
 use super::*;
+use crate::servo::invalid_config::require;
 
 /// What a taught cascade does at run time (saved with it). The x/y, θ and
 /// height stages keep the planar servo's own [`crate::servo::ServoLimits`]
@@ -48,28 +49,20 @@ impl CascadeLimits {
             ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
             ("max_tilt_step", self.max_tilt_step),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value: v,
-                    expected: "finite and > 0",
-                });
-            }
+            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
         }
-        if !(self.range_margin.is_finite() && self.range_margin >= 0.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "range_margin",
-                value: self.range_margin,
-                expected: "finite and >= 0",
-            });
-        }
-        if !(2..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images) {
-            return Err(ServoError::InvalidConfig {
-                name: "max_images",
-                value: self.max_images as f64,
-                expected: "in [2, MAX_RUN_IMAGES]",
-            });
-        }
+        require(
+            self.range_margin.is_finite() && self.range_margin >= 0.0,
+            "range_margin",
+            self.range_margin,
+            "finite and >= 0",
+        )?;
+        require(
+            (2..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
+            "max_images",
+            self.max_images as f64,
+            "in [2, MAX_RUN_IMAGES]",
+        )?;
         Ok(())
     }
 }
@@ -138,39 +131,30 @@ impl Default for CascadeConfig {
 
 impl CascadeConfig {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        if !(self.teach_tilt.is_finite() && self.teach_tilt > 0.0 && self.teach_tilt < 0.5) {
-            return Err(ServoError::InvalidConfig {
-                name: "teach_tilt",
-                value: self.teach_tilt,
-                expected: "in (0, 0.5) rad",
-            });
-        }
+        require(
+            self.teach_tilt.is_finite() && self.teach_tilt > 0.0 && self.teach_tilt < 0.5,
+            "teach_tilt",
+            self.teach_tilt,
+            "in (0, 0.5) rad",
+        )?;
         for (name, n) in [
             ("teach_samples", self.teach_samples),
             ("fine_samples", self.fine_samples),
         ] {
-            if !(16..=10_000).contains(&n) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value: n as f64,
-                    expected: "in [16, 10000]",
-                });
-            }
+            require((16..=10_000).contains(&n), name, n as f64, "in [16, 10000]")?;
         }
-        if !(self.fine_scale > 0.0 && self.fine_scale < 1.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "fine_scale",
-                value: self.fine_scale,
-                expected: "in (0, 1)",
-            });
-        }
-        if !(self.ridge.is_finite() && self.ridge >= 0.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "ridge",
-                value: self.ridge,
-                expected: "finite and >= 0",
-            });
-        }
+        require(
+            self.fine_scale > 0.0 && self.fine_scale < 1.0,
+            "fine_scale",
+            self.fine_scale,
+            "in (0, 1)",
+        )?;
+        require(
+            self.ridge.is_finite() && self.ridge >= 0.0,
+            "ridge",
+            self.ridge,
+            "finite and >= 0",
+        )?;
         self.limits.validate()
     }
 }

@@ -3,6 +3,7 @@
 //! beside each servo's own per-degree-of-freedom step limits.
 
 use super::{Guard, GuardInput};
+use crate::servo::invalid_config::require;
 use crate::servo::{Outcome, ServoError, ToolMotion};
 use serde::{Deserialize, Serialize};
 
@@ -55,13 +56,12 @@ impl TryFrom<Caps> for StepCap {
             ("step cap translation", caps.translation),
             ("step cap rotation", caps.rotation),
         ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value,
-                    expected: "finite and > 0",
-                });
-            }
+            require(
+                value.is_finite() && value > 0.0,
+                name,
+                value,
+                "finite and > 0",
+            )?;
         }
         Ok(Self { caps })
     }

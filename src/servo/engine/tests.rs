@@ -88,13 +88,9 @@ fn scripts() -> [Scripted; 3] {
     ]
 }
 
-/// The outcomes and counts every servo must show under the scripts, after
-/// a free run that converged with motions.
-fn check(reports: &[ServoReport]) {
-    let [free, stopped, refused, overruled] = reports else {
-        panic!("{reports:?}")
-    };
-    assert!(free.converged() && free.motions > 0, "{free:?}");
+/// The first two scripts' runs: stopped by the guard on the second image
+/// after one motion, and the first motion refused.
+fn check_stop_and_refusal(stopped: &ServoReport, refused: &ServoReport) {
     assert_eq!(
         (stopped.outcome, stopped.images, stopped.motions),
         (Outcome::MountChanged, 2, 1)
@@ -103,6 +99,16 @@ fn check(reports: &[ServoReport]) {
         (refused.outcome, refused.images, refused.motions),
         (Outcome::OutsideEnvelope, 1, 0)
     );
+}
+
+/// The outcomes and counts every servo must show under the scripts, after
+/// a free run that converged with motions.
+fn check(reports: &[ServoReport]) {
+    let [free, stopped, refused, overruled] = reports else {
+        panic!("{reports:?}")
+    };
+    assert!(free.converged() && free.motions > 0, "{free:?}");
+    check_stop_and_refusal(stopped, refused);
     assert_eq!(overruled.outcome, Outcome::Untrusted);
     assert_eq!(
         (overruled.images, overruled.motions),
@@ -142,14 +148,7 @@ fn the_q_learners_task_calls_every_guard_hook() {
         panic!("{reports:?}")
     };
     assert!(free.motions > 0, "{free:?}");
-    assert_eq!(
-        (stopped.outcome, stopped.images, stopped.motions),
-        (Outcome::MountChanged, 2, 1)
-    );
-    assert_eq!(
-        (refused.outcome, refused.images, refused.motions),
-        (Outcome::OutsideEnvelope, 1, 0)
-    );
+    check_stop_and_refusal(stopped, refused);
     // At the goal: converged on the first image, unless overruled.
     let reports = runs(&servo, &mut cell, goal, &[overrule]);
     assert_eq!(reports[0].outcome, Outcome::Converged, "{reports:?}");

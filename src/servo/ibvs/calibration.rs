@@ -2,6 +2,7 @@
 //! camera's intrinsics, the hand-eye transform and the goal plane.
 
 use super::*;
+use crate::servo::invalid_config::{invalid, require};
 
 /// Pinhole intrinsics of the hand camera, pixels: a point (X, Y, Z) of the
 /// camera frame (x right, y down, z along the optical axis) lands at
@@ -45,23 +46,18 @@ impl Calibration {
     pub(super) fn goal_plane(&self) -> Result<(Vector3<f64>, f64), ServoError> {
         let k = &self.intrinsics;
         for (name, v) in [("fx", k.fx), ("fy", k.fy)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(name, v, "finite and > 0"));
-            }
+            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
         }
         for (name, v) in [("cx", k.cx), ("cy", k.cy)] {
-            if !v.is_finite() {
-                return Err(invalid(name, v, "finite"));
-            }
+            require(v.is_finite(), name, v, "finite")?;
         }
         let (near, far) = GOAL_DEPTH_RANGE;
-        if !(self.goal_depth >= near && self.goal_depth <= far) {
-            return Err(invalid(
-                "goal_depth",
-                self.goal_depth,
-                "in GOAL_DEPTH_RANGE",
-            ));
-        }
+        require(
+            self.goal_depth >= near && self.goal_depth <= far,
+            "goal_depth",
+            self.goal_depth,
+            "in GOAL_DEPTH_RANGE",
+        )?;
         let he = &self.hand_eye;
         if !(he.translation.vector.iter().all(|v| v.is_finite())
             && he.rotation.coords.iter().all(|v| v.is_finite()))
@@ -79,14 +75,6 @@ impl Calibration {
             ));
         }
         Ok((normal, normal.z * self.goal_depth))
-    }
-}
-
-pub(super) fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
-    ServoError::InvalidConfig {
-        name,
-        value,
-        expected,
     }
 }
 

@@ -1,6 +1,7 @@
 //! How the calibrated servo runs ([`IbvsConfig`]).
 
 use super::*;
+use crate::servo::invalid_config::require;
 
 /// How the IBVS servo runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,9 +60,12 @@ impl Default for IbvsConfig {
 
 impl IbvsConfig {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        if !(self.gain > 0.0 && self.gain <= 1.0) {
-            return Err(invalid("gain", self.gain, "in (0, 1]"));
-        }
+        require(
+            self.gain > 0.0 && self.gain <= 1.0,
+            "gain",
+            self.gain,
+            "in (0, 1]",
+        )?;
         for (name, v) in [
             ("max_translation", self.max_translation),
             ("max_rotation", self.max_rotation),
@@ -69,20 +73,20 @@ impl IbvsConfig {
             ("depth_tolerance", self.depth_tolerance),
             ("angle_tolerance", self.angle_tolerance),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(name, v, "finite and > 0"));
-            }
+            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
         }
-        if !(self.min_area_ratio.is_finite() && (0.0..1.0).contains(&self.min_area_ratio)) {
-            return Err(invalid("min_area_ratio", self.min_area_ratio, "in [0, 1)"));
-        }
-        if !(1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images) {
-            return Err(invalid(
-                "max_images",
-                self.max_images as f64,
-                "in [1, MAX_RUN_IMAGES]",
-            ));
-        }
+        require(
+            self.min_area_ratio.is_finite() && (0.0..1.0).contains(&self.min_area_ratio),
+            "min_area_ratio",
+            self.min_area_ratio,
+            "in [0, 1)",
+        )?;
+        require(
+            (1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
+            "max_images",
+            self.max_images as f64,
+            "in [1, MAX_RUN_IMAGES]",
+        )?;
         Ok(())
     }
 }

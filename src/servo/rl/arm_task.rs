@@ -17,6 +17,7 @@
 
 use crate::learn::{LearnError, Mode, QLearnerEr, Task, Transition};
 use crate::servo::engine::{Decision, GuardInput, Guards, judge};
+use crate::servo::invalid_config::require;
 use crate::servo::{
     Arm, Cycle, HandCamera, LearnerEvent, Observer, Outcome, ServoError, ServoReport, State,
     StateEncoder, ToolMotion, arm_err, camera_err,
@@ -276,13 +277,12 @@ impl<R: Arm + HandCamera, C: Coder> Task for ArmTask<'_, R, C> {
         let mut motion = ToolMotion::default();
         for &(mode, action, step) in actions {
             let (m, bound) = self.coder.motion(mode, action, step)?;
-            if !(step.is_finite() && step > 0.0 && step <= bound && m.is_finite()) {
-                return Err(ServoError::InvalidConfig {
-                    name: "step",
-                    value: step,
-                    expected: "finite, > 0 and <= the maximal step",
-                });
-            }
+            require(
+                step.is_finite() && step > 0.0 && step <= bound && m.is_finite(),
+                "step",
+                step,
+                "finite, > 0 and <= the maximal step",
+            )?;
             motion.translation += m.translation;
             motion.rotation += m.rotation;
         }

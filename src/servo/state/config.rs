@@ -1,6 +1,7 @@
 //! How a [`StateEncoder`] is taught ([`EncoderConfig`]), with its checks.
 
 use super::*;
+use crate::servo::invalid_config::require;
 
 /// How a [`StateEncoder`] is taught.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,29 +62,30 @@ impl Default for EncoderConfig {
 
 impl EncoderConfig {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        let invalid = |name, value: f64, expected| {
-            Err(ServoError::InvalidConfig {
-                name,
-                value,
-                expected,
-            })
-        };
-        if !(self.axis_anisotropy.is_finite() && (0.0..=1.0).contains(&self.axis_anisotropy)) {
-            return invalid("axis_anisotropy", self.axis_anisotropy, "in [0, 1]");
-        }
-        if !(8..=720).contains(&self.rotation_views) {
-            return invalid("rotation_views", self.rotation_views as f64, "in [8, 720]");
-        }
-        if !(8..=256).contains(&self.crop_size) {
-            return invalid("crop_size", f64::from(self.crop_size), "in [8, 256]");
-        }
-        if self.components < 2 || self.components >= self.rotation_views {
-            return invalid(
-                "components",
-                self.components as f64,
-                ">= 2 and < rotation_views",
-            );
-        }
+        require(
+            self.axis_anisotropy.is_finite() && (0.0..=1.0).contains(&self.axis_anisotropy),
+            "axis_anisotropy",
+            self.axis_anisotropy,
+            "in [0, 1]",
+        )?;
+        require(
+            (8..=720).contains(&self.rotation_views),
+            "rotation_views",
+            self.rotation_views as f64,
+            "in [8, 720]",
+        )?;
+        require(
+            (8..=256).contains(&self.crop_size),
+            "crop_size",
+            f64::from(self.crop_size),
+            "in [8, 256]",
+        )?;
+        require(
+            self.components >= 2 && self.components < self.rotation_views,
+            "components",
+            self.components as f64,
+            ">= 2 and < rotation_views",
+        )?;
         Ok(())
     }
 }

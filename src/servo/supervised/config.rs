@@ -2,6 +2,7 @@
 //! does at run time ([`ServoLimits`]), with their checks.
 
 use super::*;
+use crate::servo::invalid_config::{positive, require};
 
 /// How close to the goal view counts as arrived, in the units of the motion
 /// it would still take (metres, radians), as estimated by the learned image
@@ -77,44 +78,30 @@ impl Default for ServoLimits {
 
 impl ServoLimits {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        let positive = |name, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ServoError::InvalidConfig {
-                    name,
-                    value: v,
-                    expected: "finite and > 0",
-                })
-            }
-        };
         positive("tolerance.translation", self.tolerance.translation)?;
         positive("tolerance.height", self.tolerance.height)?;
         positive("tolerance.rotation", self.tolerance.rotation)?;
         positive("max_step.translation", self.max_step.translation)?;
         positive("max_step.height", self.max_step.height)?;
         positive("max_step.rotation", self.max_step.rotation)?;
-        if !(self.range_margin.is_finite() && self.range_margin >= 0.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "range_margin",
-                value: self.range_margin,
-                expected: "finite and >= 0",
-            });
-        }
-        if !(self.gain > 0.0 && self.gain <= 1.0) {
-            return Err(ServoError::InvalidConfig {
-                name: "gain",
-                value: self.gain,
-                expected: "in (0, 1]",
-            });
-        }
-        if !(1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images) {
-            return Err(ServoError::InvalidConfig {
-                name: "max_images",
-                value: self.max_images as f64,
-                expected: "in [1, MAX_RUN_IMAGES]",
-            });
-        }
+        require(
+            self.range_margin.is_finite() && self.range_margin >= 0.0,
+            "range_margin",
+            self.range_margin,
+            "finite and >= 0",
+        )?;
+        require(
+            self.gain > 0.0 && self.gain <= 1.0,
+            "gain",
+            self.gain,
+            "in (0, 1]",
+        )?;
+        require(
+            (1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
+            "max_images",
+            self.max_images as f64,
+            "in [1, MAX_RUN_IMAGES]",
+        )?;
         Ok(())
     }
 }
@@ -204,21 +191,14 @@ impl SupervisedConfig {
             ("teach_height", self.teach_height),
             ("teach_rotation", self.teach_rotation),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ServoError::InvalidConfig {
-                    name,
-                    value: v,
-                    expected: "finite and > 0",
-                });
-            }
+            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
         }
-        if !(8..=10_000).contains(&self.teach_samples) {
-            return Err(ServoError::InvalidConfig {
-                name: "teach_samples",
-                value: self.teach_samples as f64,
-                expected: "in [8, 10000]",
-            });
-        }
+        require(
+            (8..=10_000).contains(&self.teach_samples),
+            "teach_samples",
+            self.teach_samples as f64,
+            "in [8, 10000]",
+        )?;
         if let Some(p) = &self.parallax {
             p.validate()?;
         }

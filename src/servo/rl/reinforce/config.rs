@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::learn::{RunOptions, Selection};
+use crate::servo::invalid_config::{invalid, positive, require};
 
 /// How the reinforcement-learning servo codes, steps, learns and stops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -125,41 +126,23 @@ pub const MIN_TOLERANCE_PX: f64 = 1e-3;
 /// 0.0006°), for the same reason.
 pub const MIN_TOLERANCE_ANGLE: f64 = 1e-5;
 
-pub(super) fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
-    ServoError::InvalidConfig {
-        name,
-        value,
-        expected,
-    }
-}
-
-pub(super) fn positive(name: &'static str, value: f64) -> Result<(), ServoError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(name, value, "finite and > 0"))
-    }
-}
-
 impl ReinforceConfig {
     /// Checks every field against its stated range.
     pub fn validate(&self) -> Result<(), ServoError> {
         positive("tolerance_px", self.tolerance_px)?;
         positive("tolerance_angle", self.tolerance_angle)?;
-        if self.tolerance_px < MIN_TOLERANCE_PX {
-            return Err(invalid(
-                "tolerance_px",
-                self.tolerance_px,
-                ">= MIN_TOLERANCE_PX",
-            ));
-        }
-        if self.tolerance_angle < MIN_TOLERANCE_ANGLE {
-            return Err(invalid(
-                "tolerance_angle",
-                self.tolerance_angle,
-                ">= MIN_TOLERANCE_ANGLE",
-            ));
-        }
+        require(
+            self.tolerance_px >= MIN_TOLERANCE_PX,
+            "tolerance_px",
+            self.tolerance_px,
+            ">= MIN_TOLERANCE_PX",
+        )?;
+        require(
+            self.tolerance_angle >= MIN_TOLERANCE_ANGLE,
+            "tolerance_angle",
+            self.tolerance_angle,
+            ">= MIN_TOLERANCE_ANGLE",
+        )?;
         positive("translation_range", self.translation_range)?;
         positive("translation_scale", self.translation_scale)?;
         positive("rotation_range", self.rotation_range)?;
@@ -168,9 +151,7 @@ impl ReinforceConfig {
             ("translation_bins", self.translation_bins),
             ("rotation_bins", self.rotation_bins),
         ] {
-            if !(2..=256).contains(&bins) {
-                return Err(invalid(name, bins as f64, "in [2, 256]"));
-            }
+            require((2..=256).contains(&bins), name, bins as f64, "in [2, 256]")?;
         }
         StepSize::Variable(self.translation_step).validate()?;
         StepSize::Variable(self.rotation_step).validate()?;
@@ -189,28 +170,25 @@ impl ReinforceConfig {
             ("max_steps", self.max_steps, 1),
             ("max_images", self.max_images, 2),
         ] {
-            if !(least..=MAX_RUN_IMAGES).contains(&v) {
-                return Err(invalid(
-                    name,
-                    v as f64,
-                    "in [1, MAX_RUN_IMAGES] (max_images: from 2)",
-                ));
-            }
+            require(
+                (least..=MAX_RUN_IMAGES).contains(&v),
+                name,
+                v as f64,
+                "in [1, MAX_RUN_IMAGES] (max_images: from 2)",
+            )?;
         }
-        if !(self.lost_penalty.is_finite() && self.lost_penalty >= 0.0) {
-            return Err(invalid(
-                "lost_penalty",
-                self.lost_penalty,
-                "finite and >= 0",
-            ));
-        }
-        if !(self.out_of_range.is_finite() && self.out_of_range >= 1.0) {
-            return Err(invalid(
-                "out_of_range",
-                self.out_of_range,
-                "finite and >= 1",
-            ));
-        }
+        require(
+            self.lost_penalty.is_finite() && self.lost_penalty >= 0.0,
+            "lost_penalty",
+            self.lost_penalty,
+            "finite and >= 0",
+        )?;
+        require(
+            self.out_of_range.is_finite() && self.out_of_range >= 1.0,
+            "out_of_range",
+            self.out_of_range,
+            "finite and >= 1",
+        )?;
         Ok(())
     }
 

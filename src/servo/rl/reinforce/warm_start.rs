@@ -3,6 +3,7 @@
 //! [`ReinforceServo::warm_start`].
 
 use super::*;
+use crate::servo::invalid_config::require;
 
 /// Most offsets of each of [`WarmStartConfig`]'s grids: 16, a grid of
 /// 33 × 33 images and a line of 33.
@@ -46,29 +47,30 @@ impl WarmStartConfig {
     pub fn validate(&self) -> Result<(), ServoError> {
         Self::grid(&self.translations, "translations")?;
         Self::grid(&self.rotations, "rotations")?;
-        if self.sweeps > MAX_WARM_START_SWEEPS {
-            return Err(invalid(
-                "sweeps",
-                self.sweeps as f64,
-                "at most MAX_WARM_START_SWEEPS",
-            ));
-        }
+        require(
+            self.sweeps <= MAX_WARM_START_SWEEPS,
+            "sweeps",
+            self.sweeps as f64,
+            "at most MAX_WARM_START_SWEEPS",
+        )?;
         Ok(())
     }
 
     pub(super) fn grid(offsets: &[f64], name: &'static str) -> Result<Vec<f64>, ServoError> {
-        if offsets.len() > MAX_WARM_START_OFFSETS {
-            return Err(invalid(
-                name,
-                offsets.len() as f64,
-                "at most MAX_WARM_START_OFFSETS offsets",
-            ));
-        }
+        require(
+            offsets.len() <= MAX_WARM_START_OFFSETS,
+            name,
+            offsets.len() as f64,
+            "at most MAX_WARM_START_OFFSETS offsets",
+        )?;
         let mut last = 0.0;
         for &o in offsets {
-            if !(o.is_finite() && o > last) {
-                return Err(invalid(name, o, "finite, > 0 and increasing"));
-            }
+            require(
+                o.is_finite() && o > last,
+                name,
+                o,
+                "finite, > 0 and increasing",
+            )?;
             last = o;
         }
         let mut grid: Vec<f64> = offsets.iter().rev().map(|o| -o).collect();

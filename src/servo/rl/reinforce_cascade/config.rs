@@ -2,6 +2,7 @@
 //! with its checks.
 
 use super::*;
+use crate::servo::invalid_config::require;
 
 /// How the reinforcement-learning cascade codes, steps, learns and stops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -134,14 +135,6 @@ impl Default for ReinforceCascadeConfig {
     }
 }
 
-pub(super) fn invalid(name: &'static str, value: f64, expected: &'static str) -> ServoError {
-    ServoError::InvalidConfig {
-        name,
-        value,
-        expected,
-    }
-}
-
 impl ReinforceCascadeConfig {
     /// Checks every field against its stated range.
     pub fn validate(&self) -> Result<(), ServoError> {
@@ -155,32 +148,30 @@ impl ReinforceCascadeConfig {
             ("height_range", self.height_range),
             ("height_scale", self.height_scale),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(name, v, "finite and > 0"));
-            }
+            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
         }
         for (name, bins) in [
             ("tilt_bins", self.tilt_bins),
             ("height_bins", self.height_bins),
         ] {
-            if !(2..=256).contains(&bins) {
-                return Err(invalid(name, bins as f64, "in [2, 256]"));
-            }
+            require((2..=256).contains(&bins), name, bins as f64, "in [2, 256]")?;
         }
         StepSize::Variable(self.tilt_step).validate()?;
         StepSize::Variable(self.height_step).validate()?;
         self.tilt_table.validate()?;
         self.height_table.validate()?;
-        if !(1..=100).contains(&self.max_passes) {
-            return Err(invalid("max_passes", self.max_passes as f64, "in [1, 100]"));
-        }
-        if self.planning_sweeps > 100_000 {
-            return Err(invalid(
-                "planning_sweeps",
-                self.planning_sweeps as f64,
-                "at most 100000",
-            ));
-        }
+        require(
+            (1..=100).contains(&self.max_passes),
+            "max_passes",
+            self.max_passes as f64,
+            "in [1, 100]",
+        )?;
+        require(
+            self.planning_sweeps <= 100_000,
+            "planning_sweeps",
+            self.planning_sweeps as f64,
+            "at most 100000",
+        )?;
         Ok(())
     }
 

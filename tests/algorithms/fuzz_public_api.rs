@@ -189,6 +189,13 @@ fn pointers(v: &Value, at: String, out: &mut Vec<String>) {
     }
 }
 
+/// `model`'s file ([`Persist::save`]) as JSON, to edit.
+fn saved<T: Persist>(model: &T) -> Value {
+    let mut file = Vec::new();
+    model.save(&mut file).unwrap();
+    serde_json::from_slice(&file).unwrap()
+}
+
 fn mutate(mut doc: Value, edits: &[Edit]) -> String {
     for edit in edits {
         let mut ptrs = Vec::new();
@@ -450,6 +457,11 @@ proptest! {
             }
             prop_assert!(FuzzyController::from_json(&c.to_json().unwrap()).is_ok());
         }
+        // The same edits on the file, envelope and all.
+        let json = mutate(saved(&c), &edits);
+        if let Ok(c) = guarded("FuzzyController::load", || FuzzyController::load(json.as_bytes()))? {
+            prop_assert!(FuzzyController::load(saved(&c).to_string().as_bytes()).is_ok());
+        }
     }
 }
 
@@ -692,11 +704,17 @@ proptest! {
     #[test]
     fn eigenspace_json_loads_only_sound_spaces(edits in edits(), probe in prop::collection::vec(float(), 169)) {
         let (space, _, _) = trained_models();
+        let file = saved(&space);
         let doc: Value = serde_json::from_str(&space.to_json().unwrap()).unwrap();
         let json = mutate(doc, &edits);
         if let Ok(space) = guarded("Eigenspace::from_json", || Eigenspace::from_json(&json))? {
             let probe: Vec<f64> = probe.iter().copied().take(space.dim()).collect();
             guarded("eigenspace use", || check_space(&space, &[probe]))??;
+        }
+        // The same edits on the file, envelope and all.
+        let json = mutate(file, &edits);
+        if let Ok(space) = guarded("Eigenspace::load", || Eigenspace::load(json.as_bytes()))? {
+            prop_assert!(Eigenspace::load(saved(&space).to_string().as_bytes()).is_ok());
         }
     }
 
@@ -727,6 +745,11 @@ proptest! {
             let mut probes = projections;
             probes.push(probe);
             guarded("coding use", || check_coding(&c, &probes))??;
+        }
+        // The same edits on the file, envelope and all.
+        let json = mutate(saved(&coding), &edits);
+        if let Ok(c) = guarded("OrientationCoding::load", || OrientationCoding::load(json.as_bytes()))? {
+            prop_assert!(OrientationCoding::load(saved(&c).to_string().as_bytes()).is_ok());
         }
     }
 

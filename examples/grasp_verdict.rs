@@ -18,7 +18,8 @@
 //!    (force-guarded where a load was felt), re-positioned from the hand
 //!    camera and tried again, up to three attempts, each scored as in 2;
 //! 4. a grasp judged firm is placed at the drop-off (its offset in the
-//!    hand corrected from the hand camera), force-guarded; then the open
+//!    hand corrected from the hand camera, the tool as high above the
+//!    table as when it closed on the part), force-guarded; then the open
 //!    gripper goes back to the drop-off's grasp pose and the hand camera
 //!    compares the part with the view taught there: a part more than
 //!    0.3 mm or 0.3° off is re-grasped where it lies (the tool at the
@@ -405,6 +406,8 @@ struct Placed {
     press: f64,
     sensed: f64,
     overpressed: bool,
+    /// The first placing's descent from the approach height, metres.
+    descent: f64,
     /// Re-grasps after the hand camera saw the part off the drop-off.
     regrasps: usize,
     overview: bool,
@@ -414,12 +417,17 @@ fn place_part(
     t: &Taught,
     c: &mut Cell,
     in_hand: Option<&ViewFeatures>,
+    grasped_at: f64,
     regrasps_allowed: usize,
 ) -> Result<Placed> {
-    let goal = drop_off() * t.spec.grasp;
+    // Where the part is expected to touch the table: the tool as high
+    // above it as when it closed on the part (the arm's own kinematics).
+    let taught = drop_off() * t.spec.grasp;
+    let mut goal = taught;
+    goal.translation.z = grasped_at;
     // The part's offset in the hand, from the hand camera: the tool goes
     // where the taught grasp would have held it, in the plane of the table
-    // (the descent finds the height). Not its turn: the closed hand's
+    // (the height is the grasp's, above). Not its turn: the closed hand's
     // view told it 2–4° wrong (the fingers hide and the image edge clips
     // the silhouette), worse than the turn it would undo.
     let offset = in_hand
@@ -430,8 +438,11 @@ fn place_part(
             s
         })
         .unwrap_or_default();
-    // Carry at the arm's brisk speed to 20 mm above the drop-off, then
-    // place, watched.
+    // Placing at the arm's default motion: a part held still creeps (turns)
+    // with every physics step, and the default settles in fewer steps
+    // after each of the descent's moves than the brisk motion of the test.
+    c.testbed_mut().set_motion(MotionConfig::default())?;
+    // Carry to 20 mm above the drop-off, then place, watched.
     let above = c.testbed().tool_pose().inverse() * goal * Translation3::new(0.0, 0.0, -0.02);
     c.move_tool(&ToolMotion {
         translation: above.translation.vector,
@@ -458,7 +469,9 @@ fn place_part(
     let mut regrasps = 0;
     if report.touched {
         for _ in 0..regrasps_allowed {
-            let Some(m) = off_drop(t, c, &goal)? else {
+            // Looked at and re-grasped at the taught grasp, where the
+            // drop-off's view was taught.
+            let Some(m) = off_drop(t, c, &taught)? else {
                 break;
             };
             // Re-grasp where the part lies, lift 1 mm, carry it by the
@@ -499,7 +512,7 @@ fn place_part(
                     translation: back.translation.vector,
                     rotation: back.rotation.scaled_axis(),
                 },
-                &PlaceConfig::default(),
+                &replace_config(),
             )?;
             press = press.max(w.press);
             sensed = sensed.max(r.press);
@@ -525,9 +538,20 @@ fn place_part(
         press,
         sensed,
         overpressed,
+        descent: report.descent,
         regrasps,
         overview,
     })
+}
+
+/// Placing a re-grasped part: it was grasped on the table 1 mm below,
+/// with no test motions to let it sag, so the steps begin 0.3 mm above
+/// the expected contact (fewer steps, less creep).
+fn replace_config() -> PlaceConfig {
+    PlaceConfig {
+        fine: 0.0003,
+        ..PlaceConfig::default()
+    }
 }
 
 /// Re-grasps after a placing, at most, by default.
@@ -666,6 +690,7 @@ fn main() -> Result<()> {
         let t = &taught[s.part];
         let tester = GraspTester::new(tester_config.clone(), t.hand.clone())?;
         let mut c = set_up(t, &s, renderer)?;
+        let grasped_at = c.testbed().tool_pose().translation.z;
         let check = tester.grasp_and_check(&mut c)?;
         let mass = Truth::part_mass(c.testbed(), 0).unwrap_or(0.0);
         let held = transport(&mut c)?;
@@ -722,15 +747,16 @@ fn main() -> Result<()> {
                 .unwrap_or_default()
         );
         if firm {
-            let p = place_part(t, &mut c, in_hand.as_ref(), regrasps_allowed)?;
+            let p = place_part(t, &mut c, in_hand.as_ref(), grasped_at, regrasps_allowed)?;
             writeln!(
                 log,
-                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N regrasps={} overview={}",
+                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm regrasps={} overview={}",
                 p.touched,
                 p.error * 1e3,
                 p.yaw.to_degrees(),
                 p.press,
                 p.sensed,
+                p.descent * 1e3,
                 p.regrasps,
                 p.overview
             )?;
@@ -831,6 +857,12 @@ fn main() -> Result<()> {
     let regrasped = placings.iter().filter(|p| p.regrasps > 0).count();
     let regrasps: usize = placings.iter().map(|p| p.regrasps).sum();
     let place = PlaceConfig::default();
+    // A descent shorter than the one move: the table was felt after it,
+    // and the descent went back up and stepped the whole way.
+    let early = placings
+        .iter()
+        .filter(|p| p.touched && p.descent < place.approach - place.fine)
+        .count();
     let overview_false = placings
         .iter()
         .filter(|p| p.overview && !(p.error <= 0.001 && p.yaw <= 1f64.to_radians()))
@@ -838,12 +870,16 @@ fn main() -> Result<()> {
     writeln!(md, "## Placing the grasps judged \"held firmly\"\n")?;
     writeln!(
         md,
-        "Carried to the drop-off (its offset in the hand corrected from the hand camera), \
-         descended in {} µm steps until the wrist sensor felt the table take {} N, one step \
-         back, opened (`pick::PlaceConfig` defaults: pressing bounded by `max_press` = {} N); \
-         then the open gripper back at the drop-off's grasp pose, a look with the hand camera \
-         against the view taught there, and where the part lies more than 0.3 mm or 0.3° off, \
-         re-grasped there and placed again (up to {regrasps_allowed} times).\n",
+        "Carried to the drop-off (its offset in the hand corrected from the hand camera, the \
+         tool as high above the table as when it closed on the part), {} mm above it, one \
+         move down to {} mm above, then {} µm steps until the wrist sensor felt the table take \
+         {} N, one step back, opened (`pick::PlaceConfig` defaults: pressing bounded by \
+         `max_press` = {} N); then the open gripper back at the drop-off's grasp pose, a look \
+         with the hand camera against the view taught there, and where the part lies more \
+         than 0.3 mm or 0.3° off, re-grasped there and placed again (up to {regrasps_allowed} \
+         times).\n",
+        place.approach * 1e3,
+        place.fine * 1e3,
         place.step * 1e6,
         place.contact,
         place.max_press
@@ -852,8 +888,9 @@ fn main() -> Result<()> {
         md,
         "Placings: {n}; table felt: {touched}; within 1 mm and 1° of the drop-off: \
          **{within}/{n} = {:.1} %** (worst {:.2} mm, {:.2}°); largest true press into the \
-         table: **{worst_press:.3} N** (largest sensed at the stop {worst_sensed:.3} N; \
-         stops reported beyond `max_press`: {overpressed}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
+         table: **{worst_press:.3} N** (largest sensed, `PlaceReport::press`: {worst_sensed:.3} N; \
+         placings reported beyond `max_press`: {overpressed}; the table felt already after the \
+         one move: {early}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
          re-grasped: {regrasped} placings, {regrasps} re-grasps.\n",
         100.0 * within as f64 / n.max(1) as f64,
         worst_error * 1e3,

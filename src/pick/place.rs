@@ -3,11 +3,22 @@
 //! place the object on the table"), and checking it with the overview
 //! camera.
 //!
-//! [`place()`] carries the part to above its drop-off, descends in small
-//! steps ([`PlaceConfig::step`]) until the wrist sensor feels the table
-//! take [`PlaceConfig::contact`] of the load off the gripper, backs off
-//! that one step (so that the fingers let go of a part the table carries
-//! but nothing presses), opens and withdraws.
+//! [`place()`] carries the part to [`PlaceConfig::approach`] above the
+//! pose where it is expected to touch the table (the caller's `to_drop`:
+//! with the tool as high above the table as it was when it closed on the
+//! part there, no model of the part needed), goes down in one move to
+//! [`PlaceConfig::fine`] above it, then descends in small steps
+//! ([`PlaceConfig::step`]) until the wrist sensor feels the table take
+//! [`PlaceConfig::contact`] of the load off the gripper, backs off that
+//! one step (so that the fingers let go of a part the table carries but
+//! nothing presses), opens and withdraws. The one move keeps the small
+//! steps few: a part held in the fingers creeps (turns) a little with
+//! every physics step it is held, up to some 0.0004° per step in the
+//! simulated cell, so 1,500 steps of 2 µm from 3 mm turned parts by
+//! 1–3.5°. Where the table is felt already after the one move (the part
+//! hung lower in the hand than `fine` allows for), the descent goes back
+//! up and steps down the whole way, and the press of that move is
+//! reported.
 //!
 //! **Pressing is bounded by design**: the force into the table (the load
 //! the table takes off the fingers, the part's weight included) stays
@@ -47,6 +58,14 @@ pub struct PlaceConfig {
     /// Height above the drop-off pose the descent starts from, metres.
     /// Default 0.003.
     pub approach: f64,
+    /// Height above the drop-off pose from which the descent goes in
+    /// [`step`](Self::step)s (from `approach` to here in one move),
+    /// metres; at most `approach`. Default 0.0015: a part judged held
+    /// firmly hung up to 1.1 mm lower in the hand than where it was
+    /// grasped (a heavy slippery cube; the test motions and a brisk
+    /// transport let it sag).
+    #[serde(default = "default_fine")]
+    pub fine: f64,
     /// Descent per step, metres. Default 2e-6 (2 µm: one step into the
     /// table adds `k · step`, 0.16 N for a contact stiffness `k` of
     /// 80 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
@@ -76,6 +95,7 @@ impl Default for PlaceConfig {
     fn default() -> Self {
         Self {
             approach: 0.003,
+            fine: 0.0015,
             step: 2e-6,
             overshoot: 0.003,
             contact: 0.03,
@@ -87,12 +107,19 @@ impl Default for PlaceConfig {
     }
 }
 
+/// [`PlaceConfig::fine`] of a configuration saved without it.
+fn default_fine() -> f64 {
+    PlaceConfig::default().fine
+}
+
 impl PlaceConfig {
     /// A typed error for a value out of range (at most
     /// [`MAX_PLACE_STEPS`] steps, `contact` below `max_press`).
     pub fn validate(&self) -> Result<(), HandError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let ok = pos(self.approach)
+            && pos(self.fine)
+            && self.fine <= self.approach
             && pos(self.step)
             && self.overshoot.is_finite()
             && self.overshoot >= 0.0
@@ -123,16 +150,19 @@ pub struct PlaceReport {
     /// Whether the table was felt (and the part let go); `false` leaves
     /// the part held at the deepest step.
     pub touched: bool,
-    /// Descent from the approach height until touched, metres.
+    /// Descent from the approach height until touched (or to the deepest
+    /// step), metres.
     pub descent: f64,
     /// The load carried before the descent, tool frame.
     pub carried: Wrench,
-    /// The load the table took off the gripper when the descent stopped
-    /// (sensed), newtons.
+    /// The largest load the table took off the gripper (sensed), newtons:
+    /// at the stop, one step back up where the fingers let go, and after
+    /// the one move to [`PlaceConfig::fine`].
     pub press: f64,
-    /// Whether that press exceeded [`PlaceConfig::max_press`]: a contact
-    /// stiffer than the step allows for (the part was still let go, one
-    /// step up).
+    /// Whether [`press`](Self::press) exceeded [`PlaceConfig::max_press`]:
+    /// a contact stiffer than the step allows for (the part was still let
+    /// go, one step up), a part that hung lower than
+    /// [`PlaceConfig::fine`] allows for, or one that slid in the fingers.
     pub overpressed: bool,
 }
 
@@ -170,46 +200,56 @@ where
         Ok(Wrench::mean(&all))
     };
     let carried = read(robot)?;
-    let steps = ((config.approach + config.overshoot) / config.step).ceil() as usize;
-    let mut press = 0.0;
-    for k in 1..=steps {
+    let mut report = PlaceReport {
+        touched: false,
+        descent: 0.0,
+        carried,
+        press: 0.0,
+        overpressed: false,
+    };
+    // One move down to `fine` above the expected contact; where the table
+    // is felt there already, or the arm refuses, back up and step the
+    // whole way.
+    let quick = config.approach - config.fine;
+    if quick > 0.0 && robot.move_tool(&Dof::Tz.motion(quick)).is_ok() {
+        let press = carried.force.z - read(robot)?.force.z;
+        if press < config.contact {
+            report.descent = quick;
+        } else {
+            report.press = press;
+            move_by(robot, &Dof::Tz.motion(-quick))?;
+        }
+    }
+    let steps =
+        ((config.approach + config.overshoot - report.descent) / config.step).ceil() as usize;
+    for _ in 0..steps {
         // An arm that refuses to go lower (the simulated one refuses a
         // finger in the table) ends the descent untouched.
         if robot.move_tool(&Dof::Tz.motion(config.step)).is_err() {
-            return Ok(PlaceReport {
-                touched: false,
-                descent: (k - 1) as f64 * config.step,
-                carried,
-                press,
-                overpressed: false,
-            });
+            break;
         }
+        report.descent += config.step;
         // The part pulls the gripper along +z; the table takes that off.
-        press = carried.force.z - read(robot)?.force.z;
+        let press = carried.force.z - read(robot)?.force.z;
         if press >= config.contact {
             // One step back up: the table keeps the part's weight, the
-            // fingers let go of a part that is not pressed.
+            // fingers let go of a part that is not pressed. Read once
+            // more there: a part that slid down in the fingers onto the
+            // table loads them hardest as it settles, after the stop.
             move_by(robot, &Dof::Tz.motion(-config.step))?;
+            let back = carried.force.z - read(robot)?.force.z;
+            report.press = report.press.max(press).max(back);
             robot
                 .open(config.release)
                 .map_err(|e| HandError::Gripper(boxed(e)))?;
             move_by(robot, &Dof::Tz.motion(-config.withdraw))?;
-            return Ok(PlaceReport {
-                touched: true,
-                descent: k as f64 * config.step,
-                carried,
-                press,
-                overpressed: press > config.max_press,
-            });
+            report.touched = true;
+            report.overpressed = report.press > config.max_press;
+            return Ok(report);
         }
     }
-    Ok(PlaceReport {
-        touched: false,
-        descent: steps as f64 * config.step,
-        carried,
-        press,
-        overpressed: false,
-    })
+    report.overpressed = report.press > config.max_press;
+    Ok(report)
 }
 
 /// The overview camera's check of a placing: the part's silhouette

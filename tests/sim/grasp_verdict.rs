@@ -179,6 +179,7 @@ fn placing_presses_the_table_no_harder_than_max_press() {
     assert!(report.touched && !report.overpressed, "{report:?}");
     assert!(press <= config.max_press, "pressed {press} N: {report:?}");
     assert!(press >= config.contact, "the table was not felt: {press} N");
+    assert!(press <= report.press + SENSED, "{press} N: {report:?}");
     assert!(z.abs() < 5e-4, "the cube is not on the table: {z}");
 
     // Coarser steps press harder, beyond the bound; the report says so
@@ -199,4 +200,35 @@ fn placing_presses_the_table_no_harder_than_max_press() {
         beyond += usize::from(report.overpressed && press > coarse.max_press);
     }
     assert!(beyond > 0, "no coarse step pressed beyond the bound");
+}
+
+/// How far the wrist sensor's press may read below the true one: twice
+/// its noise (3 mN per reading; its offset cancels in a press).
+const SENSED: f64 = 0.006;
+
+/// A steel cube that hangs 2 mm lower than the caller expects: the one
+/// move towards the table presses it hard; the report says so, its press
+/// bounds the true one, and the part is still let go unpressed.
+#[test]
+fn a_part_hanging_lower_than_expected_is_reported_overpressed() {
+    let mut cube = PartSpec::cube(PartColor::Red);
+    cube.density = 7800.0;
+    let mut tb = testbed(&cube, 3);
+    Truth::place_tool(&mut tb, &Isometry3::identity()).unwrap();
+    assert!(Gripper::close(&mut tb).unwrap());
+    tb.move_tool(&Dof::Tz.motion(-0.002)).unwrap();
+    let carried = Truth::wrench(&tb).force.z;
+    let mut p = Pressed {
+        tb: &mut tb,
+        carried,
+        press: 0.0,
+    };
+    let config = PlaceConfig::default();
+    let report = place(&mut p, &Dof::Tz.motion(0.004), &config).unwrap();
+    let press = p.press;
+    assert!(report.touched && report.overpressed, "{report:?}");
+    assert!(press > config.max_press, "{press} N: {report:?}");
+    assert!(press <= report.press + SENSED, "{press} N: {report:?}");
+    let z = Truth::part_pose(&tb, 0).unwrap().translation.z;
+    assert!(z.abs() < 5e-4, "the cube is not on the table: {z}");
 }

@@ -42,7 +42,7 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::pick::hand_view::ViewFeatures;
 use eyeinhand::pick::{
     ForceTorqueSensor, GraspCheck, GraspTestConfig, GraspTester, GraspVerdict, Gripper, HandError,
-    HandView, OverviewCheck, PlaceConfig, Workcell, Wrench, place,
+    HandView, OverviewCheck, PlaceConfig, PlaceReport, Workcell, Wrench, place,
 };
 use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
@@ -408,6 +408,9 @@ struct Placed {
     overpressed: bool,
     /// The first placing's descent from the approach height, metres.
     descent: f64,
+    /// Placings (the first and the re-placings) that felt the table
+    /// already after the one move.
+    early: usize,
     /// Re-grasps after the hand camera saw the part off the drop-off.
     regrasps: usize,
     overview: bool,
@@ -463,6 +466,12 @@ fn place_part(
         },
         &PlaceConfig::default(),
     )?;
+    // A descent shorter than the one move: the table was felt after it,
+    // and the descent went back up and stepped the whole way.
+    let early_in = |r: &PlaceReport, p: &PlaceConfig| {
+        usize::from(r.touched && r.descent < p.approach - p.fine)
+    };
+    let mut early = early_in(&report, &PlaceConfig::default());
     let mut press = w.press.max(0.0);
     let mut sensed = report.press;
     let mut overpressed = report.overpressed;
@@ -516,6 +525,7 @@ fn place_part(
             )?;
             press = press.max(w.press);
             sensed = sensed.max(r.press);
+            early += early_in(&r, &replace_config());
             overpressed |= r.overpressed;
             if !r.touched {
                 break;
@@ -539,17 +549,19 @@ fn place_part(
         sensed,
         overpressed,
         descent: report.descent,
+        early,
         regrasps,
         overview,
     })
 }
 
 /// Placing a re-grasped part: it was grasped on the table 1 mm below,
-/// with no test motions to let it sag, so the steps begin 0.3 mm above
+/// with no test motions to let it sag (it sagged some 0.35 mm as it was
+/// lifted: 0.3 mm pressed up to 2.6 N), so the steps begin 0.8 mm above
 /// the expected contact (fewer steps, less creep).
 fn replace_config() -> PlaceConfig {
     PlaceConfig {
-        fine: 0.0003,
+        fine: 0.0008,
         ..PlaceConfig::default()
     }
 }
@@ -750,13 +762,14 @@ fn main() -> Result<()> {
             let p = place_part(t, &mut c, in_hand.as_ref(), grasped_at, regrasps_allowed)?;
             writeln!(
                 log,
-                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm regrasps={} overview={}",
+                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm early={} regrasps={} overview={}",
                 p.touched,
                 p.error * 1e3,
                 p.yaw.to_degrees(),
                 p.press,
                 p.sensed,
                 p.descent * 1e3,
+                p.early,
                 p.regrasps,
                 p.overview
             )?;
@@ -857,12 +870,7 @@ fn main() -> Result<()> {
     let regrasped = placings.iter().filter(|p| p.regrasps > 0).count();
     let regrasps: usize = placings.iter().map(|p| p.regrasps).sum();
     let place = PlaceConfig::default();
-    // A descent shorter than the one move: the table was felt after it,
-    // and the descent went back up and stepped the whole way.
-    let early = placings
-        .iter()
-        .filter(|p| p.touched && p.descent < place.approach - place.fine)
-        .count();
+    let early: usize = placings.iter().map(|p| p.early).sum();
     let overview_false = placings
         .iter()
         .filter(|p| p.overview && !(p.error <= 0.001 && p.yaw <= 1f64.to_radians()))
@@ -889,8 +897,8 @@ fn main() -> Result<()> {
         "Placings: {n}; table felt: {touched}; within 1 mm and 1° of the drop-off: \
          **{within}/{n} = {:.1} %** (worst {:.2} mm, {:.2}°); largest true press into the \
          table: **{worst_press:.3} N** (largest sensed, `PlaceReport::press`: {worst_sensed:.3} N; \
-         placings reported beyond `max_press`: {overpressed}; the table felt already after the \
-         one move: {early}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
+         placings reported beyond `max_press`: {overpressed}; placings and re-placings that felt \
+         the table already after the one move: {early}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
          re-grasped: {regrasped} placings, {regrasps} re-grasps.\n",
         100.0 * within as f64 / n.max(1) as f64,
         worst_error * 1e3,

@@ -42,7 +42,7 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::pick::hand_view::ViewFeatures;
 use eyeinhand::pick::{
     ForceTorqueSensor, GraspCheck, GraspTestConfig, GraspTester, GraspVerdict, Gripper, HandError,
-    HandView, OverviewCheck, PlaceConfig, PlaceReport, Workcell, Wrench, place,
+    HandView, OverviewCheck, PlaceConfig, Workcell, Wrench, place,
 };
 use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
 use eyeinhand::sim::parts::{PartColor, PartSpec};
@@ -466,12 +466,7 @@ fn place_part(
         },
         &PlaceConfig::default(),
     )?;
-    // A descent shorter than the one move: the table was felt after it,
-    // and the descent went back up and stepped the whole way.
-    let early_in = |r: &PlaceReport, p: &PlaceConfig| {
-        usize::from(r.touched && r.descent < p.approach - p.fine)
-    };
-    let mut early = early_in(&report, &PlaceConfig::default());
+    let mut early = usize::from(report.early);
     let mut press = w.press.max(0.0);
     let mut sensed = report.press;
     let mut overpressed = report.overpressed;
@@ -521,11 +516,11 @@ fn place_part(
                     translation: back.translation.vector,
                     rotation: back.rotation.scaled_axis(),
                 },
-                &replace_config(),
+                &PlaceConfig::default(),
             )?;
             press = press.max(w.press);
             sensed = sensed.max(r.press);
-            early += early_in(&r, &replace_config());
+            early += usize::from(r.early);
             overpressed |= r.overpressed;
             if !r.touched {
                 break;
@@ -553,17 +548,6 @@ fn place_part(
         regrasps,
         overview,
     })
-}
-
-/// Placing a re-grasped part: it was grasped on the table 1 mm below,
-/// with no test motions to let it sag (it sagged some 0.35 mm as it was
-/// lifted: 0.3 mm pressed up to 2.6 N), so the steps begin 0.8 mm above
-/// the expected contact (fewer steps, less creep).
-fn replace_config() -> PlaceConfig {
-    PlaceConfig {
-        fine: 0.0008,
-        ..PlaceConfig::default()
-    }
 }
 
 /// Re-grasps after a placing, at most, by default.

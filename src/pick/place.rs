@@ -164,6 +164,11 @@ pub struct PlaceReport {
     /// go, one step up), a part that hung lower than
     /// [`PlaceConfig::fine`] allows for, or one that slid in the fingers.
     pub overpressed: bool,
+    /// Whether the table was felt already after the one move to
+    /// [`PlaceConfig::fine`] (the descent then went back up and stepped
+    /// the whole way).
+    #[serde(default)]
+    pub early: bool,
 }
 
 /// Carries the held part by `to_drop` (a tool motion, from the arm's own
@@ -206,6 +211,7 @@ where
         carried,
         press: 0.0,
         overpressed: false,
+        early: false,
     };
     // One move down to `fine` above the expected contact; where the table
     // is felt there already, or the arm refuses, back up and step the
@@ -217,6 +223,7 @@ where
             report.descent = quick;
         } else {
             report.press = press;
+            report.early = true;
             move_by(robot, &Dof::Tz.motion(-quick))?;
         }
     }

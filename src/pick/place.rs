@@ -360,6 +360,14 @@ mod tests {
                 step: 1e-7,
                 ..PlaceConfig::default()
             },
+            PlaceConfig {
+                fine: 0.004,
+                ..PlaceConfig::default()
+            },
+            PlaceConfig {
+                fine: 0.0,
+                ..PlaceConfig::default()
+            },
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }

@@ -176,7 +176,10 @@ fn placing_presses_the_table_no_harder_than_max_press() {
     };
     let config = PlaceConfig::default();
     let (report, press, z) = run(&config);
-    assert!(report.touched && !report.overpressed && !report.early, "{report:?}");
+    assert!(
+        report.touched && !report.overpressed && !report.early,
+        "{report:?}"
+    );
     assert!(press <= config.max_press, "pressed {press} N: {report:?}");
     assert!(press >= config.contact, "the table was not felt: {press} N");
     assert!(press <= report.press + SENSED, "{press} N: {report:?}");
@@ -226,7 +229,10 @@ fn a_part_hanging_lower_than_expected_is_reported_overpressed() {
     let config = PlaceConfig::default();
     let report = place(&mut p, &Dof::Tz.motion(0.004), &config).unwrap();
     let press = p.press;
-    assert!(report.touched && report.overpressed && report.early, "{report:?}");
+    assert!(
+        report.touched && report.overpressed && report.early,
+        "{report:?}"
+    );
     assert!(press > config.max_press, "{press} N: {report:?}");
     assert!(press <= report.press + SENSED, "{press} N: {report:?}");
     let z = Truth::part_pose(&tb, 0).unwrap().translation.z;

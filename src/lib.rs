@@ -156,6 +156,8 @@ pub mod learn;
 pub mod persist;
 pub mod pick;
 pub mod planar_cell;
+#[cfg(test)]
+mod proptest_cases;
 pub mod recognize;
 #[cfg(feature = "record")]
 pub mod record;

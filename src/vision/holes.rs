@@ -37,7 +37,7 @@ impl Mask {
     /// ```
     pub fn fill_holes(&self) -> Mask {
         let w = self.width() as usize;
-        let Some((x0, x1, y0, y1)) = bounding_box(self.as_slice(), w) else {
+        let Some(super::bounds::Bounds { x0, x1, y0, y1 }) = self.bounds() else {
             return self.clone();
         };
         let (inner, bw) = (x1 - x0 + 1, x1 - x0 + 3);
@@ -54,24 +54,6 @@ impl Mask {
         }
         filled
     }
-}
-
-/// `(x0, x1, y0, y1)`, inclusive, of the foreground of a `w`-wide mask.
-fn bounding_box(data: &[u8], w: usize) -> Option<(usize, usize, usize, usize)> {
-    let mut bounds = None;
-    for (y, row) in data.chunks_exact(w).enumerate() {
-        let (Some(first), Some(last)) = (
-            row.iter().position(|&v| v != 0),
-            row.iter().rposition(|&v| v != 0),
-        ) else {
-            continue;
-        };
-        bounds = Some(match bounds {
-            None => (first, last, y, y),
-            Some((x0, x1, y0, _)) => (first.min(x0), last.max(x1), y0, y),
-        });
-    }
-    bounds
 }
 
 /// Fills the holes of a `bw`-wide box of 0/1 bytes whose outermost rows and

@@ -55,6 +55,7 @@
 
 pub mod background;
 pub mod balance;
+mod bounds;
 pub mod colorfulness;
 mod components;
 mod error;

@@ -296,9 +296,10 @@ const BAND: usize = 2;
 /// value below 2²⁴.
 #[inline(always)]
 fn round_level(v: f32) -> u8 {
-    let t = v as u32;
+    // Through i32, which the vector units convert and u32 they do not.
+    let t = v as i32;
     let up = v - t as f32 >= 0.5;
-    (t + u32::from(up)).min(255) as u8
+    (t + i32::from(up)).min(255) as u8
 }
 
 /// The coverage of the silhouette `inside` (window-sized, 1 for
@@ -374,6 +375,36 @@ impl Coverage {
             }
             _ => 0.0,
         }
+    }
+
+    /// [`at`](Self::at) of the four pixels a bilinear tap at (x, y)..(x + 1,
+    /// y + 1) reads, row by row: straight from the window where all four
+    /// lie in it (nearly every tap of a crop centred on the part).
+    #[inline]
+    pub(crate) fn taps(&self, x: i64, y: i64) -> [f32; 4] {
+        let inside = |p: i64, origin: usize, len: usize| {
+            usize::try_from(p)
+                .ok()
+                .and_then(|p| p.checked_sub(origin))
+                .filter(|&q| q + 1 < len)
+        };
+        if let (Some(u), Some(v)) = (
+            inside(x, self.x0, self.width),
+            inside(y, self.y0, self.height),
+        ) {
+            let i = v * self.width + u;
+            let (top, bottom) = (
+                &self.values[i..i + 2],
+                &self.values[i + self.width..i + self.width + 2],
+            );
+            return [top[0], top[1], bottom[0], bottom[1]];
+        }
+        [
+            self.at(x, y),
+            self.at(x + 1, y),
+            self.at(x, y + 1),
+            self.at(x + 1, y + 1),
+        ]
     }
 
     /// The sum of the coverage, in pixels.
@@ -511,30 +542,7 @@ struct Window {
 impl Window {
     #[inline(always)]
     fn around(mask: &Mask, w: usize, h: usize) -> Option<Window> {
-        let data = mask.as_slice();
-        let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
-        // ORs over blocks of a row, which vectorise, before the scalar
-        // search within the first and the last block with foreground.
-        const BLOCK: usize = 32;
-        let any = |block: &[u8]| block.iter().fold(0, |a, &v| a | v) != 0;
-        for (y, row) in data.chunks_exact(w).enumerate() {
-            let Some(first) = row.chunks(BLOCK).position(any) else {
-                continue;
-            };
-            // The last block counted from the row's end, as `rchunks` cuts.
-            let last = row.rchunks(BLOCK).position(any).unwrap_or(0);
-            let end = row.len() - last * BLOCK;
-            let (a, b) = (first * BLOCK, end.saturating_sub(BLOCK));
-            if let (Some(a), Some(b)) = (
-                row[a..].iter().position(|&v| v != 0).map(|i| a + i),
-                row[b..end].iter().rposition(|&v| v != 0).map(|i| b + i),
-            ) {
-                (x0, x1, y0, y1) = (x0.min(a), x1.max(b), y0.min(y), y);
-            }
-        }
-        if x0 == usize::MAX {
-            return None;
-        }
+        let super::bounds::Bounds { x0, x1, y0, y1 } = mask.bounds()?;
         let pad = GROW + PROFILE.ceil() as usize + 2;
         let (x0, y0) = (x0.saturating_sub(pad), y0.saturating_sub(pad));
         let (x1, y1) = ((x1 + pad).min(w - 1), (y1 + pad).min(h - 1));
@@ -922,13 +930,9 @@ fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
                 continue;
             }
             let (nx, ny) = (nx / norm, ny / norm);
-            let profile = Profile {
-                levels,
-                win,
-                centre: (x as f64, y as f64),
-                normal: (nx, ny),
-            };
-            let offset = half_crossing(&profile).unwrap_or(0.5);
+            let (cx, cy) = (x as f64, y as f64);
+            let at = |s: f64| levels.linear_at(win, cx + s * nx, cy + s * ny);
+            let offset = half_crossing(at).unwrap_or(0.5);
             // The pixel's own outline lies half a pixel out; a 4-connected
             // outline has |nₓ| + |n_y| pixels per unit of length.
             terms.push((offset - 0.5) / (nx.abs() + ny.abs()));
@@ -937,31 +941,25 @@ fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
     terms.iter().sum::<f64>() + count
 }
 
-/// The linear-light colours across one outline pixel, along its normal.
-struct Profile<'a> {
-    levels: &'a Levels,
-    win: &'a Window,
-    centre: (f64, f64),
-    normal: (f64, f64),
-}
-
-impl Profile<'_> {
-    /// The colour `s` pixels out from the pixel's centre.
-    #[inline(always)]
-    fn at(&self, s: f64) -> [f64; 3] {
-        let ((cx, cy), (nx, ny)) = (self.centre, self.normal);
-        self.levels.linear_at(self.win, cx + s * nx, cy + s * ny)
-    }
-}
+/// The samples along a profile: from −[`PROFILE`] to +[`PROFILE`] every
+/// [`PROFILE_STEP`], `PROFILE_SAMPLES` + 1 of them.
+const PROFILE_SAMPLES: usize = (2.0 * PROFILE / PROFILE_STEP) as usize;
+const _: () = assert!(PROFILE_SAMPLES as f64 * PROFILE_STEP == 2.0 * PROFILE);
 
 /// The offset along a profile of colours (`at(s)`, s from −[`PROFILE`]
 /// inside to +[`PROFILE`] outside) where the MaxDiff of the difference
 /// from the outside colour falls through half its value inside, the crossing
-/// nearest the pixel's outer edge (s = 0.5); `None` for a profile without
-/// contrast or without a crossing.
+/// nearest the pixel's outer edge (s = 0.5; of two as near, the inner);
+/// `None` for a profile without contrast or without a crossing.
+///
+/// The reference scans every step from inside out; this one visits the
+/// steps outwards from s = 0.5 on both sides and stops once a step lies
+/// farther from it than the nearest crossing found (a crossing lies within
+/// its step, whose ends are exact multiples of the step), so a sharp edge
+/// costs a few samples instead of 24. Each sample and each crossing is
+/// computed by the reference's expressions, so the offset is the same.
 #[inline(always)]
-fn half_crossing(profile: &Profile) -> Option<f64> {
-    let at = |s: f64| profile.at(s);
+fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
     let outside = at(PROFILE);
     let distance = |c: [f64; 3]| {
         let d: [f64; 3] = std::array::from_fn(|k| c[k] - outside[k]);
@@ -973,22 +971,54 @@ fn half_crossing(profile: &Profile) -> Option<f64> {
         return None;
     }
     let half = 0.5 * inside;
-    let steps = (2.0 * PROFILE / PROFILE_STEP).round() as u32;
-    let mut best: Option<f64> = None;
-    let mut prev = inside;
-    for k in 1..=steps {
-        let s = -PROFILE + f64::from(k) * PROFILE_STEP;
-        // The last sample is the outside colour itself, at no distance.
-        let v = if k == steps { 0.0 } else { distance(at(s)) };
-        if prev >= half && v < half {
-            let c = s - PROFILE_STEP + (prev - half) / (prev - v) * PROFILE_STEP;
-            if best.is_none_or(|b| (c - 0.5).abs() < (b - 0.5).abs()) {
-                best = Some(c);
+    let steps = PROFILE_SAMPLES;
+    let position = |k: usize| -PROFILE + k as f64 * PROFILE_STEP;
+    let mut samples = [None; PROFILE_SAMPLES + 1];
+    samples[0] = Some(inside);
+    // The last sample is the outside colour itself, at no distance.
+    samples[steps] = Some(0.0);
+    let mut sample = |k: usize| *samples[k].get_or_insert_with(|| distance(at(position(k))));
+    // The crossing within step k (from sample k − 1 to k), if any.
+    let mut crossing = |k: usize| {
+        let (prev, v) = (sample(k - 1), sample(k));
+        (prev >= half && v < half).then(|| {
+            let s = position(k);
+            s - PROFILE_STEP + (prev - half) / (prev - v) * PROFILE_STEP
+        })
+    };
+    // Steps 1..=m end at or before s = 0.5, steps m + 1.. after it.
+    let m = ((0.5 + PROFILE) / PROFILE_STEP).floor() as usize;
+    let (mut left, mut right) = (m, m + 1);
+    // The nearest crossing so far: its distance from s = 0.5, its step and
+    // offset.
+    let mut best: Option<(f64, usize, f64)> = None;
+    let nearer = |best: Option<(f64, usize, f64)>, d: f64, k: usize| {
+        best.is_none_or(|(bd, bk, _)| d < bd || (d == bd && k < bk))
+    };
+    loop {
+        let near_left = (left >= 1).then(|| (0.5 - position(left)).max(0.0));
+        let near_right = (right <= steps).then(|| (position(right - 1) - 0.5).max(0.0));
+        let open = |near: Option<f64>| near.is_some_and(|n| best.is_none_or(|(bd, ..)| n <= bd));
+        let (go_left, go_right) = (open(near_left), open(near_right));
+        if !go_left && !go_right {
+            break;
+        }
+        for (go, k) in [(go_left, left), (go_right, right)] {
+            if let Some(c) = go.then(|| crossing(k)).flatten() {
+                let d = (c - 0.5).abs();
+                if nearer(best, d, k) {
+                    best = Some((d, k, c));
+                }
             }
         }
-        prev = v;
+        if go_left {
+            left -= 1;
+        }
+        if go_right {
+            right += 1;
+        }
     }
-    best
+    best.map(|(_, _, c)| c)
 }
 
 #[cfg(test)]
@@ -1141,11 +1171,7 @@ mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig {
-            cases: 96,
-            failure_persistence: None,
-            ..proptest::prelude::ProptestConfig::default()
-        })]
+        #![proptest_config(crate::proptest_cases::cases(96))]
 
         /// The fast reading gives the reference's area and coverage bit for
         /// bit, on every route, for the front end's own silhouette and for
@@ -1212,6 +1238,137 @@ mod tests {
                     centroid,
                     "{:?}", route
                 );
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(crate::proptest_cases::cases(512))]
+
+        /// The search outwards from s = 0.5 finds the reference scan's
+        /// crossing bit for bit, on profiles of few levels: many crossings,
+        /// crossings on the steps' ends, ties at equal distances either
+        /// side, flat stretches and none at all.
+        #[test]
+        fn the_outward_search_finds_the_scan_s_crossing(
+            levels in proptest::collection::vec(proptest::collection::vec(0u8..5, 3), PROFILE_SAMPLES + 1),
+            scale in proptest::prop_oneof![proptest::strategy::Just(1.0f64), 0.1f64..100.0],
+        ) {
+            let at = |s: f64| {
+                let k = ((s + PROFILE) / PROFILE_STEP).round() as usize;
+                let c = &levels[k.min(PROFILE_SAMPLES)];
+                [0, 1, 2].map(|i| f64::from(c[i]) * scale)
+            };
+            let fast = half_crossing(at).map(f64::to_bits);
+            proptest::prop_assert_eq!(fast, reference::half_crossing(at).map(f64::to_bits));
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(crate::proptest_cases::cases(512))]
+
+        /// A bilinear tap's four values as four reads, on windows down to
+        /// 1 × 1 and empty, at points inside, on and beyond their edges.
+        #[test]
+        fn taps_read_as_four_pixels(
+            origin in (0usize..4, 0usize..4),
+            size in (0usize..5, 0usize..5),
+            values in proptest::collection::vec(0.0f32..=1.0, 25),
+            point in (-3i64..10, -3i64..10),
+        ) {
+            let (width, height) = size;
+            let coverage = Coverage {
+                x0: origin.0,
+                y0: origin.1,
+                width,
+                height,
+                values: values[..width * height].to_vec(),
+            };
+            let (x, y) = point;
+            let naive = [coverage.at(x, y), coverage.at(x + 1, y), coverage.at(x, y + 1), coverage.at(x + 1, y + 1)];
+            proptest::prop_assert_eq!(coverage.taps(x, y).map(f32::to_bits), naive.map(f32::to_bits));
+        }
+    }
+
+    #[test]
+    fn the_outward_search_on_ties_and_ends() {
+        // Sample k sits at s = −6 + k/2; s = 0.5 is sample 13.
+        let profile = |values: [f64; PROFILE_SAMPLES + 1]| {
+            move |s: f64| {
+                [
+                    values[((s + PROFILE) / PROFILE_STEP).round() as usize],
+                    0.0,
+                    0.0,
+                ]
+            }
+        };
+        let mut cases = Vec::new();
+        // Two crossings as near, at s = 0 and at s = 1, each on a step's
+        // end (down to half, then below; up to half, then below).
+        let mut tie = [0.0; PROFILE_SAMPLES + 1];
+        tie[..12].fill(10.0);
+        (tie[12], tie[14]) = (5.0, 5.0);
+        cases.push(tie);
+        // One crossing only, at the far inner end, and one at the outer end.
+        let mut inner = [0.0; PROFILE_SAMPLES + 1];
+        inner[0] = 10.0;
+        cases.push(inner);
+        let mut outer = [10.0; PROFILE_SAMPLES + 1];
+        outer[PROFILE_SAMPLES] = 0.0;
+        cases.push(outer);
+        // No contrast, and a flat profile at half the contrast.
+        cases.push([0.0; PROFILE_SAMPLES + 1]);
+        let mut flat = [5.0; PROFILE_SAMPLES + 1];
+        flat[0] = 10.0;
+        cases.push(flat);
+        for values in cases {
+            let fast = half_crossing(profile(values)).map(f64::to_bits);
+            let naive = reference::half_crossing(profile(values)).map(f64::to_bits);
+            assert_eq!(fast, naive, "{values:?}");
+        }
+        assert_eq!(half_crossing(profile(tie)), Some(0.0));
+    }
+
+    #[test]
+    fn degenerate_windows_read_as_the_reference() {
+        // Images 1 px wide or high and tiny ones, with silhouettes empty,
+        // of one pixel, and all set, at the default and a wide radius.
+        let sizes = [
+            (1, 1),
+            (1, 9),
+            (9, 1),
+            (2, 2),
+            (3, 1),
+            (1, 3),
+            (40, 1),
+            (1, 40),
+        ];
+        for (w, h) in sizes {
+            let image = RgbImage::from_fn(w, h, |x, y| {
+                Rgb([(40 + 17 * x) as u8, (200 + 11 * y) as u8, 90])
+            });
+            let all = Mask::from_fn(w, h, |_, _| true).unwrap();
+            let one = Mask::from_fn(w, h, |x, y| (x, y) == (w / 2, h / 2)).unwrap();
+            for mask in [Mask::new(w, h).unwrap(), one, all] {
+                for radius in [1, 6] {
+                    let threshold = Threshold::Otsu { min: 30 };
+                    let (area, coverage) =
+                        reference::area_and_coverage(&image, &mask, radius, &threshold).unwrap();
+                    for route in routes() {
+                        let (outline, fast) =
+                            read(route, &image, &mask, radius, Want::Both(threshold)).unwrap();
+                        let fast = fast.unwrap_or_else(Coverage::empty);
+                        let fast_area = outline.map_or(0.0, |(a, _)| a);
+                        assert_eq!(fast.values.len(), coverage.values.len(), "{w}×{h}");
+                        if radius == 1 {
+                            assert_eq!(fast_area.to_bits(), area.to_bits(), "{w}×{h} {route:?}");
+                            assert_eq!(fast, coverage, "{w}×{h} {route:?}");
+                        } else {
+                            // Running sums round otherwise than the taps.
+                            assert!((fast_area - area).abs() <= 1e-4 * area.max(1.0), "{w}×{h}");
+                        }
+                    }
+                }
             }
         }
     }

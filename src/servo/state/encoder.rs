@@ -15,24 +15,37 @@ impl CropGrid {
     /// The crop of `silhouette` centred on `centre`, bilinear, its spacing
     /// scaled by `scale`.
     fn sample(&self, silhouette: &Read<'_>, centre: Point2<f64>, scale: f64) -> Vec<f64> {
-        let at = |x: i64, y: i64| silhouette.at(x, y);
         let n = self.size as usize;
         let half = (n as f64 - 1.0) / 2.0;
         let step = self.spacing * scale;
         let mut out = Vec::with_capacity(n * n);
         for v in 0..n {
             let y = centre.y + (v as f64 - half) * step;
-            let (y0, fy) = (y.floor(), y - y.floor());
+            let (y0, fy) = (floor(y), y - floor(y));
             for u in 0..n {
                 let x = centre.x + (u as f64 - half) * step;
-                let (x0, fx) = (x.floor(), x - x.floor());
-                let (xi, yi) = (x0 as i64, y0 as i64);
-                let top = at(xi, yi) * (1.0 - fx) + at(xi + 1, yi) * fx;
-                let bottom = at(xi, yi + 1) * (1.0 - fx) + at(xi + 1, yi + 1) * fx;
+                let (x0, fx) = (floor(x), x - floor(x));
+                let [a, b, c, d] = silhouette.taps(x0 as i64, y0 as i64);
+                let top = a * (1.0 - fx) + b * fx;
+                let bottom = c * (1.0 - fx) + d * fx;
                 out.push(top * (1.0 - fy) + bottom * fy);
             }
         }
         out
+    }
+}
+
+/// `v.floor()` without the call into the maths library that the baseline
+/// target makes of it (it has no rounding instruction): the crop takes two
+/// a sample. For |v| < 2⁵² the truncation is exact; a −0 comes back as +0,
+/// which weights the crop's bilinear taps alike.
+#[inline(always)]
+fn floor(v: f64) -> f64 {
+    if v.abs() < 4_503_599_627_370_496.0 {
+        let t = v as i64 as f64;
+        if t > v { t - 1.0 } else { t }
+    } else {
+        v.floor()
     }
 }
 
@@ -225,11 +238,22 @@ fn read_view<'m>(
 }
 
 impl Read<'_> {
-    /// The value the crop reads at pixel (x, y): 0 outside the image.
-    fn at(&self, x: i64, y: i64) -> f64 {
+    /// The values the crop's bilinear tap at (x, y)..(x + 1, y + 1) reads,
+    /// row by row.
+    fn taps(&self, x: i64, y: i64) -> [f64; 4] {
         if let Some(c) = &self.coverage {
-            return f64::from(c.at(x, y));
+            return c.taps(x, y).map(f64::from);
         }
+        [
+            self.at(x, y),
+            self.at(x + 1, y),
+            self.at(x, y + 1),
+            self.at(x + 1, y + 1),
+        ]
+    }
+
+    /// The thresholded silhouette at pixel (x, y): 0 outside the image.
+    fn at(&self, x: i64, y: i64) -> f64 {
         let (w, h) = (i64::from(self.mask.width()), i64::from(self.mask.height()));
         if x < 0 || y < 0 || x >= w || y >= h {
             0.0

@@ -323,7 +323,7 @@ fn outline_area(grown: &[u8], win: &Window, levels: &Levels) -> f64 {
 /// from the outside colour falls through half its value inside, the crossing
 /// nearest the pixel's outer edge (s = 0.5); `None` for a profile without
 /// contrast or without a crossing.
-fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
+pub(super) fn half_crossing(at: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
     let outside = at(PROFILE);
     let distance = |c: [f64; 3]| {
         let d: [f64; 3] = std::array::from_fn(|k| c[k] - outside[k]);

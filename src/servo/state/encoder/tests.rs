@@ -170,3 +170,40 @@ fn the_sub_pixel_outline_reads_the_image_and_says_so_without_it() {
         Err(ServoError::ImageNeeded)
     ));
 }
+
+proptest::proptest! {
+    #![proptest_config(crate::proptest_cases::cases(1024))]
+
+    /// The crop's floor is the library's, apart from the sign of a zero.
+    #[test]
+    fn the_crop_s_floor_is_floor(v in proptest::num::f64::ANY) {
+        let (fast, naive) = (floor(v), v.floor());
+        proptest::prop_assert!(fast == naive || fast.is_nan() && naive.is_nan(), "{v}: {fast} {naive}");
+    }
+}
+
+#[test]
+fn the_crop_s_floor_at_integers_halves_and_beyond_the_fraction_bits() {
+    for v in [
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        1.0,
+        -1.0,
+        -1.5,
+        2.0f64.powi(52),
+        -(2.0f64.powi(52)) - 0.5,
+        4_503_599_627_370_495.5,
+        -4_503_599_627_370_495.5,
+        1e300,
+        -1e300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MIN_POSITIVE,
+        -f64::MIN_POSITIVE,
+    ] {
+        assert_eq!(floor(v), v.floor(), "{v}");
+    }
+    assert!(floor(f64::NAN).is_nan());
+}

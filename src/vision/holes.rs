@@ -13,6 +13,7 @@
 //! that is a few thousand pixels, not the whole frame.
 
 use super::Mask;
+use std::borrow::Cow;
 
 /// Marks background that the flood from the rim reached.
 const OUTSIDE: u8 = 2;
@@ -36,9 +37,17 @@ impl Mask {
     /// # Ok::<(), eyeinhand::vision::VisionError>(())
     /// ```
     pub fn fill_holes(&self) -> Mask {
+        self.with_holes_filled().into_owned()
+    }
+
+    /// [`fill_holes`](Self::fill_holes), borrowing this mask where it has
+    /// no hole: the state encoder fills every frame's silhouette, and a
+    /// copy of the whole image for a part without holes was most of what
+    /// the filling cost.
+    pub(crate) fn with_holes_filled(&self) -> Cow<'_, Mask> {
         let w = self.width() as usize;
         let Some(super::bounds::Bounds { x0, x1, y0, y1 }) = self.bounds() else {
-            return self.clone();
+            return Cow::Borrowed(self);
         };
         let (inner, bw) = (x1 - x0 + 1, x1 - x0 + 3);
         let mut boxed = vec![0; bw * (y1 - y0 + 3)];
@@ -46,13 +55,18 @@ impl Mask {
             let at = (y - y0 + 1) * bw + 1;
             boxed[at..at + inner].copy_from_slice(&self.as_slice()[y * w + x0..][..inner]);
         }
+        let ones = |b: &[u8]| b.iter().map(|&v| usize::from(v)).sum::<usize>();
+        let before = ones(&boxed);
         fill_padded(&mut boxed, bw);
+        if ones(&boxed) == before {
+            return Cow::Borrowed(self);
+        }
         let mut filled = self.clone();
         for y in y0..=y1 {
             let at = (y - y0 + 1) * bw + 1;
             filled.as_mut_slice()[y * w + x0..][..inner].copy_from_slice(&boxed[at..at + inner]);
         }
-        filled
+        Cow::Owned(filled)
     }
 }
 
@@ -132,7 +146,9 @@ mod tests {
         ) {
             let mask = Mask::from_fn(w, h, |x, y| bits[(y * 24 + x) as usize] < density)
                 .expect("size");
-            prop_assert_eq!(mask.fill_holes(), naive(&mask));
+            let filled = mask.with_holes_filled();
+            prop_assert_eq!(matches!(filled, Cow::Borrowed(_)), naive(&mask) == mask);
+            prop_assert_eq!(filled.into_owned(), naive(&mask));
         }
     }
 

@@ -282,6 +282,7 @@ fn read_window(
     let coverage = want
         .threshold()
         .map(|t| coverage(&inside, &win, &levels, &t));
+    levels.spare();
     (area, coverage)
 }
 
@@ -568,6 +569,22 @@ struct Levels {
     linear: Vec<[f32; 3]>,
 }
 
+/// Window pixels up to which a thread keeps its last reading's level
+/// planes for the next (16 bytes a pixel: 16 MiB at most).
+const SPARE_UP_TO: usize = 1 << 20;
+
+thread_local! {
+    /// The level planes of this thread's last reading, reused by the next:
+    /// allocated and freed anew on every frame, they were the largest
+    /// blocks of the encoding, and glibc's allocator gave their pages back
+    /// to the system and faulted them in again each time (at 640 × 480 the
+    /// cube's encoding spent as long in those page faults as in its work).
+    static SPARE_PLANES: std::cell::Cell<Option<Planes>> = const { std::cell::Cell::new(None) };
+}
+
+/// [`Levels`]' planes: the sRGB MaxDiff and the linear-light colour.
+type Planes = (Vec<f32>, Vec<[f32; 3]>);
+
 /// Linear light of each 8-bit sRGB value, scaled to [0, 255].
 fn linear_table() -> &'static [f32; 256] {
     static TABLE: OnceLock<[f32; 256]> = OnceLock::new();
@@ -637,8 +654,11 @@ impl Levels {
         }
         let count = (side * side) as f32;
         let n = win.w * win.h;
-        let mut srgb = Vec::with_capacity(n);
-        let mut out = Vec::with_capacity(if linear { n } else { 0 });
+        let (mut srgb, mut out) = SPARE_PLANES.take().unwrap_or_default();
+        srgb.clear();
+        srgb.reserve(n);
+        out.clear();
+        out.reserve(if linear { n } else { 0 });
         let mut sums = [
             vec![0.0f32; win.w],
             vec![0.0f32; win.w],
@@ -748,6 +768,15 @@ impl Levels {
             Vec::new()
         };
         Levels { srgb, linear }
+    }
+
+    /// Keeps the planes for this thread's next reading, unless they are
+    /// larger than [`SPARE_UP_TO`] pixels.
+    #[inline(always)]
+    fn spare(self) {
+        if self.srgb.capacity().max(self.linear.capacity()) <= SPARE_UP_TO {
+            SPARE_PLANES.set(Some((self.srgb, self.linear)));
+        }
     }
 
     /// Bilinear linear-light colour at window coordinates, clamped to the

@@ -367,7 +367,7 @@ impl StateEncoder {
     /// The silhouette as coded: holes filled where the encoder fills them.
     fn prepared<'m>(&self, mask: &'m Mask) -> Cow<'m, Mask> {
         if self.fill_holes {
-            Cow::Owned(mask.fill_holes())
+            mask.with_holes_filled()
         } else {
             Cow::Borrowed(mask)
         }
@@ -437,7 +437,7 @@ impl StateEncoder {
         let front_config = *front_end.config();
         fn prepared<'m>(mask: &'m Mask, config: &EncoderConfig) -> Cow<'m, Mask> {
             if config.fill_holes {
-                Cow::Owned(mask.fill_holes())
+                mask.with_holes_filled()
             } else {
                 Cow::Borrowed(mask)
             }

@@ -12,15 +12,9 @@
 //! distance Z), whatever the outline's bias, because the bias moves both
 //! views' outlines alike and the shift is a difference of centres. So at
 //! teaching, at the goal, [`ParallaxTeacher`] measures the shift
-//! m<sub>0</sub> between the views at ±p along the tool's y (the sub-pixel
-//! [`Coverage`](crate::vision::Coverage) centres of each view's own
-//! silhouette, cut at the fixed
-//! [`LOW_THRESHOLD`](crate::vision::subpixel_area::LOW_THRESHOLD) rather
-//! than the servo's Otsu threshold, projected on the shift's direction).
-//! The centres must see the same part in both views: a dark flank or a
-//! stained rim near the servo's threshold is in one view and not the
-//! other, and moves the shift by tenths of a pixel; at the low cut it is
-//! in both. The shift scales with the image
+//! m<sub>0</sub> between the views at ±p along the tool's y (the
+//! silhouette's sub-pixel [`Coverage`](crate::vision::Coverage) centres,
+//! projected on the shift's direction). The shift scales with the image
 //! as the height changes, so its change per metre of height is
 //! k = m<sub>0</sub> · ds/dh, where ds/dh is the state's scale change
 //! s = √(A / A<sub>goal</sub>) − 1 per metre of height, fitted over the
@@ -107,10 +101,7 @@
 
 use super::engine::{Guard, GuardInput};
 use super::{Outcome, ServoError, State, StateEncoder, ToolMotion};
-use crate::vision::subpixel_area::LOW_THRESHOLD;
-use crate::vision::{
-    Mask, Preprocessor, PreprocessorConfig, Threshold, WhiteBalance, subpixel_coverage,
-};
+use crate::vision::{Mask, Threshold, WhiteBalance, subpixel_coverage};
 use image::RgbImage;
 use nalgebra::{DMatrix, DVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -202,13 +193,6 @@ struct ParallaxData {
     shift: f64,
     /// The shift's change per metre of height offset (tool z), pixels.
     per_height: f64,
-    /// The front end that cuts each probe view at
-    /// [`LOW_THRESHOLD`](crate::vision::subpixel_area::LOW_THRESHOLD) for
-    /// the centre, the servo's own with its threshold replaced; `None` in
-    /// checks saved before it, which read the servo's silhouette at its
-    /// own threshold.
-    #[serde(default)]
-    low_cut: Option<PreprocessorConfig>,
 }
 
 impl TryFrom<ParallaxData> for ParallaxCheck {
@@ -221,9 +205,6 @@ impl TryFrom<ParallaxData> for ParallaxCheck {
                 value: f64::from(data.radius),
                 expected: "at most vision::MAX_MEAN_RADIUS",
             });
-        }
-        if let Some(front) = data.low_cut {
-            Preprocessor::new(front)?;
         }
         let norm = Vector2::from(data.direction).norm();
         // A shift of under a pixel, or a change of it with height under a
@@ -257,33 +238,17 @@ fn pair(probe: f64) -> [ToolMotion; 2] {
     })
 }
 
-/// The front end a check cuts its probe views with: the servo's `front`
-/// at [`LOW_THRESHOLD`], without hysteresis. A fixed cut that low keeps a
-/// part's dark flanks and stained rim inside the silhouette whatever the
-/// light and the stains, where the servo's Otsu threshold lets them come
-/// and go between the two views (`docs/results/honesty.md`).
-fn low_cut(front: &PreprocessorConfig) -> PreprocessorConfig {
-    PreprocessorConfig {
-        threshold: Threshold::Fixed(LOW_THRESHOLD),
-        hysteresis: false,
-        ..*front
-    }
-}
-
 /// How a view's part centre is read.
 #[derive(Debug, Clone, Copy)]
 struct Reader<'a> {
     radius: u32,
     threshold: &'a Threshold,
     balance: Option<&'a WhiteBalance>,
-    /// Where set, the view's own silhouette at this front end's threshold
-    /// replaces the servo's.
-    low_cut: Option<&'a PreprocessorConfig>,
 }
 
 impl Reader<'_> {
-    /// The sub-pixel centre of the part in `image` (the servo's
-    /// `silhouette` of it, or the low cut's); `None` without a part.
+    /// The sub-pixel centre of `silhouette` in `image`; `None` without a
+    /// part.
     fn centre(
         &self,
         image: &RgbImage,
@@ -291,13 +256,7 @@ impl Reader<'_> {
     ) -> Result<Option<Vector2<f64>>, ServoError> {
         let balanced = self.balance.and_then(|b| b.apply(image));
         let image = balanced.as_ref().unwrap_or(image);
-        let coverage = match self.low_cut {
-            Some(front) => {
-                let own = Preprocessor::new(*front)?.silhouette(image)?;
-                subpixel_coverage(image, &own, self.radius, &front.threshold)?
-            }
-            None => subpixel_coverage(image, silhouette, self.radius, self.threshold)?,
-        };
+        let coverage = subpixel_coverage(image, silhouette, self.radius, self.threshold)?;
         Ok(coverage.centroid().map(|c| c.coords))
     }
 }
@@ -321,7 +280,6 @@ impl ParallaxCheck {
             radius: d.radius,
             threshold: &d.threshold,
             balance: d.balance.as_ref(),
-            low_cut: d.low_cut.as_ref(),
         };
         let (Some(a), Some(b)) = (
             reader.centre(plus.0, plus.1)?,
@@ -415,12 +373,10 @@ impl<'e> ParallaxTeacher<'e> {
             return Err(ServoError::OutOfView);
         }
         let front = self.encoder.front_end().config();
-        let cut = low_cut(front);
         let reader = Reader {
             radius: front.radius,
             threshold: &front.threshold,
             balance: self.encoder.balance(),
-            low_cut: Some(&cut),
         };
         let centre = reader
             .centre(image, &silhouette)?
@@ -474,7 +430,6 @@ impl<'e> ParallaxTeacher<'e> {
             direction: [direction.x, direction.y],
             shift: norm,
             per_height: norm * k,
-            low_cut: Some(low_cut(front)),
         })
     }
 }
@@ -639,15 +594,6 @@ mod tests {
             let read = serde_json::from_value::<ParallaxCheck>(corrupt);
             assert!(read.is_err(), "{field}");
         }
-        let mut corrupt = value.clone();
-        corrupt["low_cut"]["radius"] = serde_json::json!(1000);
-        assert!(serde_json::from_value::<ParallaxCheck>(corrupt).is_err());
-        // A check saved before the low cut reads the servo's silhouette.
-        let mut before = value.clone();
-        before.as_object_mut().unwrap().remove("low_cut");
-        let before: ParallaxCheck = serde_json::from_value(before).unwrap();
-        assert_eq!(before.data.low_cut, None);
-        assert!(guard.data.low_cut.is_some());
         // A teacher takes two probe views, no more, and finishes on two
         // with enough teaching views only.
         let mut cell = PlanarCell::new(PlanarCellConfig::default()).unwrap();

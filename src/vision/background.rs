@@ -18,9 +18,7 @@
 //! mixtures with the paper are inks under a white "sheen"). The bound on a
 //! is the highlight's k ≥ 0: without it every colour of the table's hue,
 //! an orange part on a beige table, would score 0. With the one
-//! chromaticity (1, 1, 1) the score is eq. 1 exactly. The sub-pixel outline
-//! ([`subpixel_area`](mod@super::subpixel_area)) already measures
-//! MaxDiff(c − c_out) against the local background, so it needs no change.
+//! chromaticity (1, 1, 1) the score is eq. 1 exactly.
 //!
 //! **Why a handful of chromaticities**, not a per-pixel model or a texture
 //! model: the camera rides on the hand, so the table moves through the image
@@ -38,7 +36,13 @@
 //! c − a·β_j for its nearest chromaticity and best a, which puts the table
 //! on the grey axis and keeps the score as the new pixel's MaxDiff; the
 //! mean filter, threshold (fixed or Otsu's), cleanup and selection then
-//! run as on the grey table.
+//! run as on the grey table. The state encoder's sub-pixel outline
+//! ([`subpixel_area`](mod@super::subpixel_area)) reads the same moved
+//! image: it grows the silhouette into every neighbour colourful by
+//! eq. 1 and reads the eigenspace crop's coverage by it, so on the raw
+//! image of a colourful table it would take the table for part. The
+//! transform runs on blocks of pixels, one per vector lane, bit for bit
+//! the per-pixel reference (property-tested).
 //!
 //! [`Background::Learn`], the default, behaves as the grey table until
 //! teaching learns the table ([`Preprocessor::learn_table`](super::Preprocessor::learn_table)):
@@ -103,6 +107,12 @@ const MIN_BRIGHTNESS: u32 = 24;
 /// The least share of the table's samples a chromaticity must explain to
 /// be kept: fewer are a part's sliver or a highlight, not the table.
 const MIN_SHARE: f64 = 0.03;
+
+/// A chromaticity's channel below this is taken as 0 (see [`TableColours::new`]).
+const MIN_CHANNEL: f32 = 1e-6;
+
+/// Pixels per block of the fast path: four AVX2 vectors of `f32` lanes.
+const BLOCK: usize = 32;
 
 /// At most this many samples go into the clustering.
 const MAX_SAMPLES: usize = 8192;
@@ -179,7 +189,12 @@ impl TableColours {
                     "finite, non-negative channels with a positive mean",
                 ));
             }
-            out[j] = c.map(|v| v / mean);
+            // A channel this small bounds the highlight by nothing the
+            // pixels' bytes can resolve; as 0 its reciprocal stays finite.
+            out[j] = c.map(|v| {
+                let b = v / mean;
+                if b < MIN_CHANNEL { 0.0 } else { b }
+            });
         }
         Ok(Self {
             chroma: out,
@@ -193,54 +208,180 @@ impl TableColours {
     }
 
     /// The pixel moved onto the grey axis by its nearest chromaticity: c −
-    /// a·β_j with the best `a` of [`score`], whose MaxDiff is the score.
+    /// a·β_j with the best `a` of [`score`], whose MaxDiff is the score. The
+    /// naive reference of [`neutralise_bytes`](Self::neutralise_bytes).
     #[inline(always)]
-    fn neutral(&self, p: [u8; 3]) -> [u8; 3] {
+    fn neutral(&self, hoisted: &[Hoisted<f32>], p: [u8; 3]) -> [u8; 3] {
         let c = p.map(f32::from);
         let mut best = (f32::INFINITY, 0.0f32, 0usize);
-        for (j, beta) in self.chroma().iter().enumerate() {
-            let (score, a) = score(c, beta);
+        for (j, h) in hoisted.iter().enumerate() {
+            let (score, a) = score(c, h);
             if score < best.0 {
                 best = (score, a, j);
             }
         }
-        let beta = &self.chroma[best.2];
+        let beta = &hoisted[best.2].beta;
         [0, 1, 2].map(|k| (c[k] - best.1 * beta[k]).round().clamp(0.0, 255.0) as u8)
+    }
+
+    /// The constants of [`score`] for each chromaticity.
+    fn hoisted(&self) -> Vec<Hoisted<f32>> {
+        self.chroma().iter().map(Hoisted::new).collect()
+    }
+
+    /// Every pixel of `bytes` (interleaved RGB; a trailing partial pixel is
+    /// left as it is) moved as [`neutral`](Self::neutral) moves it, bit for
+    /// bit: the same arithmetic on [`BLOCK`] pixels at a time, one per
+    /// lane, which the compiler vectorises (with AVX2 where the CPU has
+    /// it); the pixels after the last whole block go one by one.
+    fn neutralise_bytes(&self, bytes: &mut [u8]) {
+        let hoisted = self.hoisted();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked on the line above.
+            unsafe { neutralise_avx2(&hoisted, bytes) };
+            return self.neutralise_tail(&hoisted, bytes);
+        }
+        neutralise_blocks(&hoisted, bytes);
+        self.neutralise_tail(&hoisted, bytes);
+    }
+
+    /// The pixels after the last whole block, one by one.
+    fn neutralise_tail(&self, hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
+        let whole = bytes.len() / (3 * BLOCK) * (3 * BLOCK);
+        for p in bytes[whole..].chunks_exact_mut(3) {
+            let q = self.neutral(hoisted, [p[0], p[1], p[2]]);
+            p.copy_from_slice(&q);
+        }
     }
 }
 
-/// The score of colour `c` against chromaticity `beta` and the amount `a`
-/// of the table's colour that attains it: the least MaxDiff(c − a·β) over
-/// a in [0, min_k c_k/β_k], the dichromatic model's diffuse table colour
-/// a·β under a white highlight or sheen c − a·β ≥ 0 (see the [module
-/// docs](self)). MaxDiff(c − a·β) is convex in a and piecewise linear,
-/// its kinks where two channels cross, so its least value on the interval
-/// is at a crossing or an end.
+/// [`neutralise_blocks`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn neutralise_avx2(hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
+    neutralise_blocks(hoisted, bytes);
+}
+
+/// The whole blocks of [`BLOCK`] pixels of `bytes` moved onto the grey axis:
+/// [`TableColours::neutral`]'s arithmetic, one pixel per lane, in the same
+/// order (no contraction, the same selections), so bit for bit its result.
 #[inline(always)]
-fn score<T: Real>(c: [T; 3], beta: &[T; 3]) -> (T, T) {
-    let mut top = T::INFINITY;
-    for (&c, &b) in c.iter().zip(beta) {
-        if b > T::ZERO {
-            top = top.min(c / b);
-        }
-    }
-    if !top.is_finite() {
-        top = T::ZERO;
-    }
-    let f = |a: T| {
-        let d = [c[0] - a * beta[0], c[1] - a * beta[1], c[2] - a * beta[2]];
-        d[0].max(d[1]).max(d[2]) - d[0].min(d[1]).min(d[2])
-    };
-    let mut best = (f(top), top);
-    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-        let slope = beta[i] - beta[j];
-        if slope.abs() > T::EPSILON {
-            let a = ((c[i] - c[j]) / slope).max(T::ZERO).min(top);
-            let v = f(a);
-            if v < best.0 {
-                best = (v, a);
+fn neutralise_blocks(hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
+    for px in bytes.chunks_exact_mut(3 * BLOCK) {
+        let mut c = [[0.0f32; BLOCK]; 3];
+        for (l, p) in px.chunks_exact(3).enumerate() {
+            for k in 0..3 {
+                c[k][l] = f32::from(p[k]);
             }
         }
+        let mut best = [f32::INFINITY; BLOCK];
+        let mut best_a = [0.0f32; BLOCK];
+        let mut best_beta = [[0.0f32; BLOCK]; 3];
+        for h in hoisted {
+            for l in 0..BLOCK {
+                let (s, a) = score([c[0][l], c[1][l], c[2][l]], h);
+                let better = s < best[l];
+                best[l] = if better { s } else { best[l] };
+                best_a[l] = if better { a } else { best_a[l] };
+                for k in 0..3 {
+                    best_beta[k][l] = if better { h.beta[k] } else { best_beta[k][l] };
+                }
+            }
+        }
+        let mut out = [[0u8; BLOCK]; 3];
+        for k in 0..3 {
+            for l in 0..BLOCK {
+                out[k][l] = (c[k][l] - best_a[l] * best_beta[k][l])
+                    .round()
+                    .clamp(0.0, 255.0) as u8;
+            }
+        }
+        for (l, p) in px.chunks_exact_mut(3).enumerate() {
+            for k in 0..3 {
+                p[k] = out[k][l];
+            }
+        }
+    }
+}
+
+/// The constants of [`score`] for one chromaticity β, out of the pixel
+/// loop: no division and no branch per pixel.
+#[derive(Debug, Clone, Copy)]
+struct Hoisted<T> {
+    /// β itself.
+    beta: [T; 3],
+    /// 1/β_k where β_k > 0, else 0: the highlight's bound c_k/β_k on a.
+    inv: [T; 3],
+    /// 0 where β_k > 0, else ∞: a channel of no table colour bounds a by
+    /// nothing.
+    unbounded: [T; 3],
+    /// β_i − β_j of the channel pairs (0, 1), (0, 2), (1, 2).
+    slope: [T; 3],
+    /// 1/(β_i − β_j), or 0 where the two are equal (no crossing: the
+    /// candidate is then a = 0, which is admissible).
+    inv_slope: [T; 3],
+}
+
+impl<T: Real> Hoisted<T> {
+    fn new(beta: &[T; 3]) -> Self {
+        let pairs = [(0, 1), (0, 2), (1, 2)];
+        let slope = pairs.map(|(i, j)| beta[i] - beta[j]);
+        Self {
+            beta: *beta,
+            inv: beta.map(|b| if b > T::ZERO { T::ONE / b } else { T::ZERO }),
+            unbounded: beta.map(|b| if b > T::ZERO { T::ZERO } else { T::INFINITY }),
+            slope,
+            inv_slope: slope.map(|s| {
+                if s.abs() > T::EPSILON {
+                    T::ONE / s
+                } else {
+                    T::ZERO
+                }
+            }),
+        }
+    }
+}
+
+/// The score of colour `c` against chromaticity β (hoisted in `h`) and the
+/// amount `a` of the table's colour that attains it: the least MaxDiff(c −
+/// a·β) over a in [0, min_k c_k/β_k], the dichromatic model's diffuse table
+/// colour a·β under a white highlight or sheen c − a·β ≥ 0 (see the [module
+/// docs](self)). MaxDiff(d) = max over channel pairs of |d_i − d_j|, and
+/// d_i − d_j = (c_i − c_j) − a·(β_i − β_j): convex in a and piecewise
+/// linear, its kinks where two channels cross, so its least value on the
+/// interval is at a crossing or an end. Branch-free, so that a block of
+/// pixels runs it one per vector lane.
+#[inline(always)]
+fn score<T: Real>(c: [T; 3], h: &Hoisted<T>) -> (T, T) {
+    let u = [c[0] - c[1], c[0] - c[2], c[1] - c[2]];
+    let mut top = T::INFINITY;
+    for k in 0..3 {
+        let bound = c[k] * h.inv[k] + h.unbounded[k];
+        top = if bound < top { bound } else { top };
+    }
+    // Every chromaticity has a channel of at least 1 (mean 1), so `top` is
+    // finite; the select keeps it so for any β.
+    top = if top < T::INFINITY { top } else { T::ZERO };
+    let f = |a: T| {
+        let mut worst = T::ZERO;
+        for p in 0..3 {
+            let d = (u[p] - a * h.slope[p]).abs();
+            worst = if d > worst { d } else { worst };
+        }
+        worst
+    };
+    let mut best = (f(top), top);
+    for p in 0..3 {
+        let a = u[p] * h.inv_slope[p];
+        let a = if a > T::ZERO { a } else { T::ZERO };
+        let a = if a < top { a } else { top };
+        let v = f(a);
+        let better = v < best.0;
+        best = (
+            if better { v } else { best.0 },
+            if better { a } else { best.1 },
+        );
     }
     best
 }
@@ -250,36 +391,27 @@ fn score<T: Real>(c: [T; 3], beta: &[T; 3]) -> (T, T) {
 trait Real:
     Copy
     + PartialOrd
+    + std::ops::Add<Output = Self>
     + std::ops::Sub<Output = Self>
     + std::ops::Mul<Output = Self>
     + std::ops::Div<Output = Self>
 {
     const ZERO: Self;
+    const ONE: Self;
     const INFINITY: Self;
     const EPSILON: Self;
-    fn min(self, other: Self) -> Self;
-    fn max(self, other: Self) -> Self;
     fn abs(self) -> Self;
-    fn is_finite(self) -> bool;
 }
 
 macro_rules! real {
     ($t:ty) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
             const INFINITY: Self = <$t>::INFINITY;
             const EPSILON: Self = 1e-6;
-            fn min(self, other: Self) -> Self {
-                <$t>::min(self, other)
-            }
-            fn max(self, other: Self) -> Self {
-                <$t>::max(self, other)
-            }
             fn abs(self) -> Self {
                 <$t>::abs(self)
-            }
-            fn is_finite(self) -> bool {
-                <$t>::is_finite(self)
             }
         }
     };
@@ -297,10 +429,7 @@ impl Background {
             Background::Learn | Background::Grey => Cow::Borrowed(image),
             Background::Table(t) => {
                 let mut out = image.clone();
-                for p in out.as_mut().chunks_exact_mut(3) {
-                    let q = t.neutral([p[0], p[1], p[2]]);
-                    p.copy_from_slice(&q);
-                }
+                t.neutralise_bytes(&mut out);
                 Cow::Owned(out)
             }
         }
@@ -493,7 +622,7 @@ fn samples(pixels: &[u8], chosen: &[bool]) -> Vec<(f64, [f64; 3])> {
 
 /// The score of a sample against a chromaticity.
 fn distance((m, b): &(f64, [f64; 3]), c: &[f64; 3]) -> f64 {
-    score(b.map(|v| m * v), c).0
+    score(b.map(|v| m * v), &Hoisted::new(c)).0
 }
 
 /// The fewest chromaticities (up to [`MAX_TABLE_COLOURS`]) that bring the
@@ -613,18 +742,121 @@ mod tests {
         ) {
             prop_assume!(chroma.iter().all(|c| c.iter().sum::<f32>() > 0.01));
             let t = TableColours::new(&chroma).unwrap();
-            let q = t.neutral(p);
+            let q = t.neutral(&t.hoisted(), p);
             let fast = f64::from(max_diff(q[0], q[1], q[2]));
             let naive = naive_score(&t, p);
             prop_assert!(fast <= naive + 1.5 && fast >= naive - 2.0, "fast {fast}, naive {naive}");
         }
     }
 
+    /// `bytes` moved pixel by pixel by the naive reference.
+    fn naive_neutralise(t: &TableColours, bytes: &[u8]) -> Vec<u8> {
+        let hoisted = t.hoisted();
+        let mut out = bytes.to_vec();
+        for p in out.chunks_exact_mut(3) {
+            let q = t.neutral(&hoisted, [p[0], p[1], p[2]]);
+            p.copy_from_slice(&q);
+        }
+        out
+    }
+
+    /// Both routes of the fast path (the dispatched one, AVX2 where the
+    /// CPU has it, and the portable blocks) against the naive reference.
+    fn check_fast_path(t: &TableColours, bytes: &[u8]) -> Result<(), String> {
+        let naive = naive_neutralise(t, bytes);
+        let mut fast = bytes.to_vec();
+        t.neutralise_bytes(&mut fast);
+        let mut portable = bytes.to_vec();
+        neutralise_blocks(&t.hoisted(), &mut portable);
+        t.neutralise_tail(&t.hoisted(), &mut portable);
+        for (route, got) in [("dispatched", fast), ("portable", portable)] {
+            if got != naive {
+                let at = got.iter().zip(&naive).position(|(a, b)| a != b);
+                return Err(format!(
+                    "{route}: first difference at byte {at:?} of {}",
+                    bytes.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        /// The fast path moves every pixel of an image of any size (1 px
+        /// wide or high, shorter than a block, a block and a pixel) as the
+        /// naive per-pixel reference does, bit for bit.
+        #[test]
+        fn the_fast_path_is_the_naive_reference(
+            chroma in prop::collection::vec(prop::array::uniform3(0.0f32..2.5), 1..=MAX_TABLE_COLOURS),
+            w in 1usize..=70,
+            h in 1usize..=4,
+            seed in any::<u64>(),
+            table in prop::array::uniform3(any::<u8>()),
+        ) {
+            prop_assume!(chroma.iter().all(|c| c.iter().sum::<f32>() > 0.01));
+            let t = TableColours::new(&chroma).unwrap();
+            // Half the pixels near one table colour, half anything.
+            let mut state = seed | 1;
+            let bytes: Vec<u8> = (0..3 * w * h)
+                .map(|i| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    if state % 2 == 0 {
+                        table[i % 3].saturating_add((state >> 8) as u8 % 9)
+                    } else {
+                        (state >> 16) as u8
+                    }
+                })
+                .collect();
+            prop_assert_eq!(check_fast_path(&t, &bytes), Ok(()));
+        }
+    }
+
+    #[test]
+    fn the_fast_path_handles_degenerate_images() {
+        let tables = [
+            TableColours::new(&[[1.3, 1.0, 0.7]]).unwrap(),
+            TableColours::new(&[
+                [3.0, 0.0, 0.0],
+                [0.0, 1.5, 1.5],
+                [1.0, 1.0, 1.0],
+                [1.2, 1.2, 0.6],
+            ])
+            .unwrap(),
+        ];
+        for t in &tables {
+            for pixels in [0, 1, BLOCK - 1, BLOCK, BLOCK + 1, 3 * BLOCK + 7] {
+                for fill in [[0u8; 3], [255; 3], [255, 0, 0], [130, 100, 70]] {
+                    let bytes: Vec<u8> = fill.iter().copied().cycle().take(3 * pixels).collect();
+                    assert_eq!(
+                        check_fast_path(t, &bytes),
+                        Ok(()),
+                        "{pixels} px of {fill:?}"
+                    );
+                }
+            }
+            // A trailing partial pixel is left as it is.
+            let mut bytes = vec![200u8, 40, 40, 7, 9];
+            t.neutralise_bytes(&mut bytes);
+            assert_eq!(&bytes[3..], &[7, 9]);
+        }
+        let empty = RgbImage::new(0, 0);
+        let learned = Background::Table(tables[0]);
+        assert!(learned.neutralise(&empty).is_empty());
+    }
+
+    #[test]
+    fn a_vanishing_channel_is_zero() {
+        let t = TableColours::new(&[[1.0, 1.0, 1e-9]]).unwrap();
+        assert_eq!(t.chroma()[0][2], 0.0);
+    }
+
     #[test]
     fn the_grey_chromaticity_is_eq_1() {
         let t = TableColours::new(&[[1.0, 1.0, 1.0]]).unwrap();
         for p in [[200u8, 40, 90], [120, 118, 121], [0, 255, 3], [7, 7, 7]] {
-            let q = t.neutral(p);
+            let q = t.neutral(&t.hoisted(), p);
             assert_eq!(max_diff(q[0], q[1], q[2]), max_diff(p[0], p[1], p[2]));
         }
     }
@@ -633,7 +865,7 @@ mod tests {
     fn a_white_highlight_on_the_table_is_table_and_a_saturated_part_of_its_hue_is_not() {
         let beige = TableColours::new(&[[1.3, 1.0, 0.7]]).unwrap();
         let score = |p: [u8; 3]| {
-            let q = beige.neutral(p);
+            let q = beige.neutral(&beige.hoisted(), p);
             max_diff(q[0], q[1], q[2])
         };
         assert!(score([130, 100, 70]) <= 1);

@@ -190,7 +190,10 @@ fn read_view<'m>(
 ) -> Result<Read<'m>, ServoError> {
     let moments = Moments::of(&mask);
     let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
-    let (coverage, area, crop_centre, outline_cut) = match (outline, image) {
+    // The outline is read where the front end drew it: on a learned table
+    // a colourful table would otherwise join the part (`vision::background`).
+    let neutral = image.map(|image| front_end.background.neutralise(image));
+    let (coverage, area, crop_centre, outline_cut) = match (outline, neutral.as_deref()) {
         (Outline::Thresholded, _) => (None, moments.area(), centroid, false),
         (Outline::Subpixel, Some(image)) if !crop => {
             let (area, cut) = subpixel_outline(image, &mask, front_end.radius)?;

@@ -5,7 +5,7 @@
 
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{MAX_ORIENTATION_RESIDUAL, ServoError, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{ServoError, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::{PartColor, PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, TableLook, TableTexture, wood_texture};
 use eyeinhand::vision::{Background, VisionError};
@@ -24,10 +24,10 @@ fn cell(part: PartSpec, table: TableLook) -> Cell {
     cell
 }
 
-/// Teaches on `table` and runs three seeded coarse starts: each converges
-/// within 0.5 mm and 0.5° by the truth.
-fn positions_on(table: TableLook) {
-    let mut cell = cell(catalogue()[6].clone(), table);
+/// Teaches `part` on `table` and runs three seeded coarse starts: each
+/// converges within 0.5 mm and 0.5° by the truth.
+fn positions_on(part: PartSpec, table: TableLook) {
+    let mut cell = cell(part, table);
     let servo = SupervisedServo::teach(
         &mut cell,
         Preprocessor::default(),
@@ -59,14 +59,15 @@ fn positions_on(table: TableLook) {
 
 #[test]
 fn a_slat_is_positioned_on_a_beige_table() {
-    positions_on(TableLook::Color([0.55, 0.40, 0.22]));
+    positions_on(catalogue()[6].clone(), TableLook::Color([0.55, 0.40, 0.22]));
 }
 
 #[test]
 fn a_slat_is_positioned_on_a_wood_grain() {
-    positions_on(TableLook::Texture(
-        TableTexture::new(wood_texture(1), 0.05, 0.3).unwrap(),
-    ));
+    positions_on(
+        catalogue()[6].clone(),
+        TableLook::Texture(TableTexture::new(wood_texture(1), 0.05, 0.3).unwrap()),
+    );
 }
 
 #[test]
@@ -95,23 +96,15 @@ fn a_green_cube_on_its_own_green_is_refused_at_teaching_and_the_grey_table_stays
     );
 }
 
-/// A red cube on the wood grain: the grain of its hue joins its outline
-/// from view to view, its eigenspace reading does not follow the taught
-/// turns (the catalogue's run converged outside the tolerance), and
-/// teaching refuses it rather than let it converge degrees off.
+/// A red cube on the wood grain, coded by its eigenspace crop: the
+/// sub-pixel outline reads the image the learned table neutralised, so the
+/// grain of the cube's hue does not join its coverage (read on the raw
+/// image, the crop's orientation was 180° off over the teaching views and
+/// teaching refused the cube with `ServoError::Unrepeatable`).
 #[test]
-fn a_cube_the_wood_grain_misleads_is_refused_at_teaching() {
-    let wood = TableLook::Texture(TableTexture::new(wood_texture(1), 0.05, 0.3).unwrap());
-    let mut cell = cell(catalogue()[0].clone(), wood);
-    let refused = SupervisedServo::teach(
-        &mut cell,
-        Preprocessor::default(),
-        &SupervisedConfig::default(),
+fn a_cube_is_positioned_on_a_wood_grain() {
+    positions_on(
+        catalogue()[0].clone(),
+        TableLook::Texture(TableTexture::new(wood_texture(1), 0.05, 0.3).unwrap()),
     );
-    match refused {
-        Err(ServoError::Unrepeatable { residual, bound }) => {
-            assert!(residual > bound && bound == MAX_ORIENTATION_RESIDUAL.to_degrees());
-        }
-        other => panic!("{:?}", other.map(|_| ())),
-    }
 }

@@ -284,8 +284,8 @@ fn neutralise_blocks(hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
                 let better = s < best[l];
                 best[l] = if better { s } else { best[l] };
                 best_a[l] = if better { a } else { best_a[l] };
-                for k in 0..3 {
-                    best_beta[k][l] = if better { h.beta[k] } else { best_beta[k][l] };
+                for (row, &b) in best_beta.iter_mut().zip(&h.beta) {
+                    row[l] = if better { b } else { row[l] };
                 }
             }
         }
@@ -356,8 +356,8 @@ impl<T: Real> Hoisted<T> {
 fn score<T: Real>(c: [T; 3], h: &Hoisted<T>) -> (T, T) {
     let u = [c[0] - c[1], c[0] - c[2], c[1] - c[2]];
     let mut top = T::INFINITY;
-    for k in 0..3 {
-        let bound = c[k] * h.inv[k] + h.unbounded[k];
+    for ((&c, &inv), &unbounded) in c.iter().zip(&h.inv).zip(&h.unbounded) {
+        let bound = c * inv + unbounded;
         top = if bound < top { bound } else { top };
     }
     // Every chromaticity has a channel of at least 1 (mean 1), so `top` is
@@ -365,15 +365,15 @@ fn score<T: Real>(c: [T; 3], h: &Hoisted<T>) -> (T, T) {
     top = if top < T::INFINITY { top } else { T::ZERO };
     let f = |a: T| {
         let mut worst = T::ZERO;
-        for p in 0..3 {
-            let d = (u[p] - a * h.slope[p]).abs();
+        for (&u, &slope) in u.iter().zip(&h.slope) {
+            let d = (u - a * slope).abs();
             worst = if d > worst { d } else { worst };
         }
         worst
     };
     let mut best = (f(top), top);
-    for p in 0..3 {
-        let a = u[p] * h.inv_slope[p];
+    for (&u, &inv_slope) in u.iter().zip(&h.inv_slope) {
+        let a = u * inv_slope;
         let a = if a > T::ZERO { a } else { T::ZERO };
         let a = if a < top { a } else { top };
         let v = f(a);

@@ -232,8 +232,8 @@ impl TableColours {
     /// Every pixel of `bytes` (interleaved RGB; a trailing partial pixel is
     /// left as it is) moved as [`neutral`](Self::neutral) moves it, bit for
     /// bit: the same arithmetic on [`BLOCK`] pixels at a time, one per
-    /// lane, which the compiler vectorises (with AVX2 where the CPU has
-    /// it); the pixels after the last whole block go one by one.
+    /// lane, laid out for the compiler to vectorise (with AVX2 where the
+    /// CPU has it); the pixels after the last whole block go one by one.
     fn neutralise_bytes(&self, bytes: &mut [u8]) {
         let hoisted = self.hoisted();
         #[cfg(target_arch = "x86_64")]

@@ -36,7 +36,7 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorder;
 use eyeinhand::servo::ibvs::{Calibration, IbvsConfig, IbvsServo};
-use eyeinhand::servo::{Arm, HandCamera, Observer, SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{Arm, HandCamera, Observer, Outcome, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Scenario, SimError, Testbed, Truth, parts::catalogue,
@@ -119,6 +119,9 @@ fn cell(mount: Option<Isometry3<f64>>, renderer: Renderer) -> Result<Cell> {
 #[derive(Default)]
 struct Row {
     ok: usize,
+    /// `Converged` while outside 0.5 mm / 0.5°.
+    false_successes: usize,
+    mount_changed: usize,
     images: Vec<usize>,
     xy: Vec<f64>,
     yaw: Vec<f64>,
@@ -155,8 +158,11 @@ fn run_all(
         let trace = std::mem::take(&mut scored.errors);
         let e = Truth::error(cell.testbed());
         let (xy, yaw) = (e.translation.xy().norm() * 1e3, e.yaw.to_degrees().abs());
+        let within = xy <= 0.5 && yaw <= 0.5;
         match result {
             Ok(report) => {
+                row.false_successes += usize::from(report.converged() && !within);
+                row.mount_changed += usize::from(report.outcome == Outcome::MountChanged);
                 row.images.push(report.images);
                 row.outcomes.push(report.outcome.to_string());
             }
@@ -165,7 +171,7 @@ fn run_all(
                 row.outcomes.push(format!("error: {err}"));
             }
         }
-        row.ok += usize::from(xy <= 0.5 && yaw <= 0.5);
+        row.ok += usize::from(within);
         row.xy.push(xy);
         row.yaw.push(yaw);
         if i == 0 {
@@ -303,22 +309,24 @@ fn main() -> Result<()> {
     let mut md = String::new();
     writeln!(
         md,
-        "| calibration | servo | success (≤ 0.5 mm, ≤ 0.5°) | median / max images | median / max final error |"
+        "| calibration | servo | success (≤ 0.5 mm, ≤ 0.5°) | false successes | `MountChanged` | median / max images | median / max final error |"
     )?;
-    writeln!(md, "|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
     for (cond, servo, r) in &rows {
         if r.images.is_empty() {
             writeln!(
                 md,
-                "| {cond} | {servo} | as with the true calibration | | |"
+                "| {cond} | {servo} | as with the true calibration | | | | |"
             )?;
             continue;
         }
         writeln!(
             md,
-            "| {cond} | {servo} | {}/{} | {} / {} | {:.3} mm, {:.3}° / {:.3} mm, {:.3}° |",
+            "| {cond} | {servo} | {}/{} | {} | {} | {} / {} | {:.3} mm, {:.3}° / {:.3} mm, {:.3}° |",
             r.ok,
             r.images.len(),
+            r.false_successes,
+            r.mount_changed,
             median(&r.images),
             r.images.iter().max().copied().unwrap_or(0),
             median(&r.xy),

@@ -1,8 +1,9 @@
 //! The mount check on the simulated cell (issue 38): the gripper's fingers in
 //! the hand camera's view tell a moved camera from a moved part.
 //!
-//! `cargo run --release --all-features --example mount [-- --sweepless]`
-//! (`--sweepless`: the servo table of IBVS and the Q-learner alone): taught at the goal
+//! `cargo run --release --all-features --example mount [-- --sweepless | --check]`
+//! (`--sweepless`: the servo table of IBVS and the Q-learner alone; `--check`: the
+//! tables of the check alone): taught at the goal
 //! view of seeded cells (with the images of a sweep over the coarse-start
 //! range), the check reads every image of seeded coarse starts
 //! - under the appearance changes of the robust-default work and with the
@@ -286,6 +287,9 @@ fn main() -> anyhow::Result<()> {
     println!();
     println!("false alarms {alarms}; detected {detected} of {total}");
     println!();
+    if std::env::args().any(|a| a == "--check") {
+        return Ok(());
+    }
     servos(&changes, false)
 }
 

@@ -126,12 +126,13 @@ impl FingerTemplate {
     /// alone, row by row: in each row where the template has a clear
     /// near-vertical edge, the vertical-edge ridge's crest in the image
     /// (within [`TIP_REACH`] of the whole finger's fit `d`) against the
-    /// template's, and the median over the rows. Opening and closing move a
-    /// finger along image y, which moves that face only along itself,
-    /// while its slanted sides, seen more or less from the side, trade y
-    /// for x in the fit of the whole finger; a part or a shadow next to the
-    /// tip moves the crest in the rows it covers only. `None` where fewer
-    /// than [`MIN_TIP_ROWS`] rows have a crest.
+    /// template's, and the shift three quarters of the rows agree on
+    /// ([`agreed_shift`]). Opening and closing move a finger along image y,
+    /// which moves that face only along itself, while its slanted sides,
+    /// seen more or less from the side, trade y for x in the fit of the
+    /// whole finger; a part or a shadow next to the tip moves the crest in
+    /// the rows it covers only. `None` where fewer than [`MIN_TIP_ROWS`]
+    /// rows have a crest.
     fn tip_x(&self, field: &EdgeField, d: (isize, isize), shear: f64) -> Option<f64> {
         // The vertical-edge strength: the doubled-angle field's x part
         // where it is near-vertical.
@@ -186,6 +187,50 @@ impl FingerTemplate {
             return None;
         }
         shifts.sort_by(f64::total_cmp);
-        Some(shifts[shifts.len() / 2])
+        agreed_shift(&shifts)
+    }
+}
+
+/// The least shift that three quarters of the rows `sorted` (ascending)
+/// agree on: their lower quartile where it lies above zero, their upper
+/// quartile where it lies below, zero where the two straddle it; `None`
+/// for no rows. A mount change moves every row of a fingertip alike,
+/// which this reads within the rows' spread; a dark part or shadow
+/// touching the tip moves the crest outwards in the rows it covers only,
+/// and the median follows it once it covers half of them (`pick 20`,
+/// table 10: 6 of 12 rows 1.0–1.7 px out, read as a turn of 0.51°).
+fn agreed_shift(sorted: &[f64]) -> Option<f64> {
+    let n = sorted.len();
+    let (lo, hi) = (*sorted.get(n / 4)?, *sorted.get(n - 1 - n / 4)?);
+    Some(if lo > 0.0 {
+        lo
+    } else if hi < 0.0 {
+        hi
+    } else {
+        0.0
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::agreed_shift;
+
+    #[test]
+    fn the_agreed_shift_is_what_three_quarters_of_the_rows_say() {
+        assert_eq!(agreed_shift(&[]), None);
+        assert_eq!(agreed_shift(&[0.7]), Some(0.7));
+        assert_eq!(agreed_shift(&[-0.7]), Some(-0.7));
+        // Every row moved alike: the move, within the rows' spread.
+        let moved = [2.8, 2.9, 3.0, 3.0, 3.1, 3.1, 3.2, 3.3];
+        assert_eq!(agreed_shift(&moved), Some(3.0));
+        let back: Vec<f64> = moved.iter().rev().map(|v| -v).collect();
+        assert_eq!(agreed_shift(&back), Some(-3.0));
+        // Half the rows pushed out by a neighbour: the other half holds.
+        let table_10 = [
+            -0.48, 0.06, 0.21, 0.24, 0.27, 0.30, 1.02, 1.04, 1.45, 1.47, 1.63, 1.66,
+        ];
+        assert_eq!(agreed_shift(&table_10), Some(0.24));
+        // Rows on both sides of the taught place: no move agreed.
+        assert_eq!(agreed_shift(&[-1.0, -0.2, 0.1, 0.3, 0.9]), Some(0.0));
     }
 }

@@ -23,7 +23,7 @@
 //! line between them (image y), so their mean displacement is the image's
 //! shift and the turn of the line between them is the image's turn. Each
 //! finger's x is read from its fingertip's end face alone, row by row (the
-//! median of the rows), which an opening moves only along itself; its y
+//! shift three quarters of the rows agree on), which an opening moves only along itself; its y
 //! from the whole finger, where an opening cancels in the mean to first
 //! order. Normalised correlation of edge orientations
 //! does not see the light's colour, angle or intensity, and the smoothing

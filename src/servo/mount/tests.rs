@@ -88,6 +88,31 @@ fn the_taught_mount_holds_under_light_noise_opening_and_a_moving_table() {
 }
 
 #[test]
+fn a_dark_part_touching_a_fingertip_is_not_a_turn() {
+    let check = taught();
+    let mut image = view([0.0; 2], 0.0, 0.0, [5, 5], 1.0, 0.0, 1);
+    // A dark part 6 px wide against the upper fingertip's end face (at
+    // x = 90, rows up to 37), over more than half of its rows: the crest moves
+    // out there, by 3 half-resolution pixels.
+    for y in 18..37 {
+        for x in 90..96 {
+            image.put_pixel(x, y, Rgb([70, 70, 74]));
+        }
+    }
+    let r = check.measure(&image).unwrap();
+    assert!(!r.changed && r.turn.abs() < 0.2f64.to_radians(), "{r:?}");
+    // The same part beside a moved mount hides nothing.
+    let mut moved = view([3.0, 0.0], 0.0, 0.0, [5, 5], 1.0, 0.0, 1);
+    for y in 18..37 {
+        for x in 93..99 {
+            moved.put_pixel(x, y, Rgb([70, 70, 74]));
+        }
+    }
+    let r = check.measure(&moved).unwrap();
+    assert!(r.changed && (r.shift[0] - 3.0).abs() < 1.0, "{r:?}");
+}
+
+#[test]
 fn a_shift_and_a_turn_are_measured() {
     let check = taught();
     let r = check

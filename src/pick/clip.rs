@@ -29,8 +29,8 @@
 //! pick claims no positioning on it.
 
 use crate::recognize::{Detection, Shape};
-use crate::servo::{Arm, HandCamera, ServoError, SupervisedServo, ToolMotion};
-use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target};
+use crate::servo::{Arm, HandCamera, ServoError, StateEncoder, SupervisedServo, ToolMotion};
+use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target, subpixel_coverage};
 use image::{Rgb, RgbImage};
 use nalgebra::{Matrix2, Point2, Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
@@ -142,6 +142,26 @@ pub(crate) struct HandClip {
     /// Finds every part's silhouette (the skill's front end, no target
     /// selection) to register the overview's layout in.
     front_end: Preprocessor,
+    /// The skill's encoder: reads the target's centre in a clipped view
+    /// as its parallax check reads it.
+    encoder: StateEncoder,
+    /// The last view the servo grabbed outside a test motion, as grabbed:
+    /// the converged view, when the test motions start.
+    last: Option<RgbImage>,
+    /// While the tool makes test motions: where they started.
+    probing: Option<Probing>,
+}
+
+/// The test motions (§9) under way, from the view they started at.
+#[derive(Debug, Clone)]
+struct Probing {
+    /// The anchor at that view.
+    anchor: Point2<f64>,
+    /// The target's centre there, less the anchor; `None` where it showed
+    /// no target.
+    offset: Option<Vector2<f64>>,
+    /// The tool's translation across since then (tool frame, metres).
+    travelled: Vector2<f64>,
 }
 
 impl HandClip {
@@ -193,6 +213,9 @@ impl HandClip {
             turn: 0.0,
             anchor: goal,
             front_end,
+            encoder: encoder.clone(),
+            last: None,
+            probing: None,
         }))
     }
 
@@ -202,33 +225,57 @@ impl HandClip {
         self.metres_to_pixels * turn.matrix() * self.overview_to_metres
     }
 
-    /// `image` with the pixels nearer a neighbour than the target painted
-    /// as the table, the target taken at `anchor`; `None` when the maps
-    /// cannot be inverted.
+    /// How far `q` (overview pixels) lies inside the part of the plane
+    /// given to a neighbour, overview pixels: positive there (the pixel is
+    /// painted), negative where the target keeps it. A pixel nearer a
+    /// neighbour than the target, and within [`PAINT_MARGIN`] of it, is
+    /// the neighbour's; where the target's box and a neighbour's overlap,
+    /// the one on top (less hidden) keeps it. Continuous in `q`, so that a
+    /// cut can move by a fraction of a pixel.
+    fn given_away(&self, q: Point2<f64>) -> f64 {
+        let t = &self.target;
+        let dt = t.distance(q);
+        self.neighbours
+            .iter()
+            .map(|n| {
+                let dn = n.distance(q);
+                let nearer = (dt - dn).min(PAINT_MARGIN - dn);
+                let inside_both = (-dt).min(-dn);
+                if n.hidden > t.hidden + HIDDEN_MARGIN {
+                    nearer.min(-inside_both)
+                } else if t.hidden > n.hidden + HIDDEN_MARGIN {
+                    nearer.max(inside_both)
+                } else {
+                    nearer
+                }
+            })
+            .fold(f64::MIN, f64::max)
+    }
+
+    /// `image` with the pixels given to a neighbour ([`given_away`](Self::given_away))
+    /// painted as the table, the target taken at `anchor`; `None` when the
+    /// maps cannot be inverted. The cut is anti-aliased over a hand-image
+    /// pixel, so that the silhouette's sub-pixel outline there moves with
+    /// `anchor` continuously, not in whole pixels.
     fn paint(&self, image: &RgbImage, anchor: Point2<f64>) -> Option<RgbImage> {
         let back = self.overview_to_hand().try_inverse()?;
+        // Overview pixels per hand-image pixel.
+        let per_pixel = back.determinant().abs().sqrt();
+        if !(per_pixel.is_finite() && per_pixel > 0.0) {
+            return None;
+        }
         let mut out = image.clone();
         for (x, y, p) in out.enumerate_pixels_mut() {
             let h = Vector2::new(f64::from(x), f64::from(y)) - anchor.coords;
             let q = self.target.centre + back * h;
-            let dt = self.target.distance(q);
-            let mine = self.neighbours.iter().all(|n| {
-                let dn = n.distance(q);
-                let t = &self.target;
-                // Inside both: the one on top (less hidden) keeps the
-                // pixel; of two as whole, the one it lies deeper in.
-                if dt <= 0.0 && dn <= 0.0 && n.hidden > t.hidden + HIDDEN_MARGIN {
-                    true
-                } else if dt <= 0.0 && dn <= 0.0 && t.hidden > n.hidden + HIDDEN_MARGIN {
-                    false
-                } else {
-                    dn >= dt || dn > PAINT_MARGIN
+            let share = (0.5 + self.given_away(q) / per_pixel).clamp(0.0, 1.0);
+            if share > 0.0 {
+                // Towards grey of its own brightness: no colour, so no
+                // part.
+                let v = (f64::from(p[0]) + f64::from(p[1]) + f64::from(p[2])) / 3.0;
+                for c in p.0.iter_mut() {
+                    *c = (f64::from(*c) + share * (v - f64::from(*c))).round() as u8;
                 }
-            });
-            if !mine {
-                // Grey of its own brightness: no colour, so no part.
-                let v = ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8;
-                *p = Rgb([v, v, v]);
             }
         }
         Some(out)
@@ -237,12 +284,107 @@ impl HandClip {
     /// The clipped view of `image` now, the target's place tracked: the
     /// overview's layout (every footprint) registered by translation in
     /// the image's silhouette of every part, around the predicted place.
+    ///
+    /// During test motions the target is tracked instead so that every
+    /// cut lies where it lay on the part in the view they started at
+    /// ([`track`](Self::track)).
     pub(crate) fn clip(&mut self, image: &RgbImage) -> RgbImage {
+        if let Some(probing) = self.probing.clone() {
+            return self.track(image, &probing);
+        }
         if let Ok(all) = self.front_end.silhouette(image) {
             self.register(&all);
         }
+        self.last = Some(image.clone());
         self.paint(image, self.anchor)
             .unwrap_or_else(|| image.clone())
+    }
+
+    /// The target's centre in `image` clipped at `anchor`, read as the
+    /// parallax check reads it (the encoder's silhouette, its sub-pixel
+    /// coverage); `None` without a target.
+    fn centre(&self, image: &RgbImage, anchor: Point2<f64>) -> Option<Point2<f64>> {
+        let painted = self.paint(image, anchor)?;
+        let (mask, _) = self.encoder.observe(&painted).ok()?;
+        let balanced = self.encoder.balance().and_then(|b| b.apply(&painted));
+        let front = self.encoder.front_end().config();
+        subpixel_coverage(
+            balanced.as_ref().unwrap_or(&painted),
+            &mask,
+            front.radius,
+            &front.threshold,
+        )
+        .ok()?
+        .centroid()
+    }
+
+    /// The clipped view at a test motion: the anchor where the target's
+    /// centre lies as far from it as in the view the motions started at,
+    /// by fixed-point steps from the place the motion predicts. The
+    /// clipped image is then that view's clipped image moved with the
+    /// part, whatever the motion's true shift (which the parallax check
+    /// measures), because a cut that moves by δ moves the centre by less
+    /// than δ. Where no such place is found near the prediction, the view
+    /// is painted grey all over: no target, and the check refuses.
+    fn track(&mut self, image: &RgbImage, probing: &Probing) -> RgbImage {
+        let predicted = self.anchor;
+        let found = probing.offset.and_then(|offset| {
+            let mut at = predicted;
+            for _ in 0..TRACK_STEPS {
+                let next = self.centre(image, at)? - offset;
+                if (next - predicted).norm() > TRACK_REACH {
+                    return None;
+                }
+                let settled = (next - at).norm() <= TRACK_SETTLED;
+                at = next;
+                if settled {
+                    return Some(at);
+                }
+            }
+            None
+        });
+        match found.and_then(|at| Some((at, self.paint(image, at)?))) {
+            Some((at, painted)) => {
+                self.anchor = at;
+                painted
+            }
+            None => {
+                let mut grey = image.clone();
+                for p in grey.pixels_mut() {
+                    let v = ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8;
+                    *p = Rgb([v, v, v]);
+                }
+                grey
+            }
+        }
+    }
+
+    /// The tool made the test motion `motion` (§9): the first one starts
+    /// tracking from the last view grabbed; the one back to where they
+    /// started ends it, the anchor back where it was.
+    fn tested(&mut self, motion: &ToolMotion) {
+        let probing = match self.probing.take() {
+            Some(p) => p,
+            None => Probing {
+                anchor: self.anchor,
+                offset: self
+                    .last
+                    .as_ref()
+                    .and_then(|last| self.centre(last, self.anchor))
+                    .map(|c| c - self.anchor),
+                travelled: Vector2::zeros(),
+            },
+        };
+        self.moved(motion);
+        let travelled = probing.travelled + motion.translation.xy();
+        if travelled.norm() <= 1e-9 && motion.rotation.norm() <= 1e-12 {
+            self.anchor = probing.anchor;
+        } else {
+            self.probing = Some(Probing {
+                travelled,
+                ..probing
+            });
+        }
     }
 
     /// Moves the anchor to where the footprints, mapped into the image,
@@ -327,6 +469,20 @@ impl HandClip {
     }
 }
 
+/// Fixed-point steps of [`HandClip::track`] at most: 12 (each halves a
+/// cut's error at worst, where a bar is cut at one end).
+const TRACK_STEPS: usize = 12;
+
+/// A tracked anchor has settled when a step moves it by at most this,
+/// hand-image pixels: 0.005 (a hundredth of a millimetre of height in the
+/// parallax check).
+const TRACK_SETTLED: f64 = 0.005;
+
+/// How far from the place its motion predicts a tracked anchor may lie,
+/// hand-image pixels: 8 (about 1 mm of height in the parallax of a 4 mm
+/// test motion, three times the Jacobian's error over it).
+const TRACK_REACH: f64 = 8.0;
+
 /// How much more hidden (share of the taught area) a part must be than
 /// another it overlaps to count as lying under it: 0.1.
 const HIDDEN_MARGIN: f64 = 0.1;
@@ -344,6 +500,12 @@ impl<C: Arm> Arm for Clipped<'_, C> {
     fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), C::Error> {
         self.cell.move_tool(motion)?;
         self.clip.moved(motion);
+        Ok(())
+    }
+
+    fn test_motion(&mut self, motion: &ToolMotion) -> Result<(), C::Error> {
+        self.cell.test_motion(motion)?;
+        self.clip.tested(motion);
         Ok(())
     }
 

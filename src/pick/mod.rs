@@ -359,13 +359,13 @@ impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
 
 impl PartSkill {
     /// Teaches the skill with a [`SupervisedServo`] taught by `config`
-    /// ([`teach_with`](Self::teach_with)), less its
-    /// [`parallax`](SupervisedConfig::parallax) check: on a cluttered table
-    /// the check's sideways probe refuses most good positionings (the
-    /// neighbours and the clip move the centroid it reads), and the pick
-    /// judges its result by the grasp test instead (`Picked` only when the
-    /// part is held firmly). A skill that needs the check is taught by
-    /// [`teach_with`](Self::teach_with).
+    /// ([`teach_with`](Self::teach_with)), its
+    /// [`parallax`](SupervisedConfig::parallax) check included: a
+    /// silhouette merged with a neighbour reads a wrong height, which the
+    /// check's test motions measure. Among neighbours the hand images of
+    /// those motions are clipped as the servo's are, the target tracked
+    /// through them so that every cut lies where it lay on the part at the
+    /// converged view (Fig. 16, [`Arm::test_motion`]).
     pub fn teach<R: Arm + HandCamera>(
         robot: &mut R,
         name: &str,
@@ -374,12 +374,8 @@ impl PartSkill {
         descend: f64,
         open_width: f64,
     ) -> Result<Self, PickError> {
-        let config = SupervisedConfig {
-            parallax: None,
-            ..config.clone()
-        };
         Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
-            SupervisedServo::teach(r, f, &config)
+            SupervisedServo::teach(r, f, config)
         })
     }
 }

@@ -20,6 +20,15 @@ pub trait Arm {
     fn joint_positions(&self) -> Option<Vec<f64>> {
         None
     }
+
+    /// Moves the tool by `motion` as [`move_tool`](Self::move_tool) does,
+    /// for a test motion (§9) that a guard makes to confirm a convergence
+    /// and that comes back after; a camera that clips its views by the
+    /// target's place (the pick's, Fig. 16) tracks the target through them
+    /// apart. Default: [`move_tool`](Self::move_tool).
+    fn test_motion(&mut self, motion: &ToolMotion) -> Result<(), Self::Error> {
+        self.move_tool(motion)
+    }
 }
 
 /// The camera in the hand.

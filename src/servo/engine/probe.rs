@@ -84,7 +84,7 @@ fn visit<R: Arm + HandCamera, P: Policy>(
             back(robot, &here)?;
             return Ok(None);
         }
-        robot.move_tool(&step).map_err(arm_err)?;
+        robot.test_motion(&step).map_err(arm_err)?;
         here = motion.to_isometry();
         let image = robot.grab().map_err(camera_err)?;
         *images += 1;
@@ -106,6 +106,6 @@ fn back<R: Arm>(robot: &mut R, here: &Isometry3<f64>) -> Result<(), ServoError> 
         return Ok(());
     }
     robot
-        .move_tool(&ToolMotion::from_isometry(&here.inverse()))
+        .test_motion(&ToolMotion::from_isometry(&here.inverse()))
         .map_err(arm_err)
 }

@@ -436,6 +436,17 @@ fn main() -> Result<()> {
                             }
                         }
                     }
+                    // Where a refused run truly ended: a refusal of a good
+                    // positioning costs a pick, of a bad one saves it.
+                    if let Some(servo) = result.as_ref().ok().and_then(|r| r.servo.as_ref())
+                        && servo.outcome == Outcome::Untrusted
+                        && let Some(e) = w.errors.get(servo.images)
+                    {
+                        failures.push(format!(
+                            "table {t} {name}: Untrusted at {:.2} mm across, {:.2} mm in height, {:.2}° off",
+                            e[0], e[1], e[2]
+                        ));
+                    }
                     result
                 }
             };

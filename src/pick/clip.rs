@@ -225,34 +225,7 @@ impl HandClip {
         self.metres_to_pixels * turn.matrix() * self.overview_to_metres
     }
 
-    /// How far `q` (overview pixels) lies inside the part of the plane
-    /// given to a neighbour, overview pixels: positive there (the pixel is
-    /// painted), negative where the target keeps it. A pixel nearer a
-    /// neighbour than the target, and within [`PAINT_MARGIN`] of it, is
-    /// the neighbour's; where the target's box and a neighbour's overlap,
-    /// the one on top (less hidden) keeps it. Continuous in `q`, so that a
-    /// cut can move by a fraction of a pixel.
-    fn given_away(&self, q: Point2<f64>) -> f64 {
-        let t = &self.target;
-        let dt = t.distance(q);
-        self.neighbours
-            .iter()
-            .map(|n| {
-                let dn = n.distance(q);
-                let nearer = (dt - dn).min(PAINT_MARGIN - dn);
-                let inside_both = (-dt).min(-dn);
-                if n.hidden > t.hidden + HIDDEN_MARGIN {
-                    nearer.min(-inside_both)
-                } else if t.hidden > n.hidden + HIDDEN_MARGIN {
-                    nearer.max(inside_both)
-                } else {
-                    nearer
-                }
-            })
-            .fold(f64::MIN, f64::max)
-    }
-
-    /// `image` with the pixels given to a neighbour ([`given_away`](Self::given_away))
+    /// `image` with the pixels given to a neighbour ([`given_away`])
     /// painted as the table, the target taken at `anchor`; `None` when the
     /// maps cannot be inverted. The cut is anti-aliased over a hand-image
     /// pixel, so that the silhouette's sub-pixel outline there moves with
@@ -268,7 +241,8 @@ impl HandClip {
         for (x, y, p) in out.enumerate_pixels_mut() {
             let h = Vector2::new(f64::from(x), f64::from(y)) - anchor.coords;
             let q = self.target.centre + back * h;
-            let share = (0.5 + self.given_away(q) / per_pixel).clamp(0.0, 1.0);
+            let share =
+                (0.5 + given_away(&self.target, &self.neighbours, q) / per_pixel).clamp(0.0, 1.0);
             if share > 0.0 {
                 // Towards grey of its own brightness: no colour, so no
                 // part.
@@ -469,6 +443,33 @@ impl HandClip {
     }
 }
 
+/// How far `q` (overview pixels) lies inside the part of the plane given
+/// to one of the `neighbours` of `target`, overview pixels: positive there
+/// (the pixel is painted), negative where the target keeps it. A point
+/// nearer a neighbour than the target, and within [`PAINT_MARGIN`] of it,
+/// is the neighbour's; where the target's box and a neighbour's overlap,
+/// the one on top (less hidden by [`HIDDEN_MARGIN`]) keeps it. Continuous
+/// in `q`, so that a cut can move by a fraction of a pixel.
+fn given_away(target: &Footprint, neighbours: &[Footprint], q: Point2<f64>) -> f64 {
+    let t = target;
+    let dt = t.distance(q);
+    neighbours
+        .iter()
+        .map(|n| {
+            let dn = n.distance(q);
+            let nearer = (dt - dn).min(PAINT_MARGIN - dn);
+            let inside_both = (-dt).min(-dn);
+            if n.hidden > t.hidden + HIDDEN_MARGIN {
+                nearer.min(-inside_both)
+            } else if t.hidden > n.hidden + HIDDEN_MARGIN {
+                nearer.max(inside_both)
+            } else {
+                nearer
+            }
+        })
+        .fold(f64::MIN, f64::max)
+}
+
 /// Fixed-point steps of [`HandClip::track`] at most: 12 (each halves a
 /// cut's error at worst, where a bar is cut at one end).
 const TRACK_STEPS: usize = 12;
@@ -584,6 +585,57 @@ mod tests {
         assert!((f.distance(Point2::new(10.0, 10.0)) + 2.0).abs() < 1e-9);
         assert!((f.distance(Point2::new(10.0, 18.0)) - 3.0).abs() < 1e-9);
         assert!((f.distance(Point2::new(15.0, 19.0)) - 5.0).abs() < 1e-9);
+    }
+
+    /// The rule of [`given_away`] as a yes or no, written out case by
+    /// case (the clip's rule before it was made continuous).
+    fn given_away_naive(t: &Footprint, neighbours: &[Footprint], q: Point2<f64>) -> bool {
+        let dt = t.distance(q);
+        neighbours.iter().any(|n| {
+            let dn = n.distance(q);
+            let both = dt < 0.0 && dn < 0.0;
+            if both && n.hidden > t.hidden + HIDDEN_MARGIN {
+                false
+            } else if both && t.hidden > n.hidden + HIDDEN_MARGIN {
+                true
+            } else {
+                dn < dt && dn < PAINT_MARGIN
+            }
+        })
+    }
+
+    fn footprint(v: [f64; 6], round: bool) -> Footprint {
+        let [x, y, a, l, w, hidden] = v;
+        Footprint {
+            centre: Point2::new(x, y),
+            axis: Vector2::new(a.cos(), a.sin()),
+            half: Vector2::new(l, w),
+            round,
+            hidden,
+        }
+    }
+
+    proptest::proptest! {
+        /// The continuous rule paints where the naive one does, away from
+        /// the boundary (where the two may round apart), for footprints of
+        /// every size down to a pixel, round or not, overlapping or not.
+        #[test]
+        fn the_continuous_cut_gives_away_what_the_naive_rule_does(
+            t in proptest::array::uniform6(0.0..1.0f64),
+            ns in proptest::collection::vec((proptest::array::uniform6(0.0..1.0f64), proptest::bool::ANY), 0..4),
+            q in proptest::array::uniform2(-10.0..50.0f64),
+            round in proptest::bool::ANY,
+        ) {
+            let scale = |v: [f64; 6]| [40.0 * v[0], 40.0 * v[1], 6.3 * v[2], 0.5 + 20.0 * v[3], 0.5 + 5.0 * v[4], v[5]];
+            let target = footprint(scale(t), round);
+            let neighbours: Vec<Footprint> = ns.iter().map(|(n, r)| footprint(scale(*n), *r)).collect();
+            let q = Point2::new(q[0], q[1]);
+            let v = given_away(&target, &neighbours, q);
+            proptest::prop_assert!(v.is_finite() || neighbours.is_empty());
+            if v.abs() > 1e-6 {
+                proptest::prop_assert_eq!(v > 0.0, given_away_naive(&target, &neighbours, q));
+            }
+        }
     }
 
     #[test]

@@ -97,8 +97,8 @@ pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 use crate::persist::{self, Persist, PersistError};
 use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
 use crate::servo::{
-    Arm, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, SupervisedConfig,
-    SupervisedServo, ToolMotion,
+    Arm, HandCamera, NoObserver, Observer, Outcome, ParallaxConfig, ServoError, ServoReport,
+    SupervisedConfig, SupervisedServo, ToolMotion,
 };
 use crate::vision::{ColourKey, Preprocessor, Target};
 use clip::{Clipped, HandClip};
@@ -357,13 +357,22 @@ impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
     }
 }
 
+/// The height offset, metres, beyond which a pick skill's parallax check
+/// refuses a convergence ([`ParallaxConfig::max_height_error`]): 1 mm,
+/// not the servo's 0.3 mm. On a solid part under the cell's fixed light,
+/// away from where it was taught, the reading itself is off by up to
+/// about 1 mm (its flanks shaded otherwise); a silhouette merged with a
+/// neighbour of its colour reads 2.5–8 mm on the simulated slats.
+pub const SKILL_PARALLAX_BOUND: f64 = 1e-3;
+
 impl PartSkill {
     /// Teaches the skill with a [`SupervisedServo`] taught by `config`
     /// ([`teach_with`](Self::teach_with)), its
-    /// [`parallax`](SupervisedConfig::parallax) check included: a
-    /// silhouette merged with a neighbour reads a wrong height, which the
-    /// check's test motions measure. Among neighbours the hand images of
-    /// those motions are clipped as the servo's are, the target tracked
+    /// [`parallax`](SupervisedConfig::parallax) check bounded by
+    /// [`SKILL_PARALLAX_BOUND`]: a silhouette merged with a neighbour of
+    /// the target's colour reads a height millimetres off, which the
+    /// check's test motions measure. Among such neighbours the hand images
+    /// of those motions are clipped as the servo's are, the target tracked
     /// through them so that every cut lies where it lay on the part at the
     /// converged view (Fig. 16, [`Arm::test_motion`]).
     pub fn teach<R: Arm + HandCamera>(
@@ -374,8 +383,15 @@ impl PartSkill {
         descend: f64,
         open_width: f64,
     ) -> Result<Self, PickError> {
+        let config = SupervisedConfig {
+            parallax: config.parallax.map(|p| ParallaxConfig {
+                max_height_error: SKILL_PARALLAX_BOUND,
+                ..p
+            }),
+            ..config.clone()
+        };
         Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
-            SupervisedServo::teach(r, f, config)
+            SupervisedServo::teach(r, f, &config)
         })
     }
 }

@@ -231,6 +231,13 @@ impl HandClip {
     /// pixel, so that the silhouette's sub-pixel outline there moves with
     /// `anchor` continuously, not in whole pixels.
     fn paint(&self, image: &RgbImage, anchor: Point2<f64>) -> Option<RgbImage> {
+        self.paint_as(image, anchor, true)
+    }
+
+    /// [`paint`](Self::paint), the cut anti-aliased where `soft`, else
+    /// whole pixels (those more than half given away), as the servo's
+    /// cycles see it.
+    fn paint_as(&self, image: &RgbImage, anchor: Point2<f64>, soft: bool) -> Option<RgbImage> {
         let back = self.overview_to_hand().try_inverse()?;
         // Overview pixels per hand-image pixel.
         let per_pixel = back.determinant().abs().sqrt();
@@ -243,6 +250,11 @@ impl HandClip {
             let q = self.target.centre + back * h;
             let share =
                 (0.5 + given_away(&self.target, &self.neighbours, q) / per_pixel).clamp(0.0, 1.0);
+            let share = if soft || share == 0.0 {
+                share
+            } else {
+                f64::from(u8::from(share > 0.5))
+            };
             if share > 0.0 {
                 // Towards grey of its own brightness: no colour, so no
                 // part.
@@ -270,7 +282,7 @@ impl HandClip {
             self.register(&all);
         }
         self.last = Some(image.clone());
-        self.paint(image, self.anchor)
+        self.paint_as(image, self.anchor, false)
             .unwrap_or_else(|| image.clone())
     }
 

@@ -367,15 +367,36 @@ pub const SKILL_PARALLAX_BOUND: f64 = 1e-3;
 
 impl PartSkill {
     /// Teaches the skill with a [`SupervisedServo`] taught by `config`
-    /// ([`teach_with`](Self::teach_with)), its
-    /// [`parallax`](SupervisedConfig::parallax) check bounded by
+    /// ([`teach_with`](Self::teach_with)), less its
+    /// [`parallax`](SupervisedConfig::parallax) check: the pick judges its
+    /// result by the grasp test (`Picked` only when the part is held
+    /// firmly). [`teach_probed`](Self::teach_probed) keeps the check.
+    pub fn teach<R: Arm + HandCamera>(
+        robot: &mut R,
+        name: &str,
+        config: &SupervisedConfig,
+        approach_height: f64,
+        descend: f64,
+        open_width: f64,
+    ) -> Result<Self, PickError> {
+        let config = SupervisedConfig {
+            parallax: None,
+            ..config.clone()
+        };
+        Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
+            SupervisedServo::teach(r, f, &config)
+        })
+    }
+
+    /// As [`teach`](Self::teach), the servo's
+    /// [`parallax`](SupervisedConfig::parallax) check kept and bounded by
     /// [`SKILL_PARALLAX_BOUND`]: a silhouette merged with a neighbour of
     /// the target's colour reads a height millimetres off, which the
     /// check's test motions measure. Among such neighbours the hand images
     /// of those motions are clipped as the servo's are, the target tracked
     /// through them so that every cut lies where it lay on the part at the
     /// converged view (Fig. 16, [`Arm::test_motion`]).
-    pub fn teach<R: Arm + HandCamera>(
+    pub fn teach_probed<R: Arm + HandCamera>(
         robot: &mut R,
         name: &str,
         config: &SupervisedConfig,

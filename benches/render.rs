@@ -103,7 +103,7 @@ fn textured(mut scene: SceneSnapshot) -> SceneSnapshot {
         contrast,
     } = table.surface
     {
-        table.color = [1.0; 3];
+        table.colour = [1.0; 3];
         table.surface = Surface::Image {
             texture: TextureId(0),
             tile: 0.05,

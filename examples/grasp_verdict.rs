@@ -45,7 +45,7 @@ use eyeinhand::pick::{
     HandView, OverviewCheck, PlaceConfig, Workcell, Wrench, place,
 };
 use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
-use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::parts::{PartColour, PartSpec};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::scene::PhysicsConfig;
 use eyeinhand::sim::{
@@ -91,18 +91,18 @@ fn parts() -> Vec<(&'static str, PartSpec, f64)> {
         p
     };
     vec![
-        ("cube", PartSpec::cube(PartColor::Red), pads),
-        ("slat 5", PartSpec::slat(5, PartColor::Blue), pads),
-        ("nut", PartSpec::nut(PartColor::Yellow), pads),
+        ("cube", PartSpec::cube(PartColour::Red), pads),
+        ("slat 5", PartSpec::slat(5, PartColour::Blue), pads),
+        ("nut", PartSpec::nut(PartColour::Yellow), pads),
         (
             "light cube (200 kg/m³)",
-            with(PartSpec::cube(PartColor::Yellow), "cube-light", 200.0, 0.8),
+            with(PartSpec::cube(PartColour::Yellow), "cube-light", 200.0, 0.8),
             pads,
         ),
         (
             "heavy slat 7 (7800 kg/m³)",
             with(
-                PartSpec::slat(7, PartColor::Orange),
+                PartSpec::slat(7, PartColour::Orange),
                 "slat7-steel",
                 7800.0,
                 0.8,
@@ -112,7 +112,7 @@ fn parts() -> Vec<(&'static str, PartSpec, f64)> {
         (
             "slippery slat 3 (friction 0.1)",
             with(
-                PartSpec::slat(3, PartColor::Green),
+                PartSpec::slat(3, PartColour::Green),
                 "slat3-oily",
                 700.0,
                 0.1,
@@ -121,7 +121,7 @@ fn parts() -> Vec<(&'static str, PartSpec, f64)> {
         ),
         (
             "slippery heavy cube (7800 kg/m³, friction 0.1)",
-            with(PartSpec::cube(PartColor::Blue), "cube-oily", 7800.0, 0.1),
+            with(PartSpec::cube(PartColour::Blue), "cube-oily", 7800.0, 0.1),
             0.1,
         ),
     ]

@@ -81,7 +81,7 @@ fn appearances() -> Vec<Appearance> {
         light(
             "warm light",
             Lighting {
-                color: warm,
+                colour: warm,
                 ..nominal
             },
         ),
@@ -112,7 +112,7 @@ fn appearances() -> Vec<Appearance> {
         Appearance {
             name: "warm ×0.7 defocus 1.5 noise 6",
             lighting: Lighting {
-                color: warm,
+                colour: warm,
                 intensity: 0.7 * nominal.intensity,
                 ..nominal
             },

@@ -171,7 +171,7 @@ fn main() -> anyhow::Result<()> {
         (
             "warm light",
             Lighting {
-                color: [1.0, 0.8, 0.55],
+                colour: [1.0, 0.8, 0.55],
                 ..nominal
             },
             sensor.clone(),

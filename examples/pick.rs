@@ -53,7 +53,7 @@ use eyeinhand::pick::{
     Picker, Workcell, Wrench, teach_at_goal,
 };
 use eyeinhand::prelude::*;
-use eyeinhand::recognize::{Detection, Label, Recogniser, RecogniserConfig};
+use eyeinhand::recognise::{Detection, Label, Recogniser, RecogniserConfig};
 use eyeinhand::record::Recorded;
 use eyeinhand::servo::{Cycle, Observer, ServoError, SupervisedConfig};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
@@ -839,8 +839,8 @@ fn classic_table(t: u64, rng: &mut rand_chacha::ChaCha8Rng, parts: &[PartSpec]) 
     if stacked {
         let lower = slat(7).collect::<Vec<_>>()[rng.random_range(0..2)].clone();
         let upper = slat(3)
-            .find(|p| p.color != lower.color && !chosen.iter().any(|c| c.name == p.name))
-            .or_else(|| slat(3).find(|p| p.color != lower.color))
+            .find(|p| p.colour != lower.colour && !chosen.iter().any(|c| c.name == p.name))
+            .or_else(|| slat(3).find(|p| p.colour != lower.colour))
             .context("a 3-hole slat")?
             .clone();
         if !chosen

@@ -28,7 +28,7 @@ pub enum Error {
     Pick(#[from] crate::pick::PickError),
     /// The overview recogniser rejected its input or catalogue.
     #[error(transparent)]
-    Recognize(#[from] crate::recognize::RecognizeError),
+    Recognise(#[from] crate::recognise::RecogniseError),
     /// The planar test cell refused a configuration, part or motion.
     #[error(transparent)]
     PlanarCell(#[from] crate::planar_cell::PlanarCellError),

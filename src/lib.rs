@@ -158,7 +158,7 @@ pub mod pick;
 pub mod planar_cell;
 #[cfg(test)]
 mod proptest_cases;
-pub mod recognize;
+pub mod recognise;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod servo;

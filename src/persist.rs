@@ -20,7 +20,7 @@
 //! servos' payloads, not their envelopes): the envelope is the file's.
 //!
 //! The envelope lives here, at the crate's root, rather than in `servo`,
-//! because the models of `recognize` and `pick`, which are not servos,
+//! because the models of `recognise` and `pick`, which are not servos,
 //! use it too, and they must not depend on each other through it.
 //!
 //! ```

@@ -58,7 +58,7 @@ pub fn appearances() -> Vec<Appearance> {
         light(
             "warm light",
             Lighting {
-                color: WARM,
+                colour: WARM,
                 ..nominal
             },
         ),
@@ -94,7 +94,7 @@ pub fn appearances() -> Vec<Appearance> {
         Appearance {
             name: "combined",
             lighting: Lighting {
-                color: WARM,
+                colour: WARM,
                 intensity: 0.7,
                 ..nominal
             },

@@ -7,15 +7,15 @@
 
 use anyhow::Result;
 use eyeinhand::image::{Rgb, RgbImage};
-use eyeinhand::sim::parts::PartColor;
+use eyeinhand::sim::parts::PartColour;
 use eyeinhand::sim::{TableLook, TableTexture, printed_texture, wood_texture, woven_texture};
 
 /// The tables: a short name and the look (colours are linear albedos).
 pub fn tables() -> Result<Vec<(&'static str, TableLook)>> {
     Ok(vec![
-        ("beige", TableLook::Color([0.55, 0.40, 0.22])),
-        ("dark-green", TableLook::Color([0.03, 0.15, 0.06])),
-        ("white", TableLook::Color([0.85, 0.85, 0.82])),
+        ("beige", TableLook::Colour([0.55, 0.40, 0.22])),
+        ("dark-green", TableLook::Colour([0.03, 0.15, 0.06])),
+        ("white", TableLook::Colour([0.85, 0.85, 0.82])),
         (
             "wood",
             TableLook::Texture(TableTexture::new(wood_texture(1), 0.05, 0.3)?),
@@ -28,7 +28,7 @@ pub fn tables() -> Result<Vec<(&'static str, TableLook)>> {
             "printed",
             TableLook::Texture(TableTexture::new(printed_texture(2), 0.1, 0.0)?),
         ),
-        ("part-green", TableLook::Color(PartColor::Green.rgb())),
+        ("part-green", TableLook::Colour(PartColour::Green.rgb())),
         ("brick", photo("brick", [1.0, 0.55, 0.42], 0.12, 0.0)?),
         ("grass", photo("grass", [0.55, 0.85, 0.4], 0.08, 0.4)?),
         ("gravel", photo("gravel", [0.95, 0.88, 0.75], 0.1, 0.2)?),

@@ -12,7 +12,7 @@
 //! ([`Left`]).
 
 use super::{PickError, PickOutcome, PickReport, Picker, Workcell, cell_err};
-use crate::recognize::{Detection, Label};
+use crate::recognise::{Detection, Label};
 use crate::servo::NoObserver;
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};

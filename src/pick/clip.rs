@@ -28,7 +28,7 @@
 //! skill was taught at the goal is not the taught part alone, and the
 //! pick claims no positioning on it.
 
-use crate::recognize::{Detection, Shape};
+use crate::recognise::{Detection, Shape};
 use crate::servo::{Arm, HandCamera, ServoError, StateEncoder, SupervisedServo, ToolMotion};
 use crate::vision::{Mask, Preprocessor, PreprocessorConfig, Target, subpixel_coverage};
 use image::{Rgb, RgbImage};

@@ -95,7 +95,7 @@ pub use skill_servo::SkillServo;
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::persist::{self, Persist, PersistError};
-use crate::recognize::{Detection, Label, Recogniser, RecognizeError};
+use crate::recognise::{Detection, Label, RecogniseError, Recogniser};
 use crate::servo::{
     Arm, HandCamera, NoObserver, Observer, Outcome, ParallaxConfig, ServoError, ServoReport,
     SupervisedConfig, SupervisedServo, ToolMotion,
@@ -185,7 +185,7 @@ pub enum PickError {
     CoarseMap(String),
     /// The overview recogniser failed.
     #[error(transparent)]
-    Recognize(#[from] RecognizeError),
+    Recognise(#[from] RecogniseError),
     /// Teaching or running a servo failed.
     #[error(transparent)]
     Servo(#[from] ServoError),

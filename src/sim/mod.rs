@@ -267,9 +267,9 @@ pub struct Scenario {
 impl Default for Scenario {
     fn default() -> Self {
         let parts = vec![
-            PartSpec::cube(parts::PartColor::Red),
-            PartSpec::slat(5, parts::PartColor::Blue),
-            PartSpec::nut(parts::PartColor::Yellow),
+            PartSpec::cube(parts::PartColour::Red),
+            PartSpec::slat(5, parts::PartColour::Blue),
+            PartSpec::nut(parts::PartColour::Yellow),
         ];
         Self {
             placements: vec![Placement::Random; parts.len()],
@@ -371,7 +371,7 @@ impl Scenario {
         if !(0.0..=1.0).contains(&self.table_grey) {
             return bad(format!("table grey {} not in [0, 1]", self.table_grey));
         }
-        if let TableLook::Color(c) = self.table
+        if let TableLook::Colour(c) = self.table
             && !c.iter().all(|v| (0.0..=1.0).contains(v))
         {
             return bad(format!("table colour {c:?} not in [0, 1]"));
@@ -828,7 +828,7 @@ impl Testbed {
                     mesh: self.part_meshes[i],
                     pose,
                     material: Material {
-                        color: p.color,
+                        colour: p.colour,
                         specular: 0.25,
                         shininess: 32.0,
                         surface: Surface::Smooth,
@@ -868,9 +868,9 @@ impl Testbed {
             grain,
             contrast,
         };
-        let (color, surface) = match &self.scenario.table {
+        let (colour, surface) = match &self.scenario.table {
             TableLook::Grey => ([self.scenario.table_grey; 3], granular),
-            TableLook::Color(c) => (*c, granular),
+            TableLook::Colour(c) => (*c, granular),
             TableLook::Texture(t) => (
                 [1.0; 3],
                 Surface::Image {
@@ -884,7 +884,7 @@ impl Testbed {
             ),
         };
         Material {
-            color,
+            colour,
             specular: 0.05,
             shininess: 8.0,
             surface,

@@ -53,7 +53,7 @@
 //! grasps them at their centre, where this was not seen in 200 grasps each.
 //!
 //! ```
-//! use eyeinhand::sim::parts::{catalogue, Geometry, PartColor, PartSpec, Shape, Solid};
+//! use eyeinhand::sim::parts::{catalogue, Geometry, PartColour, PartSpec, Shape, Solid};
 //! use eyeinhand::sim::mesh;
 //! use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion};
 //! use std::f64::consts::PI;
@@ -303,7 +303,7 @@ impl Geometry {
 
 /// The colours of the cell's parts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum PartColor {
+pub enum PartColour {
     /// Red.
     Red,
     /// Yellow.
@@ -316,35 +316,35 @@ pub enum PartColor {
     Orange,
 }
 
-impl PartColor {
+impl PartColour {
     /// All five.
-    pub const ALL: [PartColor; 5] = [
-        PartColor::Red,
-        PartColor::Yellow,
-        PartColor::Blue,
-        PartColor::Green,
-        PartColor::Orange,
+    pub const ALL: [PartColour; 5] = [
+        PartColour::Red,
+        PartColour::Yellow,
+        PartColour::Blue,
+        PartColour::Green,
+        PartColour::Orange,
     ];
 
     /// Linear RGB in [0, 1], saturated (the MaxDiff front end needs colour).
     pub fn rgb(self) -> [f32; 3] {
         match self {
-            PartColor::Red => [0.80, 0.05, 0.04],
-            PartColor::Yellow => [0.90, 0.75, 0.05],
-            PartColor::Blue => [0.05, 0.15, 0.75],
-            PartColor::Green => [0.06, 0.55, 0.12],
-            PartColor::Orange => [0.92, 0.35, 0.03],
+            PartColour::Red => [0.80, 0.05, 0.04],
+            PartColour::Yellow => [0.90, 0.75, 0.05],
+            PartColour::Blue => [0.05, 0.15, 0.75],
+            PartColour::Green => [0.06, 0.55, 0.12],
+            PartColour::Orange => [0.92, 0.35, 0.03],
         }
     }
 
     /// Lower-case English name.
     pub fn name(self) -> &'static str {
         match self {
-            PartColor::Red => "red",
-            PartColor::Yellow => "yellow",
-            PartColor::Blue => "blue",
-            PartColor::Green => "green",
-            PartColor::Orange => "orange",
+            PartColour::Red => "red",
+            PartColour::Yellow => "yellow",
+            PartColour::Blue => "blue",
+            PartColour::Green => "green",
+            PartColour::Orange => "orange",
         }
     }
 }
@@ -357,7 +357,8 @@ pub struct PartSpec {
     /// Shape, in the part frame (z up, resting on z = 0).
     pub geometry: Geometry,
     /// Diffuse colour, linear RGB in [0, 1].
-    pub color: [f32; 3],
+    #[serde(alias = "color")]
+    pub colour: [f32; 3],
     /// The tool pose at the grasp, in the part frame (z down, fingers
     /// closing along y).
     pub grasp: Isometry3<f64>,
@@ -392,14 +393,14 @@ impl PartSpec {
     pub fn new(
         name: impl Into<String>,
         geometry: Geometry,
-        color: [f32; 3],
+        colour: [f32; 3],
         grasp: Isometry3<f64>,
         grasp_width: f64,
     ) -> Result<Self, SimError> {
         let spec = PartSpec {
             name: name.into(),
             geometry,
-            color,
+            colour,
             grasp,
             grasp_width,
             symmetry: 1,
@@ -428,7 +429,7 @@ impl PartSpec {
         if self.name.is_empty() {
             return bad("empty name");
         }
-        if !self.color.iter().all(|c| (0.0..=1.0).contains(c)) {
+        if !self.colour.iter().all(|c| (0.0..=1.0).contains(c)) {
             return bad("colour outside [0, 1]");
         }
         if !finite_pose(&self.grasp) {
@@ -456,7 +457,7 @@ impl PartSpec {
     }
 
     /// A Baufix-like cube: 25 mm, a Ø 7 mm hole through it along z.
-    pub fn cube(color: PartColor) -> Self {
+    pub fn cube(colour: PartColour) -> Self {
         let e = 0.025;
         let square = vec![
             [-e / 2.0, -e / 2.0],
@@ -473,9 +474,9 @@ impl PartSpec {
             },
         );
         Self::catalogue_part(
-            format!("cube-{}", color.name()),
+            format!("cube-{}", colour.name()),
             geometry,
-            color,
+            colour,
             Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.002), down()),
             e,
             4,
@@ -484,7 +485,7 @@ impl PartSpec {
 
     /// A slat with `holes` holes (3, 5 or 7 in the catalogue; at least 1):
     /// 20 mm wide, 4 mm thick, hole pitch 20 mm, holes Ø 7 mm, rounded ends.
-    pub fn slat(holes: usize, color: PartColor) -> Self {
+    pub fn slat(holes: usize, colour: PartColour) -> Self {
         let n = holes.max(1);
         let (pitch, width, half_t) = (0.02, 0.02, 0.002);
         let length = pitch * (n as f64 - 1.0) + width;
@@ -503,9 +504,9 @@ impl PartSpec {
             },
         );
         Self::catalogue_part(
-            format!("slat{n}-{}", color.name()),
+            format!("slat{n}-{}", colour.name()),
             geometry,
-            color,
+            colour,
             Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()),
             width,
             2,
@@ -516,7 +517,7 @@ impl PartSpec {
     /// `length` metres (20, 30, 50 mm in the catalogue), lying on the table
     /// on a head flat and the shaft tip. Grasped across the shaft, 13 mm from
     /// the head or at the centre of mass if that is further out.
-    pub fn bolt(length: f64, color: PartColor) -> Self {
+    pub fn bolt(length: f64, colour: PartColour) -> Self {
         let (af, k, r) = (0.014, 0.006, 0.0035);
         let l = length.max(0.01);
         // In the bolt's own frame B (axis x, head face at x = 0) the head
@@ -554,11 +555,11 @@ impl PartSpec {
         let grasp = Isometry3::from_parts(Translation3::new(on_axis.x, 0.0, 0.001), down());
         let mm = (l * 1000.0).round() as u32;
         Self::catalogue_part(
-            format!("bolt{mm}-{}", color.name()),
+            format!("bolt{mm}-{}", colour.name()),
             Geometry {
                 solids: vec![head, shaft],
             },
-            color,
+            colour,
             grasp,
             2.0 * r,
             1,
@@ -566,7 +567,7 @@ impl PartSpec {
     }
 
     /// A nut: hex 14 mm across flats, 8 mm thick, Ø 7 mm hole, lying flat.
-    pub fn nut(color: PartColor) -> Self {
+    pub fn nut(colour: PartColour) -> Self {
         let (af, half_t) = (0.014, 0.004);
         let geometry = Geometry::single(
             Isometry3::translation(0.0, 0.0, half_t),
@@ -577,9 +578,9 @@ impl PartSpec {
             },
         );
         Self::catalogue_part(
-            format!("nut-{}", color.name()),
+            format!("nut-{}", colour.name()),
             geometry,
-            color,
+            colour,
             Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.001), down()),
             af,
             6,
@@ -589,7 +590,7 @@ impl PartSpec {
     fn catalogue_part(
         name: String,
         geometry: Geometry,
-        color: PartColor,
+        colour: PartColour,
         grasp: Isometry3<f64>,
         grasp_width: f64,
         symmetry: u32,
@@ -597,7 +598,7 @@ impl PartSpec {
         PartSpec {
             name,
             geometry,
-            color: color.rgb(),
+            colour: colour.rgb(),
             grasp,
             grasp_width,
             symmetry,
@@ -610,7 +611,7 @@ impl PartSpec {
 /// The cell's 20 parts: cubes, 3/5/7-hole slats, 20/30/50 mm bolts and
 /// nuts in five colours, several shapes in more than one colour.
 pub fn catalogue() -> Vec<PartSpec> {
-    use PartColor::*;
+    use PartColour::*;
     vec![
         PartSpec::cube(Red),
         PartSpec::cube(Yellow),
@@ -720,7 +721,7 @@ mod tests {
 
     #[test]
     fn the_cube_has_its_volume_minus_the_hole() {
-        let m = PartSpec::cube(PartColor::Red).geometry.mesh().unwrap();
+        let m = PartSpec::cube(PartColour::Red).geometry.mesh().unwrap();
         let hole = 16.0 / 2.0 * 0.0035f64.powi(2) * (std::f64::consts::TAU / 16.0).sin() * 0.025;
         let expect = 0.025f64.powi(3) - hole;
         assert!(
@@ -732,7 +733,7 @@ mod tests {
 
     #[test]
     fn a_bolt_rests_on_its_head_flat_and_shaft_tip() {
-        let m = PartSpec::bolt(0.03, PartColor::Red)
+        let m = PartSpec::bolt(0.03, PartColour::Red)
             .geometry
             .mesh()
             .unwrap();
@@ -744,7 +745,7 @@ mod tests {
 
     #[test]
     fn bad_specs_are_typed_errors() {
-        let mut p = PartSpec::nut(PartColor::Blue);
+        let mut p = PartSpec::nut(PartColour::Blue);
         p.grasp_width = f64::NAN;
         assert!(matches!(p.validate(), Err(SimError::InvalidInput { .. })));
         let g = Geometry::single(
@@ -754,6 +755,6 @@ mod tests {
             },
         );
         assert!(matches!(g.mesh(), Err(SimError::Geometry { .. })));
-        assert!(PartSpec::cube(PartColor::Red).with_symmetry(0).is_err());
+        assert!(PartSpec::cube(PartColour::Red).with_symmetry(0).is_err());
     }
 }

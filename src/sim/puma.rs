@@ -461,7 +461,7 @@ impl Puma {
                     origin: iso_from_urdf(&v.origin),
                     mesh,
                     material: Material {
-                        color: [rgba[0] as f32, rgba[1] as f32, rgba[2] as f32],
+                        colour: [rgba[0] as f32, rgba[1] as f32, rgba[2] as f32],
                         specular: 0.3,
                         shininess: 24.0,
                         surface: Surface::Smooth,

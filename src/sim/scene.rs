@@ -62,12 +62,12 @@
 //!   the jaws, as a real gripper's jaws do.
 //!
 //! ```
-//! use eyeinhand::sim::parts::{PartColor, PartSpec};
+//! use eyeinhand::sim::parts::{PartColour, PartSpec};
 //! use eyeinhand::sim::puma::Puma;
 //! use eyeinhand::sim::scene::{GraspConfig, PhysicsConfig, Scene};
 //! use eyeinhand::nalgebra::Isometry3;
 //!
-//! let cube = PartSpec::cube(PartColor::Red);
+//! let cube = PartSpec::cube(PartColour::Red);
 //! let at = Isometry3::translation(0.27, 0.0, 0.0);
 //! let puma = Puma::puma260()?;
 //! let fingers = puma.fingers();

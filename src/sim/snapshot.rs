@@ -23,7 +23,8 @@ pub struct TextureId(pub u64);
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Material {
     /// Diffuse colour, linear RGB in [0, 1].
-    pub color: [f32; 3],
+    #[serde(alias = "color")]
+    pub colour: [f32; 3],
     /// Strength of the specular highlight in [0, 1]; 0 is matte.
     pub specular: f32,
     /// Blinn–Phong exponent of the highlight; larger is sharper.
@@ -55,7 +56,7 @@ pub enum Surface {
         contrast: f32,
     },
     /// An image of [`SceneSnapshot::textures`] tiled over the surface's
-    /// body-frame x–y plane, multiplying [`Material::color`], with the
+    /// body-frame x–y plane, multiplying [`Material::colour`], with the
     /// granular noise of [`Surface::Granular`] on top. Texel (0, 0)'s
     /// corner is at the body origin; the image's rows (its column index
     /// growing) run along the body x axis turned by `rotation` about z, its
@@ -126,7 +127,8 @@ pub struct Lighting {
     /// Direction the light travels, world frame (need not be unit length).
     pub direction: Vector3<f64>,
     /// Colour of the light, linear RGB in [0, 1].
-    pub color: [f32; 3],
+    #[serde(alias = "color")]
+    pub colour: [f32; 3],
     /// Intensity multiplier of the directional light.
     pub intensity: f32,
     /// Ambient intensity, a fraction of the diffuse colour lit from everywhere.
@@ -139,7 +141,7 @@ impl Default for Lighting {
     fn default() -> Self {
         Self {
             direction: Vector3::new(0.3, 0.2, -1.0),
-            color: [1.0, 1.0, 1.0],
+            colour: [1.0, 1.0, 1.0],
             intensity: 1.0,
             ambient: 0.3,
         }

@@ -19,7 +19,7 @@ pub enum TableLook {
     #[default]
     Grey,
     /// A uniform diffuse colour (albedo), linear RGB in [0, 1].
-    Color([f32; 3]),
+    Colour([f32; 3]),
     /// An image tiled over the table.
     Texture(TableTexture),
 }

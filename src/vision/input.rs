@@ -16,7 +16,7 @@ pub(super) fn rgb_bytes(image: &RgbImage) -> Result<&[u8], VisionError> {
 }
 
 /// The grey bytes of `image`, exactly `width·height` of them.
-pub(super) fn gray_bytes(image: &GrayImage) -> Result<&[u8], VisionError> {
+pub(super) fn grey_bytes(image: &GrayImage) -> Result<&[u8], VisionError> {
     exact_bytes(image.width(), image.height(), 1, image.as_raw())
 }
 
@@ -65,7 +65,7 @@ mod tests {
     fn zero_sized_image_is_rejected() {
         let image = GrayImage::new(0, 5);
         assert_eq!(
-            gray_bytes(&image),
+            grey_bytes(&image),
             Err(VisionError::EmptyImage {
                 width: 0,
                 height: 5

@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 /// The most pixels a [`Mask`] may have: 2²⁶ (a 8192 × 8192 image, 64 MiB
 /// at one byte a pixel).
 ///
-/// It bounds what a mask's constructors, [`Mask::crop_centered`] and a
+/// It bounds what a mask's constructors, [`Mask::crop_centred`] and a
 /// deserialised mask may allocate, and keeps every pixel index
 /// `y · width + x` well inside `u32`. A hand camera's images are far
 /// smaller (the paper's are 192 × 144).
@@ -225,7 +225,7 @@ impl Mask {
     ///
     /// This is the crop of the paper's Fig. 9: the eigenspace codes a
     /// silhouette centred on its centroid, so that it sees rotation only.
-    pub fn crop_centered(
+    pub fn crop_centred(
         &self,
         cx: f64,
         cy: f64,
@@ -358,7 +358,7 @@ mod tests {
     #[test]
     fn crop_centres_the_given_pixel() {
         let mask = Mask::from_fn(9, 9, |x, y| x == 2 && y == 6).unwrap();
-        let crop = mask.crop_centered(2.2, 5.8, 5, 5).unwrap();
+        let crop = mask.crop_centred(2.2, 5.8, 5, 5).unwrap();
         assert!(crop.get(2, 2));
         assert_eq!(crop.count(), 1);
     }

@@ -56,7 +56,7 @@
 pub mod background;
 pub mod balance;
 mod bounds;
-pub mod colorfulness;
+pub mod colourfulness;
 mod components;
 mod error;
 pub mod filter;
@@ -77,7 +77,7 @@ pub use background::{
     Background, GREY_TABLE_MAX_DIFF, MAX_TABLE_COLOURS, MIN_CONTRAST, TableColours,
 };
 pub use balance::{LEVEL_STRIDE, TINT_TOLERANCE, WhiteBalance, channel_levels};
-pub use colorfulness::{max_diff, max_diff_image};
+pub use colourfulness::{max_diff, max_diff_image};
 pub use error::VisionError;
 pub use filter::{MAX_MEAN_RADIUS, mean_filter};
 pub use mask::{MAX_MASK_PIXELS, Mask};

@@ -34,7 +34,7 @@
 //! assert_eq!(Threshold::Fixed(60).resolve(&histogram), 60);
 //! ```
 
-use super::input::gray_bytes;
+use super::input::grey_bytes;
 use super::{Mask, VisionError};
 use image::GrayImage;
 use serde::{Deserialize, Serialize};
@@ -79,7 +79,7 @@ impl Threshold {
 ///
 /// Errors: a zero-sized image or a buffer of the wrong length.
 pub fn histogram(image: &GrayImage) -> Result<[u64; 256], VisionError> {
-    Ok(histogram_of(gray_bytes(image)?))
+    Ok(histogram_of(grey_bytes(image)?))
 }
 
 /// The histogram of a byte slice.
@@ -148,7 +148,7 @@ pub fn otsu_threshold(histogram: &[u64; 256]) -> Option<u8> {
 ///
 /// Errors: a zero-sized image or a buffer of the wrong length.
 pub fn binarize(image: &GrayImage, threshold: u8) -> Result<Mask, VisionError> {
-    let values = gray_bytes(image)?;
+    let values = grey_bytes(image)?;
     let data = values.iter().map(|&v| u8::from(v > threshold)).collect();
     Mask::from_vec(image.width(), image.height(), data)
 }

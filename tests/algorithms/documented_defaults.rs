@@ -694,10 +694,10 @@ fn eigen_fuzzy_learning_and_cell_defaults_are_the_documented_ones() {
     use eyeinhand::fuzzy::{DEFAULT_MAX_BATCH_RULES, GradientDescentConfig, LeastSquaresConfig};
     use eyeinhand::learn::{RunOptions, Selection};
     use eyeinhand::planar_cell::{CameraMount, PartPose, PlanarCellConfig, ToolPose, Workspace};
-    use eyeinhand::recognize::RecogniserConfig;
+    use eyeinhand::recognise::RecogniserConfig;
 
     let c = RecogniserConfig::default();
-    let mut d = Documented::new("src/recognize/mod.rs", "RecogniserConfig");
+    let mut d = Documented::new("src/recognise/mod.rs", "RecogniserConfig");
     d.number("min_area", &["Default"], c.min_area as f64)
         .number("accept", &["Default"], c.accept)
         .number("min_confidence", &["Default"], c.min_confidence)

@@ -243,7 +243,7 @@ fn exercise_mask(mask: &Mask, cx: f64, cy: f64, cw: u32, ch: u32) -> Result<(), 
     let n = mask.count();
     prop_assert!(n <= mask.as_slice().len());
     let _ = mask.get(cx as u32, cy as u32);
-    if let Ok(crop) = mask.crop_centered(cx, cy, cw, ch) {
+    if let Ok(crop) = mask.crop_centred(cx, cy, cw, ch) {
         prop_assert_eq!(crop.as_slice().len(), (cw * ch) as usize);
     }
     let clean = mask.eight_neighbour_cleanup();

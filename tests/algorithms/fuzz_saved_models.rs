@@ -1,5 +1,5 @@
 //! The fuzz harness of the saved models and entry points of `servo`,
-//! `recognize`, `pick` and `record` (the sibling of `fuzz_public_api.rs`,
+//! `recognise`, `pick` and `record` (the sibling of `fuzz_public_api.rs`,
 //! which covers vision, eigen, fuzzy and learn): truncated, random and
 //! edited JSON of every saved model, and direct calls with extreme values,
 //! on the toy cell of `tests/common/toy_cell.rs`.
@@ -35,7 +35,7 @@ use eyeinhand::image::RgbImage;
 use eyeinhand::nalgebra::{Isometry3, Point2, Translation3, UnitQuaternion, Vector2, Vector3};
 use eyeinhand::persist::Persist;
 use eyeinhand::pick::{Clearance, CoarseMap, CoarseSample, PartSkill, PickReport, Picker};
-use eyeinhand::recognize::{Detection, Recogniser, RecogniserConfig};
+use eyeinhand::recognise::{Detection, Recogniser, RecogniserConfig};
 use eyeinhand::servo::{
     Calibration, CameraIntrinsics, EncoderConfig, HandCamera, IbvsConfig, IbvsServo,
     ReinforceConfig, ReinforceServo, ServoReport, State, StateEncoder, SupervisedConfig,

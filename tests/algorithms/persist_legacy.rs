@@ -10,7 +10,7 @@ use eyeinhand::fuzzy::FuzzyController;
 use eyeinhand::learn::{GraspLearnerCascade, MultiModeLearner, QTable};
 use eyeinhand::persist::{Persist, PersistError};
 use eyeinhand::pick::{CoarseMap, Picker};
-use eyeinhand::recognize::Recogniser;
+use eyeinhand::recognise::Recogniser;
 use eyeinhand::servo::{CascadeServo, ReinforceCascadeServo, ReinforceServo, SupervisedServo};
 use std::fmt::Debug;
 

@@ -97,7 +97,7 @@ fn mask_json_of_zero_size_is_refused() {
 
 #[test]
 fn mask_json_with_too_little_data_is_refused() {
-    // Was accepted, and get, crop_centered and to_luma indexed out of bounds.
+    // Was accepted, and get, crop_centred and to_luma indexed out of bounds.
     let err = serde_json::from_str::<Mask>(&mask_json(4, 4, &[1])).unwrap_err();
     assert!(err.to_string().contains("expected 16"), "{err}");
     assert!(serde_json::from_str::<Mask>(&mask_json(2, 2, &[0; 5])).is_err());
@@ -138,7 +138,7 @@ fn mask_constructors_refuse_more_than_the_pixel_limit() {
     ));
     let mask = Mask::new(4, 4).unwrap();
     assert!(matches!(
-        mask.crop_centered(0.0, 0.0, u32::MAX, 2),
+        mask.crop_centred(0.0, 0.0, u32::MAX, 2),
         Err(VisionError::TooLarge { .. })
     ));
 }
@@ -155,10 +155,10 @@ fn crop_centered_at_an_absurd_centre_is_an_empty_crop() {
         (f64::INFINITY, 0.0),
         (f64::NAN, 3.0),
     ] {
-        let crop = mask.crop_centered(cx, cy, 5, 5).unwrap();
+        let crop = mask.crop_centred(cx, cy, 5, 5).unwrap();
         assert_eq!(crop.count(), 0, "centre ({cx}, {cy})");
     }
-    assert_eq!(mask.crop_centered(3.5, 3.5, 5, 5).unwrap().count(), 25);
+    assert_eq!(mask.crop_centred(3.5, 3.5, 5, 5).unwrap().count(), 25);
 }
 
 #[test]
@@ -658,7 +658,7 @@ fn orientation_search_with_u32_max_symmetry_returns_promptly() {
 }
 
 // ---------------------------------------------------------------------------
-// Issue 41: the saved models and entry points of servo, recognize and pick.
+// Issue 41: the saved models and entry points of servo, recognise and pick.
 
 mod issue_41 {
     use super::{MIB, peak_bytes};
@@ -671,7 +671,7 @@ mod issue_41 {
         Clearance, CoarseMap, CoarseSample, MAX_COARSE_PIXEL, MAX_FINGER, MAX_OPEN_WIDTH,
         MAX_SLIDE, MAX_SYMMETRY, PartSkill, PickError, Picker,
     };
-    use eyeinhand::recognize::{MAX_ENTRIES, Recogniser, RecogniserConfig, RecognizeError};
+    use eyeinhand::recognise::{MAX_ENTRIES, RecogniseError, Recogniser, RecogniserConfig};
     use eyeinhand::servo::ibvs::GOAL_DEPTH_RANGE;
     use eyeinhand::servo::reinforce::{
         MAX_WARM_START_OFFSETS, MAX_WARM_START_SWEEPS, MIN_TOLERANCE_ANGLE, MIN_TOLERANCE_PX,
@@ -1133,7 +1133,7 @@ mod issue_41 {
         let mut rec = rec;
         assert!(matches!(
             rec.teach("one more", &[view(&[(RED, 20, 20, 40, 10)])]),
-            Err(RecognizeError::BadTeaching { .. })
+            Err(RecogniseError::BadTeaching { .. })
         ));
     }
 

@@ -34,15 +34,15 @@ fn every_config() -> Vec<Preprocessor> {
 fn zero_sized_images_are_typed_errors() {
     for (w, h) in [(0, 0), (0, 7), (7, 0)] {
         let rgb = RgbImage::new(w, h);
-        let gray = GrayImage::new(w, h);
+        let grey = GrayImage::new(w, h);
         let empty = VisionError::EmptyImage {
             width: w,
             height: h,
         };
         assert_eq!(mean_filter(&rgb, 1), Err(empty.clone()));
         assert_eq!(max_diff_image(&rgb), Err(empty.clone()));
-        assert_eq!(histogram(&gray), Err(empty.clone()));
-        assert_eq!(binarize(&gray, 10), Err(empty.clone()));
+        assert_eq!(histogram(&grey), Err(empty.clone()));
+        assert_eq!(binarize(&grey, 10), Err(empty.clone()));
         assert_eq!(Mask::new(w, h), Err(empty.clone()));
         for pre in every_config() {
             assert_eq!(pre.silhouette(&rgb), Err(empty.clone()));
@@ -55,7 +55,7 @@ fn zero_sized_images_are_typed_errors() {
 fn buffers_of_the_wrong_length_are_typed_errors() {
     // `from_raw` accepts a longer container than the size needs.
     let rgb = RgbImage::from_raw(4, 3, vec![50; 4 * 3 * 3 + 2]).unwrap();
-    let gray = GrayImage::from_raw(4, 3, vec![50; 13]).unwrap();
+    let grey = GrayImage::from_raw(4, 3, vec![50; 13]).unwrap();
     let wrong = |expected, actual| VisionError::BufferSize {
         width: 4,
         height: 3,
@@ -64,8 +64,8 @@ fn buffers_of_the_wrong_length_are_typed_errors() {
     };
     assert_eq!(mean_filter(&rgb, 1), Err(wrong(36, 38)));
     assert_eq!(max_diff_image(&rgb), Err(wrong(36, 38)));
-    assert_eq!(histogram(&gray), Err(wrong(12, 13)));
-    assert_eq!(binarize(&gray, 3), Err(wrong(12, 13)));
+    assert_eq!(histogram(&grey), Err(wrong(12, 13)));
+    assert_eq!(binarize(&grey, 3), Err(wrong(12, 13)));
     assert_eq!(Mask::from_vec(4, 3, vec![1; 11]), Err(wrong(12, 11)));
     for pre in every_config() {
         assert_eq!(pre.silhouette(&rgb), Err(wrong(36, 38)));

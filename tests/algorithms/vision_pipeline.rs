@@ -199,21 +199,21 @@ proptest! {
 
     #[test]
     fn histogram_and_binarize_equal_naive((w, h, seed) in sizes(), t in any::<u8>()) {
-        let gray = naive_max_diff(&random_image(w, h, seed));
+        let grey = naive_max_diff(&random_image(w, h, seed));
         let mut expected = [0u64; 256];
-        for p in gray.pixels() {
+        for p in grey.pixels() {
             expected[p.0[0] as usize] += 1;
         }
-        prop_assert_eq!(histogram(&gray).unwrap(), expected);
-        let mask = binarize(&gray, t).unwrap();
-        let naive = Mask::from_fn(w, h, |x, y| gray.get_pixel(x, y).0[0] > t).unwrap();
+        prop_assert_eq!(histogram(&grey).unwrap(), expected);
+        let mask = binarize(&grey, t).unwrap();
+        let naive = Mask::from_fn(w, h, |x, y| grey.get_pixel(x, y).0[0] > t).unwrap();
         prop_assert_eq!(mask, naive);
     }
 
     #[test]
     fn otsu_maximises_between_class_variance((w, h, seed) in sizes()) {
-        let gray = naive_max_diff(&random_image(w, h, seed));
-        let hist = histogram(&gray).unwrap();
+        let grey = naive_max_diff(&random_image(w, h, seed));
+        let hist = histogram(&grey).unwrap();
         let t = otsu_threshold(&hist).unwrap() as usize;
         let best = (0..256).map(|s| between_class_variance(&hist, s)).fold(0.0, f64::max);
         let got = between_class_variance(&hist, t);

@@ -129,7 +129,7 @@ impl Camera {
         })
         .expect("canvas is not empty");
         let (cx, cy) = centroid(full.as_slice().iter().map(|&v| f64::from(v)), n);
-        full.crop_centered(cx, cy, self.size, self.size)
+        full.crop_centred(cx, cy, self.size, self.size)
             .expect("crop is not empty")
     }
 
@@ -169,7 +169,7 @@ fn centroid(pixels: impl Iterator<Item = f64>, n: u32) -> (f64, f64) {
     (sx / w, sy / w)
 }
 
-/// The same window as `Mask::crop_centered`, for grey images.
+/// The same window as `Mask::crop_centred`, for grey images.
 fn crop(full: &[f64], n: u32, cx: f64, cy: f64, size: u32) -> Vec<f64> {
     let x0 = cx.round() as i64 - i64::from(size / 2);
     let y0 = cy.round() as i64 - i64::from(size / 2);

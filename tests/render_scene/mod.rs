@@ -38,7 +38,7 @@ pub fn meshes() -> BTreeMap<MeshId, Arc<TriMesh>> {
 
 pub fn table_material(seed: u64) -> Material {
     Material {
-        color: [0.32, 0.32, 0.31],
+        colour: [0.32, 0.32, 0.31],
         specular: 0.04,
         shininess: 6.0,
         surface: Surface::Granular {
@@ -50,9 +50,9 @@ pub fn table_material(seed: u64) -> Material {
     }
 }
 
-pub fn plastic(color: [f32; 3]) -> Material {
+pub fn plastic(colour: [f32; 3]) -> Material {
     Material {
-        color,
+        colour,
         specular: 0.4,
         shininess: 80.0,
         surface: Surface::Smooth,
@@ -94,10 +94,10 @@ pub fn cell(seed: u64, camera: PinholeCamera) -> SceneSnapshot {
         (BOLT, resting(0.03, 0.08, 0.004, 0.4) * lying, RED),
         (BOLT, resting(0.11, 0.07, 0.004, -1.0) * lying, BLUE),
     ];
-    instances.extend(parts.into_iter().map(|(mesh, pose, color)| Instance {
+    instances.extend(parts.into_iter().map(|(mesh, pose, colour)| Instance {
         mesh,
         pose,
-        material: plastic(color),
+        material: plastic(colour),
     }));
     SceneSnapshot {
         meshes: meshes(),

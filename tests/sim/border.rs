@@ -10,12 +10,12 @@ use eyeinhand::prelude::*;
 use eyeinhand::servo::{
     EncoderConfig, Outcome, Outline, ServoError, SupervisedConfig, SupervisedServo,
 };
-use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::parts::{PartColour, PartSpec};
 use eyeinhand::sim::render::project;
 
 fn cell() -> Cell {
     let scenario = Scenario::builder()
-        .parts(vec![PartSpec::slat(3, PartColor::Red)])
+        .parts(vec![PartSpec::slat(3, PartColour::Red)])
         .seed(100)
         .build()
         .unwrap();

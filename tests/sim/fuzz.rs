@@ -171,7 +171,7 @@ proptest! {
     #[test]
     fn part_specs_of_any_shape_are_typed(
         shape in shape(),
-        color in (value(), value(), value()),
+        colour in (value(), value(), value()),
         grasp in vector(),
         width in value(),
     ) {
@@ -180,7 +180,7 @@ proptest! {
         let spec = PartSpec::new(
             "fuzzed",
             geometry,
-            [color.0 as f32, color.1 as f32, color.2 as f32],
+            [colour.0 as f32, colour.1 as f32, colour.2 as f32],
             grasp,
             width,
         );
@@ -189,7 +189,7 @@ proptest! {
         if let Ok(scenario) = spec.and_then(|spec| Scenario::builder().parts(vec![spec]).build()) {
             let part = &scenario.parts[0];
             prop_assert!(part.grasp_width.is_finite() && part.grasp_width > 0.0);
-            prop_assert!(part.color.iter().all(|c| (0.0..=1.0).contains(c)));
+            prop_assert!(part.colour.iter().all(|c| (0.0..=1.0).contains(c)));
             if let Ok(testbed) = Testbed::new(scenario) {
                 let pose = Truth::part_pose(&testbed, 0);
                 prop_assert!(pose.is_some_and(|p| p.translation.vector.iter().all(|v| v.is_finite())));

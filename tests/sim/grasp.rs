@@ -4,7 +4,7 @@
 use crate::user_parts::l_bracket_outline;
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::servo::{Arm, Dof};
-use eyeinhand::sim::parts::{Geometry, PartColor, PartSpec, Shape, catalogue};
+use eyeinhand::sim::parts::{Geometry, PartColour, PartSpec, Shape, catalogue};
 use eyeinhand::sim::scene::{GraspFailure, GraspReport};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement, Scenario, SimError, Testbed, Truth};
 
@@ -127,8 +127,8 @@ fn the_same_seed_gives_the_same_scene_and_grasp() {
 fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
     let scenario = Scenario::builder()
         .parts(vec![
-            PartSpec::slat(7, PartColor::Orange),
-            PartSpec::slat(3, PartColor::Red),
+            PartSpec::slat(7, PartColour::Orange),
+            PartSpec::slat(3, PartColour::Red),
         ])
         .placements(vec![
             Placement::At {
@@ -163,8 +163,8 @@ fn a_slat_on_top_of_another_rests_there_and_is_grasped() {
 fn beside_places_parts_touching() {
     let scenario = Scenario::builder()
         .parts(vec![
-            PartSpec::cube(PartColor::Blue),
-            PartSpec::cube(PartColor::Green),
+            PartSpec::cube(PartColour::Blue),
+            PartSpec::cube(PartColour::Green),
         ])
         .placements(vec![
             Placement::At {
@@ -215,7 +215,7 @@ fn tool_motions_follow_the_command_and_the_table_stops_them() {
 #[test]
 fn pose_error_uses_the_part_symmetry() {
     let scenario = Scenario::builder()
-        .parts(vec![PartSpec::cube(PartColor::Red)])
+        .parts(vec![PartSpec::cube(PartColour::Red)])
         .seed(3)
         .build()
         .unwrap();
@@ -276,7 +276,7 @@ fn bad_scenarios_are_typed_errors() {
     let e = Scenario::builder().target(9).build();
     assert!(matches!(e, Err(SimError::InvalidInput { .. })));
     let e = Scenario::builder()
-        .parts(vec![PartSpec::nut(PartColor::Blue)])
+        .parts(vec![PartSpec::nut(PartColour::Blue)])
         .placements(vec![Placement::OnTop {
             of: 0,
             dx: 0.0,
@@ -287,7 +287,7 @@ fn bad_scenarios_are_typed_errors() {
     assert!(matches!(e, Err(SimError::InvalidInput { .. })));
     // Twenty long slats do not fit in a 2 cm square.
     let e = Scenario::builder()
-        .parts(vec![PartSpec::slat(7, PartColor::Red); 20])
+        .parts(vec![PartSpec::slat(7, PartColour::Red); 20])
         .region(eyeinhand::sim::TableRegion {
             centre: [0.3, 0.0],
             half_extents: [0.01, 0.01],
@@ -299,7 +299,7 @@ fn bad_scenarios_are_typed_errors() {
 
 #[test]
 fn a_missed_grasp_reports_why() {
-    let part = PartSpec::nut(PartColor::Orange);
+    let part = PartSpec::nut(PartColour::Orange);
     let r = grasp_with_offset(&part, 1, &Isometry3::translation(0.03, 0.0, 0.0));
     assert_eq!(r.failure, Some(GraspFailure::Missed), "{r:?}");
 }
@@ -333,9 +333,9 @@ fn random_camera_mounts_are_seeded_and_bounded() {
 #[test]
 fn a_grasp_up_to_half_a_millimetre_or_degree_off_still_lifts() {
     let parts = [
-        PartSpec::slat(3, PartColor::Red),
-        PartSpec::cube(PartColor::Blue),
-        PartSpec::slat(7, PartColor::Orange),
+        PartSpec::slat(3, PartColour::Red),
+        PartSpec::cube(PartColour::Blue),
+        PartSpec::slat(7, PartColour::Orange),
     ];
     let mut offsets = Vec::new();
     for r in [1e-4, 3e-4, 5e-4] {
@@ -462,8 +462,8 @@ fn flat_user_parts_are_grasped_away_from_their_middle() {
 fn a_slat_grasped_up_to_one_and_a_half_millimetres_high_still_lifts() {
     let mut failed = Vec::new();
     for part in [
-        PartSpec::slat(3, PartColor::Red),
-        PartSpec::slat(5, PartColor::Yellow),
+        PartSpec::slat(3, PartColour::Red),
+        PartSpec::slat(5, PartColour::Yellow),
     ] {
         for seed in [1, 2] {
             for (dy, dz, yaw) in [

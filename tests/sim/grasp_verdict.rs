@@ -8,7 +8,7 @@ use eyeinhand::pick::{
     place,
 };
 use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
-use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::parts::{PartColour, PartSpec};
 use eyeinhand::sim::render::{RenderConfig, Renderer};
 use eyeinhand::sim::{
     Cell, DEFAULT_APPROACH, Placement, Scenario, SimError, Testbed, Truth, WristConfig,
@@ -31,7 +31,7 @@ fn testbed(part: &PartSpec, seed: u64) -> Testbed {
 
 #[test]
 fn the_wrist_reads_the_weight_of_a_lifted_part_and_nothing_of_one_left_behind() {
-    let cube = PartSpec::cube(PartColor::Red);
+    let cube = PartSpec::cube(PartColour::Red);
     let mut tb = testbed(&cube, 3);
     let weight = Truth::part_mass(&tb, 0).unwrap() * 9.81;
     Truth::place_tool(&mut tb, &Isometry3::identity()).unwrap();
@@ -51,7 +51,7 @@ fn the_wrist_reads_the_weight_of_a_lifted_part_and_nothing_of_one_left_behind() 
     assert!((read.force - w.force).amax() < bound, "{read:?} {w:?}");
 
     // Grasped 3 mm too high, a slat is left on the table: no load.
-    let slat = PartSpec::slat(5, PartColor::Blue);
+    let slat = PartSpec::slat(5, PartColour::Blue);
     let mut tb = testbed(&slat, 3);
     Truth::place_tool(&mut tb, &Isometry3::translation(0.0, 0.0, -0.003)).unwrap();
     Gripper::close(&mut tb).unwrap();
@@ -71,7 +71,7 @@ fn front_end(cell: &mut Cell) -> Preprocessor {
 
 #[test]
 fn a_good_and_a_poor_grasp_are_told_apart() {
-    let slat = PartSpec::slat(5, PartColor::Blue);
+    let slat = PartSpec::slat(5, PartColour::Blue);
     let renderer = Renderer::new(RenderConfig::default()).unwrap();
     let mut cell = Cell::new(testbed(&slat, 5), renderer);
     let tester = GraspTester::new(GraspTestConfig::default(), front_end(&mut cell)).unwrap();
@@ -152,7 +152,7 @@ impl Gripper for Pressed<'_> {
 /// presses harder than the bound, and says so.
 #[test]
 fn placing_presses_the_table_no_harder_than_max_press() {
-    let mut cube = PartSpec::cube(PartColor::Red);
+    let mut cube = PartSpec::cube(PartColour::Red);
     cube.density = 7800.0;
     let run = |config: &PlaceConfig| {
         let mut tb = testbed(&cube, 3);
@@ -214,7 +214,7 @@ const SENSED: f64 = 0.006;
 /// bounds the true one, and the part is still let go unpressed.
 #[test]
 fn a_part_hanging_lower_than_expected_is_reported_overpressed() {
-    let mut cube = PartSpec::cube(PartColor::Red);
+    let mut cube = PartSpec::cube(PartColour::Red);
     cube.density = 7800.0;
     let mut tb = testbed(&cube, 3);
     Truth::place_tool(&mut tb, &Isometry3::identity()).unwrap();

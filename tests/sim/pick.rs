@@ -9,9 +9,9 @@ use eyeinhand::pick::{
     Clearance, CoarseMap, CoarseSample, PartSkill, PickError, Picker, Workcell, teach_at_goal,
 };
 use eyeinhand::prelude::*;
-use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+use eyeinhand::recognise::{Label, Recogniser, RecogniserConfig};
 use eyeinhand::servo::{Arm, CascadeConfig, CascadeServo, Dof, ServoError, SupervisedConfig};
-use eyeinhand::sim::parts::{PartColor, PartSpec};
+use eyeinhand::sim::parts::{PartColour, PartSpec};
 use eyeinhand::sim::{DEFAULT_APPROACH, Placement};
 use eyeinhand::vision::Target;
 use rand::{Rng, SeedableRng};
@@ -76,7 +76,7 @@ fn positioned(cell: &mut Cell, servo: &eyeinhand::servo::SupervisedServo, trials
 
 #[test]
 fn target_selection_reaches_a_slat_touching_another_or_lying_on_one() {
-    let red3 = PartSpec::slat(3, PartColor::Red);
+    let red3 = PartSpec::slat(3, PartColour::Red);
     let skill = skill(&red3);
     // The same servo choosing the largest component, as before selection.
     let mut largest = skill.servo.clone();
@@ -91,7 +91,7 @@ fn target_selection_reaches_a_slat_touching_another_or_lying_on_one() {
         Placement::Beside { of: 0, gap: 0.0 },
     ];
     let mut touching = cell(
-        vec![red3.clone(), PartSpec::slat(3, PartColor::Green)],
+        vec![red3.clone(), PartSpec::slat(3, PartColour::Green)],
         Some(beside),
         0,
         5,
@@ -115,7 +115,7 @@ fn target_selection_reaches_a_slat_touching_another_or_lying_on_one() {
         },
     ];
     let mut on_top = cell(
-        vec![PartSpec::slat(7, PartColor::Orange), red3],
+        vec![PartSpec::slat(7, PartColour::Orange), red3],
         Some(stacked),
         1,
         6,
@@ -155,12 +155,12 @@ fn pixel_of(rec: &Recogniser, view: &image::RgbImage, name: &str) -> Point2<f64>
 
 #[test]
 fn two_parts_are_picked_from_a_cluttered_table_and_a_missing_one_is_an_error() {
-    let red3 = PartSpec::slat(3, PartColor::Red);
-    let green3 = PartSpec::slat(3, PartColor::Green);
-    let orange7 = PartSpec::slat(7, PartColor::Orange);
-    let cube = PartSpec::cube(PartColor::Blue);
-    let nut = PartSpec::nut(PartColor::Yellow);
-    let blue5 = PartSpec::slat(5, PartColor::Blue);
+    let red3 = PartSpec::slat(3, PartColour::Red);
+    let green3 = PartSpec::slat(3, PartColour::Green);
+    let orange7 = PartSpec::slat(7, PartColour::Orange);
+    let cube = PartSpec::cube(PartColour::Blue);
+    let nut = PartSpec::nut(PartColour::Yellow);
+    let blue5 = PartSpec::slat(5, PartColour::Blue);
     let parts = [&red3, &green3, &orange7, &cube, &nut, &blue5];
     let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
 
@@ -289,13 +289,13 @@ fn two_parts_are_picked_from_a_cluttered_table_and_a_missing_one_is_an_error() {
 /// footprints are clear, and lifts it.
 #[test]
 fn a_grasp_slides_along_a_slat_clear_of_a_nut_beside_it() {
-    let red3 = PartSpec::slat(3, PartColor::Red);
+    let red3 = PartSpec::slat(3, PartColour::Red);
     let mut skill = skill(&red3);
     let (x, y, yaw) = (0.27, 0.0, 0.4f64);
     let (dx, dy) = (-0.0135, 0.027);
     let table = || {
         cell(
-            vec![red3.clone(), PartSpec::nut(PartColor::Orange)],
+            vec![red3.clone(), PartSpec::nut(PartColour::Orange)],
             Some(vec![
                 Placement::At { x, y, yaw },
                 Placement::At {
@@ -356,15 +356,15 @@ fn a_grasp_slides_along_a_slat_clear_of_a_nut_beside_it() {
 /// one chosen lifts the nut.
 #[test]
 fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
-    let nut = PartSpec::nut(PartColor::Yellow);
+    let nut = PartSpec::nut(PartColour::Yellow);
     let skill = skill(&nut);
     let at = |x, y, yaw| Placement::At { x, y, yaw };
     let mut c = cell(
         vec![
             nut.clone(),
-            PartSpec::cube(PartColor::Orange),
-            PartSpec::slat(3, PartColor::Red),
-            PartSpec::bolt(0.05, PartColor::Red),
+            PartSpec::cube(PartColour::Orange),
+            PartSpec::slat(3, PartColour::Red),
+            PartSpec::bolt(0.05, PartColour::Red),
         ],
         Some(vec![
             at(0.20092, -0.04792, 1.39447),
@@ -421,7 +421,7 @@ fn a_nut_is_grasped_where_a_tall_neighbour_only_leans_over_the_fingers() {
 /// seed 204 it codes the cube's four alike views as one.
 #[test]
 fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
-    let cube = PartSpec::cube(PartColor::Orange);
+    let cube = PartSpec::cube(PartColour::Orange);
     let config = SupervisedConfig::default();
     let teach = |seed| {
         let mut c = cell(vec![cube.clone()], None, 0, seed);
@@ -468,7 +468,7 @@ fn a_skill_whose_code_misses_the_parts_symmetry_is_refused() {
 /// `NotConverged` with the tool tilted, and the grasp fails.)
 #[test]
 fn a_skill_with_the_cascade_servo_picks_a_part() {
-    let red3 = PartSpec::slat(3, PartColor::Red);
+    let red3 = PartSpec::slat(3, PartColour::Red);
     let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
     let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
     let mut views = Vec::new();
@@ -530,9 +530,9 @@ fn a_skill_with_the_cascade_servo_picks_a_part() {
 /// — without lifting a 7-hole one.
 #[test]
 fn same_coloured_slats_stacked_and_touching_are_named_and_picked() {
-    let red3 = PartSpec::slat(3, PartColor::Red);
-    let red7 = PartSpec::slat(7, PartColor::Red);
-    let cube = PartSpec::cube(PartColor::Red);
+    let red3 = PartSpec::slat(3, PartColour::Red);
+    let red7 = PartSpec::slat(7, PartColour::Red);
+    let cube = PartSpec::cube(PartColour::Red);
     let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
     let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
     for p in [&red3, &red7, &cube] {

@@ -511,15 +511,15 @@ fn the_exported_urdf_puts_the_camera_at_the_mount() {
 fn a_recorded_pick_holds_the_arm_and_the_parts() {
     use crate::coarse_start::approach;
     use eyeinhand::pick::{CoarseMap, CoarseSample, Picker, Workcell, teach_at_goal};
-    use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+    use eyeinhand::recognise::{Label, Recogniser, RecogniserConfig};
     use eyeinhand::record::Recorded;
     use eyeinhand::servo::SupervisedConfig;
     use eyeinhand::sim::DEFAULT_APPROACH;
-    use eyeinhand::sim::parts::{PartColor, PartSpec};
+    use eyeinhand::sim::parts::{PartColour, PartSpec};
     use std::collections::BTreeSet;
 
-    let cube = PartSpec::cube(PartColor::Blue);
-    let slat = PartSpec::slat(3, PartColor::Red);
+    let cube = PartSpec::cube(PartColour::Blue);
+    let slat = PartSpec::slat(3, PartColour::Red);
     let surveyed = |parts: Vec<PartSpec>, seed: u64, renderer: Renderer| {
         let scenario = Scenario::builder().parts(parts).seed(seed).build().unwrap();
         let mut c = Cell::new(Testbed::new(scenario).unwrap(), renderer);

@@ -174,7 +174,7 @@ fn soiling_dusts_the_table_and_spares_it_when_off() {
 #[test]
 fn a_table_colour_of_the_default_grey_draws_todays_table() {
     let grey = render(RenderConfig::default(), &view(TableLook::Grey));
-    let coloured = render(RenderConfig::default(), &view(TableLook::Color([0.45; 3])));
+    let coloured = render(RenderConfig::default(), &view(TableLook::Colour([0.45; 3])));
     assert!(grey == coloured, "the grey table changed");
 }
 
@@ -189,7 +189,7 @@ fn a_coloured_table_shows_its_albedo_under_the_light() {
     let gain = f64::from(light.ambient) + f64::from(light.intensity) * up.z;
     let highlight = 0.05;
     for albedo in [[0.55, 0.38, 0.2], [0.05, 0.25, 0.08], [0.7, 0.7, 0.68]] {
-        let image = render(unshadowed(), &view(TableLook::Color(albedo)));
+        let image = render(unshadowed(), &view(TableLook::Colour(albedo)));
         let mean = mean_linear(&table_pixels(&image, &clean));
         for c in 0..3 {
             let expected = (f64::from(albedo[c]) * gain).min(1.0);
@@ -255,8 +255,8 @@ fn bad_appearance_values_are_refused() {
         .validate()
     };
     for (table, grey) in [
-        (TableLook::Color([1.5, 0.2, 0.2]), 0.45),
-        (TableLook::Color([f32::NAN, 0.2, 0.2]), 0.45),
+        (TableLook::Colour([1.5, 0.2, 0.2]), 0.45),
+        (TableLook::Colour([f32::NAN, 0.2, 0.2]), 0.45),
         (TableLook::Grey, 1.2),
         (TableLook::Grey, -0.1),
     ] {
@@ -266,7 +266,7 @@ fn bad_appearance_values_are_refused() {
             "{result:?}"
         );
     }
-    assert!(build(TableLook::Color([1.0, 0.0, 0.5]), 0.45).is_ok());
+    assert!(build(TableLook::Colour([1.0, 0.0, 0.5]), 0.45).is_ok());
     for (w, tile, rotation) in [
         (MAX_TEXTURE_SIDE + 1, 0.05, 0.0),
         (4, -0.05, 0.0),

@@ -16,7 +16,7 @@ fn scene() -> SceneSnapshot {
             mesh: id,
             pose: Isometry3::translation(0.0, 0.0, 0.01),
             material: Material {
-                color: [0.8, 0.1, 0.1],
+                colour: [0.8, 0.1, 0.1],
                 specular: 0.3,
                 shininess: 20.0,
                 surface: Surface::Smooth,
@@ -103,7 +103,7 @@ fn bad_scenes_are_typed_errors_and_the_renderer_recovers() {
         Err(RenderError::InvalidInstance { instance: 0, .. })
     ));
     s = good.clone();
-    s.instances[0].material.color[1] = 1.5;
+    s.instances[0].material.colour[1] = 1.5;
     assert!(matches!(
         renderer.render(&s),
         Err(RenderError::InvalidInstance { .. })

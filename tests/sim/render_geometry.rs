@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 fn white() -> Material {
     Material {
-        color: [1.0; 3],
+        colour: [1.0; 3],
         specular: 0.0,
         shininess: 1.0,
         surface: Surface::Smooth,

@@ -160,7 +160,7 @@ fn meshes_are_uploaded_once_and_reused() {
 fn a_renderer_handed_to_another_scene_draws_that_scene_meshes() {
     // Regression: meshes were cached by id alone, so a renderer reused for
     // a testbed with another part under the same id drew the old part.
-    use eyeinhand::sim::parts::{PartColor, PartSpec};
+    use eyeinhand::sim::parts::{PartColour, PartSpec};
     use eyeinhand::sim::{Cell, Scenario, Testbed};
     let view = |part: PartSpec, renderer: Renderer| {
         let scenario = Scenario::builder()
@@ -173,12 +173,12 @@ fn a_renderer_handed_to_another_scene_draws_that_scene_meshes() {
         (image, cell.into_parts().1)
     };
     let (_, renderer) = view(
-        PartSpec::cube(PartColor::Red),
+        PartSpec::cube(PartColour::Red),
         Renderer::new(RenderConfig::default()).unwrap(),
     );
-    let (reused, _) = view(PartSpec::slat(5, PartColor::Red), renderer);
+    let (reused, _) = view(PartSpec::slat(5, PartColour::Red), renderer);
     let (fresh, _) = view(
-        PartSpec::slat(5, PartColor::Red),
+        PartSpec::slat(5, PartColour::Red),
         Renderer::new(RenderConfig::default()).unwrap(),
     );
     assert!(reused == fresh, "a reused renderer drew a stale mesh");

@@ -23,9 +23,9 @@ fn srgb8(linear: f64) -> u8 {
     (c * 255.0).round() as u8
 }
 
-fn matte(color: [f32; 3]) -> Material {
+fn matte(colour: [f32; 3]) -> Material {
     Material {
-        color,
+        colour,
         specular: 0.0,
         shininess: 1.0,
         surface: Surface::Smooth,
@@ -84,7 +84,7 @@ fn granular_table_matches_its_cpu_reference() {
             mesh: SLAB,
             pose: table_pose,
             material: Material {
-                color: [albedo; 3],
+                colour: [albedo; 3],
                 specular: 0.0,
                 shininess: 1.0,
                 surface: Surface::Granular {
@@ -137,7 +137,7 @@ fn diffuse_shading_follows_lamberts_cosine_law() {
         let theta = degrees.to_radians();
         let lighting = Lighting {
             direction: Vector3::new(theta.sin(), 0.3 * theta.sin(), -theta.cos()),
-            color: [1.0; 3],
+            colour: [1.0; 3],
             intensity: 1.0,
             ambient: 0.0,
         };
@@ -161,7 +161,7 @@ fn the_light_colour_and_intensity_scale_the_channels() {
     let camera = top_camera();
     let lighting = Lighting {
         direction: Vector3::new(0.0, 0.0, -1.0),
-        color: [1.0, 0.6, 0.3],
+        colour: [1.0, 0.6, 0.3],
         intensity: 0.8,
         ambient: 0.1,
     };
@@ -186,7 +186,7 @@ fn specular_highlights_follow_blinn_phong() {
     let camera = top_camera();
     let shininess = 200.0;
     let material = Material {
-        color: [0.2; 3],
+        colour: [0.2; 3],
         specular: 0.5,
         shininess,
         surface: Surface::Smooth,
@@ -194,7 +194,7 @@ fn specular_highlights_follow_blinn_phong() {
     };
     let lighting = Lighting {
         direction: Vector3::new(0.0, 0.0, -1.0),
-        color: [1.0; 3],
+        colour: [1.0; 3],
         intensity: 1.0,
         ambient: 0.0,
     };
@@ -256,7 +256,7 @@ fn shadow_scene(camera: PinholeCamera) -> SceneSnapshot {
         textures: Default::default(),
         lighting: Lighting {
             direction: Vector3::new(1.0, 0.0, -1.0),
-            color: [1.0; 3],
+            colour: [1.0; 3],
             intensity: 1.0,
             ambient: 0.3,
         },

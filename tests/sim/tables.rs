@@ -6,7 +6,7 @@
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{ServoError, SupervisedConfig, SupervisedServo};
-use eyeinhand::sim::parts::{PartColor, PartSpec, catalogue};
+use eyeinhand::sim::parts::{PartColour, PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, TableLook, TableTexture, wood_texture};
 use eyeinhand::vision::{Background, VisionError};
 use rand::{Rng, SeedableRng};
@@ -59,7 +59,10 @@ fn positions_on(part: PartSpec, table: TableLook) {
 
 #[test]
 fn a_slat_is_positioned_on_a_beige_table() {
-    positions_on(catalogue()[6].clone(), TableLook::Color([0.55, 0.40, 0.22]));
+    positions_on(
+        catalogue()[6].clone(),
+        TableLook::Colour([0.55, 0.40, 0.22]),
+    );
 }
 
 #[test]
@@ -72,8 +75,8 @@ fn a_slat_is_positioned_on_a_wood_grain() {
 
 #[test]
 fn a_green_cube_on_its_own_green_is_refused_at_teaching_and_the_grey_table_stays_grey() {
-    let cube = PartSpec::cube(PartColor::Green);
-    let mut same = cell(cube.clone(), TableLook::Color(PartColor::Green.rgb()));
+    let cube = PartSpec::cube(PartColour::Green);
+    let mut same = cell(cube.clone(), TableLook::Colour(PartColour::Green.rgb()));
     let refused = SupervisedServo::teach(
         &mut same,
         Preprocessor::default(),

@@ -88,9 +88,11 @@ pub struct MountCheckConfig {
     /// Lowest correlation of a finger's edges with the taught ones at
     /// which it is still found, in [0, 1). Default 0.2.
     pub min_score: f64,
-    /// How far the search for the fingers reaches, pixels, in 4..=256.
-    /// Default 160: a turn of about 20° of the default mount, and a finger
-    /// moved from fully open to closed (25 mm, about 160 pixels).
+    /// The span of the search for the fingers, full-resolution pixels, in
+    /// 4..=256: each finger is looked for within ±`search`/2 pixels of its
+    /// taught place (at quarter resolution, then refined by ±2 pixels at
+    /// half resolution). Default 160, a reach of ±80 pixels: a finger moved
+    /// from fully open to closed (about 110 pixels) is beyond it.
     pub search: u32,
 }
 

@@ -67,14 +67,14 @@
 //! .into_iter()
 //! .collect();
 //! let grey = Material {
-//!     color: [0.35, 0.35, 0.35],
+//!     colour: [0.35, 0.35, 0.35],
 //!     specular: 0.05,
 //!     shininess: 8.0,
 //!     surface: Surface::Granular { seed: 7, grain: 0.002, contrast: 0.25 },
 //!     soiled: false,
 //! };
 //! let yellow = Material {
-//!     color: [0.9, 0.7, 0.05],
+//!     colour: [0.9, 0.7, 0.05],
 //!     specular: 0.5,
 //!     shininess: 40.0,
 //!     surface: Surface::Smooth,

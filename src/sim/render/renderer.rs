@@ -31,7 +31,7 @@ struct FrameRaw {
     clip_from_world: [[f32; 4]; 4],
     light_from_world: [[f32; 4]; 4],
     light_dir: [f32; 4],
-    light_color: [f32; 4],
+    light_colour: [f32; 4],
     shadow: [f32; 4],
     window: [f32; 4],
     soil: [f32; 4],
@@ -734,7 +734,7 @@ impl Renderer {
             }
             _ => (Matrix4::identity(), [0.0; 4], [1.0, 1.0, 1.0, 0.0]),
         };
-        let light = scene.lighting.color.map(|c| c * scene.lighting.intensity);
+        let light = scene.lighting.colour.map(|c| c * scene.lighting.intensity);
         let frame = FrameRaw {
             clip_from_world: columns(&clip_from_world),
             light_from_world: columns(&light_from_world),
@@ -744,7 +744,7 @@ impl Renderer {
                 towards_light.z as f32,
                 0.0,
             ],
-            light_color: [light[0], light[1], light[2], scene.lighting.ambient],
+            light_colour: [light[0], light[1], light[2], scene.lighting.ambient],
             shadow,
             window,
             soil: self.soil[0],
@@ -1251,7 +1251,7 @@ fn draw_one(
 }
 
 fn instance_raw(model: &Matrix4<f64>, material: &Material, soil_seed: [u32; 2]) -> InstanceRaw {
-    let [r, g, b] = material.color;
+    let [r, g, b] = material.colour;
     let (kind, grain, contrast, seed) = match material.surface {
         Surface::Smooth => (0.0, 1.0, 0.0, 0),
         Surface::Granular {
@@ -1290,7 +1290,7 @@ fn validate_lighting(lighting: &Lighting) -> Result<(), RenderError> {
         return bad(format!("direction {d:?} is not a finite, non-zero vector"));
     }
     let values = lighting
-        .color
+        .colour
         .iter()
         .chain([&lighting.intensity, &lighting.ambient]);
     if !values.into_iter().all(|v| v.is_finite() && *v >= 0.0) {
@@ -1314,8 +1314,8 @@ fn validate_instance(index: usize, instance: &Instance) -> Result<(), RenderErro
     }
     let m = &instance.material;
     let unit = |v: f32| (0.0..=1.0).contains(&v);
-    if !m.color.iter().all(|&c| unit(c)) {
-        return bad(format!("colour {:?} not in [0, 1]", m.color));
+    if !m.colour.iter().all(|&c| unit(c)) {
+        return bad(format!("colour {:?} not in [0, 1]", m.colour));
     }
     if !unit(m.specular) {
         return bad(format!("specular {} not in [0, 1]", m.specular));

@@ -101,12 +101,12 @@ impl Soiling {
         }
     }
 
-    /// The diffuse colour `color` under a stain or speck of signed strength
+    /// The diffuse colour `colour` under a stain or speck of signed strength
     /// `amount` (as [`Soiling::stain_at`] and [`Soiling::speck_at`] give).
-    pub fn soiled_color(&self, color: [f32; 3], amount: f32) -> [f32; 3] {
+    pub fn soiled_colour(&self, colour: [f32; 3], amount: f32) -> [f32; 3] {
         let dark = self.contrast * (-amount).max(0.0);
         let light = self.contrast * amount.max(0.0);
-        color.map(|c| c * (1.0 - dark) + (SOIL_LIGHT - c) * light)
+        colour.map(|c| c * (1.0 - dark) + (SOIL_LIGHT - c) * light)
     }
 }
 
@@ -210,9 +210,9 @@ mod tests {
             ..Soiling::default()
         };
         let c = [0.8, 0.1, 0.02];
-        assert_eq!(soiling.soiled_color(c, 0.0), c);
-        let dark = soiling.soiled_color(c, -1.0);
-        let light = soiling.soiled_color(c, 1.0);
+        assert_eq!(soiling.soiled_colour(c, 0.0), c);
+        let dark = soiling.soiled_colour(c, -1.0);
+        let light = soiling.soiled_colour(c, 1.0);
         for k in 0..3 {
             assert!((dark[k] - c[k] * 0.5).abs() < 1e-6);
             assert!((light[k] - (c[k] + SOIL_LIGHT) * 0.5).abs() < 1e-6);

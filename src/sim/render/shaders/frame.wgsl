@@ -8,7 +8,7 @@ struct Frame {
     // xyz: unit vector towards the light; w: unused.
     light_dir: vec4<f32>,
     // rgb: light colour times intensity; w: ambient fraction.
-    light_color: vec4<f32>,
+    light_colour: vec4<f32>,
     // xy: offset of the four filter taps, texels, at most one half; z:
     // normal offset, metres (one texel); w: unused.
     shadow: vec4<f32>,

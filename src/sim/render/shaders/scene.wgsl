@@ -218,9 +218,9 @@ fn shade(in: VertexOut, base: vec3<f32>) -> vec4<f32> {
     }
     let h = normalize(l + view);
     let highlight = in.albedo.a * pow(max(dot(n, h), 1e-4), max(in.surface.x, 1.0));
-    let color = albedo * frame.light_color.w
-        + frame.light_color.rgb * lit * (albedo * ndl + vec3<f32>(highlight));
-    return vec4<f32>(color, 1.0);
+    let colour = albedo * frame.light_colour.w
+        + frame.light_colour.rgb * lit * (albedo * ndl + vec3<f32>(highlight));
+    return vec4<f32>(colour, 1.0);
 }
 
 @fragment

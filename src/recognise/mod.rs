@@ -49,7 +49,7 @@
 //! (−π/2, π/2]), `None` for round regions.
 //!
 //! ```
-//! use eyeinhand::recognize::{Label, Recogniser, RecogniserConfig};
+//! use eyeinhand::recognise::{Label, Recogniser, RecogniserConfig};
 //! use eyeinhand::image::{Rgb, RgbImage};
 //!
 //! // A top view: bars of given colour and size at (x, y) on grey.
@@ -79,7 +79,7 @@
 //!     assert!(names.contains(&name.to_string()), "{names:?}");
 //! }
 //! assert!(found.iter().all(|d| matches!(d.label, Label::Part(_)) && d.confidence > 0.5));
-//! # Ok::<(), eyeinhand::recognize::RecognizeError>(())
+//! # Ok::<(), eyeinhand::recognise::RecogniseError>(())
 //! ```
 
 mod region;
@@ -98,7 +98,7 @@ use thiserror::Error;
 /// Why the recogniser failed.
 #[derive(Debug, Error)]
 #[non_exhaustive]
-pub enum RecognizeError {
+pub enum RecogniseError {
     /// The image front end rejected the image.
     #[error(transparent)]
     Vision(#[from] VisionError),
@@ -169,12 +169,12 @@ impl Default for RecogniserConfig {
 }
 
 impl RecogniserConfig {
-    fn validate(&self) -> Result<(), RecognizeError> {
+    fn validate(&self) -> Result<(), RecogniseError> {
         let check = |name, v: f64, ok: bool, expected| {
             if ok && v.is_finite() {
                 Ok(())
             } else {
-                Err(RecognizeError::InvalidConfig {
+                Err(RecogniseError::InvalidConfig {
                     name,
                     value: v,
                     expected,
@@ -296,15 +296,15 @@ impl From<Recogniser> for RecogniserData {
 }
 
 impl TryFrom<RecogniserData> for Recogniser {
-    type Error = RecognizeError;
+    type Error = RecogniseError;
 
     /// Checks what [`Recogniser::new`] and [`Recogniser::teach`] check.
-    fn try_from(d: RecogniserData) -> Result<Self, RecognizeError> {
+    fn try_from(d: RecogniserData) -> Result<Self, RecogniseError> {
         d.config
             .validate()
-            .map_err(|e| RecognizeError::Corrupt(e.to_string()))?;
+            .map_err(|e| RecogniseError::Corrupt(e.to_string()))?;
         if d.entries.len() > MAX_ENTRIES {
-            return Err(RecognizeError::Corrupt(format!(
+            return Err(RecogniseError::Corrupt(format!(
                 "{} entries, more than {MAX_ENTRIES}",
                 d.entries.len()
             )));
@@ -317,12 +317,12 @@ impl TryFrom<RecogniserData> for Recogniser {
                 .chain(e.spread.to_array().iter())
                 .all(|v| v.is_finite() && *v >= 0.0);
             if !features_ok || e.views == 0 {
-                return Err(RecognizeError::Corrupt(format!(
+                return Err(RecogniseError::Corrupt(format!(
                     "entry {i} has no views or features out of range"
                 )));
             }
             if d.entries[..i].iter().any(|f| f.name == e.name) {
-                return Err(RecognizeError::Corrupt(format!(
+                return Err(RecogniseError::Corrupt(format!(
                     "entry {:?} is taught twice",
                     e.name
                 )));
@@ -393,7 +393,7 @@ const ROUND: f64 = 0.15;
 
 impl Recogniser {
     /// An empty recogniser. Errors: a configuration out of range.
-    pub fn new(config: RecogniserConfig) -> Result<Self, RecognizeError> {
+    pub fn new(config: RecogniserConfig) -> Result<Self, RecogniseError> {
         config.validate()?;
         Ok(Self {
             config,
@@ -429,8 +429,8 @@ impl Recogniser {
     /// and spread of its shape. Errors: no views, a name already taught,
     /// [`MAX_ENTRIES`] taught already, a view without a part, and the
     /// front end's errors.
-    pub fn teach(&mut self, name: &str, views: &[RgbImage]) -> Result<(), RecognizeError> {
-        let bad = |why| RecognizeError::BadTeaching {
+    pub fn teach(&mut self, name: &str, views: &[RgbImage]) -> Result<(), RecogniseError> {
+        let bad = |why| RecogniseError::BadTeaching {
             name: name.to_owned(),
             why,
         };
@@ -454,7 +454,7 @@ impl Recogniser {
                 .silhouette(image)?
                 .largest_component();
             if mask.count() < self.config.min_area {
-                return Err(RecognizeError::EmptyView {
+                return Err(RecogniseError::EmptyView {
                     name: name.to_owned(),
                     view,
                 });
@@ -464,7 +464,7 @@ impl Recogniser {
             tolerance = tolerance.max(key.tolerance);
             let pixels = pixels_of(mask.as_slice());
             let region = Region::new(pixels, image.width(), image.height()).ok_or(
-                RecognizeError::EmptyView {
+                RecogniseError::EmptyView {
                     name: name.to_owned(),
                     view,
                 },
@@ -541,7 +541,7 @@ impl Recogniser {
     /// Finds and names every part in a top view (see the [module
     /// docs](self)); detections in no particular order. Errors: the front
     /// end's (a zero-sized image).
-    pub fn recognise(&self, image: &RgbImage) -> Result<Vec<Detection>, RecognizeError> {
+    pub fn recognise(&self, image: &RgbImage) -> Result<Vec<Detection>, RecogniseError> {
         let (w, h) = (image.width(), image.height());
         // The table under the parts learned from this view.
         let silhouette = self.front_end.learn_table(image)?.silhouette(image)?;

@@ -546,7 +546,7 @@ fn ibvs_encoder_and_guard_defaults_are_the_documented_ones() {
         .all_checked();
 
     let c = MountCheckConfig::default();
-    let mut d = Documented::new("src/servo/mount.rs", "MountCheckConfig");
+    let mut d = Documented::new("src/servo/mount/mod.rs", "MountCheckConfig");
     d.number("strip", &["Default"], c.strip)
         .number("max_shift", &["Default"], c.max_shift)
         .number("max_turn", &["Default"], c.max_turn)

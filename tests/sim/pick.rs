@@ -659,3 +659,64 @@ fn same_coloured_slats_stacked_and_touching_are_named_and_picked() {
         Err(e) => assert!(matches!(e, PickError::Ambiguous { .. }), "{e}"),
     }
 }
+
+/// `PartSkill::teach_probed` keeps the servo's parallax check, bounded for
+/// pick skills: its servo still confirms positionings of the part alone,
+/// and where a same-coloured cube touching it merges into the silhouette
+/// (no clip here) no run ends `Converged` with the truth more than
+/// 0.5 mm / 0.5° off.
+#[test]
+fn a_probed_skill_confirms_a_part_alone_and_never_converges_off_beside_a_same_coloured_part() {
+    let red3 = PartSpec::slat(3, PartColour::Red);
+    let mut c = cell(vec![red3.clone()], None, 0, 100);
+    Truth::place_tool(c.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let skill = PartSkill::teach_probed(
+        &mut c,
+        &red3.name,
+        &SupervisedConfig::default(),
+        0.0,
+        DEFAULT_APPROACH,
+        red3.grasp_width + 0.01,
+    )
+    .unwrap();
+    // A red cube touching the slat's side: one silhouette in the hand
+    // camera, which reads a height millimetres off.
+    let beside = vec![
+        Placement::At {
+            x: 0.27,
+            y: 0.0,
+            yaw: 0.4,
+        },
+        Placement::Beside { of: 0, gap: 0.0 },
+    ];
+    let mut on_red = cell(
+        vec![red3.clone(), PartSpec::cube(PartColour::Red)],
+        Some(beside),
+        0,
+        5,
+    );
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let mut confirmed = 0;
+    for (name, cell) in [("alone", &mut c), ("beside a red cube", &mut on_red)] {
+        for _ in 0..3 {
+            let start = approach(
+                rng.random_range(-3e-3..3e-3),
+                rng.random_range(-3e-3..3e-3),
+                rng.random_range(-8e-3..8e-3),
+                rng.random_range(-8f64..8.0).to_radians(),
+            );
+            Truth::place_tool(cell.testbed_mut(), &start).unwrap();
+            let report = skill.servo.run(cell).unwrap();
+            let e = Truth::error(cell.testbed());
+            let within = e.translation.xy().norm() <= 0.5e-3
+                && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
+                && e.yaw.abs() <= 0.5f64.to_radians();
+            eprintln!("{name}: {:?}, error {e:?}", report.outcome);
+            if report.outcome == Outcome::Converged {
+                assert!(within, "{name}: Converged while off: {e:?}");
+                confirmed += usize::from(name == "alone");
+            }
+        }
+    }
+    assert!(confirmed >= 2, "alone: {confirmed}/3 confirmed");
+}

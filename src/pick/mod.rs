@@ -383,9 +383,7 @@ impl PartSkill {
             parallax: None,
             ..config.clone()
         };
-        Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
-            SupervisedServo::teach(r, f, &config)
-        })
+        Self::teach_supervised(robot, name, &config, approach_height, descend, open_width)
     }
 
     /// As [`teach`](Self::teach), the servo's
@@ -411,8 +409,21 @@ impl PartSkill {
             }),
             ..config.clone()
         };
+        Self::teach_supervised(robot, name, &config, approach_height, descend, open_width)
+    }
+
+    /// [`teach_with`](Self::teach_with) a [`SupervisedServo`] taught by
+    /// `config` as it is.
+    fn teach_supervised<R: Arm + HandCamera>(
+        robot: &mut R,
+        name: &str,
+        config: &SupervisedConfig,
+        approach_height: f64,
+        descend: f64,
+        open_width: f64,
+    ) -> Result<Self, PickError> {
         Self::teach_with(robot, name, approach_height, descend, open_width, |r, f| {
-            SupervisedServo::teach(r, f, &config)
+            SupervisedServo::teach(r, f, config)
         })
     }
 }

@@ -45,6 +45,17 @@ fn skill(part: &PartSpec) -> PartSkill {
     .unwrap()
 }
 
+/// A seeded coarse start: ±4 mm across, ±10 mm in height, ±10° around the
+/// goal.
+fn coarse_start(rng: &mut impl Rng) -> eyeinhand::nalgebra::Isometry3<f64> {
+    approach(
+        rng.random_range(-4e-3..4e-3),
+        rng.random_range(-4e-3..4e-3),
+        rng.random_range(-10e-3..10e-3),
+        rng.random_range(-10f64..10.0).to_radians(),
+    )
+}
+
 /// Seeded coarse starts (±4 mm, ±10°, ±10 mm height) around the target's
 /// goal; how many ended within 1.5 mm across, 2 mm in height and 1° of it
 /// (well inside what the gripper's 5 mm clearance grasps). The servo was
@@ -55,13 +66,7 @@ fn positioned(cell: &mut Cell, servo: &eyeinhand::servo::SupervisedServo, trials
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let mut ok = 0;
     for _ in 0..trials {
-        let start = approach(
-            rng.random_range(-4e-3..4e-3),
-            rng.random_range(-4e-3..4e-3),
-            rng.random_range(-10e-3..10e-3),
-            rng.random_range(-10f64..10.0).to_radians(),
-        );
-        Truth::place_tool(cell.testbed_mut(), &start).unwrap();
+        Truth::place_tool(cell.testbed_mut(), &coarse_start(&mut rng)).unwrap();
         let report = servo.run(cell).unwrap();
         let e = Truth::error(cell.testbed());
         eprintln!("{:?} {} images, error {e:?}", report.outcome, report.images);
@@ -699,13 +704,7 @@ fn a_probed_skill_confirms_a_part_alone_and_never_converges_off_beside_a_same_co
     let mut confirmed = 0;
     for (name, cell) in [("alone", &mut c), ("beside a red cube", &mut on_red)] {
         for _ in 0..3 {
-            let start = approach(
-                rng.random_range(-3e-3..3e-3),
-                rng.random_range(-3e-3..3e-3),
-                rng.random_range(-8e-3..8e-3),
-                rng.random_range(-8f64..8.0).to_radians(),
-            );
-            Truth::place_tool(cell.testbed_mut(), &start).unwrap();
+            Truth::place_tool(cell.testbed_mut(), &coarse_start(&mut rng)).unwrap();
             let report = skill.servo.run(cell).unwrap();
             let e = Truth::error(cell.testbed());
             let within = e.translation.xy().norm() <= 0.5e-3

@@ -101,7 +101,7 @@
 
 use super::engine::{Guard, GuardInput};
 use super::{Outcome, ServoError, State, StateEncoder, ToolMotion};
-use crate::vision::{Mask, Threshold, WhiteBalance, subpixel_coverage};
+use crate::vision::{Background, Mask, Threshold, WhiteBalance, subpixel_coverage};
 use image::RgbImage;
 use nalgebra::{DMatrix, DVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -187,6 +187,13 @@ struct ParallaxData {
     threshold: Threshold,
     /// The encoder's white balance, applied before the coverage is read.
     balance: Option<WhiteBalance>,
+    /// The table the front end learned, taken out of each view before the
+    /// coverage is read, as the state encoder does: on a colourful table
+    /// every table pixel would otherwise pass the coverage's low cut.
+    /// Checks saved without it read as before (`Learn`: the image as it
+    /// is).
+    #[serde(default)]
+    background: Background,
     /// The unit direction of the goal's shift in the image.
     direction: [f64; 2],
     /// The goal's shift along it, pixels.
@@ -244,6 +251,7 @@ struct Reader<'a> {
     radius: u32,
     threshold: &'a Threshold,
     balance: Option<&'a WhiteBalance>,
+    background: Background,
 }
 
 impl Reader<'_> {
@@ -256,7 +264,8 @@ impl Reader<'_> {
     ) -> Result<Option<Vector2<f64>>, ServoError> {
         let balanced = self.balance.and_then(|b| b.apply(image));
         let image = balanced.as_ref().unwrap_or(image);
-        let coverage = subpixel_coverage(image, silhouette, self.radius, self.threshold)?;
+        let neutral = self.background.neutralise(image);
+        let coverage = subpixel_coverage(&neutral, silhouette, self.radius, self.threshold)?;
         Ok(coverage.centroid().map(|c| c.coords))
     }
 }
@@ -280,6 +289,7 @@ impl ParallaxCheck {
             radius: d.radius,
             threshold: &d.threshold,
             balance: d.balance.as_ref(),
+            background: d.background,
         };
         let (Some(a), Some(b)) = (
             reader.centre(plus.0, plus.1)?,
@@ -377,6 +387,7 @@ impl<'e> ParallaxTeacher<'e> {
             radius: front.radius,
             threshold: &front.threshold,
             balance: self.encoder.balance(),
+            background: front.background,
         };
         let centre = reader
             .centre(image, &silhouette)?
@@ -427,6 +438,7 @@ impl<'e> ParallaxTeacher<'e> {
             radius: front.radius,
             threshold: front.threshold,
             balance: self.encoder.balance().copied(),
+            background: front.background,
             direction: [direction.x, direction.y],
             shift: norm,
             per_height: norm * k,

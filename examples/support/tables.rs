@@ -11,7 +11,7 @@ use super::{Trial, montage, run_trial};
 use anyhow::Result;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{Outline, ServoError, SupervisedConfig, SupervisedServo};
-use eyeinhand::sim::parts::PartSpec;
+use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::run_batch;
 use eyeinhand::vision::VisionError;
 use std::fmt::Write as _;
@@ -43,13 +43,19 @@ pub fn run(
         "| table | part | teaching | within 0.5 mm / 0.5° | false successes | grasped |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
+    // A part's seeds follow its place in the whole list (the catalogue,
+    // then the two user parts), so that a part run alone meets the cell
+    // and the starts it meets in the run of every part.
+    let mut every: Vec<String> = catalogue().into_iter().map(|p| p.name).collect();
+    every.extend([super::l_bracket()?.name, super::cross()?.name]);
     for (name, look) in tables()? {
         if !only.is_empty() && !only.iter().any(|o| o == name) {
             continue;
         }
         let mut tally = Tally::default();
         let mut views = Vec::new();
-        for (k, part) in parts.iter().enumerate() {
+        for (i, part) in parts.iter().enumerate() {
+            let k = every.iter().position(|n| *n == part.name).unwrap_or(i);
             let scenario = Scenario::builder()
                 .parts(vec![part.clone()])
                 .seed(100 + k as u64)

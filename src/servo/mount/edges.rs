@@ -1,11 +1,12 @@
 //! The edge field the [mount check](super) registers: the smoothed
-//! image gradient at half resolution as a doubled-angle vector, and the
+//! colour gradient (the channels' structure tensor) at half resolution as
+//! a doubled-angle vector, and the
 //! normalised correlation of a template with it.
 
 use image::RgbImage;
 
-/// The Sobel magnitude (of 8-bit luminance at half resolution) at which
-/// an edge counts half: about a 10-level step, far below a finger's edge
+/// The Sobel magnitude (the root of the channels' mean squared Sobel
+/// gradient, 8-bit, at half resolution) at which an edge counts half: about a 10-level step, far below a finger's edge
 /// against the table and near the table's own texture.
 const CONTRAST: f32 = 40.0;
 
@@ -23,38 +24,52 @@ impl EdgeField {
     pub(super) fn of(image: &RgbImage, columns: usize) -> Self {
         let (w, h) = ((image.width() / 2) as usize, (image.height() / 2) as usize);
         let w = w.min(columns);
-        // Half resolution by 2 × 2 means of the luminance: the sensor's
+        // Half resolution by 2 × 2 means of each channel: the sensor's
         // noise averages, and the search is four times cheaper.
-        let mut lum = vec![0f32; w * h];
+        let mut rgb = vec![[0f32; 3]; w * h];
         for y in 0..h {
             for x in 0..w {
-                let mut s = 0.0;
+                let mut s = [0f32; 3];
                 for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                     let p = image.get_pixel((2 * x + dx) as u32, (2 * y + dy) as u32).0;
-                    s +=
-                        0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2]);
+                    for (s, v) in s.iter_mut().zip(p) {
+                        *s += f32::from(v);
+                    }
                 }
-                lum[y * w + x] = s / 4.0;
+                rgb[y * w + x] = s.map(|v| v / 4.0);
             }
         }
         let mut raw = vec![0f32; 2 * w * h];
-        let at = |x: usize, y: usize| lum[y * w + x];
+        let at = |x: usize, y: usize, c: usize| rgb[y * w + x][c];
         for y in 1..h.saturating_sub(1) {
             for x in 1..w.saturating_sub(1) {
-                // Sobel: a derivative smoothed across it.
-                let gx = (at(x + 1, y - 1) + 2.0 * at(x + 1, y) + at(x + 1, y + 1))
-                    - (at(x - 1, y - 1) + 2.0 * at(x - 1, y) + at(x - 1, y + 1));
-                let gy = (at(x - 1, y + 1) + 2.0 * at(x, y + 1) + at(x + 1, y + 1))
-                    - (at(x - 1, y - 1) + 2.0 * at(x, y - 1) + at(x + 1, y - 1));
-                let m2 = gx * gx + gy * gy;
+                // The colour structure tensor: each channel's Sobel
+                // gradient's outer product, averaged over the channels. A
+                // grey finger in the arm's shadow on a beige or brown table
+                // has nearly the table's luminance but not its colour: in
+                // luminance alone its fingertip's edge fades there and the
+                // shadow's edge takes the fit (on beige a turn of 0.49° read
+                // with the mount unchanged). On a grey image, where the
+                // channels agree, this is the luminance's tensor.
+                let (mut jxx, mut jyy, mut jxy) = (0f32, 0f32, 0f32);
+                for c in 0..3 {
+                    let gx = (at(x + 1, y - 1, c) + 2.0 * at(x + 1, y, c) + at(x + 1, y + 1, c))
+                        - (at(x - 1, y - 1, c) + 2.0 * at(x - 1, y, c) + at(x - 1, y + 1, c));
+                    let gy = (at(x - 1, y + 1, c) + 2.0 * at(x, y + 1, c) + at(x + 1, y + 1, c))
+                        - (at(x - 1, y - 1, c) + 2.0 * at(x, y - 1, c) + at(x + 1, y - 1, c));
+                    jxx += gx * gx;
+                    jyy += gy * gy;
+                    jxy += gx * gy;
+                }
+                let m2 = (jxx + jyy) / 3.0;
                 if m2 > 0.0 {
                     // The edge's orientation, weighted by a contrast that
                     // saturates: a finger edge counts whether the light or
                     // a shadow behind it makes it strong or weak.
                     let m = m2.sqrt();
                     let weight = m / (m + CONTRAST) / m2;
-                    raw[2 * (y * w + x)] = (gx * gx - gy * gy) * weight;
-                    raw[2 * (y * w + x) + 1] = 2.0 * gx * gy * weight;
+                    raw[2 * (y * w + x)] = (jxx - jyy) / 3.0 * weight;
+                    raw[2 * (y * w + x) + 1] = 2.0 * jxy / 3.0 * weight;
                 }
             }
         }

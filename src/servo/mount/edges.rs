@@ -11,7 +11,8 @@ use image::RgbImage;
 const CONTRAST: f32 = 40.0;
 
 /// The edge field of an image at half resolution: two values a pixel
-/// (doubled-angle gradient, magnitude |∇I|), row by row.
+/// (the doubled-angle colour gradient, its length the contrast saturated
+/// by [`CONTRAST`]), row by row.
 pub(super) struct EdgeField {
     pub(super) w: usize,
     pub(super) h: usize,

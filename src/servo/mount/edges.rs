@@ -178,3 +178,29 @@ pub(super) fn halve(field: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usiz
     }
     (v, hw, hh)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::EdgeField;
+    use crate::servo::mount::teaching::CLEAR_EDGE;
+    use image::{Rgb, RgbImage};
+
+    /// A grey finger's edge against a beige table of its luminance (within
+    /// 1 of 255): in luminance alone nearly no edge, in colour a clear one.
+    #[test]
+    fn a_grey_edge_on_a_table_of_its_luminance_is_an_edge() {
+        let (grey, beige) = (Rgb([101, 101, 101]), Rgb([146, 90, 40]));
+        let half =
+            |right: Rgb<u8>| RgbImage::from_fn(64, 32, |x, _| if x < 32 { grey } else { right });
+        let length = |f: &EdgeField, x: isize| {
+            let [a, b] = f.get(x, 8);
+            a.hypot(b)
+        };
+        let edge = EdgeField::of(&half(beige), 32);
+        assert!(length(&edge, 16) > CLEAR_EDGE, "{}", length(&edge, 16));
+        // Away from the edge, and on a uniform image, nothing.
+        assert_eq!(length(&edge, 24), 0.0);
+        let flat = EdgeField::of(&half(grey), 32);
+        assert!(flat.magnitudes().all(|m| m == 0.0));
+    }
+}

@@ -149,6 +149,7 @@
 #![deny(missing_docs)]
 
 mod angle;
+mod checked_serde;
 pub mod eigen;
 pub mod error;
 pub mod fuzzy;

@@ -39,6 +39,7 @@
 //! ```
 
 use super::{Guard, GuardInput, Outcome, ServoError, ToolMotion};
+use crate::checked_serde::{CheckedLoad, checked_serde};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -87,37 +88,23 @@ impl EnvelopeConfig {
     }
 }
 
-/// The range a servo was taught over, around the goal: the largest offset
-/// per translation axis of the tool frame and the largest tilt of the
-/// approach axis.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RangeData", into = "RangeData")]
-pub struct TaughtRange {
-    translation: Vector3<f64>,
-    tilt: f64,
-}
-
-/// The saved form of a [`TaughtRange`], checked when loaded.
-#[derive(Serialize, Deserialize)]
-struct RangeData {
-    translation: [f64; 3],
-    tilt: f64,
-}
-
-impl TryFrom<RangeData> for TaughtRange {
-    type Error = ServoError;
-
-    fn try_from(d: RangeData) -> Result<Self, ServoError> {
-        Self::new(Vector3::from(d.translation), d.tilt)
+checked_serde! {
+    /// The range a servo was taught over, around the goal: the largest offset
+    /// per translation axis of the tool frame and the largest tilt of the
+    /// approach axis.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct TaughtRange saved RangeData {
+        translation: Vector3<f64>,
+        tilt: f64,
     }
 }
 
-impl From<TaughtRange> for RangeData {
-    fn from(r: TaughtRange) -> Self {
-        Self {
-            translation: r.translation.into(),
-            tilt: r.tilt,
-        }
+impl CheckedLoad for TaughtRange {
+    type Extra = ();
+    type Error = ServoError;
+
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        Self::new(self.translation, self.tilt).map(drop)
     }
 }
 
@@ -181,35 +168,21 @@ fn tilt_of(pose: &Isometry3<f64>) -> f64 {
     z.z.clamp(-1.0, 1.0).acos()
 }
 
-/// The safety envelope around a run's start: see the [module](self).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "EnvelopeData", into = "EnvelopeData")]
-pub struct Envelope {
-    taught: TaughtRange,
-    config: EnvelopeConfig,
-}
-
-/// The saved form of an [`Envelope`], checked when loaded.
-#[derive(Serialize, Deserialize)]
-struct EnvelopeData {
-    taught: TaughtRange,
-    config: EnvelopeConfig,
-}
-
-impl TryFrom<EnvelopeData> for Envelope {
-    type Error = ServoError;
-
-    fn try_from(d: EnvelopeData) -> Result<Self, ServoError> {
-        Self::new(d.taught, d.config)
+checked_serde! {
+    /// The safety envelope around a run's start: see the [module](self).
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub struct Envelope saved EnvelopeData {
+        taught: TaughtRange,
+        config: EnvelopeConfig,
     }
 }
 
-impl From<Envelope> for EnvelopeData {
-    fn from(e: Envelope) -> Self {
-        Self {
-            taught: e.taught,
-            config: e.config,
-        }
+impl CheckedLoad for Envelope {
+    type Extra = ();
+    type Error = ServoError;
+
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        self.config.validate()
     }
 }
 

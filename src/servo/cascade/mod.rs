@@ -161,6 +161,7 @@ use super::{
     SupervisedConfig, SupervisedServo, ToolMotion, camera_err,
 };
 use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
+use crate::checked_serde::{CheckedLoad, checked_serde};
 use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Mask, Moments, Preprocessor, Target};
 use image::RgbImage;
@@ -204,55 +205,36 @@ fn tilt(r: [f64; 2]) -> ToolMotion {
     }
 }
 
-/// The taught six-DOF cascade (see the [module docs](self)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "CascadeData")]
-pub struct CascadeServo {
-    coarse: Perspective,
-    fine: Perspective,
-    /// Bounds on the planar servo's remaining x, y, z, θ within which the
-    /// fine model applies (its design's ranges).
-    near: [f64; 4],
-    planar: SupervisedServo,
-    limits: CascadeLimits,
-    teaching_images: usize,
-    /// The checks of every run.
-    #[serde(skip_serializing_if = "Guards::is_empty")]
-    pub(crate) guards: Guards,
+checked_serde! {
+    /// The taught six-DOF cascade (see the [module docs](self)).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct CascadeServo saved CascadeData {
+        coarse: Perspective,
+        fine: Perspective,
+        /// Bounds on the planar servo's remaining x, y, z, θ within which the
+        /// fine model applies (its design's ranges).
+        near: [f64; 4],
+        planar: SupervisedServo,
+        limits: CascadeLimits,
+        teaching_images: usize,
+        /// The checks of every run.
+        #[serde(default, skip_serializing_if = "Guards::is_empty")]
+        pub(crate) guards: Guards,
+    }
 }
 
-/// The saved form, checked before it becomes a servo.
-#[derive(Deserialize)]
-struct CascadeData {
-    coarse: Perspective,
-    fine: Perspective,
-    near: [f64; 4],
-    planar: SupervisedServo,
-    limits: CascadeLimits,
-    teaching_images: usize,
-    #[serde(default, skip_serializing_if = "Guards::is_empty")]
-    guards: Guards,
-}
-
-impl TryFrom<CascadeData> for CascadeServo {
+impl CheckedLoad for CascadeServo {
+    type Extra = ();
     type Error = ServoError;
 
-    fn try_from(d: CascadeData) -> Result<Self, ServoError> {
-        d.limits.validate()?;
-        d.coarse.validate()?;
-        d.fine.validate()?;
-        if !d.near.iter().all(|v| v.is_finite() && *v > 0.0) {
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        self.limits.validate()?;
+        self.coarse.validate()?;
+        self.fine.validate()?;
+        if !self.near.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(ServoError::Corrupt("fine range not finite and > 0".into()));
         }
-        Ok(CascadeServo {
-            coarse: d.coarse,
-            fine: d.fine,
-            near: d.near,
-            planar: d.planar,
-            limits: d.limits,
-            teaching_images: d.teaching_images,
-            guards: d.guards,
-        })
+        Ok(())
     }
 }
 

@@ -62,6 +62,7 @@ mod teaching;
 mod tests;
 
 use super::{Guard, GuardInput, Outcome, ServoError};
+use crate::checked_serde::{CheckedLoad, checked_serde};
 use edges::{EdgeField, energy};
 use finger::FingerTemplate;
 use image::RgbImage;
@@ -153,17 +154,20 @@ pub struct MountReading {
     pub changed: bool,
 }
 
-/// The mount check of a servo: see the [module](self).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "MountData", into = "MountData")]
-pub struct MountCheck {
-    config: MountCheckConfig,
-    /// The image size it was taught at, pixels.
-    size: (u32, u32),
-    fingers: [FingerTemplate; 2],
-    /// The reading that counts as the taught mount: zero when taught, the
-    /// reading of the new goal view after [`MountCheck::rebase`].
-    reference: MountReference,
+checked_serde! {
+    /// The mount check of a servo: see the [module](self).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct MountCheck saved MountData {
+        config: MountCheckConfig,
+        /// The image size it was taught at, pixels.
+        size: (u32, u32),
+        fingers: [FingerTemplate; 2],
+        /// The reading that counts as the taught mount: zero when taught, the
+        /// reading of the new goal view after [`MountCheck::rebase`]; absent in
+        /// files saved before that, which read the taught mount.
+        #[serde(default)]
+        reference: MountReference,
+    }
 }
 
 /// The fingers' shift and turn that a [`MountCheck`] reads as its mount.
@@ -175,33 +179,12 @@ struct MountReference {
     turn: f64,
 }
 
-/// The saved form of a [`MountCheck`], checked when loaded.
-#[derive(Serialize, Deserialize)]
-struct MountData {
-    config: MountCheckConfig,
-    size: (u32, u32),
-    fingers: [FingerTemplate; 2],
-    /// Absent in files saved before [`MountCheck::rebase`]: the taught
-    /// mount.
-    #[serde(default)]
-    reference: MountReference,
-}
-
-impl From<MountCheck> for MountData {
-    fn from(m: MountCheck) -> Self {
-        Self {
-            config: m.config,
-            size: m.size,
-            fingers: m.fingers,
-            reference: m.reference,
-        }
-    }
-}
-
-impl TryFrom<MountData> for MountCheck {
+impl CheckedLoad for MountCheck {
+    type Extra = ();
     type Error = ServoError;
 
-    fn try_from(d: MountData) -> Result<Self, ServoError> {
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        let d = &*self;
         d.config.validate()?;
         let (w, h) = d.size;
         if !(MIN_SIDE..=MAX_SIDE).contains(&w) || !(MIN_SIDE..=MAX_SIDE).contains(&h) {
@@ -235,12 +218,7 @@ impl TryFrom<MountData> for MountCheck {
                 "mount check: a reference reading out of range".into(),
             ));
         }
-        Ok(Self {
-            config: d.config,
-            size: d.size,
-            fingers: d.fingers,
-            reference: r,
-        })
+        Ok(())
     }
 }
 

@@ -2,6 +2,7 @@
 //! at the goal.
 
 use super::*;
+use crate::checked_serde::{CheckedLoad, checked_serde};
 
 /// The sampling grid of the crop at the goal: side and spacing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,54 +67,42 @@ enum OrientationModel {
     Uncoded,
 }
 
-/// Turns hand-camera images into [`State`]s; taught once at the goal.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "EncoderData", into = "EncoderData")]
-pub struct StateEncoder {
-    front_end: Preprocessor,
-    balance: Option<WhiteBalance>,
-    fill_holes: bool,
-    outline: Outline,
-    model: OrientationModel,
-    goal: State,
-    teaching_images: usize,
-    /// Width and height of the images taught from.
-    image_size: (u32, u32),
-}
-
-#[derive(Serialize, Deserialize)]
-struct EncoderData {
-    front_end: PreprocessorConfig,
-    balance: Option<WhiteBalance>,
-    fill_holes: bool,
-    #[serde(default = "Outline::saved_before_the_choice")]
-    outline: Outline,
-    model: OrientationModel,
-    goal: State,
-    teaching_images: usize,
-    /// Width and height of the images taught from.
-    image_size: (u32, u32),
-}
-
-impl From<StateEncoder> for EncoderData {
-    fn from(e: StateEncoder) -> Self {
-        EncoderData {
-            front_end: *e.front_end.config(),
-            balance: e.balance,
-            fill_holes: e.fill_holes,
-            outline: e.outline,
-            model: e.model,
-            goal: e.goal,
-            teaching_images: e.teaching_images,
-            image_size: e.image_size,
-        }
+checked_serde! {
+    /// Turns hand-camera images into [`State`]s; taught once at the goal.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct StateEncoder saved EncoderData {
+        /// Saved as its configuration.
+        #[serde(serialize_with = "save_front_end", deserialize_with = "load_front_end")]
+        front_end: Preprocessor,
+        balance: Option<WhiteBalance>,
+        fill_holes: bool,
+        #[serde(default = "Outline::saved_before_the_choice")]
+        outline: Outline,
+        model: OrientationModel,
+        goal: State,
+        teaching_images: usize,
+        /// Width and height of the images taught from.
+        image_size: (u32, u32),
     }
 }
 
-impl TryFrom<EncoderData> for StateEncoder {
+fn save_front_end<S: serde::Serializer>(p: &Preprocessor, s: S) -> Result<S::Ok, S::Error> {
+    p.config().serialize(s)
+}
+
+/// The front end of a saved configuration, refused (as a [`ServoError`]) as
+/// [`Preprocessor::new`] refuses it.
+fn load_front_end<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Preprocessor, D::Error> {
+    Preprocessor::new(PreprocessorConfig::deserialize(d)?)
+        .map_err(|e| serde::de::Error::custom(ServoError::from(e)))
+}
+
+impl CheckedLoad for StateEncoder {
+    type Extra = ();
     type Error = ServoError;
 
-    fn try_from(d: EncoderData) -> Result<Self, ServoError> {
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        let d = &*self;
         let corrupt = |why: &str| Err(ServoError::Corrupt(why.to_owned()));
         let g = &d.goal;
         let finite_goal =
@@ -146,16 +135,7 @@ impl TryFrom<EncoderData> for StateEncoder {
         if pixels == 0 || pixels > MAX_MASK_PIXELS || !inside || g.area > pixels as f64 {
             return corrupt("image size inconsistent with the goal state");
         }
-        Ok(StateEncoder {
-            front_end: Preprocessor::new(d.front_end)?,
-            balance: d.balance,
-            fill_holes: d.fill_holes,
-            outline: d.outline,
-            model: d.model,
-            goal: d.goal,
-            teaching_images: d.teaching_images,
-            image_size: d.image_size,
-        })
+        Ok(())
     }
 }
 

@@ -72,6 +72,7 @@ use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
     TrainingSet,
 };
+use crate::checked_serde::{CheckedLoad, checked_serde};
 use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Preprocessor, Target};
 use image::RgbImage;
@@ -111,71 +112,50 @@ fn motion_of(u: &[f64; 4]) -> ToolMotion {
     perturbation(u[0], u[1], u[2], u[3])
 }
 
-/// The taught four-DOF (x, y, θ, height) fine-positioning servo.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "ServoData")]
-pub struct SupervisedServo {
-    encoder: StateEncoder,
-    controller: FuzzyController,
-    /// The controller's output at the goal view, subtracted from commands.
-    bias: [f64; 4],
-    /// Motion ≈ jacobian · state difference, fitted from the teaching
-    /// pairs; judges arrival.
-    jacobian: Matrix4<f64>,
-    /// The taught range of each input.
-    range: [(f64, f64); 4],
-    limits: ServoLimits,
-    teaching_images: usize,
-    /// The checks of every run.
-    #[serde(skip_serializing_if = "Guards::is_empty")]
-    pub(crate) guards: Guards,
+checked_serde! {
+    /// The taught four-DOF (x, y, θ, height) fine-positioning servo.
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct SupervisedServo saved ServoData {
+        encoder: StateEncoder,
+        controller: FuzzyController,
+        /// The controller's output at the goal view, subtracted from commands.
+        bias: [f64; 4],
+        /// Motion ≈ jacobian · state difference, fitted from the teaching
+        /// pairs; judges arrival.
+        jacobian: Matrix4<f64>,
+        /// The taught range of each input.
+        range: [(f64, f64); 4],
+        limits: ServoLimits,
+        teaching_images: usize,
+        /// The checks of every run.
+        #[serde(default, skip_serializing_if = "Guards::is_empty")]
+        pub(crate) guards: Guards,
+    }
 }
 
-/// The saved form, checked before it becomes a servo.
-#[derive(Deserialize)]
-struct ServoData {
-    encoder: StateEncoder,
-    controller: FuzzyController,
-    bias: [f64; 4],
-    jacobian: Matrix4<f64>,
-    range: [(f64, f64); 4],
-    limits: ServoLimits,
-    teaching_images: usize,
-    #[serde(default, skip_serializing_if = "Guards::is_empty")]
-    guards: Guards,
-}
-
-impl TryFrom<ServoData> for SupervisedServo {
+impl CheckedLoad for SupervisedServo {
+    type Extra = ();
     type Error = ServoError;
 
-    fn try_from(d: ServoData) -> Result<Self, ServoError> {
-        d.limits.validate()?;
+    fn check_loaded(&mut self, (): ()) -> Result<(), ServoError> {
+        self.limits.validate()?;
         let corrupt = |why: &str| Err(ServoError::Corrupt(why.to_owned()));
-        if d.controller.input_count() != 4 || d.controller.output_count() != 4 {
+        if self.controller.input_count() != 4 || self.controller.output_count() != 4 {
             return corrupt("the controller must have 4 inputs and 4 outputs");
         }
-        if !d
+        if !self
             .bias
             .iter()
-            .chain(d.jacobian.iter())
+            .chain(self.jacobian.iter())
             .all(|v| v.abs() <= MAX_MAGNITUDE)
-            || !d
+            || !self
                 .range
                 .iter()
                 .all(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi)
         {
             return corrupt("bias, Jacobian or ranges not finite, bounded and ordered");
         }
-        Ok(SupervisedServo {
-            encoder: d.encoder,
-            controller: d.controller,
-            bias: d.bias,
-            jacobian: d.jacobian,
-            range: d.range,
-            limits: d.limits,
-            teaching_images: d.teaching_images,
-            guards: d.guards,
-        })
+        Ok(())
     }
 }
 

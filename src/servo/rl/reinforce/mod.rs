@@ -172,6 +172,7 @@ use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
     QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
 };
+use crate::checked_serde::checked_serde;
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
@@ -194,7 +195,6 @@ mod config;
 mod saved;
 mod warm_start;
 
-use saved::SavedServo;
 
 pub use coding::*;
 pub use config::*;
@@ -210,18 +210,24 @@ pub const ROTATION: usize = 1;
 /// The name the servo's [`GraspLearner`] carries.
 pub const SUBTASK: &str = "x/y/θ";
 
-/// The Q-learning fine-positioning servo (see the [module docs](self)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "SavedServo", into = "SavedServo")]
-pub struct ReinforceServo {
-    encoder: StateEncoder,
-    goal: State,
-    learner: GraspLearner,
-    config: ReinforceConfig,
-    episodes: usize,
-    frozen: bool,
-    /// The checks of every episode.
-    pub(crate) guards: Guards,
+checked_serde! {
+    /// The Q-learning fine-positioning servo (see the [module docs](self)).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ReinforceServo saved SavedServo {
+        encoder: StateEncoder,
+        goal: State,
+        learner: GraspLearner,
+        config: ReinforceConfig,
+        episodes: usize,
+        frozen: bool,
+        /// The checks of every episode.
+        #[serde(default, skip_serializing_if = "Guards::is_empty")]
+        pub(crate) guards: Guards,
+    }
+    extra
+    /// Each mode's replay memory, oldest first (a table saves without it).
+    #[serde(default)]
+    memories: Vec<Vec<Transition>> = saved::memories;
 }
 
 impl ReinforceServo {

@@ -2,58 +2,25 @@
 //! beside them, checked against the configuration on load.
 
 use super::*;
+use crate::checked_serde::CheckedLoad;
 
-#[derive(Serialize, Deserialize)]
-pub(super) struct SavedServo {
-    encoder: StateEncoder,
-    goal: State,
-    learner: GraspLearner,
-    config: ReinforceConfig,
-    episodes: usize,
-    frozen: bool,
-    #[serde(default, skip_serializing_if = "Guards::is_empty")]
-    guards: Guards,
-    /// Each mode's replay memory, oldest first (a table saves without it).
-    #[serde(default)]
-    memories: Vec<Vec<Transition>>,
+/// What the servo saves beside its fields.
+pub(super) fn memories(s: &ReinforceServo) -> Vec<Vec<Transition>> {
+    saved_learners::memories(s.learner.learner().modes().iter())
 }
 
-impl From<ReinforceServo> for SavedServo {
-    fn from(s: ReinforceServo) -> Self {
-        SavedServo {
-            memories: saved_learners::memories(s.learner.learner().modes().iter()),
-            encoder: s.encoder,
-            goal: s.goal,
-            learner: s.learner,
-            config: s.config,
-            episodes: s.episodes,
-            frozen: s.frozen,
-            guards: s.guards,
-        }
-    }
-}
-
-impl TryFrom<SavedServo> for ReinforceServo {
+impl CheckedLoad for ReinforceServo {
+    type Extra = Vec<Vec<Transition>>;
     type Error = ServoError;
 
-    fn try_from(d: SavedServo) -> Result<Self, ServoError> {
-        saved_learners::check_saved(d.config.validate(), d.episodes, &d.goal)?;
-        let expected = d.config.learner()?;
-        let mut learner = d.learner;
+    fn check_loaded(&mut self, memories: Vec<Vec<Transition>>) -> Result<(), ServoError> {
+        saved_learners::check_saved(self.config.validate(), self.episodes, &self.goal)?;
+        let expected = self.config.learner()?;
         saved_learners::restore(
-            learner.learner_mut().modes_mut().iter_mut().collect(),
+            self.learner.learner_mut().modes_mut().iter_mut().collect(),
             expected.learner().modes().iter().collect(),
-            d.memories,
-        )?;
-        Ok(ReinforceServo {
-            encoder: d.encoder,
-            goal: d.goal,
-            learner,
-            config: d.config,
-            episodes: d.episodes,
-            frozen: d.frozen,
-            guards: d.guards,
-        })
+            memories,
+        )
     }
 }
 

@@ -357,6 +357,7 @@ use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
 };
+use crate::checked_serde::checked_serde;
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;
@@ -381,7 +382,6 @@ mod saved;
 
 use coder::*;
 pub use config::*;
-use saved::SavedCascade;
 
 /// The task mode of the perspective-learner's first mode (actions `+r_x`,
 /// `−r_x`, a tilt about the tool's x axis; state the remaining tilt about
@@ -400,19 +400,25 @@ pub const SUBTASKS: [&str; 2] = ["perspective", "x/y/θ/height"];
 /// The discount `γ` of the cascade's tables (see the module docs).
 const DISCOUNT: f64 = 0.5;
 
-/// The reinforcement-learning six-DOF cascade (see the [module
-/// docs](self)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "SavedCascade", into = "SavedCascade")]
-pub struct ReinforceCascadeServo {
-    perspective: CascadeServo,
-    goal: State,
-    learners: GraspLearnerCascade,
-    config: ReinforceCascadeConfig,
-    episodes: usize,
-    frozen: bool,
-    /// The checks of every episode.
-    pub(crate) guards: Guards,
+checked_serde! {
+    /// The reinforcement-learning six-DOF cascade (see the [module
+    /// docs](self)).
+    #[derive(Debug, Clone, PartialEq)]
+    pub struct ReinforceCascadeServo saved SavedCascade {
+        perspective: CascadeServo,
+        goal: State,
+        learners: GraspLearnerCascade,
+        config: ReinforceCascadeConfig,
+        episodes: usize,
+        frozen: bool,
+        /// The checks of every episode.
+        #[serde(default, skip_serializing_if = "Guards::is_empty")]
+        pub(crate) guards: Guards,
+    }
+    extra
+    /// Every mode's replay memory, in stage and mode order.
+    #[serde(default)]
+    memories: Vec<Vec<Transition>> = saved::memories;
 }
 
 fn modes(c: &GraspLearnerCascade) -> impl Iterator<Item = &Mode> {

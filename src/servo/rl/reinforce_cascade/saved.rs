@@ -2,66 +2,33 @@
 //! beside the tables, checked against the configuration on load.
 
 use super::*;
+use crate::checked_serde::CheckedLoad;
 
-#[derive(Serialize, Deserialize)]
-pub(super) struct SavedCascade {
-    perspective: CascadeServo,
-    goal: State,
-    learners: GraspLearnerCascade,
-    config: ReinforceCascadeConfig,
-    episodes: usize,
-    frozen: bool,
-    #[serde(default, skip_serializing_if = "Guards::is_empty")]
-    guards: Guards,
-    /// Every mode's replay memory, in stage and mode order.
-    #[serde(default)]
-    memories: Vec<Vec<Transition>>,
+/// What the servo saves beside its fields.
+pub(super) fn memories(s: &ReinforceCascadeServo) -> Vec<Vec<Transition>> {
+    saved_learners::memories(modes(&s.learners))
 }
 
-impl From<ReinforceCascadeServo> for SavedCascade {
-    fn from(s: ReinforceCascadeServo) -> Self {
-        SavedCascade {
-            memories: saved_learners::memories(modes(&s.learners)),
-            perspective: s.perspective,
-            goal: s.goal,
-            learners: s.learners,
-            config: s.config,
-            episodes: s.episodes,
-            frozen: s.frozen,
-            guards: s.guards,
-        }
-    }
-}
-
-impl TryFrom<SavedCascade> for ReinforceCascadeServo {
+impl CheckedLoad for ReinforceCascadeServo {
+    type Extra = Vec<Vec<Transition>>;
     type Error = ServoError;
 
-    fn try_from(d: SavedCascade) -> Result<Self, ServoError> {
-        saved_learners::check_saved(d.config.validate(), d.episodes, &d.goal)?;
-        let expected = d.config.learners()?;
-        let mut learners = d.learners;
+    fn check_loaded(&mut self, memories: Vec<Vec<Transition>>) -> Result<(), ServoError> {
+        saved_learners::check_saved(self.config.validate(), self.episodes, &self.goal)?;
+        let expected = self.config.learners()?;
         let names = |c: &GraspLearnerCascade| -> Vec<String> {
             c.stages().iter().map(|s| s.name().to_owned()).collect()
         };
-        if names(&learners) != names(&expected) {
+        if names(&self.learners) != names(&expected) {
             return Err(ServoError::Corrupt(
                 "the subtasks do not match the configuration".into(),
             ));
         }
         saved_learners::restore(
-            modes_mut(&mut learners).collect(),
+            modes_mut(&mut self.learners).collect(),
             modes(&expected).collect(),
-            d.memories,
-        )?;
-        Ok(Self {
-            perspective: d.perspective,
-            goal: d.goal,
-            learners,
-            config: d.config,
-            episodes: d.episodes,
-            frozen: d.frozen,
-            guards: d.guards,
-        })
+            memories,
+        )
     }
 }
 

@@ -1,6 +1,7 @@
 //! The one shape of an out-of-range configuration value,
 //! [`ServoError::InvalidConfig`]: made by [`invalid`], checked by
-//! [`require`] and [`positive`], for every servo's `validate`.
+//! [`require`], [`positive`], [`non_negative`] and [`image_budget`], for
+//! every servo's `validate`.
 
 use super::ServoError;
 
@@ -38,6 +39,27 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), ServoError>
     )
 }
 
+/// [`require`]s `value` finite and at least zero.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), ServoError> {
+    require(
+        value.is_finite() && value >= 0.0,
+        name,
+        value,
+        "finite and >= 0",
+    )
+}
+
+/// [`require`]s a run's image budget `max_images` in
+/// [1, [`MAX_RUN_IMAGES`](super::MAX_RUN_IMAGES)].
+pub(crate) fn image_budget(max_images: usize) -> Result<(), ServoError> {
+    require(
+        (1..=super::MAX_RUN_IMAGES).contains(&max_images),
+        "max_images",
+        max_images as f64,
+        "in [1, MAX_RUN_IMAGES]",
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,6 +73,26 @@ mod tests {
                 Err(ServoError::InvalidConfig {
                     name: "v",
                     expected: "finite and > 0",
+                    ..
+                })
+            ));
+        }
+        assert!(non_negative("v", 0.0).is_ok());
+        for v in [-1e-300, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                non_negative("v", v),
+                Err(ServoError::InvalidConfig {
+                    expected: "finite and >= 0",
+                    ..
+                })
+            ));
+        }
+        assert!(image_budget(1).is_ok() && image_budget(crate::servo::MAX_RUN_IMAGES).is_ok());
+        for n in [0, crate::servo::MAX_RUN_IMAGES + 1] {
+            assert!(matches!(
+                image_budget(n),
+                Err(ServoError::InvalidConfig {
+                    name: "max_images",
                     ..
                 })
             ));

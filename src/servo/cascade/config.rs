@@ -2,7 +2,7 @@
 //! time ([`CascadeLimits`]), with their checks.
 
 use super::*;
-use crate::servo::invalid_config::require;
+use crate::servo::invalid_config::{non_negative, positive, require};
 
 /// What a taught cascade does at run time (saved with it). The x/y, θ and
 /// height stages keep the planar servo's own [`crate::servo::ServoLimits`]
@@ -44,19 +44,10 @@ impl Default for CascadeLimits {
 
 impl CascadeLimits {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        for (name, v) in [
-            ("tilt_tolerance", self.tilt_tolerance),
-            ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
-            ("max_tilt_step", self.max_tilt_step),
-        ] {
-            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
-        }
-        require(
-            self.range_margin.is_finite() && self.range_margin >= 0.0,
-            "range_margin",
-            self.range_margin,
-            "finite and >= 0",
-        )?;
+        positive("tilt_tolerance", self.tilt_tolerance)?;
+        positive("coarse_tilt_tolerance", self.coarse_tilt_tolerance)?;
+        positive("max_tilt_step", self.max_tilt_step)?;
+        non_negative("range_margin", self.range_margin)?;
         require(
             (2..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
             "max_images",
@@ -149,12 +140,7 @@ impl CascadeConfig {
             self.fine_scale,
             "in (0, 1)",
         )?;
-        require(
-            self.ridge.is_finite() && self.ridge >= 0.0,
-            "ridge",
-            self.ridge,
-            "finite and >= 0",
-        )?;
+        non_negative("ridge", self.ridge)?;
         self.limits.validate()
     }
 }

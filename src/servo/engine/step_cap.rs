@@ -3,7 +3,7 @@
 //! beside each servo's own per-degree-of-freedom step limits.
 
 use super::{Guard, GuardInput};
-use crate::servo::invalid_config::require;
+use crate::servo::invalid_config::positive;
 use crate::servo::{Outcome, ServoError, ToolMotion};
 use serde::{Deserialize, Serialize};
 
@@ -56,12 +56,7 @@ impl TryFrom<Caps> for StepCap {
             ("step cap translation", caps.translation),
             ("step cap rotation", caps.rotation),
         ] {
-            require(
-                value.is_finite() && value > 0.0,
-                name,
-                value,
-                "finite and > 0",
-            )?;
+            positive(name, value)?;
         }
         Ok(Self { caps })
     }

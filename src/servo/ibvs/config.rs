@@ -1,7 +1,7 @@
 //! How the calibrated servo runs ([`IbvsConfig`]).
 
 use super::*;
-use crate::servo::invalid_config::require;
+use crate::servo::invalid_config::{image_budget, positive, require};
 
 /// How the IBVS servo runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,27 +66,18 @@ impl IbvsConfig {
             self.gain,
             "in (0, 1]",
         )?;
-        for (name, v) in [
-            ("max_translation", self.max_translation),
-            ("max_rotation", self.max_rotation),
-            ("position_tolerance", self.position_tolerance),
-            ("depth_tolerance", self.depth_tolerance),
-            ("angle_tolerance", self.angle_tolerance),
-        ] {
-            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
-        }
+        positive("max_translation", self.max_translation)?;
+        positive("max_rotation", self.max_rotation)?;
+        positive("position_tolerance", self.position_tolerance)?;
+        positive("depth_tolerance", self.depth_tolerance)?;
+        positive("angle_tolerance", self.angle_tolerance)?;
         require(
             self.min_area_ratio.is_finite() && (0.0..1.0).contains(&self.min_area_ratio),
             "min_area_ratio",
             self.min_area_ratio,
             "in [0, 1)",
         )?;
-        require(
-            (1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
-            "max_images",
-            self.max_images as f64,
-            "in [1, MAX_RUN_IMAGES]",
-        )?;
+        image_budget(self.max_images)?;
         Ok(())
     }
 }

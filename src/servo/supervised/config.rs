@@ -2,7 +2,7 @@
 //! does at run time ([`ServoLimits`]), with their checks.
 
 use super::*;
-use crate::servo::invalid_config::{positive, require};
+use crate::servo::invalid_config::{image_budget, non_negative, positive, require};
 
 /// How close to the goal view counts as arrived, in the units of the motion
 /// it would still take (metres, radians), as estimated by the learned image
@@ -84,24 +84,14 @@ impl ServoLimits {
         positive("max_step.translation", self.max_step.translation)?;
         positive("max_step.height", self.max_step.height)?;
         positive("max_step.rotation", self.max_step.rotation)?;
-        require(
-            self.range_margin.is_finite() && self.range_margin >= 0.0,
-            "range_margin",
-            self.range_margin,
-            "finite and >= 0",
-        )?;
+        non_negative("range_margin", self.range_margin)?;
         require(
             self.gain > 0.0 && self.gain <= 1.0,
             "gain",
             self.gain,
             "in (0, 1]",
         )?;
-        require(
-            (1..=crate::servo::MAX_RUN_IMAGES).contains(&self.max_images),
-            "max_images",
-            self.max_images as f64,
-            "in [1, MAX_RUN_IMAGES]",
-        )?;
+        image_budget(self.max_images)?;
         Ok(())
     }
 }
@@ -186,13 +176,9 @@ impl Default for SupervisedConfig {
 
 impl SupervisedConfig {
     pub(super) fn validate(&self) -> Result<(), ServoError> {
-        for (name, v) in [
-            ("teach_translation", self.teach_translation),
-            ("teach_height", self.teach_height),
-            ("teach_rotation", self.teach_rotation),
-        ] {
-            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
-        }
+        positive("teach_translation", self.teach_translation)?;
+        positive("teach_height", self.teach_height)?;
+        positive("teach_rotation", self.teach_rotation)?;
         require(
             (8..=10_000).contains(&self.teach_samples),
             "teach_samples",

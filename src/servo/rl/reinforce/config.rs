@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::learn::{RunOptions, Selection};
-use crate::servo::invalid_config::{invalid, positive, require};
+use crate::servo::invalid_config::{invalid, non_negative, positive, require};
 
 /// How the reinforcement-learning servo codes, steps, learns and stops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -177,12 +177,7 @@ impl ReinforceConfig {
                 "in [1, MAX_RUN_IMAGES] (max_images: from 2)",
             )?;
         }
-        require(
-            self.lost_penalty.is_finite() && self.lost_penalty >= 0.0,
-            "lost_penalty",
-            self.lost_penalty,
-            "finite and >= 0",
-        )?;
+        non_negative("lost_penalty", self.lost_penalty)?;
         require(
             self.out_of_range.is_finite() && self.out_of_range >= 1.0,
             "out_of_range",

@@ -2,7 +2,7 @@
 //! with its checks.
 
 use super::*;
-use crate::servo::invalid_config::require;
+use crate::servo::invalid_config::{positive, require};
 
 /// How the reinforcement-learning cascade codes, steps, learns and stops.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -139,17 +139,13 @@ impl ReinforceCascadeConfig {
     /// Checks every field against its stated range.
     pub fn validate(&self) -> Result<(), ServoError> {
         self.planar.validate()?;
-        for (name, v) in [
-            ("tilt_tolerance", self.tilt_tolerance),
-            ("coarse_tilt_tolerance", self.coarse_tilt_tolerance),
-            ("tilt_range", self.tilt_range),
-            ("tilt_scale", self.tilt_scale),
-            ("height_tolerance", self.height_tolerance),
-            ("height_range", self.height_range),
-            ("height_scale", self.height_scale),
-        ] {
-            require(v.is_finite() && v > 0.0, name, v, "finite and > 0")?;
-        }
+        positive("tilt_tolerance", self.tilt_tolerance)?;
+        positive("coarse_tilt_tolerance", self.coarse_tilt_tolerance)?;
+        positive("tilt_range", self.tilt_range)?;
+        positive("tilt_scale", self.tilt_scale)?;
+        positive("height_tolerance", self.height_tolerance)?;
+        positive("height_range", self.height_range)?;
+        positive("height_scale", self.height_scale)?;
         for (name, bins) in [
             ("tilt_bins", self.tilt_bins),
             ("height_bins", self.height_bins),

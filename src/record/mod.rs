@@ -8,6 +8,9 @@
 //! simulated cell ([`Recorder::testbed`], feature `sim`), the overview
 //! image, the URDF.
 //!
+//! [`Replay`] plays a recorded teaching sweep back as the robot, so that
+//! a servo is fitted offline from the file.
+//!
 //! # Channels
 //!
 //! | topic | schema (encoding) | what |
@@ -80,6 +83,7 @@ mod error;
 mod grasp;
 mod proto;
 mod recorded;
+mod replay;
 #[cfg(feature = "sim")]
 mod sim;
 #[cfg(feature = "sim")]
@@ -88,6 +92,7 @@ pub use sim::{OVERVIEW_FRAME, truth_part_frame};
 pub use error::RecordError;
 pub use grasp::{GRASP_VERDICT, WRENCH};
 pub use recorded::{AfterGrab, Recorded};
+pub use replay::{Replay, ReplayError};
 
 use crate::servo::{Cycle, LearnerEvent, Observer, ServoReport, State, ToolMotion};
 use image::RgbImage;

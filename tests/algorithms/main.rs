@@ -27,6 +27,8 @@ mod fuzzy_scipy;
 mod ibvs_visp;
 mod learn_gridworld;
 mod learn_positioning;
+#[cfg(feature = "record")]
+mod offline_fit;
 mod persist_legacy;
 mod planar_cell;
 mod regression_bad_input;

@@ -160,8 +160,8 @@ use super::{
     Arm, GoalTolerance, HandCamera, NoObserver, Observer, Outcome, ServoError, ServoReport, State,
     SupervisedConfig, SupervisedServo, ToolMotion, camera_err,
 };
-use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
 use crate::checked_serde::{CheckedLoad, checked_serde};
+use crate::fuzzy::{BSplineBasis, FuzzyController, LeastSquaresConfig, TrainingSet};
 use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Mask, Moments, Preprocessor, Target};
 use image::RgbImage;

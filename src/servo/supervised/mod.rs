@@ -68,11 +68,11 @@ use super::{
     Arm, EncoderConfig, HandCamera, NoObserver, Observer, Outcome, Outline, ServoError,
     ServoReport, State, StateEncoder, TaughtRange, ToolMotion,
 };
+use crate::checked_serde::{CheckedLoad, checked_serde};
 use crate::fuzzy::{
     BSplineBasis, FuzzyController, GradientDescentConfig, LeastSquaresConfig, MAX_MAGNITUDE,
     TrainingSet,
 };
-use crate::checked_serde::{CheckedLoad, checked_serde};
 use crate::persist::{self, Persist, PersistError};
 use crate::vision::{Preprocessor, Target};
 use image::RgbImage;

@@ -168,11 +168,11 @@
 //! ```
 
 use crate::angle::wrap;
+use crate::checked_serde::checked_serde;
 use crate::learn::{
     Axis, Discretiser, GraspLearner, LearnError, Mode, MultiModeLearner, QLearnerEr, QTable,
     QTableConfig, RewardShaping, StepSize, TemperatureSchedule, Transition, Turns, VariableStep,
 };
-use crate::checked_serde::checked_serde;
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::engine::Guards;
 use crate::servo::engine::sweep::Sweep;
@@ -194,7 +194,6 @@ mod coding;
 mod config;
 mod saved;
 mod warm_start;
-
 
 pub use coding::*;
 pub use config::*;

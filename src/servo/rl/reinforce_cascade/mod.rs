@@ -353,11 +353,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+use crate::checked_serde::checked_serde;
 use crate::learn::{
     Axis, Discretiser, GraspLearner, GraspLearnerCascade, LearnError, Mode, MultiModeLearner,
     QTable, QTableConfig, RewardShaping, StepSize, Transition, Turns, VariableStep,
 };
-use crate::checked_serde::checked_serde;
 use crate::persist::{self, Persist, PersistError};
 use crate::servo::cascade::{PerspectiveFeatures, TiltReading};
 use crate::servo::engine::Guards;

@@ -30,6 +30,8 @@ mod honesty;
 mod ibvs;
 mod kinematics;
 mod mount;
+#[cfg(feature = "record")]
+mod offline_fit;
 mod pick;
 #[cfg(feature = "record")]
 mod record_mcap;

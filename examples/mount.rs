@@ -28,6 +28,7 @@ use coarse_start::{approach, coarse_start};
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::ibvs::{Calibration, IbvsConfig, IbvsServo};
+use eyeinhand::servo::mount::{Recovering, Recovery, RecoveryConfig};
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig};
 use eyeinhand::servo::{
     CascadeConfig, CascadeServo, EncoderConfig, HandCamera, MountCheck, MountCheckConfig, Outcome,
@@ -144,6 +145,12 @@ fn main() -> anyhow::Result<()> {
     // check comes from a short sweep of its own (IBVS, the Q-learner).
     if std::env::args().any(|a| a == "--sweepless") {
         return servos(&changes(), true);
+    }
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--recover") {
+        let which = args.get(i + 1).map_or("all", String::as_str);
+        let count = args.get(i + 2).and_then(|n| n.parse().ok()).unwrap_or(24);
+        return recoveries(which, &changes()[..count.min(24)]);
     }
     let checks: Vec<MountCheck> = CELLS.iter().map(|&s| teach(s)).collect::<Result<_, _>>()?;
     let nominal = Lighting::default();
@@ -431,6 +438,119 @@ fn servos(changes: &[(String, Isometry3<f64>)], sweepless: bool) -> anyhow::Resu
             println!(
                 "| {name} | {label} | {} | {} | {} | {} | {} |",
                 r[0], r[1], r[2], r[3], r[4]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Runs per mount change in the recovery table: the first sees the change.
+const RECOVERY_RUNS: usize = 3;
+
+/// One servo with its recovery over the taught mount and every change:
+/// (runs, first run `MountChanged`, at the goal and within, false
+/// successes, recoveries that ended unrecovered, images of the first run).
+fn recovery_rows<S: Servo + Clone>(
+    taught: &Recovering<S>,
+    height: bool,
+    changes: &[(String, Isometry3<f64>)],
+) -> anyhow::Result<Vec<[usize; 6]>> {
+    let identity = [("taught mount".to_string(), Isometry3::identity())];
+    let mut rows = Vec::new();
+    for (k, (name, change)) in identity.iter().chain(changes).enumerate() {
+        let mut servo = taught.clone();
+        let mut c = slat_cell(default_camera_mount() * change)?;
+        let mut row = [0; 6];
+        for trial in 0..RECOVERY_RUNS {
+            Truth::place_tool(c.testbed_mut(), &servo_start(100 * k as u64 + trial as u64))?;
+            let r = servo.run(&mut c)?;
+            let ok = within(&c, height);
+            let e = Truth::error(c.testbed());
+            eprintln!(
+                "{name} run {trial}: servo {:?}, recovery {:?}, at goal {}, images {}, truth {:.2} mm {:.2}° dz {:.2} mm",
+                r.servo.outcome,
+                r.recovery.map(|x| (
+                    x.result,
+                    x.rounds,
+                    x.view_change,
+                    x.residual.map(|(p, t)| (p * 1e3, t.to_degrees()))
+                )),
+                r.at_goal,
+                r.images,
+                e.translation.xy().norm() * 1e3,
+                e.yaw.to_degrees(),
+                (e.translation.z + eyeinhand::sim::DEFAULT_APPROACH) * 1e3,
+            );
+            row[0] += 1;
+            if trial == 0 {
+                row[1] = usize::from(r.servo.outcome == Outcome::MountChanged);
+                row[5] = r.images;
+            }
+            row[2] += usize::from(r.at_goal && ok);
+            row[3] += usize::from(r.at_goal && !ok);
+            row[4] += usize::from(r.recovery.is_some_and(|x| x.result.is_err()));
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// The recovery table: `which` servo (supervised, rl, cascade, ibvs or all)
+/// over the taught mount and `changes`.
+fn recoveries(which: &str, changes: &[(String, Isometry3<f64>)]) -> anyhow::Result<()> {
+    let mut c = slat_cell(default_camera_mount())?;
+    let goal = approach(0.0, 0.0, 0.0, 0.0);
+    Truth::place_tool(c.testbed_mut(), &goal)?;
+    let front = Preprocessor::default;
+    let recovery = Recovery::teach(&mut c, front(), RecoveryConfig::default())?;
+    eprintln!("taught relation {:?}", recovery.goal());
+    let mut table: Vec<(&str, Vec<[usize; 6]>)> = Vec::new();
+    let all = which == "all";
+    if all || which == "supervised" {
+        let s = SupervisedServo::teach(&mut c, front(), &SupervisedConfig::default())?;
+        let w = Recovering::new(s, recovery.clone());
+        table.push(("supervised", recovery_rows(&w, true, changes)?));
+        Truth::place_tool(c.testbed_mut(), &goal)?;
+    }
+    if all || which == "rl" {
+        let mut rl = ReinforceServo::teach(
+            &mut c,
+            front(),
+            &EncoderConfig::default(),
+            ReinforceConfig::default(),
+        )?;
+        rl.warm_start(&mut c, &WarmStartConfig::default())?;
+        let w = Recovering::new(rl, recovery.clone());
+        table.push((
+            "Q-learning (learning on)",
+            recovery_rows(&w, false, changes)?,
+        ));
+        Truth::place_tool(c.testbed_mut(), &goal)?;
+    }
+    if all || which == "cascade" {
+        let s = CascadeServo::teach(&mut c, front(), &CascadeConfig::default())?;
+        let w = Recovering::new(s, recovery.clone());
+        table.push(("six-DOF cascade", recovery_rows(&w, true, changes)?));
+        Truth::place_tool(c.testbed_mut(), &goal)?;
+    }
+    if all || which == "ibvs" {
+        let calibration = true_calibration(c.testbed())?;
+        let s = IbvsServo::teach(&mut c, front(), calibration, IbvsConfig::default())?;
+        let w = Recovering::new(s, recovery.clone());
+        table.push(("IBVS", recovery_rows(&w, false, changes)?));
+    }
+    println!(
+        "| servo | mount | runs | detected (first run) | at the goal and within 0.5 mm / 0.5° | false successes | unrecovered | images, first run |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let names: Vec<&str> = std::iter::once("taught")
+        .chain(changes.iter().map(|(n, _)| n.as_str()))
+        .collect();
+    for (servo, rows) in &table {
+        for (name, r) in names.iter().zip(rows) {
+            println!(
+                "| {servo} | {name} | {} | {} | {} | {} | {} | {} |",
+                r[0], r[1], r[2], r[3], r[4], r[5]
             );
         }
     }

@@ -1,13 +1,15 @@
 //! The camera that moved (issue 38): every servo's mount check (supervised,
 //! IBVS, Q-learning) tells a changed mount from the gripper's fingers
 //! before any motion, never a false success; and the safety envelope keeps
-//! a frozen and a learning Q-learner from walking the arm away. `Truth`
-//! only places and scores.
+//! a frozen and a learning Q-learner from walking the arm away; after a
+//! small change the recovery finds the goal again without an operator.
+//! `Truth` only places and scores.
 
 use crate::coarse_start::approach;
 use eyeinhand::nalgebra::{Isometry3, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::servo::ibvs::{IbvsConfig, IbvsServo};
+use eyeinhand::servo::mount::{Recovering, Recovery, RecoveryConfig};
 use eyeinhand::servo::reinforce::{ReinforceConfig, ReinforceServo};
 use eyeinhand::servo::{
     EncoderConfig, GuardKind, Outcome, Servo, SupervisedConfig, SupervisedServo,
@@ -142,4 +144,69 @@ fn frozen_and_learning_policies_stay_inside_the_envelope() {
         }
     }
     assert!(refused > 0, "no start walked away: the test shows nothing");
+}
+
+/// The slat's cell of `examples/mount.rs`'s recovery table.
+fn slat_cell(mount: Isometry3<f64>) -> Cell {
+    let scenario = Scenario::builder()
+        .parts(vec![eyeinhand::sim::parts::catalogue()[6].clone()])
+        .seed(11)
+        .camera_mount(mount)
+        .build()
+        .unwrap();
+    Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    )
+}
+
+/// Whether the tool is within 0.5 mm and 0.5° of the goal, in height too.
+fn within(cell: &Cell) -> bool {
+    let e = Truth::error(cell.testbed());
+    e.translation.xy().norm() <= 0.5e-3
+        && e.yaw.abs() <= 0.5f64.to_radians()
+        && (e.translation.z + eyeinhand::sim::DEFAULT_APPROACH).abs() <= 0.5e-3
+}
+
+/// After a small mount change the supervised servo's run ends
+/// `MountChanged`; the recovery behind it finds the goal again by the
+/// arm's own test motions, without an operator, and the next run from
+/// another start ends there too.
+#[test]
+fn a_small_mount_change_is_recovered_without_an_operator() {
+    let mut taught = slat_cell(default_camera_mount());
+    Truth::place_tool(taught.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let recovery = Recovery::teach(
+        &mut taught,
+        Preprocessor::default(),
+        RecoveryConfig::default(),
+    )
+    .unwrap();
+    let servo = SupervisedServo::teach(
+        &mut taught,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    )
+    .unwrap();
+    let mut servo = Recovering::new(servo, recovery);
+    let mut moved = slat_cell(default_camera_mount() * small_change());
+    for (k, start) in [
+        approach(0.003, -0.002, 0.0, 0.1),
+        approach(-0.002, 0.003, 0.0, -0.12),
+    ]
+    .iter()
+    .enumerate()
+    {
+        Truth::place_tool(moved.testbed_mut(), start).unwrap();
+        let report = servo.run(&mut moved).unwrap();
+        if k == 0 {
+            assert_eq!(report.servo.outcome, Outcome::MountChanged, "{report:?}");
+        }
+        let e = Truth::error(moved.testbed());
+        assert!(
+            report.at_goal && within(&moved),
+            "run {k}: {report:?}, {e:?}"
+        );
+        assert!(report.images <= 100, "{report:?}");
+    }
 }

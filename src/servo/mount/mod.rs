@@ -57,6 +57,7 @@
 
 mod edges;
 mod finger;
+pub mod recovery;
 mod teaching;
 #[cfg(test)]
 mod tests;
@@ -65,6 +66,9 @@ use super::{Guard, GuardInput, Outcome, ServoError};
 use edges::{EdgeField, energy};
 use finger::FingerTemplate;
 use image::RgbImage;
+pub use recovery::{
+    Recovering, RecoveringReport, Recovery, RecoveryConfig, RecoveryReport, Relation, Unrecovered,
+};
 use serde::{Deserialize, Serialize};
 pub use teaching::MountTeaching;
 

@@ -488,7 +488,12 @@ impl<S: Servo> Recovering<S> {
         &mut self,
         robot: &mut R,
     ) -> Result<RecoveringReport, ServoError> {
-        let servo = self.servo.run(robot)?;
+        let mut recorder = Recorder {
+            robot,
+            net: Isometry3::identity(),
+        };
+        let servo = self.servo.run(&mut recorder)?;
+        let (robot, net) = (recorder.robot, recorder.net);
         let mut images = servo.images + servo.probe_images;
         let converged = servo.outcome == Outcome::Converged;
         if !self.recovered && servo.outcome != Outcome::MountChanged {
@@ -499,12 +504,22 @@ impl<S: Servo> Recovering<S> {
                 images,
             });
         }
+        let mut net = net;
         if converged {
             if let Some(offset) = self.offset {
                 robot
                     .move_tool(&offset)
                     .map_err(|e| ServoError::Arm(Box::new(e)))?;
+                net *= offset.to_isometry();
             }
+        }
+        // The relation holds no tilt: take back any the servo made (the
+        // six-DOF cascade's), keeping its turn about the tool's axis.
+        let level = ToolMotion::from_isometry(&(net.inverse() * untilted(&net)));
+        if level.rotation.norm() > 0.0 {
+            robot
+                .move_tool(&level)
+                .map_err(|e| ServoError::Arm(Box::new(e)))?;
         }
         let mut recovery = self.recovery.recover(robot)?;
         images += recovery.images;
@@ -563,6 +578,17 @@ impl<S: Servo> Recovering<S> {
         let images = report.images + report.probe_images;
         Ok(report.converged().then_some((images, back)))
     }
+}
+
+/// `pose` with its tilt taken out: the same place, turned only about the
+/// axis of the frame it is given in (the twist of its rotation about z).
+fn untilted(pose: &Isometry3<f64>) -> Isometry3<f64> {
+    let q = pose.rotation.quaternion();
+    let twist = 2.0 * q.k.atan2(q.w);
+    Isometry3::from_parts(
+        pose.translation,
+        nalgebra::UnitQuaternion::from_scaled_axis(Vector3::z() * twist),
+    )
 }
 
 /// An arm that adds up the motions made through it.
@@ -671,9 +697,13 @@ mod tests {
         let r = taught(&mut bench);
         let g = r.goal();
         // The bar's centre (1, −0.5) mm in the world is (1, 0.5) mm in the
-        // flipped tool frame, 70 mm below it, turned −0.03 rad.
+        // flipped tool frame, 70 mm below it, turned −0.03 rad. Its
+        // silhouette's centroid is the image of a point 4σ²k nearer the
+        // camera along the bar (σ² = 75 mm² its variance along it, k ≈
+        // sin 6°/70 mm the depth's slope): about 0.45 mm.
         let truth = Vector3::new(0.001, 0.0005, 0.07);
-        assert!((g.position - truth).norm() < 0.3e-3, "{g:?}");
+        assert!((g.position - truth).norm() < 0.7e-3, "{g:?}");
+        assert!((g.position.y - truth.y).abs() < 0.2e-3, "{g:?}");
         assert!((g.heading + 0.03).abs() < 0.2f64.to_radians(), "{g:?}");
         // The arm ends where it started.
         assert_eq!(bench.tool, Bench::new(mount()).tool);

@@ -224,6 +224,9 @@ pub struct Recovery {
     goal: Relation,
 }
 
+/// The part's centroid in an image, pixels, and its axis where it has one.
+type Sighting = (Vector2<f64>, Option<f64>);
+
 /// Images one relation measurement grabs.
 const IMAGES_PER_MEASUREMENT: usize = 9;
 
@@ -291,7 +294,7 @@ impl Recovery {
             if report.view_change.is_none() {
                 report.view_change = Some(change);
             }
-            if !(change <= c.max_view_change) {
+            if change.is_nan() || change > c.max_view_change {
                 report.result = Err(Unrecovered::ViewChanged);
                 return Ok(report);
             }
@@ -407,10 +410,7 @@ impl Recovery {
 
     /// The part's centroid and axis in the current view; `None` where no
     /// part is seen or it touches the border.
-    fn look<R: HandCamera>(
-        &self,
-        robot: &mut R,
-    ) -> Result<Option<(Vector2<f64>, Option<f64>)>, ServoError> {
+    fn look<R: HandCamera>(&self, robot: &mut R) -> Result<Option<Sighting>, ServoError> {
         let image = robot.grab().map_err(|e| ServoError::Camera(Box::new(e)))?;
         let mask = self.front_end.silhouette(&image)?;
         if mask.count() == 0 || mask.touches_border(1) {
@@ -505,13 +505,11 @@ impl<S: Servo> Recovering<S> {
             });
         }
         let mut net = net;
-        if converged {
-            if let Some(offset) = self.offset {
-                robot
-                    .move_tool(&offset)
-                    .map_err(|e| ServoError::Arm(Box::new(e)))?;
-                net *= offset.to_isometry();
-            }
+        if converged && let Some(offset) = self.offset {
+            robot
+                .move_tool(&offset)
+                .map_err(|e| ServoError::Arm(Box::new(e)))?;
+            net *= offset.to_isometry();
         }
         // The relation holds no tilt: take back any the servo made (the
         // six-DOF cascade's), keeping its turn about the tool's axis.

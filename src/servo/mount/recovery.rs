@@ -48,6 +48,14 @@ use crate::vision::{Moments, Preprocessor};
 use nalgebra::{Isometry3, Matrix2, Rotation2, Vector2, Vector3};
 
 /// How [`Recovery`] measures and servoes the part's relation to the tool.
+///
+/// ```
+/// use eyeinhand::servo::mount::RecoveryConfig;
+///
+/// assert!(RecoveryConfig::default().validate().is_ok());
+/// let still = RecoveryConfig { step: 0.0, ..RecoveryConfig::default() };
+/// assert!(still.validate().is_err());
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RecoveryConfig {
     /// Test translation along the tool's x and y, metres, in (0, 0.02].
@@ -703,8 +711,10 @@ mod tests {
         assert!((g.position - truth).norm() < 0.7e-3, "{g:?}");
         assert!((g.position.y - truth.y).abs() < 0.2e-3, "{g:?}");
         assert!((g.heading + 0.03).abs() < 0.2f64.to_radians(), "{g:?}");
-        // The arm ends where it started.
-        assert_eq!(bench.tool, Bench::new(mount()).tool);
+        // The arm ends where it started (each test motion undone).
+        let drift = Bench::new(mount()).tool.inverse() * bench.tool;
+        assert!(drift.translation.vector.norm() < 1e-12, "{drift:?}");
+        assert!(drift.rotation.angle() < 1e-9, "{drift:?}");
     }
 
     #[test]

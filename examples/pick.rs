@@ -121,6 +121,46 @@ fn clearance(p: &PartSpec, fingers: &[FingerModel; 2]) -> Result<Clearance> {
     })
 }
 
+/// Goal views turned by this many equal steps of a full turn are shown to
+/// each skill (`PartSkill::with_turns`).
+const TURN_VIEWS: u32 = 24;
+
+/// The operator's goal views for a skill's turn bias: the part alone where
+/// it was taught (`pose`, scene seed `seed`), turned on the table by each of
+/// [`TURN_VIEWS`] steps, the tool at its goal each time, with the tool's turn
+/// about its own axis from the survey pose: the teaching jog's `jog_yaw`, less
+/// the part's turn (the tool points down). A turn the arm cannot reach is
+/// left out.
+fn turned_goals(
+    p: &PartSpec,
+    seed: u64,
+    pose: &Isometry3<f64>,
+    jog_yaw: f64,
+    mut renderer: Renderer,
+) -> Result<(Vec<(f64, RgbImage)>, Renderer)> {
+    let yaw = pose.rotation.euler_angles().2;
+    let mut views = Vec::new();
+    for k in 0..TURN_VIEWS {
+        let turn = std::f64::consts::TAU * f64::from(k) / f64::from(TURN_VIEWS);
+        let scenario = Scenario::builder()
+            .table(table_look())
+            .parts(vec![p.clone()])
+            .placements(vec![Placement::At {
+                x: pose.translation.x,
+                y: pose.translation.y,
+                yaw: yaw + turn,
+            }])
+            .seed(seed)
+            .build()?;
+        let mut c = Cell::new(Testbed::new(scenario)?, renderer);
+        if Truth::place_tool(c.testbed_mut(), &approach()).is_ok() {
+            views.push((jog_yaw - turn, c.grab()?));
+        }
+        renderer = c.into_parts().1;
+    }
+    Ok((views, renderer))
+}
+
 /// Whether a part is picked in this run: slats, cubes and nuts (bolts are
 /// distractors: their moment axis cannot tell head from tip).
 fn pickable(p: &PartSpec) -> bool {
@@ -256,9 +296,29 @@ fn main() -> Result<()> {
                 taught => taught?,
             };
             let clearance = clearance(p, &c.testbed().puma().fingers())?;
+            let pose = Truth::part_pose(c.testbed(), 0).context("part")?;
             renderer = Some(c.into_parts().1);
             match skill.with_clearance(clearance) {
                 Ok(skill) => {
+                    let seed = 100 + k as u64 + 100 * place;
+                    let (views, r) =
+                        turned_goals(p, seed, &pose, jog.rotation.z, take(&mut renderer)?)?;
+                    renderer = Some(r);
+                    let views: Vec<(f64, &RgbImage)> = views.iter().map(|(y, v)| (*y, v)).collect();
+                    let skill = skill.with_turns(&views)?;
+                    if let Some(t) = &skill.turns {
+                        let most = t
+                            .samples()
+                            .iter()
+                            .fold(0.0f64, |m, s| m.max(s.remaining[2].abs()));
+                        bar.println(format!(
+                            "{}: {} of {} turned goal views read, height misread up to {:.2} mm",
+                            p.name,
+                            t.samples().len(),
+                            views.len(),
+                            most * 1e3
+                        ));
+                    }
                     taught = Some((sample, skill));
                     break;
                 }
@@ -302,7 +362,7 @@ fn main() -> Result<()> {
     let (mut confident_wrong, mut confident_wrong_close) = (0, 0);
     let (mut requested, mut picked, mut wrong_lifted, mut false_picked) = (0, 0, 0, 0);
     let mut by_kind: BTreeMap<&'static str, (usize, usize)> = BTreeMap::new();
-    let (mut converged, mut false_converged) = (0, 0);
+    let (mut converged, mut false_converged, mut raw_off) = (0, 0, 0);
     // [judged held firmly][truly held] counts, over the grasps tested.
     let mut verdict_vs_truth = [[0usize; 2]; 2];
     let mut failures = Vec::new();
@@ -425,13 +485,20 @@ fn main() -> Result<()> {
                         && servo.converged()
                     {
                         converged += 1;
-                        if let Some(e) = w.errors.get(servo.images) {
-                            let off = e[0] > 0.5 || e[1].abs() > 0.5 || e[2].abs() > 0.5;
-                            false_converged += usize::from(off);
-                            if off {
+                        let off = |e: &[f64; 3]| e[0] > 0.5 || e[1].abs() > 0.5 || e[2].abs() > 0.5;
+                        // At the servo's last image, and at the view after it
+                        // (the turn bias taken back), which the grasp starts from.
+                        raw_off += usize::from(w.errors.get(servo.images).is_some_and(off));
+                        if let Some(e) = w.errors.get(servo.images + 1) {
+                            false_converged += usize::from(off(e));
+                            if off(e) {
+                                let before = w.errors[servo.images];
+                                let back = result.as_ref().ok().and_then(|r| r.taken_back);
                                 failures.push(format!(
-                                    "table {t} {name}: Converged {:.2} mm across, {:.2} mm in height, {:.2}° off",
-                                    e[0], e[1], e[2]
+                                    "table {t} {name}: Converged {:.2} mm across, {:.2} mm in height, {:.2}° off \
+                                     (at the servo's last image {:.2}, {:.2}, {:.2}; taken back {:?})",
+                                    e[0], e[1], e[2], before[0], before[1], before[2],
+                                    back.map(|b| [b.translation.z * 1e3, b.rotation.z.to_degrees()])
                                 ));
                             }
                         }
@@ -573,7 +640,7 @@ fn main() -> Result<()> {
     md += &format!("| wrong parts lifted | {wrong_lifted} |\n");
     md += &format!("| `Picked` without the requested part in the hand | {false_picked} |\n");
     md += &format!(
-        "| servo `Converged`; of them > 0.5 mm / 0.5° off | {converged}; {false_converged} |\n"
+        "| servo `Converged`; of them > 0.5 mm / 0.5° off (at the servo's last image) | {converged}; {false_converged} ({raw_off}) |\n"
     );
     println!("\n{md}");
     std::fs::write("out/pick/results.md", md)?;

@@ -76,6 +76,7 @@ mod hand_error;
 pub mod hand_view;
 pub mod place;
 mod skill_servo;
+mod turn_bias;
 pub mod verdict;
 
 pub use clear::{ClearConfig, ClearReport, Cleared, Criterion, Left, MAX_CLEAR_ROUNDS};
@@ -92,6 +93,9 @@ pub use hand_error::HandError;
 pub use hand_view::HandView;
 pub use place::{MAX_PLACE_STEPS, OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
 pub use skill_servo::SkillServo;
+pub use turn_bias::{
+    MAX_TURN_GAP, MAX_TURN_MISREADING, MAX_TURN_VIEWS, MIN_TURN_VIEWS, TurnBias, TurnSample,
+};
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::persist::{self, Persist, PersistError};
@@ -251,6 +255,10 @@ pub struct PickReport {
     /// between [`PickOutcome::Picked`] and [`PickOutcome::NotHeldFirmly`].
     #[serde(default)]
     pub grasp_check: Option<GraspCheck>,
+    /// The motion that took back the skill's [`TurnBias`] at the
+    /// positioning's yaw, where it was made.
+    #[serde(default)]
+    pub taken_back: Option<ToolMotion>,
 }
 
 impl PickReport {
@@ -289,6 +297,11 @@ pub struct PartSkill<S = SupervisedServo> {
     /// [`TaughtShape`]). `None` in skills saved before it was learned,
     /// which are not checked.
     pub goal_shape: Option<TaughtShape>,
+    /// What the servo misreads at the goal as the tool turns in the world
+    /// (the fixed light's shadows elsewhere on the part), taken back after
+    /// a positioning; `None` (the skill as taught, and skills saved before
+    /// it) takes nothing back. See [`with_turns`](PartSkill::with_turns).
+    pub turns: Option<TurnBias>,
 }
 
 /// Largest approach height and descent of a [`PartSkill`], metres: 2 m,
@@ -328,6 +341,8 @@ struct SkillData<S> {
     clearance: Option<Clearance>,
     #[serde(default)]
     goal_shape: Option<TaughtShape>,
+    #[serde(default)]
+    turns: Option<TurnBias>,
 }
 
 impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
@@ -349,6 +364,7 @@ impl<'de, S: SkillServo + Deserialize<'de>> Deserialize<'de> for PartSkill<S> {
             descend: d.descend,
             open_width: d.open_width,
             clearance: None,
+            turns: d.turns,
         };
         match d.clearance {
             Some(c) => skill.with_clearance(c).map_err(serde::de::Error::custom),
@@ -478,6 +494,21 @@ impl<S: SkillServo> PartSkill<S> {
             open_width,
             clearance: None,
             goal_shape,
+            turns: None,
+        })
+    }
+
+    /// The skill, taking back what its servo misreads at the goal with the
+    /// tool turned ([`TurnBias`]): `views` are goal views, each with the
+    /// tool's yaw from the survey pose (radians), the part turned on the
+    /// table and the tool at its goal each time (as the operator brought it
+    /// there at teaching, [`teach_at_goal`]'s jog turned with the part).
+    /// Errors: [`TurnBias::learn`]'s.
+    pub fn with_turns(self, views: &[(f64, &RgbImage)]) -> Result<Self, PickError> {
+        let turns = TurnBias::learn(self.servo.planar(), views)?;
+        Ok(Self {
+            turns: Some(turns),
+            ..self
         })
     }
 
@@ -632,6 +663,7 @@ impl<S: SkillServo> Picker<S> {
             servo: None,
             grasp: None,
             grasp_check: None,
+            taken_back: None,
         };
         cell.open_gripper(skill.open_width).map_err(cell_err)?;
         // The wrist sensor tared at the survey pose, the gripper empty and
@@ -704,12 +736,23 @@ impl<S: SkillServo> Picker<S> {
             }
             report.turn = turn;
         }
-        let mut servo = match clip.as_mut() {
-            Some(clip) => skill
-                .servo
-                .position(&mut Clipped { cell, clip }, observer)?,
-            None => skill.servo.position(cell, observer)?,
+        // The tool's yaw from the survey pose (the coarse move turns
+        // nothing), for the skill's turn bias.
+        let mut turning = Turning {
+            cell: &mut *cell,
+            yaw: report.turn,
         };
+        let mut servo = match clip.as_mut() {
+            Some(clip) => skill.servo.position(
+                &mut Clipped {
+                    cell: &mut turning,
+                    clip,
+                },
+                observer,
+            )?,
+            None => skill.servo.position(&mut turning, observer)?,
+        };
+        let yaw = turning.yaw;
         // A run that used up its images may still have ended close enough
         // to grasp: judged from its last image by the learned Jacobian.
         let mut close = servo.last_state.is_some_and(|s| {
@@ -720,8 +763,36 @@ impl<S: SkillServo> Picker<S> {
         // The view the grasp is judged in: as grabbed, and as the servo saw
         // it; positioned on a silhouette that is not the taught part's
         // (a neighbour merged into it, a part cut away) is not positioned.
+        let positioned = servo.outcome == Outcome::Converged || close;
+        if let Some(r) = skill
+            .turns
+            .as_ref()
+            .and_then(|t| t.at(yaw))
+            .filter(|_| positioned)
+        {
+            // Converged where the misreading's motion vanished: that far
+            // off the true goal (to first order), so moved back by it.
+            let back = ToolMotion {
+                translation: Vector3::new(-r[0], -r[1], -r[2]),
+                rotation: Vector3::new(0.0, 0.0, -r[3]),
+            };
+            let moved = match clip.as_mut() {
+                Some(clip) => Clipped {
+                    cell: &mut *cell,
+                    clip,
+                }
+                .move_tool(&back),
+                None => cell.move_tool(&back),
+            };
+            if let Err(e) = moved {
+                report.servo = Some(servo);
+                report.outcome = PickOutcome::Unreachable(e.to_string());
+                return Ok(report);
+            }
+            report.taken_back = Some(back);
+        }
         let mut at_end = None;
-        if servo.outcome == Outcome::Converged || close {
+        if positioned {
             let image = cell.grab().map_err(cell_err)?;
             let clipped = clip.as_mut().map(|c| c.clip(&image));
             let (mask, _) = planar
@@ -791,6 +862,41 @@ impl<S: SkillServo> Picker<S> {
             (other, _) => PickOutcome::NotPositioned(other),
         };
         Ok(report)
+    }
+}
+
+/// The cell, the tool's turns about its axis summed (radians): the tool
+/// stays pointing down, so the sum is its yaw from where it started.
+struct Turning<'a, C> {
+    cell: &'a mut C,
+    yaw: f64,
+}
+
+impl<C: Arm> Arm for Turning<'_, C> {
+    type Error = C::Error;
+
+    fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), C::Error> {
+        self.cell.move_tool(motion)?;
+        self.yaw += motion.rotation.z;
+        Ok(())
+    }
+
+    fn test_motion(&mut self, motion: &ToolMotion) -> Result<(), C::Error> {
+        self.cell.test_motion(motion)?;
+        self.yaw += motion.rotation.z;
+        Ok(())
+    }
+
+    fn joint_positions(&self) -> Option<Vec<f64>> {
+        self.cell.joint_positions()
+    }
+}
+
+impl<C: HandCamera> HandCamera for Turning<'_, C> {
+    type Error = C::Error;
+
+    fn grab(&mut self) -> Result<RgbImage, C::Error> {
+        self.cell.grab()
     }
 }
 

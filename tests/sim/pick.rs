@@ -719,3 +719,173 @@ fn a_probed_skill_confirms_a_part_alone_and_never_converges_off_beside_a_same_co
     }
     assert!(confirmed >= 2, "alone: {confirmed}/3 confirmed");
 }
+
+/// The cell, with the truth's pose error taken at every hand image until
+/// the gripper closes: the last one is the view the grasp starts from.
+struct Scored<'a> {
+    cell: &'a mut Cell,
+    errors: Vec<eyeinhand::sim::PoseError>,
+    closed: bool,
+}
+
+impl Arm for Scored<'_> {
+    type Error = <Cell as Arm>::Error;
+    fn move_tool(&mut self, m: &eyeinhand::servo::ToolMotion) -> Result<(), Self::Error> {
+        self.cell.move_tool(m)
+    }
+}
+
+impl eyeinhand::servo::HandCamera for Scored<'_> {
+    type Error = <Cell as eyeinhand::servo::HandCamera>::Error;
+    fn grab(&mut self) -> Result<image::RgbImage, Self::Error> {
+        if !self.closed {
+            self.errors.push(Truth::error(self.cell.testbed()));
+        }
+        self.cell.grab()
+    }
+}
+
+impl eyeinhand::pick::ForceTorqueSensor for Scored<'_> {
+    type Error = <Cell as eyeinhand::pick::ForceTorqueSensor>::Error;
+    fn wrench(&mut self) -> Result<eyeinhand::pick::Wrench, Self::Error> {
+        self.cell.wrench()
+    }
+}
+
+impl Workcell for Scored<'_> {
+    type CellError = <Cell as Workcell>::CellError;
+    fn survey(&mut self) -> Result<(), Self::CellError> {
+        self.cell.survey()
+    }
+    fn overview(&mut self) -> Result<image::RgbImage, Self::CellError> {
+        self.cell.overview()
+    }
+    fn open_gripper(&mut self, width: f64) -> Result<(), Self::CellError> {
+        self.cell.open_gripper(width)
+    }
+    fn grasp(&mut self) -> Result<bool, Self::CellError> {
+        self.closed = true;
+        self.cell.grasp()
+    }
+    fn put_away(&mut self) -> Result<(), Self::CellError> {
+        self.cell.put_away()
+    }
+}
+
+/// Issues 39 and 37: a 7-hole slat lying turned from where its skill was
+/// taught, where the fixed light's shadows fall elsewhere on it and the
+/// servo alone converged 0.5–0.8 mm high. With the skill's turn bias
+/// (`PartSkill::with_turns`, goal views at 24 turns) every pick that
+/// positions ends within 0.5 mm / 0.5° of the truth, and the part is
+/// picked.
+#[test]
+fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
+    let slat = PartSpec::slat(7, PartColour::Orange);
+    let mut renderer = Renderer::new(RenderConfig::default()).unwrap();
+    let mut rec = Recogniser::new(RecogniserConfig::default()).unwrap();
+    let mut views = Vec::new();
+    for seed in [1, 2, 3] {
+        let (c, view) = surveyed(alone(&slat, seed), renderer);
+        renderer = c.into_parts().1;
+        views.push(view);
+    }
+    rec.teach(&slat.name, &views).unwrap();
+    let goal = approach(0.0, 0.0, 0.0, 0.0);
+    let mut samples = Vec::new();
+    let mut skill = None;
+    for seed in [100, 101, 102] {
+        let (mut c, view) = surveyed(alone(&slat, seed), renderer);
+        let pixel = pixel_of(&rec, &view, &slat.name);
+        let jog = Truth::jog_to(c.testbed(), 0, &goal).unwrap();
+        if skill.is_none() {
+            let (sample, taught) = teach_at_goal(
+                &mut c,
+                &slat.name,
+                pixel,
+                &jog,
+                &SupervisedConfig::default(),
+                DEFAULT_APPROACH,
+                slat.grasp_width + 0.01,
+            )
+            .unwrap();
+            samples.push(sample);
+            // The operator turns the part where it lay, and brings the
+            // tool to its goal each time.
+            let pose = Truth::part_pose(c.testbed(), 0).unwrap();
+            let yaw = pose.rotation.euler_angles().2;
+            let mut turned = Vec::new();
+            for k in 0..24 {
+                let turn = std::f64::consts::TAU * f64::from(k) / 24.0;
+                let at = vec![Placement::At {
+                    x: pose.translation.x,
+                    y: pose.translation.y,
+                    yaw: yaw + turn,
+                }];
+                let scenario = Scenario::builder()
+                    .parts(vec![slat.clone()])
+                    .placements(at)
+                    .seed(seed)
+                    .build()
+                    .unwrap();
+                let mut t = Cell::new(Testbed::new(scenario).unwrap(), c.into_parts().1);
+                if Truth::place_tool(t.testbed_mut(), &goal).is_ok() {
+                    turned.push((jog.rotation.z - turn, t.grab().unwrap()));
+                }
+                c = t;
+            }
+            let views: Vec<(f64, &image::RgbImage)> = turned.iter().map(|(y, v)| (*y, v)).collect();
+            skill = Some(taught.with_turns(&views).unwrap());
+        } else {
+            samples.push(CoarseSample {
+                pixel,
+                motion: jog.translation.xy(),
+            });
+        }
+        renderer = c.into_parts().1;
+    }
+    let skill = skill.unwrap();
+    let taught_yaw = skill.turns.as_ref().unwrap().samples().len();
+    assert!(taught_yaw >= 12, "{taught_yaw} turns reached");
+    let picker = Picker {
+        recogniser: rec,
+        map: CoarseMap::fit(&samples).unwrap(),
+        skills: vec![skill],
+    };
+    let mut picked = 0;
+    for (k, yaw) in [0.9, 2.0, -1.3].into_iter().enumerate() {
+        let table = Scenario::builder()
+            .parts(vec![slat.clone()])
+            .placements(vec![Placement::At {
+                x: 0.26,
+                y: 0.0,
+                yaw,
+            }])
+            .seed(30 + k as u64)
+            .build()
+            .unwrap();
+        let mut c = Cell::new(Testbed::new(table).unwrap(), renderer);
+        let mut scored = Scored {
+            cell: &mut c,
+            errors: Vec::new(),
+            closed: false,
+        };
+        let report = picker.pick(&mut scored, &slat.name).unwrap();
+        let e = scored.errors.last().copied().unwrap();
+        let servo = report.servo.as_ref().map(|s| s.outcome);
+        eprintln!(
+            "yaw {yaw}: {:?}, servo {servo:?}, taken back {:?}, error {e:?}",
+            report.outcome, report.taken_back
+        );
+        if servo == Some(Outcome::Converged) {
+            assert!(
+                e.translation.xy().norm() <= 0.5e-3
+                    && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
+                    && e.yaw.abs() <= 0.5f64.to_radians(),
+                "yaw {yaw}: Converged while off: {e:?}"
+            );
+        }
+        picked += usize::from(report.picked());
+        renderer = c.into_parts().1;
+    }
+    assert!(picked >= 2, "{picked}/3 picked");
+}

@@ -771,10 +771,12 @@ impl<S: SkillServo> Picker<S> {
             .filter(|_| positioned)
         {
             // Converged where the misreading's motion vanished: that far
-            // off the true goal (to first order), so moved back by it.
+            // off the true goal (to first order), so moved back by it. Not
+            // the turn about the axis: a turned goal's misread turn did not
+            // foretell a run's (cubes: 0.6° taken back from runs 0.05° off).
             let back = ToolMotion {
                 translation: Vector3::new(-r[0], -r[1], -r[2]),
-                rotation: Vector3::new(0.0, 0.0, -r[3]),
+                rotation: Vector3::zeros(),
             };
             let moved = match clip.as_mut() {
                 Some(clip) => Clipped {

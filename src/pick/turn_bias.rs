@@ -17,7 +17,8 @@
 //! at, is kept with the tool's yaw from the survey pose. A run converges
 //! where the remaining motion vanishes: by that motion off the true goal
 //! (to first order). After it, [`TurnBias::at`] interpolates the run's
-//! yaw's misreading, and the pick moves the tool back by it.
+//! yaw's misreading, and the pick moves the tool back by its translation
+//! (the misread turn about the axis did not foretell a run's).
 //!
 //! # Example
 //!

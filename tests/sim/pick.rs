@@ -793,6 +793,7 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
     let goal = approach(0.0, 0.0, 0.0, 0.0);
     let mut samples = Vec::new();
     let mut skill = None;
+    let mut taught_at = (0.0, 0.0, 0.0);
     for seed in [100, 101, 102] {
         let (mut c, view) = surveyed(alone(&slat, seed), renderer);
         let pixel = pixel_of(&rec, &view, &slat.name);
@@ -813,6 +814,7 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
             // tool to its goal each time.
             let pose = Truth::part_pose(c.testbed(), 0).unwrap();
             let yaw = pose.rotation.euler_angles().2;
+            taught_at = (pose.translation.x, pose.translation.y, yaw);
             let mut turned = Vec::new();
             for k in 0..24 {
                 let turn = std::f64::consts::TAU * f64::from(k) / 24.0;
@@ -844,22 +846,22 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
         renderer = c.into_parts().1;
     }
     let skill = skill.unwrap();
-    let taught_yaw = skill.turns.as_ref().unwrap().samples().len();
-    assert!(taught_yaw >= 12, "{taught_yaw} turns reached");
+    let reached = skill.turns.as_ref().map_or(0, |t| t.samples().len());
+    assert!(reached >= 12, "{reached} turns reached");
     let picker = Picker {
         recogniser: rec,
         map: CoarseMap::fit(&samples).unwrap(),
         skills: vec![skill],
     };
     let mut picked = 0;
-    for (k, yaw) in [0.9, 2.0, -1.3].into_iter().enumerate() {
+    // Where it was taught, turned by 45°, 90° and 135° (the servo alone
+    // converged 0.5–0.8 mm high there).
+    let (x, y, taught_yaw) = taught_at;
+    for (k, turn) in [45.0f64, 90.0, 135.0].into_iter().enumerate() {
+        let yaw = taught_yaw + turn.to_radians();
         let table = Scenario::builder()
             .parts(vec![slat.clone()])
-            .placements(vec![Placement::At {
-                x: 0.26,
-                y: 0.0,
-                yaw,
-            }])
+            .placements(vec![Placement::At { x, y, yaw }])
             .seed(30 + k as u64)
             .build()
             .unwrap();
@@ -873,7 +875,7 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
         let e = scored.errors.last().copied().unwrap();
         let servo = report.servo.as_ref().map(|s| s.outcome);
         eprintln!(
-            "yaw {yaw}: {:?}, servo {servo:?}, taken back {:?}, error {e:?}",
+            "turned {turn}°: {:?}, servo {servo:?}, taken back {:?}, error {e:?}",
             report.outcome, report.taken_back
         );
         if servo == Some(Outcome::Converged) {
@@ -881,7 +883,7 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
                 e.translation.xy().norm() <= 0.5e-3
                     && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
                     && e.yaw.abs() <= 0.5f64.to_radians(),
-                "yaw {yaw}: Converged while off: {e:?}"
+                "turned {turn}°: Converged while off: {e:?}"
             );
         }
         picked += usize::from(report.picked());

@@ -773,11 +773,13 @@ impl Workcell for Scored<'_> {
 }
 
 /// Issues 39 and 37: a 7-hole slat lying turned from where its skill was
-/// taught, where the fixed light's shadows fall elsewhere on it and the
-/// servo alone converged 0.5–0.8 mm high. With the skill's turn bias
-/// (`PartSkill::with_turns`, goal views at 24 turns) every pick that
-/// positions ends within 0.5 mm / 0.5° of the truth, and the part is
-/// picked.
+/// taught, where the fixed light's shadows fall elsewhere on it (taught at
+/// seed 100, the servo's misreading there is 0.14–0.34 mm across and up to
+/// 0.25 mm in height; on the example's tables up to 0.8 mm). With the
+/// skill's turn bias (`PartSkill::with_turns`, goal views at 24 turns)
+/// every pick that positions ends within 0.5 mm / 0.5° of the truth, and
+/// within 0.15 mm across and in height, which the misreading alone is not
+/// at 90° and 135°; the part is picked.
 #[test]
 fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
     let slat = PartSpec::slat(7, PartColour::Orange);
@@ -884,6 +886,11 @@ fn a_skill_shown_its_turned_goals_positions_a_turned_slat_within_tolerance() {
                     && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
                     && e.yaw.abs() <= 0.5f64.to_radians(),
                 "turned {turn}°: Converged while off: {e:?}"
+            );
+            assert!(
+                e.translation.xy().norm() <= 0.15e-3
+                    && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.15e-3,
+                "turned {turn}°: the misreading not taken back: {e:?}"
             );
         }
         picked += usize::from(report.picked());

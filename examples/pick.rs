@@ -21,7 +21,7 @@
 //!    are compared.
 //!
 //! `cargo run --release --example pick [-- TABLES] [--clutter] [--clear]
-//! [--table NAME] [--record PATH]` (default 10; `--table` puts teaching and
+//! [--recognise] [--table NAME] [--record PATH]` (default 10; `--table` puts teaching and
 //! every table on one of `support/table_looks.rs`'s tables, e.g. `beige` or
 //! `wood`, where the front end learns it; with `--record`, the first table's
 //! overview and picks go to an MCAP file for Foxglove, with the arm's and the
@@ -31,7 +31,8 @@
 //! servo's `Converged` scored against the truth at its last image, a
 //! results table in `out/pick/results.md`); `--clear` clears such tables of
 //! 8–12 parts with `Picker::clear` (`out/pick/clear.md`,
-//! `out/pick/clear_before.png`, `out/pick/clear_after.png`).
+//! `out/pick/clear_before.png`, `out/pick/clear_after.png`); `--recognise`
+//! scores the tables' recognition alone (`out/pick/recognise.md`).
 //! `PICK_DEBUG=1` also writes every table's overview and each pick's last
 //! hand image. Writes
 //! `out/pick/overview.png` (the first table, detections drawn: a cross at
@@ -193,6 +194,7 @@ fn main() -> Result<()> {
     };
     let clutter = flag(&mut args, "--clutter");
     let clear = flag(&mut args, "--clear");
+    let recognise_only = flag(&mut args, "--recognise");
     let tables: u64 = args.first().map_or(Ok(10), |s| s.parse())?;
     std::fs::create_dir_all("out/pick")?;
     let parts = catalogue();
@@ -217,6 +219,10 @@ fn main() -> Result<()> {
             bar.inc(1);
         }
         recogniser.teach(&p.name, &views)?;
+    }
+    if recognise_only {
+        bar.finish_and_clear();
+        return recognise_tables(&recogniser, &parts, tables, clutter, take(&mut renderer)?);
     }
     let (mut samples, mut skills) = (Vec::new(), Vec::new());
     for (k, p) in parts.iter().enumerate().filter(|(_, p)| pickable(p)) {
@@ -340,20 +346,8 @@ fn main() -> Result<()> {
             r.testbed(c.testbed())?;
         }
         let found = picker.recogniser.recognise(&view)?;
-        let camera = c.testbed().overview_snapshot().camera;
-        for (i, p) in chosen.iter().enumerate() {
-            let pose = Truth::part_pose(c.testbed(), i).context("part")?;
-            let at = project(&camera, &Point3::from((pose * p.grasp).translation.vector));
-            let name = at
-                .and_then(|at| {
-                    found
-                        .iter()
-                        .filter(|d| (d.centre - at).norm() < 8.0)
-                        .min_by(|a, b| (a.centre - at).norm().total_cmp(&(b.centre - at).norm()))
-                })
-                .map_or("(missed)".to_owned(), |d| {
-                    picker.recogniser.label_name(&d.label)
-                });
+        let named = names(c.testbed(), &picker.recogniser, &found, &chosen)?;
+        for (i, (p, name)) in chosen.iter().zip(named).enumerate() {
             let right = name == p.name;
             // Named as another part, not as ambiguous or unknown: a
             // confident misname.
@@ -581,6 +575,157 @@ fn main() -> Result<()> {
         "wrote out/pick/overview.png, out/pick/hand_*.png, out/pick/coarse_map.json, out/pick/results.md"
     );
     record_arg::finish(recorder)?;
+    Ok(())
+}
+
+/// The names the recogniser gave the table's parts, one detection to a
+/// part: a part takes the nearest free detection of its own name within
+/// 8 px of its true grasp point, else the nearest free one within 8 px
+/// (a wrong name), else it is `(missed)`. One to one, so the part under a
+/// stack is not scored by the detection of the part on top of it.
+fn names(
+    testbed: &Testbed,
+    recogniser: &Recogniser,
+    found: &[Detection],
+    parts: &[PartSpec],
+) -> Result<Vec<String>> {
+    let at: Vec<Option<eyeinhand::nalgebra::Point2<f64>>> = parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| truth_pixel(testbed, i, p))
+        .collect::<Result<_>>()?;
+    let mut used = vec![false; found.len()];
+    let mut names: Vec<Option<String>> = vec![None; parts.len()];
+    for own in [true, false] {
+        for (i, p) in parts.iter().enumerate() {
+            let Some(at) = at[i].filter(|_| names[i].is_none()) else {
+                continue;
+            };
+            let nearest = found
+                .iter()
+                .enumerate()
+                .filter(|(k, d)| {
+                    !used[*k]
+                        && (d.centre - at).norm() < 8.0
+                        && (!own || recogniser.label_name(&d.label) == p.name)
+                })
+                .min_by(|a, b| {
+                    (a.1.centre - at)
+                        .norm()
+                        .total_cmp(&(b.1.centre - at).norm())
+                });
+            if let Some((k, d)) = nearest {
+                used[k] = true;
+                names[i] = Some(recogniser.label_name(&d.label));
+            }
+        }
+    }
+    Ok(names
+        .into_iter()
+        .map(|n| n.unwrap_or_else(|| "(missed)".to_owned()))
+        .collect())
+}
+
+/// Where part `i`'s grasp point truly lies in the overview, if in view.
+fn truth_pixel(
+    testbed: &Testbed,
+    i: usize,
+    p: &PartSpec,
+) -> Result<Option<eyeinhand::nalgebra::Point2<f64>>> {
+    let camera = testbed.overview_snapshot().camera;
+    let pose = Truth::part_pose(testbed, i).context("part")?;
+    Ok(project(
+        &camera,
+        &Point3::from((pose * p.grasp).translation.vector),
+    ))
+}
+
+/// `--recognise`: the tables' recognition alone (no skills taught, no
+/// picks), scored as in the full run; every miss printed with the
+/// table's detections, and `out/pick/recognise.md` written.
+fn recognise_tables(
+    recogniser: &Recogniser,
+    parts: &[PartSpec],
+    tables: u64,
+    clutter: bool,
+    mut renderer: Renderer,
+) -> Result<()> {
+    let (mut apart, mut apart_ok, mut close, mut close_ok, mut misnamed) = (0, 0, 0, 0, 0);
+    let mut confusion: BTreeMap<(String, String), usize> = BTreeMap::new();
+    for t in 0..tables {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 + t);
+        let table = if clutter {
+            clutter_table(t, &mut rng, parts, 6..=10)?
+        } else {
+            classic_table(t, &mut rng, parts)?
+        };
+        let scenario = Scenario::builder()
+            .table(table_look())
+            .parts(table.parts.clone())
+            .placements(table.placements)
+            .seed(2000 + t)
+            .build()?;
+        let Ok(testbed) = Testbed::new(scenario) else {
+            continue;
+        };
+        let mut c = Cell::new(testbed, renderer);
+        c.survey()?;
+        let view = c.overview()?;
+        let found = recogniser.recognise(&view)?;
+        let mut missed = false;
+        let named = names(c.testbed(), recogniser, &found, &table.parts)?;
+        for (i, (p, name)) in table.parts.iter().zip(named).enumerate() {
+            let right = name == p.name;
+            missed |= !right;
+            misnamed += usize::from(!right && recogniser.find(&name).is_some());
+            if table.touching[i] {
+                close += 1;
+                close_ok += usize::from(right);
+            } else {
+                apart += 1;
+                apart_ok += usize::from(right);
+            }
+            if !right {
+                let at = truth_pixel(c.testbed(), i, p)?.map(|a| (a.x.round(), a.y.round()));
+                println!("table {t}: {} (part {i}, at {at:?}) named {name}", p.name);
+            }
+            *confusion.entry((p.name.clone(), name)).or_default() += 1;
+        }
+        if missed {
+            draw(&view, &found).save(format!("out/pick/recognise_{t:02}.png"))?;
+            for d in &found {
+                println!(
+                    "  table {t}: {} {:.2} at ({:.0}, {:.0}) {:?} hidden {:.2}",
+                    recogniser.label_name(&d.label),
+                    d.confidence,
+                    d.centre.x,
+                    d.centre.y,
+                    d.shape,
+                    d.hidden
+                );
+            }
+        }
+        renderer = c.into_parts().1;
+    }
+    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+    let mut md = format!(
+        "| {tables} tables (`-- {tables}{} --recognise`) | |\n|---|---|\n",
+        if clutter { " --clutter" } else { "" }
+    );
+    md += &format!(
+        "| parts lying apart, named correctly | {apart_ok} / {apart} ({:.1} %) |\n",
+        pct(apart_ok, apart)
+    );
+    md += &format!(
+        "| parts touching or overlapping, named correctly | {close_ok} / {close} ({:.1} %) |\n",
+        pct(close_ok, close)
+    );
+    md += &format!("| misnamed as another part (confidently) | {misnamed} |\n");
+    for ((truth, said), n) in confusion.iter().filter(|((a, b), _)| a != b) {
+        md += &format!("| {truth} named {said} | {n} |\n");
+    }
+    println!("\n{md}");
+    std::fs::write("out/pick/recognise.md", md)?;
     Ok(())
 }
 

@@ -359,6 +359,12 @@ const WAIST_SLACK: usize = 3;
 /// still agree: 4.
 const SPLIT_AGREE: f64 = 4.0;
 
+/// Feature spreads by which a rival cut's sides may match worse than the
+/// narrowest cut's and still make a region ambiguous: 1. A waist that
+/// leaves a side a whole spread worse off is no seam as good (a cube's
+/// length cut off the end of a pair, a part in shadow cut at a hole).
+const SPLIT_TIE: f64 = 1.0;
+
 /// What [`Recogniser::split`] found.
 enum Split {
     /// The two sides of the cut taken.
@@ -387,6 +393,12 @@ const LIFT_TIE: f64 = 0.5;
 /// colour: its pieces' extents are its whole, so their area alone
 /// understates what the part on top hides.
 const LIFT_HIDDEN: f64 = 0.2;
+
+/// Share of the smallest taught entry's seen area below which a region
+/// touching a region of another colour is a fragment of their seam (the
+/// table's or another part's colour seen through a hole, the blend of two
+/// colours at an edge), not a part: 0.25.
+const FRAGMENT: f64 = 0.25;
 
 /// Anisotropy below which a region counts as round (no orientation).
 const ROUND: f64 = 0.15;
@@ -631,8 +643,16 @@ impl Recogniser {
             items.push((*g, current, occluded));
         }
         // Name each item, splitting what no entry explains.
+        let smallest = self
+            .entries
+            .iter()
+            .map(|e| e.mean.filled_area() * (1.0 - e.mean.holes))
+            .fold(f64::INFINITY, f64::min);
         let mut out = Vec::new();
         for (g, region, occluded) in items {
+            if occluded && (region.pixels.len() as f64) < FRAGMENT * smallest {
+                continue;
+            }
             let best = self.best(g, &groups, &region, occluded);
             let split = if best > self.config.accept {
                 self.split(g, &groups, &region, h)
@@ -733,12 +753,13 @@ impl Recogniser {
             v
         };
         let told = says(&best.1, &best.2);
-        // Another cut about as narrow (a waist is no sure seam where a part
-        // in shadow lost its dark flank) that puts the parts elsewhere:
-        // the region is ambiguous, not guessed.
+        // Another cut about as narrow and as good a match (a waist is no
+        // sure seam where a part in shadow lost its dark flank) that puts
+        // the parts elsewhere: the region is ambiguous, not guessed.
         let rival = cuts.iter().find(|c| {
             c.0.0 == best.0.0
                 && c.0.1 <= best.0.1 + WAIST_SLACK
+                && c.0.2 <= best.0.2 + SPLIT_TIE
                 && says(&c.1, &c.2)
                     .iter()
                     .zip(&told)

@@ -351,19 +351,20 @@ fn overview_front_end() -> Preprocessor {
 /// [`RecogniserConfig::accept`].
 const SPLIT_WELL: f64 = 2.0;
 
-/// Pixels more than the narrowest cut's crossing that a rival cut may
-/// cross and still make a region ambiguous: 3.
-const WAIST_SLACK: usize = 3;
+/// Pixels of crossing that one feature spread of the worse side's match
+/// is worth in a cut's score (its crossing plus this times that match): 3.
+/// At the seam of two rounded ends both the crossing and the match are
+/// least; a cut through a hole crosses as few pixels but leaves sides that
+/// match worse, a cut off a cube's length from a pair's end too.
+const SPLIT_WEIGHT: f64 = 3.0;
+
+/// Score (pixels) more than the best cut's that a rival cut may have and
+/// still make a region ambiguous: 3.
+const WAIST_SLACK: f64 = 3.0;
 
 /// Overview pixels by which two cuts may place a part differently and
 /// still agree: 4.
 const SPLIT_AGREE: f64 = 4.0;
-
-/// Feature spreads by which a rival cut's sides may match worse than the
-/// narrowest cut's and still make a region ambiguous: 1. A waist that
-/// leaves a side a whole spread worse off is no seam as good (a cube's
-/// length cut off the end of a pair, a part in shadow cut at a hole).
-const SPLIT_TIE: f64 = 1.0;
 
 /// What [`Recogniser::split`] found.
 enum Split {
@@ -696,14 +697,14 @@ impl Recogniser {
     }
 
     /// The best straight cut of `region` into two sides that both match
-    /// an entry, if any: of those, the one crossing the fewest pixels (the
-    /// waist where two parts touch — a cut through one part crosses its
-    /// whole width), then the one whose worse side matches best. Two slats
-    /// end to end look like one longer slat, cut anywhere between holes
-    /// into the right lengths, but only the cut at their seam passes their
-    /// rounded ends' waist.
+    /// an entry, if any: of those, the one of least score — the pixels it
+    /// crosses (few at the waist where two parts touch; a cut through one
+    /// part crosses its whole width) plus [`SPLIT_WEIGHT`] times its worse
+    /// side's match. Two slats end to end look like one longer slat, cut
+    /// anywhere between holes into the right lengths, but only the cut at
+    /// their seam passes their rounded ends' waist and leaves both whole.
     fn split(&self, g: usize, groups: &[usize], region: &Region, h: u32) -> Option<Split> {
-        let mut cuts: Vec<((u8, usize, f64), Region, Region)> = Vec::new();
+        let mut cuts: Vec<((u8, f64), Region, Region)> = Vec::new();
         for (angle, extent) in [
             (region.axis, region.shape.width),
             (region.axis + FRAC_PI_2, region.shape.length),
@@ -729,10 +730,11 @@ impl Recogniser {
                 }
                 // Only a cut both of whose sides match is measured; tuples
                 // compare the match's class (well, within SPLIT_WELL
-                // spreads, or only within the acceptance), the crossing,
-                // then the match: a waist in a part in shadow (its dark
-                // flank lost) is no seam when the sides match badly.
-                let key = (u8::from(d > SPLIT_WELL), region.crossed(angle, offset), d);
+                // spreads, or only within the acceptance), then the score:
+                // a waist in a part in shadow (its dark flank lost) is no
+                // seam when the sides match badly.
+                let span = region.span(angle, offset);
+                let key = (u8::from(d > SPLIT_WELL), span + SPLIT_WEIGHT * d);
                 cuts.push((key, a, b));
             }
         }
@@ -753,13 +755,12 @@ impl Recogniser {
             v
         };
         let told = says(&best.1, &best.2);
-        // Another cut about as narrow and as good a match (a waist is no
-        // sure seam where a part in shadow lost its dark flank) that puts
-        // the parts elsewhere: the region is ambiguous, not guessed.
+        // Another cut about as good (a waist is no sure seam where a part
+        // in shadow lost its dark flank) that puts the parts elsewhere:
+        // the region is ambiguous, not guessed.
         let rival = cuts.iter().find(|c| {
             c.0.0 == best.0.0
                 && c.0.1 <= best.0.1 + WAIST_SLACK
-                && c.0.2 <= best.0.2 + SPLIT_TIE
                 && says(&c.1, &c.2)
                     .iter()
                     .zip(&told)

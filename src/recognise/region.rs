@@ -134,19 +134,25 @@ impl Region {
         Region::new(part, self.width, height)
     }
 
-    /// How many of the region's pixels lie within half a pixel of the
-    /// line of [`half`](Self::half): the length of that cut.
-    pub fn crossed(&self, angle: f64, offset: f64) -> usize {
+    /// The span (pixels) of the region's pixels within half a pixel of
+    /// the line of [`half`](Self::half), end to end along it; 0 where
+    /// none is. A hole the line passes through does not shorten it; the
+    /// waist where two rounded ends touch does.
+    pub fn span(&self, angle: f64, offset: f64) -> f64 {
         let w = self.width as usize;
         let (nx, ny) = (-angle.sin(), angle.cos());
-        self.pixels
+        let (lo, hi) = self
+            .pixels
             .iter()
-            .filter(|&&i| {
+            .filter_map(|&i| {
                 let (x, y) = ((i as usize % w) as f64, (i as usize / w) as f64);
                 let s = (x - self.centre.x) * nx + (y - self.centre.y) * ny - offset;
-                s.abs() <= 0.5
+                (s.abs() <= 0.5).then_some(x * ny - y * nx)
             })
-            .count()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+                (lo.min(t), hi.max(t))
+            });
+        if lo > hi { 0.0 } else { hi - lo + 1.0 }
     }
 
     /// The union of two regions of the same image.
@@ -238,6 +244,9 @@ mod tests {
         assert!((r.shape.fill - 1.0).abs() < 1e-9);
         assert!((r.shape.holes - 16.0 / 300.0).abs() < 1e-9);
         assert!((r.centre.x - 24.5).abs() < 1e-9 && (r.centre.y - 19.5).abs() < 1e-9);
+        // Across the bar through its hole: the whole breadth.
+        assert!((r.span(std::f64::consts::FRAC_PI_2, -2.5) - 10.0).abs() < 1e-9);
+        assert_eq!(r.span(std::f64::consts::FRAC_PI_2, 40.0), 0.0);
         let left = r.half(std::f64::consts::FRAC_PI_2, 0.0, true, h).unwrap();
         let right = r.half(std::f64::consts::FRAC_PI_2, 0.0, false, h).unwrap();
         assert_eq!(left.pixels.len() + right.pixels.len(), r.pixels.len());

@@ -908,12 +908,35 @@ impl Recogniser {
         let total: f64 = ranked.iter().map(|r| evidence(r.1)).sum::<f64>() + unknown;
         let (label, confidence) = match ranked.first() {
             Some(&(i, d)) if d <= c.accept => {
-                let conf = evidence(d) / total;
-                let rivals: Vec<usize> = ranked
+                // A region touching another colour that is not its best
+                // entry whole may be a longer part of its colour partly
+                // hidden there: as wide as the region, longer. Each such
+                // part explains it as well as the best entry does.
+                let best = &self.entries[i];
+                let whole = !occluded || self.distance(best, &region.shape, false) <= SPLIT_WELL;
+                let hiding: Vec<usize> = ranked
+                    .iter()
+                    .map(|r| r.0)
+                    .filter(|&j| {
+                        let m = &self.entries[j].mean;
+                        let floor = c.extent_floor.0.max(c.extent_floor.1 * m.length);
+                        !whole
+                            && j != i
+                            && (region.shape.width - m.width).abs() <= c.extent_floor.0
+                            && m.length > region.shape.length + floor
+                    })
+                    .collect();
+                let conf = evidence(d) / (total + hiding.len() as f64 * evidence(d));
+                let mut rivals: Vec<usize> = ranked
                     .iter()
                     .filter(|r| r.1 <= c.accept && evidence(r.1) >= 0.5 * evidence(d))
                     .map(|r| r.0)
                     .collect();
+                for j in hiding {
+                    if !rivals.contains(&j) {
+                        rivals.push(j);
+                    }
+                }
                 if conf < c.min_confidence && rivals.len() > 1 {
                     (Label::Ambiguous(rivals), conf)
                 } else {

@@ -478,6 +478,17 @@ fn main() -> Result<()> {
                 verdict_vs_truth[usize::from(ok)][usize::from(truth_ok)] += 1;
             }
             false_picked += usize::from(ok && !truth_ok);
+            if ok && !truth_ok {
+                let inside = Truth::held(c.testbed());
+                let rise = inside.and_then(|h| {
+                    Some(Truth::part_pose(c.testbed(), h)?.translation.z - heights[h]?)
+                });
+                failures.push(format!(
+                    "table {t} {name}: Picked, but the truth holds {:?} (risen {:?} m)",
+                    inside.map(|h| &chosen[h].name),
+                    rise
+                ));
+            }
             wrong_lifted += usize::from(held.is_some_and(|h| chosen[h].name != name));
             let kind = match (clutter, k) {
                 (true, 0) => "the stack's top",

@@ -351,9 +351,16 @@ fn overview_front_end() -> Preprocessor {
 /// [`RecogniserConfig::accept`].
 const SPLIT_WELL: f64 = 2.0;
 
-/// Pixels more than the narrowest cut's crossing that a rival cut may
-/// cross and still make a region ambiguous: 3.
-const WAIST_SLACK: usize = 3;
+/// Pixels of crossing that one feature spread of the worse side's match
+/// is worth in a cut's score (its crossing plus this times that match): 3.
+/// At the seam of two rounded ends both the crossing and the match are
+/// least; a cut through a hole crosses as few pixels but leaves sides that
+/// match worse, a cut off a cube's length from a pair's end too.
+const SPLIT_WEIGHT: f64 = 3.0;
+
+/// Score (pixels) more than the best cut's that a rival cut may have and
+/// still make a region ambiguous: 3.
+const WAIST_SLACK: f64 = 3.0;
 
 /// Overview pixels by which two cuts may place a part differently and
 /// still agree: 4.
@@ -387,6 +394,12 @@ const LIFT_TIE: f64 = 0.5;
 /// colour: its pieces' extents are its whole, so their area alone
 /// understates what the part on top hides.
 const LIFT_HIDDEN: f64 = 0.2;
+
+/// Share of the smallest taught entry's seen area below which a region
+/// touching a region of another colour is a fragment of their seam (the
+/// table's or another part's colour seen through a hole, the blend of two
+/// colours at an edge), not a part: 0.25.
+const FRAGMENT: f64 = 0.25;
 
 /// Anisotropy below which a region counts as round (no orientation).
 const ROUND: f64 = 0.15;
@@ -631,8 +644,16 @@ impl Recogniser {
             items.push((*g, current, occluded));
         }
         // Name each item, splitting what no entry explains.
+        let smallest = self
+            .entries
+            .iter()
+            .map(|e| e.mean.filled_area() * (1.0 - e.mean.holes))
+            .fold(f64::INFINITY, f64::min);
         let mut out = Vec::new();
         for (g, region, occluded) in items {
+            if occluded && (region.pixels.len() as f64) < FRAGMENT * smallest {
+                continue;
+            }
             let best = self.best(g, &groups, &region, occluded);
             let split = if best > self.config.accept {
                 self.split(g, &groups, &region, h)
@@ -676,14 +697,14 @@ impl Recogniser {
     }
 
     /// The best straight cut of `region` into two sides that both match
-    /// an entry, if any: of those, the one crossing the fewest pixels (the
-    /// waist where two parts touch — a cut through one part crosses its
-    /// whole width), then the one whose worse side matches best. Two slats
-    /// end to end look like one longer slat, cut anywhere between holes
-    /// into the right lengths, but only the cut at their seam passes their
-    /// rounded ends' waist.
+    /// an entry, if any: of those, the one of least score — the pixels it
+    /// crosses (few at the waist where two parts touch; a cut through one
+    /// part crosses its whole width) plus [`SPLIT_WEIGHT`] times its worse
+    /// side's match. Two slats end to end look like one longer slat, cut
+    /// anywhere between holes into the right lengths, but only the cut at
+    /// their seam passes their rounded ends' waist and leaves both whole.
     fn split(&self, g: usize, groups: &[usize], region: &Region, h: u32) -> Option<Split> {
-        let mut cuts: Vec<((u8, usize, f64), Region, Region)> = Vec::new();
+        let mut cuts: Vec<((u8, f64), Region, Region)> = Vec::new();
         for (angle, extent) in [
             (region.axis, region.shape.width),
             (region.axis + FRAC_PI_2, region.shape.length),
@@ -709,10 +730,11 @@ impl Recogniser {
                 }
                 // Only a cut both of whose sides match is measured; tuples
                 // compare the match's class (well, within SPLIT_WELL
-                // spreads, or only within the acceptance), the crossing,
-                // then the match: a waist in a part in shadow (its dark
-                // flank lost) is no seam when the sides match badly.
-                let key = (u8::from(d > SPLIT_WELL), region.crossed(angle, offset), d);
+                // spreads, or only within the acceptance), then the score:
+                // a waist in a part in shadow (its dark flank lost) is no
+                // seam when the sides match badly.
+                let span = region.span(angle, offset);
+                let key = (u8::from(d > SPLIT_WELL), span + SPLIT_WEIGHT * d);
                 cuts.push((key, a, b));
             }
         }
@@ -733,7 +755,7 @@ impl Recogniser {
             v
         };
         let told = says(&best.1, &best.2);
-        // Another cut about as narrow (a waist is no sure seam where a part
+        // Another cut about as good (a waist is no sure seam where a part
         // in shadow lost its dark flank) that puts the parts elsewhere:
         // the region is ambiguous, not guessed.
         let rival = cuts.iter().find(|c| {
@@ -886,12 +908,35 @@ impl Recogniser {
         let total: f64 = ranked.iter().map(|r| evidence(r.1)).sum::<f64>() + unknown;
         let (label, confidence) = match ranked.first() {
             Some(&(i, d)) if d <= c.accept => {
-                let conf = evidence(d) / total;
-                let rivals: Vec<usize> = ranked
+                // A region touching another colour that is not its best
+                // entry whole may be a longer part of its colour partly
+                // hidden there: as wide as the region, longer. Each such
+                // part explains it as well as the best entry does.
+                let best = &self.entries[i];
+                let whole = !occluded || self.distance(best, &region.shape, false) <= SPLIT_WELL;
+                let hiding: Vec<usize> = ranked
+                    .iter()
+                    .map(|r| r.0)
+                    .filter(|&j| {
+                        let m = &self.entries[j].mean;
+                        let floor = c.extent_floor.0.max(c.extent_floor.1 * m.length);
+                        !whole
+                            && j != i
+                            && (region.shape.width - m.width).abs() <= c.extent_floor.0
+                            && m.length > region.shape.length + floor
+                    })
+                    .collect();
+                let conf = evidence(d) / (total + hiding.len() as f64 * evidence(d));
+                let mut rivals: Vec<usize> = ranked
                     .iter()
                     .filter(|r| r.1 <= c.accept && evidence(r.1) >= 0.5 * evidence(d))
                     .map(|r| r.0)
                     .collect();
+                for j in hiding {
+                    if !rivals.contains(&j) {
+                        rivals.push(j);
+                    }
+                }
                 if conf < c.min_confidence && rivals.len() > 1 {
                     (Label::Ambiguous(rivals), conf)
                 } else {

@@ -42,7 +42,7 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::pick::hand_view::ViewFeatures;
 use eyeinhand::pick::{
     ForceTorqueSensor, GraspCheck, GraspTestConfig, GraspTester, GraspVerdict, Gripper, HandError,
-    HandView, OverviewCheck, PlaceConfig, Workcell, Wrench, place,
+    HandView, OverviewCheck, PlaceConfig, Placer, PlacerConfig, Workcell, Wrench, place,
 };
 use eyeinhand::servo::{Arm, Dof, HandCamera, ToolMotion};
 use eyeinhand::sim::parts::{PartColour, PartSpec};
@@ -339,33 +339,47 @@ fn set_up(t: &Taught, s: &Setup, renderer: Renderer) -> Result<Cell> {
 }
 
 /// Records the truly largest press of the table while the placing
-/// reads the sensor.
+/// reads the sensor: the largest load the fingers carried since they
+/// closed less the load they carry (after each motion, settled).
 struct Watched<'a> {
     cell: &'a mut Cell,
     holding: bool,
-    carried: Option<f64>,
+    /// The largest true load carried since the fingers closed, newtons.
+    carried: f64,
     press: f64,
+    /// The tool-z motion after which the truly largest press was read
+    /// (for the log: a step down, the step back, the one move).
+    worst_move: f64,
+    /// The part's true offset from the drop-off (mm, degrees) at each
+    /// release, for the log.
+    released: Vec<(f64, f64)>,
+    /// The part's symmetry, for the turn's period.
+    symmetry: u32,
 }
 
 impl Arm for Watched<'_> {
     type Error = SimError;
     fn move_tool(&mut self, motion: &ToolMotion) -> Result<(), SimError> {
         self.cell.move_tool(motion)?;
+        let before = self.press;
         self.score();
+        if self.press > before {
+            self.worst_move = motion.translation.z;
+        }
         Ok(())
     }
 }
 
 impl Watched<'_> {
-    /// The true press of the table: the load the table took off the
-    /// fingers since they took hold (nothing while they are open).
+    /// The true press of the table: the load it took off the fingers,
+    /// from the most they carried in this hold (nothing while they are
+    /// open; a part lifted off the table only adds to what they carry).
     fn score(&mut self) {
-        if !self.holding {
-            return;
+        if self.holding {
+            let load = Truth::wrench(self.cell.testbed()).force.z;
+            self.carried = self.carried.max(load);
+            self.press = self.press.max(self.carried - load);
         }
-        let load = Truth::wrench(self.cell.testbed()).force.z;
-        let carried = *self.carried.get_or_insert(load);
-        self.press = self.press.max(carried - load);
     }
 }
 
@@ -387,13 +401,16 @@ impl Gripper for Watched<'_> {
     type Error = SimError;
     fn close(&mut self) -> Result<bool, SimError> {
         self.holding = true;
+        self.carried = f64::NEG_INFINITY;
         Gripper::close(self.cell)
     }
     fn open(&mut self, width: f64) -> Result<(), SimError> {
-        // The press is scored while the fingers hold the part, each hold
-        // from the load carried before it.
+        // The press is scored while the fingers hold the part.
+        if self.holding {
+            let (e, yaw) = off_drop_truth(self.cell, self.symmetry)?;
+            self.released.push((e * 1e3, yaw.to_degrees()));
+        }
         self.holding = false;
-        self.carried = None;
         Gripper::open(self.cell, width)
     }
 }
@@ -413,6 +430,12 @@ struct Placed {
     early: usize,
     /// Re-grasps after the hand camera saw the part off the drop-off.
     regrasps: usize,
+    /// Whether the hand camera's last look saw it placed.
+    settled: bool,
+    /// The tool-z motion after which the largest true press was read.
+    worst_move: f64,
+    /// The part's offset from the drop-off at each release (mm, degrees).
+    released: Vec<(f64, f64)>,
     overview: bool,
 }
 
@@ -451,145 +474,66 @@ fn place_part(
         translation: above.translation.vector,
         rotation: above.rotation.scaled_axis(),
     })?;
+    let to_grasp = c.testbed().tool_pose().inverse() * taught;
     let mut w = Watched {
         cell: c,
         holding: true,
-        carried: None,
+        carried: f64::NEG_INFINITY,
         press: 0.0,
+        worst_move: 0.0,
+        released: Vec::new(),
+        symmetry: t.spec.symmetry,
     };
     let carry = Dof::Tz.motion(0.02).to_isometry() * offset.to_isometry().inverse();
-    let report = place(
-        &mut w,
-        &ToolMotion {
-            translation: carry.translation.vector,
-            rotation: carry.rotation.scaled_axis(),
+    let placer = Placer::new(
+        t.drop_view.clone(),
+        t.hand.clone(),
+        open_width(&t.spec),
+        PlacerConfig {
+            regrasps: regrasps_allowed,
+            ..PlacerConfig::default()
         },
-        &PlaceConfig::default(),
     )?;
-    let mut early = usize::from(report.early);
-    let mut press = w.press.max(0.0);
-    let mut sensed = report.press;
-    let mut overpressed = report.overpressed;
-    let mut regrasps = 0;
-    if report.touched {
-        for _ in 0..regrasps_allowed {
-            // Looked at and re-grasped at the taught grasp, where the
-            // drop-off's view was taught.
-            let Some(m) = off_drop(t, c, &taught)? else {
-                break;
-            };
-            // Re-grasp where the part lies, lift 1 mm, carry it by the
-            // same motion back to the drop-off and place it again.
-            if c.move_tool(&m).is_err() {
-                break;
-            }
-            if !Gripper::close(c)? {
-                break;
-            }
-            regrasps += 1;
-            // Closing pushed the part across the fingers (by up to 2 mm,
-            // along the closing direction): its offset in the hand now,
-            // from the view taught closed there, across only.
-            let image = c.grab()?;
-            let e = t
-                .drop_view
-                .features(&t.hand.silhouette(&image)?, &t.hand)
-                .and_then(|f| t.drop_view.correction(&t.drop_view.closed, &f))
-                .map(|mut e| {
-                    e.translation.z = 0.0;
-                    e.rotation.z = 0.0;
-                    e.to_isometry()
-                })
-                .unwrap_or_else(Isometry3::identity);
-            c.move_tool(&Dof::Tz.motion(-0.001))?;
-            let back =
-                Dof::Tz.motion(0.001).to_isometry() * m.to_isometry().inverse() * e.inverse();
-            let mut w = Watched {
-                cell: c,
-                holding: true,
-                carried: None,
-                press: 0.0,
-            };
-            let r = place(
-                &mut w,
-                &ToolMotion {
-                    translation: back.translation.vector,
-                    rotation: back.rotation.scaled_axis(),
-                },
-                &PlaceConfig::default(),
-            )?;
-            press = press.max(w.press);
-            sensed = sensed.max(r.press);
-            early += usize::from(r.early);
-            overpressed |= r.overpressed;
-            if !r.touched {
-                break;
-            }
-        }
-    }
+    let report = placer.place(
+        &mut w,
+        &ToolMotion::from_isometry(&carry),
+        &ToolMotion::from_isometry(&to_grasp),
+    )?;
+    let press = w.press.max(0.0);
+    let worst_move = w.worst_move;
+    let released = std::mem::take(&mut w.released);
     c.testbed_mut().wait(0.3);
-    let part = Truth::part_pose(c.testbed(), 0).context("part")?;
-    let d = drop_off();
-    let e = (part.translation.vector - d.translation.vector).xy().norm();
-    let n = t.spec.symmetry.max(1) as f64;
-    let period = std::f64::consts::TAU / n;
-    let dyaw = part.rotation.euler_angles().2 - d.rotation.euler_angles().2;
-    let yaw = (dyaw + period / 2.0).rem_euclid(period) - period / 2.0;
+    let (e, yaw) = off_drop_truth(c, t.spec.symmetry)?;
     let overview = t.placed.check(c, &t.overview)?.placed;
     Ok(Placed {
-        touched: report.touched,
+        touched: report.touched(),
         error: e,
-        yaw: yaw.abs(),
+        yaw,
         press,
-        sensed,
-        overpressed,
-        descent: report.descent,
-        early,
-        regrasps,
+        sensed: report.press(),
+        overpressed: report.overpressed(),
+        descent: report.placings.first().map_or(0.0, |p| p.descent),
+        early: report.early(),
+        regrasps: report.regrasps,
+        settled: report.settled,
+        worst_move,
+        released,
         overview,
     })
 }
 
-/// Re-grasps after a placing, at most, by default.
-const REGRASPS: usize = 2;
-
-/// How far a placed part may lie off its drop-off, by the hand camera, and
-/// still count as placed: 0.3 mm, 0.3°.
-const PLACED_WITHIN: (f64, f64) = (0.0003, 0.0052);
-
-/// After a placing (gripper open, withdrawn): the open gripper back at the
-/// drop-off's grasp pose `goal` (by the arm's own kinematics, from above),
-/// a look with the hand camera against the view taught there, and the tool
-/// motion to where the part's grasp really is; `None` when the part lies
-/// within [`PLACED_WITHIN`] or the view gives no correction.
-fn off_drop(t: &Taught, c: &mut Cell, goal: &Isometry3<f64>) -> Result<Option<ToolMotion>> {
-    let motion = |c: &Cell, to: &Isometry3<f64>| {
-        let rel = c.testbed().tool_pose().inverse() * to;
-        ToolMotion {
-            translation: rel.translation.vector,
-            rotation: rel.rotation.scaled_axis(),
-        }
-    };
-    Gripper::open(c, open_width(&t.spec))?;
-    let above = goal * Translation3::new(0.0, 0.0, -0.02);
-    c.move_tool(&motion(c, &above))?;
-    c.move_tool(&motion(c, goal))?;
-    let image = c.grab()?;
-    let Some(f) = t.drop_view.features(&t.hand.silhouette(&image)?, &t.hand) else {
-        return Ok(None);
-    };
-    let Some(mut m) = t.drop_view.correction(&t.drop_view.open, &f) else {
-        return Ok(None);
-    };
-    // The height is the table's. The turn is not followed: the fingers
-    // close at the drop-off's own turn and align the part's faces with
-    // them (re-grasping turned by the hand camera's estimate turned parts
-    // further off).
-    let small =
-        m.translation.xy().norm() <= PLACED_WITHIN.0 && m.rotation.z.abs() <= PLACED_WITHIN.1;
-    m.translation.z = 0.0;
-    m.rotation.z = 0.0;
-    Ok((!small).then_some(m))
+/// The part's true offset from the drop-off: across (metres) and turned
+/// (radians, modulo its symmetry).
+fn off_drop_truth(c: &Cell, symmetry: u32) -> Result<(f64, f64), SimError> {
+    let part = Truth::part_pose(c.testbed(), 0).ok_or(SimError::InvalidInput {
+        what: "no part".into(),
+    })?;
+    let d = drop_off();
+    let e = (part.translation.vector - d.translation.vector).xy().norm();
+    let period = std::f64::consts::TAU / f64::from(symmetry.max(1));
+    let dyaw = part.rotation.euler_angles().2 - d.rotation.euler_angles().2;
+    let yaw = (dyaw + period / 2.0).rem_euclid(period) - period / 2.0;
+    Ok((e, yaw.abs()))
 }
 
 /// After a verdict other than firm: put down, re-position from the hand
@@ -664,7 +608,8 @@ fn main() -> Result<()> {
     };
     let grasps = usize::try_from(arg(1, "GRASPS", 200)?)?;
     let seed = arg(2, "SEED", 40)?;
-    let regrasps_allowed = usize::try_from(arg(3, "REGRASPS", REGRASPS as u64)?)?;
+    let regrasps_allowed =
+        usize::try_from(arg(3, "REGRASPS", PlacerConfig::default().regrasps as u64)?)?;
     let mut renderer = Renderer::new(RenderConfig::default())?;
     let mut taught = Vec::new();
     for (label, spec, pads) in parts() {
@@ -746,7 +691,7 @@ fn main() -> Result<()> {
             let p = place_part(t, &mut c, in_hand.as_ref(), grasped_at, regrasps_allowed)?;
             writeln!(
                 log,
-                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm early={} regrasps={} overview={}",
+                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm early={} regrasps={} settled={} worst_move={:.4}mm released={:.2?} overview={}",
                 p.touched,
                 p.error * 1e3,
                 p.yaw.to_degrees(),
@@ -755,6 +700,9 @@ fn main() -> Result<()> {
                 p.descent * 1e3,
                 p.early,
                 p.regrasps,
+                p.settled,
+                p.worst_move * 1e3,
+                p.released,
                 p.overview
             )?;
             placings.push(p);
@@ -855,6 +803,11 @@ fn main() -> Result<()> {
     let regrasps: usize = placings.iter().map(|p| p.regrasps).sum();
     let place = PlaceConfig::default();
     let early: usize = placings.iter().map(|p| p.early).sum();
+    let settled = placings.iter().filter(|p| p.settled).count();
+    let settled_false = placings
+        .iter()
+        .filter(|p| p.settled && !(p.error <= 0.001 && p.yaw <= 1f64.to_radians()))
+        .count();
     let overview_false = placings
         .iter()
         .filter(|p| p.overview && !(p.error <= 0.001 && p.yaw <= 1f64.to_radians()))
@@ -869,7 +822,7 @@ fn main() -> Result<()> {
          `max_press` = {} N); then the open gripper back at the drop-off's grasp pose, a look \
          with the hand camera against the view taught there, and where the part lies more \
          than 0.3 mm or 0.3° off, re-grasped there and placed again (up to {regrasps_allowed} \
-         times).\n",
+         times; `pick::Placer`, `PlacerConfig` defaults but the re-grasps).\n",
         place.approach * 1e3,
         place.fine * 1e3,
         place.step * 1e6,
@@ -882,7 +835,8 @@ fn main() -> Result<()> {
          **{within}/{n} = {:.1} %** (worst {:.2} mm, {:.2}°); largest true press into the \
          table: **{worst_press:.3} N** (largest sensed, `PlaceReport::press`: {worst_sensed:.3} N; \
          placings reported beyond `max_press`: {overpressed}; placings and re-placings that felt \
-         the table already after the one move: {early}); overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
+         the table already after the one move: {early}); hand camera's last look saw it placed (`PlacerReport::settled`): {settled}/{n}, of them outside 1 mm or 1°: {settled_false}; \
+         overview check passed: {ok_overview}/{n}, of them outside 1 mm or 1°: {overview_false}; \
          re-grasped: {regrasped} placings, {regrasps} re-grasps.\n",
         100.0 * within as f64 / n.max(1) as f64,
         worst_error * 1e3,

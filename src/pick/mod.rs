@@ -75,6 +75,7 @@ mod gripper;
 mod hand_error;
 pub mod hand_view;
 pub mod place;
+pub mod placer;
 mod skill_servo;
 pub mod verdict;
 
@@ -91,6 +92,7 @@ pub use gripper::Gripper;
 pub use hand_error::HandError;
 pub use hand_view::HandView;
 pub use place::{MAX_PLACE_STEPS, OverviewCheck, PlaceConfig, PlaceReport, PlacedView, place};
+pub use placer::{MAX_REGRASPS, Placer, PlacerConfig, PlacerReport};
 pub use skill_servo::SkillServo;
 pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 

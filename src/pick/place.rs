@@ -183,6 +183,19 @@ pub fn place<R>(
 where
     R: Arm + ForceTorqueSensor + Gripper,
 {
+    place_tracked(robot, to_drop, config).map(|(report, _)| report)
+}
+
+/// [`place()`], and where the tool ends, relative to where it began (by
+/// the motions commanded: the arm's own kinematics).
+pub(super) fn place_tracked<R>(
+    robot: &mut R,
+    to_drop: &ToolMotion,
+    config: &PlaceConfig,
+) -> Result<(PlaceReport, Isometry3<f64>), HandError>
+where
+    R: Arm + ForceTorqueSensor + Gripper,
+{
     config.validate()?;
     if !to_drop.is_finite() {
         return Err(HandError::InvalidInput {
@@ -191,19 +204,9 @@ where
     }
     let above = to_drop.to_isometry() * Translation3::new(0.0, 0.0, -config.approach);
     move_by(robot, &motion_of(&above))?;
-    let read = |robot: &mut R| -> Result<Wrench, HandError> {
-        let mut all = Vec::with_capacity(config.readings);
-        for _ in 0..config.readings {
-            let w = robot.wrench().map_err(|e| HandError::Sensor(boxed(e)))?;
-            if !w.is_finite() {
-                return Err(HandError::InvalidInput {
-                    what: "wrist sensor read a non-finite value".into(),
-                });
-            }
-            all.push(w);
-        }
-        Ok(Wrench::mean(&all))
-    };
+    // Depth along the tool's z below `above`: every later motion is along it.
+    let mut depth = 0.0;
+    let read = |robot: &mut R| read_mean(robot, config.readings);
     let carried = read(robot)?;
     let mut report = PlaceReport {
         touched: false,
@@ -219,12 +222,14 @@ where
     let quick = config.approach - config.fine;
     if quick > 0.0 && robot.move_tool(&Dof::Tz.motion(quick)).is_ok() {
         let press = carried.force.z - read(robot)?.force.z;
+        depth = quick;
         if press < config.contact {
             report.descent = quick;
         } else {
             report.press = press;
             report.early = true;
             move_by(robot, &Dof::Tz.motion(-quick))?;
+            depth = 0.0;
         }
     }
     let steps =
@@ -236,6 +241,7 @@ where
             break;
         }
         report.descent += config.step;
+        depth += config.step;
         // The part pulls the gripper along +z; the table takes that off.
         let press = carried.force.z - read(robot)?.force.z;
         if press >= config.contact {
@@ -250,13 +256,14 @@ where
                 .open(config.release)
                 .map_err(|e| HandError::Gripper(boxed(e)))?;
             move_by(robot, &Dof::Tz.motion(-config.withdraw))?;
+            depth -= config.step + config.withdraw;
             report.touched = true;
             report.overpressed = report.press > config.max_press;
-            return Ok(report);
+            return Ok((report, above * Translation3::new(0.0, 0.0, depth)));
         }
     }
     report.overpressed = report.press > config.max_press;
-    Ok(report)
+    Ok((report, above * Translation3::new(0.0, 0.0, depth)))
 }
 
 /// The overview camera's check of a placing: the part's silhouette
@@ -313,6 +320,25 @@ impl OverviewCheck {
             placed: shift <= self.max_shift && turn <= self.max_turn,
         })
     }
+}
+
+/// The mean of `readings` readings of the wrist sensor; a typed error for
+/// a non-finite one.
+pub(super) fn read_mean<R: ForceTorqueSensor>(
+    robot: &mut R,
+    readings: usize,
+) -> Result<Wrench, HandError> {
+    let mut all = Vec::with_capacity(readings);
+    for _ in 0..readings {
+        let w = robot.wrench().map_err(|e| HandError::Sensor(boxed(e)))?;
+        if !w.is_finite() {
+            return Err(HandError::InvalidInput {
+                what: "wrist sensor read a non-finite value".into(),
+            });
+        }
+        all.push(w);
+    }
+    Ok(Wrench::mean(&all))
 }
 
 fn motion_of(iso: &Isometry3<f64>) -> ToolMotion {

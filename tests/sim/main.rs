@@ -25,6 +25,7 @@ mod coarse_start;
 mod fine_positioning;
 mod fuzz;
 mod grasp;
+mod grasp_place;
 mod grasp_verdict;
 mod honesty;
 mod ibvs;

@@ -21,11 +21,8 @@
 //!    hand corrected from the hand camera, the tool as high above the
 //!    table as when it closed on the part), force-guarded; then the open
 //!    gripper goes back to the drop-off's grasp pose and the hand camera
-//!    compares the part with the view taught there: a part more than
-//!    0.3 mm or 0.3° off is re-grasped where it lies (the tool at the
-//!    drop-off's turn, so that the fingers align the part's faces), its
-//!    offset in the closed hand measured again (closing pushes it up to
-//!    2 mm across) and placed again, up to twice; scored by the part's
+//!    compares the part with the view taught there; a part seen off is
+//!    re-grasped and placed again (`pick::Placer`); scored by the part's
 //!    true pose and the truly largest press, and checked by the overview
 //!    camera.
 //!
@@ -33,9 +30,9 @@
 //! hand view and image Jacobian ([`HandView`]), and its overview view at
 //! the drop-off. `Truth` places the gripper and scores, nothing else.
 //!
-//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS [SEED [REGRASPS]]]`
-//! (default 200 grasps, seed 40, at most 2 re-grasps after a placing);
-//! writes `docs/results/grasp.md`.
+//! `cargo run --release --all-features --example grasp_verdict [-- GRASPS [SEED [REGRASPS [WITHIN_MM WITHIN_DEG [STEP_UM]]]]]`
+//! (default 200 grasps, seed 40, `pick::PlacerConfig`'s re-grasps and
+//! `within`, `pick::PlaceConfig::step`); writes `docs/results/grasp.md`.
 
 use anyhow::{Context, Result};
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -436,6 +433,8 @@ struct Placed {
     worst_move: f64,
     /// The part's offset from the drop-off at each release (mm, degrees).
     released: Vec<(f64, f64)>,
+    /// What the hand camera saw at each look (mm across, degrees).
+    looks: Vec<Option<(f64, f64)>>,
     overview: bool,
 }
 
@@ -445,6 +444,8 @@ fn place_part(
     in_hand: Option<&ViewFeatures>,
     grasped_at: f64,
     regrasps_allowed: usize,
+    within: (f64, f64),
+    step: f64,
 ) -> Result<Placed> {
     // Where the part is expected to touch the table: the tool as high
     // above it as when it closed on the part (the arm's own kinematics).
@@ -491,6 +492,11 @@ fn place_part(
         open_width(&t.spec),
         PlacerConfig {
             regrasps: regrasps_allowed,
+            within,
+            place: PlaceConfig {
+                step,
+                ..PlaceConfig::default()
+            },
             ..PlacerConfig::default()
         },
     )?;
@@ -518,6 +524,18 @@ fn place_part(
         settled: report.settled,
         worst_move,
         released,
+        looks: report
+            .looks
+            .iter()
+            .map(|l| {
+                l.map(|[x, y, t]| {
+                    (
+                        (x.hypot(y) * 1e5).round() / 1e2,
+                        (t.to_degrees() * 1e2).round() / 1e2,
+                    )
+                })
+            })
+            .collect(),
         overview,
     })
 }
@@ -610,6 +628,22 @@ fn main() -> Result<()> {
     let seed = arg(2, "SEED", 40)?;
     let regrasps_allowed =
         usize::try_from(arg(3, "REGRASPS", PlacerConfig::default().regrasps as u64)?)?;
+    // How far off the hand camera may see a placed part and let it lie:
+    // millimetres and degrees (default `PlacerConfig::within`).
+    let settle_within = match (std::env::args().nth(4), std::env::args().nth(5)) {
+        (Some(mm), Some(deg)) => (
+            mm.parse::<f64>().context("WITHIN_MM must be a number")? * 1e-3,
+            deg.parse::<f64>()
+                .context("WITHIN_DEG must be a number")?
+                .to_radians(),
+        ),
+        _ => PlacerConfig::default().within,
+    };
+    // The descent's step, micrometres (default `PlaceConfig::step`).
+    let step = match std::env::args().nth(6) {
+        Some(um) => um.parse::<f64>().context("STEP_UM must be a number")? * 1e-6,
+        None => PlaceConfig::default().step,
+    };
     let mut renderer = Renderer::new(RenderConfig::default())?;
     let mut taught = Vec::new();
     for (label, spec, pads) in parts() {
@@ -688,10 +722,18 @@ fn main() -> Result<()> {
                 .unwrap_or_default()
         );
         if firm {
-            let p = place_part(t, &mut c, in_hand.as_ref(), grasped_at, regrasps_allowed)?;
+            let p = place_part(
+                t,
+                &mut c,
+                in_hand.as_ref(),
+                grasped_at,
+                regrasps_allowed,
+                settle_within,
+                step,
+            )?;
             writeln!(
                 log,
-                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm early={} regrasps={} settled={} worst_move={:.4}mm released={:.2?} overview={}",
+                "    placed: touched={} error={:.2}mm yaw={:.2}° press={:.3}N sensed={:.3}N descent={:.3}mm early={} regrasps={} settled={} worst_move={:.4}mm released={:.2?} looks={:?} overview={}",
                 p.touched,
                 p.error * 1e3,
                 p.yaw.to_degrees(),
@@ -703,6 +745,7 @@ fn main() -> Result<()> {
                 p.settled,
                 p.worst_move * 1e3,
                 p.released,
+                p.looks,
                 p.overview
             )?;
             placings.push(p);
@@ -821,13 +864,15 @@ fn main() -> Result<()> {
          {} N, one step back, opened (`pick::PlaceConfig` defaults: pressing bounded by \
          `max_press` = {} N); then the open gripper back at the drop-off's grasp pose, a look \
          with the hand camera against the view taught there, and where the part lies more \
-         than 0.3 mm or 0.3° off, re-grasped there and placed again (up to {regrasps_allowed} \
-         times; `pick::Placer`, `PlacerConfig` defaults but the re-grasps).\n",
+         than {:.2} mm or {:.2}° off, re-grasped there and placed again (up to {regrasps_allowed} \
+         times; `pick::Placer`).\n",
         place.approach * 1e3,
         place.fine * 1e3,
-        place.step * 1e6,
+        step * 1e6,
         place.contact,
-        place.max_press
+        place.max_press,
+        settle_within.0 * 1e3,
+        settle_within.1.to_degrees()
     )?;
     writeln!(
         md,

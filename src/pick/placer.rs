@@ -123,6 +123,10 @@ pub struct PlacerReport {
     /// Whether the hand camera's last look saw the part within
     /// [`PlacerConfig::within`] of its drop-off.
     pub settled: bool,
+    /// What each look saw (one after each placing that let go): the tool
+    /// motion onto the part across (x, y, metres, tool frame) and its turn
+    /// (radians); `None` where the view gave none.
+    pub looks: Vec<Option<[f64; 3]>>,
 }
 
 impl PlacerReport {
@@ -207,19 +211,31 @@ impl Placer {
             placings: vec![first],
             regrasps: 0,
             settled: false,
+            looks: Vec::new(),
         };
         if !report.touched() {
             return Ok(report);
         }
         loop {
-            let Some(onto) = self.look(robot, &grasp)? else {
+            let seen = self.look(robot, &grasp)?;
+            report
+                .looks
+                .push(seen.map(|m| [m.translation.x, m.translation.y, m.rotation.z]));
+            let Some(m) = seen else { break };
+            let (across, turn) = c.within;
+            if m.translation.xy().norm() <= across && m.rotation.z.abs() <= turn {
                 report.settled = true;
                 break;
-            };
+            }
             if report.regrasps == c.regrasps {
                 break;
             }
-            let Some(onto) = onto else { break };
+            // Onto the part across; the height is the table's, the turn
+            // the drop-off's.
+            let onto = ToolMotion {
+                translation: Vector3::new(m.translation.x, m.translation.y, 0.0),
+                rotation: Vector3::zeros(),
+            };
             if robot.move_tool(&onto).is_err() {
                 break;
             }
@@ -255,14 +271,13 @@ impl Placer {
     }
 
     /// The open gripper at the drop-off's grasp pose (`grasp`, in the tool
-    /// frame; from above), a look: `None` when the part lies within
-    /// [`PlacerConfig::within`], else the motion onto it across (`None`
-    /// inside where the view gives none).
+    /// frame; from above), a look: the motion that would bring the view to
+    /// the taught one (`None` where the view gives none).
     fn look<R>(
         &self,
         robot: &mut R,
         grasp: &Isometry3<f64>,
-    ) -> Result<Option<Option<ToolMotion>>, HandError>
+    ) -> Result<Option<ToolMotion>, HandError>
     where
         R: Arm + HandCamera + Gripper,
     {
@@ -272,20 +287,9 @@ impl Placer {
         let above = grasp * Translation3::new(0.0, 0.0, -self.config.look_from);
         move_by(robot, &ToolMotion::from_isometry(&above))?;
         move_by(robot, &Dof::Tz.motion(self.config.look_from))?;
-        let Some(m) = self
+        Ok(self
             .seen(robot)?
-            .and_then(|f| self.view.correction(&self.view.open, &f))
-        else {
-            return Ok(Some(None));
-        };
-        let (across, turn) = self.config.within;
-        if m.translation.xy().norm() <= across && m.rotation.z.abs() <= turn {
-            return Ok(None);
-        }
-        Ok(Some(Some(ToolMotion {
-            translation: Vector3::new(m.translation.x, m.translation.y, 0.0),
-            rotation: Vector3::zeros(),
-        })))
+            .and_then(|f| self.view.correction(&self.view.open, &f)))
     }
 
     fn seen<R: HandCamera>(&self, robot: &mut R) -> Result<Option<ViewFeatures>, HandError> {

@@ -26,10 +26,11 @@
 //! that feels `contact`, so the press at the stop is below `contact` plus
 //! what one step into the table adds: `k · step` for a contact stiffness
 //! `k` of the part held in the fingers on the table. The default step of
-//! 2 µm keeps that under 0.25 N for `k` up to 110 N/mm (the simulated
-//! cell's stiffest, a steel cube, is some 40–80 N/mm: rapier's contacts
-//! under the fingers' squeeze); a stiffer contact, which the bound does not
-//! cover, is not hidden: a stop beyond `max_press` is reported
+//! 1.5 µm keeps that under 0.25 N for `k` up to 145 N/mm (the simulated
+//! cell's stiffest, a slippery steel cube re-grasped, is some 105–120
+//! N/mm: rapier's contacts under the fingers' squeeze; at 2 µm it pressed
+//! up to 0.295 N); a stiffer contact, which the bound does not cover, is
+//! not hidden: a stop beyond `max_press` is reported
 //! ([`PlaceReport::overpressed`]). The overview camera then compares the
 //! part's silhouette with the one taught at the drop-off
 //! ([`OverviewCheck`]).
@@ -66,9 +67,9 @@ pub struct PlaceConfig {
     /// transport let it sag).
     #[serde(default = "default_fine")]
     pub fine: f64,
-    /// Descent per step, metres. Default 2e-6 (2 µm: one step into the
-    /// table adds `k · step`, 0.16 N for a contact stiffness `k` of
-    /// 80 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
+    /// Descent per step, metres. Default 1.5e-6 (1.5 µm: one step into
+    /// the table adds `k · step`, 0.18 N for a contact stiffness `k` of
+    /// 120 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
     pub step: f64,
     /// Most descent below the drop-off pose before giving up, metres.
     /// Default 0.003.
@@ -96,7 +97,7 @@ impl Default for PlaceConfig {
         Self {
             approach: 0.003,
             fine: 0.0015,
-            step: 2e-6,
+            step: 1.5e-6,
             overshoot: 0.003,
             contact: 0.03,
             max_press: 0.25,
@@ -141,7 +142,7 @@ impl PlaceConfig {
     }
 }
 
-/// Most descent steps of one placing: 5,000 (10 mm at 2 µm).
+/// Most descent steps of one placing: 5,000 (7.5 mm at 1.5 µm).
 pub const MAX_PLACE_STEPS: usize = 5000;
 
 /// How a placing went.

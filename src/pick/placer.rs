@@ -52,8 +52,9 @@ pub struct PlacerConfig {
     /// Most re-grasps after the first placing. Default 2.
     pub regrasps: usize,
     /// Most offset across (metres) and turn (radians) at which the hand
-    /// camera's look counts the part as placed. Default 0.0003 and 0.3°:
-    /// a part is re-grasped well before it is 1 mm or 1° off.
+    /// camera's look counts the part as placed. Default 0.0005 and 0.5°:
+    /// a part is re-grasped before it is 1 mm or 1° off, and one within
+    /// that is left alone (every re-placing turns a part a little).
     pub within: (f64, f64),
     /// Height above the drop-off's grasp pose the look comes down from,
     /// metres (the open fingers come down around the part). Default 0.02.
@@ -69,7 +70,7 @@ impl Default for PlacerConfig {
         Self {
             place: PlaceConfig::default(),
             regrasps: 2,
-            within: (0.0003, 0.3f64.to_radians()),
+            within: (0.0005, 0.5f64.to_radians()),
             look_from: 0.02,
             lift: 0.001,
         }

@@ -26,10 +26,11 @@
 //! that feels `contact`, so the press at the stop is below `contact` plus
 //! what one step into the table adds: `k · step` for a contact stiffness
 //! `k` of the part held in the fingers on the table. The default step of
-//! 2 µm keeps that under 0.25 N for `k` up to 110 N/mm (the simulated
-//! cell's stiffest, a steel cube, is some 40–80 N/mm: rapier's contacts
-//! under the fingers' squeeze); a stiffer contact, which the bound does not
-//! cover, is not hidden: a stop beyond `max_press` is reported
+//! 1.5 µm keeps that under 0.25 N for `k` up to 145 N/mm (the simulated
+//! cell's stiffest, a slippery steel cube re-grasped, is some 105–120
+//! N/mm: rapier's contacts under the fingers' squeeze; at 2 µm it pressed
+//! up to 0.295 N); a stiffer contact, which the bound does not cover, is
+//! not hidden: a stop beyond `max_press` is reported
 //! ([`PlaceReport::overpressed`]). The overview camera then compares the
 //! part's silhouette with the one taught at the drop-off
 //! ([`OverviewCheck`]).
@@ -66,9 +67,9 @@ pub struct PlaceConfig {
     /// transport let it sag).
     #[serde(default = "default_fine")]
     pub fine: f64,
-    /// Descent per step, metres. Default 2e-6 (2 µm: one step into the
-    /// table adds `k · step`, 0.16 N for a contact stiffness `k` of
-    /// 80 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
+    /// Descent per step, metres. Default 1.5e-6 (1.5 µm: one step into
+    /// the table adds `k · step`, 0.18 N for a contact stiffness `k` of
+    /// 120 N/mm; a 20 µm step pressed a steel cube 0.75–2.5 N).
     pub step: f64,
     /// Most descent below the drop-off pose before giving up, metres.
     /// Default 0.003.
@@ -96,7 +97,7 @@ impl Default for PlaceConfig {
         Self {
             approach: 0.003,
             fine: 0.0015,
-            step: 2e-6,
+            step: 1.5e-6,
             overshoot: 0.003,
             contact: 0.03,
             max_press: 0.25,
@@ -141,7 +142,7 @@ impl PlaceConfig {
     }
 }
 
-/// Most descent steps of one placing: 5,000 (10 mm at 2 µm).
+/// Most descent steps of one placing: 5,000 (7.5 mm at 1.5 µm).
 pub const MAX_PLACE_STEPS: usize = 5000;
 
 /// How a placing went.
@@ -183,6 +184,19 @@ pub fn place<R>(
 where
     R: Arm + ForceTorqueSensor + Gripper,
 {
+    place_tracked(robot, to_drop, config).map(|(report, _)| report)
+}
+
+/// [`place()`], and where the tool ends, relative to where it began (by
+/// the motions commanded: the arm's own kinematics).
+pub(super) fn place_tracked<R>(
+    robot: &mut R,
+    to_drop: &ToolMotion,
+    config: &PlaceConfig,
+) -> Result<(PlaceReport, Isometry3<f64>), HandError>
+where
+    R: Arm + ForceTorqueSensor + Gripper,
+{
     config.validate()?;
     if !to_drop.is_finite() {
         return Err(HandError::InvalidInput {
@@ -191,19 +205,9 @@ where
     }
     let above = to_drop.to_isometry() * Translation3::new(0.0, 0.0, -config.approach);
     move_by(robot, &motion_of(&above))?;
-    let read = |robot: &mut R| -> Result<Wrench, HandError> {
-        let mut all = Vec::with_capacity(config.readings);
-        for _ in 0..config.readings {
-            let w = robot.wrench().map_err(|e| HandError::Sensor(boxed(e)))?;
-            if !w.is_finite() {
-                return Err(HandError::InvalidInput {
-                    what: "wrist sensor read a non-finite value".into(),
-                });
-            }
-            all.push(w);
-        }
-        Ok(Wrench::mean(&all))
-    };
+    // Depth along the tool's z below `above`: every later motion is along it.
+    let mut depth = 0.0;
+    let read = |robot: &mut R| read_mean(robot, config.readings);
     let carried = read(robot)?;
     let mut report = PlaceReport {
         touched: false,
@@ -219,12 +223,14 @@ where
     let quick = config.approach - config.fine;
     if quick > 0.0 && robot.move_tool(&Dof::Tz.motion(quick)).is_ok() {
         let press = carried.force.z - read(robot)?.force.z;
+        depth = quick;
         if press < config.contact {
             report.descent = quick;
         } else {
             report.press = press;
             report.early = true;
             move_by(robot, &Dof::Tz.motion(-quick))?;
+            depth = 0.0;
         }
     }
     let steps =
@@ -236,6 +242,7 @@ where
             break;
         }
         report.descent += config.step;
+        depth += config.step;
         // The part pulls the gripper along +z; the table takes that off.
         let press = carried.force.z - read(robot)?.force.z;
         if press >= config.contact {
@@ -250,13 +257,14 @@ where
                 .open(config.release)
                 .map_err(|e| HandError::Gripper(boxed(e)))?;
             move_by(robot, &Dof::Tz.motion(-config.withdraw))?;
+            depth -= config.step + config.withdraw;
             report.touched = true;
             report.overpressed = report.press > config.max_press;
-            return Ok(report);
+            return Ok((report, above * Translation3::new(0.0, 0.0, depth)));
         }
     }
     report.overpressed = report.press > config.max_press;
-    Ok(report)
+    Ok((report, above * Translation3::new(0.0, 0.0, depth)))
 }
 
 /// The overview camera's check of a placing: the part's silhouette
@@ -313,6 +321,25 @@ impl OverviewCheck {
             placed: shift <= self.max_shift && turn <= self.max_turn,
         })
     }
+}
+
+/// The mean of `readings` readings of the wrist sensor; a typed error for
+/// a non-finite one.
+pub(super) fn read_mean<R: ForceTorqueSensor>(
+    robot: &mut R,
+    readings: usize,
+) -> Result<Wrench, HandError> {
+    let mut all = Vec::with_capacity(readings);
+    for _ in 0..readings {
+        let w = robot.wrench().map_err(|e| HandError::Sensor(boxed(e)))?;
+        if !w.is_finite() {
+            return Err(HandError::InvalidInput {
+                what: "wrist sensor read a non-finite value".into(),
+            });
+        }
+        all.push(w);
+    }
+    Ok(Wrench::mean(&all))
 }
 
 fn motion_of(iso: &Isometry3<f64>) -> ToolMotion {

@@ -41,8 +41,9 @@
 //! image: it grows the silhouette into every neighbour colourful by
 //! eq. 1 and reads the eigenspace crop's coverage by it, so on the raw
 //! image of a colourful table it would take the table for part. The
-//! transform runs on blocks of pixels, one per vector lane, bit for bit
-//! the per-pixel reference (property-tested).
+//! transform runs on vectors of pixels, one per lane (AVX-512, AVX2 or
+//! portable blocks, chosen at run time), bit for bit the per-pixel
+//! reference (property-tested).
 //!
 //! [`Background::Learn`], the default, behaves as the grey table until
 //! teaching learns the table ([`Preprocessor::learn_table`](super::Preprocessor::learn_table)):
@@ -87,6 +88,9 @@ use image::RgbImage;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
+mod neutralise;
+pub(crate) use neutralise::with_neutral;
+
 /// The most chromaticities a [`TableColours`] holds.
 pub const MAX_TABLE_COLOURS: usize = 4;
 
@@ -111,7 +115,7 @@ const MIN_SHARE: f64 = 0.03;
 /// A chromaticity's channel below this is taken as 0 (see [`TableColours::new`]).
 const MIN_CHANNEL: f32 = 1e-6;
 
-/// Pixels per block of the fast path: four AVX2 vectors of `f32` lanes.
+/// Pixels per block of the portable fast path ([`neutralise_blocks`]).
 const BLOCK: usize = 32;
 
 /// At most this many samples go into the clustering.
@@ -209,7 +213,7 @@ impl TableColours {
 
     /// The pixel moved onto the grey axis by its nearest chromaticity: c −
     /// a·β_j with the best `a` of [`score`], whose MaxDiff is the score. The
-    /// naive reference of [`neutralise_bytes`](Self::neutralise_bytes).
+    /// naive reference of [`neutralise_into`](Self::neutralise_into).
     #[inline(always)]
     fn neutral(&self, hoisted: &[Hoisted<f32>], p: [u8; 3]) -> [u8; 3] {
         let c = p.map(f32::from);
@@ -228,39 +232,6 @@ impl TableColours {
     fn hoisted(&self) -> Vec<Hoisted<f32>> {
         self.chroma().iter().map(Hoisted::new).collect()
     }
-
-    /// Every pixel of `bytes` (interleaved RGB; a trailing partial pixel is
-    /// left as it is) moved as [`neutral`](Self::neutral) moves it, bit for
-    /// bit: the same arithmetic on [`BLOCK`] pixels at a time, one per
-    /// lane, laid out for the compiler to vectorise (with AVX2 where the
-    /// CPU has it); the pixels after the last whole block go one by one.
-    fn neutralise_bytes(&self, bytes: &mut [u8]) {
-        let hoisted = self.hoisted();
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked on the line above.
-            unsafe { neutralise_avx2(&hoisted, bytes) };
-            return self.neutralise_tail(&hoisted, bytes);
-        }
-        neutralise_blocks(&hoisted, bytes);
-        self.neutralise_tail(&hoisted, bytes);
-    }
-
-    /// The pixels after the last whole block, one by one.
-    fn neutralise_tail(&self, hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
-        let whole = bytes.len() / (3 * BLOCK) * (3 * BLOCK);
-        for p in bytes[whole..].chunks_exact_mut(3) {
-            let q = self.neutral(hoisted, [p[0], p[1], p[2]]);
-            p.copy_from_slice(&q);
-        }
-    }
-}
-
-/// [`neutralise_blocks`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn neutralise_avx2(hoisted: &[Hoisted<f32>], bytes: &mut [u8]) {
-    neutralise_blocks(hoisted, bytes);
 }
 
 /// The whole blocks of [`BLOCK`] pixels of `bytes` moved onto the grey axis:
@@ -428,8 +399,8 @@ impl Background {
         match self {
             Background::Learn | Background::Grey => Cow::Borrowed(image),
             Background::Table(t) => {
-                let mut out = image.clone();
-                t.neutralise_bytes(&mut out);
+                let mut out = RgbImage::new(image.width(), image.height());
+                t.neutralise_into(image.as_raw(), &mut out);
                 Cow::Owned(out)
             }
         }
@@ -706,6 +677,7 @@ fn cluster(samples: &[(f64, [f64; 3])]) -> Option<TableColours> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vision::planar::Route;
     use image::Rgb;
     use proptest::prelude::*;
 
@@ -760,16 +732,22 @@ mod tests {
         out
     }
 
-    /// Both routes of the fast path (the dispatched one, AVX2 where the
-    /// CPU has it, and the portable blocks) against the naive reference.
+    /// Every route of the fast path (AVX-512 and AVX2 where the CPU has
+    /// them, the portable blocks) and the dispatched one against the
+    /// naive reference.
     fn check_fast_path(t: &TableColours, bytes: &[u8]) -> Result<(), String> {
         let naive = naive_neutralise(t, bytes);
-        let mut fast = bytes.to_vec();
-        t.neutralise_bytes(&mut fast);
-        let mut portable = bytes.to_vec();
-        neutralise_blocks(&t.hoisted(), &mut portable);
-        t.neutralise_tail(&t.hoisted(), &mut portable);
-        for (route, got) in [("dispatched", fast), ("portable", portable)] {
+        let mut routes = vec![("dispatched".to_owned(), {
+            let mut out = vec![0; bytes.len()];
+            t.neutralise_into(bytes, &mut out);
+            out
+        })];
+        for route in Route::runnable() {
+            let mut out = vec![0; bytes.len()];
+            t.neutralise_on(route, bytes, &mut out);
+            routes.push((format!("{route:?}"), out));
+        }
+        for (route, got) in routes {
             if got != naive {
                 let at = got.iter().zip(&naive).position(|(a, b)| a != b);
                 return Err(format!(
@@ -792,7 +770,13 @@ mod tests {
             h in 1usize..=4,
             seed in any::<u64>(),
             table in prop::array::uniform3(any::<u8>()),
+            vanishing in prop::option::of(0usize..3),
         ) {
+            // A channel of no table colour takes the kernel's other branch.
+            let mut chroma = chroma;
+            if let Some(k) = vanishing {
+                chroma[0][k] = 0.0;
+            }
             prop_assume!(chroma.iter().all(|c| c.iter().sum::<f32>() > 0.01));
             let t = TableColours::new(&chroma).unwrap();
             // Half the pixels near one table colour, half anything.
@@ -826,7 +810,24 @@ mod tests {
             .unwrap(),
         ];
         for t in &tables {
-            for pixels in [0, 1, BLOCK - 1, BLOCK, BLOCK + 1, 3 * BLOCK + 7] {
+            // Around the vectors of 8 and 16 pixels and the blocks of 32.
+            for pixels in [
+                0,
+                1,
+                7,
+                8,
+                9,
+                15,
+                16,
+                17,
+                BLOCK - 1,
+                BLOCK,
+                BLOCK + 1,
+                47,
+                48,
+                49,
+                3 * BLOCK + 7,
+            ] {
                 for fill in [[0u8; 3], [255; 3], [255, 0, 0], [130, 100, 70]] {
                     let bytes: Vec<u8> = fill.iter().copied().cycle().take(3 * pixels).collect();
                     assert_eq!(
@@ -836,10 +837,13 @@ mod tests {
                     );
                 }
             }
-            // A trailing partial pixel is left as it is.
-            let mut bytes = vec![200u8, 40, 40, 7, 9];
-            t.neutralise_bytes(&mut bytes);
-            assert_eq!(&bytes[3..], &[7, 9]);
+            // A trailing partial pixel is copied as it is.
+            let bytes = [200u8, 40, 40, 7, 9];
+            for route in Route::runnable() {
+                let mut out = [0u8; 5];
+                t.neutralise_on(route, &bytes, &mut out);
+                assert_eq!(&out[3..], &[7, 9], "{route:?}");
+            }
         }
         let empty = RgbImage::new(0, 0);
         let learned = Background::Table(tables[0]);

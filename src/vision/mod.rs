@@ -239,17 +239,17 @@ impl Preprocessor {
     /// Like [`silhouette`](Self::silhouette), with the threshold it used.
     pub fn silhouette_and_threshold(&self, image: &RgbImage) -> Result<(Mask, u8), VisionError> {
         let c = &self.config;
-        let neutral = c.background.neutralise(image);
-        let src = input::rgb_bytes(&neutral)?;
-        let (bytes, t) = fused::silhouette_bytes(
-            src,
-            image.width(),
-            image.height(),
-            c.radius,
-            c.threshold,
-            c.cleanup,
-            c.hysteresis,
-        )?;
+        let (bytes, t) = background::with_neutral(&c.background, image, |neutral| {
+            fused::silhouette_bytes(
+                input::rgb_bytes(neutral)?,
+                image.width(),
+                image.height(),
+                c.radius,
+                c.threshold,
+                c.cleanup,
+                c.hysteresis,
+            )
+        })?;
         let mask = Mask::from_binary(image.width(), image.height(), bytes);
         Ok((self.select(image, mask), t))
     }

@@ -2,6 +2,7 @@
 //! at the goal.
 
 use super::*;
+use crate::vision::background::with_neutral;
 
 /// The sampling grid of the crop at the goal: side and spacing.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -205,12 +206,11 @@ fn read_view<'m>(
     let centroid = moments.centroid().ok_or(ServoError::OutOfView)?;
     // The outline is read where the front end drew it: on a learned table
     // a colourful table would otherwise join the part (`vision::background`).
-    let neutral = image.map(|image| front_end.background.neutralise(image));
-    let (coverage, area, crop_centre, outline_cut) = match (outline, neutral.as_deref()) {
-        (Outline::Thresholded, _) => (None, moments.area(), centroid, false),
+    let read = |image: Option<&RgbImage>| match (outline, image) {
+        (Outline::Thresholded, _) => Ok((None, moments.area(), centroid, false)),
         (Outline::Subpixel, Some(image)) if !crop => {
             let (area, cut) = subpixel_outline(image, &mask, front_end.radius)?;
-            (None, area, centroid, cut)
+            Ok((None, area, centroid, cut))
         }
         (Outline::Subpixel, Some(image)) => {
             let (area, cut, coverage) = subpixel_outline_and_coverage(
@@ -220,9 +220,15 @@ fn read_view<'m>(
                 &front_end.threshold,
             )?;
             let centre = coverage.centroid().ok_or(ServoError::OutOfView)?;
-            (Some(coverage), area, centre, cut)
+            Ok((Some(coverage), area, centre, cut))
         }
-        (Outline::Subpixel, None) => return Err(ServoError::ImageNeeded),
+        (Outline::Subpixel, None) => Err(ServoError::ImageNeeded),
+    };
+    let (coverage, area, crop_centre, outline_cut) = match image {
+        Some(image) if outline == Outline::Subpixel => {
+            with_neutral(&front_end.background, image, |neutral| read(Some(neutral)))?
+        }
+        _ => read(None)?,
     };
     let at_border = outline_cut || mask.touches_border(front_end.border_margin());
     // An outline with less than one pixel inside it is no part.

@@ -44,7 +44,7 @@ pub(crate) fn with_neutral<R>(
         return f(image);
     };
     let mut buffer = SPARE.with(|s| s.take());
-    buffer.clear();
+    // Every byte is written below: only a new length needs filling.
     buffer.resize(image.as_raw().len(), 0);
     table.neutralise_into(image.as_raw(), &mut buffer);
     let moved = RgbImage::from_raw(image.width(), image.height(), buffer)
@@ -111,7 +111,29 @@ impl TableColours {
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::Hoisted;
+    use crate::vision::background::MAX_TABLE_COLOURS;
     use std::arch::x86_64::*;
+
+    /// `[e(0), e(1), e(2)]` written out: a closure in the kernel would be
+    /// compiled apart from it, without its instruction set.
+    macro_rules! each3 {
+        ($k:ident => $e:expr) => {
+            [
+                {
+                    let $k = 0;
+                    $e
+                },
+                {
+                    let $k = 1;
+                    $e
+                },
+                {
+                    let $k = 2;
+                    $e
+                },
+            ]
+        };
+    }
 
     /// The lane operations the kernel needs, each the reference's scalar
     /// operation on every lane.
@@ -153,14 +175,25 @@ mod x86 {
     unsafe fn splat<V: Lanes>(h: &Hoisted<f32>) -> Splat<V> {
         // SAFETY (for every block below): the caller's route has the
         // instructions `V` uses.
-        let s = |v: [f32; 3]| v.map(|x| unsafe { V::splat(x) });
-        Splat {
-            bounded: h.unbounded == [0.0; 3],
-            beta: s(h.beta),
-            inv: s(h.inv),
-            unbounded: s(h.unbounded),
-            slope: s(h.slope),
-            inv_slope: s(h.inv_slope),
+        unsafe {
+            Splat {
+                bounded: h.unbounded == [0.0; 3],
+                beta: each3!(k => V::splat(h.beta[k])),
+                inv: each3!(k => V::splat(h.inv[k])),
+                unbounded: each3!(k => V::splat(h.unbounded[k])),
+                slope: each3!(k => V::splat(h.slope[k])),
+                inv_slope: each3!(k => V::splat(h.inv_slope[k])),
+            }
+        }
+    }
+
+    /// The reference's running maximum of |u_i − a·s_i| from 0: the
+    /// greatest of the three (all ≥ +0, none NaN), in any order.
+    #[inline(always)]
+    unsafe fn range<V: Lanes>(u: &[V; 3], slope: &[V; 3], a: V) -> V {
+        unsafe {
+            let e = each3!(i => V::sub(u[i], V::mul(a, slope[i])));
+            V::max_abs(V::max_abs(e[0], e[1]), e[2])
         }
     }
 
@@ -176,7 +209,7 @@ mod x86 {
             // finite and the select keeps it: where every channel is
             // bounded, the two are left out.
             let top = if h.bounded {
-                let b = [0, 1, 2].map(|k| V::mul(c[k], h.inv[k]));
+                let b = each3!(k => V::mul(c[k], h.inv[k]));
                 V::min(b[2], V::min(b[1], b[0]))
             } else {
                 let mut top = inf;
@@ -186,18 +219,12 @@ mod x86 {
                 }
                 V::select_lt(top, inf, top, zero)
             };
-            // The reference's running maximum of |u_i − a·s_i| from 0 is
-            // the greatest of the three (all ≥ +0, none NaN), in any order.
-            let f = |a: V| {
-                let e = [0, 1, 2].map(|i| V::sub(u[i], V::mul(a, h.slope[i])));
-                V::max_abs(V::max_abs(e[0], e[1]), e[2])
-            };
-            let mut best = (f(top), top);
+            let mut best = (range(&u, &h.slope, top), top);
             for i in 0..3 {
                 let a = V::mul(u[i], h.inv_slope[i]);
                 let a = V::max(a, zero);
                 let a = V::min(a, top);
-                let v = f(a);
+                let v = range(&u, &h.slope, a);
                 best = (
                     V::select_lt(v, best.0, v, best.0),
                     V::select_lt(v, best.0, a, best.1),
@@ -211,11 +238,11 @@ mod x86 {
     /// bytes done (the rest goes pixel by pixel).
     #[inline(always)]
     unsafe fn run<V: Lanes>(hoisted: &[Hoisted<f32>], src: &[u8], dst: &mut [u8]) -> usize {
-        let count = hoisted.len().min(super::super::MAX_TABLE_COLOURS);
+        let count = hoisted.len().min(MAX_TABLE_COLOURS);
         let Some(first) = hoisted.first() else {
             return 0;
         };
-        let mut splats = [unsafe { splat::<V>(first) }; super::super::MAX_TABLE_COLOURS];
+        let mut splats = [unsafe { splat::<V>(first) }; MAX_TABLE_COLOURS];
         for (s, h) in splats.iter_mut().zip(hoisted).skip(1) {
             *s = unsafe { splat::<V>(h) };
         }
@@ -232,11 +259,10 @@ mod x86 {
                 for h in &splats[1..count] {
                     let (s, a) = score(&c, h);
                     ba = V::select_lt(s, bs, a, ba);
-                    bb = [0, 1, 2].map(|k| V::select_lt(s, bs, h.beta[k], bb[k]));
+                    bb = each3!(k => V::select_lt(s, bs, h.beta[k], bb[k]));
                     bs = V::select_lt(s, bs, s, bs);
                 }
-                let (a, beta) = (ba, bb);
-                let out = [0, 1, 2].map(|k| V::sub(c[k], V::mul(a, beta[k])));
+                let out = each3!(k => V::sub(c[k], V::mul(ba, bb[k])));
                 V::round_store(dst.as_mut_ptr().add(at), out);
             }
         }
@@ -286,14 +312,13 @@ mod x86 {
                 // Bytes 0–15 and 16–23: channel k of pixel i is byte 3i + k.
                 let lo = _mm_loadu_si128(p.cast());
                 let hi = _mm_loadl_epi64(p.add(16).cast());
-                let pick = |k: usize| {
+                each3!(k => {
                     let bytes = _mm_or_si128(
                         _mm_shuffle_epi8(lo, _mm_loadu_si128(FROM_LO[k].as_ptr().cast())),
                         _mm_shuffle_epi8(hi, _mm_loadu_si128(FROM_HI[k].as_ptr().cast())),
                     );
                     _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes))
-                };
-                [pick(0), pick(1), pick(2)]
+                })
             }
         }
         #[inline(always)]
@@ -302,13 +327,17 @@ mod x86 {
                 // Clamped first (rounding is monotone, the bounds
                 // integers), then truncated, plus one where the exact
                 // fraction is at least a half.
-                let [r, g, b] = x.map(|x| {
-                    let x =
-                        _mm256_min_ps(_mm256_max_ps(x, _mm256_setzero_ps()), _mm256_set1_ps(255.0));
+                let (zero, half, one, top) = (
+                    _mm256_setzero_ps(),
+                    _mm256_set1_ps(0.5),
+                    _mm256_set1_ps(1.0),
+                    _mm256_set1_ps(255.0),
+                );
+                let [r, g, b] = each3!(k => {
+                    let x = _mm256_min_ps(_mm256_max_ps(x[k], zero), top);
                     let t = _mm256_round_ps::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(x);
-                    let up = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_sub_ps(x, t), _mm256_set1_ps(0.5));
-                    let r = _mm256_add_ps(t, _mm256_and_ps(up, _mm256_set1_ps(1.0)));
-                    _mm256_cvttps_epi32(r)
+                    let up = _mm256_cmp_ps::<_CMP_GE_OQ>(_mm256_sub_ps(x, t), half);
+                    _mm256_cvttps_epi32(_mm256_add_ps(t, _mm256_and_ps(up, one)))
                 });
                 // Per 128-bit half (pixels 0–3, 4–7): r r r r g g g g b b b b b b b b.
                 let bytes =
@@ -370,15 +399,13 @@ mod x86 {
             unsafe {
                 // 48 bytes, the rest of the vector masked off (no access).
                 let v = _mm512_maskz_loadu_epi8(PIXEL_BYTES, p.cast());
-                // Channel k of pixel i (byte 3i + k) to byte 16k + i.
-                let idx: [u8; 64] = std::array::from_fn(|j| (3 * (j % 16) + (j / 16).min(2)) as u8);
-                let planes = _mm512_permutexvar_epi8(_mm512_loadu_si512(idx.as_ptr().cast()), v);
-                let lane = |q: __m128i| _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(q));
-                [
-                    lane(_mm512_castsi512_si128(planes)),
-                    lane(_mm512_extracti32x4_epi32::<1>(planes)),
-                    lane(_mm512_extracti32x4_epi32::<2>(planes)),
-                ]
+                let planes = _mm512_permutexvar_epi8(_mm512_loadu_si512(PLANES.as_ptr().cast()), v);
+                let lanes = [
+                    _mm512_castsi512_si128(planes),
+                    _mm512_extracti32x4_epi32::<1>(planes),
+                    _mm512_extracti32x4_epi32::<2>(planes),
+                ];
+                each3!(k => _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(lanes[k])))
             }
         }
         #[inline(always)]
@@ -387,10 +414,10 @@ mod x86 {
                 // x + ½ rounded towards zero, then down to an integer, is
                 // ⌊x + ½⌋ exactly: x rounded half away from zero for every
                 // x ≥ 0, and ≤ 0 for every x < 0 (which the clamp makes 0).
-                let [r, g, b] = x.map(|x| {
+                let half = _mm512_set1_ps(0.5);
+                let [r, g, b] = each3!(k => {
                     let y = _mm512_add_round_ps::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(
-                        x,
-                        _mm512_set1_ps(0.5),
+                        x[k], half,
                     );
                     _mm512_cvt_roundps_epi32::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(y)
                 });
@@ -405,19 +432,6 @@ mod x86 {
             }
         }
     }
-
-    /// Output byte 3i + k (channel k of pixel i = 4j + m) from byte
-    /// 16j + 4k + m of the packed lanes; the last 16 are not stored.
-    const INTERLEAVE: [u8; 64] = {
-        let mut out = [0u8; 64];
-        let mut at = 0;
-        while at < 48 {
-            let (i, k) = (at / 3, at % 3);
-            out[at] = (16 * (i / 4) + 4 * k + i % 4) as u8;
-            at += 1;
-        }
-        out
-    };
 
     /// For channel k, where each of 8 pixels' bytes (3i + k) lies in the
     /// first 16 bytes (`FROM_LO`) or the next 8 (`FROM_HI`); −1 elsewhere.
@@ -441,6 +455,31 @@ mod x86 {
         out
     }
 
+    /// Channel k of pixel i (byte 3i + k) to byte 16k + i; the last 16
+    /// bytes are not read.
+    const PLANES: [u8; 64] = {
+        let mut out = [0u8; 64];
+        let mut at = 0;
+        while at < 48 {
+            out[at] = (3 * (at % 16) + at / 16) as u8;
+            at += 1;
+        }
+        out
+    };
+
+    /// Output byte 3i + k (channel k of pixel i = 4j + m) from byte
+    /// 16j + 4k + m of the packed lanes; the last 16 are not stored.
+    const INTERLEAVE: [u8; 64] = {
+        let mut out = [0u8; 64];
+        let mut at = 0;
+        while at < 48 {
+            let (i, k) = (at / 3, at % 3);
+            out[at] = (16 * (i / 4) + 4 * k + i % 4) as u8;
+            at += 1;
+        }
+        out
+    };
+
     /// The 48 bytes of 16 pixels.
     const PIXEL_BYTES: __mmask64 = (1 << 48) - 1;
 
@@ -454,7 +493,7 @@ mod x86 {
     /// [`run`] on AVX-512.
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vbmi")]
     pub(super) fn run_avx512(hoisted: &[Hoisted<f32>], src: &[u8], dst: &mut [u8]) -> usize {
-        // SAFETY: this function has AVX-512F, BW and VBMI.
+        // SAFETY: this function has AVX-512F, BW, DQ and VBMI.
         unsafe { run::<__m512>(hoisted, src, dst) }
     }
 }

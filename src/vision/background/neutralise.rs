@@ -213,15 +213,15 @@ mod x86 {
                 V::min(b[2], V::min(b[1], b[0]))
             } else {
                 let mut top = inf;
-                for k in 0..3 {
-                    let bound = V::add(V::mul(c[k], h.inv[k]), h.unbounded[k]);
+                for ((&c, &inv), &unbounded) in c.iter().zip(&h.inv).zip(&h.unbounded) {
+                    let bound = V::add(V::mul(c, inv), unbounded);
                     top = V::min(bound, top);
                 }
                 V::select_lt(top, inf, top, zero)
             };
             let mut best = (range(&u, &h.slope, top), top);
-            for i in 0..3 {
-                let a = V::mul(u[i], h.inv_slope[i]);
+            for (&u_i, &inv_slope) in u.iter().zip(&h.inv_slope) {
+                let a = V::mul(u_i, inv_slope);
                 let a = V::max(a, zero);
                 let a = V::min(a, top);
                 let v = range(&u, &h.slope, a);

@@ -1,12 +1,12 @@
 //! Every part in the loop (paper §4.2, §5, §7.2): for each catalogue part
-//! and two user-defined parts, teach the supervised x/y/θ/height servo at
+//! and three user-defined parts, teach the supervised x/y/θ/height servo at
 //! the approach pose, fine-position from seeded coarse starts (±5 mm in x
 //! and y, ±12° in θ, ±15 mm in height) with the hand camera alone, descend
 //! and grasp. `Truth` only places the goal once and scores.
 //!
 //! `cargo run --release --example catalogue [-- TRIALS [PART ...]] [--appearance] [--tables[=NAME,...]] [--thresholded] [--threads N] [--record PATH]`
-//! (default 20 trials, every part; a part is a catalogue index or `l` / `cross`
-//! for the user parts; `--thresholded` teaches with `Outline::Thresholded`
+//! (default 20 trials, every part; a part is a catalogue index or `l` / `cross` /
+//! `disc` for the user parts; `--thresholded` teaches with `Outline::Thresholded`
 //! instead of the default outline). The
 //! trials of a part run on `N` threads (`sim::run_batch`, default: the
 //! cores), each on a fresh testbed, so the table is the same for any `N`.
@@ -33,6 +33,8 @@
 mod appearances;
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
+#[path = "support/notched_disc.rs"]
+mod notched_disc;
 #[path = "support/record_arg.rs"]
 mod record_arg;
 #[path = "support/table_looks.rs"]
@@ -54,6 +56,7 @@ use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting, mesh, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
+use notched_disc::notched_disc;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -267,6 +270,7 @@ fn main() -> Result<()> {
     let mut parts: Vec<PartSpec> = catalogue();
     parts.push(l_bracket()?);
     parts.push(cross()?);
+    parts.push(notched_disc()?);
     let chosen: Vec<String> = args.collect();
     let picked: Vec<PartSpec> = if chosen.is_empty() {
         parts
@@ -276,6 +280,7 @@ fn main() -> Result<()> {
             .map(|c| match c.as_str() {
                 "l" => Ok(parts[20].clone()),
                 "cross" => Ok(parts[21].clone()),
+                "disc" => Ok(parts[22].clone()),
                 i => Ok(parts[i.parse::<usize>()?].clone()),
             })
             .collect::<Result<_>>()?

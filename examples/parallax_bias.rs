@@ -15,16 +15,23 @@
 //! - *low cut*: the same centres of each view's own silhouette cut at the
 //!   fixed `vision::subpixel_area::LOW_THRESHOLD`, a candidate reader
 //!   (`docs/results/honesty.md`), scaled from this example's nominal
-//!   views at ±1 mm.
+//!   views at ±1 mm;
+//!
+//! and, in degrees of tool turn, the check's second reading of the turn
+//! (`ParallaxCheck::yaw_offset`: the part's edge directions), with the
+//! nominal view turned by 0.6° beside, where the part's edges read one.
 //!
 //! `cargo run --release --example parallax_bias [-- PART ...]` (catalogue
-//! indices, default every part; scene seed 100 + position in the list, as
+//! indices or `disc` for the catalogue example's notched disc, default
+//! every catalogue part; scene seed 100 + position in the list, as
 //! the catalogue example's). Prints one Markdown row per part and
 //! appearance, then how many part-appearances each reader reads beyond
 //! 0.2, 0.3 and 0.5 mm.
 
 #[path = "support/appearances.rs"]
 mod appearances;
+#[path = "support/notched_disc.rs"]
+mod notched_disc;
 // Only the goal is placed here, no coarse start.
 #[allow(dead_code)]
 #[path = "support/coarse_start.rs"]
@@ -54,6 +61,8 @@ struct Views {
 /// shift between the views (pixels).
 struct Reading {
     check: Option<f64>,
+    /// The check's second reading of the turn, radians.
+    yaw: Option<f64>,
     low_cut: Option<Vector2<f64>>,
 }
 
@@ -70,10 +79,10 @@ fn read(cell: &mut Cell, servo: &SupervisedServo, guard: &ParallaxCheck) -> Resu
     let minus = seen.pop().context("two probes")?;
     let plus = seen.pop().context("two probes")?;
     let views = Views { plus, minus };
-    let check = guard.height_offset(
-        (&views.plus.0, &views.plus.1),
-        (&views.minus.0, &views.minus.1),
-    )?;
+    let plus = (&views.plus.0, &views.plus.1);
+    let minus = (&views.minus.0, &views.minus.1);
+    let check = guard.height_offset(plus, minus)?;
+    let yaw = guard.yaw_offset(plus, minus)?;
     // The servo's front end with its threshold replaced.
     let cut = PreprocessorConfig {
         threshold: Threshold::Fixed(LOW_THRESHOLD),
@@ -92,24 +101,34 @@ fn read(cell: &mut Cell, servo: &SupervisedServo, guard: &ParallaxCheck) -> Resu
         (Some(a), Some(b)) => Some(a - b),
         _ => None,
     };
-    Ok(Reading { check, low_cut })
+    Ok(Reading {
+        check,
+        yaw,
+        low_cut,
+    })
 }
 
 fn main() -> Result<()> {
-    let parts = catalogue();
+    let mut parts = catalogue();
+    parts.push(notched_disc::notched_disc()?);
+    let disc = parts.len() - 1;
     let chosen: Vec<usize> = std::env::args()
         .skip(1)
-        .map(|s| s.parse::<usize>())
+        .map(|s| if s == "disc" { Ok(disc) } else { s.parse::<usize>() })
         .collect::<Result<_, _>>()?;
     let chosen = if chosen.is_empty() {
-        (0..parts.len()).collect()
+        (0..disc).collect()
     } else {
         chosen
     };
-    println!("| part | appearance | check, mm | low cut, mm |\n|---|---|---|---|");
-    // Part-appearances read beyond 0.2, 0.3 and 0.5 mm, per reader.
+    println!(
+        "| part | appearance | check, mm | low cut, mm | edges' turn, ° |\n|---|---|---|---|---|"
+    );
+    // Part-appearances read beyond 0.2, 0.3 and 0.5 mm, per reader; the
+    // edges' turn beyond 0.2°, 0.3° and 0.5°.
     let limits = [0.2e-3, 0.3e-3, 0.5e-3];
     let (mut beyond, mut cells) = ([[0usize; 3]; 2], 0usize);
+    let (mut turned, mut reads_turn) = ([0usize; 3], 0usize);
     for (k, &i) in chosen.iter().enumerate() {
         let Some(part) = parts.get(i) else {
             bail!("no catalogue part {i}");
@@ -136,10 +155,21 @@ fn main() -> Result<()> {
                 _ => None,
             })
             .context("the default servo holds a parallax check")?;
-        let at = |cell: &mut Cell, dz: f64| -> Result<Reading> {
-            Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, dz, 0.0))?;
+        match guard.yaw_reading() {
+            Some(y) => eprintln!(
+                "{}: edges read the turn, fold {}, slope {:.3}, spread {:.3}°",
+                part.name,
+                eyeinhand::vision::FOLDS[y.fold],
+                y.per_yaw,
+                y.spread.to_degrees()
+            ),
+            None => eprintln!("{}: edges read no turn", part.name),
+        }
+        let at_turned = |cell: &mut Cell, dz: f64, turn: f64| -> Result<Reading> {
+            Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, dz, turn))?;
             read(cell, &servo, &guard)
         };
+        let at = |cell: &mut Cell, dz: f64| at_turned(cell, dz, 0.0);
         // The low cut's direction and scale, from the nominal views.
         let goal = at(&mut cell, 0.0)?.low_cut.context("goal")?;
         let lower = at(&mut cell, 1e-3)?;
@@ -150,15 +180,20 @@ fn main() -> Result<()> {
             (shift(&lower).context("lower")? - shift(&higher).context("higher")?) / 2e-3;
         let height = |r: &Reading| shift(r).map(|s| (s - goal.norm()) / per_metre);
         let mm = |v: Option<f64>| v.map_or("no part".to_string(), |v| format!("{:+.2}", v * 1e3));
+        let deg =
+            |v: Option<f64>| v.map_or("none".to_string(), |v| format!("{:+.2}", v.to_degrees()));
+        let turned_by = at_turned(&mut cell, 0.0, 0.6f64.to_radians())?;
         for (name, r) in [
             ("nominal, 1 mm low", &lower),
             ("nominal, 1 mm high", &higher),
+            ("nominal, turned 0.6°", &turned_by),
         ] {
             println!(
-                "| {} | {name} | {} | {} |",
+                "| {} | {name} | {} | {} | {} |",
                 part.name,
                 mm(r.check),
-                mm(height(r))
+                mm(height(r)),
+                deg(r.yaw)
             );
         }
         let mut renderer = Some(cell.into_parts().1);
@@ -174,13 +209,20 @@ fn main() -> Result<()> {
             let mut seen = Cell::new(Testbed::new(scene(lighting)?)?, renderer);
             let r = at(&mut seen, 0.0)?;
             println!(
-                "| {} | {name} | {} | {} |",
+                "| {} | {name} | {} | {} | {} |",
                 part.name,
                 mm(r.check),
-                mm(height(&r))
+                mm(height(&r)),
+                deg(r.yaw)
             );
             if c.is_some() {
                 cells += 1;
+                if let Some(t) = r.yaw {
+                    reads_turn += 1;
+                    for (n, l) in turned.iter_mut().zip([0.2f64, 0.3, 0.5]) {
+                        *n += usize::from(t.abs() > l.to_radians());
+                    }
+                }
                 for (b, v) in beyond.iter_mut().zip([r.check, height(&r)]) {
                     for (n, l) in b.iter_mut().zip(limits) {
                         // A reading without a part counts as beyond.
@@ -196,5 +238,9 @@ fn main() -> Result<()> {
             b[0], b[1], b[2]
         );
     }
+    println!(
+        "\nedges' turn: of {reads_turn} part-appearances read, beyond 0.2° {}, 0.3° {}, 0.5° {}",
+        turned[0], turned[1], turned[2]
+    );
     Ok(())
 }

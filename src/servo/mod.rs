@@ -26,7 +26,7 @@ pub use envelope::{Envelope, EnvelopeConfig, TaughtRange};
 pub use error::ServoError;
 pub use ibvs::{Calibration, CameraIntrinsics, IbvsConfig, IbvsServo};
 pub use mount::{MountCheck, MountCheckConfig, MountReading, MountTeaching};
-pub use parallax::{ParallaxCheck, ParallaxConfig, ParallaxTeacher};
+pub use parallax::{ParallaxCheck, ParallaxConfig, ParallaxTeacher, YawReading};
 pub use reinforce::{ReinforceConfig, ReinforceServo, WarmStartConfig, WarmStartReport};
 pub use reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 pub use rl::{reinforce, reinforce_cascade};

@@ -31,6 +31,23 @@
 //! shows no part or a part cut by the border. A run that converges pays
 //! two images and three motions.
 //!
+//! The same two views check the turn. The servo reads its turn from the
+//! silhouette's pattern (the moment axis or the eigenspace code, §5),
+//! which a blur or a stain changes unevenly: a defocused cube settles
+//! 0.6° off, converged by its own judgement. The directions of the
+//! part's straight edges do not move with either
+//! ([`EdgeMoments`](crate::vision::EdgeMoments): the phase of the n-fold
+//! moment of the outer outline's gradient). So at teaching the check
+//! also keeps the probe views' edge moments at the goal and fits their
+//! turn over the servo's teaching views against the views' tool turns θ
+//! (the same linear fit, in the θ coefficient: no camera model), for the
+//! fold n ∈ {2, 4, 6} that reads θ most precisely ([`YawReading`]); a part
+//! whose edges read no fold well enough (a disc) holds none. At a
+//! convergence the mean of the two views' turns from the goal's, over the
+//! slope, reads the tool's turn offset, and beyond
+//! [`ParallaxConfig::max_yaw_error`] the convergence is refused as
+//! [`Outcome::Untrusted`] too.
+//!
 //! # Example
 //!
 //! Taught on the simulator-free planar cell from views at eight heights
@@ -55,8 +72,9 @@
 //!     // (the tool's z points down: a higher view is a negative z).
 //!     let dz = 0.002 * f64::from(k) - 0.007;
 //!     cell.place_tool(ToolPose { height: goal.height - dz, ..goal })?;
-//!     let (_, state) = encoder.observe(&cell.grab()?)?;
-//!     teacher.add_design_view(&state.expect("in view"), [0.0, 0.0, dz, 0.0]);
+//!     let image = cell.grab()?;
+//!     let (silhouette, state) = encoder.observe(&image)?;
+//!     teacher.add_design_view(&image, &silhouette, &state.expect("in view"), [0.0, 0.0, dz, 0.0])?;
 //! }
 //! cell.place_tool(goal)?;
 //! for probe in teacher.probes() {
@@ -101,7 +119,9 @@
 
 use super::engine::{Guard, GuardInput};
 use super::{Outcome, ServoError, State, StateEncoder, ToolMotion};
-use crate::vision::{Background, Mask, Threshold, WhiteBalance, subpixel_coverage};
+use crate::vision::{
+    Background, EdgeMoments, FOLDS, Mask, Threshold, WhiteBalance, subpixel_coverage,
+};
 use image::RgbImage;
 use nalgebra::{DMatrix, DVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -113,6 +133,11 @@ pub const PARALLAX_VIEWS: usize = 2;
 /// Teaching views with their perturbations that a [`ParallaxTeacher`]
 /// needs at least, for its fit of the scale in the four perturbations.
 pub const MIN_DESIGN_VIEWS: usize = 6;
+
+/// The strength ([`EdgeMoments::strength`]) a fold's goal moment needs at
+/// both probe views for its edges to read the turn: 0.2, well above a
+/// disc's (a notch or a hole's rim gives a few hundredths).
+pub const MIN_EDGE_STRENGTH: f64 = 0.2;
 
 /// How a [`ParallaxCheck`] probes and how strict it is.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -129,6 +154,11 @@ pub struct ParallaxConfig {
     /// Finite and > 0. Default 0.3 mm: inside the 0.5 mm a grasp allows,
     /// by more than the reading's noise.
     pub max_height_error: f64,
+    /// The turn, radians, beyond which a convergence is refused, where the
+    /// part's edges read one ([`YawReading`]). Finite, in (0, π]. Default
+    /// 0.3°: inside the 0.5° a grasp allows, by more than the reading's
+    /// noise.
+    pub max_yaw_error: f64,
 }
 
 impl Default for ParallaxConfig {
@@ -136,6 +166,7 @@ impl Default for ParallaxConfig {
         Self {
             probe: 0.004,
             max_height_error: 0.3e-3,
+            max_yaw_error: 0.3f64.to_radians(),
         }
     }
 }
@@ -155,6 +186,12 @@ impl ParallaxConfig {
                 self.max_height_error,
                 f64::MAX,
                 "finite and > 0",
+            ),
+            (
+                "parallax max_yaw_error",
+                self.max_yaw_error,
+                std::f64::consts::PI,
+                "finite, > 0 and <= pi",
             ),
         ];
         for (name, value, max, expected) in checks {
@@ -200,6 +237,54 @@ struct ParallaxData {
     shift: f64,
     /// The shift's change per metre of height offset (tool z), pixels.
     per_height: f64,
+    /// The edges' turn at the probes, where the part's edges read one.
+    /// Checks saved without it judge the height only.
+    #[serde(default)]
+    yaw: Option<YawReading>,
+}
+
+/// The second reading of the part's turn a [`ParallaxCheck`] holds: the
+/// probe views' edge moments ([`EdgeMoments`]) at the goal, for the fold
+/// that read the teaching views' turns most precisely.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct YawReading {
+    /// The index in [`FOLDS`] of the fold read.
+    pub fold: usize,
+    /// The goal's moment of that fold at the +probe view, (re, im).
+    pub plus: [f64; 2],
+    /// The same at the −probe view.
+    pub minus: [f64; 2],
+    /// The reading's turn per radian of the tool's turn (θ), fitted over
+    /// the teaching views; about ±1.
+    pub per_yaw: f64,
+    /// The fit's residual, radians of tool turn (root mean square).
+    pub spread: f64,
+}
+
+impl YawReading {
+    /// Whether its values are in range: a fold of [`FOLDS`], moments
+    /// finite and not 0, a slope between 0.2 and 5 in size, a finite
+    /// spread.
+    fn valid(&self) -> bool {
+        let moment = |m: &[f64; 2]| m.iter().all(|v| v.is_finite()) && m[0].hypot(m[1]) > 0.0;
+        self.fold < FOLDS.len()
+            && moment(&self.plus)
+            && moment(&self.minus)
+            && self.per_yaw.is_finite()
+            && (0.2..=5.0).contains(&self.per_yaw.abs())
+            && self.spread.is_finite()
+            && self.spread >= 0.0
+    }
+
+    /// The moments of this fold, as [`EdgeMoments`] with only it set.
+    fn reference(&self, m: [f64; 2]) -> EdgeMoments {
+        let mut moments = [[0.0; 2]; 3];
+        moments[self.fold] = m;
+        EdgeMoments {
+            weight: 1.0,
+            moments,
+        }
+    }
 }
 
 impl TryFrom<ParallaxData> for ParallaxCheck {
@@ -221,7 +306,8 @@ impl TryFrom<ParallaxData> for ParallaxCheck {
             && data.shift >= 1.0
             && data.per_height.is_finite()
             && data.per_height.abs() >= 1.0
-            && data.per_height.abs() <= 1e9;
+            && data.per_height.abs() <= 1e9
+            && data.yaw.is_none_or(|y| y.valid());
         if !valid {
             return Err(ServoError::Corrupt(
                 "parallax check: a taught value is not finite or out of range".into(),
@@ -255,18 +341,20 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    /// The sub-pixel centre of `silhouette` in `image`; `None` without a
-    /// part.
-    fn centre(
+    /// The sub-pixel centre of `silhouette` in `image` and its coverage's
+    /// edge moments; `None` without a part.
+    fn read(
         &self,
         image: &RgbImage,
         silhouette: &Mask,
-    ) -> Result<Option<Vector2<f64>>, ServoError> {
+    ) -> Result<Option<(Vector2<f64>, EdgeMoments)>, ServoError> {
         let balanced = self.balance.and_then(|b| b.apply(image));
         let image = balanced.as_ref().unwrap_or(image);
         let neutral = self.background.neutralise(image);
         let coverage = subpixel_coverage(&neutral, silhouette, self.radius, self.threshold)?;
-        Ok(coverage.centroid().map(|c| c.coords))
+        Ok(coverage
+            .centroid()
+            .map(|c| (c.coords, EdgeMoments::of(&coverage))))
     }
 }
 
@@ -274,6 +362,12 @@ impl ParallaxCheck {
     /// How it probes and how strict it is.
     pub fn config(&self) -> &ParallaxConfig {
         &self.data.config
+    }
+
+    /// The second reading of the turn it holds; `None` where the part's
+    /// edges read none (a disc, a part without one dominant fold).
+    pub fn yaw_reading(&self) -> Option<&YawReading> {
+        self.data.yaw.as_ref()
     }
 
     /// The height offset, metres (tool z, the sign of the teaching views' perturbations),
@@ -284,6 +378,27 @@ impl ParallaxCheck {
         plus: (&RgbImage, &Mask),
         minus: (&RgbImage, &Mask),
     ) -> Result<Option<f64>, ServoError> {
+        Ok(self.offsets(plus, minus)?.map(|o| o.0))
+    }
+
+    /// The turn, radians of tool θ (the sign of the teaching views'
+    /// perturbations), that the part's edges in the views at the two
+    /// probes from a pose read against the goal's: `None` where a view
+    /// shows no part or the check holds no [`YawReading`].
+    pub fn yaw_offset(
+        &self,
+        plus: (&RgbImage, &Mask),
+        minus: (&RgbImage, &Mask),
+    ) -> Result<Option<f64>, ServoError> {
+        Ok(self.offsets(plus, minus)?.and_then(|o| o.1))
+    }
+
+    /// The height offset and the turn the probe views read.
+    fn offsets(
+        &self,
+        plus: (&RgbImage, &Mask),
+        minus: (&RgbImage, &Mask),
+    ) -> Result<Option<(f64, Option<f64>)>, ServoError> {
         let d = &self.data;
         let reader = Reader {
             radius: d.radius,
@@ -291,14 +406,19 @@ impl ParallaxCheck {
             balance: d.balance.as_ref(),
             background: d.background,
         };
-        let (Some(a), Some(b)) = (
-            reader.centre(plus.0, plus.1)?,
-            reader.centre(minus.0, minus.1)?,
-        ) else {
+        let (Some((a, ma)), Some((b, mb))) =
+            (reader.read(plus.0, plus.1)?, reader.read(minus.0, minus.1)?)
+        else {
             return Ok(None);
         };
         let m = (a - b).dot(&Vector2::from(d.direction));
-        Ok(Some((m - d.shift) / d.per_height))
+        let height = (m - d.shift) / d.per_height;
+        let yaw = d.yaw.and_then(|y| {
+            let p = ma.turn_from(&y.reference(y.plus), y.fold)?;
+            let q = mb.turn_from(&y.reference(y.minus), y.fold)?;
+            Some(0.5 * (p + q) / y.per_yaw)
+        });
+        Ok(Some((height, yaw)))
     }
 }
 
@@ -315,11 +435,18 @@ impl Guard for ParallaxCheck {
         if cut(plus) || cut(minus) {
             return Some(Outcome::Untrusted);
         }
-        match self.height_offset(
+        let c = &self.data.config;
+        match self.offsets(
             (plus.image, plus.silhouette),
             (minus.image, minus.silhouette),
         ) {
-            Ok(Some(dh)) if dh.abs() <= self.data.config.max_height_error => None,
+            Ok(Some((dh, turn)))
+                if dh.abs() <= c.max_height_error
+                    && (self.data.yaw.is_none()
+                        || turn.is_some_and(|t| t.abs() <= c.max_yaw_error)) =>
+            {
+                None
+            }
             _ => Some(Outcome::Untrusted),
         }
     }
@@ -333,10 +460,11 @@ impl Guard for ParallaxCheck {
 pub struct ParallaxTeacher<'e> {
     encoder: &'e StateEncoder,
     config: ParallaxConfig,
-    /// The probe views' centres.
-    centres: Vec<Vector2<f64>>,
-    /// The teaching views' perturbations (x, y, z, θ) and scale changes.
-    design: Vec<([f64; 4], f64)>,
+    /// The probe views' centres and edge moments.
+    centres: Vec<(Vector2<f64>, EdgeMoments)>,
+    /// The teaching views' perturbations (x, y, z, θ), scale changes and
+    /// edge moments.
+    design: Vec<([f64; 4], f64, EdgeMoments)>,
 }
 
 impl<'e> ParallaxTeacher<'e> {
@@ -357,14 +485,35 @@ impl<'e> ParallaxTeacher<'e> {
         pair(self.config.probe).to_vec()
     }
 
-    /// Adds one teaching view's state, coded by the encoder, with the
-    /// perturbation (x, y, z in metres, θ in radians, in the tool frame)
-    /// it was taken at. A state or perturbation that is not finite is
-    /// skipped.
-    pub fn add_design_view(&mut self, state: &State, perturbation: [f64; 4]) {
+    /// Adds one teaching view: its image, the silhouette and state the
+    /// encoder read from it, and the perturbation (x, y, z in metres, θ in
+    /// radians, in the tool frame) it was taken at. A state or
+    /// perturbation that is not finite, or a view without a part, is
+    /// skipped. Errors: the front end's.
+    pub fn add_design_view(
+        &mut self,
+        image: &RgbImage,
+        silhouette: &Mask,
+        state: &State,
+        perturbation: [f64; 4],
+    ) -> Result<(), ServoError> {
         let scale = (state.area / self.encoder.goal().area).sqrt() - 1.0;
         if scale.is_finite() && perturbation.iter().all(|v| v.is_finite()) {
-            self.design.push((perturbation, scale));
+            if let Some((_, moments)) = self.reader().read(image, silhouette)? {
+                self.design.push((perturbation, scale, moments));
+            }
+        }
+        Ok(())
+    }
+
+    /// How the encoder's views are read.
+    fn reader(&self) -> Reader<'e> {
+        let front = self.encoder.front_end().config();
+        Reader {
+            radius: front.radius,
+            threshold: &front.threshold,
+            balance: self.encoder.balance(),
+            background: front.background,
         }
     }
 
@@ -382,34 +531,67 @@ impl<'e> ParallaxTeacher<'e> {
         if state.is_none_or(|s| s.touches_border) {
             return Err(ServoError::OutOfView);
         }
-        let front = self.encoder.front_end().config();
-        let reader = Reader {
-            radius: front.radius,
-            threshold: &front.threshold,
-            balance: self.encoder.balance(),
-            background: front.background,
-        };
-        let centre = reader
-            .centre(image, &silhouette)?
+        let read = self
+            .reader()
+            .read(image, &silhouette)?
             .ok_or(ServoError::OutOfView)?;
-        self.centres.push(centre);
+        self.centres.push(read);
         Ok(())
     }
 
-    /// The scale change per metre of tool z over the teaching views: the z
-    /// coefficient of a least-squares fit of the scale in 1, x, y, z, θ.
-    fn scale_per_height(&self) -> Option<f64> {
+    /// The least-squares fit of `value` over the teaching views in 1, x,
+    /// y, z, θ: the coefficients and the residual's root mean square.
+    fn fit(&self, value: &[f64]) -> Option<(DVector<f64>, f64)> {
         let n = self.design.len();
-        if n < MIN_DESIGN_VIEWS {
+        if n < MIN_DESIGN_VIEWS || value.len() != n {
             return None;
         }
         let a = DMatrix::from_fn(n, 5, |r, c| match c {
             0 => 1.0,
             c => self.design[r].0[c - 1],
         });
-        let b = DVector::from_fn(n, |r, _| self.design[r].1);
-        let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
-        Some(x[3])
+        let b = DVector::from_column_slice(value);
+        let x = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
+        let rms = ((&a * &x - b).norm_squared() / n as f64).sqrt();
+        Some((x, rms))
+    }
+
+    /// The scale change per metre of tool z over the teaching views: the z
+    /// coefficient of the fit of the scale.
+    fn scale_per_height(&self) -> Option<f64> {
+        let scales: Vec<f64> = self.design.iter().map(|d| d.1).collect();
+        Some(self.fit(&scales)?.0[3])
+    }
+
+    /// The edges' reading of the turn: for each fold whose goal moment is
+    /// strong at both probe views, the teaching views' turns from the
+    /// +probe's fitted in 1, x, y, z, θ; the fold whose fit reads the
+    /// tool's turn most precisely (the residual over the slope), where that
+    /// is under a third of the bound.
+    fn yaw_reading(&self) -> Option<YawReading> {
+        let [(_, plus), (_, minus)] = self.centres.as_slice() else {
+            return None;
+        };
+        (0..FOLDS.len())
+            .filter(|&f| plus.strength(f).min(minus.strength(f)) >= MIN_EDGE_STRENGTH)
+            .filter_map(|fold| {
+                let turns = self
+                    .design
+                    .iter()
+                    .map(|d| d.2.turn_from(plus, fold))
+                    .collect::<Option<Vec<f64>>>()?;
+                let (x, rms) = self.fit(&turns)?;
+                let reading = YawReading {
+                    fold,
+                    plus: plus.moments[fold],
+                    minus: minus.moments[fold],
+                    per_yaw: x[4],
+                    spread: rms / x[4].abs(),
+                };
+                reading.valid().then_some(reading)
+            })
+            .filter(|r| r.spread <= self.config.max_yaw_error)
+            .min_by(|a, b| a.spread.total_cmp(&b.spread))
     }
 
     /// The guard. Errors: fewer probe views than [`probes`](Self::probes),
@@ -429,7 +611,8 @@ impl<'e> ParallaxTeacher<'e> {
                 "parallax teaching: fewer than {MIN_DESIGN_VIEWS} teaching views"
             ))
         })?;
-        let goal = c[0] - c[1];
+        let yaw = self.yaw_reading();
+        let goal = c[0].0 - c[1].0;
         let norm = goal.norm();
         let direction = if norm > 0.0 { goal / norm } else { goal };
         let front = self.encoder.front_end().config();
@@ -442,6 +625,7 @@ impl<'e> ParallaxTeacher<'e> {
             direction: [direction.x, direction.y],
             shift: norm,
             per_height: norm * k,
+            yaw,
         })
     }
 }
@@ -468,14 +652,20 @@ mod tests {
             // The tool's z points down: a higher view is a negative z.
             let dz = 0.002 * f64::from(k) - 0.007;
             let dx = 0.001 * f64::from(k % 3);
+            // Turns of up to ±6°, as the teaching sweep's.
+            let turn = (f64::from((k * 5) % 8) - 3.5) * 1.7f64.to_radians();
             cell.place_tool(ToolPose {
                 height: goal.height - dz,
                 x: goal.x + dx,
+                angle: goal.angle + turn,
                 ..goal
             })
             .unwrap();
-            let (_, state) = encoder.observe(&cell.grab().unwrap()).unwrap();
-            teacher.add_design_view(&state.unwrap(), [dx, 0.0, dz, 0.0]);
+            let image = cell.grab().unwrap();
+            let (silhouette, state) = encoder.observe(&image).unwrap();
+            teacher
+                .add_design_view(&image, &silhouette, &state.unwrap(), [dx, 0.0, dz, turn])
+                .unwrap();
         }
         cell.place_tool(goal).unwrap();
         for probe in teacher.probes() {
@@ -530,6 +720,55 @@ mod tests {
             assert!(
                 (read + dh).abs() <= 0.25 * dh.abs() + 0.05e-3,
                 "{dh}: read {read}"
+            );
+        }
+    }
+
+    /// The turn the guard's edges read at `pose`.
+    fn turn(
+        cell: &mut PlanarCell,
+        encoder: &StateEncoder,
+        g: &ParallaxCheck,
+        pose: ToolPose,
+    ) -> f64 {
+        let views: Vec<_> = g
+            .probes()
+            .iter()
+            .map(|p| {
+                cell.place_tool(pose).unwrap();
+                cell.move_tool(p).unwrap();
+                let image = cell.grab().unwrap();
+                let (silhouette, _) = encoder.observe(&image).unwrap();
+                (image, silhouette)
+            })
+            .collect();
+        g.yaw_offset((&views[0].0, &views[0].1), (&views[1].0, &views[1].1))
+            .unwrap()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_edges_read_the_turn_at_the_probes() {
+        let (mut cell, encoder, guard) = taught();
+        let goal = cell.goal_pose();
+        let reading = guard
+            .yaw_reading()
+            .expect("the planar cell's part has straight edges");
+        assert!(reading.spread < 0.1f64.to_radians(), "{reading:?}");
+        assert!(turn(&mut cell, &encoder, &guard, goal).abs() < 1e-9);
+        // A turn of 0.6° (beyond the grasp's 0.5°) reads within a tenth of
+        // a degree, with a height and sideways offset inside tolerance.
+        for (angle, dh, dx) in [(0.6f64, 0.0, 0.0), (-0.6, 0.0002, 0.0003), (0.2, 0.0, 0.0)] {
+            let pose = ToolPose {
+                x: goal.x + dx,
+                height: goal.height + dh,
+                angle: goal.angle + angle.to_radians(),
+                ..goal
+            };
+            let read = turn(&mut cell, &encoder, &guard, pose).to_degrees();
+            assert!(
+                (read.abs() - angle.abs()).abs() < 0.1,
+                "{angle}°: read {read}°"
             );
         }
     }
@@ -625,8 +864,16 @@ mod tests {
         assert!(matches!(undesigned.finish(), Err(ServoError::Corrupt(_))));
         // Two views of one pose: no shift, no height reading.
         let mut still = teacher();
+        let silhouette = encoder.observe(&image).unwrap().0;
         for k in 0..MIN_DESIGN_VIEWS {
-            still.add_design_view(&state, [0.0, 0.0, 0.001 * k as f64, 0.0]);
+            still
+                .add_design_view(
+                    &image,
+                    &silhouette,
+                    &state,
+                    [0.0, 0.0, 0.001 * k as f64, 0.0],
+                )
+                .unwrap();
         }
         still.add(&image).unwrap();
         still.add(&image).unwrap();

@@ -58,6 +58,7 @@ pub mod balance;
 mod bounds;
 pub mod colourfulness;
 mod components;
+pub mod edge_orientation;
 mod error;
 pub mod filter;
 mod fused;
@@ -78,6 +79,7 @@ pub use background::{
 };
 pub use balance::{LEVEL_STRIDE, TINT_TOLERANCE, WhiteBalance, channel_levels};
 pub use colourfulness::{max_diff, max_diff_image};
+pub use edge_orientation::{EdgeMoments, FOLDS};
 pub use error::VisionError;
 pub use filter::{MAX_MEAN_RADIUS, mean_filter};
 pub use mask::{MAX_MASK_PIXELS, Mask};

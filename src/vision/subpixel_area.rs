@@ -408,6 +408,12 @@ impl Coverage {
         ]
     }
 
+    /// The window it is read over: its first column and row, width and
+    /// height, in image pixels.
+    pub(crate) fn window(&self) -> (usize, usize, usize, usize) {
+        (self.x0, self.y0, self.width, self.height)
+    }
+
     /// The sum of the coverage, in pixels.
     pub fn area(&self) -> f64 {
         self.values.iter().map(|&v| f64::from(v)).sum()

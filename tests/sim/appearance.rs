@@ -31,7 +31,7 @@ use crate::appearances::appearances;
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
-use eyeinhand::sim::parts::catalogue;
+use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
 use rand::{Rng, SeedableRng};
 
@@ -49,10 +49,10 @@ struct Tally {
 /// Teaches `part` with the defaults on the nominal cell, then runs
 /// [`STARTS`] seeded starts under each appearance but those named in
 /// `open`.
-fn under_appearances(part: usize, open: &[&str]) -> Tally {
+fn under_appearances(part: &PartSpec, open: &[&str]) -> Tally {
     let scenario = |lighting| {
         Scenario::builder()
-            .parts(vec![catalogue()[part].clone()])
+            .parts(vec![part.clone()])
             .lighting(lighting)
             .seed(100)
             .build()
@@ -93,7 +93,7 @@ fn under_appearances(part: usize, open: &[&str]) -> Tally {
             let within = e.translation.xy().norm() <= 0.5e-3
                 && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
                 && e.yaw.abs() <= 0.5f64.to_radians();
-            let line = format!("part {part}, {}: {} {e:?}", a.name, report.outcome);
+            let line = format!("{}, {}: {} {e:?}", part.name, a.name, report.outcome);
             eprintln!("{line}");
             tally.runs += 1;
             tally.within += usize::from(within);
@@ -108,9 +108,18 @@ fn under_appearances(part: usize, open: &[&str]) -> Tally {
 /// No false success under any appearance but those named in `open`, and
 /// at least 95 % of the runs within 0.5 mm / 0.5°.
 fn assert_robust(part: usize, open: &[&str]) {
-    let t = under_appearances(part, open);
+    let t = under_appearances(&catalogue()[part], open);
     assert!(t.false_successes.is_empty(), "{:#?}", t.false_successes);
     assert!(t.within * 100 >= 95 * t.runs, "part {part}: {t:?}");
+}
+
+/// The nearly round, 1-fold disc (issue 37): its turn is read from one
+/// notch, so a blur or a stain biases it most; under every appearance it
+/// reports no false success.
+#[test]
+fn a_one_fold_disc_reports_no_false_success_under_any_appearance() {
+    let t = under_appearances(&crate::notched_disc::notched_disc().unwrap(), &[]);
+    assert!(t.false_successes.is_empty(), "{:#?}", t.false_successes);
 }
 
 #[test]

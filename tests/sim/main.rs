@@ -15,6 +15,8 @@
 mod appearances;
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
+#[path = "../../examples/support/notched_disc.rs"]
+mod notched_disc;
 #[path = "../render_scene/mod.rs"]
 mod render_scene;
 

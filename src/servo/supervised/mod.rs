@@ -244,7 +244,7 @@ impl SupervisedServo {
             trust.add_view(&image, &silhouette, &state, out.translation.z)?;
             if let Some(p) = &mut parallax {
                 let t = out.translation;
-                p.add_design_view(&state, [t.x, t.y, t.z, out.rotation.z]);
+                p.add_design_view(&image, &silhouette, &state, [t.x, t.y, t.z, out.rotation.z])?;
             }
             let x = state.relative_to(&goal);
             let back = inverse(&out);

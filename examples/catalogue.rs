@@ -33,8 +33,6 @@
 mod appearances;
 #[path = "support/coarse_start.rs"]
 mod coarse_start;
-#[path = "support/notched_disc.rs"]
-mod notched_disc;
 #[path = "support/record_arg.rs"]
 mod record_arg;
 #[path = "support/table_looks.rs"]
@@ -43,6 +41,8 @@ mod table_looks;
 mod tables;
 #[path = "support/threads_arg.rs"]
 mod threads_arg;
+#[path = "support/user_parts.rs"]
+mod user_parts;
 
 use anyhow::Result;
 use appearances::{Appearance, appearances};
@@ -52,53 +52,20 @@ use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use eyeinhand::prelude::*;
 use eyeinhand::record::Recorded;
 use eyeinhand::servo::Observer;
-use eyeinhand::servo::{Outline, SupervisedConfig, SupervisedServo, TeachEvent};
+use eyeinhand::servo::{
+    Guard, GuardKind, Outline, ServoError, SupervisedConfig, SupervisedServo, TeachEvent,
+    ToolMotion,
+};
 use eyeinhand::sim::parts::{Geometry, PartSpec, Shape, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting, mesh, run_batch};
 use indicatif::{ProgressBar, ProgressStyle};
-use notched_disc::notched_disc;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
+use user_parts::{l_bracket, notched_disc};
 
 /// The grasp rotation of a flat part: tool z down.
 fn down() -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
-}
-
-/// An L-bracket: 44 × 12 mm and 32 × 12 mm arms, 4 mm thick, two Ø 5 mm
-/// holes; asymmetric and non-convex, grasped across its long arm 8 mm from
-/// its middle, 13 mm from its centre of mass, with the fingers clear of the
-/// short arm. Its collider is two boxes, one per arm (see
-/// `eyeinhand::sim::parts`), so that off-centre grasp holds.
-fn l_bracket() -> Result<PartSpec> {
-    let outline = vec![
-        [-0.022, -0.006],
-        [0.022, -0.006],
-        [0.022, 0.006],
-        [-0.010, 0.006],
-        [-0.010, 0.026],
-        [-0.022, 0.026],
-    ];
-    let holes = vec![
-        mesh::circle([0.012, 0.0], 0.0025, 16),
-        mesh::circle([-0.016, 0.016], 0.0025, 16),
-    ];
-    let geometry = Geometry::single(
-        Isometry3::translation(0.0, 0.0, 0.002),
-        Shape::Extrusion {
-            outline,
-            holes,
-            half_height: 0.002,
-        },
-    );
-    let grasp = Isometry3::from_parts(Translation3::new(0.008, 0.0, 0.002), down());
-    Ok(PartSpec::new(
-        "l-bracket-green",
-        geometry,
-        [0.1, 0.55, 0.15],
-        grasp,
-        0.012,
-    )?)
 }
 
 /// A cross: four 10 mm wide arms, 36 mm across, a Ø 6 mm hole; 4-fold
@@ -147,6 +114,36 @@ struct Trial {
     log: Vec<String>,
 }
 
+/// What the servo's parallax check reads at the tool's pose (where a run
+/// it refused ended): its probes made again, the tool back after.
+fn check_readings(servo: &SupervisedServo, cell: &mut Cell) -> Result<String> {
+    let Some(check) = servo.guards().iter().find_map(|g| match g {
+        GuardKind::Parallax(p) => Some(p),
+        _ => None,
+    }) else {
+        return Ok(String::new());
+    };
+    let mut seen = Vec::new();
+    for motion in check.probes() {
+        cell.move_tool(&motion)?;
+        let image = cell.grab()?;
+        let (silhouette, _) = servo.encoder().observe(&image)?;
+        seen.push((image, silhouette));
+        cell.move_tool(&ToolMotion::from_isometry(&motion.to_isometry().inverse()))?;
+    }
+    let [plus, minus] = seen.as_slice() else {
+        return Ok(String::new());
+    };
+    let (plus, minus) = ((&plus.0, &plus.1), (&minus.0, &minus.1));
+    let height = check.height_offset(plus, minus)?;
+    let turn = check.yaw_offset(plus, minus)?;
+    Ok(format!(
+        "; the check reads {} mm, {}",
+        height.map_or("no part".into(), |h| format!("{:+.2}", h * 1e3)),
+        turn.map_or("no turn".into(), |t| format!("{:+.2}°", t.to_degrees()))
+    ))
+}
+
 /// Fine-positions from where the tool is, then descends by the approach
 /// height, as taught, and grasps.
 fn run_trial(
@@ -184,8 +181,13 @@ fn run_trial(
     let deg = e.yaw.abs().to_degrees();
     let positioned = mm <= 0.5 && deg <= 0.5;
     if !report.converged() || !positioned {
+        let why = if report.outcome == Outcome::Untrusted {
+            check_readings(servo, cell)?
+        } else {
+            String::new()
+        };
         log.push(format!(
-            "{name}: trial {trial}: {} after {} images ({xy:.2} mm in x/y, {z:+.2} mm in height, {deg:.2}°)",
+            "{name}: trial {trial}: {} after {} images ({xy:.2} mm in x/y, {z:+.2} mm in height, {deg:.2}°){why}",
             report.outcome, report.images
         ));
     }
@@ -331,12 +333,24 @@ fn main() -> Result<()> {
             bar: &bar,
             name: &part.name,
         };
-        let servo = SupervisedServo::teach_observed(
+        let servo = match SupervisedServo::teach_observed(
             &mut cell,
             Preprocessor::default(),
             &config,
             &mut teaching,
-        )?;
+        ) {
+            Ok(s) => s,
+            // A typed refusal at teaching (e.g. an orientation reading the
+            // taught turns do not move as they should): the part has no
+            // row, and its runs are skipped.
+            Err(e @ ServoError::Unrepeatable { .. }) => {
+                bar.suspend(|| eprintln!("{}: refused at teaching: {e}", part.name));
+                bar.inc((trials * conditions.len() + 1) as u64);
+                renderer = Some(cell.into_parts().1);
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         views.push((
             goal_image.clone(),
             Preprocessor::default().silhouette(&goal_image)?,

@@ -30,8 +30,10 @@
 
 #[path = "support/appearances.rs"]
 mod appearances;
-#[path = "support/notched_disc.rs"]
-mod notched_disc;
+#[path = "support/user_parts.rs"]
+// The L-bracket is the catalogue example's; only the disc is read here.
+#[allow(dead_code)]
+mod user_parts;
 // Only the goal is placed here, no coarse start.
 #[allow(dead_code)]
 #[path = "support/coarse_start.rs"]
@@ -110,11 +112,17 @@ fn read(cell: &mut Cell, servo: &SupervisedServo, guard: &ParallaxCheck) -> Resu
 
 fn main() -> Result<()> {
     let mut parts = catalogue();
-    parts.push(notched_disc::notched_disc()?);
+    parts.push(user_parts::notched_disc()?);
     let disc = parts.len() - 1;
     let chosen: Vec<usize> = std::env::args()
         .skip(1)
-        .map(|s| if s == "disc" { Ok(disc) } else { s.parse::<usize>() })
+        .map(|s| {
+            if s == "disc" {
+                Ok(disc)
+            } else {
+                s.parse::<usize>()
+            }
+        })
         .collect::<Result<_, _>>()?;
     let chosen = if chosen.is_empty() {
         (0..disc).collect()

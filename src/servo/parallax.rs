@@ -821,19 +821,36 @@ mod tests {
                 Err(ServoError::InvalidConfig { .. })
             ));
         }
-        let c = ParallaxConfig {
-            max_height_error: -1.0,
-            ..ParallaxConfig::default()
-        };
-        assert!(matches!(
-            c.validate(),
-            Err(ServoError::InvalidConfig { .. })
-        ));
+        for c in [
+            ParallaxConfig {
+                max_height_error: -1.0,
+                ..ParallaxConfig::default()
+            },
+            ParallaxConfig {
+                max_yaw_error: 4.0,
+                ..ParallaxConfig::default()
+            },
+        ] {
+            assert!(matches!(
+                c.validate(),
+                Err(ServoError::InvalidConfig { .. })
+            ));
+        }
         let (_, encoder, guard) = taught();
         let json = serde_json::to_string(&guard).unwrap();
         let back: ParallaxCheck = serde_json::from_str(&json).unwrap();
         assert_eq!(back, guard);
         let value: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert!(
+            value["yaw"].is_object(),
+            "the planar cell's part reads a turn"
+        );
+        let mut flat = value.clone();
+        flat["yaw"]["per_yaw"] = serde_json::json!(0.0);
+        assert!(serde_json::from_value::<ParallaxCheck>(flat).is_err());
+        let mut fold = value.clone();
+        fold["yaw"]["fold"] = serde_json::json!(3);
+        assert!(serde_json::from_value::<ParallaxCheck>(fold).is_err());
         for (field, v) in [
             ("shift", serde_json::json!(0.0)),
             ("per_height", serde_json::json!(1e300)),

@@ -6,7 +6,9 @@
 //! soiled, or several change at once (the appearances of
 //! `examples/support/appearances.rs`, which the catalogue example's
 //! `--appearance` table runs on every part). For a slat (moment axis), a
-//! cube and a nut (eigenspace coding, 4- and 6-fold). `Truth` only scores.
+//! cube and a nut (eigenspace coding, 4- and 6-fold), and a 1-fold part,
+//! the L-bracket; the nearly round notched disc is refused at teaching.
+//! `Truth` only scores.
 //!
 //! Not here because the defaults do not yet hold for them (issue 37, open;
 //! see `docs/results/catalogue.md#the-appearance`): the slat under soiling
@@ -30,7 +32,7 @@
 use crate::appearances::appearances;
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
+use eyeinhand::servo::{ServoError, SupervisedConfig, SupervisedServo};
 use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
 use rand::{Rng, SeedableRng};
@@ -113,13 +115,41 @@ fn assert_robust(part: usize, open: &[&str]) {
     assert!(t.within * 100 >= 95 * t.runs, "part {part}: {t:?}");
 }
 
-/// The nearly round, 1-fold disc (issue 37): its turn is read from one
-/// notch, so a blur or a stain biases it most; under every appearance it
-/// reports no false success.
+/// A 1-fold part, the catalogue example's L-bracket (moment axis): its turn
+/// under defocus is read 0.5–0.6° off by the servo, which the parallax
+/// check's edge reading refuses; under every appearance no false success.
 #[test]
-fn a_one_fold_disc_reports_no_false_success_under_any_appearance() {
-    let t = under_appearances(&crate::notched_disc::notched_disc().unwrap(), &[]);
+fn a_one_fold_l_bracket_reports_no_false_success_under_any_appearance() {
+    let t = under_appearances(&crate::example_parts::l_bracket().unwrap(), &[]);
     assert!(t.false_successes.is_empty(), "{:#?}", t.false_successes);
+}
+
+/// The nearly round, 1-fold disc of issue 37 (one notch in a Ø 30 mm
+/// rim): its orientation reading does not follow the taught turns, and
+/// teaching with the defaults refuses it with a typed error rather than
+/// teach a servo that converges degrees off.
+#[test]
+fn a_nearly_round_disc_is_refused_at_teaching() {
+    let scenario = Scenario::builder()
+        .parts(vec![crate::example_parts::notched_disc().unwrap()])
+        .seed(100)
+        .build()
+        .unwrap();
+    let mut cell = Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let taught = SupervisedServo::teach(
+        &mut cell,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    );
+    assert!(
+        matches!(taught, Err(ServoError::Unrepeatable { .. })),
+        "{:?}",
+        taught.map(|_| ())
+    );
 }
 
 #[test]

@@ -13,10 +13,10 @@
 
 #[path = "../../examples/support/appearances.rs"]
 mod appearances;
+#[path = "../../examples/support/user_parts.rs"]
+mod example_parts;
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
-#[path = "../../examples/support/notched_disc.rs"]
-mod notched_disc;
 #[path = "../render_scene/mod.rs"]
 mod render_scene;
 

@@ -498,10 +498,11 @@ impl<'e> ParallaxTeacher<'e> {
         perturbation: [f64; 4],
     ) -> Result<(), ServoError> {
         let scale = (state.area / self.encoder.goal().area).sqrt() - 1.0;
-        if scale.is_finite() && perturbation.iter().all(|v| v.is_finite()) {
-            if let Some((_, moments)) = self.reader().read(image, silhouette)? {
-                self.design.push((perturbation, scale, moments));
-            }
+        if scale.is_finite()
+            && perturbation.iter().all(|v| v.is_finite())
+            && let Some((_, moments)) = self.reader().read(image, silhouette)?
+        {
+            self.design.push((perturbation, scale, moments));
         }
         Ok(())
     }

@@ -36,7 +36,7 @@
 //! which a blur or a stain changes unevenly: a defocused cube settles
 //! 0.6° off, converged by its own judgement. The directions of the
 //! part's straight edges do not move with either
-//! ([`EdgeMoments`](crate::vision::EdgeMoments): the phase of the n-fold
+//! ([`EdgeMoments`]: the phase of the n-fold
 //! moment of the outer outline's gradient). So at teaching the check
 //! also keeps the probe views' edge moments at the goal and fits their
 //! turn over the servo's teaching views against the views' tool turns θ

@@ -6,7 +6,9 @@
 //! soiled, or several change at once (the appearances of
 //! `examples/support/appearances.rs`, which the catalogue example's
 //! `--appearance` table runs on every part). For a slat (moment axis), a
-//! cube and a nut (eigenspace coding, 4- and 6-fold). `Truth` only scores.
+//! cube and a nut (eigenspace coding, 4- and 6-fold), and a 1-fold part,
+//! the L-bracket; the nearly round notched disc is refused at teaching.
+//! `Truth` only scores.
 //!
 //! Not here because the defaults do not yet hold for them (issue 37, open;
 //! see `docs/results/catalogue.md#the-appearance`): the slat under soiling
@@ -30,8 +32,8 @@
 use crate::appearances::appearances;
 use crate::coarse_start::approach;
 use eyeinhand::prelude::*;
-use eyeinhand::servo::{SupervisedConfig, SupervisedServo};
-use eyeinhand::sim::parts::catalogue;
+use eyeinhand::servo::{ServoError, SupervisedConfig, SupervisedServo};
+use eyeinhand::sim::parts::{PartSpec, catalogue};
 use eyeinhand::sim::{DEFAULT_APPROACH, Lighting};
 use rand::{Rng, SeedableRng};
 
@@ -49,10 +51,10 @@ struct Tally {
 /// Teaches `part` with the defaults on the nominal cell, then runs
 /// [`STARTS`] seeded starts under each appearance but those named in
 /// `open`.
-fn under_appearances(part: usize, open: &[&str]) -> Tally {
+fn under_appearances(part: &PartSpec, open: &[&str]) -> Tally {
     let scenario = |lighting| {
         Scenario::builder()
-            .parts(vec![catalogue()[part].clone()])
+            .parts(vec![part.clone()])
             .lighting(lighting)
             .seed(100)
             .build()
@@ -93,7 +95,7 @@ fn under_appearances(part: usize, open: &[&str]) -> Tally {
             let within = e.translation.xy().norm() <= 0.5e-3
                 && (e.translation.z + DEFAULT_APPROACH).abs() <= 0.5e-3
                 && e.yaw.abs() <= 0.5f64.to_radians();
-            let line = format!("part {part}, {}: {} {e:?}", a.name, report.outcome);
+            let line = format!("{}, {}: {} {e:?}", part.name, a.name, report.outcome);
             eprintln!("{line}");
             tally.runs += 1;
             tally.within += usize::from(within);
@@ -108,9 +110,46 @@ fn under_appearances(part: usize, open: &[&str]) -> Tally {
 /// No false success under any appearance but those named in `open`, and
 /// at least 95 % of the runs within 0.5 mm / 0.5°.
 fn assert_robust(part: usize, open: &[&str]) {
-    let t = under_appearances(part, open);
+    let t = under_appearances(&catalogue()[part], open);
     assert!(t.false_successes.is_empty(), "{:#?}", t.false_successes);
     assert!(t.within * 100 >= 95 * t.runs, "part {part}: {t:?}");
+}
+
+/// A 1-fold part, the catalogue example's L-bracket (moment axis): its turn
+/// under defocus is read 0.5–0.6° off by the servo, which the parallax
+/// check's edge reading refuses; under every appearance no false success.
+#[test]
+fn a_one_fold_l_bracket_reports_no_false_success_under_any_appearance() {
+    let t = under_appearances(&crate::example_parts::l_bracket().unwrap(), &[]);
+    assert!(t.false_successes.is_empty(), "{:#?}", t.false_successes);
+}
+
+/// The nearly round, 1-fold disc of issue 37 (one notch in a Ø 30 mm
+/// rim): its orientation reading does not follow the taught turns, and
+/// teaching with the defaults refuses it with a typed error rather than
+/// teach a servo that converges degrees off.
+#[test]
+fn a_nearly_round_disc_is_refused_at_teaching() {
+    let scenario = Scenario::builder()
+        .parts(vec![crate::example_parts::notched_disc().unwrap()])
+        .seed(100)
+        .build()
+        .unwrap();
+    let mut cell = Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    Truth::place_tool(cell.testbed_mut(), &approach(0.0, 0.0, 0.0, 0.0)).unwrap();
+    let taught = SupervisedServo::teach(
+        &mut cell,
+        Preprocessor::default(),
+        &SupervisedConfig::default(),
+    );
+    assert!(
+        matches!(taught, Err(ServoError::Unrepeatable { .. })),
+        "{:?}",
+        taught.map(|_| ())
+    );
 }
 
 #[test]

@@ -13,6 +13,8 @@
 
 #[path = "../../examples/support/appearances.rs"]
 mod appearances;
+#[path = "../../examples/support/user_parts.rs"]
+mod example_parts;
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
 #[path = "../render_scene/mod.rs"]

@@ -10,7 +10,8 @@
 //!    gripper, so a held part does not move in its image);
 //! 2. makes the **test motions**, out and back along the tool's normal
 //!    (x), orientation (y) and approach (z) vectors by
-//!    [`GraspTestConfig::motion`], at the arm's speed.
+//!    [`GraspTestConfig::motion`], at the arm's speed, looking at the far
+//!    end of each motion and again once back.
 //!
 //! Throughout, the part's silhouette in the hand image is compared with
 //! the one seen just after closing (its centroid shift, in pixels, its
@@ -165,7 +166,8 @@ pub struct GraspCheck {
     /// The least load felt during the test motions, newtons.
     pub least_load: f64,
     /// Every tared reading (mean of [`GraspTestConfig::readings`]), in
-    /// order: after closing, after the lift, after each test motion.
+    /// order: after closing, after the lift, at the far end of each test
+    /// motion and back from it.
     pub wrenches: Vec<Wrench>,
     /// The part's silhouette features just after closing (the view every
     /// later one is compared with); `None` when it was not in view.
@@ -317,15 +319,20 @@ impl GraspTester {
         let (mut slip, mut most_turn, mut most_area, mut least_load) = (shift, turn, area, load);
         let a = c.motion;
         for (dof, out) in [(Dof::Tx, a), (Dof::Ty, a), (Dof::Tz, -a)] {
-            self.move_by(robot, &dof.motion(out))?;
-            self.move_by(robot, &dof.motion(-out))?;
-            let l = self.look(robot, tare)?;
-            wrenches.push(l.wrench);
-            let (s, t, ar) = self.compare(seen, l.features.as_ref());
-            slip = slip.max(s);
-            most_turn = most_turn.max(t);
-            most_area = most_area.max(ar);
-            least_load = least_load.min(l.wrench.force.norm());
+            // Looked at out as well as back: a part left lying on the
+            // table looks the same again once the hand is back, but at
+            // the far end of the motion it has moved in the image by the
+            // whole motion, while a held part has not moved at all.
+            for step in [out, -out] {
+                self.move_by(robot, &dof.motion(step))?;
+                let l = self.look(robot, tare)?;
+                wrenches.push(l.wrench);
+                let (s, t, ar) = self.compare(seen, l.features.as_ref());
+                slip = slip.max(s);
+                most_turn = most_turn.max(t);
+                most_area = most_area.max(ar);
+                least_load = least_load.min(l.wrench.force.norm());
+            }
         }
         // Lost: out of the hand's view, or a load felt at the lift gone.
         let verdict = if !slip.is_finite() || (felt && least_load < c.min_load) {

@@ -6,9 +6,9 @@
 
 use crate::six_dof_starts::approach;
 use eyeinhand::prelude::*;
-use eyeinhand::sim::parts::catalogue;
 use eyeinhand::record::{RecordConfig, Recorded, Recorder, Replay, ReplayError};
 use eyeinhand::servo::ServoError;
+use eyeinhand::sim::parts::catalogue;
 use std::io::Cursor;
 
 fn save(servo: &SupervisedServo) -> Vec<u8> {
@@ -46,8 +46,16 @@ fn a_servo_fitted_from_its_recorded_teaching_equals_the_one_taught_online() {
     let mut replay = Replay::from_bytes(&file).unwrap();
     let offline = SupervisedServo::teach(&mut replay, Preprocessor::default(), &config).unwrap();
     assert_eq!(offline, online);
-    assert_eq!(save(&offline), save(&online), "the saved files byte for byte");
-    assert_eq!(replay.remaining(), 0, "every recorded image and motion used");
+    assert_eq!(
+        save(&offline),
+        save(&online),
+        "the saved files byte for byte"
+    );
+    assert_eq!(
+        replay.remaining(),
+        0,
+        "every recorded image and motion used"
+    );
 
     // Another design asks for other motions: the recording refuses it.
     let other = SupervisedConfig {

@@ -11,7 +11,11 @@
 //! 2. makes the **test motions**, out and back along the tool's normal
 //!    (x), orientation (y) and approach (z) vectors by
 //!    [`GraspTestConfig::motion`], at the arm's speed, looking at the far
-//!    end of each motion and again once back.
+//!    end of each motion and again once back: a part left lying on the
+//!    table looks the same again once the hand is back, but at the far end
+//!    it has moved by the motion's whole image, more than
+//!    [`LEFT_BEHIND`] × [`GraspTestConfig::max_slip`], while a held part
+//!    has not moved.
 //!
 //! Throughout, the part's silhouette in the hand image is compared with
 //! the one seen just after closing (its centroid shift, in pixels, its
@@ -42,6 +46,13 @@ use super::{ForceTorqueSensor, Gripper, Wrench};
 use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
 use crate::vision::{GeometricFeatures, Preprocessor};
 use serde::{Deserialize, Serialize};
+
+/// How many [`GraspTestConfig::max_slip`]s the part may move in the hand
+/// image at the far end of a test motion before it counts as left behind
+/// ([`GraspVerdict::Lost`]). A part lying on the table moves there by the
+/// whole motion's image (tens of pixels for the default 10 mm); one held,
+/// even swinging a little in the fingers, by a few.
+pub const LEFT_BEHIND: f64 = 4.0;
 
 /// How the grasp is tested and judged.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -317,25 +328,29 @@ impl GraspTester {
             });
         }
         let (mut slip, mut most_turn, mut most_area, mut least_load) = (shift, turn, area, load);
+        let mut left_behind = false;
         let a = c.motion;
         for (dof, out) in [(Dof::Tx, a), (Dof::Ty, a), (Dof::Tz, -a)] {
-            // Looked at out as well as back: a part left lying on the
-            // table looks the same again once the hand is back, but at
-            // the far end of the motion it has moved in the image by the
-            // whole motion, while a held part has not moved at all.
-            for step in [out, -out] {
-                self.move_by(robot, &dof.motion(step))?;
-                let l = self.look(robot, tare)?;
-                wrenches.push(l.wrench);
-                let (s, t, ar) = self.compare(seen, l.features.as_ref());
-                slip = slip.max(s);
-                most_turn = most_turn.max(t);
-                most_area = most_area.max(ar);
-                least_load = least_load.min(l.wrench.force.norm());
-            }
+            // A part swinging in the fingers at the far end is judged
+            // once back; at the far end only being left behind counts.
+            self.move_by(robot, &dof.motion(out))?;
+            let far = self.look(robot, tare)?;
+            wrenches.push(far.wrench);
+            let (s, _, _) = self.compare(seen, far.features.as_ref());
+            left_behind |= s > LEFT_BEHIND * c.max_slip;
+            least_load = least_load.min(far.wrench.force.norm());
+            self.move_by(robot, &dof.motion(-out))?;
+            let l = self.look(robot, tare)?;
+            wrenches.push(l.wrench);
+            let (s, t, ar) = self.compare(seen, l.features.as_ref());
+            slip = slip.max(s);
+            most_turn = most_turn.max(t);
+            most_area = most_area.max(ar);
+            least_load = least_load.min(l.wrench.force.norm());
         }
-        // Lost: out of the hand's view, or a load felt at the lift gone.
-        let verdict = if !slip.is_finite() || (felt && least_load < c.min_load) {
+        // Lost: left behind, out of the hand's view, or a load felt at the
+        // lift gone.
+        let verdict = if left_behind || !slip.is_finite() || (felt && least_load < c.min_load) {
             GraspVerdict::Lost
         } else if slip > c.max_slip
             || most_turn > c.max_turn

@@ -98,7 +98,7 @@ pub use skill_servo::SkillServo;
 pub use turn_bias::{
     MAX_TURN_GAP, MAX_TURN_MISREADING, MAX_TURN_VIEWS, MIN_TURN_VIEWS, TurnBias, TurnSample,
 };
-pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict, LEFT_BEHIND};
+pub use verdict::{GraspCheck, GraspTestConfig, GraspTester, GraspVerdict};
 
 use crate::persist::{self, Persist, PersistError};
 use crate::recognise::{Detection, Label, RecogniseError, Recogniser};

@@ -10,12 +10,7 @@
 //!    gripper, so a held part does not move in its image);
 //! 2. makes the **test motions**, out and back along the tool's normal
 //!    (x), orientation (y) and approach (z) vectors by
-//!    [`GraspTestConfig::motion`], at the arm's speed, looking at the far
-//!    end of each motion and again once back: a part left lying on the
-//!    table looks the same again once the hand is back, but at the far end
-//!    it has moved by the motion's whole image, off the pixels it covered
-//!    after closing (less than [`GraspTestConfig::min_area`] of them still
-//!    covered: lost), while a held part has not moved.
+//!    [`GraspTestConfig::motion`], at the arm's speed.
 //!
 //! Throughout, the part's silhouette in the hand image is compared with
 //! the one seen just after closing (its centroid shift, in pixels, its
@@ -44,7 +39,7 @@
 use super::hand_error::{HandError, boxed};
 use super::{ForceTorqueSensor, Gripper, Wrench};
 use crate::servo::{Arm, Dof, HandCamera, ToolMotion};
-use crate::vision::{GeometricFeatures, Mask, Preprocessor};
+use crate::vision::{GeometricFeatures, Preprocessor};
 use serde::{Deserialize, Serialize};
 
 /// How the grasp is tested and judged.
@@ -170,8 +165,7 @@ pub struct GraspCheck {
     /// The least load felt during the test motions, newtons.
     pub least_load: f64,
     /// Every tared reading (mean of [`GraspTestConfig::readings`]), in
-    /// order: after closing, after the lift, at the far end of each test
-    /// motion and back from it.
+    /// order: after closing, after the lift, after each test motion.
     pub wrenches: Vec<Wrench>,
     /// The part's silhouette features just after closing (the view every
     /// later one is compared with); `None` when it was not in view.
@@ -189,7 +183,6 @@ pub struct GraspTester {
 /// One look at the hand: the part's features (none when not in view)
 /// and the tared load.
 struct Look {
-    mask: Mask,
     features: Option<GeometricFeatures>,
     wrench: Wrench,
 }
@@ -230,7 +223,6 @@ impl GraspTester {
         let mask = self.front_end.silhouette(&image)?;
         Ok(Look {
             features: self.front_end.features(&mask),
-            mask,
             wrench: self.read(robot)?.minus(tare),
         })
     }
@@ -261,7 +253,7 @@ impl GraspTester {
         };
         self.move_by(robot, &Dof::Tz.motion(-self.config.lift))?;
         let lifted = self.look(robot, &tare)?;
-        self.judge(robot, &tare, (&seen, &first.mask), lifted, wrenches)
+        self.judge(robot, &tare, &seen, lifted, wrenches)
     }
 
     /// The test motions and the verdict for a part already closed on and
@@ -285,8 +277,7 @@ impl GraspTester {
                 seen: None,
             });
         };
-        let mask = now.mask.clone();
-        self.judge(robot, tare, (&seen, &mask), now, Vec::new())
+        self.judge(robot, tare, &seen, now, Vec::new())
     }
 
     /// From the lifted look on: not grasped, or the test motions and the
@@ -295,7 +286,7 @@ impl GraspTester {
         &self,
         robot: &mut R,
         tare: &Wrench,
-        (seen, seen_mask): (&GeometricFeatures, &Mask),
+        seen: &GeometricFeatures,
         lifted: Look,
         mut wrenches: Vec<Wrench>,
     ) -> Result<GraspCheck, HandError>
@@ -324,18 +315,9 @@ impl GraspTester {
             });
         }
         let (mut slip, mut most_turn, mut most_area, mut least_load) = (shift, turn, area, load);
-        let mut left_behind = false;
         let a = c.motion;
         for (dof, out) in [(Dof::Tx, a), (Dof::Ty, a), (Dof::Tz, -a)] {
-            // A part swinging in the fingers at the far end is judged
-            // once back; at the far end only being left behind counts,
-            // read from the part's own pixels: a neighbour coming into
-            // view adds pixels elsewhere, it cannot take the held part's.
             self.move_by(robot, &dof.motion(out))?;
-            let far = self.look(robot, tare)?;
-            wrenches.push(far.wrench);
-            left_behind |= kept(seen_mask, &far.mask) < c.min_area;
-            least_load = least_load.min(far.wrench.force.norm());
             self.move_by(robot, &dof.motion(-out))?;
             let l = self.look(robot, tare)?;
             wrenches.push(l.wrench);
@@ -345,9 +327,8 @@ impl GraspTester {
             most_area = most_area.max(ar);
             least_load = least_load.min(l.wrench.force.norm());
         }
-        // Lost: left behind, out of the hand's view, or a load felt at the
-        // lift gone.
-        let verdict = if left_behind || !slip.is_finite() || (felt && least_load < c.min_load) {
+        // Lost: out of the hand's view, or a load felt at the lift gone.
+        let verdict = if !slip.is_finite() || (felt && least_load < c.min_load) {
             GraspVerdict::Lost
         } else if slip > c.max_slip
             || most_turn > c.max_turn
@@ -393,50 +374,5 @@ impl GraspTester {
         robot
             .move_tool(motion)
             .map_err(|e| HandError::Arm(boxed(e)))
-    }
-}
-
-/// The fraction of `seen`'s pixels still set in `now` (1 where `seen` is
-/// empty or the sizes differ, so that nothing is concluded from it).
-fn kept(seen: &Mask, now: &Mask) -> f64 {
-    if seen.width() != now.width() || seen.height() != now.height() {
-        return 1.0;
-    }
-    let (both, all) = seen
-        .as_slice()
-        .iter()
-        .zip(now.as_slice())
-        .fold((0usize, 0usize), |(b, a), (&s, &n)| {
-            (b + usize::from(s & n), a + usize::from(s))
-        });
-    if all == 0 {
-        1.0
-    } else {
-        both as f64 / all as f64
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn mask(w: u32, h: u32, set: impl Fn(u32, u32) -> bool) -> Mask {
-        Mask::from_fn(w, h, |x, y| set(x, y)).unwrap()
-    }
-
-    #[test]
-    fn a_part_kept_in_place_keeps_its_pixels_and_one_left_behind_does_not() {
-        let seen = mask(40, 30, |x, y| (10..20).contains(&x) && (5..25).contains(&y));
-        // A neighbour coming into view adds pixels; the part's stay.
-        let with_neighbour = mask(40, 30, |x, y| {
-            (10..20).contains(&x) && (5..25).contains(&y) || x >= 30
-        });
-        assert_eq!(kept(&seen, &with_neighbour), 1.0);
-        // Moved across by most of its width: few of its pixels left.
-        let moved = mask(40, 30, |x, y| (18..28).contains(&x) && (5..25).contains(&y));
-        assert!((kept(&seen, &moved) - 0.2).abs() < 1e-12);
-        // Nothing seen, or another size: nothing concluded.
-        assert_eq!(kept(&mask(40, 30, |_, _| false), &moved), 1.0);
-        assert_eq!(kept(&seen, &mask(4, 3, |_, _| false)), 1.0);
     }
 }

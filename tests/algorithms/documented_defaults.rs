@@ -234,9 +234,10 @@ fn supervised_defaults_are_the_documented_ones() {
     .all_checked();
 
     let p = ParallaxConfig::default();
-    let mut d = Documented::new("src/servo/parallax.rs", "ParallaxConfig");
+    let mut d = Documented::new("src/servo/parallax/mod.rs", "ParallaxConfig");
     d.number("probe", &["Default"], p.probe)
         .number("max_height_error", &["Default"], p.max_height_error)
+        .number("max_yaw_error", &["Default"], p.max_yaw_error)
         .all_checked();
 }
 

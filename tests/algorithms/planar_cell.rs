@@ -116,8 +116,11 @@ fn the_supervised_servo_converges_on_every_shape_without_a_false_success() {
         };
         // Teaching ends where it began: at the goal.
         assert!(cell.pose_error().within(1e-12, 1e-12, 1e-12), "{name}");
+        // The parallax check's turn from the part's edges (issue 37) refuses
+        // 2 of the slat's 20 at 160 × 120, where its outline has few edge
+        // pixels: refusals, never a false success (checked above).
         let converged = supervised_runs(&mut cell, &servo, 20, 7);
-        assert!(converged >= 19, "{name}: {converged} of 20 converged");
+        assert!(converged >= 18, "{name}: {converged} of 20 converged");
     }
 }
 

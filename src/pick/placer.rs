@@ -16,7 +16,7 @@
 //! the closed hand again (closing pushes it up to 2 mm along the closing
 //! direction), lifts it [`PlacerConfig::lift`] and places it again by the
 //! motion that undoes both: up to [`PlacerConfig::regrasps`] times.
-//! Every placing and re-placing is bounded in force as [`place()`] is; the
+//! Every placing and re-placing is bounded in force as [`place()`](fn@super::place) is; the
 //! report keeps each one's.
 //!
 //! ```no_run

@@ -87,7 +87,7 @@ impl TurnSample {
 }
 
 /// The misreadings of a skill's servo at its goal over the turns it was
-/// shown (see the [module docs](self)), sorted by yaw in [0, 2π).
+/// shown (see [`PartSkill::with_turns`](super::PartSkill::with_turns)), sorted by yaw in [0, 2π).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TurnBias {
     samples: Vec<TurnSample>,

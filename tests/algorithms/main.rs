@@ -9,6 +9,9 @@
 
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
+#[cfg(feature = "record")]
+#[path = "../common/offline_fit.rs"]
+mod offline_fit_check;
 #[path = "../common/shapes.rs"]
 mod shapes;
 #[path = "../common/toy_cell.rs"]

@@ -17,6 +17,9 @@ mod appearances;
 mod example_parts;
 #[path = "../common/fuzz_cases.rs"]
 mod fuzz_cases;
+#[cfg(feature = "record")]
+#[path = "../common/offline_fit.rs"]
+mod offline_fit_check;
 #[path = "../render_scene/mod.rs"]
 mod render_scene;
 

@@ -6,28 +6,18 @@
 //! within 0.5 mm, 0.5° and 0.5° of tilt, and grasped. `Truth` only places
 //! the goal for teaching, places the starts and scores.
 
-use crate::six_dof_starts::{approach, start, within};
+use crate::six_dof_starts::{approach, slat_cell_at_goal, start, within};
 use eyeinhand::persist::PersistError;
 use eyeinhand::prelude::*;
 use eyeinhand::servo::Dof;
 use eyeinhand::servo::reinforce_cascade::{ReinforceCascadeConfig, ReinforceCascadeServo};
 use eyeinhand::sim::DEFAULT_APPROACH;
-use eyeinhand::sim::parts::catalogue;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 #[test]
 fn the_learned_cascade_positions_the_slat_in_six_dofs_and_grasps_it() {
-    let scenario = Scenario::builder()
-        .parts(vec![catalogue()[6].clone()])
-        .seed(100)
-        .build()
-        .unwrap();
-    let mut cell = Cell::new(
-        Testbed::new(scenario).unwrap(),
-        Renderer::new(RenderConfig::default()).unwrap(),
-    );
-    Truth::place_tool(cell.testbed_mut(), &approach([0.0; 6])).unwrap();
+    let mut cell = slat_cell_at_goal();
     let mut servo = ReinforceCascadeServo::teach(
         &mut cell,
         Preprocessor::default(),

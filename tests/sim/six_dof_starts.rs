@@ -1,12 +1,30 @@
 //! What the two six-DOF cascade tests share: the approach pose moved in
 //! all six degrees of freedom, the seeded starts (±5 mm x/y, ±15 mm
 //! height, ±12° θ, ±8° tilt about the tool's x and y axes) and the
-//! tolerance (0.5 mm, 0.5°, 0.5° of tilt) they are scored by.
+//! tolerance (0.5 mm, 0.5°, 0.5° of tilt) they are scored by; and their
+//! 3-hole slat's cell with the tool at the goal.
 
 use eyeinhand::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use eyeinhand::prelude::*;
+use eyeinhand::sim::parts::catalogue;
 use eyeinhand::sim::{DEFAULT_APPROACH, PoseError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+
+/// The 3-hole slat's cell (scene seed 100), the tool at the goal.
+pub fn slat_cell_at_goal() -> Cell {
+    let scenario = Scenario::builder()
+        .parts(vec![catalogue()[6].clone()])
+        .seed(100)
+        .build()
+        .unwrap();
+    let mut cell = Cell::new(
+        Testbed::new(scenario).unwrap(),
+        Renderer::new(RenderConfig::default()).unwrap(),
+    );
+    Truth::place_tool(cell.testbed_mut(), &approach([0.0; 6])).unwrap();
+    cell
+}
 
 /// The approach pose in the grasp frame, moved by
 /// `T(dx, dy, dz) · Rz(θ) · R(rx, ry)` in the tool frame.
